@@ -1,0 +1,235 @@
+//! Equation of motion, friction modes and event functions (SPEC section 1).
+//!
+//! While sliding, `m*x'' = m*g - m*a_base - R(x) - c_v*v - sign(v)*f(x)`. Friction is
+//! classical Coulomb: when the body comes to rest and the other forces are within the
+//! friction level it sticks, and it breaks away when they exceed it. Every switch is
+//! an event: the right-hand side for each mode is smooth, so the integrator can
+//! integrate each mode separately and restart at the switch.
+
+use super::friction::{KinkSite, friction_level};
+use super::parameters::Parameters;
+use super::spring::{restoring_force, spring_potential};
+
+/// Number of integrated state components: displacement, velocity, dissipated energy.
+pub const STATE_LEN: usize = 3;
+/// The integrated state `[x, v, E_dissipated]`.
+pub type State = [f64; STATE_LEN];
+/// Index of the displacement `x`, m, + down.
+pub const X: usize = 0;
+/// Index of the velocity `v`, m/s.
+pub const V: usize = 1;
+/// Index of the work done by friction and damper since the start, J.
+pub const DISSIPATED: usize = 2;
+
+/// Friction mode: the direction the body slides in, or held by static friction.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Mode {
+    /// `v > 0`: friction acts upward with level `f(x)`.
+    SlidingDown,
+    /// `v < 0`: friction acts downward with level `f(x)`.
+    SlidingUp,
+    /// `v = 0` held by static friction; the friction force balances the others.
+    Stuck,
+}
+
+impl Mode {
+    /// `+1` sliding down, `-1` sliding up, `0` stuck: the `sign(v)` of the equation of motion.
+    pub fn direction(self) -> f64 {
+        match self {
+            Self::SlidingDown => 1.0,
+            Self::SlidingUp => -1.0,
+            Self::Stuck => 0.0,
+        }
+    }
+
+    /// The mode of a body that moves with velocity `v`, or is at rest at `x`.
+    pub fn of_motion(p: &Parameters, x: f64, v: f64, a_base: f64) -> Self {
+        if v > 0.0 {
+            Self::SlidingDown
+        } else if v < 0.0 {
+            Self::SlidingUp
+        } else {
+            Self::at_rest(p, x, a_base)
+        }
+    }
+
+    /// The mode of a body at rest at `x`: stuck while the applied forces are within the
+    /// friction level (static level = sliding level), otherwise sliding the way the net
+    /// force pushes (breakaway).
+    pub fn at_rest(p: &Parameters, x: f64, a_base: f64) -> Self {
+        let applied = applied_force(p, x, 0.0, a_base);
+        if applied.abs() <= friction_level(p, x) {
+            Self::Stuck
+        } else if applied > 0.0 {
+            Self::SlidingDown
+        } else {
+            Self::SlidingUp
+        }
+    }
+}
+
+/// Every force on the body in the base's frame except friction, N, + down: gravity,
+/// the inertial force of the base's acceleration, the spring and the damper.
+pub fn applied_force(p: &Parameters, x: f64, v: f64, a_base: f64) -> f64 {
+    p.m * (p.g - a_base) - restoring_force(p, x) - p.c_v * v
+}
+
+/// Friction force on the body, N, + up. Sliding: `sign(v)*f(x)`; stuck: whatever
+/// balances the applied forces.
+pub fn friction_force(p: &Parameters, mode: Mode, x: f64, a_base: f64) -> f64 {
+    match mode {
+        Mode::Stuck => applied_force(p, x, 0.0, a_base),
+        sliding => sliding.direction() * friction_level(p, x),
+    }
+}
+
+/// Relative acceleration `x''`, m/s2.
+pub fn relative_acceleration(p: &Parameters, mode: Mode, y: &State, a_base: f64) -> f64 {
+    match mode {
+        Mode::Stuck => 0.0,
+        sliding => {
+            let (x, v) = (y[X], y[V]);
+            (applied_force(p, x, v, a_base) - sliding.direction() * friction_level(p, x)) / p.m
+        }
+    }
+}
+
+/// Right-hand side `dy/dt` in a given mode. The sign of friction comes from the mode,
+/// not from `v`, so each mode's right-hand side stays smooth up to and past its events.
+pub fn derivatives(p: &Parameters, mode: Mode, a_base: f64, y: &State) -> State {
+    match mode {
+        Mode::Stuck => [0.0; STATE_LEN],
+        sliding => {
+            let (x, v) = (y[X], y[V]);
+            let s = sliding.direction();
+            let f = friction_level(p, x);
+            let acceleration = (applied_force(p, x, v, a_base) - s * f) / p.m;
+            // Power dissipated by friction (s*v = |v| while in this mode) and damper.
+            let dissipation = s * f * v + p.c_v * v * v;
+            [v, acceleration, dissipation]
+        }
+    }
+}
+
+/// Total force the isolator passes to the base, N, + down: spring + friction + damper.
+pub fn base_force(p: &Parameters, mode: Mode, y: &State, a_base: f64) -> f64 {
+    let (x, v) = (y[X], y[V]);
+    restoring_force(p, x) + friction_force(p, mode, x, a_base) + p.c_v * v
+}
+
+/// Kinetic plus potential (spring and gravity) energy, J, with the base at rest.
+/// With `a_base = 0` its decrease equals the dissipated work.
+pub fn mechanical_energy(p: &Parameters, x: f64, v: f64) -> f64 {
+    0.5 * p.m * v * v + spring_potential(p, x) - p.m * p.g * x
+}
+
+/// A point where the right-hand side of the current mode stops being valid or smooth.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Event {
+    /// The velocity reaches zero: the body stops (and sticks or turns back).
+    Stop,
+    /// The body crosses a kink of the friction law.
+    FrictionKink(KinkSite),
+}
+
+/// Upper bound on the number of event functions of any mode.
+pub const MAX_EVENTS: usize = 3;
+
+/// The events that can end a segment of `mode`, in a fixed order. A stuck body has
+/// none: with the base acceleration constant between communication points the
+/// applied force is constant, so breakaway can only happen when an input changes, and
+/// is decided then by [`Mode::at_rest`].
+pub fn active_events(p: &Parameters, mode: Mode) -> ([Event; MAX_EVENTS], usize) {
+    let mut events = [Event::Stop; MAX_EVENTS];
+    if mode == Mode::Stuck {
+        return (events, 0);
+    }
+    let mut count = 1;
+    for &site in super::friction::friction_kinks(p) {
+        events[count] = Event::FrictionKink(site);
+        count += 1;
+    }
+    (events, count)
+}
+
+/// Event function: positive on the side the segment started on, zero at the event.
+/// `Stop`: the velocity along the sliding direction; `FrictionKink`: `x` minus the kink.
+pub fn event_function(p: &Parameters, mode: Mode, event: Event, y: &State) -> f64 {
+    match event {
+        Event::Stop => mode.direction() * y[V],
+        Event::FrictionKink(site) => y[X] - site.position(p),
+    }
+}
+
+/// The side (`+1` or `-1`) an event function moves into when it starts a segment at
+/// exactly zero, as it does right after its own event: `Stop` starts at `v = 0` and
+/// the body moves along the new direction; a kink is left along the direction too.
+pub fn event_side_when_zero(mode: Mode, event: Event) -> f64 {
+    match event {
+        Event::Stop => 1.0,
+        Event::FrictionKink(_) => mode.direction(),
+    }
+}
+
+/// The state to restart from after `event`: the event function's zero made exact, so
+/// that rounding cannot report the same event twice.
+pub fn snap_to_event(p: &Parameters, event: Event, mut y: State) -> State {
+    match event {
+        Event::Stop => y[V] = 0.0,
+        Event::FrictionKink(site) => y[X] = site.position(p),
+    }
+    y
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::parameters::FrictionModel;
+
+    #[test]
+    fn body_sticks_only_within_the_friction_level() {
+        let p = Parameters {
+            friction_model: FrictionModel::Constant,
+            ..Parameters::default()
+        };
+        // At the neutral position R(0) ~= m*g, so the applied force is ~0: stuck.
+        assert_eq!(Mode::at_rest(&p, 0.0, 0.0), Mode::Stuck);
+        // A base acceleration of -3 g adds 3*m*g = 4208 N down, more than b0/2 = 1683 N.
+        assert_eq!(Mode::at_rest(&p, 0.0, -3.0 * p.g), Mode::SlidingDown);
+        assert_eq!(Mode::at_rest(&p, 0.0, 3.0 * p.g), Mode::SlidingUp);
+    }
+
+    #[test]
+    fn friction_opposes_motion_and_dissipates() {
+        let p = Parameters::default();
+        let y = [0.5, 2.0, 0.0];
+        let down = derivatives(&p, Mode::SlidingDown, 0.0, &y);
+        let f = friction_level(&p, 0.5);
+        // m*x'' = m*g - R - f
+        let expected = (p.m * p.g - restoring_force(&p, 0.5) - f) / p.m;
+        assert!((down[V] - expected).abs() < 1e-12);
+        assert!((down[DISSIPATED] - f * 2.0).abs() < 1e-9);
+        assert_eq!(friction_force(&p, Mode::SlidingDown, 0.5, 0.0), f);
+        assert_eq!(friction_force(&p, Mode::SlidingUp, 0.5, 0.0), -f);
+        assert_eq!(derivatives(&p, Mode::Stuck, 0.0, &y), [0.0; STATE_LEN]);
+    }
+
+    #[test]
+    fn stuck_friction_balances_and_base_sees_the_whole_load() {
+        let p = Parameters {
+            friction_model: FrictionModel::Constant,
+            ..Parameters::default()
+        };
+        let y = [0.0, 0.0, 0.0];
+        // Static: the base carries the weight, m*g, whatever spring/friction share.
+        let f_base = base_force(&p, Mode::Stuck, &y, 0.0);
+        assert!((f_base - p.m * p.g).abs() < 1e-9);
+    }
+
+    #[test]
+    fn variable_friction_has_stop_and_two_kink_events_while_sliding() {
+        let p = Parameters::default();
+        assert_eq!(active_events(&p, Mode::SlidingDown).1, 3);
+        assert_eq!(active_events(&p, Mode::Stuck).1, 0);
+    }
+}

@@ -1,0 +1,12 @@
+//! Model layer: the isolator's physics as pure functions of state and parameters.
+//! Nothing here knows about integration or FMI.
+
+pub mod dynamics;
+pub mod friction;
+pub mod parameters;
+pub mod spring;
+
+pub use dynamics::{Event, Mode, State};
+pub use friction::{KinkSite, friction_level};
+pub use parameters::{FrictionModel, ParameterError, Parameters, SpringModel};
+pub use spring::{restoring_force, restoring_stiffness, spring_potential};

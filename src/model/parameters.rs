@@ -1,0 +1,230 @@
+//! Physical parameters of the isolator, their defaults (the paper's main case) and
+//! their admissible ranges.
+
+use std::fmt;
+
+/// Which elastic characteristic `R(x)` the isolator has (SPEC section 1).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SpringModel {
+    /// The paper's fit, eq. 10: `R = h*tanh(k*(x + x0) + d) - a`.
+    Tanh = 1,
+    /// Two symmetric pairs of inclined linear springs (paper eq. 1, picture 2).
+    Geometric = 2,
+    /// Reference isolator: `R = c_lin*(x + x0)`.
+    Linear = 3,
+}
+
+impl SpringModel {
+    /// The model for an enumeration value, or `None` outside 1..=3.
+    pub fn from_index(index: i32) -> Option<Self> {
+        match index {
+            1 => Some(Self::Tanh),
+            2 => Some(Self::Geometric),
+            3 => Some(Self::Linear),
+            _ => None,
+        }
+    }
+}
+
+/// How the level `f(x)` of the Coulomb friction force depends on displacement.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FrictionModel {
+    /// No friction: `f = 0`.
+    None = 0,
+    /// Constant level `b0/2` (paper, pictures 3-9).
+    Constant = 1,
+    /// Paper eq. 9: zero for `x <= 0`, a ramp up to `b0/2` at `x_star`, constant beyond.
+    Variable = 2,
+}
+
+impl FrictionModel {
+    /// The model for an enumeration value, or `None` outside 0..=2.
+    pub fn from_index(index: i32) -> Option<Self> {
+        match index {
+            0 => Some(Self::None),
+            1 => Some(Self::Constant),
+            2 => Some(Self::Variable),
+            _ => None,
+        }
+    }
+}
+
+/// All parameters of the isolator, in SI units. Field names are the FMU's variable names.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Parameters {
+    /// Protected mass, kg.
+    pub m: f64,
+    /// Gravity, m/s2 (+ down).
+    pub g: f64,
+    pub spring_model: SpringModel,
+    /// tanh fit: amplitude, N.
+    pub h: f64,
+    /// tanh fit: rate, 1/m.
+    pub k: f64,
+    /// tanh fit: phase, 1.
+    pub d: f64,
+    /// tanh fit: offset, N.
+    pub a: f64,
+    /// Offset of the characteristic, m: `R(x) = F(x + x0)`.
+    pub x0: f64,
+    /// Unstrained lengths of the spring pairs, m.
+    pub l1: f64,
+    pub l2: f64,
+    /// Spring rates, N/m.
+    pub c1: f64,
+    pub c2: f64,
+    /// Unstrained inclinations from the axis of motion, rad.
+    pub alpha1: f64,
+    pub alpha2: f64,
+    /// Rate of the linear reference model, N/m.
+    pub c_lin: f64,
+    pub friction_model: FrictionModel,
+    /// Friction scale, N (the friction level is at most `b0/2`).
+    pub b0: f64,
+    /// End of the friction ramp (section AB), m.
+    pub x_star: f64,
+    /// Viscous damping, N.s/m.
+    pub c_v: f64,
+    /// Initial displacement, m.
+    pub x_start: f64,
+    /// Initial velocity, m/s.
+    pub v_start: f64,
+}
+
+/// Mass of the paper's experiment, kg.
+pub const PAPER_MASS: f64 = 142.85;
+/// Impact energy of the paper's experiment, J.
+pub const PAPER_IMPACT_ENERGY: f64 = 2000.0;
+
+impl Default for Parameters {
+    /// The paper's main case (variable friction, 2000 J impact), SPEC section 2.
+    fn default() -> Self {
+        Self {
+            m: PAPER_MASS,
+            g: 9.82,
+            spring_model: SpringModel::Tanh,
+            h: 53500.0,
+            k: 6.5,
+            d: 1.74,
+            a: 50302.12,
+            x0: 0.045,
+            l1: 0.60,
+            l2: 0.59,
+            c1: 57900.0,
+            c2: 6960.0,
+            alpha1: 65f64.to_radians(),
+            alpha2: 12f64.to_radians(),
+            c_lin: 31173.0,
+            friction_model: FrictionModel::Variable,
+            b0: 3366.69,
+            x_star: 0.35,
+            c_v: 0.0,
+            x_start: 0.0,
+            // sqrt(2 * 2000 J / 142.85 kg)
+            v_start: 5.291634914655725,
+        }
+    }
+}
+
+/// A parameter outside its admissible range: names it, its value and the range.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ParameterError {
+    pub name: &'static str,
+    pub value: f64,
+    pub allowed: &'static str,
+}
+
+impl fmt::Display for ParameterError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "parameter {} = {} is out of range: {} is required",
+            self.name, self.value, self.allowed
+        )
+    }
+}
+
+impl std::error::Error for ParameterError {}
+
+impl Parameters {
+    /// Initial velocity that gives `energy` (J) of kinetic energy to mass `m`.
+    pub fn impact_velocity(m: f64, energy: f64) -> f64 {
+        (2.0 * energy / m).sqrt()
+    }
+
+    /// Checks every parameter against the range in which the model is defined.
+    /// All parameters are checked, whatever model is selected, so that switching the
+    /// model later can never expose an invalid value.
+    pub fn validate(&self) -> Result<(), ParameterError> {
+        type Check = (&'static str, f64, fn(f64) -> bool, &'static str);
+        let positive: fn(f64) -> bool = |v| v.is_finite() && v > 0.0;
+        let non_negative: fn(f64) -> bool = |v| v.is_finite() && v >= 0.0;
+        let finite: fn(f64) -> bool = f64::is_finite;
+        let angle: fn(f64) -> bool = |v| v.is_finite() && v > 0.0 && v < std::f64::consts::PI;
+        let checks: [Check; 19] = [
+            ("m", self.m, positive, "m > 0 (finite)"),
+            ("g", self.g, finite, "a finite g"),
+            ("h", self.h, finite, "a finite h"),
+            ("k", self.k, positive, "k > 0 (finite)"),
+            ("d", self.d, finite, "a finite d"),
+            ("a", self.a, finite, "a finite a"),
+            ("x0", self.x0, finite, "a finite x0"),
+            ("l1", self.l1, positive, "l1 > 0 (finite)"),
+            ("l2", self.l2, positive, "l2 > 0 (finite)"),
+            ("c1", self.c1, non_negative, "c1 >= 0 (finite)"),
+            ("c2", self.c2, non_negative, "c2 >= 0 (finite)"),
+            ("alpha1", self.alpha1, angle, "0 < alpha1 < pi rad"),
+            ("alpha2", self.alpha2, angle, "0 < alpha2 < pi rad"),
+            ("c_lin", self.c_lin, positive, "c_lin > 0 (finite)"),
+            ("b0", self.b0, non_negative, "b0 >= 0 (finite)"),
+            ("x_star", self.x_star, positive, "x_star > 0 (finite)"),
+            ("c_v", self.c_v, non_negative, "c_v >= 0 (finite)"),
+            ("x_start", self.x_start, finite, "a finite x_start"),
+            ("v_start", self.v_start, finite, "a finite v_start"),
+        ];
+        for (name, value, ok, allowed) in checks {
+            if !ok(value) {
+                return Err(ParameterError {
+                    name,
+                    value,
+                    allowed,
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_are_valid_and_give_the_paper_impact_energy() {
+        let p = Parameters::default();
+        assert!(p.validate().is_ok());
+        // 2000 J into 142.85 kg (SPEC section 2).
+        let energy = 0.5 * p.m * p.v_start * p.v_start;
+        assert!((energy - PAPER_IMPACT_ENERGY).abs() < 1e-9);
+        assert!((Parameters::impact_velocity(p.m, PAPER_IMPACT_ENERGY) - p.v_start).abs() < 1e-12);
+    }
+
+    #[test]
+    fn each_out_of_range_parameter_is_named() {
+        let cases: [(fn(&mut Parameters), &str); 6] = [
+            (|p| p.m = 0.0, "m"),
+            (|p| p.k = -1.0, "k"),
+            (|p| p.b0 = -1.0, "b0"),
+            (|p| p.alpha1 = std::f64::consts::PI, "alpha1"),
+            (|p| p.c_v = f64::NAN, "c_v"),
+            (|p| p.v_start = f64::INFINITY, "v_start"),
+        ];
+        for (spoil, name) in cases {
+            let mut p = Parameters::default();
+            spoil(&mut p);
+            let err = p.validate().unwrap_err();
+            assert_eq!(err.name, name);
+            assert!(err.to_string().contains(name));
+        }
+    }
+}

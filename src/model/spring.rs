@@ -1,0 +1,273 @@
+//! Restoring force `R(x)` of the elastic system, its stiffness `dR/dx` and its
+//! potential energy, for the three spring models of SPEC section 1.
+//!
+//! `R` is positive when it pushes the body up (against `+x`). Every model is evaluated
+//! at the shifted coordinate `s = x + x0`, so that `x0` can put the static equilibrium
+//! at the neutral position.
+//!
+//! # The geometric model (paper eq. 1, picture 2), derived
+//!
+//! The transcribed eq. 1 is dimensionally wrong (`2*l1*x*cos(alpha1)`, in m^2, stands
+//! outside the square root), so the force is derived here from the geometry.
+//!
+//! Pair `i` is two springs, mirror images of each other about the axis of motion, each
+//! with rate `c_i`, unstrained length `l_i` and, at `s = 0`, unstrained inclination
+//! `alpha_i` measured from the axis of motion. One end of each spring is on the body,
+//! the other on the frame, *below* the body's end (in `+x`) by `l_i*cos(alpha_i)` and to
+//! the side by `l_i*sin(alpha_i)`. When the body moves down by `s`, the vector from
+//! the body's end to the frame's end is `(l_i*sin(alpha_i), l_i*cos(alpha_i) - s)`, so
+//! the spring's current length is
+//!
+//! ```text
+//!     L_i(s) = sqrt(l_i^2 - 2*l_i*s*cos(alpha_i) + s^2)      (>= l_i*sin(alpha_i) > 0)
+//! ```
+//!
+//! (this is where the paper's `2*l1*x*cos(alpha1)` belongs). Its elastic energy is
+//! `c_i*(L_i - l_i)^2 / 2`, the pair's is twice that:
+//!
+//! ```text
+//!     U_i(s) = c_i*(L_i(s) - l_i)^2,     U_i(0) = 0.
+//! ```
+//!
+//! The force on the body along `-x` is `dU_i/ds`; with `dL_i/ds = (s - l_i*cos(alpha_i))/L_i`:
+//!
+//! ```text
+//!     F_i(s) = 2*c_i*(l_i*cos(alpha_i) - s)*(l_i/L_i(s) - 1)
+//!            = 2*c_i*l_i^2*cos(alpha_i)/L_i - 2*c_i*l_i*s/L_i - 2*c_i*l_i*cos(alpha_i) + 2*c_i*s,
+//! ```
+//!
+//! which has every term of the transcribed eq. 1 (with its overall sign flipped: eq. 1
+//! gives the force along `+x`). `F_sigma = F_1 + F_2`, `F_sigma(0) = 0`, and
+//!
+//! ```text
+//!     dF_i/ds = 2*c_i*(1 - l_i/L_i + l_i*(l_i*cos(alpha_i) - s)^2 / L_i^3).
+//! ```
+//!
+//! Each pair is a von Mises truss: it pushes up while compressed and above its
+//! horizontal position `s = l_i*cos(alpha_i)`, and snaps through beyond it. With the
+//! paper's parameters the steep, snapping pair 1 (65 deg) cancels the growth of the
+//! soft, nearly axial pair 2 (12 deg): `F_sigma` stays near 3180 N over
+//! `0.2 < s < 0.5 m` (the quasi-zero-stiffness plateau, close to the tanh fit's
+//! `h - a = 3197.88 N`) and then drops into the "depression" of picture 3 once pair 2
+//! passes its own horizontal position near `s = 0.577 m`.
+
+use super::parameters::{Parameters, SpringModel};
+
+/// Restoring force `R(x)`, N, positive upward.
+pub fn restoring_force(p: &Parameters, x: f64) -> f64 {
+    let s = x + p.x0;
+    match p.spring_model {
+        SpringModel::Tanh => p.h * (p.k * s + p.d).tanh() - p.a,
+        SpringModel::Geometric => geometric_pairs(p).iter().map(|q| q.force(s)).sum(),
+        SpringModel::Linear => p.c_lin * s,
+    }
+}
+
+/// Stiffness `dR/dx`, N/m.
+pub fn restoring_stiffness(p: &Parameters, x: f64) -> f64 {
+    let s = x + p.x0;
+    match p.spring_model {
+        SpringModel::Tanh => {
+            let sech = 1.0 / (p.k * s + p.d).cosh();
+            p.h * p.k * sech * sech
+        }
+        SpringModel::Geometric => geometric_pairs(p).iter().map(|q| q.stiffness(s)).sum(),
+        SpringModel::Linear => p.c_lin,
+    }
+}
+
+/// Potential energy of the elastic system, J, with `dU/dx = R(x)` and `U = 0` where the
+/// characteristic starts (`x = -x0`). Closed form for all three models.
+pub fn spring_potential(p: &Parameters, x: f64) -> f64 {
+    let s = x + p.x0;
+    match p.spring_model {
+        // Integral of h*tanh(k*s + d) - a: (h/k)*ln(cosh(k*s + d)/cosh(d)) - a*s (paper eq. 4).
+        SpringModel::Tanh => p.h / p.k * (ln_cosh(p.k * s + p.d) - ln_cosh(p.d)) - p.a * s,
+        SpringModel::Geometric => geometric_pairs(p).iter().map(|q| q.energy(s)).sum(),
+        SpringModel::Linear => 0.5 * p.c_lin * s * s,
+    }
+}
+
+/// `ln(cosh(z))` without overflow for large `|z|`.
+fn ln_cosh(z: f64) -> f64 {
+    let a = z.abs();
+    // cosh(z) = e^a (1 + e^-2a) / 2
+    a + (-2.0 * a).exp().ln_1p() - std::f64::consts::LN_2
+}
+
+/// One symmetric pair of inclined linear springs (see the module documentation).
+#[derive(Debug, Clone, Copy)]
+struct SpringPair {
+    /// Unstrained length, m.
+    length: f64,
+    /// Rate of one spring, N/m.
+    rate: f64,
+    /// Axial distance from the body's end to the frame's end, `l*cos(alpha)`, m.
+    axial_offset: f64,
+}
+
+fn geometric_pairs(p: &Parameters) -> [SpringPair; 2] {
+    [
+        SpringPair::new(p.l1, p.c1, p.alpha1),
+        SpringPair::new(p.l2, p.c2, p.alpha2),
+    ]
+}
+
+impl SpringPair {
+    fn new(length: f64, rate: f64, inclination: f64) -> Self {
+        Self {
+            length,
+            rate,
+            axial_offset: length * inclination.cos(),
+        }
+    }
+
+    /// Current length `L(s)` of each spring of the pair.
+    fn current_length(&self, s: f64) -> f64 {
+        (self.length * self.length - 2.0 * self.axial_offset * s + s * s).sqrt()
+    }
+
+    /// Elongation `L(s) - l`, written as `(L^2 - l^2)/(L + l)` so it keeps its relative
+    /// accuracy for small `s`, where `L` and `l` nearly cancel.
+    fn elongation(&self, s: f64) -> f64 {
+        let current = self.current_length(s);
+        s * (s - 2.0 * self.axial_offset) / (current + self.length)
+    }
+
+    fn force(&self, s: f64) -> f64 {
+        let current = self.current_length(s);
+        // (l/L - 1) = -(L - l)/L
+        -2.0 * self.rate * (self.axial_offset - s) * self.elongation(s) / current
+    }
+
+    fn stiffness(&self, s: f64) -> f64 {
+        let current = self.current_length(s);
+        let arm = self.axial_offset - s;
+        2.0 * self.rate * (self.elongation(s) / current + self.length * arm * arm / current.powi(3))
+    }
+
+    fn energy(&self, s: f64) -> f64 {
+        let e = self.elongation(s);
+        self.rate * e * e
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn with_spring(model: SpringModel) -> Parameters {
+        Parameters {
+            spring_model: model,
+            ..Parameters::default()
+        }
+    }
+
+    /// Central difference, for checking stiffness and potential against the force.
+    fn derivative(f: impl Fn(f64) -> f64, x: f64) -> f64 {
+        let dx = 1e-6;
+        (f(x + dx) - f(x - dx)) / (2.0 * dx)
+    }
+
+    #[test]
+    fn stiffness_and_potential_agree_with_the_force_for_every_model() {
+        for model in [
+            SpringModel::Tanh,
+            SpringModel::Geometric,
+            SpringModel::Linear,
+        ] {
+            let p = with_spring(model);
+            for i in 0..=40 {
+                let x = -0.3 + 1.1 * f64::from(i) / 40.0;
+                let r = restoring_force(&p, x);
+                let k = restoring_stiffness(&p, x);
+                let r_numeric = derivative(|y| spring_potential(&p, y), x);
+                let k_numeric = derivative(|y| restoring_force(&p, y), x);
+                // Central differences with dx = 1e-6 are good to ~1e-6 relative here.
+                assert!(
+                    (r - r_numeric).abs() < 1e-5 * (1.0 + r.abs()),
+                    "{model:?} x={x}: R={r} dU/dx={r_numeric}"
+                );
+                assert!(
+                    (k - k_numeric).abs() < 1e-4 * (1.0 + k.abs()),
+                    "{model:?} x={x}: dR/dx={k} numeric={k_numeric}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn tanh_fit_carries_the_static_load_at_the_neutral_position() {
+        // Paper eq. 10: x0 = 0.045 m makes R(0) ~= m*g (1402.8 N); the fit gives 1395 N.
+        let p = Parameters::default();
+        let r0 = restoring_force(&p, 0.0);
+        assert!((r0 - p.m * p.g).abs() < 10.0, "R(0) = {r0}");
+        // The plateau of the fit is h - a = 3197.88 N (paper, after eq. 4).
+        assert!((restoring_force(&p, 10.0) - 3197.88).abs() < 1e-6);
+    }
+
+    /// Independent evaluation of the geometric model from vectors: the spring force
+    /// `c*(l - L)` along the unit vector from the frame's end to the body's end, summed
+    /// over both springs of both pairs, axial component taken upward.
+    fn geometric_force_from_vectors(p: &Parameters, s: f64) -> f64 {
+        let mut up = 0.0;
+        for (l, c, alpha) in [(p.l1, p.c1, p.alpha1), (p.l2, p.c2, p.alpha2)] {
+            for side in [-1.0, 1.0] {
+                // frame end relative to the body's end at s = 0: (lateral, axial)
+                let frame = (side * l * alpha.sin(), l * alpha.cos());
+                let body = (0.0, s);
+                let (dx, dy) = (body.0 - frame.0, body.1 - frame.1);
+                let length = dx.hypot(dy);
+                let compression = l - length;
+                // Force on the body along (dx, dy)/length; its +x component is dy/length.
+                up -= c * compression * dy / length;
+            }
+        }
+        up
+    }
+
+    #[test]
+    fn geometric_model_matches_a_vector_evaluation_of_the_four_springs() {
+        let p = Parameters {
+            x0: 0.0,
+            ..with_spring(SpringModel::Geometric)
+        };
+        for i in 0..=100 {
+            let s = -0.5 + 1.7 * f64::from(i) / 100.0;
+            let expected = geometric_force_from_vectors(&p, s);
+            let got = restoring_force(&p, s);
+            assert!(
+                (got - expected).abs() < 1e-9 * (1.0 + expected.abs()),
+                "s={s}: {got} vs {expected}"
+            );
+        }
+    }
+
+    #[test]
+    fn geometric_model_has_the_papers_plateau_and_depression() {
+        let p = Parameters {
+            x0: 0.0,
+            ..with_spring(SpringModel::Geometric)
+        };
+        assert_eq!(restoring_force(&p, 0.0), 0.0);
+        // Plateau: within 3% of h - a = 3197.88 N over 0.2 < s < 0.5 m (SPEC section 1).
+        for i in 0..=30 {
+            let s = 0.2 + 0.3 * f64::from(i) / 30.0;
+            let r = restoring_force(&p, s);
+            assert!((r / 3197.88 - 1.0).abs() < 0.03, "s={s}: R={r}");
+        }
+        // Depression beyond the plateau: the force falls well below it (picture 3).
+        let r_depression = restoring_force(&p, 0.62);
+        assert!(r_depression < 0.5 * 3197.88, "R(0.62) = {r_depression}");
+        // and the stiffness is negative there.
+        assert!(restoring_stiffness(&p, 0.6) < 0.0);
+    }
+
+    #[test]
+    fn ln_cosh_is_accurate_and_does_not_overflow() {
+        for z in [-3.0, -0.1, 0.0, 0.5, 2.0, 10.0] {
+            assert!((ln_cosh(z) - f64::cosh(z).ln()).abs() < 1e-14);
+        }
+        assert!((ln_cosh(1000.0) - (1000.0 - std::f64::consts::LN_2)).abs() < 1e-12);
+    }
+}

@@ -1,0 +1,431 @@
+//! Simulation state on top of the model and the solver: time, state, friction mode,
+//! located events, running extremes and the outputs of SPEC section 2.
+//!
+//! The integrator steps on its own grid, independent of the times the caller asks
+//! for: while the parameters and the base acceleration stay unchanged, a step may run
+//! past the requested time and the state there is taken from the dense output. Only
+//! when an input changes does the integrator restart, from the state at that time.
+//! The results therefore do not depend on how a co-simulation master slices time,
+//! and a master with small communication steps costs one dense-output evaluation per
+//! step instead of a restart.
+
+use crate::model::dynamics::{self, DISSIPATED, Event, MAX_EVENTS, Mode, STATE_LEN, State, V, X};
+use crate::model::{ParameterError, Parameters, friction_level, restoring_force};
+use crate::solver::roots::first_crossing;
+use crate::solver::{Dopri5, SolverStats, StepError};
+
+/// Relative tolerance used when the caller gives none (SPEC: DefaultExperiment).
+pub const DEFAULT_TOLERANCE: f64 = 1e-8;
+
+/// Absolute tolerance of each state component per unit of relative tolerance: the
+/// magnitude below which a component is controlled absolutely (1 mm, 1 cm/s, 1 mJ).
+const ABSOLUTE_SCALE: State = [1e-3, 1e-2, 1e-3];
+
+/// Internal steps one call of [`Simulation::advance_to`] may take before it gives up,
+/// so that no input can make a call run unbounded.
+pub const DEFAULT_MAX_STEPS_PER_ADVANCE: u64 = 500_000;
+
+/// Why the simulation could not do what was asked. The state before the call is kept
+/// wherever the error is found before anything changed; see each method.
+#[derive(Debug, Clone, PartialEq)]
+pub enum SimulationError {
+    InvalidParameter(ParameterError),
+    /// The relative tolerance must be finite and in `(0, 1)`.
+    InvalidTolerance(f64),
+    /// An input (base acceleration) or target time was NaN or infinite.
+    NonFiniteInput {
+        name: &'static str,
+        value: f64,
+    },
+    /// A target time before the current time.
+    TimeBackwards {
+        now: f64,
+        target: f64,
+    },
+    /// The integrator could not meet the tolerance.
+    Solver(StepError),
+    /// The step budget of one call was used up before the target time.
+    TooManySteps {
+        t: f64,
+        steps: u64,
+    },
+}
+
+impl std::fmt::Display for SimulationError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::InvalidParameter(e) => e.fmt(f),
+            Self::InvalidTolerance(t) => {
+                write!(
+                    f,
+                    "tolerance {t} is out of range: 0 < tolerance < 1 is required"
+                )
+            }
+            Self::NonFiniteInput { name, value } => {
+                write!(f, "{name} = {value} is refused: it must be finite")
+            }
+            Self::TimeBackwards { now, target } => {
+                write!(
+                    f,
+                    "cannot go back in time from t = {now} s to t = {target} s"
+                )
+            }
+            Self::Solver(e) => e.fmt(f),
+            Self::TooManySteps { t, steps } => write!(
+                f,
+                "gave up at t = {t} s after {steps} internal steps in one call (the input is too extreme for the tolerance)"
+            ),
+        }
+    }
+}
+
+impl std::error::Error for SimulationError {}
+
+impl From<StepError> for SimulationError {
+    fn from(e: StepError) -> Self {
+        Self::Solver(e)
+    }
+}
+
+/// An event as located: when, what, and the modes either side of it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EventRecord {
+    pub time: f64,
+    pub event: Event,
+    /// State at the event, with the event function's zero made exact.
+    pub state: State,
+    pub mode_before: Mode,
+    pub mode_after: Mode,
+}
+
+/// The outputs of SPEC section 2 at the current time.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Outputs {
+    pub x: f64,
+    pub v: f64,
+    pub a_body: f64,
+    pub f_spring: f64,
+    pub f_friction: f64,
+    pub f_base: f64,
+    pub e_dissipated: f64,
+    pub x_max: f64,
+    pub x_min: f64,
+    pub a_body_peak: f64,
+    pub stuck: bool,
+}
+
+/// A running simulation of the isolator. Plain `Copy` data: an FMU state is a copy.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Simulation {
+    params: Parameters,
+    a_base: f64,
+    /// Friction mode of the current segment (between events).
+    mode: Mode,
+    integrator: Dopri5<STATE_LEN>,
+    /// Current time and the state there.
+    time: f64,
+    state: State,
+    /// Event located at the end of the integrator's current step, not yet reached.
+    pending: Option<Event>,
+    /// Extremes of `x` at the stops located so far (and at the start).
+    stop_x_max: f64,
+    stop_x_min: f64,
+    /// Largest `|a_body|` seen at steps, events and requested times.
+    a_body_peak: f64,
+    /// Number of events located since the start.
+    pub event_count: u64,
+    /// Step budget of one call of [`Simulation::advance_to`].
+    pub max_steps_per_advance: u64,
+    /// Restart the integrator at every requested time, as a naive co-simulation FMU
+    /// would. Only for comparisons: the results agree to the tolerance either way.
+    pub restart_at_each_advance: bool,
+}
+
+impl Simulation {
+    /// A simulation at `start_time` with the initial state of `params`, no base
+    /// acceleration, and relative tolerance `tolerance`.
+    pub fn new(
+        params: Parameters,
+        start_time: f64,
+        tolerance: f64,
+    ) -> Result<Self, SimulationError> {
+        params
+            .validate()
+            .map_err(SimulationError::InvalidParameter)?;
+        if !(tolerance.is_finite() && tolerance > 0.0 && tolerance < 1.0) {
+            return Err(SimulationError::InvalidTolerance(tolerance));
+        }
+        if !start_time.is_finite() {
+            return Err(SimulationError::NonFiniteInput {
+                name: "startTime",
+                value: start_time,
+            });
+        }
+        let mut atol = ABSOLUTE_SCALE;
+        for a in &mut atol {
+            *a *= tolerance;
+        }
+        let state = [params.x_start, params.v_start, 0.0];
+        let mut sim = Self {
+            params,
+            a_base: 0.0,
+            mode: Mode::of_motion(&params, state[X], state[V], 0.0),
+            integrator: Dopri5::new(tolerance, atol),
+            time: start_time,
+            state,
+            pending: None,
+            stop_x_max: state[X],
+            stop_x_min: state[X],
+            a_body_peak: 0.0,
+            event_count: 0,
+            max_steps_per_advance: DEFAULT_MAX_STEPS_PER_ADVANCE,
+            restart_at_each_advance: false,
+        };
+        sim.restart_here()?;
+        sim.note_acceleration(sim.mode, &state);
+        Ok(sim)
+    }
+
+    pub fn parameters(&self) -> &Parameters {
+        &self.params
+    }
+
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+
+    pub fn state(&self) -> &State {
+        &self.state
+    }
+
+    pub fn mode(&self) -> Mode {
+        self.mode
+    }
+
+    pub fn base_acceleration(&self) -> f64 {
+        self.a_base
+    }
+
+    pub fn tolerance(&self) -> f64 {
+        self.integrator.rtol
+    }
+
+    pub fn solver_stats(&self) -> SolverStats {
+        self.integrator.stats
+    }
+
+    /// Sets the base acceleration from now on (m/s2, + down). A change restarts the
+    /// integrator here and may break a stuck body away, or stick a body at rest;
+    /// returns the mode switch if there is one. NaN or infinite values are refused and
+    /// change nothing.
+    pub fn set_base_acceleration(
+        &mut self,
+        a_base: f64,
+    ) -> Result<Option<(Mode, Mode)>, SimulationError> {
+        if !a_base.is_finite() {
+            return Err(SimulationError::NonFiniteInput {
+                name: "a_base",
+                value: a_base,
+            });
+        }
+        if a_base == self.a_base {
+            return Ok(None);
+        }
+        let before = *self;
+        self.a_base = a_base;
+        let mode_before = self.mode;
+        if let Err(e) = self.restart_here() {
+            *self = before;
+            return Err(e);
+        }
+        self.note_acceleration(self.mode, &self.state.clone());
+        Ok((self.mode != mode_before).then_some((mode_before, self.mode)))
+    }
+
+    /// Restarts the integrator from the current time and state, in the mode the state
+    /// calls for.
+    fn restart_here(&mut self) -> Result<(), SimulationError> {
+        self.pending = None;
+        self.mode = Mode::of_motion(&self.params, self.state[X], self.state[V], self.a_base);
+        let (p, mode, a_base) = (self.params, self.mode, self.a_base);
+        self.integrator
+            .restart(self.time, self.state, &mut |_, y| {
+                dynamics::derivatives(&p, mode, a_base, y)
+            })?;
+        Ok(())
+    }
+
+    /// Advances to `t_target` (>= the current time), calling `on_event` for each event
+    /// located on the way, in time order. On an error the simulation stays at the last
+    /// consistent point reached (an event or the start of the call) and can be
+    /// inspected, but should not be advanced further.
+    pub fn advance_to(
+        &mut self,
+        t_target: f64,
+        mut on_event: impl FnMut(&EventRecord),
+    ) -> Result<(), SimulationError> {
+        if !t_target.is_finite() {
+            return Err(SimulationError::NonFiniteInput {
+                name: "target time",
+                value: t_target,
+            });
+        }
+        if t_target < self.time {
+            return Err(SimulationError::TimeBackwards {
+                now: self.time,
+                target: t_target,
+            });
+        }
+        let mut steps = 0u64;
+        loop {
+            if self.mode == Mode::Stuck {
+                // No motion until an input changes (see `dynamics::active_events`).
+                self.time = t_target;
+                return Ok(());
+            }
+            let segment_end = self.integrator.time();
+            if t_target < segment_end {
+                self.state = self.integrator.dense(t_target);
+                self.time = t_target;
+                self.note_acceleration(self.mode, &self.state.clone());
+                if self.restart_at_each_advance {
+                    self.restart_here()?;
+                }
+                return Ok(());
+            }
+            if let Some(event) = self.pending.take() {
+                let record = self.apply_event(event)?;
+                on_event(&record);
+                continue;
+            }
+            if t_target == segment_end {
+                self.state = *self.integrator.state();
+                self.time = t_target;
+                self.note_acceleration(self.mode, &self.state.clone());
+                return Ok(());
+            }
+            if steps == self.max_steps_per_advance {
+                return Err(SimulationError::TooManySteps {
+                    t: self.integrator.time(),
+                    steps,
+                });
+            }
+            self.take_step()?;
+            steps += 1;
+        }
+    }
+
+    /// One integrator step in the current mode; if an event function crosses zero in
+    /// it, the step is cut back to the earliest crossing and the event left pending.
+    fn take_step(&mut self) -> Result<(), SimulationError> {
+        let (p, mode, a_base) = (self.params, self.mode, self.a_base);
+        let (events, count) = dynamics::active_events(&p, mode);
+        let start = *self.integrator.state();
+        let mut sides = [1.0; MAX_EVENTS];
+        for (side, &event) in sides.iter_mut().zip(&events[..count]) {
+            let g = dynamics::event_function(&p, mode, event, &start);
+            *side = if g == 0.0 {
+                dynamics::event_side_when_zero(mode, event)
+            } else {
+                g.signum()
+            };
+        }
+        self.integrator
+            .step(&mut |_, y| dynamics::derivatives(&p, mode, a_base, y))?;
+        let end = *self.integrator.state();
+        let mut earliest: Option<(f64, Event)> = None;
+        for (&side, &event) in sides.iter().zip(&events[..count]) {
+            let g = |y: &State| side * dynamics::event_function(&p, mode, event, y);
+            let g_end = g(&end);
+            if g_end > 0.0 {
+                continue;
+            }
+            let g_start = g(&start).max(f64::MIN_POSITIVE);
+            let integrator = &self.integrator;
+            let theta = first_crossing(
+                |theta| g(&integrator.dense_theta(theta)),
+                0.0,
+                g_start,
+                1.0,
+                g_end,
+                1e-15,
+            );
+            if earliest.is_none_or(|(t, _)| theta < t) {
+                earliest = Some((theta, event));
+            }
+        }
+        if let Some((theta, event)) = earliest {
+            let t_event = self.integrator.time_at(theta).min(self.integrator.time());
+            self.integrator.truncate(t_event);
+            self.pending = Some(event);
+        }
+        // Acceleration at the end of the step, in the mode of the step (left limit).
+        let end = *self.integrator.state();
+        self.note_acceleration(mode, &end);
+        Ok(())
+    }
+
+    /// Applies the pending event at the end of the integrator's step: records the stop,
+    /// decides the new mode and restarts the integrator there.
+    fn apply_event(&mut self, event: Event) -> Result<EventRecord, SimulationError> {
+        let p = self.params;
+        let y = dynamics::snap_to_event(&p, event, *self.integrator.state());
+        let mode_before = self.mode;
+        if event == Event::Stop {
+            self.stop_x_max = self.stop_x_max.max(y[X]);
+            self.stop_x_min = self.stop_x_min.min(y[X]);
+        }
+        self.time = self.integrator.time();
+        self.state = y;
+        self.event_count += 1;
+        // A stop decides stick or turn back; a kink keeps the mode.
+        self.restart_here()?;
+        self.note_acceleration(self.mode, &y);
+        Ok(EventRecord {
+            time: self.time,
+            event,
+            state: y,
+            mode_before,
+            mode_after: self.mode,
+        })
+    }
+
+    fn absolute_acceleration(&self, mode: Mode, y: &State) -> f64 {
+        self.a_base + dynamics::relative_acceleration(&self.params, mode, y, self.a_base)
+    }
+
+    fn note_acceleration(&mut self, mode: Mode, y: &State) {
+        let a = self.absolute_acceleration(mode, y).abs();
+        if a > self.a_body_peak {
+            self.a_body_peak = a;
+        }
+    }
+
+    /// The outputs of SPEC section 2 at the current time.
+    pub fn outputs(&self) -> Outputs {
+        let p = &self.params;
+        let y = &self.state;
+        let (x, v) = (y[X], y[V]);
+        let f_friction = dynamics::friction_force(p, self.mode, x, self.a_base);
+        Outputs {
+            x,
+            v,
+            a_body: self.absolute_acceleration(self.mode, y),
+            f_spring: restoring_force(p, x),
+            f_friction,
+            f_base: dynamics::base_force(p, self.mode, y, self.a_base),
+            e_dissipated: y[DISSIPATED],
+            // Between stops x moves monotonically, so the running extremes are the
+            // stops' extremes and the current x.
+            x_max: self.stop_x_max.max(x),
+            x_min: self.stop_x_min.min(x),
+            a_body_peak: self.a_body_peak,
+            stuck: self.mode == Mode::Stuck,
+        }
+    }
+
+    /// Friction level at the current displacement, N.
+    pub fn friction_level(&self) -> f64 {
+        friction_level(&self.params, self.state[X])
+    }
+}

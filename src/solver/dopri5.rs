@@ -1,0 +1,404 @@
+//! Dormand-Prince 5(4) with PI step-size control and Shampine's 4th-order dense output.
+//!
+//! The stepper owns its whole state as plain `Copy` data (no heap, no trait objects),
+//! so an FMU can copy and serialize it. The right-hand side is passed to every call,
+//! which lets the caller switch the equations (a friction mode) between steps.
+
+/// Nodes of the Dormand-Prince 5(4) pair: J. R. Dormand, P. J. Prince, "A family of
+/// embedded Runge-Kutta formulae", J. Comp. Appl. Math. 6 (1980); the same tableau as
+/// Hairer's DOPRI5 and scipy's `RK45`.
+const C: [f64; 7] = [0.0, 1.0 / 5.0, 3.0 / 10.0, 4.0 / 5.0, 8.0 / 9.0, 1.0, 1.0];
+/// Runge-Kutta matrix (lower triangular; row `i` has `i` entries).
+const A: [[f64; 6]; 7] = [
+    [0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+    [1.0 / 5.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+    [3.0 / 40.0, 9.0 / 40.0, 0.0, 0.0, 0.0, 0.0],
+    [44.0 / 45.0, -56.0 / 15.0, 32.0 / 9.0, 0.0, 0.0, 0.0],
+    [
+        19372.0 / 6561.0,
+        -25360.0 / 2187.0,
+        64448.0 / 6561.0,
+        -212.0 / 729.0,
+        0.0,
+        0.0,
+    ],
+    [
+        9017.0 / 3168.0,
+        -355.0 / 33.0,
+        46732.0 / 5247.0,
+        49.0 / 176.0,
+        -5103.0 / 18656.0,
+        0.0,
+    ],
+    // Last row: the 5th-order weights b, so the 7th stage is evaluated at the new
+    // solution and reused as the first stage of the next step (FSAL).
+    [
+        35.0 / 384.0,
+        0.0,
+        500.0 / 1113.0,
+        125.0 / 192.0,
+        -2187.0 / 6784.0,
+        11.0 / 84.0,
+    ],
+];
+/// Error weights: 5th- minus 4th-order solution.
+const E: [f64; 7] = [
+    -71.0 / 57600.0,
+    0.0,
+    71.0 / 16695.0,
+    -71.0 / 1920.0,
+    17253.0 / 339200.0,
+    -22.0 / 525.0,
+    1.0 / 40.0,
+];
+/// Dense output: `y(t0 + theta*h) = y0 + h * sum_k (sum_i K_i*P[i][k]) * theta^(k+1)`.
+/// Shampine's continuous extension with the optimal `c6` (L. F. Shampine, "Some
+/// Practical Runge-Kutta Formulas", Math. Comp. 46 (1986)), as in scipy's `RK45.P`.
+const P: [[f64; 4]; 7] = [
+    [
+        1.0,
+        -8048581381.0 / 2820520608.0,
+        8663915743.0 / 2820520608.0,
+        -12715105075.0 / 11282082432.0,
+    ],
+    [0.0, 0.0, 0.0, 0.0],
+    [
+        0.0,
+        131558114200.0 / 32700410799.0,
+        -68118460800.0 / 10900136933.0,
+        87487479700.0 / 32700410799.0,
+    ],
+    [
+        0.0,
+        -1754552775.0 / 470086768.0,
+        14199869525.0 / 1410260304.0,
+        -10690763975.0 / 1880347072.0,
+    ],
+    [
+        0.0,
+        127303824393.0 / 49829197408.0,
+        -318862633887.0 / 49829197408.0,
+        701980252875.0 / 199316789632.0,
+    ],
+    [
+        0.0,
+        -282668133.0 / 205662961.0,
+        2019193451.0 / 616988883.0,
+        -1453857185.0 / 822651844.0,
+    ],
+    [
+        0.0,
+        40617522.0 / 29380423.0,
+        -110615467.0 / 29380423.0,
+        69997945.0 / 29380423.0,
+    ],
+];
+
+/// Step-size controller constants (Hairer, Norsett, Wanner, "Solving Ordinary
+/// Differential Equations I", section II.4, and the DOPRI5 code).
+const SAFETY: f64 = 0.9;
+/// Smallest and largest factor by which one step may change the step size.
+const MIN_FACTOR: f64 = 0.2;
+const MAX_FACTOR: f64 = 10.0;
+/// PI control: `h_new = h * SAFETY * err^-ALPHA * err_old^BETA` (Gustafsson).
+const BETA: f64 = 0.04;
+const ALPHA: f64 = 0.2 - 0.75 * BETA;
+/// Step attempts (accepted or rejected) one call of [`Dopri5::step`] may make.
+const MAX_ATTEMPTS: u32 = 100;
+
+/// Counters of the work done, for benchmarks and reports.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct SolverStats {
+    pub accepted_steps: u64,
+    pub rejected_steps: u64,
+    pub rhs_evaluations: u64,
+}
+
+/// Why a step could not be taken.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum StepError {
+    /// The step size fell below the resolution of `t`: the tolerance cannot be met
+    /// (a stiff or singular right-hand side, or absurd input).
+    StepSizeTooSmall { t: f64, h: f64 },
+    /// The right-hand side gave a non-finite value at the current point.
+    NonFiniteDerivative { t: f64 },
+}
+
+impl std::fmt::Display for StepError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::StepSizeTooSmall { t, h } => write!(
+                f,
+                "the integrator cannot meet the tolerance at t = {t} s (step size fell to {h:e} s)"
+            ),
+            Self::NonFiniteDerivative { t } => {
+                write!(f, "the right-hand side is not finite at t = {t} s")
+            }
+        }
+    }
+}
+
+impl std::error::Error for StepError {}
+
+/// Adaptive Dormand-Prince 5(4) stepper for `N` components, with dense output over
+/// its last step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Dopri5<const N: usize> {
+    /// Relative tolerance.
+    pub rtol: f64,
+    /// Absolute tolerance, in the units of each component.
+    pub atol: [f64; N],
+    /// Largest step allowed, s.
+    pub max_step: f64,
+    /// Current point: the end of the last step, or the restart point.
+    t: f64,
+    y: [f64; N],
+    /// `f(t, y)`, reused as the first stage of the next step (FSAL).
+    f: [f64; N],
+    /// Step size to try next; 0 until the first step chooses one.
+    h: f64,
+    /// Error norm of the last accepted step, for the PI controller.
+    err_old: f64,
+    /// Dense output of the last step: it covers `[t_old, t_old + h_dense]`.
+    t_old: f64,
+    h_dense: f64,
+    y_old: [f64; N],
+    q: [[f64; N]; 4],
+    pub stats: SolverStats,
+}
+
+impl<const N: usize> Dopri5<N> {
+    /// A stepper with relative tolerance `rtol` and absolute tolerances `atol`, not yet
+    /// started: call [`Dopri5::restart`] first.
+    pub fn new(rtol: f64, atol: [f64; N]) -> Self {
+        Self {
+            rtol,
+            atol,
+            max_step: f64::INFINITY,
+            t: 0.0,
+            y: [0.0; N],
+            f: [0.0; N],
+            h: 0.0,
+            err_old: 1e-4,
+            t_old: 0.0,
+            h_dense: 0.0,
+            y_old: [0.0; N],
+            q: [[0.0; N]; 4],
+            stats: SolverStats::default(),
+        }
+    }
+
+    /// Current time (end of the last step).
+    pub fn time(&self) -> f64 {
+        self.t
+    }
+
+    /// Current state (at [`Dopri5::time`]).
+    pub fn state(&self) -> &[f64; N] {
+        &self.y
+    }
+
+    /// Derivative at the current point.
+    pub fn derivative(&self) -> &[f64; N] {
+        &self.f
+    }
+
+    /// Start of the interval covered by the dense output.
+    pub fn dense_start(&self) -> f64 {
+        self.t_old
+    }
+
+    /// Starts integrating afresh from `(t, y)`, for example after an event changed the
+    /// right-hand side. The step size proposed so far is kept as a first guess; the
+    /// controller's memory is cleared. The dense output is reset to the single point.
+    pub fn restart(
+        &mut self,
+        t: f64,
+        y: [f64; N],
+        rhs: &mut impl FnMut(f64, &[f64; N]) -> [f64; N],
+    ) -> Result<(), StepError> {
+        self.t = t;
+        self.y = y;
+        self.f = rhs(t, &y);
+        self.stats.rhs_evaluations += 1;
+        self.err_old = 1e-4;
+        self.t_old = t;
+        self.h_dense = 0.0;
+        self.y_old = y;
+        self.q = [[0.0; N]; 4];
+        if self.f.iter().all(|v| v.is_finite()) {
+            Ok(())
+        } else {
+            Err(StepError::NonFiniteDerivative { t })
+        }
+    }
+
+    /// Moves the current point back to `t` inside the last step (the time of an event
+    /// found there), keeping the dense output. The derivative there is not known: the
+    /// caller must [`Dopri5::restart`] before the next step.
+    pub fn truncate(&mut self, t: f64) {
+        debug_assert!(t >= self.t_old && t <= self.t);
+        self.y = self.dense(t);
+        self.t = t;
+    }
+
+    /// Weighted RMS norm of `e` with scale `atol + rtol*max(|a|, |b|)` (Hairer's norm).
+    fn error_norm(&self, e: &[f64; N], a: &[f64; N], b: &[f64; N]) -> f64 {
+        let mut sum = 0.0;
+        for i in 0..N {
+            let scale = self.atol[i] + self.rtol * a[i].abs().max(b[i].abs());
+            let r = e[i] / scale;
+            sum += r * r;
+        }
+        (sum / N as f64).sqrt()
+    }
+
+    /// First step size, by Hairer's algorithm (HNW I, section II.4): makes the Euler
+    /// step's local error about the tolerance.
+    fn initial_step(&mut self, rhs: &mut impl FnMut(f64, &[f64; N]) -> [f64; N]) -> f64 {
+        let zero = [0.0; N];
+        let d0 = self.error_norm(&self.y, &self.y, &zero);
+        let d1 = self.error_norm(&self.f, &self.y, &zero);
+        let h0 = if d0 < 1e-5 || d1 < 1e-5 {
+            1e-6
+        } else {
+            0.01 * d0 / d1
+        }
+        .min(self.max_step);
+        let mut y1 = self.y;
+        for i in 0..N {
+            y1[i] += h0 * self.f[i];
+        }
+        let f1 = rhs(self.t + h0, &y1);
+        self.stats.rhs_evaluations += 1;
+        let mut df = [0.0; N];
+        for i in 0..N {
+            df[i] = f1[i] - self.f[i];
+        }
+        let d2 = self.error_norm(&df, &self.y, &zero) / h0;
+        let h1 = if d1.max(d2) <= 1e-15 {
+            (h0 * 1e-3).max(1e-6)
+        } else {
+            (0.01 / d1.max(d2)).powf(0.2)
+        };
+        (100.0 * h0).min(h1).min(self.max_step)
+    }
+
+    /// Takes one accepted step from the current point (retrying with smaller steps as
+    /// the error control demands) and sets up the dense output over it.
+    pub fn step(
+        &mut self,
+        rhs: &mut impl FnMut(f64, &[f64; N]) -> [f64; N],
+    ) -> Result<(), StepError> {
+        if self.h <= 0.0 || !self.h.is_finite() {
+            self.h = self.initial_step(rhs);
+        }
+        let mut h = self.h.min(self.max_step);
+        let mut rejected = false;
+        for _ in 0..MAX_ATTEMPTS {
+            if h <= 16.0 * f64::EPSILON * self.t.abs().max(1e-300) || h < 1e-300 {
+                return Err(StepError::StepSizeTooSmall { t: self.t, h });
+            }
+            let mut k = [[0.0; N]; 7];
+            k[0] = self.f;
+            let mut y_new = self.y;
+            for s in 1..7 {
+                let mut ys = self.y;
+                for (j, kj) in k.iter().enumerate().take(s) {
+                    let a = A[s][j];
+                    if a != 0.0 {
+                        for i in 0..N {
+                            ys[i] += h * a * kj[i];
+                        }
+                    }
+                }
+                k[s] = rhs(self.t + C[s] * h, &ys);
+                if s == 6 {
+                    // Stage 7 is evaluated at the 5th-order solution (FSAL).
+                    y_new = ys;
+                }
+            }
+            self.stats.rhs_evaluations += 6;
+            let mut e = [0.0; N];
+            for (j, kj) in k.iter().enumerate() {
+                for i in 0..N {
+                    e[i] += h * E[j] * kj[i];
+                }
+            }
+            let err = self.error_norm(&e, &self.y, &y_new);
+            if err.is_finite() && err <= 1.0 {
+                // PI controller (HNW I, II.4, eq. 4.13 and the DOPRI5 code).
+                let err_clamped = err.max(1e-10);
+                let mut factor =
+                    SAFETY * err_clamped.powf(-ALPHA) * self.err_old.max(1e-4).powf(BETA);
+                factor = factor.clamp(MIN_FACTOR, MAX_FACTOR);
+                if rejected {
+                    factor = factor.min(1.0);
+                }
+                self.err_old = err;
+                // Dense output coefficients over this step.
+                let mut q = [[0.0; N]; 4];
+                for (j, kj) in k.iter().enumerate() {
+                    for (c, qc) in q.iter_mut().enumerate() {
+                        let p = P[j][c];
+                        if p != 0.0 {
+                            for i in 0..N {
+                                qc[i] += kj[i] * p;
+                            }
+                        }
+                    }
+                }
+                self.q = q;
+                self.y_old = self.y;
+                self.t_old = self.t;
+                self.h_dense = h;
+                self.y = y_new;
+                self.f = k[6];
+                self.t += h;
+                self.h = (h * factor).min(self.max_step);
+                self.stats.accepted_steps += 1;
+                return Ok(());
+            }
+            self.stats.rejected_steps += 1;
+            rejected = true;
+            let factor = if err.is_finite() {
+                (SAFETY * err.powf(-ALPHA)).max(MIN_FACTOR)
+            } else {
+                MIN_FACTOR
+            };
+            h *= factor;
+        }
+        Err(StepError::StepSizeTooSmall { t: self.t, h })
+    }
+
+    /// Solution at `t` in the last step, from the dense output (4th order).
+    pub fn dense(&self, t: f64) -> [f64; N] {
+        if self.h_dense == 0.0 || t == self.t {
+            // The current point itself (the 5th-order solution at a step's end).
+            return self.y;
+        }
+        self.dense_theta((t - self.t_old) / self.h_dense)
+    }
+
+    /// Dense output at the fraction `theta` of the last step.
+    pub fn dense_theta(&self, theta: f64) -> [f64; N] {
+        let mut y = self.y_old;
+        for i in 0..N {
+            // Horner: h * theta * (q0 + theta*(q1 + theta*(q2 + theta*q3)))
+            let poly = self.q[0][i]
+                + theta * (self.q[1][i] + theta * (self.q[2][i] + theta * self.q[3][i]));
+            y[i] += self.h_dense * theta * poly;
+        }
+        y
+    }
+
+    /// Time at the fraction `theta` of the last step.
+    pub fn time_at(&self, theta: f64) -> f64 {
+        self.t_old + theta * self.h_dense
+    }
+
+    /// End time of the last step as taken (before any truncation).
+    pub fn step_end(&self) -> f64 {
+        self.t_old + self.h_dense
+    }
+}
