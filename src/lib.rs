@@ -8,7 +8,9 @@
 //!
 //! and the FMI 2.0 C API on top (module `fmi`), which holds no physics.
 
+pub mod fmi;
 pub mod model;
+pub mod persist;
 pub mod scenarios;
 pub mod simulation;
 pub mod solver;

@@ -429,3 +429,6 @@ impl Simulation {
         friction_level(&self.params, self.state[X])
     }
 }
+
+mod persist;
+pub use persist::{decode_parameters, encode_parameters};

@@ -402,3 +402,59 @@ impl<const N: usize> Dopri5<N> {
         self.t_old + self.h_dense
     }
 }
+
+impl<const N: usize> Dopri5<N> {
+    /// Writes the whole stepper state (see [`crate::persist`]).
+    pub fn encode(&self, w: &mut crate::persist::WordWriter) {
+        w.f64(self.rtol);
+        w.f64s(&self.atol);
+        w.f64(self.max_step);
+        w.f64(self.t);
+        w.f64s(&self.y);
+        w.f64s(&self.f);
+        w.f64(self.h);
+        w.f64(self.err_old);
+        w.f64(self.t_old);
+        w.f64(self.h_dense);
+        w.f64s(&self.y_old);
+        for q in &self.q {
+            w.f64s(q);
+        }
+        w.u64(self.stats.accepted_steps);
+        w.u64(self.stats.rejected_steps);
+        w.u64(self.stats.rhs_evaluations);
+    }
+
+    /// Reads a stepper written by [`Dopri5::encode`], checking that every value is usable.
+    pub fn decode(r: &mut crate::persist::WordReader) -> Result<Self, crate::persist::DecodeError> {
+        use crate::persist::DecodeError;
+        let rtol = r.finite("solver tolerance")?;
+        if !(rtol > 0.0 && rtol < 1.0) {
+            return Err(DecodeError(format!(
+                "solver tolerance {rtol} is out of range"
+            )));
+        }
+        let atol = r.finite_array("absolute tolerance")?;
+        let max_step = r.f64()?;
+        if max_step.is_nan() || max_step <= 0.0 {
+            return Err(DecodeError("solver maximum step is invalid".into()));
+        }
+        let mut s = Self::new(rtol, atol);
+        s.max_step = max_step;
+        s.t = r.finite("solver time")?;
+        s.y = r.finite_array("solver state")?;
+        s.f = r.finite_array("solver derivative")?;
+        s.h = r.finite("solver step size")?;
+        s.err_old = r.finite("solver error memory")?;
+        s.t_old = r.finite("solver step start")?;
+        s.h_dense = r.finite("solver step length")?;
+        s.y_old = r.finite_array("solver step start state")?;
+        for q in &mut s.q {
+            *q = r.finite_array("dense output")?;
+        }
+        s.stats.accepted_steps = r.u64()?;
+        s.stats.rejected_steps = r.u64()?;
+        s.stats.rhs_evaluations = r.u64()?;
+        Ok(s)
+    }
+}

@@ -1,0 +1,14 @@
+//! Writes `modelDescription.xml` (or, with `--html`, the FMU's documentation page)
+//! from the compiled variable table:
+//! `cargo run --example model_description > modelDescription.xml`
+//! (a test fails whenever the committed file is not the current output).
+
+use qzs_isolator::fmi::model_description::{documentation_html, model_description_xml};
+
+fn main() {
+    if std::env::args().any(|a| a == "--html") {
+        print!("{}", documentation_html());
+    } else {
+        print!("{}", model_description_xml());
+    }
+}

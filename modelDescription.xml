@@ -1,0 +1,202 @@
+<?xml version="1.0" encoding="UTF-8"?>
+<fmiModelDescription fmiVersion="2.0" modelName="QzsIsolator" guid="{8f3b6a2e-5c1d-4e7a-9b2f-2d6c1e0a9f41}" description="Impact and vibration isolator with quasi-zero stiffness and displacement-dependent Coulomb friction; events (stops, stick-slip, friction kinks) located in time" author="QzsIsolator developers" version="0.1.0" generationTool="qzs_isolator (Rust)" variableNamingConvention="flat" numberOfEventIndicators="0">
+  <CoSimulation modelIdentifier="QzsIsolator" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
+  <UnitDefinitions>
+    <Unit name="kg"><BaseUnit kg="1"/></Unit>
+    <Unit name="m"><BaseUnit m="1"/></Unit>
+    <Unit name="m/s"><BaseUnit m="1" s="-1"/></Unit>
+    <Unit name="m/s2"><BaseUnit m="1" s="-2"/></Unit>
+    <Unit name="1/m"><BaseUnit m="-1"/></Unit>
+    <Unit name="N"><BaseUnit kg="1" m="1" s="-2"/></Unit>
+    <Unit name="N/m"><BaseUnit kg="1" s="-2"/></Unit>
+    <Unit name="N.s/m"><BaseUnit kg="1" s="-1"/></Unit>
+    <Unit name="J"><BaseUnit kg="1" m="2" s="-2"/></Unit>
+    <Unit name="rad"><BaseUnit rad="1"/><DisplayUnit name="deg" factor="57.29577951308232"/></Unit>
+  </UnitDefinitions>
+  <TypeDefinitions>
+    <SimpleType name="SpringModel" description="Restoring force model">
+      <Enumeration>
+        <Item name="tanh" value="1" description="The paper's fit, eq. 10: R = h*tanh(k*(x+x0)+d) - a"/>
+        <Item name="geometric" value="2" description="Two symmetric pairs of inclined linear springs (paper eq. 1, picture 2)"/>
+        <Item name="linear" value="3" description="Linear reference spring: R = c_lin*(x+x0)"/>
+      </Enumeration>
+    </SimpleType>
+    <SimpleType name="FrictionModel" description="Friction level model">
+      <Enumeration>
+        <Item name="none" value="0" description="No friction"/>
+        <Item name="constant" value="1" description="Constant friction level b0/2"/>
+        <Item name="variable" value="2" description="Paper eq. 9: 0 for x &lt;= 0, b0*x/(2*x_star) up to x_star, b0/2 beyond"/>
+      </Enumeration>
+    </SimpleType>
+  </TypeDefinitions>
+  <LogCategories>
+    <Category name="logEvents" description="Friction mode switches (stop, stick, breakaway) and friction-law kinks"/>
+    <Category name="logCalls" description="FMI function calls"/>
+    <Category name="logStatusWarning" description="Warnings"/>
+    <Category name="logStatusError" description="Errors: invalid arguments, illegal calls, failed steps"/>
+    <Category name="logStatusFatal" description="Fatal errors"/>
+  </LogCategories>
+  <DefaultExperiment startTime="0" stopTime="2" tolerance="1e-8" stepSize="0.001"/>
+  <ModelVariables>
+    <!-- 1 -->
+    <ScalarVariable name="m" valueReference="0" description="Protected mass" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg" start="142.85"/>
+    </ScalarVariable>
+    <!-- 2 -->
+    <ScalarVariable name="g" valueReference="1" description="Gravity, acting in +x (down)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m/s2" start="9.82"/>
+    </ScalarVariable>
+    <!-- 3 -->
+    <ScalarVariable name="h" valueReference="2" description="tanh fit R = h*tanh(k*(x+x0)+d) - a: amplitude" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N" start="53500"/>
+    </ScalarVariable>
+    <!-- 4 -->
+    <ScalarVariable name="k" valueReference="3" description="tanh fit: rate" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1/m" start="6.5"/>
+    </ScalarVariable>
+    <!-- 5 -->
+    <ScalarVariable name="d" valueReference="4" description="tanh fit: phase (dimensionless)" causality="parameter" variability="fixed" initial="exact">
+      <Real start="1.74"/>
+    </ScalarVariable>
+    <!-- 6 -->
+    <ScalarVariable name="a" valueReference="5" description="tanh fit: offset" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N" start="50302.12"/>
+    </ScalarVariable>
+    <!-- 7 -->
+    <ScalarVariable name="x0" valueReference="6" description="Offset of the spring characteristic: R(x) = F(x + x0)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" start="0.045"/>
+    </ScalarVariable>
+    <!-- 8 -->
+    <ScalarVariable name="l1" valueReference="7" description="Geometric model: unstrained length of spring pair 1" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" start="0.6"/>
+    </ScalarVariable>
+    <!-- 9 -->
+    <ScalarVariable name="l2" valueReference="8" description="Geometric model: unstrained length of spring pair 2" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" start="0.59"/>
+    </ScalarVariable>
+    <!-- 10 -->
+    <ScalarVariable name="c1" valueReference="9" description="Geometric model: rate of each spring of pair 1" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N/m" start="57900"/>
+    </ScalarVariable>
+    <!-- 11 -->
+    <ScalarVariable name="c2" valueReference="10" description="Geometric model: rate of each spring of pair 2" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N/m" start="6960"/>
+    </ScalarVariable>
+    <!-- 12 -->
+    <ScalarVariable name="alpha1" valueReference="11" description="Geometric model: unstrained inclination of pair 1 from the axis of motion" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rad" displayUnit="deg" start="1.1344640137963142"/>
+    </ScalarVariable>
+    <!-- 13 -->
+    <ScalarVariable name="alpha2" valueReference="12" description="Geometric model: unstrained inclination of pair 2 from the axis of motion" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rad" displayUnit="deg" start="0.20943951023931956"/>
+    </ScalarVariable>
+    <!-- 14 -->
+    <ScalarVariable name="c_lin" valueReference="13" description="Linear model: spring rate" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N/m" start="31173"/>
+    </ScalarVariable>
+    <!-- 15 -->
+    <ScalarVariable name="b0" valueReference="14" description="Friction scale: the friction level is at most b0/2" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N" start="3366.69"/>
+    </ScalarVariable>
+    <!-- 16 -->
+    <ScalarVariable name="x_star" valueReference="15" description="Variable friction: end of the friction ramp (section AB)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" start="0.35"/>
+    </ScalarVariable>
+    <!-- 17 -->
+    <ScalarVariable name="c_v" valueReference="16" description="Viscous damping coefficient" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.s/m" start="0"/>
+    </ScalarVariable>
+    <!-- 18 -->
+    <ScalarVariable name="x_start" valueReference="17" description="Initial displacement (+ down)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" start="0"/>
+    </ScalarVariable>
+    <!-- 19 -->
+    <ScalarVariable name="v_start" valueReference="18" description="Initial velocity (+ down); the default gives 2000 J to 142.85 kg" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m/s" start="5.291634914655725"/>
+    </ScalarVariable>
+    <!-- 20 -->
+    <ScalarVariable name="spring_model" valueReference="100" description="Restoring force model: 1 tanh, 2 geometric, 3 linear" causality="parameter" variability="fixed" initial="exact">
+      <Enumeration declaredType="SpringModel" start="1"/>
+    </ScalarVariable>
+    <!-- 21 -->
+    <ScalarVariable name="friction_model" valueReference="101" description="Friction level model: 0 none, 1 constant, 2 variable" causality="parameter" variability="fixed" initial="exact">
+      <Enumeration declaredType="FrictionModel" start="2"/>
+    </ScalarVariable>
+    <!-- 22 -->
+    <ScalarVariable name="a_base" valueReference="200" description="Absolute acceleration of the base (+ down)" causality="input" variability="continuous">
+      <Real unit="m/s2" start="0"/>
+    </ScalarVariable>
+    <!-- 23 -->
+    <ScalarVariable name="x" valueReference="300" description="Displacement of the body relative to the base (+ down)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- 24 -->
+    <ScalarVariable name="v" valueReference="301" description="Velocity of the body relative to the base (+ down)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m/s"/>
+    </ScalarVariable>
+    <!-- 25 -->
+    <ScalarVariable name="a_body" valueReference="302" description="Absolute acceleration of the body, a_base + x'' (+ down)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m/s2"/>
+    </ScalarVariable>
+    <!-- 26 -->
+    <ScalarVariable name="F_spring" valueReference="303" description="Restoring force R(x) (+ up on the body)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="N"/>
+    </ScalarVariable>
+    <!-- 27 -->
+    <ScalarVariable name="F_friction" valueReference="304" description="Friction force on the body (+ up)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="N"/>
+    </ScalarVariable>
+    <!-- 28 -->
+    <ScalarVariable name="F_base" valueReference="305" description="Total force the isolator passes to the base, R + friction + damper (+ down)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="N"/>
+    </ScalarVariable>
+    <!-- 29 -->
+    <ScalarVariable name="E_dissipated" valueReference="306" description="Work done by friction and damper since the start" causality="output" variability="continuous" initial="calculated">
+      <Real unit="J"/>
+    </ScalarVariable>
+    <!-- 30 -->
+    <ScalarVariable name="x_max" valueReference="307" description="Largest x since the start (located exactly)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- 31 -->
+    <ScalarVariable name="x_min" valueReference="308" description="Smallest x since the start (located exactly)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- 32 -->
+    <ScalarVariable name="a_body_peak" valueReference="309" description="Largest abs(a_body) since the start" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m/s2"/>
+    </ScalarVariable>
+    <!-- 33 -->
+    <ScalarVariable name="stuck" valueReference="310" description="Body held by static friction" causality="output" variability="discrete" initial="calculated">
+      <Boolean/>
+    </ScalarVariable>
+  </ModelVariables>
+  <ModelStructure>
+    <Outputs>
+      <Unknown index="23" dependencies=""/>
+      <Unknown index="24" dependencies=""/>
+      <Unknown index="25" dependencies="22"/>
+      <Unknown index="26" dependencies=""/>
+      <Unknown index="27" dependencies="22"/>
+      <Unknown index="28" dependencies="22"/>
+      <Unknown index="29" dependencies=""/>
+      <Unknown index="30" dependencies=""/>
+      <Unknown index="31" dependencies=""/>
+      <Unknown index="32" dependencies="22"/>
+      <Unknown index="33" dependencies="22"/>
+    </Outputs>
+    <InitialUnknowns>
+      <Unknown index="23" dependencies="18"/>
+      <Unknown index="24" dependencies="19"/>
+      <Unknown index="25" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22"/>
+      <Unknown index="26" dependencies="3 4 5 6 7 8 9 10 11 12 13 14 18 20"/>
+      <Unknown index="27" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22"/>
+      <Unknown index="28" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22"/>
+      <Unknown index="29" dependencies=""/>
+      <Unknown index="30" dependencies="18"/>
+      <Unknown index="31" dependencies="18"/>
+      <Unknown index="32" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22"/>
+      <Unknown index="33" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22"/>
+    </InitialUnknowns>
+  </ModelStructure>
+</fmiModelDescription>

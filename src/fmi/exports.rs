@@ -1,0 +1,975 @@
+//! The FMI 2.0 Co-Simulation C API: every mandatory function, `#[no_mangle]`.
+//!
+//! Each function checks its raw arguments, turns them into Rust types (slices,
+//! `&str`, `&mut Instance`) or an error status, checks the calling sequence against
+//! the table in `state_machine`, and runs the body inside `catch_unwind`, so no panic
+//! crosses the C boundary (it becomes `fmi2Fatal`). The bodies are in `instance`.
+#![allow(non_snake_case)] // the FMI function names are fixed by the standard
+
+use super::fmu_state;
+use super::instance::{Failure, Instance, InstanceCore, Outcome};
+use super::logging::{LogCategory, Logger, log_to};
+use super::model_description::GUID;
+use super::state_machine::{Function, MachineState};
+use fmi_sys::fmi2::*;
+use std::ffi::{CStr, CString, c_char};
+use std::panic::{AssertUnwindSafe, catch_unwind};
+
+const OK: fmi2Status = fmi2Status_fmi2OK;
+const WARNING: fmi2Status = fmi2Status_fmi2Warning;
+const DISCARD: fmi2Status = fmi2Status_fmi2Discard;
+const ERROR: fmi2Status = fmi2Status_fmi2Error;
+const FATAL: fmi2Status = fmi2Status_fmi2Fatal;
+
+/// The signature of every export, checked at compile time against fmi-sys's
+/// `fmi2<Name>TYPE` (bindgen of the standard's fmi2FunctionTypes.h).
+macro_rules! check_signatures {
+    ($($name:ident: $ty:ident),* $(,)?) => {
+        $(const _: $ty = Some($name);)*
+    };
+}
+check_signatures!(
+    fmi2GetTypesPlatform: fmi2GetTypesPlatformTYPE,
+    fmi2GetVersion: fmi2GetVersionTYPE,
+    fmi2SetDebugLogging: fmi2SetDebugLoggingTYPE,
+    fmi2Instantiate: fmi2InstantiateTYPE,
+    fmi2FreeInstance: fmi2FreeInstanceTYPE,
+    fmi2SetupExperiment: fmi2SetupExperimentTYPE,
+    fmi2EnterInitializationMode: fmi2EnterInitializationModeTYPE,
+    fmi2ExitInitializationMode: fmi2ExitInitializationModeTYPE,
+    fmi2Terminate: fmi2TerminateTYPE,
+    fmi2Reset: fmi2ResetTYPE,
+    fmi2GetReal: fmi2GetRealTYPE,
+    fmi2GetInteger: fmi2GetIntegerTYPE,
+    fmi2GetBoolean: fmi2GetBooleanTYPE,
+    fmi2GetString: fmi2GetStringTYPE,
+    fmi2SetReal: fmi2SetRealTYPE,
+    fmi2SetInteger: fmi2SetIntegerTYPE,
+    fmi2SetBoolean: fmi2SetBooleanTYPE,
+    fmi2SetString: fmi2SetStringTYPE,
+    fmi2GetFMUstate: fmi2GetFMUstateTYPE,
+    fmi2SetFMUstate: fmi2SetFMUstateTYPE,
+    fmi2FreeFMUstate: fmi2FreeFMUstateTYPE,
+    fmi2SerializedFMUstateSize: fmi2SerializedFMUstateSizeTYPE,
+    fmi2SerializeFMUstate: fmi2SerializeFMUstateTYPE,
+    fmi2DeSerializeFMUstate: fmi2DeSerializeFMUstateTYPE,
+    fmi2GetDirectionalDerivative: fmi2GetDirectionalDerivativeTYPE,
+    fmi2SetRealInputDerivatives: fmi2SetRealInputDerivativesTYPE,
+    fmi2GetRealOutputDerivatives: fmi2GetRealOutputDerivativesTYPE,
+    fmi2DoStep: fmi2DoStepTYPE,
+    fmi2CancelStep: fmi2CancelStepTYPE,
+    fmi2GetStatus: fmi2GetStatusTYPE,
+    fmi2GetRealStatus: fmi2GetRealStatusTYPE,
+    fmi2GetIntegerStatus: fmi2GetIntegerStatusTYPE,
+    fmi2GetBooleanStatus: fmi2GetBooleanStatusTYPE,
+    fmi2GetStringStatus: fmi2GetStringStatusTYPE,
+);
+
+/// Text of a panic payload, for the fatal-error message.
+fn panic_text(payload: &(dyn std::any::Any + Send)) -> String {
+    payload
+        .downcast_ref::<&str>()
+        .map(|s| (*s).to_owned())
+        .or_else(|| payload.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "unknown panic".to_owned())
+}
+
+/// Runs `body` on the instance behind `c` if `function` may be called now, logging
+/// any failure under the status categories and moving the calling-sequence state
+/// to `error` (on fmi2Error) or `fatal` (on a panic), as the standard prescribes.
+fn with_instance(
+    c: fmi2Component,
+    function: Function,
+    name: &str,
+    body: impl FnOnce(&mut Instance) -> Outcome,
+) -> fmi2Status {
+    if c.is_null() {
+        return ERROR;
+    }
+    // SAFETY: a non-NULL fmi2Component is, by the FMI contract, a pointer this library
+    // returned from fmi2Instantiate and has not freed; the host calls one instance from
+    // one thread at a time, so this is the only reference to it.
+    let instance = unsafe { &mut *c.cast::<Instance>() };
+    let state = instance.core.machine;
+    if !function.is_allowed_in(state) {
+        instance.logger.log(
+            ERROR,
+            LogCategory::StatusError,
+            &format!("{name}: illegal call in state {}", state.name()),
+        );
+        if state != MachineState::Fatal {
+            instance.core.machine = MachineState::Error;
+        }
+        return ERROR;
+    }
+    instance.log_debug(LogCategory::Calls, || name.to_owned());
+    match catch_unwind(AssertUnwindSafe(|| body(&mut *instance))) {
+        Ok(Ok(())) => OK,
+        Ok(Err(Failure { status, message })) => {
+            let category = match status {
+                WARNING | DISCARD => LogCategory::StatusWarning,
+                _ => LogCategory::StatusError,
+            };
+            instance.logger.log(status, category, &message);
+            if status == ERROR {
+                instance.core.machine = MachineState::Error;
+            }
+            status
+        }
+        Err(payload) => {
+            instance.core.machine = MachineState::Fatal;
+            instance.logger.log(
+                FATAL,
+                LogCategory::StatusFatal,
+                &format!("{name}: internal error: {}", panic_text(&*payload)),
+            );
+            FATAL
+        }
+    }
+}
+
+/// A host array as a slice: empty for `n == 0` whatever the pointer, an error for a
+/// NULL pointer with `n > 0`.
+///
+/// # Safety
+/// A non-NULL `ptr` must point to `n` valid, initialized elements.
+unsafe fn input_slice<'a, T>(
+    ptr: *const T,
+    n: usize,
+    function: &str,
+    what: &str,
+) -> Outcome<&'a [T]> {
+    if n == 0 {
+        return Ok(&[]);
+    }
+    if ptr.is_null() {
+        return Err(Failure::error(format!(
+            "{function}: {what} is NULL but n = {n}"
+        )));
+    }
+    if n > isize::MAX as usize / std::mem::size_of::<T>().max(1) {
+        return Err(Failure::error(format!(
+            "{function}: n = {n} is not a valid array length"
+        )));
+    }
+    // SAFETY: non-NULL and, by the caller's contract, valid for n elements.
+    Ok(unsafe { std::slice::from_raw_parts(ptr, n) })
+}
+
+/// As [`input_slice`], for an array the function writes.
+///
+/// # Safety
+/// A non-NULL `ptr` must point to `n` writable elements not aliased elsewhere.
+unsafe fn output_slice<'a, T>(
+    ptr: *mut T,
+    n: usize,
+    function: &str,
+    what: &str,
+) -> Outcome<&'a mut [T]> {
+    if n == 0 {
+        return Ok(&mut []);
+    }
+    if ptr.is_null() {
+        return Err(Failure::error(format!(
+            "{function}: {what} is NULL but n = {n}"
+        )));
+    }
+    if n > isize::MAX as usize / std::mem::size_of::<T>().max(1) {
+        return Err(Failure::error(format!(
+            "{function}: n = {n} is not a valid array length"
+        )));
+    }
+    // SAFETY: non-NULL and, by the caller's contract, valid and exclusive for n elements.
+    Ok(unsafe { std::slice::from_raw_parts_mut(ptr, n) })
+}
+
+/// A host C string, or `None` for NULL.
+///
+/// # Safety
+/// A non-NULL `s` must be a NUL-terminated string.
+unsafe fn c_str<'a>(s: *const c_char) -> Option<&'a CStr> {
+    // SAFETY: non-NULL strings are NUL-terminated by the caller's contract.
+    (!s.is_null()).then(|| unsafe { CStr::from_ptr(s) })
+}
+
+// ---------------------------------------------------------------------------------
+// Functions that need no instance
+// ---------------------------------------------------------------------------------
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2GetTypesPlatform() -> *const c_char {
+    c"default".as_ptr()
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2GetVersion() -> *const c_char {
+    c"2.0".as_ptr()
+}
+
+/// Decodes `%XX` escapes of a URI (the resource location); `None` if malformed.
+fn percent_decode(s: &str) -> Option<String> {
+    let bytes = s.as_bytes();
+    let mut out = Vec::with_capacity(bytes.len());
+    let mut i = 0;
+    while i < bytes.len() {
+        if bytes[i] == b'%' {
+            let hex = std::str::from_utf8(bytes.get(i + 1..i + 3)?).ok()?;
+            out.push(u8::from_str_radix(hex, 16).ok()?);
+            i += 3;
+        } else {
+            out.push(bytes[i]);
+            i += 1;
+        }
+    }
+    String::from_utf8(out).ok()
+}
+
+/// The local path of a `file:` resource URI (`file:///p`, `file://localhost/p`,
+/// `file:/p`), percent-decoded; `None` if it is not one.
+pub fn resource_path(uri: &str) -> Option<String> {
+    let rest = uri.strip_prefix("file:")?;
+    let path = if let Some(authority_and_path) = rest.strip_prefix("//") {
+        let slash = authority_and_path.find('/')?;
+        let authority = &authority_and_path[..slash];
+        if !(authority.is_empty() || authority.eq_ignore_ascii_case("localhost")) {
+            return None;
+        }
+        &authority_and_path[slash..]
+    } else {
+        rest
+    };
+    percent_decode(path)
+}
+
+fn instantiate(
+    instance_name: fmi2String,
+    fmu_type: fmi2Type,
+    fmu_guid: fmi2String,
+    resource_location: fmi2String,
+    functions: *const fmi2CallbackFunctions,
+    logging_on: bool,
+) -> Option<Box<Instance>> {
+    if functions.is_null() {
+        return None; // no logger to say why
+    }
+    // SAFETY: non-NULL; the host passes a valid fmi2CallbackFunctions (the struct is
+    // copied, so it need not outlive this call).
+    let callbacks = unsafe { *functions };
+    let logger = callbacks.logger?;
+    let environment = callbacks.componentEnvironment;
+    let fail = |name: *const c_char, message: &str| {
+        log_to(
+            Some(logger),
+            environment,
+            name,
+            ERROR,
+            LogCategory::StatusError,
+            message,
+        );
+        None
+    };
+    // SAFETY: non-NULL strings from the host are NUL-terminated.
+    let name = match unsafe { c_str(instance_name) } {
+        Some(n) if !n.is_empty() => n,
+        _ => {
+            return fail(
+                std::ptr::null(),
+                "fmi2Instantiate: instanceName is NULL or empty",
+            );
+        }
+    };
+    if fmu_type != fmi2Type_fmi2CoSimulation {
+        return fail(
+            name.as_ptr(),
+            &format!(
+                "fmi2Instantiate: fmuType = {fmu_type} is not supported: this FMU provides Co-Simulation only (fmi2CoSimulation = 1)"
+            ),
+        );
+    }
+    // SAFETY: as above.
+    match unsafe { c_str(fmu_guid) }.map(CStr::to_bytes) {
+        Some(g) if g == GUID.as_bytes() => {}
+        Some(g) => {
+            return fail(
+                name.as_ptr(),
+                &format!(
+                    "fmi2Instantiate: wrong GUID {:?}; this FMU is {GUID}",
+                    String::from_utf8_lossy(g)
+                ),
+            );
+        }
+        None => return fail(name.as_ptr(), "fmi2Instantiate: fmuGUID is NULL"),
+    }
+    let mut instance = Box::new(Instance::new(Logger::new(
+        Some(logger),
+        environment,
+        CString::from(name),
+        logging_on,
+    )));
+    // The FMU has no resources; the location is only checked and reported.
+    // SAFETY: as above.
+    if let Some(location) = unsafe { c_str(resource_location) } {
+        let text = location.to_string_lossy();
+        match resource_path(&text) {
+            Some(path) => instance.log_debug(LogCategory::Calls, || {
+                format!("fmi2Instantiate: resources at {path}")
+            }),
+            None if text.is_empty() => {}
+            None => instance.logger.log(
+                WARNING,
+                LogCategory::StatusWarning,
+                &format!("fmi2Instantiate: fmuResourceLocation {text:?} is not a file URI; ignored (this FMU needs no resources)"),
+            ),
+        }
+    }
+    instance.core = InstanceCore::new();
+    Some(instance)
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2Instantiate(
+    instanceName: fmi2String,
+    fmuType: fmi2Type,
+    fmuGUID: fmi2String,
+    fmuResourceLocation: fmi2String,
+    functions: *const fmi2CallbackFunctions,
+    _visible: fmi2Boolean,
+    loggingOn: fmi2Boolean,
+) -> fmi2Component {
+    let made = catch_unwind(|| {
+        instantiate(
+            instanceName,
+            fmuType,
+            fmuGUID,
+            fmuResourceLocation,
+            functions,
+            loggingOn != 0,
+        )
+    });
+    match made {
+        Ok(Some(instance)) => Box::into_raw(instance).cast(),
+        _ => std::ptr::null_mut(),
+    }
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2FreeInstance(c: fmi2Component) {
+    if c.is_null() {
+        return;
+    }
+    let _ = catch_unwind(|| {
+        // SAFETY: `c` came from fmi2Instantiate (Box::into_raw) and the host frees it
+        // once; after this call the host must not use it.
+        drop(unsafe { Box::from_raw(c.cast::<Instance>()) });
+    });
+}
+
+// ---------------------------------------------------------------------------------
+// Common functions
+// ---------------------------------------------------------------------------------
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2SetDebugLogging(
+    c: fmi2Component,
+    loggingOn: fmi2Boolean,
+    nCategories: usize,
+    categories: *const fmi2String,
+) -> fmi2Status {
+    with_instance(
+        c,
+        Function::SetDebugLogging,
+        "fmi2SetDebugLogging",
+        |inst| {
+            let on = loggingOn != 0;
+            // SAFETY: the host passes nCategories valid string pointers.
+            let names = unsafe {
+                input_slice(
+                    categories,
+                    nCategories,
+                    "fmi2SetDebugLogging",
+                    "categories[]",
+                )?
+            };
+            if names.is_empty() {
+                inst.logger.set_all(on);
+                return Ok(());
+            }
+            let mut unknown = Vec::new();
+            for &name in names {
+                // SAFETY: each entry is NULL or a NUL-terminated string.
+                let text = unsafe { c_str(name) }.map(|s| s.to_string_lossy().into_owned());
+                match text.as_deref().and_then(LogCategory::from_name) {
+                    Some(category) => inst.logger.set(category, on),
+                    None => unknown.push(text.unwrap_or_else(|| "NULL".into())),
+                }
+            }
+            if unknown.is_empty() {
+                Ok(())
+            } else {
+                Err(Failure {
+                    status: WARNING,
+                    message: format!(
+                        "fmi2SetDebugLogging: unknown log categories {unknown:?}; known are logEvents, logCalls, logStatusWarning, logStatusError, logStatusFatal"
+                    ),
+                })
+            }
+        },
+    )
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2SetupExperiment(
+    c: fmi2Component,
+    toleranceDefined: fmi2Boolean,
+    tolerance: fmi2Real,
+    startTime: fmi2Real,
+    stopTimeDefined: fmi2Boolean,
+    stopTime: fmi2Real,
+) -> fmi2Status {
+    with_instance(
+        c,
+        Function::SetupExperiment,
+        "fmi2SetupExperiment",
+        |inst| {
+            inst.setup_experiment(
+                (toleranceDefined != 0).then_some(tolerance),
+                startTime,
+                (stopTimeDefined != 0).then_some(stopTime),
+            )
+        },
+    )
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2EnterInitializationMode(c: fmi2Component) -> fmi2Status {
+    with_instance(
+        c,
+        Function::EnterInitializationMode,
+        "fmi2EnterInitializationMode",
+        |inst| inst.enter_initialization_mode(),
+    )
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2ExitInitializationMode(c: fmi2Component) -> fmi2Status {
+    with_instance(
+        c,
+        Function::ExitInitializationMode,
+        "fmi2ExitInitializationMode",
+        |inst| inst.exit_initialization_mode(),
+    )
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2Terminate(c: fmi2Component) -> fmi2Status {
+    with_instance(c, Function::Terminate, "fmi2Terminate", Instance::terminate)
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2Reset(c: fmi2Component) -> fmi2Status {
+    with_instance(c, Function::Reset, "fmi2Reset", Instance::reset)
+}
+
+/// Body of the fmi2Get<Type> functions: converts the arrays and calls `get`.
+fn get_values<T>(
+    c: fmi2Component,
+    name: &str,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *mut T,
+    get: impl FnOnce(&mut Instance, &[u32], &mut [T]) -> Outcome,
+) -> fmi2Status {
+    with_instance(c, Function::Get, name, |inst| {
+        // SAFETY: the host passes nvr value references and room for nvr values.
+        let vrs = unsafe { input_slice(vr, nvr, name, "vr[]")? };
+        // SAFETY: as above.
+        let values = unsafe { output_slice(value, nvr, name, "value[]")? };
+        get(inst, vrs, values)
+    })
+}
+
+/// Body of the fmi2Set<Type> functions.
+fn set_values<T>(
+    c: fmi2Component,
+    function: Function,
+    name: &str,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *const T,
+    set: impl FnOnce(&mut Instance, &[u32], &[T]) -> Outcome,
+) -> fmi2Status {
+    with_instance(c, function, name, |inst| {
+        // SAFETY: the host passes nvr value references and nvr values.
+        let vrs = unsafe { input_slice(vr, nvr, name, "vr[]")? };
+        // SAFETY: as above.
+        let values = unsafe { input_slice(value, nvr, name, "value[]")? };
+        set(inst, vrs, values)
+    })
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2GetReal(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *mut fmi2Real,
+) -> fmi2Status {
+    get_values(c, "fmi2GetReal", vr, nvr, value, Instance::get_real)
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2GetInteger(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *mut fmi2Integer,
+) -> fmi2Status {
+    get_values(c, "fmi2GetInteger", vr, nvr, value, Instance::get_integer)
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2GetBoolean(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *mut fmi2Boolean,
+) -> fmi2Status {
+    get_values(c, "fmi2GetBoolean", vr, nvr, value, Instance::get_boolean)
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2GetString(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *mut fmi2String,
+) -> fmi2Status {
+    get_values(c, "fmi2GetString", vr, nvr, value, |inst, vrs, _| {
+        inst.get_or_set_string("fmi2GetString", vrs)
+    })
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2SetReal(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *const fmi2Real,
+) -> fmi2Status {
+    set_values(
+        c,
+        Function::SetReal,
+        "fmi2SetReal",
+        vr,
+        nvr,
+        value,
+        Instance::set_real,
+    )
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2SetInteger(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *const fmi2Integer,
+) -> fmi2Status {
+    set_values(
+        c,
+        Function::SetIntegerBooleanString,
+        "fmi2SetInteger",
+        vr,
+        nvr,
+        value,
+        Instance::set_integer,
+    )
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2SetBoolean(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *const fmi2Boolean,
+) -> fmi2Status {
+    set_values(
+        c,
+        Function::SetIntegerBooleanString,
+        "fmi2SetBoolean",
+        vr,
+        nvr,
+        value,
+        |inst, vrs, _| inst.set_boolean(vrs),
+    )
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2SetString(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *const fmi2String,
+) -> fmi2Status {
+    set_values(
+        c,
+        Function::SetIntegerBooleanString,
+        "fmi2SetString",
+        vr,
+        nvr,
+        value,
+        |inst, vrs, _| inst.get_or_set_string("fmi2SetString", vrs),
+    )
+}
+
+// ---------------------------------------------------------------------------------
+// FMU state
+// ---------------------------------------------------------------------------------
+
+/// What an `fmi2FMUstate` points to: a tagged copy of an instance's core. The tag
+/// catches states that were freed or never came from this FMU (as far as reading a
+/// host-given pointer can).
+struct StateBox {
+    tag: u64,
+    core: InstanceCore,
+}
+
+const STATE_TAG: u64 = 0x515A_5349_534F_5354; // "QZSISOST"
+
+/// The state behind an `fmi2FMUstate`, or an error naming the problem.
+///
+/// # Safety
+/// A non-NULL `state` must be NULL or come from this library's fmi2GetFMUstate or
+/// fmi2DeSerializeFMUstate and not have been freed.
+unsafe fn state_ref<'a>(state: fmi2FMUstate, function: &str) -> Outcome<&'a mut StateBox> {
+    if state.is_null() {
+        return Err(Failure::error(format!("{function}: FMUstate is NULL")));
+    }
+    // SAFETY: by the caller's contract the pointer is a live StateBox.
+    let b = unsafe { &mut *state.cast::<StateBox>() };
+    if b.tag != STATE_TAG {
+        return Err(Failure::error(format!(
+            "{function}: FMUstate is not a state of this FMU (or was freed)"
+        )));
+    }
+    Ok(b)
+}
+
+/// Stores `core` into `*target`, reusing the state already there if there is one.
+///
+/// # Safety
+/// `target` must be valid for reads and writes; `*target` NULL or a live state.
+unsafe fn store_state(target: *mut fmi2FMUstate, core: InstanceCore, function: &str) -> Outcome {
+    // SAFETY: the caller guarantees `target` is valid.
+    let slot = unsafe { &mut *target };
+    if slot.is_null() {
+        *slot = Box::into_raw(Box::new(StateBox {
+            tag: STATE_TAG,
+            core,
+        }))
+        .cast();
+    } else {
+        // SAFETY: a non-NULL entry is a state from this library (FMI: overwrite it).
+        unsafe { state_ref(*slot, function)? }.core = core;
+    }
+    Ok(())
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2GetFMUstate(
+    c: fmi2Component,
+    FMUstate: *mut fmi2FMUstate,
+) -> fmi2Status {
+    with_instance(c, Function::FmuState, "fmi2GetFMUstate", |inst| {
+        if FMUstate.is_null() {
+            return Err(Failure::error("fmi2GetFMUstate: FMUstate is NULL"));
+        }
+        // SAFETY: checked non-NULL; the host passes a valid slot.
+        unsafe { store_state(FMUstate, inst.core, "fmi2GetFMUstate") }
+    })
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2SetFMUstate(c: fmi2Component, FMUstate: fmi2FMUstate) -> fmi2Status {
+    with_instance(c, Function::FmuState, "fmi2SetFMUstate", |inst| {
+        // SAFETY: the host passes a state from this FMU.
+        let state = unsafe { state_ref(FMUstate, "fmi2SetFMUstate")? };
+        inst.core = state.core;
+        Ok(())
+    })
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2FreeFMUstate(
+    c: fmi2Component,
+    FMUstate: *mut fmi2FMUstate,
+) -> fmi2Status {
+    with_instance(c, Function::FmuState, "fmi2FreeFMUstate", |_| {
+        if FMUstate.is_null() {
+            return Ok(());
+        }
+        // SAFETY: non-NULL slot given by the host.
+        let slot = unsafe { &mut *FMUstate };
+        if slot.is_null() {
+            return Ok(());
+        }
+        // SAFETY: a non-NULL entry is a state from this library.
+        let state = unsafe { state_ref(*slot, "fmi2FreeFMUstate")? };
+        state.tag = 0;
+        // SAFETY: it was made by Box::into_raw in store_state and is freed once: the
+        // slot is cleared and the tag wiped.
+        drop(unsafe { Box::from_raw(std::ptr::from_mut(state)) });
+        *slot = std::ptr::null_mut();
+        Ok(())
+    })
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
+    c: fmi2Component,
+    FMUstate: fmi2FMUstate,
+    size: *mut usize,
+) -> fmi2Status {
+    with_instance(c, Function::FmuState, "fmi2SerializedFMUstateSize", |_| {
+        // SAFETY: the host passes a state from this FMU.
+        let state = unsafe { state_ref(FMUstate, "fmi2SerializedFMUstateSize")? };
+        if size.is_null() {
+            return Err(Failure::error("fmi2SerializedFMUstateSize: size is NULL"));
+        }
+        // SAFETY: checked non-NULL.
+        unsafe { *size = fmu_state::serialize(&state.core).len() };
+        Ok(())
+    })
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2SerializeFMUstate(
+    c: fmi2Component,
+    FMUstate: fmi2FMUstate,
+    serializedState: *mut fmi2Byte,
+    size: usize,
+) -> fmi2Status {
+    with_instance(c, Function::FmuState, "fmi2SerializeFMUstate", |_| {
+        // SAFETY: the host passes a state from this FMU.
+        let state = unsafe { state_ref(FMUstate, "fmi2SerializeFMUstate")? };
+        let bytes = fmu_state::serialize(&state.core);
+        if size < bytes.len() {
+            return Err(Failure::error(format!(
+                "fmi2SerializeFMUstate: size = {size} is too small: the state needs {} bytes (see fmi2SerializedFMUstateSize)",
+                bytes.len()
+            )));
+        }
+        // SAFETY: the host passes a buffer of `size` bytes.
+        let out = unsafe {
+            output_slice(
+                serializedState.cast::<u8>(),
+                bytes.len(),
+                "fmi2SerializeFMUstate",
+                "serializedState",
+            )?
+        };
+        out.copy_from_slice(&bytes);
+        Ok(())
+    })
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
+    c: fmi2Component,
+    serializedState: *const fmi2Byte,
+    size: usize,
+    FMUstate: *mut fmi2FMUstate,
+) -> fmi2Status {
+    with_instance(c, Function::FmuState, "fmi2DeSerializeFMUstate", |_| {
+        // SAFETY: the host passes `size` readable bytes.
+        let bytes = unsafe {
+            input_slice(
+                serializedState.cast::<u8>(),
+                size,
+                "fmi2DeSerializeFMUstate",
+                "serializedState",
+            )?
+        };
+        let core = fmu_state::deserialize(bytes)
+            .map_err(|e| Failure::error(format!("fmi2DeSerializeFMUstate: {e}")))?;
+        if FMUstate.is_null() {
+            return Err(Failure::error("fmi2DeSerializeFMUstate: FMUstate is NULL"));
+        }
+        // SAFETY: checked non-NULL; the host passes a valid slot.
+        unsafe { store_state(FMUstate, core, "fmi2DeSerializeFMUstate") }
+    })
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2GetDirectionalDerivative(
+    c: fmi2Component,
+    _vUnknown_ref: *const fmi2ValueReference,
+    _nUnknown: usize,
+    _vKnown_ref: *const fmi2ValueReference,
+    _nKnown: usize,
+    _dvKnown: *const fmi2Real,
+    _dvUnknown: *mut fmi2Real,
+) -> fmi2Status {
+    with_instance(
+        c,
+        Function::GetDirectionalDerivative,
+        "fmi2GetDirectionalDerivative",
+        |_| {
+            Err(Failure::error(
+                "fmi2GetDirectionalDerivative: not supported (providesDirectionalDerivative = false)",
+            ))
+        },
+    )
+}
+
+// ---------------------------------------------------------------------------------
+// Co-Simulation functions
+// ---------------------------------------------------------------------------------
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2SetRealInputDerivatives(
+    c: fmi2Component,
+    _vr: *const fmi2ValueReference,
+    _nvr: usize,
+    _order: *const fmi2Integer,
+    _value: *const fmi2Real,
+) -> fmi2Status {
+    with_instance(
+        c,
+        Function::SetRealInputDerivatives,
+        "fmi2SetRealInputDerivatives",
+        |_| {
+            Err(Failure::error(
+                "fmi2SetRealInputDerivatives: not supported (canInterpolateInputs = false): inputs are held constant over a step",
+            ))
+        },
+    )
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(
+    c: fmi2Component,
+    _vr: *const fmi2ValueReference,
+    _nvr: usize,
+    _order: *const fmi2Integer,
+    _value: *mut fmi2Real,
+) -> fmi2Status {
+    with_instance(
+        c,
+        Function::GetRealOutputDerivatives,
+        "fmi2GetRealOutputDerivatives",
+        |_| {
+            Err(Failure::error(
+                "fmi2GetRealOutputDerivatives: not supported (maxOutputDerivativeOrder = 0)",
+            ))
+        },
+    )
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2DoStep(
+    c: fmi2Component,
+    currentCommunicationPoint: fmi2Real,
+    communicationStepSize: fmi2Real,
+    _noSetFMUStatePriorToCurrentPoint: fmi2Boolean,
+) -> fmi2Status {
+    with_instance(c, Function::DoStep, "fmi2DoStep", |inst| {
+        inst.do_step(currentCommunicationPoint, communicationStepSize)
+    })
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2CancelStep(c: fmi2Component) -> fmi2Status {
+    // fmi2DoStep never returns fmi2Pending, so there is never a step to cancel: the
+    // state table refuses this call in every state this FMU can be in.
+    with_instance(c, Function::CancelStep, "fmi2CancelStep", |_| Ok(()))
+}
+
+/// Body of the fmi2Get<Type>Status functions.
+fn get_status<T>(
+    c: fmi2Component,
+    name: &str,
+    value: *mut T,
+    answer: impl FnOnce(&Instance) -> Outcome<T>,
+) -> fmi2Status {
+    with_instance(c, Function::GetStatus, name, |inst| {
+        if value.is_null() {
+            return Err(Failure::error(format!("{name}: value is NULL")));
+        }
+        let v = answer(inst)?;
+        // SAFETY: checked non-NULL; the host passes room for one value.
+        unsafe { value.write(v) };
+        Ok(())
+    })
+}
+
+fn not_available<T>(name: &str, s: fmi2StatusKind) -> Outcome<T> {
+    Err(Failure::discard(format!(
+        "{name}: status kind {s} is not available (fmi2DoStep never returns fmi2Pending)"
+    )))
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2GetStatus(
+    c: fmi2Component,
+    s: fmi2StatusKind,
+    value: *mut fmi2Status,
+) -> fmi2Status {
+    get_status(c, "fmi2GetStatus", value, |_| {
+        not_available("fmi2GetStatus", s)
+    })
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2GetRealStatus(
+    c: fmi2Component,
+    s: fmi2StatusKind,
+    value: *mut fmi2Real,
+) -> fmi2Status {
+    get_status(c, "fmi2GetRealStatus", value, |inst| {
+        if s == fmi2StatusKind_fmi2LastSuccessfulTime {
+            Ok(inst.last_successful_time())
+        } else {
+            not_available("fmi2GetRealStatus", s)
+        }
+    })
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2GetIntegerStatus(
+    c: fmi2Component,
+    s: fmi2StatusKind,
+    value: *mut fmi2Integer,
+) -> fmi2Status {
+    get_status(c, "fmi2GetIntegerStatus", value, |_| {
+        not_available("fmi2GetIntegerStatus", s)
+    })
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2GetBooleanStatus(
+    c: fmi2Component,
+    s: fmi2StatusKind,
+    value: *mut fmi2Boolean,
+) -> fmi2Status {
+    get_status(c, "fmi2GetBooleanStatus", value, |inst| {
+        if s == fmi2StatusKind_fmi2Terminated {
+            // After a failed step the slave cannot go on from where it is.
+            Ok(fmi2Boolean::from(
+                inst.core.machine == MachineState::StepFailed,
+            ))
+        } else {
+            not_available("fmi2GetBooleanStatus", s)
+        }
+    })
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2GetStringStatus(
+    c: fmi2Component,
+    s: fmi2StatusKind,
+    value: *mut fmi2String,
+) -> fmi2Status {
+    get_status(c, "fmi2GetStringStatus", value, |_| {
+        not_available("fmi2GetStringStatus", s)
+    })
+}

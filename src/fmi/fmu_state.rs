@@ -1,0 +1,184 @@
+//! FMU state: copies of an instance's [`InstanceCore`], and their serialized form.
+//!
+//! Serialized layout (all little-endian):
+//!
+//! | bytes | content |
+//! |---|---|
+//! | 0..8 | magic `QZSISOST` |
+//! | 8..12 | format version (u32) |
+//! | 12..16 | payload length in bytes (u32) |
+//! | 16..24 | FNV-1a 64 checksum of the payload |
+//! | 24.. | payload: 64-bit words (see `persist`) |
+//!
+//! Truncated, corrupted or foreign bytes are refused with a message; a state read
+//! back continues bit-identically.
+
+use super::instance::InstanceCore;
+use super::state_machine::MachineState;
+use crate::persist::{DecodeError, WordReader, WordWriter};
+use crate::simulation::Simulation;
+
+const MAGIC: &[u8; 8] = b"QZSISOST";
+const VERSION: u32 = 1;
+const HEADER_LEN: usize = 24;
+
+/// FNV-1a, 64 bit: a few lines, and enough to catch corruption (not tampering).
+fn checksum(bytes: &[u8]) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for &b in bytes {
+        h ^= u64::from(b);
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    h
+}
+
+fn encode_core(core: &InstanceCore, w: &mut WordWriter) {
+    w.u64(u64::from(core.machine.code()));
+    crate::simulation::encode_parameters(&core.params, w);
+    w.f64(core.a_base);
+    w.f64(core.tolerance);
+    w.f64(core.start_time);
+    match core.stop_time {
+        None => w.u64(0),
+        Some(t) => {
+            w.u64(1);
+            w.f64(t);
+        }
+    }
+    w.f64(core.last_successful_time);
+    match &core.simulation {
+        None => w.u64(0),
+        Some(sim) => {
+            w.u64(1);
+            sim.encode(w);
+        }
+    }
+}
+
+fn decode_core(r: &mut WordReader) -> Result<InstanceCore, DecodeError> {
+    let machine = MachineState::from_code(r.index(9, "calling-sequence state")? as u8)
+        .expect("index checked");
+    let params = crate::simulation::decode_parameters(r)?;
+    let a_base = r.finite("a_base")?;
+    let tolerance = r.finite("tolerance")?;
+    if !(tolerance > 0.0 && tolerance < 1.0) {
+        return Err(DecodeError(format!(
+            "tolerance {tolerance} is out of range"
+        )));
+    }
+    let start_time = r.finite("start time")?;
+    let stop_time = match r.bool()? {
+        false => None,
+        true => Some(r.finite("stop time")?),
+    };
+    let last_successful_time = r.finite("last successful time")?;
+    let simulation = match r.bool()? {
+        false => None,
+        true => Some(Simulation::decode(r)?),
+    };
+    Ok(InstanceCore {
+        machine,
+        params,
+        a_base,
+        tolerance,
+        start_time,
+        stop_time,
+        simulation,
+        last_successful_time,
+    })
+}
+
+/// The serialized bytes of an FMU state.
+pub fn serialize(core: &InstanceCore) -> Vec<u8> {
+    let mut w = WordWriter::default();
+    encode_core(core, &mut w);
+    let payload: Vec<u8> = w.words.iter().flat_map(|x| x.to_le_bytes()).collect();
+    let mut out = Vec::with_capacity(HEADER_LEN + payload.len());
+    out.extend_from_slice(MAGIC);
+    out.extend_from_slice(&VERSION.to_le_bytes());
+    out.extend_from_slice(&(payload.len() as u32).to_le_bytes());
+    out.extend_from_slice(&checksum(&payload).to_le_bytes());
+    out.extend_from_slice(&payload);
+    out
+}
+
+/// Reads bytes written by [`serialize`], refusing anything else.
+pub fn deserialize(bytes: &[u8]) -> Result<InstanceCore, DecodeError> {
+    if bytes.len() < HEADER_LEN {
+        return Err(DecodeError(format!(
+            "{} bytes is too short for a QzsIsolator FMU state (header alone is {HEADER_LEN})",
+            bytes.len()
+        )));
+    }
+    if &bytes[..8] != MAGIC {
+        return Err(DecodeError(
+            "the bytes are not a QzsIsolator FMU state (wrong magic number)".into(),
+        ));
+    }
+    let word = |i: usize| u32::from_le_bytes(bytes[i..i + 4].try_into().expect("4 bytes"));
+    let version = word(8);
+    if version != VERSION {
+        return Err(DecodeError(format!(
+            "FMU state format version {version} is not supported (this FMU reads version {VERSION})"
+        )));
+    }
+    let length = word(12) as usize;
+    let payload = &bytes[HEADER_LEN..];
+    if payload.len() != length || length % 8 != 0 {
+        return Err(DecodeError(format!(
+            "FMU state is truncated or padded: header says {length} payload bytes, found {}",
+            payload.len()
+        )));
+    }
+    let stored = u64::from_le_bytes(bytes[16..24].try_into().expect("8 bytes"));
+    if checksum(payload) != stored {
+        return Err(DecodeError(
+            "FMU state is corrupted (checksum mismatch)".into(),
+        ));
+    }
+    let words: Vec<u64> = payload
+        .chunks_exact(8)
+        .map(|c| u64::from_le_bytes(c.try_into().expect("8 bytes")))
+        .collect();
+    let mut r = WordReader::new(&words);
+    let core = decode_core(&mut r)?;
+    if !r.is_at_end() {
+        return Err(DecodeError("FMU state has trailing data".into()));
+    }
+    Ok(core)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn running_core() -> InstanceCore {
+        let mut core = InstanceCore::new();
+        let mut sim = Simulation::new(core.params, 0.0, 1e-8).unwrap();
+        sim.advance_to(0.25, |_| {}).unwrap();
+        core.simulation = Some(sim);
+        core.machine = MachineState::StepComplete;
+        core.stop_time = Some(2.0);
+        core
+    }
+
+    #[test]
+    fn round_trip_is_exact() {
+        let core = running_core();
+        let bytes = serialize(&core);
+        assert_eq!(deserialize(&bytes).unwrap(), core);
+    }
+
+    #[test]
+    fn every_truncation_and_single_bit_flip_is_refused() {
+        let bytes = serialize(&running_core());
+        for len in 0..bytes.len() {
+            assert!(deserialize(&bytes[..len]).is_err(), "length {len}");
+        }
+        for i in 0..bytes.len() {
+            let mut b = bytes.clone();
+            b[i] ^= 0x10;
+            assert!(deserialize(&b).is_err(), "flip in byte {i}");
+        }
+    }
+}

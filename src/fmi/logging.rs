@@ -1,0 +1,178 @@
+//! Log categories and the call into the host's logger.
+
+use fmi_sys::fmi2;
+use std::ffi::{CStr, CString, c_char};
+
+/// The log categories declared in `modelDescription.xml`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LogCategory {
+    /// Friction mode switches and other located events.
+    Events,
+    /// Every FMI function call, with its arguments.
+    Calls,
+    /// Warnings.
+    StatusWarning,
+    /// Errors: invalid arguments, illegal call sequence, failed steps.
+    StatusError,
+    /// Fatal errors (an internal panic).
+    StatusFatal,
+}
+
+impl LogCategory {
+    pub const ALL: [Self; 5] = [
+        Self::Events,
+        Self::Calls,
+        Self::StatusWarning,
+        Self::StatusError,
+        Self::StatusFatal,
+    ];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Events => "logEvents",
+            Self::Calls => "logCalls",
+            Self::StatusWarning => "logStatusWarning",
+            Self::StatusError => "logStatusError",
+            Self::StatusFatal => "logStatusFatal",
+        }
+    }
+
+    /// The same name as a C string, for the logger's category argument.
+    fn c_name(self) -> &'static CStr {
+        match self {
+            Self::Events => c"logEvents",
+            Self::Calls => c"logCalls",
+            Self::StatusWarning => c"logStatusWarning",
+            Self::StatusError => c"logStatusError",
+            Self::StatusFatal => c"logStatusFatal",
+        }
+    }
+
+    pub fn description(self) -> &'static str {
+        match self {
+            Self::Events => {
+                "Friction mode switches (stop, stick, breakaway) and friction-law kinks"
+            }
+            Self::Calls => "FMI function calls",
+            Self::StatusWarning => "Warnings",
+            Self::StatusError => "Errors: invalid arguments, illegal calls, failed steps",
+            Self::StatusFatal => "Fatal errors",
+        }
+    }
+
+    pub fn index(self) -> usize {
+        self as usize
+    }
+
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|c| c.name() == name)
+    }
+}
+
+/// The host's logger and the per-category switches of one instance.
+#[derive(Debug)]
+pub struct Logger {
+    callback: fmi2::fmi2CallbackLogger,
+    environment: fmi2::fmi2ComponentEnvironment,
+    instance_name: CString,
+    enabled: [bool; LogCategory::ALL.len()],
+}
+
+// SAFETY: the logger is a C function pointer and an opaque environment pointer given by
+// the host; FMI 2.0 allows an instance to be used from any one thread at a time, and
+// calling the host's logger from that thread is what the standard prescribes.
+unsafe impl Send for Logger {}
+
+impl Logger {
+    pub fn new(
+        callback: fmi2::fmi2CallbackLogger,
+        environment: fmi2::fmi2ComponentEnvironment,
+        instance_name: CString,
+        logging_on: bool,
+    ) -> Self {
+        let mut logger = Self {
+            callback,
+            environment,
+            instance_name,
+            enabled: [false; LogCategory::ALL.len()],
+        };
+        logger.set_all(logging_on);
+        logger
+    }
+
+    /// Debug categories follow `logging_on`; warnings and errors are always reported.
+    pub fn set_all(&mut self, logging_on: bool) {
+        for c in LogCategory::ALL {
+            self.enabled[c.index()] = logging_on || Self::is_status(c);
+        }
+    }
+
+    fn is_status(c: LogCategory) -> bool {
+        matches!(
+            c,
+            LogCategory::StatusWarning | LogCategory::StatusError | LogCategory::StatusFatal
+        )
+    }
+
+    pub fn set(&mut self, category: LogCategory, on: bool) {
+        self.enabled[category.index()] = on;
+    }
+
+    pub fn is_enabled(&self, category: LogCategory) -> bool {
+        self.enabled[category.index()]
+    }
+
+    pub fn instance_name(&self) -> &CStr {
+        &self.instance_name
+    }
+
+    /// Sends `message` to the host's logger if `category` is enabled. The message is
+    /// passed as the argument of a `"%s"` format, never as the format itself.
+    pub fn log(&self, status: fmi2::fmi2Status, category: LogCategory, message: &str) {
+        if !self.is_enabled(category) {
+            return;
+        }
+        log_to(
+            self.callback,
+            self.environment,
+            self.instance_name.as_ptr(),
+            status,
+            category,
+            message,
+        );
+    }
+}
+
+/// Calls a host logger directly (also used before an instance exists).
+pub fn log_to(
+    callback: fmi2::fmi2CallbackLogger,
+    environment: fmi2::fmi2ComponentEnvironment,
+    instance_name: *const c_char,
+    status: fmi2::fmi2Status,
+    category: LogCategory,
+    message: &str,
+) {
+    let Some(callback) = callback else {
+        return;
+    };
+    // Interior NULs would cut the message short; replace them.
+    let text = CString::new(message.replace('\0', " ")).unwrap_or_default();
+    let name = if instance_name.is_null() {
+        c"?".as_ptr()
+    } else {
+        instance_name
+    };
+    // SAFETY: `callback` is the host's fmi2CallbackLogger; every pointer passed is a
+    // valid NUL-terminated string that outlives the call, and "%s" consumes exactly
+    // the one string argument given.
+    unsafe {
+        callback(
+            environment,
+            name,
+            status,
+            category.c_name().as_ptr(),
+            c"%s".as_ptr(),
+            text.as_ptr(),
+        );
+    }
+}

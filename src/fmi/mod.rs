@@ -1,0 +1,19 @@
+//! FMI layer: the FMI 2.0 Co-Simulation C API on top of [`crate::simulation`].
+//! It holds no physics: value references, the calling-sequence state machine,
+//! argument checks, logging and FMU state live here, the equations elsewhere.
+//!
+//! - `variables`: the variable table (names, value references, units) and accessors;
+//! - `model_description`: `modelDescription.xml`, generated from that table;
+//! - `state_machine`: which function may be called in which state;
+//! - `logging`: log categories and the host's logger;
+//! - `instance`: what each function does, in safe Rust;
+//! - `fmu_state`: FMU state copies and their checked serialization;
+//! - `exports`: the `extern "C"` functions themselves.
+
+pub mod exports;
+pub mod fmu_state;
+pub mod instance;
+pub mod logging;
+pub mod model_description;
+pub mod state_machine;
+pub mod variables;

@@ -1,0 +1,282 @@
+//! Generates `modelDescription.xml` from the variable table, so the XML and the
+//! compiled code cannot disagree. `tests/model_description.rs` proves that the file
+//! committed at the repository root is the current output of [`model_description_xml`].
+
+use super::logging::LogCategory;
+use super::variables::{
+    BaseType, Causality, FRICTION_MODEL_ITEMS, SPRING_MODEL_ITEMS, VARIABLES, Var, format_real,
+    output_dependencies, start_value,
+};
+use std::fmt::Write;
+
+/// `modelIdentifier`: the name of the binary and the prefix-free function names.
+pub const MODEL_IDENTIFIER: &str = "QzsIsolator";
+/// Identifies this interface: change it whenever the variable table changes.
+pub const GUID: &str = "{8f3b6a2e-5c1d-4e7a-9b2f-2d6c1e0a9f41}";
+
+/// Units: name and SI base-unit exponents (kg, m, s, rad), and a display unit.
+const UNITS: [(&str, [i32; 4], Option<(&str, f64)>); 10] = [
+    ("kg", [1, 0, 0, 0], None),
+    ("m", [0, 1, 0, 0], None),
+    ("m/s", [0, 1, -1, 0], None),
+    ("m/s2", [0, 1, -2, 0], None),
+    ("1/m", [0, -1, 0, 0], None),
+    ("N", [1, 1, -2, 0], None),
+    ("N/m", [1, 0, -2, 0], None),
+    ("N.s/m", [1, 0, -1, 0], None),
+    ("J", [1, 2, -2, 0], None),
+    ("rad", [0, 0, 0, 1], Some(("deg", 57.29577951308232))),
+];
+
+fn escape(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+}
+
+/// 1-based index of a variable in `ModelVariables`.
+fn index_of(var: Var) -> usize {
+    VARIABLES
+        .iter()
+        .position(|v| v.var == var)
+        .expect("in table")
+        + 1
+}
+
+/// The complete `modelDescription.xml`.
+pub fn model_description_xml() -> String {
+    let mut x = String::new();
+    let w = &mut x;
+    let _ = writeln!(w, r#"<?xml version="1.0" encoding="UTF-8"?>"#);
+    let _ = writeln!(
+        w,
+        r#"<fmiModelDescription fmiVersion="2.0" modelName="{MODEL_IDENTIFIER}" guid="{GUID}" description="Impact and vibration isolator with quasi-zero stiffness and displacement-dependent Coulomb friction; events (stops, stick-slip, friction kinks) located in time" author="QzsIsolator developers" version="{}" generationTool="qzs_isolator (Rust)" variableNamingConvention="flat" numberOfEventIndicators="0">"#,
+        env!("CARGO_PKG_VERSION")
+    );
+    let _ = writeln!(
+        w,
+        r#"  <CoSimulation modelIdentifier="{MODEL_IDENTIFIER}" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>"#
+    );
+    let _ = writeln!(w, "  <UnitDefinitions>");
+    for (name, [kg, m, s, rad], display) in UNITS {
+        let mut base = String::new();
+        for (unit, exponent) in [("kg", kg), ("m", m), ("s", s), ("rad", rad)] {
+            if exponent != 0 {
+                let _ = write!(base, r#" {unit}="{exponent}""#);
+            }
+        }
+        match display {
+            None => {
+                let _ = writeln!(
+                    w,
+                    r#"    <Unit name="{}"><BaseUnit{base}/></Unit>"#,
+                    escape(name)
+                );
+            }
+            Some((d, factor)) => {
+                let _ = writeln!(
+                    w,
+                    r#"    <Unit name="{name}"><BaseUnit{base}/><DisplayUnit name="{d}" factor="{}"/></Unit>"#,
+                    format_real(factor)
+                );
+            }
+        }
+    }
+    let _ = writeln!(w, "  </UnitDefinitions>");
+    let _ = writeln!(w, "  <TypeDefinitions>");
+    for (type_name, description, items) in [
+        ("SpringModel", "Restoring force model", &SPRING_MODEL_ITEMS),
+        (
+            "FrictionModel",
+            "Friction level model",
+            &FRICTION_MODEL_ITEMS,
+        ),
+    ] {
+        let _ = writeln!(
+            w,
+            r#"    <SimpleType name="{type_name}" description="{description}">"#
+        );
+        let _ = writeln!(w, "      <Enumeration>");
+        for (name, value, text) in items {
+            let _ = writeln!(
+                w,
+                r#"        <Item name="{name}" value="{value}" description="{}"/>"#,
+                escape(text)
+            );
+        }
+        let _ = writeln!(w, "      </Enumeration>");
+        let _ = writeln!(w, "    </SimpleType>");
+    }
+    let _ = writeln!(w, "  </TypeDefinitions>");
+    let _ = writeln!(w, "  <LogCategories>");
+    for c in LogCategory::ALL {
+        let _ = writeln!(
+            w,
+            r#"    <Category name="{}" description="{}"/>"#,
+            c.name(),
+            escape(c.description())
+        );
+    }
+    let _ = writeln!(w, "  </LogCategories>");
+    let _ = writeln!(
+        w,
+        r#"  <DefaultExperiment startTime="0" stopTime="2" tolerance="1e-8" stepSize="0.001"/>"#
+    );
+    let _ = writeln!(w, "  <ModelVariables>");
+    for (i, v) in VARIABLES.iter().enumerate() {
+        let (variability, initial) = match v.causality {
+            Causality::Parameter => ("fixed", Some("exact")),
+            Causality::Input => ("continuous", None),
+            Causality::Output => match v.base_type {
+                BaseType::Boolean => ("discrete", Some("calculated")),
+                _ => ("continuous", Some("calculated")),
+            },
+        };
+        let _ = writeln!(w, "    <!-- {} -->", i + 1);
+        let mut head = format!(
+            r#"    <ScalarVariable name="{}" valueReference="{}" description="{}" causality="{}" variability="{variability}""#,
+            v.name,
+            v.value_reference,
+            escape(v.description),
+            v.causality.as_str()
+        );
+        if let Some(initial) = initial {
+            let _ = write!(head, r#" initial="{initial}""#);
+        }
+        let _ = writeln!(w, "{head}>");
+        let start = start_value(v.var)
+            .map(|s| format!(r#" start="{s}""#))
+            .unwrap_or_default();
+        let element = match v.base_type {
+            BaseType::Real => {
+                let mut attributes = String::new();
+                if let Some(unit) = v.unit {
+                    let _ = write!(attributes, r#" unit="{unit}""#);
+                }
+                if let Some(display) = v.display_unit {
+                    let _ = write!(attributes, r#" displayUnit="{display}""#);
+                }
+                format!("<Real{attributes}{start}/>")
+            }
+            BaseType::Enumeration(t) => format!(r#"<Enumeration declaredType="{t}"{start}/>"#),
+            BaseType::Boolean => format!("<Boolean{start}/>"),
+        };
+        let _ = writeln!(w, "      {element}");
+        let _ = writeln!(w, "    </ScalarVariable>");
+    }
+    let _ = writeln!(w, "  </ModelVariables>");
+    let _ = writeln!(w, "  <ModelStructure>");
+    let outputs: Vec<_> = VARIABLES
+        .iter()
+        .filter(|v| v.causality == Causality::Output)
+        .collect();
+    let _ = writeln!(w, "    <Outputs>");
+    for v in &outputs {
+        // After initialization the only known an output can depend on directly is the input.
+        let (direct, _) = output_dependencies(v.var);
+        let deps = if direct {
+            index_of(Var::ABase).to_string()
+        } else {
+            String::new()
+        };
+        let _ = writeln!(
+            w,
+            r#"      <Unknown index="{}" dependencies="{deps}"/>"#,
+            index_of(v.var)
+        );
+    }
+    let _ = writeln!(w, "    </Outputs>");
+    let _ = writeln!(w, "    <InitialUnknowns>");
+    for v in &outputs {
+        let (_, on) = output_dependencies(v.var);
+        let deps: Vec<String> = on.iter().map(|&d| index_of(d).to_string()).collect();
+        let _ = writeln!(
+            w,
+            r#"      <Unknown index="{}" dependencies="{}"/>"#,
+            index_of(v.var),
+            deps.join(" ")
+        );
+    }
+    let _ = writeln!(w, "    </InitialUnknowns>");
+    let _ = writeln!(w, "  </ModelStructure>");
+    let _ = writeln!(w, "</fmiModelDescription>");
+    x
+}
+
+/// `documentation/index.html` of the FMU: what the model is, its equations and sign
+/// conventions, and the variable table (from the same table as the XML).
+pub fn documentation_html() -> String {
+    let mut rows = String::new();
+    for v in &VARIABLES {
+        let start = start_value(v.var).unwrap_or_default();
+        let kind = match v.base_type {
+            BaseType::Real => "Real".to_owned(),
+            BaseType::Enumeration(t) => format!("Enumeration ({t})"),
+            BaseType::Boolean => "Boolean".to_owned(),
+        };
+        let _ = writeln!(
+            rows,
+            "<tr><td><code>{}</code></td><td>{}</td><td>{}</td><td>{kind}</td><td>{}</td><td>{start}</td><td>{}</td></tr>",
+            v.name,
+            v.value_reference,
+            v.causality.as_str(),
+            v.unit.unwrap_or(""),
+            escape(v.description)
+        );
+    }
+    format!(
+        r#"<!DOCTYPE html>
+<html lang="en"><head><meta charset="utf-8"><title>QzsIsolator FMU</title>
+<style>body{{font-family:sans-serif;max-width:60em;margin:2em auto;line-height:1.4}}
+table{{border-collapse:collapse}}td,th{{border:1px solid #999;padding:2px 6px}}code,pre{{background:#f4f4f4}}</style>
+</head><body>
+<h1>QzsIsolator</h1>
+<p>An FMI 2.0 Co-Simulation model of an impact and vibration isolator with
+quasi-zero stiffness (QZS) and displacement-dependent Coulomb friction. A protected
+mass <code>m</code> sits on an elastic system with restoring force <code>R(x)</code>
+and a friction device of level <code>f(x)</code>; the base it stands on may
+accelerate (<code>a_base</code>, input). GUID <code>{GUID}</code>.</p>
+<h2>Equations and sign conventions</h2>
+<ul>
+<li><code>x</code>: displacement of the body relative to the base, positive
+<b>downward</b> (the direction of the impact); <code>x = 0</code> is the neutral
+position. Gravity and <code>a_base</code> are positive downward too.</li>
+<li>While sliding: <code>m x'' = m g - m a_base - R(x) - c_v v - sign(v) f(x)</code>.</li>
+<li>Classical Coulomb stick-slip: when <code>v</code> reaches 0 and
+<code>|m g - m a_base - R(x)| &lt;= f(x)</code> the body sticks until that balance needs
+more than <code>f(x)</code>. Stops, sticking, breakaway and the kinks of
+<code>f(x)</code> at <code>x = 0</code> and <code>x = x_star</code> are events located in
+time to the integrator tolerance.</li>
+<li>Restoring force (<code>spring_model</code>): 1 tanh fit
+<code>R = h tanh(k (x + x0) + d) - a</code>; 2 geometric, two symmetric pairs of inclined
+springs, <code>R = F_sigma(x + x0)</code> with
+<code>F_i(s) = 2 c_i (l_i cos(alpha_i) - s) (l_i / L_i(s) - 1)</code>,
+<code>L_i(s) = sqrt(l_i^2 - 2 l_i s cos(alpha_i) + s^2)</code>; 3 linear
+<code>R = c_lin (x + x0)</code>.</li>
+<li>Friction level (<code>friction_model</code>): 0 none; 1 constant <code>b0/2</code>;
+2 variable: 0 for <code>x &lt;= 0</code>, <code>b0 x / (2 x_star)</code> up to
+<code>x_star</code>, <code>b0/2</code> beyond.</li>
+<li><code>F_spring = R(x)</code> and <code>F_friction</code> are forces on the body,
+positive upward; <code>F_base = R + F_friction + c_v v</code> is the force passed to the
+base, positive downward; <code>a_body = a_base + x''</code>.</li>
+</ul>
+<h2>Simulation</h2>
+<p>Adaptive Dormand-Prince 5(4) with dense output. The tolerance of
+<code>fmi2SetupExperiment</code> is the integrator's relative tolerance (default 1e-8).
+The integrator steps independently of the communication grid and restarts only when
+an input changes, so results do not depend on the communication step size.
+<code>a_base</code> is held constant over each communication step.</p>
+<h2>Variables</h2>
+<table><tr><th>name</th><th>value reference</th><th>causality</th><th>type</th><th>unit</th><th>start</th><th>description</th></tr>
+{rows}</table>
+<h2>The paper's case (the defaults)</h2>
+<p>With the default parameters (variable friction, 2000 J impact into 142.85 kg) the
+body stops at <code>x_max = 0.700 m</code> (paper: 0.70), crosses <code>x_star</code> at
+4.126 m/s going down (paper: 4.12) and rebounds to <code>x_2 = -0.110 m</code> (paper:
+-0.11); 88.4 % of the impact energy is dissipated in the first oscillation
+(paper: 0.88).</p>
+</body></html>
+"#
+    )
+}

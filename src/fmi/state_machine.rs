@@ -1,0 +1,198 @@
+//! The FMI 2.0 Co-Simulation calling sequence (FMI 2.0.4, section 4.2.4) as one table:
+//! for each function, the set of instance states in which it may be called.
+
+/// States of a Co-Simulation slave. `fmi2DoStep` here is synchronous, so
+/// `StepInProgress` is never entered, but the table keeps it to stay the standard's.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum MachineState {
+    Instantiated,
+    InitializationMode,
+    StepComplete,
+    StepInProgress,
+    StepFailed,
+    StepCanceled,
+    Terminated,
+    Error,
+    Fatal,
+}
+
+impl MachineState {
+    const fn bit(self) -> u16 {
+        1 << (self as u16)
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Instantiated => "instantiated",
+            Self::InitializationMode => "initializationMode",
+            Self::StepComplete => "stepComplete",
+            Self::StepInProgress => "stepInProgress",
+            Self::StepFailed => "stepFailed",
+            Self::StepCanceled => "stepCanceled",
+            Self::Terminated => "terminated",
+            Self::Error => "error",
+            Self::Fatal => "fatal",
+        }
+    }
+
+    pub fn code(self) -> u8 {
+        self as u8
+    }
+
+    pub fn from_code(code: u8) -> Option<Self> {
+        use MachineState::*;
+        [
+            Instantiated,
+            InitializationMode,
+            StepComplete,
+            StepInProgress,
+            StepFailed,
+            StepCanceled,
+            Terminated,
+            Error,
+            Fatal,
+        ]
+        .get(usize::from(code))
+        .copied()
+    }
+}
+
+/// The FMI functions that take an instance.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Function {
+    SetDebugLogging,
+    FreeInstance,
+    SetupExperiment,
+    EnterInitializationMode,
+    ExitInitializationMode,
+    Terminate,
+    Reset,
+    Get,
+    SetReal,
+    SetIntegerBooleanString,
+    FmuState,
+    GetDirectionalDerivative,
+    SetRealInputDerivatives,
+    GetRealOutputDerivatives,
+    DoStep,
+    CancelStep,
+    GetStatus,
+}
+
+use MachineState as S;
+
+const fn mask(states: &[MachineState]) -> u16 {
+    let mut m = 0;
+    let mut i = 0;
+    while i < states.len() {
+        m |= states[i].bit();
+        i += 1;
+    }
+    m
+}
+
+const ANY_BUT_FATAL: u16 = mask(&[
+    S::Instantiated,
+    S::InitializationMode,
+    S::StepComplete,
+    S::StepInProgress,
+    S::StepFailed,
+    S::StepCanceled,
+    S::Terminated,
+    S::Error,
+]);
+/// States from which the instance may be freed, reset, or its FMU state handled.
+/// The standard leaves `fatal` out of fmi2FreeInstance; freeing is always safe here,
+/// so a host that tidies up after a fatal error does not leak the instance.
+const FREEABLE: u16 = mask(&[
+    S::Instantiated,
+    S::InitializationMode,
+    S::StepComplete,
+    S::StepFailed,
+    S::StepCanceled,
+    S::Terminated,
+    S::Error,
+]);
+const READABLE: u16 = mask(&[
+    S::InitializationMode,
+    S::StepComplete,
+    S::StepFailed,
+    S::StepCanceled,
+    S::Terminated,
+    S::Error,
+]);
+
+impl Function {
+    /// The states in which the standard allows this function.
+    const fn allowed(self) -> u16 {
+        match self {
+            Self::SetDebugLogging => ANY_BUT_FATAL,
+            Self::FreeInstance => FREEABLE | S::Fatal.bit(),
+            Self::SetupExperiment | Self::EnterInitializationMode => S::Instantiated.bit(),
+            Self::ExitInitializationMode => S::InitializationMode.bit(),
+            Self::Terminate => mask(&[S::StepComplete, S::StepFailed]),
+            Self::Reset | Self::FmuState => FREEABLE,
+            Self::Get | Self::GetDirectionalDerivative => READABLE,
+            Self::SetReal | Self::SetIntegerBooleanString | Self::SetRealInputDerivatives => {
+                mask(&[S::Instantiated, S::InitializationMode, S::StepComplete])
+            }
+            Self::GetRealOutputDerivatives => mask(&[
+                S::StepComplete,
+                S::StepFailed,
+                S::StepCanceled,
+                S::Terminated,
+                S::Error,
+            ]),
+            Self::DoStep => S::StepComplete.bit(),
+            Self::CancelStep => S::StepInProgress.bit(),
+            Self::GetStatus => mask(&[
+                S::StepComplete,
+                S::StepInProgress,
+                S::StepFailed,
+                S::Terminated,
+            ]),
+        }
+    }
+
+    /// Whether the function may be called in `state`.
+    pub fn is_allowed_in(self, state: MachineState) -> bool {
+        self.allowed() & state.bit() != 0
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn do_step_only_after_initialization() {
+        assert!(Function::DoStep.is_allowed_in(S::StepComplete));
+        for s in [
+            S::Instantiated,
+            S::InitializationMode,
+            S::Terminated,
+            S::Error,
+        ] {
+            assert!(!Function::DoStep.is_allowed_in(s));
+        }
+    }
+
+    #[test]
+    fn after_an_error_only_reading_reset_and_free_remain() {
+        assert!(Function::Get.is_allowed_in(S::Error));
+        assert!(Function::Reset.is_allowed_in(S::Error));
+        assert!(Function::FmuState.is_allowed_in(S::Error));
+        assert!(Function::FreeInstance.is_allowed_in(S::Error));
+        assert!(!Function::SetReal.is_allowed_in(S::Error));
+        assert!(!Function::Terminate.is_allowed_in(S::Error));
+        assert!(!Function::Reset.is_allowed_in(S::Fatal));
+    }
+
+    #[test]
+    fn codes_round_trip() {
+        for code in 0..9 {
+            assert_eq!(MachineState::from_code(code).unwrap().code(), code);
+        }
+        assert!(MachineState::from_code(9).is_none());
+    }
+}

@@ -1,0 +1,591 @@
+//! The FMU's variable table: names, value references, types, causality, units and
+//! descriptions. This table and `Parameters::default()` are the single source of truth
+//! of `modelDescription.xml` (generated from them by `model_description`; a test
+//! proves the committed file is current and agrees with the table).
+//!
+//! Value references are stable: they are part of the FMU's interface. Parameters are
+//! 0-18 (Real) and 100-101 (Enumeration), the input is 200, outputs are 300-310.
+
+use crate::model::{FrictionModel, Parameters, SpringModel};
+use crate::simulation::Outputs;
+
+/// Which FMI base type a variable has.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum BaseType {
+    Real,
+    /// An enumeration (read and written with fmi2GetInteger/fmi2SetInteger).
+    Enumeration(&'static str),
+    Boolean,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Causality {
+    Parameter,
+    Input,
+    Output,
+}
+
+impl Causality {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Parameter => "parameter",
+            Self::Input => "input",
+            Self::Output => "output",
+        }
+    }
+}
+
+/// Every variable, named as in SPEC section 2.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Var {
+    M,
+    G,
+    H,
+    K,
+    D,
+    A,
+    X0,
+    L1,
+    L2,
+    C1,
+    C2,
+    Alpha1,
+    Alpha2,
+    CLin,
+    B0,
+    XStar,
+    CV,
+    XStart,
+    VStart,
+    SpringModel,
+    FrictionModel,
+    ABase,
+    X,
+    V,
+    ABody,
+    FSpring,
+    FFriction,
+    FBase,
+    EDissipated,
+    XMax,
+    XMin,
+    ABodyPeak,
+    Stuck,
+}
+
+/// One row of the variable table.
+#[derive(Debug, Clone, Copy)]
+pub struct Variable {
+    pub var: Var,
+    pub name: &'static str,
+    pub value_reference: u32,
+    pub base_type: BaseType,
+    pub causality: Causality,
+    pub unit: Option<&'static str>,
+    pub display_unit: Option<&'static str>,
+    pub description: &'static str,
+}
+
+const fn real(
+    var: Var,
+    name: &'static str,
+    value_reference: u32,
+    causality: Causality,
+    unit: Option<&'static str>,
+    description: &'static str,
+) -> Variable {
+    Variable {
+        var,
+        name,
+        value_reference,
+        base_type: BaseType::Real,
+        causality,
+        unit,
+        display_unit: None,
+        description,
+    }
+}
+
+use Causality::{Input, Output, Parameter};
+
+/// The variable table, in the order of `ModelVariables`.
+pub const VARIABLES: [Variable; 33] = [
+    real(Var::M, "m", 0, Parameter, Some("kg"), "Protected mass"),
+    real(
+        Var::G,
+        "g",
+        1,
+        Parameter,
+        Some("m/s2"),
+        "Gravity, acting in +x (down)",
+    ),
+    real(
+        Var::H,
+        "h",
+        2,
+        Parameter,
+        Some("N"),
+        "tanh fit R = h*tanh(k*(x+x0)+d) - a: amplitude",
+    ),
+    real(Var::K, "k", 3, Parameter, Some("1/m"), "tanh fit: rate"),
+    real(
+        Var::D,
+        "d",
+        4,
+        Parameter,
+        None,
+        "tanh fit: phase (dimensionless)",
+    ),
+    real(Var::A, "a", 5, Parameter, Some("N"), "tanh fit: offset"),
+    real(
+        Var::X0,
+        "x0",
+        6,
+        Parameter,
+        Some("m"),
+        "Offset of the spring characteristic: R(x) = F(x + x0)",
+    ),
+    real(
+        Var::L1,
+        "l1",
+        7,
+        Parameter,
+        Some("m"),
+        "Geometric model: unstrained length of spring pair 1",
+    ),
+    real(
+        Var::L2,
+        "l2",
+        8,
+        Parameter,
+        Some("m"),
+        "Geometric model: unstrained length of spring pair 2",
+    ),
+    real(
+        Var::C1,
+        "c1",
+        9,
+        Parameter,
+        Some("N/m"),
+        "Geometric model: rate of each spring of pair 1",
+    ),
+    real(
+        Var::C2,
+        "c2",
+        10,
+        Parameter,
+        Some("N/m"),
+        "Geometric model: rate of each spring of pair 2",
+    ),
+    Variable {
+        display_unit: Some("deg"),
+        ..real(
+            Var::Alpha1,
+            "alpha1",
+            11,
+            Parameter,
+            Some("rad"),
+            "Geometric model: unstrained inclination of pair 1 from the axis of motion",
+        )
+    },
+    Variable {
+        display_unit: Some("deg"),
+        ..real(
+            Var::Alpha2,
+            "alpha2",
+            12,
+            Parameter,
+            Some("rad"),
+            "Geometric model: unstrained inclination of pair 2 from the axis of motion",
+        )
+    },
+    real(
+        Var::CLin,
+        "c_lin",
+        13,
+        Parameter,
+        Some("N/m"),
+        "Linear model: spring rate",
+    ),
+    real(
+        Var::B0,
+        "b0",
+        14,
+        Parameter,
+        Some("N"),
+        "Friction scale: the friction level is at most b0/2",
+    ),
+    real(
+        Var::XStar,
+        "x_star",
+        15,
+        Parameter,
+        Some("m"),
+        "Variable friction: end of the friction ramp (section AB)",
+    ),
+    real(
+        Var::CV,
+        "c_v",
+        16,
+        Parameter,
+        Some("N.s/m"),
+        "Viscous damping coefficient",
+    ),
+    real(
+        Var::XStart,
+        "x_start",
+        17,
+        Parameter,
+        Some("m"),
+        "Initial displacement (+ down)",
+    ),
+    real(
+        Var::VStart,
+        "v_start",
+        18,
+        Parameter,
+        Some("m/s"),
+        "Initial velocity (+ down); the default gives 2000 J to 142.85 kg",
+    ),
+    Variable {
+        var: Var::SpringModel,
+        name: "spring_model",
+        value_reference: 100,
+        base_type: BaseType::Enumeration("SpringModel"),
+        causality: Parameter,
+        unit: None,
+        display_unit: None,
+        description: "Restoring force model: 1 tanh, 2 geometric, 3 linear",
+    },
+    Variable {
+        var: Var::FrictionModel,
+        name: "friction_model",
+        value_reference: 101,
+        base_type: BaseType::Enumeration("FrictionModel"),
+        causality: Parameter,
+        unit: None,
+        display_unit: None,
+        description: "Friction level model: 0 none, 1 constant, 2 variable",
+    },
+    real(
+        Var::ABase,
+        "a_base",
+        200,
+        Input,
+        Some("m/s2"),
+        "Absolute acceleration of the base (+ down)",
+    ),
+    real(
+        Var::X,
+        "x",
+        300,
+        Output,
+        Some("m"),
+        "Displacement of the body relative to the base (+ down)",
+    ),
+    real(
+        Var::V,
+        "v",
+        301,
+        Output,
+        Some("m/s"),
+        "Velocity of the body relative to the base (+ down)",
+    ),
+    real(
+        Var::ABody,
+        "a_body",
+        302,
+        Output,
+        Some("m/s2"),
+        "Absolute acceleration of the body, a_base + x'' (+ down)",
+    ),
+    real(
+        Var::FSpring,
+        "F_spring",
+        303,
+        Output,
+        Some("N"),
+        "Restoring force R(x) (+ up on the body)",
+    ),
+    real(
+        Var::FFriction,
+        "F_friction",
+        304,
+        Output,
+        Some("N"),
+        "Friction force on the body (+ up)",
+    ),
+    real(
+        Var::FBase,
+        "F_base",
+        305,
+        Output,
+        Some("N"),
+        "Total force the isolator passes to the base, R + friction + damper (+ down)",
+    ),
+    real(
+        Var::EDissipated,
+        "E_dissipated",
+        306,
+        Output,
+        Some("J"),
+        "Work done by friction and damper since the start",
+    ),
+    real(
+        Var::XMax,
+        "x_max",
+        307,
+        Output,
+        Some("m"),
+        "Largest x since the start (located exactly)",
+    ),
+    real(
+        Var::XMin,
+        "x_min",
+        308,
+        Output,
+        Some("m"),
+        "Smallest x since the start (located exactly)",
+    ),
+    real(
+        Var::ABodyPeak,
+        "a_body_peak",
+        309,
+        Output,
+        Some("m/s2"),
+        "Largest abs(a_body) since the start",
+    ),
+    Variable {
+        var: Var::Stuck,
+        name: "stuck",
+        value_reference: 310,
+        base_type: BaseType::Boolean,
+        causality: Output,
+        unit: None,
+        display_unit: None,
+        description: "Body held by static friction",
+    },
+];
+
+/// The value of every `(name, value)` item of an enumeration type.
+pub const SPRING_MODEL_ITEMS: [(&str, i32, &str); 3] = [
+    (
+        "tanh",
+        1,
+        "The paper's fit, eq. 10: R = h*tanh(k*(x+x0)+d) - a",
+    ),
+    (
+        "geometric",
+        2,
+        "Two symmetric pairs of inclined linear springs (paper eq. 1, picture 2)",
+    ),
+    ("linear", 3, "Linear reference spring: R = c_lin*(x+x0)"),
+];
+pub const FRICTION_MODEL_ITEMS: [(&str, i32, &str); 3] = [
+    ("none", 0, "No friction"),
+    ("constant", 1, "Constant friction level b0/2"),
+    (
+        "variable",
+        2,
+        "Paper eq. 9: 0 for x <= 0, b0*x/(2*x_star) up to x_star, b0/2 beyond",
+    ),
+];
+
+/// The table row of a value reference of the given base-type family, if any.
+pub fn lookup(value_reference: u32) -> Option<&'static Variable> {
+    VARIABLES
+        .iter()
+        .find(|v| v.value_reference == value_reference)
+}
+
+/// Where the value of a Real parameter lives in [`Parameters`].
+pub fn real_parameter(p: &mut Parameters, var: Var) -> Option<&mut f64> {
+    Some(match var {
+        Var::M => &mut p.m,
+        Var::G => &mut p.g,
+        Var::H => &mut p.h,
+        Var::K => &mut p.k,
+        Var::D => &mut p.d,
+        Var::A => &mut p.a,
+        Var::X0 => &mut p.x0,
+        Var::L1 => &mut p.l1,
+        Var::L2 => &mut p.l2,
+        Var::C1 => &mut p.c1,
+        Var::C2 => &mut p.c2,
+        Var::Alpha1 => &mut p.alpha1,
+        Var::Alpha2 => &mut p.alpha2,
+        Var::CLin => &mut p.c_lin,
+        Var::B0 => &mut p.b0,
+        Var::XStar => &mut p.x_star,
+        Var::CV => &mut p.c_v,
+        Var::XStart => &mut p.x_start,
+        Var::VStart => &mut p.v_start,
+        _ => return None,
+    })
+}
+
+/// Value of an enumeration parameter.
+pub fn enumeration_parameter(p: &Parameters, var: Var) -> Option<i32> {
+    match var {
+        Var::SpringModel => Some(p.spring_model as i32),
+        Var::FrictionModel => Some(p.friction_model as i32),
+        _ => None,
+    }
+}
+
+/// Sets an enumeration parameter; `Err` names the allowed range.
+pub fn set_enumeration_parameter(
+    p: &mut Parameters,
+    var: Var,
+    value: i32,
+) -> Result<(), &'static str> {
+    match var {
+        Var::SpringModel => {
+            p.spring_model =
+                SpringModel::from_index(value).ok_or("1 (tanh), 2 (geometric) or 3 (linear)")?;
+        }
+        Var::FrictionModel => {
+            p.friction_model =
+                FrictionModel::from_index(value).ok_or("0 (none), 1 (constant) or 2 (variable)")?;
+        }
+        _ => return Err("not an enumeration"),
+    }
+    Ok(())
+}
+
+/// Value of a Real output.
+pub fn real_output(o: &Outputs, var: Var) -> Option<f64> {
+    Some(match var {
+        Var::X => o.x,
+        Var::V => o.v,
+        Var::ABody => o.a_body,
+        Var::FSpring => o.f_spring,
+        Var::FFriction => o.f_friction,
+        Var::FBase => o.f_base,
+        Var::EDissipated => o.e_dissipated,
+        Var::XMax => o.x_max,
+        Var::XMin => o.x_min,
+        Var::ABodyPeak => o.a_body_peak,
+        _ => return None,
+    })
+}
+
+/// Start value of a parameter or input as the XML declares it (from the defaults).
+pub fn start_value(var: Var) -> Option<String> {
+    let mut p = Parameters::default();
+    if let Some(v) = real_parameter(&mut p, var) {
+        return Some(format_real(*v));
+    }
+    if let Some(v) = enumeration_parameter(&p, var) {
+        return Some(v.to_string());
+    }
+    (var == Var::ABase).then(|| format_real(0.0))
+}
+
+/// A Real as the XML writes it: the shortest text that reads back to the same bits.
+pub fn format_real(v: f64) -> String {
+    let s = format!("{v:?}");
+    s.strip_suffix(".0").map(str::to_owned).unwrap_or(s)
+}
+
+/// Which parameters (and the input) an output depends on, for `ModelStructure`.
+/// `direct_on_input`: the output changes at once when `a_base` changes (direct
+/// feedthrough: through the stuck friction force, or a breakaway of a stuck body).
+pub fn output_dependencies(var: Var) -> (bool, &'static [Var]) {
+    use Var::*;
+    // Everything that decides the state of motion at the start.
+    const ALL_PHYSICS: &[Var] = &[
+        M,
+        G,
+        H,
+        K,
+        D,
+        A,
+        X0,
+        L1,
+        L2,
+        C1,
+        C2,
+        Alpha1,
+        Alpha2,
+        CLin,
+        B0,
+        XStar,
+        CV,
+        XStart,
+        VStart,
+        SpringModel,
+        FrictionModel,
+        ABase,
+    ];
+    const SPRING: &[Var] = &[
+        H,
+        K,
+        D,
+        A,
+        X0,
+        L1,
+        L2,
+        C1,
+        C2,
+        Alpha1,
+        Alpha2,
+        CLin,
+        XStart,
+        SpringModel,
+    ];
+    match var {
+        X | XMax | XMin => (false, &[XStart]),
+        V => (false, &[VStart]),
+        FSpring => (false, SPRING),
+        EDissipated => (false, &[]),
+        ABody | FFriction | FBase | ABodyPeak | Stuck => (true, ALL_PHYSICS),
+        _ => (false, &[]),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn value_references_and_names_are_unique() {
+        for (i, a) in VARIABLES.iter().enumerate() {
+            for b in &VARIABLES[i + 1..] {
+                assert_ne!(
+                    a.value_reference, b.value_reference,
+                    "{} / {}",
+                    a.name, b.name
+                );
+                assert_ne!(a.name, b.name);
+                assert_ne!(a.var, b.var);
+            }
+        }
+    }
+
+    #[test]
+    fn every_parameter_has_a_start_value_and_every_output_a_getter() {
+        let o = crate::Simulation::new(Parameters::default(), 0.0, 1e-8)
+            .unwrap()
+            .outputs();
+        for v in &VARIABLES {
+            match v.causality {
+                Causality::Parameter | Causality::Input => assert!(start_value(v.var).is_some()),
+                Causality::Output => assert!(
+                    real_output(&o, v.var).is_some() || v.base_type == BaseType::Boolean,
+                    "{}",
+                    v.name
+                ),
+            }
+        }
+    }
+
+    #[test]
+    fn reals_are_written_to_round_trip() {
+        assert_eq!(format_real(142.85), "142.85");
+        assert_eq!(format_real(0.0), "0");
+        assert_eq!(format_real(53500.0), "53500");
+        let alpha = 65f64.to_radians();
+        assert_eq!(format_real(alpha).parse::<f64>().unwrap(), alpha);
+    }
+}

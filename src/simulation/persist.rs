@@ -1,0 +1,156 @@
+//! Writing and reading a whole [`Simulation`] as words (for FMU state serialization).
+
+use super::Simulation;
+use crate::model::dynamics::{Event, Mode};
+use crate::model::{FrictionModel, KinkSite, Parameters, SpringModel};
+use crate::persist::{DecodeError, WordReader, WordWriter};
+use crate::solver::Dopri5;
+
+const MODES: [Mode; 3] = [Mode::SlidingDown, Mode::SlidingUp, Mode::Stuck];
+const EVENTS: [Event; 3] = [
+    Event::Stop,
+    Event::FrictionKink(KinkSite::RampStart),
+    Event::FrictionKink(KinkSite::RampEnd),
+];
+
+fn code_of<T: PartialEq>(table: &[T], value: &T) -> u64 {
+    table.iter().position(|t| t == value).expect("in table") as u64
+}
+
+/// Writes the parameters, in field order.
+pub fn encode_parameters(p: &Parameters, w: &mut WordWriter) {
+    w.f64s(&[p.m, p.g, p.h, p.k, p.d, p.a, p.x0, p.l1, p.l2, p.c1, p.c2]);
+    w.f64s(&[p.alpha1, p.alpha2, p.c_lin, p.b0, p.x_star, p.c_v]);
+    w.f64s(&[p.x_start, p.v_start]);
+    w.u64(p.spring_model as u64);
+    w.u64(p.friction_model as u64);
+}
+
+/// Reads parameters and checks them with [`Parameters::validate`].
+pub fn decode_parameters(r: &mut WordReader) -> Result<Parameters, DecodeError> {
+    let mut p = Parameters::default();
+    for field in [
+        &mut p.m,
+        &mut p.g,
+        &mut p.h,
+        &mut p.k,
+        &mut p.d,
+        &mut p.a,
+        &mut p.x0,
+        &mut p.l1,
+        &mut p.l2,
+        &mut p.c1,
+        &mut p.c2,
+        &mut p.alpha1,
+        &mut p.alpha2,
+        &mut p.c_lin,
+        &mut p.b0,
+        &mut p.x_star,
+        &mut p.c_v,
+        &mut p.x_start,
+        &mut p.v_start,
+    ] {
+        *field = r.f64()?;
+    }
+    let spring = r.u64()?;
+    p.spring_model = i32::try_from(spring)
+        .ok()
+        .and_then(SpringModel::from_index)
+        .ok_or_else(|| DecodeError(format!("spring_model code {spring} is invalid")))?;
+    let friction = r.u64()?;
+    p.friction_model = i32::try_from(friction)
+        .ok()
+        .and_then(FrictionModel::from_index)
+        .ok_or_else(|| DecodeError(format!("friction_model code {friction} is invalid")))?;
+    p.validate().map_err(|e| DecodeError(e.to_string()))?;
+    Ok(p)
+}
+
+impl Simulation {
+    /// Writes the complete simulation, so that [`Simulation::decode`] continues it
+    /// bit for bit.
+    pub fn encode(&self, w: &mut WordWriter) {
+        encode_parameters(&self.params, w);
+        w.f64(self.a_base);
+        w.u64(code_of(&MODES, &self.mode));
+        self.integrator.encode(w);
+        w.f64(self.time);
+        w.f64s(&self.state);
+        match self.pending {
+            None => w.u64(0),
+            Some(e) => w.u64(1 + code_of(&EVENTS, &e)),
+        }
+        w.f64s(&[self.stop_x_max, self.stop_x_min, self.a_body_peak]);
+        w.u64(self.event_count);
+        w.u64(self.max_steps_per_advance);
+        w.bool(self.restart_at_each_advance);
+    }
+
+    /// Reads a simulation written by [`Simulation::encode`], checking every value.
+    pub fn decode(r: &mut WordReader) -> Result<Self, DecodeError> {
+        let params = decode_parameters(r)?;
+        let a_base = r.finite("a_base")?;
+        let mode = MODES[r.index(3, "friction mode")? as usize];
+        let integrator = Dopri5::decode(r)?;
+        let time = r.finite("time")?;
+        let state = r.finite_array("state")?;
+        let pending = match r.index(4, "pending event")? {
+            0 => None,
+            code => Some(EVENTS[code as usize - 1]),
+        };
+        let stop_x_max = r.finite("x_max")?;
+        let stop_x_min = r.finite("x_min")?;
+        let a_body_peak = r.finite("a_body_peak")?;
+        let event_count = r.u64()?;
+        let max_steps_per_advance = r.u64()?;
+        let restart_at_each_advance = r.bool()?;
+        Ok(Self {
+            params,
+            a_base,
+            mode,
+            integrator,
+            time,
+            state,
+            pending,
+            stop_x_max,
+            stop_x_min,
+            a_body_peak,
+            event_count,
+            max_steps_per_advance,
+            restart_at_each_advance,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_decoded_simulation_continues_bit_identically() {
+        let mut a = Simulation::new(Parameters::default(), 0.0, 1e-8).unwrap();
+        a.advance_to(0.123, |_| {}).unwrap();
+        let mut w = WordWriter::default();
+        a.encode(&mut w);
+        let mut r = WordReader::new(&w.words);
+        let mut b = Simulation::decode(&mut r).unwrap();
+        assert!(r.is_at_end());
+        assert_eq!(a, b);
+        a.advance_to(1.5, |_| {}).unwrap();
+        b.advance_to(1.5, |_| {}).unwrap();
+        assert_eq!(a.outputs(), b.outputs());
+    }
+
+    #[test]
+    fn truncated_or_invalid_words_are_refused() {
+        let a = Simulation::new(Parameters::default(), 0.0, 1e-8).unwrap();
+        let mut w = WordWriter::default();
+        a.encode(&mut w);
+        for len in [0, 5, w.words.len() - 1] {
+            assert!(Simulation::decode(&mut WordReader::new(&w.words[..len])).is_err());
+        }
+        let mut bad = w.words.clone();
+        bad[0] = (-1.0f64).to_bits(); // m < 0
+        assert!(Simulation::decode(&mut WordReader::new(&bad)).is_err());
+    }
+}
