@@ -2,6 +2,7 @@
 <fmiModelDescription fmiVersion="2.0" modelName="QzsIsolator" guid="{8f3b6a2e-5c1d-4e7a-9b2f-2d6c1e0a9f41}" description="Impact and vibration isolator with quasi-zero stiffness and displacement-dependent Coulomb friction; events (stops, stick-slip, friction kinks) located in time" author="QzsIsolator developers" version="0.1.0" generationTool="qzs_isolator (Rust)" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="QzsIsolator" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
+    <Unit name="1"><BaseUnit/></Unit>
     <Unit name="kg"><BaseUnit kg="1"/></Unit>
     <Unit name="m"><BaseUnit m="1"/></Unit>
     <Unit name="m/s"><BaseUnit m="1" s="-1"/></Unit>
@@ -56,7 +57,7 @@
     </ScalarVariable>
     <!-- 5 -->
     <ScalarVariable name="d" valueReference="4" description="tanh fit: phase (dimensionless)" causality="parameter" variability="fixed" initial="exact">
-      <Real start="1.74"/>
+      <Real unit="1" start="1.74"/>
     </ScalarVariable>
     <!-- 6 -->
     <ScalarVariable name="a" valueReference="5" description="tanh fit: offset" causality="parameter" variability="fixed" initial="exact">

@@ -10,7 +10,7 @@
 //! step instead of a restart.
 
 use crate::model::dynamics::{self, DISSIPATED, Event, MAX_EVENTS, Mode, STATE_LEN, State, V, X};
-use crate::model::{ParameterError, Parameters, friction_level, restoring_force};
+use crate::model::{ParameterError, Parameters, friction_level};
 use crate::solver::roots::first_crossing;
 use crate::solver::{Dopri5, SolverStats, StepError};
 
@@ -130,8 +130,12 @@ pub struct Simulation {
     /// Extremes of `x` at the stops located so far (and at the start).
     stop_x_max: f64,
     stop_x_min: f64,
-    /// Largest `|a_body|` seen at steps, events and requested times.
+    /// Largest `|a_body|` at the step ends and events passed so far.
     a_body_peak: f64,
+    /// `|a_body|` at the end of the integrator's current step (left limit), merged
+    /// into `a_body_peak` once the simulation passes that point. Sampling only at
+    /// step ends and events keeps the peak independent of the requested times.
+    step_end_peak: f64,
     /// Number of events located since the start.
     pub event_count: u64,
     /// Step budget of one call of [`Simulation::advance_to`].
@@ -177,6 +181,7 @@ impl Simulation {
             stop_x_max: state[X],
             stop_x_min: state[X],
             a_body_peak: 0.0,
+            step_end_peak: 0.0,
             event_count: 0,
             max_steps_per_advance: DEFAULT_MAX_STEPS_PER_ADVANCE,
             restart_at_each_advance: false,
@@ -287,21 +292,22 @@ impl Simulation {
             if t_target < segment_end {
                 self.state = self.integrator.dense(t_target);
                 self.time = t_target;
-                self.note_acceleration(self.mode, &self.state.clone());
                 if self.restart_at_each_advance {
                     self.restart_here()?;
                 }
                 return Ok(());
             }
+            // The simulation reaches the end of the current step.
+            self.a_body_peak = self.a_body_peak.max(self.step_end_peak);
+            self.step_end_peak = 0.0;
             if let Some(event) = self.pending.take() {
                 let record = self.apply_event(event)?;
                 on_event(&record);
                 continue;
             }
+            self.state = *self.integrator.state();
+            self.time = segment_end;
             if t_target == segment_end {
-                self.state = *self.integrator.state();
-                self.time = t_target;
-                self.note_acceleration(self.mode, &self.state.clone());
                 return Ok(());
             }
             if steps == self.max_steps_per_advance {
@@ -361,7 +367,7 @@ impl Simulation {
         }
         // Acceleration at the end of the step, in the mode of the step (left limit).
         let end = *self.integrator.state();
-        self.note_acceleration(mode, &end);
+        self.step_end_peak = self.absolute_acceleration(mode, &end).abs();
         Ok(())
     }
 
@@ -403,23 +409,23 @@ impl Simulation {
 
     /// The outputs of SPEC section 2 at the current time.
     pub fn outputs(&self) -> Outputs {
-        let p = &self.params;
         let y = &self.state;
         let (x, v) = (y[X], y[V]);
-        let f_friction = dynamics::friction_force(p, self.mode, x, self.a_base);
+        let forces = dynamics::forces(&self.params, self.mode, y, self.a_base);
+        let a_body = self.a_base + forces.relative_acceleration;
         Outputs {
             x,
             v,
-            a_body: self.absolute_acceleration(self.mode, y),
-            f_spring: restoring_force(p, x),
-            f_friction,
-            f_base: dynamics::base_force(p, self.mode, y, self.a_base),
+            a_body,
+            f_spring: forces.spring,
+            f_friction: forces.friction,
+            f_base: forces.base,
             e_dissipated: y[DISSIPATED],
             // Between stops x moves monotonically, so the running extremes are the
             // stops' extremes and the current x.
             x_max: self.stop_x_max.max(x),
             x_min: self.stop_x_min.min(x),
-            a_body_peak: self.a_body_peak,
+            a_body_peak: self.a_body_peak.max(a_body.abs()),
             stuck: self.mode == Mode::Stuck,
         }
     }

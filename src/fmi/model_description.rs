@@ -15,7 +15,8 @@ pub const MODEL_IDENTIFIER: &str = "QzsIsolator";
 pub const GUID: &str = "{8f3b6a2e-5c1d-4e7a-9b2f-2d6c1e0a9f41}";
 
 /// Units: name and SI base-unit exponents (kg, m, s, rad), and a display unit.
-const UNITS: [(&str, [i32; 4], Option<(&str, f64)>); 10] = [
+const UNITS: [(&str, [i32; 4], Option<(&str, f64)>); 11] = [
+    ("1", [0, 0, 0, 0], None),
     ("kg", [1, 0, 0, 0], None),
     ("m", [0, 1, 0, 0], None),
     ("m/s", [0, 1, -1, 0], None),

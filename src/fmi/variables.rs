@@ -133,7 +133,7 @@ pub const VARIABLES: [Variable; 33] = [
         "d",
         4,
         Parameter,
-        None,
+        Some("1"),
         "tanh fit: phase (dimensionless)",
     ),
     real(Var::A, "a", 5, Parameter, Some("N"), "tanh fit: offset"),

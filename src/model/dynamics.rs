@@ -113,8 +113,38 @@ pub fn derivatives(p: &Parameters, mode: Mode, a_base: f64, y: &State) -> State 
 
 /// Total force the isolator passes to the base, N, + down: spring + friction + damper.
 pub fn base_force(p: &Parameters, mode: Mode, y: &State, a_base: f64) -> f64 {
+    forces(p, mode, y, a_base).base
+}
+
+/// All forces at one state, each computed once.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Forces {
+    /// `R(x)`, N, + up.
+    pub spring: f64,
+    /// Friction on the body, N, + up.
+    pub friction: f64,
+    /// Passed to the base: spring + friction + damper, N, + down.
+    pub base: f64,
+    /// Relative acceleration `x''`, m/s2.
+    pub relative_acceleration: f64,
+}
+
+/// The forces and the acceleration at state `y` in `mode`.
+pub fn forces(p: &Parameters, mode: Mode, y: &State, a_base: f64) -> Forces {
     let (x, v) = (y[X], y[V]);
-    restoring_force(p, x) + friction_force(p, mode, x, a_base) + p.c_v * v
+    let spring = restoring_force(p, x);
+    let applied = p.m * (p.g - a_base) - spring - p.c_v * v;
+    let friction = match mode {
+        // Static friction balances the applied force exactly (v = 0 when stuck).
+        Mode::Stuck => applied,
+        sliding => sliding.direction() * friction_level(p, x),
+    };
+    Forces {
+        spring,
+        friction,
+        base: spring + friction + p.c_v * v,
+        relative_acceleration: (applied - friction) / p.m,
+    }
 }
 
 /// Kinetic plus potential (spring and gravity) energy, J, with the base at rest.
@@ -224,6 +254,21 @@ mod tests {
         // Static: the base carries the weight, m*g, whatever spring/friction share.
         let f_base = base_force(&p, Mode::Stuck, &y, 0.0);
         assert!((f_base - p.m * p.g).abs() < 1e-9);
+    }
+
+    #[test]
+    fn forces_agree_with_the_single_force_functions() {
+        let p = Parameters::default();
+        for mode in [Mode::SlidingDown, Mode::SlidingUp, Mode::Stuck] {
+            let y = [0.2, if mode == Mode::Stuck { 0.0 } else { 1.5 }, 0.0];
+            let f = forces(&p, mode, &y, 0.7);
+            assert_eq!(f.spring, restoring_force(&p, 0.2));
+            assert_eq!(f.friction, friction_force(&p, mode, 0.2, 0.7));
+            let a = relative_acceleration(&p, mode, &y, 0.7);
+            assert!((f.relative_acceleration - a).abs() < 1e-12);
+            let base = f.spring + f.friction + p.c_v * y[V];
+            assert_eq!(f.base, base);
+        }
     }
 
     #[test]

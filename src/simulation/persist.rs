@@ -80,7 +80,12 @@ impl Simulation {
             None => w.u64(0),
             Some(e) => w.u64(1 + code_of(&EVENTS, &e)),
         }
-        w.f64s(&[self.stop_x_max, self.stop_x_min, self.a_body_peak]);
+        w.f64s(&[
+            self.stop_x_max,
+            self.stop_x_min,
+            self.a_body_peak,
+            self.step_end_peak,
+        ]);
         w.u64(self.event_count);
         w.u64(self.max_steps_per_advance);
         w.bool(self.restart_at_each_advance);
@@ -101,6 +106,7 @@ impl Simulation {
         let stop_x_max = r.finite("x_max")?;
         let stop_x_min = r.finite("x_min")?;
         let a_body_peak = r.finite("a_body_peak")?;
+        let step_end_peak = r.finite("a_body at the step end")?;
         let event_count = r.u64()?;
         let max_steps_per_advance = r.u64()?;
         let restart_at_each_advance = r.bool()?;
@@ -115,6 +121,7 @@ impl Simulation {
             stop_x_max,
             stop_x_min,
             a_body_peak,
+            step_end_peak,
             event_count,
             max_steps_per_advance,
             restart_at_each_advance,
