@@ -10,7 +10,7 @@
 //! step instead of a restart.
 
 use crate::model::dynamics::{self, DISSIPATED, Event, MAX_EVENTS, Mode, STATE_LEN, State, V, X};
-use crate::model::{ParameterError, Parameters, friction_level};
+use crate::model::{FrictionPiece, ParameterError, Parameters, friction_level, friction_piece};
 use crate::solver::roots::first_crossing;
 use crate::solver::{Dopri5, SolverStats, StepError};
 
@@ -121,6 +121,8 @@ pub struct Simulation {
     a_base: f64,
     /// Friction mode of the current segment (between events).
     mode: Mode,
+    /// Piece of the friction law the current segment integrates with.
+    piece: FrictionPiece,
     integrator: Dopri5<STATE_LEN>,
     /// Current time and the state there.
     time: f64,
@@ -140,8 +142,9 @@ pub struct Simulation {
     pub event_count: u64,
     /// Step budget of one call of [`Simulation::advance_to`].
     pub max_steps_per_advance: u64,
-    /// Restart the integrator at every requested time, as a naive co-simulation FMU
-    /// would. Only for comparisons: the results agree to the tolerance either way.
+    /// Integrate exactly to every requested time and restart the integrator there, as
+    /// a naive co-simulation FMU would. Only for comparisons: the results agree to the
+    /// tolerance either way, at the cost of at least one step per request.
     pub restart_at_each_advance: bool,
 }
 
@@ -174,6 +177,7 @@ impl Simulation {
             params,
             a_base: 0.0,
             mode: Mode::of_motion(&params, state[X], state[V], 0.0),
+            piece: FrictionPiece::Saturated,
             integrator: Dopri5::new(tolerance, atol),
             time: start_time,
             state,
@@ -252,10 +256,11 @@ impl Simulation {
     fn restart_here(&mut self) -> Result<(), SimulationError> {
         self.pending = None;
         self.mode = Mode::of_motion(&self.params, self.state[X], self.state[V], self.a_base);
-        let (p, mode, a_base) = (self.params, self.mode, self.a_base);
+        self.piece = friction_piece(&self.params, self.state[X], self.mode.direction());
+        let (p, mode, piece, a_base) = (self.params, self.mode, self.piece, self.a_base);
         self.integrator
             .restart(self.time, self.state, &mut |_, y| {
-                dynamics::derivatives(&p, mode, a_base, y)
+                dynamics::segment_derivatives(&p, mode, piece, a_base, y)
             })?;
         Ok(())
     }
@@ -308,6 +313,9 @@ impl Simulation {
             self.state = *self.integrator.state();
             self.time = segment_end;
             if t_target == segment_end {
+                if self.restart_at_each_advance {
+                    self.restart_here()?;
+                }
                 return Ok(());
             }
             if steps == self.max_steps_per_advance {
@@ -316,15 +324,21 @@ impl Simulation {
                     steps,
                 });
             }
-            self.take_step()?;
+            // A naive FMU integrates exactly to the requested time and restarts there.
+            let limit = if self.restart_at_each_advance {
+                t_target
+            } else {
+                f64::INFINITY
+            };
+            self.take_step(limit)?;
             steps += 1;
         }
     }
 
     /// One integrator step in the current mode; if an event function crosses zero in
     /// it, the step is cut back to the earliest crossing and the event left pending.
-    fn take_step(&mut self) -> Result<(), SimulationError> {
-        let (p, mode, a_base) = (self.params, self.mode, self.a_base);
+    fn take_step(&mut self, t_limit: f64) -> Result<(), SimulationError> {
+        let (p, mode, piece, a_base) = (self.params, self.mode, self.piece, self.a_base);
         let (events, count) = dynamics::active_events(&p, mode);
         let start = *self.integrator.state();
         let mut sides = [1.0; MAX_EVENTS];
@@ -336,8 +350,10 @@ impl Simulation {
                 g.signum()
             };
         }
-        self.integrator
-            .step(&mut |_, y| dynamics::derivatives(&p, mode, a_base, y))?;
+        self.integrator.step_until(
+            &mut |_, y| dynamics::segment_derivatives(&p, mode, piece, a_base, y),
+            t_limit,
+        )?;
         let end = *self.integrator.state();
         let mut earliest: Option<(f64, Event)> = None;
         for (&side, &event) in sides.iter().zip(&events[..count]) {

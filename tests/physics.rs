@@ -251,17 +251,13 @@ fn default_tolerance_run_agrees_with_a_tight_tolerance_run() {
     let (normal, _, sim_normal) = sampled_run(p, DEFAULT_TOLERANCE, 1000, 2000, |_| {});
     let (tight, _, sim_tight) = sampled_run(p, 1e-12, 1000, 2000, |_| {});
     // The 1e-12 run is the reference: its own error is ~1e-4 of the 1e-8 run's (the
-    // error is tolerance-proportional; measured max |dx| against a 1e-13 run: 6.3e-6,
-    // 1.1e-6, 8.4e-8, 9.6e-9, 7.2e-10 m at tol 1e-6 ... 1e-10, i.e. ~10 x tol x 1 m).
+    // error is tolerance-proportional). Measured against it at tol 1e-8: max |dx|
+    // 1.8e-8 m, |dx_max| 4e-10 m, |dx_min| 6e-10 m. The bound is the 1e-7 m.
     //
-    // Where it comes from: x_max itself is good to 3.5e-8 m, but the body then creeps
-    // back up the QZS plateau for ~1 s under a net force of only c_2 ~ 112 N, which
-    // turns that small error into a phase error; the largest |dx| is at t ~ 1.5-1.7 s,
-    // where the body passes x = 0 at 1.6-1.8 m/s. The value scatters with the step
-    // sequence: 8.4e-8 m with libm's tanh, 1.02e-7 m with a one-exp tanh equal to it
-    // within 4e-16, and 3.8e-8 .. 1.08e-7 m for tolerances 0.8e-8 .. 1.3e-8. So the
-    // tolerance is 1.5e-7 m, not a 1e-7 m bound that the estimate only just meets.
-    // x_max and x_min (3.5e-8, 2.6e-9 .. 1.6e-8 m measured) are held to 1e-7 m.
+    // The largest |dx| comes after the slow ~1 s creep back up the QZS plateau under
+    // a net force of only c_2 ~ 112 N, which turns small errors into a phase error.
+    // (Before the integrator continued the friction law smoothly past its kinks, the
+    // steps across x = 0 and x = x_star were non-smooth and this error was 1e-7 m.)
     let err_x = max_abs_diff(normal.iter().map(|o| o.x), tight.iter().map(|o| o.x));
     let err_v = max_abs_diff(normal.iter().map(|o| o.v), tight.iter().map(|o| o.v));
     let last = (normal.last().unwrap(), tight.last().unwrap());
@@ -272,21 +268,20 @@ fn default_tolerance_run_agrees_with_a_tight_tolerance_run() {
         sim_normal.solver_stats().accepted_steps,
         sim_tight.solver_stats().accepted_steps
     );
-    assert!(err_x < 1.5e-7, "max |dx| = {err_x}");
+    assert!(err_x < 1e-7, "max |dx| = {err_x}");
     assert!(err_max < 1e-7 && err_min < 1e-7);
     // Velocity: largest at the upper stop x_2 (t ~ 1.58 s), where |x''| ~ 40 m/s2 turns
     // a small phase error into a velocity error. Tolerance 5e-6 m/s: the 1e-7 m of x
-    // times the largest |x''/v| rate near that stop, ~50 1/s. Measured: 1.7e-6 m/s.
+    // times the largest |x''/v| rate near that stop, ~50 1/s. Measured: 3.6e-7 m/s.
     assert!(err_v < 5e-6, "max |dv| = {err_v}");
     assert_eq!(sim_normal.event_count, sim_tight.event_count);
 
-    // Tolerance proportionality: at tol 1e-10 the error is 30-100x smaller (measured
-    // 7e-10 .. 1.9e-9 m for tolerances 0.8e-10 .. 1.2e-10, 3.6e-9 m with the one-exp
-    // tanh); tolerance 5e-9 m, 1/30 of the bound above.
+    // Tolerance proportionality: at tol 1e-10 the error is ~100x smaller (measured
+    // 2.0e-10 m); bound 1e-9 m, 1/100 of the bound above.
     let (tol10, _, _) = sampled_run(p, 1e-10, 1000, 2000, |_| {});
     let err_x10 = max_abs_diff(tol10.iter().map(|o| o.x), tight.iter().map(|o| o.x));
     println!("self-convergence 1e-10 vs 1e-12: max |dx| {err_x10:.2e} m");
-    assert!(err_x10 < 5e-9, "max |dx| at tol 1e-10 = {err_x10}");
+    assert!(err_x10 < 1e-9, "max |dx| at tol 1e-10 = {err_x10}");
 }
 
 // ---------------------------------------------------------------------------------------
@@ -689,24 +684,22 @@ fn restarting_at_each_communication_point_agrees_to_the_tolerance() {
         sim_restarted.solver_stats().accepted_steps,
         sim_normal.solver_stats().accepted_steps
     );
-    // Each restart starts from the 4th-order dense output at the communication point,
-    // whose error is of the order of the local tolerance: 2000 restarts add up to
-    // ~1e-7 m at tol 1e-8 (measured against a 1e-12 run: 1.1e-7 m restarted, 8.4e-8 m
-    // normal). The two runs are within 1.5e-7 m of the exact solution each (the
-    // self-convergence test's bound), so they agree to 3e-7 m. Measured: 1.9e-7 m
-    // (2.2e-7 m with a one-exp tanh in the right-hand side).
-    assert!(dx < 3e-7 && dext < 1e-7, "dx {dx}, extremes {dext}");
+    // The restarting run integrates exactly to each communication point (no dense
+    // output) with steps of at most 1 ms, so it is far more accurate than the normal
+    // run, and their difference is the normal run's own error: measured 1.8e-8 m,
+    // extremes 6e-10 m. Both are held to the self-convergence bound, 1e-7 m.
+    assert!(dx < 1e-7 && dext < 1e-7, "dx {dx}, extremes {dext}");
     assert_eq!(sim_normal.event_count, sim_restarted.event_count);
     // The restarts cost steps: at least one per communication point.
     assert!(sim_restarted.solver_stats().accepted_steps >= 2000);
 
-    // The difference is tolerance-proportional: at tol 1e-10 it is 50-150x smaller
-    // (measured 4.2e-9 m; 1.3e-9 m with a one-exp tanh), so tolerance 1e-8 m.
+    // The difference is tolerance-proportional: at tol 1e-10 it is ~100x smaller
+    // (measured 2.0e-10 m), so bound 1e-9 m.
     let (normal, _, _) = sampled_run(p, 1e-10, 1000, 2000, |_| {});
     let (restarted, _, _) = sampled_run(p, 1e-10, 1000, 2000, |s| s.restart_at_each_advance = true);
     let dx_tight = max_abs_diff(normal.iter().map(|o| o.x), restarted.iter().map(|o| o.x));
     println!("restart at each 1 ms, tol 1e-10: max |dx| {dx_tight:.2e} m");
-    assert!(dx_tight < 1e-8, "dx at tol 1e-10: {dx_tight}");
+    assert!(dx_tight < 1e-9, "dx at tol 1e-10: {dx_tight}");
 }
 
 // ---------------------------------------------------------------------------------------

@@ -4,7 +4,15 @@
 //! `&str`, `&mut Instance`) or an error status, checks the calling sequence against
 //! the table in `state_machine`, and runs the body inside `catch_unwind`, so no panic
 //! crosses the C boundary (it becomes `fmi2Fatal`). The bodies are in `instance`.
+//!
+//! # Safety
+//! The contract of every `unsafe extern "C"` function here is the FMI 2.0 standard's:
+//! `c` is NULL or an instance from `fmi2Instantiate` not yet freed, used by one thread
+//! at a time; array arguments point to as many elements as their counts say; strings
+//! are NUL-terminated. Within that contract nothing a host passes can cause undefined
+//! behaviour; NULL pointers and bad values are refused with a status and a message.
 #![allow(non_snake_case)] // the FMI function names are fixed by the standard
+#![allow(clippy::missing_safety_doc)] // one contract for all exports: see above
 
 use super::fmu_state;
 use super::instance::{Failure, Instance, InstanceCore, Outcome};
@@ -257,7 +265,7 @@ fn instantiate(
     let callbacks = unsafe { *functions };
     let logger = callbacks.logger?;
     let environment = callbacks.componentEnvironment;
-    let fail = |name: *const c_char, message: &str| {
+    let fail = |name: Option<&CStr>, message: &str| {
         log_to(
             Some(logger),
             environment,
@@ -272,15 +280,12 @@ fn instantiate(
     let name = match unsafe { c_str(instance_name) } {
         Some(n) if !n.is_empty() => n,
         _ => {
-            return fail(
-                std::ptr::null(),
-                "fmi2Instantiate: instanceName is NULL or empty",
-            );
+            return fail(None, "fmi2Instantiate: instanceName is NULL or empty");
         }
     };
     if fmu_type != fmi2Type_fmi2CoSimulation {
         return fail(
-            name.as_ptr(),
+            Some(name),
             &format!(
                 "fmi2Instantiate: fmuType = {fmu_type} is not supported: this FMU provides Co-Simulation only (fmi2CoSimulation = 1)"
             ),
@@ -291,14 +296,14 @@ fn instantiate(
         Some(g) if g == GUID.as_bytes() => {}
         Some(g) => {
             return fail(
-                name.as_ptr(),
+                Some(name),
                 &format!(
                     "fmi2Instantiate: wrong GUID {:?}; this FMU is {GUID}",
                     String::from_utf8_lossy(g)
                 ),
             );
         }
-        None => return fail(name.as_ptr(), "fmi2Instantiate: fmuGUID is NULL"),
+        None => return fail(Some(name), "fmi2Instantiate: fmuGUID is NULL"),
     }
     let mut instance = Box::new(Instance::new(Logger::new(
         Some(logger),

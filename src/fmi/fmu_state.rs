@@ -124,7 +124,7 @@ pub fn deserialize(bytes: &[u8]) -> Result<InstanceCore, DecodeError> {
     }
     let length = word(12) as usize;
     let payload = &bytes[HEADER_LEN..];
-    if payload.len() != length || length % 8 != 0 {
+    if payload.len() != length || !length.is_multiple_of(8) {
         return Err(DecodeError(format!(
             "FMU state is truncated or padded: header says {length} payload bytes, found {}",
             payload.len()

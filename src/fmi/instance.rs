@@ -109,24 +109,24 @@ impl Instance {
         start_time: f64,
         stop_time: Option<f64>,
     ) -> Outcome {
-        if let Some(t) = tolerance {
-            if !(t.is_finite() && t > 0.0 && t < 1.0) {
-                return Err(Failure::error(format!(
-                    "fmi2SetupExperiment: tolerance = {t} is out of range: 0 < tolerance < 1 is required"
-                )));
-            }
+        if let Some(t) = tolerance
+            && !(t.is_finite() && t > 0.0 && t < 1.0)
+        {
+            return Err(Failure::error(format!(
+                "fmi2SetupExperiment: tolerance = {t} is out of range: 0 < tolerance < 1 is required"
+            )));
         }
         if !start_time.is_finite() {
             return Err(Failure::error(format!(
                 "fmi2SetupExperiment: startTime = {start_time} must be finite"
             )));
         }
-        if let Some(stop) = stop_time {
-            if !(stop.is_finite() && stop >= start_time) {
-                return Err(Failure::error(format!(
-                    "fmi2SetupExperiment: stopTime = {stop} must be finite and not before startTime = {start_time}"
-                )));
-            }
+        if let Some(stop) = stop_time
+            && !(stop.is_finite() && stop >= start_time)
+        {
+            return Err(Failure::error(format!(
+                "fmi2SetupExperiment: stopTime = {stop} must be finite and not before startTime = {start_time}"
+            )));
         }
         let c = &mut self.core;
         c.tolerance = tolerance.unwrap_or(DEFAULT_TOLERANCE);
@@ -371,12 +371,12 @@ impl Instance {
             )));
         }
         let target = current + step;
-        if let Some(stop) = stop_time {
-            if target > stop + TIME_MATCH_TOLERANCE * stop.abs().max(1.0) {
-                return Err(Failure::error(format!(
-                    "fmi2DoStep: a step to t = {target} s goes past the stop time {stop} s"
-                )));
-            }
+        if let Some(stop) = stop_time
+            && target > stop + TIME_MATCH_TOLERANCE * stop.abs().max(1.0)
+        {
+            return Err(Failure::error(format!(
+                "fmi2DoStep: a step to t = {target} s goes past the stop time {stop} s"
+            )));
         }
         let logger = &self.logger;
         let result = sim.advance_to(target, |e| {

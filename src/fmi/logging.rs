@@ -1,7 +1,7 @@
 //! Log categories and the call into the host's logger.
 
 use fmi_sys::fmi2;
-use std::ffi::{CStr, CString, c_char};
+use std::ffi::{CStr, CString};
 
 /// The log categories declared in `modelDescription.xml`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -135,7 +135,7 @@ impl Logger {
         log_to(
             self.callback,
             self.environment,
-            self.instance_name.as_ptr(),
+            Some(&self.instance_name),
             status,
             category,
             message,
@@ -144,10 +144,10 @@ impl Logger {
 }
 
 /// Calls a host logger directly (also used before an instance exists).
-pub fn log_to(
+pub(super) fn log_to(
     callback: fmi2::fmi2CallbackLogger,
     environment: fmi2::fmi2ComponentEnvironment,
-    instance_name: *const c_char,
+    instance_name: Option<&CStr>,
     status: fmi2::fmi2Status,
     category: LogCategory,
     message: &str,
@@ -157,11 +157,7 @@ pub fn log_to(
     };
     // Interior NULs would cut the message short; replace them.
     let text = CString::new(message.replace('\0', " ")).unwrap_or_default();
-    let name = if instance_name.is_null() {
-        c"?".as_ptr()
-    } else {
-        instance_name
-    };
+    let name = instance_name.unwrap_or(c"?").as_ptr();
     // SAFETY: `callback` is the host's fmi2CallbackLogger; every pointer passed is a
     // valid NUL-terminated string that outlives the call, and "%s" consumes exactly
     // the one string argument given.

@@ -14,8 +14,10 @@ pub const MODEL_IDENTIFIER: &str = "QzsIsolator";
 /// Identifies this interface: change it whenever the variable table changes.
 pub const GUID: &str = "{8f3b6a2e-5c1d-4e7a-9b2f-2d6c1e0a9f41}";
 
-/// Units: name and SI base-unit exponents (kg, m, s, rad), and a display unit.
-const UNITS: [(&str, [i32; 4], Option<(&str, f64)>); 11] = [
+/// A unit: name, SI base-unit exponents (kg, m, s, rad), and a display unit with its factor.
+type UnitDefinition = (&'static str, [i32; 4], Option<(&'static str, f64)>);
+
+const UNITS: [UnitDefinition; 11] = [
     ("1", [0, 0, 0, 0], None),
     ("kg", [1, 0, 0, 0], None),
     ("m", [0, 1, 0, 0], None),

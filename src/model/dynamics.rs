@@ -6,7 +6,7 @@
 //! an event: the right-hand side for each mode is smooth, so the integrator can
 //! integrate each mode separately and restart at the switch.
 
-use super::friction::{KinkSite, friction_level};
+use super::friction::{FrictionPiece, KinkSite, friction_level, piece_friction_level};
 use super::parameters::Parameters;
 use super::spring::{restoring_force, spring_potential};
 
@@ -107,6 +107,28 @@ pub fn derivatives(p: &Parameters, mode: Mode, a_base: f64, y: &State) -> State 
             // Power dissipated by friction (s*v = |v| while in this mode) and damper.
             let dissipation = s * f * v + p.c_v * v * v;
             [v, acceleration, dissipation]
+        }
+    }
+}
+
+/// Right-hand side of one segment between events: friction by the formula of
+/// `piece`, continued smoothly past the segment's kink events (see
+/// [`FrictionPiece`]). Inside the piece's range it equals [`derivatives`].
+pub fn segment_derivatives(
+    p: &Parameters,
+    mode: Mode,
+    piece: FrictionPiece,
+    a_base: f64,
+    y: &State,
+) -> State {
+    match mode {
+        Mode::Stuck => [0.0; STATE_LEN],
+        sliding => {
+            let (x, v) = (y[X], y[V]);
+            let s = sliding.direction();
+            let f = piece_friction_level(p, piece, x);
+            let acceleration = (applied_force(p, x, v, a_base) - s * f) / p.m;
+            [v, acceleration, s * f * v + p.c_v * v * v]
         }
     }
 }

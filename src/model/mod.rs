@@ -7,6 +7,6 @@ pub mod parameters;
 pub mod spring;
 
 pub use dynamics::{Event, Mode, State};
-pub use friction::{KinkSite, friction_level};
+pub use friction::{FrictionPiece, KinkSite, friction_level, friction_piece};
 pub use parameters::{FrictionModel, ParameterError, Parameters, SpringModel};
 pub use spring::{restoring_force, restoring_stiffness, spring_potential};

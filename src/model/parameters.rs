@@ -211,7 +211,8 @@ mod tests {
 
     #[test]
     fn each_out_of_range_parameter_is_named() {
-        let cases: [(fn(&mut Parameters), &str); 6] = [
+        type Spoil = fn(&mut Parameters);
+        let cases: [(Spoil, &str); 6] = [
             (|p| p.m = 0.0, "m"),
             (|p| p.k = -1.0, "k"),
             (|p| p.b0 = -1.0, "b0"),

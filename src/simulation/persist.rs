@@ -2,7 +2,7 @@
 
 use super::Simulation;
 use crate::model::dynamics::{Event, Mode};
-use crate::model::{FrictionModel, KinkSite, Parameters, SpringModel};
+use crate::model::{FrictionModel, FrictionPiece, KinkSite, Parameters, SpringModel};
 use crate::persist::{DecodeError, WordReader, WordWriter};
 use crate::solver::Dopri5;
 
@@ -73,6 +73,7 @@ impl Simulation {
         encode_parameters(&self.params, w);
         w.f64(self.a_base);
         w.u64(code_of(&MODES, &self.mode));
+        w.u64(code_of(&FrictionPiece::ALL, &self.piece));
         self.integrator.encode(w);
         w.f64(self.time);
         w.f64s(&self.state);
@@ -96,6 +97,7 @@ impl Simulation {
         let params = decode_parameters(r)?;
         let a_base = r.finite("a_base")?;
         let mode = MODES[r.index(3, "friction mode")? as usize];
+        let piece = FrictionPiece::ALL[r.index(3, "friction piece")? as usize];
         let integrator = Dopri5::decode(r)?;
         let time = r.finite("time")?;
         let state = r.finite_array("state")?;
@@ -114,6 +116,7 @@ impl Simulation {
             params,
             a_base,
             mode,
+            piece,
             integrator,
             time,
             state,

@@ -266,8 +266,8 @@ impl<const N: usize> Dopri5<N> {
         }
         .min(self.max_step);
         let mut y1 = self.y;
-        for i in 0..N {
-            y1[i] += h0 * self.f[i];
+        for (y, f) in y1.iter_mut().zip(&self.f) {
+            *y += h0 * f;
         }
         let f1 = rhs(self.t + h0, &y1);
         self.stats.rhs_evaluations += 1;
@@ -290,10 +290,26 @@ impl<const N: usize> Dopri5<N> {
         &mut self,
         rhs: &mut impl FnMut(f64, &[f64; N]) -> [f64; N],
     ) -> Result<(), StepError> {
+        self.step_until(rhs, f64::INFINITY)
+    }
+
+    /// As [`Dopri5::step`], but the step ends at `t_limit` at the latest (exactly there
+    /// if the step size would pass it). The proposed step size for later steps is not
+    /// shortened by the limit.
+    pub fn step_until(
+        &mut self,
+        rhs: &mut impl FnMut(f64, &[f64; N]) -> [f64; N],
+        t_limit: f64,
+    ) -> Result<(), StepError> {
         if self.h <= 0.0 || !self.h.is_finite() {
             self.h = self.initial_step(rhs);
         }
         let mut h = self.h.min(self.max_step);
+        let mut clamped = false;
+        if self.t + h >= t_limit {
+            h = t_limit - self.t;
+            clamped = true;
+        }
         let mut rejected = false;
         for _ in 0..MAX_ATTEMPTS {
             if h <= 16.0 * f64::EPSILON * self.t.abs().max(1e-300) || h < 1e-300 {
@@ -354,8 +370,14 @@ impl<const N: usize> Dopri5<N> {
                 self.h_dense = h;
                 self.y = y_new;
                 self.f = k[6];
-                self.t += h;
-                self.h = (h * factor).min(self.max_step);
+                self.t = if clamped { t_limit } else { self.t + h };
+                // A step shortened to hit the limit says little about the next one.
+                self.h = if clamped {
+                    self.h.max(h * factor)
+                } else {
+                    h * factor
+                }
+                .min(self.max_step);
                 self.stats.accepted_steps += 1;
                 return Ok(());
             }
@@ -367,6 +389,7 @@ impl<const N: usize> Dopri5<N> {
                 MIN_FACTOR
             };
             h *= factor;
+            clamped = false;
         }
         Err(StepError::StepSizeTooSmall { t: self.t, h })
     }
@@ -383,11 +406,11 @@ impl<const N: usize> Dopri5<N> {
     /// Dense output at the fraction `theta` of the last step.
     pub fn dense_theta(&self, theta: f64) -> [f64; N] {
         let mut y = self.y_old;
-        for i in 0..N {
+        let [q0, q1, q2, q3] = &self.q;
+        for (i, yi) in y.iter_mut().enumerate() {
             // Horner: h * theta * (q0 + theta*(q1 + theta*(q2 + theta*q3)))
-            let poly = self.q[0][i]
-                + theta * (self.q[1][i] + theta * (self.q[2][i] + theta * self.q[3][i]));
-            y[i] += self.h_dense * theta * poly;
+            let poly = q0[i] + theta * (q1[i] + theta * (q2[i] + theta * q3[i]));
+            *yi += self.h_dense * theta * poly;
         }
         y
     }
