@@ -107,8 +107,8 @@ impl FirstOscillationRecorder {
     }
 }
 
-/// Runs `params` from rest at the neutral position... no: from its own initial state,
-/// to `stop_time`, and returns the first oscillation and the final simulation.
+/// Runs `params` from their initial state to `stop_time` and returns what the paper
+/// reports of the first oscillation, and the simulation at `stop_time`.
 pub fn run_first_oscillation(
     params: Parameters,
     stop_time: f64,

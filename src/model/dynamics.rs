@@ -6,7 +6,9 @@
 //! an event: the right-hand side for each mode is smooth, so the integrator can
 //! integrate each mode separately and restart at the switch.
 
-use super::friction::{FrictionPiece, KinkSite, friction_level, piece_friction_level};
+use super::friction::{
+    FrictionPiece, KinkSite, friction_level, friction_piece, piece_friction_level,
+};
 use super::parameters::Parameters;
 use super::spring::{restoring_force, spring_potential};
 
@@ -97,18 +99,8 @@ pub fn relative_acceleration(p: &Parameters, mode: Mode, y: &State, a_base: f64)
 /// Right-hand side `dy/dt` in a given mode. The sign of friction comes from the mode,
 /// not from `v`, so each mode's right-hand side stays smooth up to and past its events.
 pub fn derivatives(p: &Parameters, mode: Mode, a_base: f64, y: &State) -> State {
-    match mode {
-        Mode::Stuck => [0.0; STATE_LEN],
-        sliding => {
-            let (x, v) = (y[X], y[V]);
-            let s = sliding.direction();
-            let f = friction_level(p, x);
-            let acceleration = (applied_force(p, x, v, a_base) - s * f) / p.m;
-            // Power dissipated by friction (s*v = |v| while in this mode) and damper.
-            let dissipation = s * f * v + p.c_v * v * v;
-            [v, acceleration, dissipation]
-        }
-    }
+    let piece = friction_piece(p, y[X], mode.direction());
+    segment_derivatives(p, mode, piece, a_base, y)
 }
 
 /// Right-hand side of one segment between events: friction by the formula of
