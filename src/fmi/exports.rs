@@ -85,6 +85,8 @@ fn panic_text(payload: &(dyn std::any::Any + Send)) -> String {
 /// Runs `body` on the instance behind `c` if `function` may be called now, logging
 /// any failure under the status categories and moving the calling-sequence state
 /// to `error` (on fmi2Error) or `fatal` (on a panic), as the standard prescribes.
+/// Everything after the NULL check, the state check and the logging included, runs
+/// inside `catch_unwind`.
 fn with_instance(
     c: fmi2Component,
     function: Function,
@@ -98,6 +100,33 @@ fn with_instance(
     // returned from fmi2Instantiate and has not freed; the host calls one instance from
     // one thread at a time, so this is the only reference to it.
     let instance = unsafe { &mut *c.cast::<Instance>() };
+    match catch_unwind(AssertUnwindSafe(|| {
+        checked_call(instance, function, name, body)
+    })) {
+        Ok(status) => status,
+        Err(payload) => {
+            // Unwinding left the instance's memory intact, but its content may be
+            // half-updated: from here on the table allows fmi2FreeInstance only.
+            instance.core.machine = MachineState::Fatal;
+            let _ = catch_unwind(AssertUnwindSafe(|| {
+                instance.logger.log(
+                    FATAL,
+                    LogCategory::StatusFatal,
+                    &format!("{name}: internal error: {}", panic_text(&*payload)),
+                );
+            }));
+            FATAL
+        }
+    }
+}
+
+/// The calling-sequence check, the call and its logging (see [`with_instance`]).
+fn checked_call(
+    instance: &mut Instance,
+    function: Function,
+    name: &str,
+    body: impl FnOnce(&mut Instance) -> Outcome,
+) -> fmi2Status {
     let state = instance.core.machine;
     if !function.is_allowed_in(state) {
         instance.logger.log(
@@ -111,9 +140,9 @@ fn with_instance(
         return ERROR;
     }
     instance.log_debug(LogCategory::Calls, || name.to_owned());
-    match catch_unwind(AssertUnwindSafe(|| body(&mut *instance))) {
-        Ok(Ok(())) => OK,
-        Ok(Err(Failure { status, message })) => {
+    match body(instance) {
+        Ok(()) => OK,
+        Err(Failure { status, message }) => {
             let category = match status {
                 WARNING | DISCARD => LogCategory::StatusWarning,
                 _ => LogCategory::StatusError,
@@ -123,15 +152,6 @@ fn with_instance(
                 instance.core.machine = MachineState::Error;
             }
             status
-        }
-        Err(payload) => {
-            instance.core.machine = MachineState::Fatal;
-            instance.logger.log(
-                FATAL,
-                LogCategory::StatusFatal,
-                &format!("{name}: internal error: {}", panic_text(&*payload)),
-            );
-            FATAL
         }
     }
 }
@@ -206,12 +226,12 @@ unsafe fn c_str<'a>(s: *const c_char) -> Option<&'a CStr> {
 
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi2GetTypesPlatform() -> *const c_char {
-    c"default".as_ptr()
+    catch_unwind(|| c"default".as_ptr()).unwrap_or(std::ptr::null())
 }
 
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi2GetVersion() -> *const c_char {
-    c"2.0".as_ptr()
+    catch_unwind(|| c"2.0".as_ptr()).unwrap_or(std::ptr::null())
 }
 
 /// Decodes `%XX` escapes of a URI (the resource location); `None` if malformed.
@@ -294,6 +314,12 @@ fn instantiate(
     // SAFETY: as above.
     match unsafe { c_str(fmu_guid) }.map(CStr::to_bytes) {
         Some(g) if g == GUID.as_bytes() => {}
+        Some([]) => {
+            return fail(
+                Some(name),
+                &format!("fmi2Instantiate: fmuGUID is empty; this FMU is {GUID}"),
+            );
+        }
         Some(g) => {
             return fail(
                 Some(name),
@@ -303,7 +329,12 @@ fn instantiate(
                 ),
             );
         }
-        None => return fail(Some(name), "fmi2Instantiate: fmuGUID is NULL"),
+        None => {
+            return fail(
+                Some(name),
+                &format!("fmi2Instantiate: fmuGUID is NULL; this FMU is {GUID}"),
+            );
+        }
     }
     let mut instance = Box::new(Instance::new(Logger::new(
         Some(logger),
@@ -353,8 +384,37 @@ pub unsafe extern "C" fn fmi2Instantiate(
     });
     match made {
         Ok(Some(instance)) => Box::into_raw(instance).cast(),
-        _ => std::ptr::null_mut(),
+        Ok(None) => std::ptr::null_mut(),
+        Err(payload) => {
+            let _ = catch_unwind(AssertUnwindSafe(|| {
+                report_instantiate_panic(functions, instanceName, &*payload);
+            }));
+            std::ptr::null_mut()
+        }
     }
+}
+
+/// Tells the host's logger (if there is one) that fmi2Instantiate panicked.
+fn report_instantiate_panic(
+    functions: *const fmi2CallbackFunctions,
+    instance_name: fmi2String,
+    payload: &(dyn std::any::Any + Send),
+) {
+    if functions.is_null() {
+        return;
+    }
+    // SAFETY: non-NULL; the host passes a valid fmi2CallbackFunctions.
+    let callbacks = unsafe { *functions };
+    // SAFETY: a non-NULL name is NUL-terminated.
+    let name = unsafe { c_str(instance_name) }.filter(|n| !n.is_empty());
+    log_to(
+        callbacks.logger,
+        callbacks.componentEnvironment,
+        name,
+        FATAL,
+        LogCategory::StatusFatal,
+        &format!("fmi2Instantiate: internal error: {}", panic_text(payload)),
+    );
 }
 
 #[unsafe(no_mangle)]
@@ -363,6 +423,17 @@ pub unsafe extern "C" fn fmi2FreeInstance(c: fmi2Component) {
         return;
     }
     let _ = catch_unwind(|| {
+        // SAFETY: as in `with_instance`.
+        let instance = unsafe { &*c.cast::<Instance>() };
+        let state = instance.core.machine;
+        if !Function::FreeInstance.is_allowed_in(state) {
+            instance.logger.log(
+                ERROR,
+                LogCategory::StatusError,
+                &format!("fmi2FreeInstance: illegal call in state {}", state.name()),
+            );
+            return;
+        }
         // SAFETY: `c` came from fmi2Instantiate (Box::into_raw) and the host frees it
         // once; after this call the host must not use it.
         drop(unsafe { Box::from_raw(c.cast::<Instance>()) });
@@ -958,10 +1029,8 @@ pub unsafe extern "C" fn fmi2GetBooleanStatus(
 ) -> fmi2Status {
     get_status(c, "fmi2GetBooleanStatus", value, |inst| {
         if s == fmi2StatusKind_fmi2Terminated {
-            // After a failed step the slave cannot go on from where it is.
-            Ok(fmi2Boolean::from(
-                inst.core.machine == MachineState::StepFailed,
-            ))
+            // True after a failed step that no shorter step gets past.
+            Ok(fmi2Boolean::from(inst.core.terminate_requested))
         } else {
             not_available("fmi2GetBooleanStatus", s)
         }
@@ -977,4 +1046,122 @@ pub unsafe extern "C" fn fmi2GetStringStatus(
     get_status(c, "fmi2GetStringStatus", value, |_| {
         not_available("fmi2GetStringStatus", s)
     })
+}
+
+#[cfg(test)]
+mod tests {
+    //! The panic guard every export goes through. No argument a host can pass makes
+    //! the FMU panic, so these tests panic on purpose inside `with_instance`.
+    use super::*;
+    use std::sync::{Mutex, OnceLock};
+
+    /// Messages that reach fmi-sys's logger (it forwards them to the `log` crate).
+    static LOG: Mutex<Vec<(String, String)>> = Mutex::new(Vec::new());
+
+    struct Capture;
+
+    impl log::Log for Capture {
+        fn enabled(&self, _: &log::Metadata) -> bool {
+            true
+        }
+        fn log(&self, record: &log::Record) {
+            let line = (record.target().to_owned(), record.args().to_string());
+            LOG.lock().unwrap_or_else(|e| e.into_inner()).push(line);
+        }
+        fn flush(&self) {}
+    }
+
+    fn logged(instance: &str, text: &str) -> bool {
+        LOG.lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .iter()
+            .any(|(i, m)| i == instance && m.contains(text))
+    }
+
+    /// An instance made by the real fmi2Instantiate, logging through fmi-sys.
+    fn instantiate(name: &CStr) -> fmi2Component {
+        static INSTALLED: OnceLock<()> = OnceLock::new();
+        INSTALLED.get_or_init(|| {
+            let _ = log::set_logger(&Capture);
+            log::set_max_level(log::LevelFilter::Trace);
+        });
+        let callbacks = fmi2CallbackFunctions {
+            logger: Some(fmi_sys::fmi2::logger::callback_logger_handler),
+            allocateMemory: None,
+            freeMemory: None,
+            stepFinished: None,
+            componentEnvironment: std::ptr::null_mut(),
+        };
+        let guid = CString::new(GUID).unwrap();
+        // SAFETY: valid strings and callbacks for the duration of the call.
+        let c = unsafe {
+            fmi2Instantiate(
+                name.as_ptr(),
+                fmi2Type_fmi2CoSimulation,
+                guid.as_ptr(),
+                std::ptr::null(),
+                &callbacks,
+                0,
+                0,
+            )
+        };
+        assert!(!c.is_null());
+        c
+    }
+
+    fn machine(c: fmi2Component) -> MachineState {
+        // SAFETY: a live instance of this library, not used elsewhere meanwhile.
+        unsafe { &*c.cast::<Instance>() }.core.machine
+    }
+
+    #[test]
+    fn a_panic_becomes_fatal_with_a_message_and_then_only_free_is_allowed() {
+        let c = instantiate(c"panic_in_a_call");
+        let status = with_instance(c, Function::SetupExperiment, "fmi2SetupExperiment", |_| {
+            panic!("injected failure")
+        });
+        assert_eq!(status, FATAL);
+        assert_eq!(machine(c), MachineState::Fatal);
+        assert!(logged(
+            "panic_in_a_call",
+            "fmi2SetupExperiment: internal error: injected failure"
+        ));
+        // SAFETY: `c` is live until fmi2FreeInstance.
+        unsafe {
+            assert_eq!(fmi2Reset(c), ERROR);
+            assert_eq!(fmi2DoStep(c, 0.0, 1e-3, 0), ERROR);
+            assert_eq!(fmi2SetDebugLogging(c, 1, 0, std::ptr::null()), ERROR);
+            assert!(logged(
+                "panic_in_a_call",
+                "fmi2Reset: illegal call in state fatal"
+            ));
+            assert_eq!(machine(c), MachineState::Fatal, "fatal is final");
+            fmi2FreeInstance(c);
+        }
+    }
+
+    #[test]
+    fn a_panic_with_a_formatted_payload_is_reported_too() {
+        let c = instantiate(c"panic_with_string");
+        let status = with_instance(c, Function::Reset, "fmi2Reset", |inst| {
+            let t = inst.core.start_time;
+            panic!("formatted at t = {t}")
+        });
+        assert_eq!(status, FATAL);
+        assert!(logged(
+            "panic_with_string",
+            "fmi2Reset: internal error: formatted at t = 0"
+        ));
+        // Other instances are not affected.
+        let other = instantiate(c"panic_bystander");
+        // SAFETY: both instances are live until freed here.
+        unsafe {
+            assert_eq!(fmi2SetupExperiment(other, 1, 1e-8, 0.0, 0, 0.0), OK);
+            assert_eq!(fmi2EnterInitializationMode(other), OK);
+            assert_eq!(fmi2ExitInitializationMode(other), OK);
+            assert_eq!(fmi2DoStep(other, 0.0, 1e-3, 0), OK);
+            fmi2FreeInstance(other);
+            fmi2FreeInstance(c);
+        }
+    }
 }

@@ -19,7 +19,9 @@ use crate::persist::{DecodeError, WordReader, WordWriter};
 use crate::simulation::Simulation;
 
 const MAGIC: &[u8; 8] = b"QZSISOST";
-const VERSION: u32 = 1;
+/// Version 2: the Simulation's friction piece and the instance's
+/// `terminate_requested` were added.
+const VERSION: u32 = 2;
 const HEADER_LEN: usize = 24;
 
 /// FNV-1a, 64 bit: a few lines, and enough to catch corruption (not tampering).
@@ -46,6 +48,7 @@ fn encode_core(core: &InstanceCore, w: &mut WordWriter) {
         }
     }
     w.f64(core.last_successful_time);
+    w.bool(core.terminate_requested);
     match &core.simulation {
         None => w.u64(0),
         Some(sim) => {
@@ -58,6 +61,13 @@ fn encode_core(core: &InstanceCore, w: &mut WordWriter) {
 fn decode_core(r: &mut WordReader) -> Result<InstanceCore, DecodeError> {
     let machine = MachineState::from_code(r.index(9, "calling-sequence state")? as u8)
         .expect("index checked");
+    // fmi2GetFMUstate is not allowed in these states, so no state holds them.
+    if matches!(machine, MachineState::StepInProgress | MachineState::Fatal) {
+        return Err(DecodeError(format!(
+            "calling-sequence state {} cannot be stored in an FMU state",
+            machine.name()
+        )));
+    }
     let params = crate::simulation::decode_parameters(r)?;
     let a_base = r.finite("a_base")?;
     let tolerance = r.finite("tolerance")?;
@@ -72,6 +82,7 @@ fn decode_core(r: &mut WordReader) -> Result<InstanceCore, DecodeError> {
         true => Some(r.finite("stop time")?),
     };
     let last_successful_time = r.finite("last successful time")?;
+    let terminate_requested = r.bool()?;
     let simulation = match r.bool()? {
         false => None,
         true => Some(Simulation::decode(r)?),
@@ -85,6 +96,7 @@ fn decode_core(r: &mut WordReader) -> Result<InstanceCore, DecodeError> {
         stop_time,
         simulation,
         last_successful_time,
+        terminate_requested,
     })
 }
 

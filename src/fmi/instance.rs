@@ -5,11 +5,12 @@
 use super::logging::{LogCategory, Logger};
 use super::state_machine::MachineState;
 use super::variables::{
-    self, BaseType, Causality, Var, enumeration_parameter, lookup, real_output, real_parameter,
-    set_enumeration_parameter,
+    self, BaseType, Causality, Var, enumeration_parameter, format_real, lookup, real_output,
+    real_parameter, set_enumeration_parameter,
 };
 use crate::model::{Mode, Parameters};
-use crate::simulation::{DEFAULT_TOLERANCE, EventRecord, Simulation, SimulationError};
+use crate::simulation::{DEFAULT_TOLERANCE, EventRecord, Outputs, Simulation, SimulationError};
+use crate::solver::StepError;
 use fmi_sys::fmi2;
 
 /// What a failed call reports: its status and a message naming the problem.
@@ -53,6 +54,9 @@ pub struct InstanceCore {
     /// Exists from the first use in initialization mode on.
     pub simulation: Option<Simulation>,
     pub last_successful_time: f64,
+    /// The last step failed in a way no shorter step gets past: the answer to
+    /// fmi2GetBooleanStatus(fmi2Terminated).
+    pub terminate_requested: bool,
 }
 
 impl InstanceCore {
@@ -66,6 +70,7 @@ impl InstanceCore {
             stop_time: None,
             simulation: None,
             last_successful_time: 0.0,
+            terminate_requested: false,
         }
     }
 }
@@ -85,6 +90,52 @@ pub struct Instance {
 
 fn name_of(vr: u32) -> String {
     lookup(vr).map_or_else(|| format!("#{vr}"), |v| v.name.to_owned())
+}
+
+/// A simulation error as the host should read it. A right-hand side that is not finite
+/// means the state (or the input) is where the model's forces overflow: say where.
+fn explain(e: &SimulationError, state: [f64; 2], a_base: f64) -> String {
+    match e {
+        SimulationError::Solver(StepError::NonFiniteDerivative { t }) => format!(
+            "the model is not defined at x = {} m, v = {} m/s with a_base = {} m/s2 \
+             (t = {} s): its forces are not finite there",
+            format_real(state[0]),
+            format_real(state[1]),
+            format_real(a_base),
+            format_real(*t)
+        ),
+        e => e.to_string(),
+    }
+}
+
+/// The first Real output that is not finite, with its value.
+fn non_finite_output(o: &Outputs) -> Option<(&'static str, f64)> {
+    variables::VARIABLES
+        .iter()
+        .filter(|v| v.causality == Causality::Output)
+        .find_map(|v| {
+            real_output(o, v.var)
+                .filter(|x| !x.is_finite())
+                .map(|x| (v.name, x))
+        })
+}
+
+/// Refuses a simulation whose outputs are not all finite: NaN never leaves the FMU as
+/// a valid result.
+fn check_outputs(sim: &Simulation, function: &str) -> Outcome {
+    match non_finite_output(&sim.outputs()) {
+        None => Ok(()),
+        Some((name, value)) => {
+            let [x, v, _] = *sim.state();
+            Err(Failure::error(format!(
+                "{function}: at t = {} s (x = {} m, v = {} m/s) the model is outside the \
+                 range where it is defined: {name} = {value}",
+                format_real(sim.time()),
+                format_real(x),
+                format_real(v)
+            )))
+        }
+    }
 }
 
 impl Instance {
@@ -139,6 +190,7 @@ impl Instance {
     pub fn enter_initialization_mode(&mut self) -> Outcome {
         self.core.machine = MachineState::InitializationMode;
         self.core.simulation = None;
+        self.core.terminate_requested = false;
         Ok(())
     }
 
@@ -147,10 +199,17 @@ impl Instance {
     fn simulation(&mut self, function: &str) -> Outcome<&mut Simulation> {
         let c = &mut self.core;
         if c.simulation.is_none() {
-            let mut sim = Simulation::new(c.params, c.start_time, c.tolerance)
-                .map_err(|e| Failure::error(format!("{function}: {e}")))?;
-            sim.set_base_acceleration(c.a_base)
-                .map_err(|e| Failure::error(format!("{function}: {e}")))?;
+            let p = &c.params;
+            let mut sim = Simulation::new(c.params, c.start_time, c.tolerance).map_err(|e| {
+                let text = explain(&e, [p.x_start, p.v_start], 0.0);
+                Failure::error(format!("{function}: {text}"))
+            })?;
+            sim.set_base_acceleration(c.a_base).map_err(|e| {
+                let [x, v, _] = *sim.state();
+                let text = explain(&e, [x, v], c.a_base);
+                Failure::error(format!("{function}: {text}"))
+            })?;
+            check_outputs(&sim, function)?;
             c.simulation = Some(sim);
         }
         Ok(c.simulation.as_mut().expect("just built"))
@@ -191,17 +250,33 @@ impl Instance {
         Ok(v)
     }
 
+    /// Reads Reals. Parameters and the input are read as set; outputs need the
+    /// simulation, which is built (and the parameters checked) only if one is asked for.
     pub fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> Outcome {
-        let outputs = self.simulation("fmi2GetReal")?.outputs();
-        let params = self.current_parameters();
+        let mut params = self.current_parameters();
+        let mut outputs = None;
         for (&vr, value) in vrs.iter().zip(values.iter_mut()) {
             let v = Self::variable("fmi2GetReal", vr, |t| t == BaseType::Real, "Real")?;
-            let mut p = params;
             *value = match v.causality {
-                Causality::Parameter => *real_parameter(&mut p, v.var).expect("Real parameter"),
+                Causality::Parameter => {
+                    *real_parameter(&mut params, v.var).expect("Real parameter")
+                }
                 Causality::Input => self.core.a_base,
-                Causality::Output => real_output(&outputs, v.var).expect("Real output"),
+                Causality::Output => {
+                    let o = match outputs {
+                        Some(o) => o,
+                        None => *outputs.insert(self.simulation("fmi2GetReal")?.outputs()),
+                    };
+                    real_output(&o, v.var).expect("Real output")
+                }
             };
+            if !value.is_finite() {
+                return Err(Failure::error(format!(
+                    "fmi2GetReal: {} = {value} is not finite: the model is outside the range \
+                     where it is defined",
+                    v.name
+                )));
+            }
         }
         Ok(())
     }
@@ -228,11 +303,10 @@ impl Instance {
     }
 
     pub fn get_boolean(&mut self, vrs: &[u32], values: &mut [i32]) -> Outcome {
-        let stuck = self.simulation("fmi2GetBoolean")?.outputs().stuck;
         for (&vr, value) in vrs.iter().zip(values.iter_mut()) {
             let v = Self::variable("fmi2GetBoolean", vr, |t| t == BaseType::Boolean, "Boolean")?;
             debug_assert_eq!(v.var, Var::Stuck);
-            *value = i32::from(stuck);
+            *value = i32::from(self.simulation("fmi2GetBoolean")?.outputs().stuck);
         }
         Ok(())
     }
@@ -305,9 +379,12 @@ impl Instance {
         }
         let sim = self.simulation("fmi2SetReal")?;
         let time = sim.time();
-        let switch = sim
-            .set_base_acceleration(value)
-            .map_err(|e| Failure::error(format!("fmi2SetReal: {e}")))?;
+        let switch = sim.set_base_acceleration(value).map_err(|e| {
+            // The simulation is unchanged: report the state it is in.
+            let [x, v, _] = *sim.state();
+            let text = explain(&e, [x, v], value);
+            Failure::error(format!("fmi2SetReal: a_base = {value} is refused: {text}"))
+        })?;
         if let Some((before, after)) = switch {
             self.log_debug(LogCategory::Events, || {
                 format!(
@@ -384,20 +461,36 @@ impl Instance {
                 log_event(logger, e);
             }
         });
+        // On an error the simulation is at the last consistent point it reached.
         let reached = sim.time();
+        let [x, v, _] = *sim.state();
+        let a_base = sim.base_acceleration();
+        check_outputs(sim, "fmi2DoStep")?;
+        let c = &mut self.core;
         match result {
             Ok(()) => {
-                self.core.last_successful_time = target;
+                c.last_successful_time = target;
+                c.terminate_requested = false;
                 Ok(())
             }
-            Err(e @ (SimulationError::Solver(_) | SimulationError::TooManySteps { .. })) => {
-                self.core.last_successful_time = reached;
-                self.core.machine = MachineState::StepFailed;
+            // fmi2Discard: the step got as far as `reached`. Past a used-up step budget
+            // a shorter communication step gets further (the budget is per call); past
+            // a step size at the resolution of t nothing does, so the slave asks to end.
+            Err(
+                e @ (SimulationError::TooManySteps { .. }
+                | SimulationError::Solver(StepError::StepSizeTooSmall { .. })),
+            ) => {
+                c.last_successful_time = reached;
+                c.machine = MachineState::StepFailed;
+                c.terminate_requested = !matches!(e, SimulationError::TooManySteps { .. });
                 Err(Failure::discard(format!(
                     "fmi2DoStep: {e}; the step ended early at t = {reached} s"
                 )))
             }
-            Err(e) => Err(Failure::error(format!("fmi2DoStep: {e}"))),
+            Err(e) => Err(Failure::error(format!(
+                "fmi2DoStep: {}",
+                explain(&e, [x, v], a_base)
+            ))),
         }
     }
 

@@ -188,6 +188,47 @@ mod tests {
         assert!(!Function::Reset.is_allowed_in(S::Fatal));
     }
 
+    /// The standard's table (FMI 2.0.4, section 4.2.4), every state, written out
+    /// independently of the masks above. Columns: instantiated, initializationMode,
+    /// stepComplete, stepInProgress, stepFailed, stepCanceled, terminated, error,
+    /// fatal. The one deliberate extension: fmi2FreeInstance in `fatal` (the
+    /// standard allows no call there, which would leak the instance; a caught panic
+    /// leaves its memory intact, so freeing it is safe).
+    #[test]
+    fn the_table_is_the_standards() {
+        use Function as F;
+        let table: [(F, [u8; 9]); 17] = [
+            (F::SetDebugLogging, [1, 1, 1, 1, 1, 1, 1, 1, 0]),
+            (F::FreeInstance, [1, 1, 1, 0, 1, 1, 1, 1, 1]),
+            (F::SetupExperiment, [1, 0, 0, 0, 0, 0, 0, 0, 0]),
+            (F::EnterInitializationMode, [1, 0, 0, 0, 0, 0, 0, 0, 0]),
+            (F::ExitInitializationMode, [0, 1, 0, 0, 0, 0, 0, 0, 0]),
+            (F::Terminate, [0, 0, 1, 0, 1, 0, 0, 0, 0]),
+            (F::Reset, [1, 1, 1, 0, 1, 1, 1, 1, 0]),
+            (F::Get, [0, 1, 1, 0, 1, 1, 1, 1, 0]),
+            (F::SetReal, [1, 1, 1, 0, 0, 0, 0, 0, 0]),
+            (F::SetIntegerBooleanString, [1, 1, 1, 0, 0, 0, 0, 0, 0]),
+            (F::FmuState, [1, 1, 1, 0, 1, 1, 1, 1, 0]),
+            (F::GetDirectionalDerivative, [0, 1, 1, 0, 1, 1, 1, 1, 0]),
+            (F::SetRealInputDerivatives, [1, 1, 1, 0, 0, 0, 0, 0, 0]),
+            (F::GetRealOutputDerivatives, [0, 0, 1, 0, 1, 1, 1, 1, 0]),
+            (F::DoStep, [0, 0, 1, 0, 0, 0, 0, 0, 0]),
+            (F::CancelStep, [0, 0, 0, 1, 0, 0, 0, 0, 0]),
+            (F::GetStatus, [0, 0, 1, 1, 1, 0, 1, 0, 0]),
+        ];
+        for (function, row) in table {
+            for (code, &allowed) in row.iter().enumerate() {
+                let state = MachineState::from_code(code as u8).unwrap();
+                assert_eq!(
+                    function.is_allowed_in(state),
+                    allowed == 1,
+                    "{function:?} in {}",
+                    state.name()
+                );
+            }
+        }
+    }
+
     #[test]
     fn codes_round_trip() {
         for code in 0..9 {
