@@ -1,0 +1,141 @@
+//! `fmi2DoStep` (and the rest of a co-simulation step: set the input, read the
+//! outputs) does not allocate. The FMI functions are called in-process through the
+//! rlib (`qzs_isolator::fmi::exports`), with logging off, under a counting global
+//! allocator. This file holds only this test: the allocator is process-wide.
+
+use fmi_sys::fmi2::*;
+use qzs_isolator::fmi::exports::*;
+use qzs_isolator::fmi::model_description::GUID;
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+use std::ffi::CString;
+use std::sync::atomic::{AtomicU64, Ordering};
+
+/// Counts the allocations made by the thread that switched counting on.
+struct Counting;
+
+static ALLOCATIONS: AtomicU64 = AtomicU64::new(0);
+
+thread_local! {
+    /// Const-initialized and without destructor: reading it never allocates.
+    static COUNTING: Cell<bool> = const { Cell::new(false) };
+}
+
+fn note_allocation() {
+    if COUNTING.try_with(Cell::get).unwrap_or(false) {
+        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+    }
+}
+
+// SAFETY: every call is forwarded to the system allocator unchanged.
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        note_allocation();
+        // SAFETY: forwarded with the caller's layout.
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
+        note_allocation();
+        // SAFETY: forwarded with the caller's layout.
+        unsafe { System.alloc_zeroed(layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        note_allocation();
+        // SAFETY: forwarded with the caller's pointer and layout.
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: forwarded with the caller's pointer and layout.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+}
+
+#[global_allocator]
+static ALLOCATOR: Counting = Counting;
+
+/// The allocations `f` makes on this thread.
+fn allocations_in(f: impl FnOnce()) -> u64 {
+    let before = ALLOCATIONS.load(Ordering::Relaxed);
+    COUNTING.set(true);
+    f();
+    COUNTING.set(false);
+    ALLOCATIONS.load(Ordering::Relaxed) - before
+}
+
+const X: [u32; 10] = [300, 301, 302, 303, 304, 305, 306, 307, 308, 309];
+const STUCK: u32 = 310;
+const A_BASE: u32 = 200;
+
+#[test]
+fn do_step_and_a_whole_co_simulation_step_do_not_allocate() {
+    // The counter works.
+    assert!(allocations_in(|| drop(std::hint::black_box(vec![1u8; 64]))) >= 1);
+
+    let callbacks = fmi2CallbackFunctions {
+        logger: Some(fmi_sys::fmi2::logger::callback_logger_handler),
+        allocateMemory: None,
+        freeMemory: None,
+        stepFinished: None,
+        componentEnvironment: std::ptr::null_mut(),
+    };
+    let guid = CString::new(GUID).unwrap();
+    // SAFETY: valid arguments; the instance is freed at the end.
+    let c = unsafe {
+        fmi2Instantiate(
+            c"no_allocation".as_ptr(),
+            fmi2Type_fmi2CoSimulation,
+            guid.as_ptr(),
+            c"file:///tmp".as_ptr(),
+            &callbacks,
+            0,
+            0, // logging off
+        )
+    };
+    assert!(!c.is_null());
+    let ok = fmi2Status_fmi2OK;
+    // SAFETY (all calls below): a live instance and arrays of the lengths given.
+    unsafe {
+        assert_eq!(fmi2SetupExperiment(c, 1, 1e-8, 0.0, 0, 0.0), ok);
+        assert_eq!(fmi2EnterInitializationMode(c), ok);
+        assert_eq!(fmi2ExitInitializationMode(c), ok);
+    }
+    let h = 1e-3;
+
+    // 1000 steps over the paper's impact: stops, kinks and mode switches included.
+    let during_steps = allocations_in(|| {
+        for i in 0..1000 {
+            // SAFETY: as above.
+            let s = unsafe { fmi2DoStep(c, f64::from(i) * h, h, 1) };
+            assert_eq!(s, ok);
+        }
+    });
+    assert_eq!(during_steps, 0, "allocations in 1000 fmi2DoStep calls");
+
+    // 1000 more with a base excitation, reading every output each step.
+    let mut outputs = [0.0; 10];
+    let mut stuck = 0;
+    let during_co_simulation = allocations_in(|| {
+        for i in 1000..2000 {
+            let t = f64::from(i) * h;
+            let a_base = 40.0 * (25.0 * t).sin();
+            // SAFETY: as above.
+            unsafe {
+                assert_eq!(fmi2SetReal(c, &A_BASE, 1, &a_base), ok);
+                assert_eq!(fmi2DoStep(c, t, h, 1), ok);
+                assert_eq!(
+                    fmi2GetReal(c, X.as_ptr(), X.len(), outputs.as_mut_ptr()),
+                    ok
+                );
+                assert_eq!(fmi2GetBoolean(c, &STUCK, 1, &mut stuck), ok);
+            }
+        }
+    });
+    assert_eq!(
+        during_co_simulation, 0,
+        "allocations in 1000 co-simulation steps"
+    );
+    assert!(outputs.iter().all(|v| v.is_finite()));
+
+    // SAFETY: freed once.
+    unsafe { fmi2FreeInstance(c) };
+}
