@@ -1,0 +1,935 @@
+//! Bounded-time fuzzing of the FMI interface through the built library (tests/common):
+//!
+//! - `random_call_sequences`: random sequences of FMI calls with random arguments:
+//!   value references known and unknown, NaN / infinite / huge / tiny values,
+//!   random step sizes and communication points, lifecycle calls in random order,
+//!   FMU states got, set, freed, serialized and deserialized;
+//! - `random_and_mutated_serialized_states`: random bytes, and valid states
+//!   mutated (with and without a recomputed checksum, so that the decoder's value
+//!   checks are reached), into fmi2DeSerializeFMUstate; whatever is accepted is set
+//!   into an instance and stepped.
+//!
+//! What must hold: no crash, no hang (every call runs under a watchdog), no status
+//! other than OK/Warning/Discard/Error (fmi2Fatal would be a caught panic), every
+//! status other than OK comes with a message, and no NaN or infinite Real is
+//! returned with fmi2OK.
+//!
+//! `QZS_FUZZ_ITERATIONS` sets the number of call sequences (default 1000; the
+//! deserialization test runs ten times as many cases), `QZS_FUZZ_SEED` the seed
+//! (default fixed, so CI runs are reproducible), `QZS_FUZZ_TRACE=1` prints every
+//! call (to find the one that crashes). Run with `--nocapture` for the tallies.
+
+mod common;
+
+use common::{DISCARD, ERROR, FATAL, FmuState, Instance, OK, WARNING, vr, within};
+use fmi_sys::fmi2::*;
+use qzs_isolator::fmi::variables;
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::time::{Duration, Instant};
+
+/// Hang check per call (debug build on a busy machine; normal calls take microseconds,
+/// a step that exhausts its budget well under a second).
+const CALL_LIMIT: Duration = Duration::from_secs(10);
+
+/// xorshift64* (Vigna, "An experimental exploration of Marsaglia's xorshift
+/// generators, scrambled", 2016): small, fast and good enough to pick test cases.
+struct Rng(u64);
+
+impl Rng {
+    fn new(seed: u64) -> Self {
+        // Never zero; splitmix-style scrambling of the seed.
+        let mut z = seed.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        Self((z ^ (z >> 31)) | 1)
+    }
+
+    fn next(&mut self) -> u64 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        self.0.wrapping_mul(0x2545_f491_4f6c_dd1d)
+    }
+
+    fn below(&mut self, n: usize) -> usize {
+        (self.next() % n as u64) as usize
+    }
+
+    fn chance(&mut self, p: f64) -> bool {
+        self.unit() < p
+    }
+
+    /// Uniform in [0, 1).
+    fn unit(&mut self) -> f64 {
+        (self.next() >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    fn pick<T: Copy>(&mut self, items: &[T]) -> T {
+        items[self.below(items.len())]
+    }
+
+    /// A Real a fuzzer should try: special values, huge and tiny magnitudes,
+    /// physically sensible ones, and random bit patterns.
+    fn real(&mut self) -> f64 {
+        match self.below(10) {
+            0 => self.pick(&[
+                f64::NAN,
+                f64::INFINITY,
+                f64::NEG_INFINITY,
+                0.0,
+                -0.0,
+                f64::MAX,
+                -f64::MAX,
+                f64::MIN_POSITIVE,
+                5e-324,
+                1e300,
+                -1e300,
+                1e6 * 9.82,
+                -1e6 * 9.82,
+                std::f64::consts::PI,
+            ]),
+            1 => f64::from_bits(self.next()),
+            2 | 3 => {
+                let sign = if self.chance(0.5) { 1.0 } else { -1.0 };
+                sign * 10f64.powf(self.unit() * 40.0 - 20.0)
+            }
+            4..=6 => self.unit() * 20.0 - 10.0,
+            _ => self.unit() * 2.0,
+        }
+    }
+
+    /// A value reference: mostly real ones, sometimes neighbours and strangers.
+    fn vr(&mut self) -> u32 {
+        match self.below(10) {
+            0 => self.pick(&[19, 99, 102, 199, 201, 299, 311, u32::MAX, 1 << 31]),
+            1 => self.next() as u32,
+            2 | 3 => self.pick(&[vr::SPRING_MODEL, vr::FRICTION_MODEL, vr::A_BASE, vr::STUCK]),
+            4..=6 => self.pick(&vr::REAL_OUTPUTS),
+            _ => self.pick(&vr::REAL_PARAMETERS),
+        }
+    }
+
+    fn vrs(&mut self) -> Vec<u32> {
+        let n = self.pick(&[0, 1, 1, 1, 2, 3, 5]);
+        (0..n).map(|_| self.vr()).collect()
+    }
+
+    fn step_size(&mut self) -> f64 {
+        match self.below(10) {
+            0 => self.pick(&[0.0, -1e-3, f64::NAN, f64::INFINITY, -0.0, 5e-324, 1e300]),
+            1 => 10f64.powf(self.unit() * 4.0 - 2.0), // 0.01 .. 100 s
+            _ => 10f64.powf(self.unit() * 4.0 - 6.0), // 1 us .. 10 ms
+        }
+    }
+}
+
+/// Statuses seen and problems found.
+#[derive(Default)]
+struct Tally {
+    calls: u64,
+    statuses: BTreeMap<&'static str, u64>,
+    findings: Vec<String>,
+    slowest: (Duration, String),
+}
+
+fn status_name(s: fmi2Status) -> &'static str {
+    match s {
+        OK => "OK",
+        WARNING => "Warning",
+        DISCARD => "Discard",
+        ERROR => "Error",
+        FATAL => "Fatal",
+        _ => "invalid",
+    }
+}
+
+/// One fuzzed instance and what the fuzzer knows about it.
+struct Session<'a> {
+    fmu: Instance,
+    rng: &'a mut Rng,
+    tally: &'a mut Tally,
+    label: String,
+    trace: bool,
+    states: Vec<FmuState>,
+    bytes: Vec<Vec<u8>>,
+    /// Whether errors and warnings are still logged (the host may switch off the
+    /// status categories with fmi2SetDebugLogging).
+    errors_logged: bool,
+    warnings_logged: bool,
+    /// A call returned fmi2Error since the last recovery.
+    errored: bool,
+}
+
+impl Session<'_> {
+    /// Runs one FMI call under the watchdog and checks the rules every call obeys.
+    fn call(&mut self, what: &str, f: impl FnOnce(&Instance) -> fmi2Status) -> fmi2Status {
+        let what = format!("{}: {what}", self.label);
+        if self.trace {
+            eprintln!("{what}");
+        }
+        let mark = self.fmu.mark();
+        let start = Instant::now();
+        let status = within(CALL_LIMIT, &what, || f(&self.fmu));
+        let took = start.elapsed();
+        if took > self.tally.slowest.0 {
+            self.tally.slowest = (took, what.clone());
+        }
+        self.tally.calls += 1;
+        *self.tally.statuses.entry(status_name(status)).or_default() += 1;
+        self.errored |= status == ERROR;
+        let silent = self.fmu.messages_since(mark).is_empty();
+        let must_log = match status {
+            OK => false,
+            WARNING | DISCARD => self.warnings_logged,
+            _ => self.errors_logged,
+        };
+        if !matches!(status, OK | WARNING | DISCARD | ERROR) {
+            self.find(format!("{what}: status {status} ({})", status_name(status)));
+        } else if must_log && silent {
+            self.find(format!(
+                "{what}: status {} without a message",
+                status_name(status)
+            ));
+        }
+        status
+    }
+
+    /// Records a problem, and prints it at once (a later hang or crash would hide it).
+    fn find(&mut self, finding: String) {
+        let log = self.fmu.messages();
+        let tail = &log[log.len().saturating_sub(3)..];
+        let finding = format!("{finding}; last messages: {tail:?}");
+        eprintln!("FINDING: {finding}");
+        self.tally.findings.push(finding);
+    }
+
+    /// What a host does after fmi2Error, most of the time: restore a saved state, or
+    /// reset (and initialize again).
+    fn recover(&mut self) {
+        self.errored = false;
+        if !self.states.is_empty() && self.rng.chance(0.5) {
+            let i = self.rng.below(self.states.len());
+            let state = FmuState(self.states[i].0);
+            self.call(&format!("recover: set_state(#{i})"), |f| {
+                f.set_state(&state)
+            });
+        } else {
+            self.call("recover: reset", Instance::reset);
+            if self.rng.chance(0.8) {
+                self.initialize();
+            }
+        }
+    }
+
+    /// The usual start, with a few random calls in between.
+    fn initialize(&mut self) {
+        self.call("setup", |f| f.setup(Some(1e-8), 0.0, None));
+        for _ in 0..self.rng.below(4) {
+            self.random_call();
+        }
+        self.call("enter_init", Instance::enter_init);
+        for _ in 0..self.rng.below(4) {
+            self.random_call();
+        }
+        self.call("exit_init", Instance::exit_init);
+    }
+
+    /// A value for variable `r`: a plausible one (near the start value) or anything.
+    fn value_for(&mut self, r: u32) -> f64 {
+        let start = variables::lookup(r)
+            .and_then(|v| variables::start_value(v.var))
+            .and_then(|s| s.parse::<f64>().ok());
+        match start {
+            Some(start) if self.rng.chance(0.5) => {
+                if r == vr::A_BASE {
+                    self.rng.unit() * 200.0 - 100.0
+                } else {
+                    start * (0.5 + 1.5 * self.rng.unit())
+                }
+            }
+            _ => self.rng.real(),
+        }
+    }
+
+    /// One random FMI call.
+    fn random_call(&mut self) {
+        if self.errored && self.rng.chance(0.6) {
+            return self.recover();
+        }
+        match self.rng.below(24) {
+            0 => {
+                let tol = if self.rng.chance(0.7) {
+                    10f64.powf(-3.0 - 9.0 * self.rng.unit())
+                } else {
+                    self.rng.real()
+                };
+                let start = if self.rng.chance(0.7) {
+                    0.0
+                } else {
+                    self.rng.real()
+                };
+                let stop = self.rng.chance(0.3).then(|| start + self.rng.real().abs());
+                let defined = self.rng.chance(0.8);
+                self.call(
+                    &format!("setup({defined}, {tol:e}, {start:e}, {stop:?})"),
+                    |f| f.setup(defined.then_some(tol), start, stop),
+                );
+            }
+            1 => {
+                self.call("enter_init", Instance::enter_init);
+            }
+            2 | 3 => {
+                self.call("exit_init", Instance::exit_init);
+            }
+            4 => {
+                self.call("terminate", Instance::terminate);
+            }
+            5 => {
+                self.call("reset", Instance::reset);
+            }
+            6 | 7 => {
+                let vrs = self.rng.vrs();
+                let values: Vec<f64> = vrs.iter().map(|&r| self.value_for(r)).collect();
+                self.call(&format!("set_reals({vrs:?}, {values:?})"), |f| {
+                    f.set_reals(&vrs, &values)
+                });
+            }
+            8 => {
+                let r = self.rng.vr();
+                let value = match self.rng.below(3) {
+                    0 => self.rng.next() as i32,
+                    _ => self.rng.below(6) as i32 - 1,
+                };
+                self.call(&format!("set_integer({r}, {value})"), |f| {
+                    f.set_integer(r, value)
+                });
+            }
+            9 => {
+                let r = self.rng.vr();
+                let value = self.rng.chance(0.5);
+                self.call(&format!("set_boolean({r}, {value})"), |f| {
+                    f.set_boolean(r, value)
+                });
+            }
+            10..=12 => self.get_reals(),
+            13 => {
+                let r = self.rng.vr();
+                let mut value = 0;
+                let status = self.call(&format!("get_integer({r})"), |f| {
+                    let (s, v) = f.get_integer(r);
+                    value = v;
+                    s
+                });
+                if status == OK && !(0..=3).contains(&value) {
+                    self.find(format!("get_integer({r}) = {value} with OK"));
+                }
+            }
+            14 => {
+                let r = self.rng.vr();
+                self.call(&format!("get_boolean({r})"), |f| f.get_boolean(r).0);
+            }
+            15..=18 => self.do_step(),
+            19 => self.fmu_state_call(),
+            20 => self.fmu_state_call(),
+            21 => {
+                let kind = self.rng.pick(&[0, 1, 2, 3, 4, u32::MAX, 1000]);
+                let which = self.rng.below(5);
+                self.call(&format!("get_status[{which}]({kind})"), |f| {
+                    status_call(f, which, kind)
+                });
+            }
+            22 => {
+                let on = self.rng.chance(0.5);
+                let names = [
+                    c"logEvents",
+                    c"logCalls",
+                    c"logStatusWarning",
+                    c"logStatusError",
+                    c"logStatusFatal",
+                    c"logNothing",
+                ];
+                let n = self.rng.below(3);
+                let chosen: Vec<&std::ffi::CStr> = (0..n).map(|_| self.rng.pick(&names)).collect();
+                let ptrs: Vec<fmi2String> = chosen.iter().map(|c| c.as_ptr()).collect();
+                // Categories switched off apply to this call's own message already.
+                let before = (self.errors_logged, self.warnings_logged);
+                for c in &chosen {
+                    match c.to_bytes() {
+                        b"logStatusError" => self.errors_logged &= on,
+                        b"logStatusWarning" => self.warnings_logged &= on,
+                        _ => {}
+                    }
+                }
+                let status = self.call(&format!("set_debug_logging({on}, {chosen:?})"), |f| {
+                    // SAFETY: `n` valid strings.
+                    unsafe {
+                        (f.api.set_debug_logging.unwrap())(f.c, i32::from(on), n, ptrs.as_ptr())
+                    }
+                });
+                (self.errors_logged, self.warnings_logged) = before;
+                if matches!(status, OK | WARNING) {
+                    for c in &chosen {
+                        match c.to_bytes() {
+                            b"logStatusError" => self.errors_logged = on,
+                            b"logStatusWarning" => self.warnings_logged = on,
+                            _ => {}
+                        }
+                    }
+                }
+            }
+            _ => {
+                let which = self.rng.below(3);
+                self.call(&format!("unsupported[{which}]"), |f| {
+                    unsupported_call(f, which)
+                });
+            }
+        }
+    }
+
+    fn get_reals(&mut self) {
+        let vrs = self.rng.vrs();
+        let mut values = Vec::new();
+        let status = self.call(&format!("get_reals({vrs:?})"), |f| {
+            let (s, v) = f.get_reals(&vrs);
+            values = v;
+            s
+        });
+        if status == OK && values.iter().any(|v| !v.is_finite()) {
+            self.find(format!("get_reals({vrs:?}) = {values:?} with OK"));
+        }
+    }
+
+    /// A step of random size, mostly from the FMU's time.
+    fn do_step(&mut self) {
+        let (s, now) = self.fmu.last_successful_time();
+        let current = if s == OK && self.rng.chance(0.9) {
+            now
+        } else {
+            self.rng.real()
+        };
+        let h = self.rng.step_size();
+        self.step(current, h);
+    }
+
+    /// A step of `h` from the FMU's time (0 if it cannot tell).
+    fn step_from_now(&mut self, h: f64) {
+        let (s, now) = self.fmu.last_successful_time();
+        self.step(if s == OK { now } else { 0.0 }, h);
+    }
+
+    /// fmi2DoStep, then the checks of its result.
+    fn step(&mut self, current: f64, h: f64) {
+        let status = self.call(&format!("do_step({current:e}, {h:e})"), |f| {
+            f.do_step(current, h)
+        });
+        if status == OK {
+            let (s, after) = self.fmu.last_successful_time();
+            if s == OK && after != current + h {
+                self.find(format!(
+                    "do_step({current}, {h}) OK but last successful time {after}"
+                ));
+            }
+            self.get_reals();
+        }
+    }
+
+    fn fmu_state_call(&mut self) {
+        match self.rng.below(7) {
+            0 | 1 => {
+                if self.rng.chance(0.7) || self.states.is_empty() {
+                    let mut state = FmuState(std::ptr::null_mut());
+                    let status = self.call("get_state(new)", |f| f.get_state_into(&mut state));
+                    if status == OK {
+                        if state.0.is_null() {
+                            self.find("get_state OK but NULL".into());
+                        }
+                        self.states.push(state);
+                    }
+                } else {
+                    let i = self.rng.below(self.states.len());
+                    let mut state =
+                        std::mem::replace(&mut self.states[i], FmuState(std::ptr::null_mut()));
+                    self.call(&format!("get_state(into #{i})"), |f| {
+                        f.get_state_into(&mut state)
+                    });
+                    self.states[i] = state;
+                }
+            }
+            2 if !self.states.is_empty() => {
+                let i = self.rng.below(self.states.len());
+                let state = FmuState(self.states[i].0);
+                self.call(&format!("set_state(#{i})"), |f| f.set_state(&state));
+            }
+            3 if !self.states.is_empty() => {
+                let i = self.rng.below(self.states.len());
+                let mut state = self.states.swap_remove(i);
+                let status = self.call(&format!("free_state(#{i})"), |f| f.free_state(&mut state));
+                if status == OK {
+                    if !state.0.is_null() {
+                        self.find("free_state OK but the slot was not cleared".into());
+                    }
+                } else {
+                    self.states.push(state); // kept, freed at the end
+                }
+            }
+            4 if !self.states.is_empty() => {
+                let i = self.rng.below(self.states.len());
+                let state = FmuState(self.states[i].0);
+                let mut bytes = Vec::new();
+                let status = self.call(&format!("serialize(#{i})"), |f| {
+                    let (s, b) = f.serialize(&state);
+                    bytes = b;
+                    s
+                });
+                if status == OK {
+                    self.bytes.push(bytes);
+                }
+            }
+            _ => {
+                let bytes = match self.bytes.last() {
+                    Some(valid) if self.rng.chance(0.6) => {
+                        let mut b = valid.clone();
+                        mutate(self.rng, &mut b);
+                        b
+                    }
+                    _ => random_bytes(self.rng),
+                };
+                let mut state = FmuState(std::ptr::null_mut());
+                let status = self.call(&format!("deserialize({} bytes)", bytes.len()), |f| {
+                    let (s, st) = f.deserialize(&bytes);
+                    state = st;
+                    s
+                });
+                match (status, state.0.is_null()) {
+                    (OK, false) => self.states.push(state),
+                    (OK, true) => self.find("deserialize OK but NULL".into()),
+                    (_, false) => {
+                        self.find("deserialize refused but made a state".into());
+                        self.states.push(state);
+                    }
+                    _ => {}
+                }
+            }
+        }
+    }
+
+    fn finish(mut self) {
+        for mut state in std::mem::take(&mut self.states) {
+            // Freeing is allowed in every state this FMU can be in but `fatal`.
+            self.call("free_state(end)", |f| f.free_state(&mut state));
+        }
+        let name = self.fmu.name.clone();
+        drop(self.fmu);
+        common::forget_messages(&name);
+    }
+}
+
+/// One of the fmi2Get<Type>Status functions, with a valid value pointer.
+fn status_call(f: &Instance, which: usize, kind: fmi2StatusKind) -> fmi2Status {
+    // SAFETY: a live instance and room for one value of the function's type.
+    unsafe {
+        match which {
+            0 => {
+                let mut v = 0;
+                (f.api.get_status.unwrap())(f.c, kind, &mut v)
+            }
+            1 => {
+                let mut v = 0.0;
+                (f.api.get_real_status.unwrap())(f.c, kind, &mut v)
+            }
+            2 => {
+                let mut v = 0;
+                (f.api.get_integer_status.unwrap())(f.c, kind, &mut v)
+            }
+            3 => {
+                let mut v = 0;
+                (f.api.get_boolean_status.unwrap())(f.c, kind, &mut v)
+            }
+            _ => {
+                let mut v: fmi2String = std::ptr::null();
+                (f.api.get_string_status.unwrap())(f.c, kind, &mut v)
+            }
+        }
+    }
+}
+
+/// The functions this FMU does not support (or that need a pending step), with
+/// valid arguments.
+fn unsupported_call(f: &Instance, which: usize) -> fmi2Status {
+    let refs = [vr::X, vr::A_BASE];
+    let order = [1, 1];
+    let mut out = [0.0; 2];
+    // SAFETY: arrays of two elements where the counts say two.
+    unsafe {
+        match which {
+            0 => f.cancel_step(),
+            1 => (f.api.get_directional_derivative.unwrap())(
+                f.c,
+                refs.as_ptr(),
+                1,
+                refs[1..].as_ptr(),
+                1,
+                [1.0].as_ptr(),
+                out.as_mut_ptr(),
+            ),
+            _ => (f.api.set_real_input_derivatives.unwrap())(
+                f.c,
+                refs[1..].as_ptr(),
+                1,
+                order.as_ptr(),
+                [1.0].as_ptr(),
+            ),
+        }
+    }
+}
+
+/// Offsets in the serialized format (src/fmi/fmu_state.rs): magic, version, payload
+/// length, FNV-1a checksum of the payload, then the payload.
+const HEADER: usize = 24;
+
+fn fnv1a(bytes: &[u8]) -> u64 {
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, &b| {
+        (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3)
+    })
+}
+
+/// Makes the header of `b` agree with its payload (length and checksum), so that
+/// the decoder's checks of the values themselves are what gets tested.
+fn fix_header(b: &mut [u8]) {
+    if b.len() >= HEADER {
+        let len = (b.len() - HEADER) as u32;
+        b[12..16].copy_from_slice(&len.to_le_bytes());
+        let sum = fnv1a(&b[HEADER..]);
+        b[16..24].copy_from_slice(&sum.to_le_bytes());
+    }
+}
+
+fn random_bytes(rng: &mut Rng) -> Vec<u8> {
+    let n = rng.pick(&[0, 1, 8, 23, 24, 25, 100, 400, 700]);
+    let mut b: Vec<u8> = (0..n).map(|_| rng.next() as u8).collect();
+    if rng.chance(0.5) && b.len() >= 12 {
+        b[..8].copy_from_slice(b"QZSISOST");
+        b[8..12].copy_from_slice(&2u32.to_le_bytes());
+        fix_header(&mut b);
+    }
+    b
+}
+
+/// A random change to a valid serialized state; the header is fixed afterwards more
+/// often than not.
+fn mutate(rng: &mut Rng, b: &mut Vec<u8>) {
+    let words = b.len().saturating_sub(HEADER) / 8;
+    match rng.below(6) {
+        0 => {
+            for _ in 0..1 + rng.below(4) {
+                let i = rng.below(b.len().max(1));
+                if let Some(x) = b.get_mut(i) {
+                    *x ^= 1 << rng.below(8);
+                }
+            }
+        }
+        1 | 2 if words > 0 => {
+            // A payload word replaced by a value a decoder must think about.
+            let w = HEADER + 8 * rng.below(words);
+            let value: u64 = match rng.below(4) {
+                0 => rng.real().to_bits(),
+                1 => rng.pick(&[0, 1, 2, 3, 4, 8, 9, u64::MAX, 1 << 63]),
+                2 => rng.next(),
+                _ => (-rng.real().abs()).to_bits(),
+            };
+            b[w..w + 8].copy_from_slice(&value.to_le_bytes());
+        }
+        3 if words > 0 => {
+            // Two payload words swapped.
+            let (i, j) = (rng.below(words), rng.below(words));
+            for k in 0..8 {
+                b.swap(HEADER + 8 * i + k, HEADER + 8 * j + k);
+            }
+        }
+        4 => {
+            let n = rng.below(b.len() + 1);
+            b.truncate(n);
+        }
+        _ => {
+            let extra = rng.pick(&[1, 7, 8, 16, 64]);
+            b.extend((0..extra).map(|_| rng.next() as u8));
+        }
+    }
+    if rng.chance(0.75) {
+        fix_header(b);
+    }
+}
+
+fn iterations() -> usize {
+    std::env::var("QZS_FUZZ_ITERATIONS").ok().map_or(1000, |s| {
+        s.parse().expect("QZS_FUZZ_ITERATIONS must be a number")
+    })
+}
+
+fn seed() -> u64 {
+    std::env::var("QZS_FUZZ_SEED")
+        .ok()
+        .map_or(0x5153_4953_4f4c_4154, |s| {
+            s.parse().expect("QZS_FUZZ_SEED must be a number")
+        })
+}
+
+fn trace() -> bool {
+    std::env::var("QZS_FUZZ_TRACE").is_ok_and(|v| v == "1")
+}
+
+fn report(test: &str, iterations: usize, tally: &Tally, started: Instant) {
+    let mut text = String::new();
+    let _ = write!(
+        text,
+        "{test}: {iterations} iterations, {} calls in {:.1?} (seed {}), statuses {:?}, slowest call {:.1?} ({}), {} findings",
+        tally.calls,
+        started.elapsed(),
+        seed(),
+        tally.statuses,
+        tally.slowest.0,
+        tally.slowest.1,
+        tally.findings.len()
+    );
+    println!("{text}");
+    assert!(
+        tally.findings.is_empty(),
+        "{text}:\n{}",
+        tally
+            .findings
+            .iter()
+            .take(20)
+            .cloned()
+            .collect::<Vec<_>>()
+            .join("\n")
+    );
+}
+
+#[test]
+fn random_call_sequences() {
+    let started = Instant::now();
+    let n = iterations();
+    let mut tally = Tally::default();
+    let trace = trace();
+    for i in 0..n {
+        let mut rng = Rng::new(seed() ^ (i as u64).wrapping_mul(0x9e37_79b9));
+        let label = format!("sequence {i}");
+        let fmu = Instance::try_new(&format!("fuzz_{i}"), rng.chance(0.3)).expect("instantiate");
+        let calls = 20 + rng.below(80);
+        let mut session = Session {
+            fmu,
+            rng: &mut rng,
+            tally: &mut tally,
+            label,
+            trace,
+            states: Vec::new(),
+            bytes: Vec::new(),
+            errors_logged: true,
+            warnings_logged: true,
+            errored: false,
+        };
+        // Most sequences start the usual way, so that stepping gets explored.
+        if session.rng.chance(0.7) {
+            session.initialize();
+        }
+        for _ in 0..calls {
+            session.random_call();
+        }
+        session.finish();
+    }
+    report("random_call_sequences", n, &tally, started);
+}
+
+/// Valid serialized states from several points of several runs.
+fn valid_states() -> Vec<Vec<u8>> {
+    let mut out = Vec::new();
+    for (i, (spring, friction)) in [(1, 2), (2, 1), (3, 0), (1, 1)].into_iter().enumerate() {
+        let fmu = Instance::quiet(&format!("fuzz_source_{i}"));
+        assert_eq!(fmu.set_integer(vr::SPRING_MODEL, spring), OK);
+        assert_eq!(fmu.set_integer(vr::FRICTION_MODEL, friction), OK);
+        let mut grab = |fmu: &Instance| {
+            let (s, mut state) = fmu.get_state();
+            assert_eq!(s, OK);
+            let (s, bytes) = fmu.serialize(&state);
+            assert_eq!(s, OK);
+            assert_eq!(fmu.free_state(&mut state), OK);
+            out.push(bytes);
+        };
+        grab(&fmu); // instantiated, no simulation yet
+        fmu.initialize();
+        grab(&fmu);
+        for k in 0..4 {
+            assert_eq!(fmu.set_real(vr::A_BASE, 5.0 * f64::from(k)), OK);
+            assert_eq!(fmu.run(f64::from(k) * 0.2, 1e-3, 200).0, OK);
+            grab(&fmu);
+        }
+        assert_eq!(fmu.terminate(), OK);
+        grab(&fmu);
+    }
+    out
+}
+
+#[test]
+fn random_and_mutated_serialized_states() {
+    let started = Instant::now();
+    let n = 10 * iterations();
+    let valid = valid_states();
+    let mut tally = Tally::default();
+    let mut accepted = 0;
+    let trace = trace();
+    let mut rng = Rng::new(seed() ^ 0xdead_beef);
+    for i in 0..n {
+        // A new instance per case: a case that broke one must not spoil the next.
+        let fmu = Instance::quiet(&format!("fuzz_deserialize_{i}"));
+        fmu.initialize();
+        let mut session = Session {
+            fmu,
+            rng: &mut rng,
+            tally: &mut tally,
+            label: format!("case {i}"),
+            trace,
+            states: Vec::new(),
+            bytes: Vec::new(),
+            errors_logged: true,
+            warnings_logged: true,
+            errored: false,
+        };
+        let bytes = if session.rng.chance(0.2) {
+            random_bytes(session.rng)
+        } else {
+            let mut b = valid[session.rng.below(valid.len())].clone();
+            for _ in 0..1 + session.rng.below(3) {
+                mutate(session.rng, &mut b);
+            }
+            b
+        };
+        let mut state = FmuState(std::ptr::null_mut());
+        let status = session.call(&format!("deserialize({} bytes)", bytes.len()), |f| {
+            let (s, st) = f.deserialize(&bytes);
+            state = st;
+            s
+        });
+        if status == OK {
+            accepted += 1;
+            session.states.push(state);
+            // Whatever was accepted must behave: set it, read, step, read.
+            let state = FmuState(session.states[0].0);
+            if session.call("set_state", |f| f.set_state(&state)) == OK {
+                session.get_reals();
+                for _ in 0..3 {
+                    session.do_step();
+                }
+                for r in vr::REAL_OUTPUTS {
+                    let (s, v) = session.fmu.get_real(r);
+                    if s == OK && !v.is_finite() {
+                        session.find(format!("output {r} = {v} with OK after a decoded state"));
+                    }
+                }
+            }
+        } else if !state.0.is_null() {
+            session.find("refused but made a state".into());
+        }
+        session.finish();
+    }
+    println!("random_and_mutated_serialized_states: {accepted} of {n} cases accepted");
+    report("random_and_mutated_serialized_states", n, &tally, started);
+}
+
+/// Values every word of a state is set to in turn: as integers, counts, booleans and
+/// codes, and as f64 bit patterns.
+fn special_words() -> Vec<u64> {
+    let mut words = vec![0, 1, 2, 3, 7, 9, 1 << 32, u64::MAX - 1, u64::MAX, 1 << 63];
+    for x in [
+        f64::NAN,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        -1.0,
+        -0.0,
+        5e-324,
+        1e-300,
+        0.5,
+        1e10,
+        1e300,
+        f64::MAX,
+        -f64::MAX,
+    ] {
+        words.push(x.to_bits());
+    }
+    words
+}
+
+#[test]
+fn every_word_of_a_state_set_to_special_values() {
+    let started = Instant::now();
+    let valid = valid_states();
+    // A few states suffice (the layout is the same, the values differ): just
+    // initialized, running with tanh and variable friction, running with the
+    // geometric model and constant friction.
+    let chosen: Vec<&Vec<u8>> = [1, 3, 9].iter().map(|&i| &valid[i]).collect();
+    let mut tally = Tally::default();
+    let mut rng = Rng::new(seed());
+    let trace = trace();
+    let mut cases = 0;
+    let mut accepted = 0;
+    for (k, original) in chosen.into_iter().enumerate() {
+        let words = (original.len() - HEADER) / 8;
+        // Each word set to each special value, on one instance per (state, word).
+        for w in 0..words {
+            let fmu = Instance::quiet(&format!("fuzz_word_{k}_{w}"));
+            fmu.initialize();
+            let mut session = Session {
+                fmu,
+                rng: &mut rng,
+                tally: &mut tally,
+                label: format!("state {k} word {w}"),
+                trace,
+                states: Vec::new(),
+                bytes: Vec::new(),
+                errors_logged: true,
+                warnings_logged: true,
+                errored: false,
+            };
+            for value in special_words() {
+                cases += 1;
+                let mut bytes = original.clone();
+                let at = HEADER + 8 * w;
+                bytes[at..at + 8].copy_from_slice(&value.to_le_bytes());
+                fix_header(&mut bytes);
+                let mut state = FmuState(std::ptr::null_mut());
+                let status = session.call(&format!("deserialize(word {w} = {value:#x})"), |f| {
+                    let (s, st) = f.deserialize(&bytes);
+                    state = st;
+                    s
+                });
+                if status != OK {
+                    continue;
+                }
+                accepted += 1;
+                let label = session.label.clone();
+                session.label = format!("{label} = {value:#x}");
+                if session.call("set_state", |f| f.set_state(&state)) == OK {
+                    session.get_reals();
+                    for h in [1e-3, 0.05] {
+                        session.step_from_now(h);
+                    }
+                }
+                session.call("free_state", |f| f.free_state(&mut state));
+                session.label = label;
+                // Start the next value from a known state.
+                if session.call("reset", Instance::reset) != OK {
+                    break; // fatal: already a finding
+                }
+                session.fmu.initialize();
+            }
+            session.finish();
+        }
+    }
+    println!("every_word_of_a_state_set_to_special_values: {accepted} of {cases} accepted");
+    report(
+        "every_word_of_a_state_set_to_special_values",
+        cases,
+        &tally,
+        started,
+    );
+}
