@@ -106,7 +106,9 @@ const ALPHA: f64 = 0.2 - 0.75 * BETA;
 /// Step attempts (accepted or rejected) one call of [`Dopri5::step`] may make.
 const MAX_ATTEMPTS: u32 = 100;
 
-/// Counters of the work done, for benchmarks and reports.
+/// Counters of the work done, for benchmarks and reports. They saturate rather than
+/// overflow: a stepper restored from a (possibly foreign) saved state may start
+/// anywhere.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct SolverStats {
     pub accepted_steps: u64,
@@ -220,7 +222,7 @@ impl<const N: usize> Dopri5<N> {
         self.t = t;
         self.y = y;
         self.f = rhs(t, &y);
-        self.stats.rhs_evaluations += 1;
+        self.stats.rhs_evaluations = self.stats.rhs_evaluations.saturating_add(1);
         self.err_old = 1e-4;
         self.t_old = t;
         self.h_dense = 0.0;
@@ -270,7 +272,7 @@ impl<const N: usize> Dopri5<N> {
             *y += h0 * f;
         }
         let f1 = rhs(self.t + h0, &y1);
-        self.stats.rhs_evaluations += 1;
+        self.stats.rhs_evaluations = self.stats.rhs_evaluations.saturating_add(1);
         let mut df = [0.0; N];
         for i in 0..N {
             df[i] = f1[i] - self.f[i];
@@ -334,7 +336,7 @@ impl<const N: usize> Dopri5<N> {
                     y_new = ys;
                 }
             }
-            self.stats.rhs_evaluations += 6;
+            self.stats.rhs_evaluations = self.stats.rhs_evaluations.saturating_add(6);
             let mut e = [0.0; N];
             for (j, kj) in k.iter().enumerate() {
                 for i in 0..N {
@@ -378,10 +380,10 @@ impl<const N: usize> Dopri5<N> {
                     h * factor
                 }
                 .min(self.max_step);
-                self.stats.accepted_steps += 1;
+                self.stats.accepted_steps = self.stats.accepted_steps.saturating_add(1);
                 return Ok(());
             }
-            self.stats.rejected_steps += 1;
+            self.stats.rejected_steps = self.stats.rejected_steps.saturating_add(1);
             rejected = true;
             let factor = if err.is_finite() {
                 (SAFETY * err.powf(-ALPHA)).max(MIN_FACTOR)
