@@ -1,6 +1,6 @@
 //! Writing and reading a whole [`Simulation`] as words (for FMU state serialization).
 
-use super::Simulation;
+use super::{DEFAULT_MAX_STEPS_PER_ADVANCE, Simulation};
 use crate::model::dynamics::{Event, Mode};
 use crate::model::{FrictionModel, FrictionPiece, KinkSite, Parameters, SpringModel};
 use crate::persist::{DecodeError, WordReader, WordWriter};
@@ -110,7 +110,15 @@ impl Simulation {
         let a_body_peak = r.finite("a_body_peak")?;
         let step_end_peak = r.finite("a_body at the step end")?;
         let event_count = r.u64()?;
+        // The work one call may do: a state must not lift the bound (a foreign or
+        // corrupted one could otherwise make a single step run for ever).
         let max_steps_per_advance = r.u64()?;
+        if !(1..=DEFAULT_MAX_STEPS_PER_ADVANCE).contains(&max_steps_per_advance) {
+            return Err(DecodeError(format!(
+                "step budget {max_steps_per_advance} is out of range: 1 to \
+                 {DEFAULT_MAX_STEPS_PER_ADVANCE} is required"
+            )));
+        }
         let restart_at_each_advance = r.bool()?;
         Ok(Self {
             params,
