@@ -22,8 +22,11 @@ pub const DEFAULT_TOLERANCE: f64 = 1e-8;
 const ABSOLUTE_SCALE: State = [1e-3, 1e-2, 1e-3];
 
 /// Internal steps one call of [`Simulation::advance_to`] may take before it gives up,
-/// so that no input can make a call run unbounded.
-pub const DEFAULT_MAX_STEPS_PER_ADVANCE: u64 = 500_000;
+/// so that no input can make a call run unbounded: about 25 ms in a release build
+/// (0.4 s unoptimized). The paper's whole 2 s impact takes ~150 steps, so only absurd
+/// input (a stiffness far beyond the model's range, a step of years) reaches it; a
+/// shorter communication step then gets further, since the budget is per call.
+pub const DEFAULT_MAX_STEPS_PER_ADVANCE: u64 = 100_000;
 
 /// Why the simulation could not do what was asked. The state before the call is kept
 /// wherever the error is found before anything changed; see each method.
@@ -399,7 +402,8 @@ impl Simulation {
         }
         self.time = self.integrator.time();
         self.state = y;
-        self.event_count += 1;
+        // Saturating: a restored FMU state may start the count anywhere.
+        self.event_count = self.event_count.saturating_add(1);
         // A stop decides stick or turn back; a kink keeps the mode.
         self.restart_here()?;
         self.note_acceleration(self.mode, &y);

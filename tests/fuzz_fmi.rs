@@ -910,7 +910,7 @@ fn every_word_of_a_state_set_to_special_values() {
                 session.label = format!("{label} = {value:#x}");
                 if session.call("set_state", |f| f.set_state(&state)) == OK {
                     session.get_reals();
-                    for h in [1e-3, 0.05] {
+                    for h in [1e-3, 0.05, 0.5] {
                         session.step_from_now(h);
                     }
                 }
