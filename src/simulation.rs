@@ -344,13 +344,20 @@ impl Simulation {
         let (p, mode, piece, a_base) = (self.params, self.mode, self.piece, self.a_base);
         let (events, count) = dynamics::active_events(&p, mode);
         let start = *self.integrator.state();
+        // Side of each event function at the start; 0 for a kink the step starts on.
+        // While sliding, x is strictly monotone until the Stop event ends the segment,
+        // so a kink the body is just leaving cannot be crossed again in this segment.
+        // Watching it would find a spurious root at the start: the dense output near
+        // theta = 0 rounds to x = x_star exactly, and a step that runs past the stop
+        // (the continued solution turns back across x_star) hands the root finder a
+        // bracket whose first zero is the start itself, so the event repeated forever.
         let mut sides = [1.0; MAX_EVENTS];
         for (side, &event) in sides.iter_mut().zip(&events[..count]) {
             let g = dynamics::event_function(&p, mode, event, &start);
-            *side = if g == 0.0 {
-                dynamics::event_side_when_zero(mode, event)
-            } else {
-                g.signum()
+            *side = match (g == 0.0, event) {
+                (true, Event::FrictionKink(_)) => 0.0,
+                (true, Event::Stop) => dynamics::event_side_when_zero(mode, event),
+                (false, _) => g.signum(),
             };
         }
         self.integrator.step_until(
@@ -360,6 +367,9 @@ impl Simulation {
         let end = *self.integrator.state();
         let mut earliest: Option<(f64, Event)> = None;
         for (&side, &event) in sides.iter().zip(&events[..count]) {
+            if side == 0.0 {
+                continue;
+            }
             let g = |y: &State| side * dynamics::event_function(&p, mode, event, y);
             let g_end = g(&end);
             if g_end > 0.0 {
@@ -458,3 +468,33 @@ impl Simulation {
 
 mod persist;
 pub use persist::{decode_parameters, encode_parameters};
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_segment_that_starts_on_a_kink_does_not_find_it_again() {
+        // 500 J, b0 = 5300 N, x_star = 0.2 m (not exact in binary), tolerance 1e-6: the
+        // body crosses x_star slowly and stops soon after, within the next step. The
+        // kink the segment starts on was once found again at the start of every step
+        // (500 000 events at t = 0.1153 s, then TooManySteps).
+        let p = Parameters {
+            b0: 5300.0,
+            x_star: 0.2,
+            v_start: Parameters::impact_velocity(crate::model::parameters::PAPER_MASS, 500.0),
+            ..Parameters::default()
+        };
+        let mut sim = Simulation::new(p, 0.0, 1e-6).unwrap();
+        let mut kinks_at_x_star = 0;
+        sim.advance_to(2.0, |e| {
+            if e.event == Event::FrictionKink(crate::model::KinkSite::RampEnd) {
+                kinks_at_x_star += 1;
+            }
+        })
+        .unwrap();
+        assert!(sim.event_count < 20, "{} events", sim.event_count);
+        assert!(kinks_at_x_star >= 1);
+        assert!(sim.outputs().x_max > p.x_star);
+    }
+}
