@@ -1,0 +1,233 @@
+//! Benchmarks of the built FMU binary through its FMI 2.0 C API, as a native
+//! co-simulation master calls it (the release library of `./build-fmu`, loaded with
+//! libloading; `QZS_FMU_LIB` overrides the path):
+//!
+//! - the default experiment: instantiate, setup (tolerance 1e-8, 0..2 s), initialize,
+//!   2000 `fmi2DoStep` of 1 ms with `fmi2GetReal` of four outputs after each, terminate,
+//!   free: time per run;
+//! - one `fmi2DoStep` at 10 us communication steps, debug logging off: the mean over
+//!   the whole 2 s impact (200 000 calls, events included), with and without reading
+//!   four outputs after each step.
+//!
+//! Before the benchmarks, the same 200 000 `fmi2DoStep` calls are made in-process
+//! (this crate's `fmi::exports`, the code the library is built from) under a counting
+//! global allocator; the count is printed and written to
+//! `target/report/bench/fmu_c_api_alloc.json`.
+//!
+//! Run: `./build-fmu && cargo bench --bench fmu_c_api`. 20 samples, ~2 s each.
+
+#[path = "../examples/support/fmu_loader.rs"]
+mod fmu_loader;
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::hint::black_box;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::time::{Duration, Instant};
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use fmu_loader::{Fmu, Instance, OK, vr};
+
+/// Counts allocations (and reallocations) made by this process's Rust code.
+struct Counting;
+
+static ALLOCATIONS: AtomicU64 = AtomicU64::new(0);
+
+// SAFETY: forwards to the system allocator unchanged.
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        // SAFETY: the caller's contract is passed on.
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: the caller's contract is passed on.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        // SAFETY: the caller's contract is passed on.
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+const TOLERANCE: f64 = 1e-8;
+const STOP: f64 = 2.0;
+/// Communication steps of the default experiment and of the small-step benchmark.
+const DEFAULT_STEP: f64 = 1e-3;
+const SMALL_STEP: f64 = 1e-5;
+const SMALL_STEPS_PER_RUN: u32 = 200_000;
+
+fn outputs() -> [u32; 4] {
+    [vr("x"), vr("v"), vr("F_base"), vr("a_body")]
+}
+
+/// The default experiment, life cycle included; returns the last outputs.
+fn default_run(fmu: &Fmu, vrs: &[u32; 4]) -> [f64; 4] {
+    let mut inst = Instance::new(fmu, "bench");
+    inst.setup(TOLERANCE, 0.0, Some(STOP));
+    inst.initialize();
+    let mut values = [0.0; 4];
+    for i in 0..2000u32 {
+        let t = f64::from(i) * DEFAULT_STEP;
+        assert_eq!(inst.do_step(t, DEFAULT_STEP), OK);
+        assert_eq!(inst.get_reals(vrs, &mut values), OK);
+        black_box(&values);
+    }
+    inst.terminate();
+    values
+}
+
+fn bench_default_run(c: &mut Criterion) {
+    let fmu = Fmu::load().expect("FMU library");
+    let vrs = outputs();
+    c.bench_function(
+        "fmu_c_api/default run 2 s, 1 ms steps, GetReal x4, tol 1e-8",
+        |b| b.iter(|| default_run(&fmu, &vrs)),
+    );
+}
+
+/// An instance at the start of the 2 s impact, stepped at 10 us; restarted (untimed)
+/// when it reaches the stop time, so every timed call is part of an impact.
+struct SmallSteps<'a> {
+    inst: Instance<'a>,
+    step: u32,
+}
+
+impl<'a> SmallSteps<'a> {
+    fn new(fmu: &'a Fmu) -> Self {
+        let mut s = Self {
+            inst: Instance::new(fmu, "bench-10us"),
+            step: 0,
+        };
+        s.restart();
+        s
+    }
+
+    fn restart(&mut self) {
+        self.inst.reset();
+        self.inst.setup(TOLERANCE, 0.0, Some(STOP));
+        self.inst.initialize();
+        self.step = 0;
+    }
+
+    /// Time of `iters` calls of `fmi2DoStep` (and `read` after each).
+    fn time(&mut self, iters: u64, mut read: impl FnMut(&Instance)) -> Duration {
+        let mut total = Duration::ZERO;
+        let mut left = iters;
+        while left > 0 {
+            if self.step == SMALL_STEPS_PER_RUN {
+                self.restart();
+            }
+            let n = left.min(u64::from(SMALL_STEPS_PER_RUN - self.step)) as u32;
+            let start = Instant::now();
+            for i in self.step..self.step + n {
+                let t = f64::from(i) * SMALL_STEP;
+                let s = self.inst.do_step(black_box(t), SMALL_STEP);
+                debug_assert_eq!(s, OK);
+                black_box(s);
+                read(&self.inst);
+            }
+            total += start.elapsed();
+            self.step += n;
+            left -= u64::from(n);
+        }
+        total
+    }
+}
+
+fn bench_small_steps(c: &mut Criterion) {
+    let fmu = Fmu::load().expect("FMU library");
+    let vrs = outputs();
+    let mut steps = SmallSteps::new(&fmu);
+    c.bench_function("fmu_c_api/one fmi2DoStep at 10 us steps", |b| {
+        b.iter_custom(|iters| steps.time(iters, |_| {}))
+    });
+    let mut values = [0.0; 4];
+    c.bench_function(
+        "fmu_c_api/one fmi2DoStep + GetReal x4 at 10 us steps",
+        |b| {
+            b.iter_custom(|iters| {
+                steps.time(iters, |inst| {
+                    inst.get_reals(&vrs, &mut values);
+                    black_box(&values);
+                })
+            })
+        },
+    );
+}
+
+/// Allocations made by 200 000 calls of `fmi2DoStep` at 10 us (a whole 2 s impact),
+/// in-process through this crate's exports, logging off.
+fn count_do_step_allocations() -> u64 {
+    use fmi_sys::fmi2::*;
+    use qzs_isolator::fmi::exports;
+    let callbacks = fmi2CallbackFunctions {
+        logger: Some(fmi_sys::fmi2::logger::callback_logger_handler),
+        allocateMemory: None,
+        freeMemory: None,
+        stepFinished: None,
+        componentEnvironment: std::ptr::null_mut(),
+    };
+    let guid = std::ffi::CString::new(qzs_isolator::fmi::model_description::GUID).unwrap();
+    // SAFETY: valid arguments throughout, as a host passes them; one instance, freed
+    // at the end.
+    unsafe {
+        let c = exports::fmi2Instantiate(
+            c"alloc-check".as_ptr(),
+            fmi2Type_fmi2CoSimulation,
+            guid.as_ptr(),
+            c"file:///tmp".as_ptr(),
+            &callbacks,
+            0,
+            0,
+        );
+        assert!(!c.is_null());
+        assert_eq!(
+            exports::fmi2SetupExperiment(c, 1, TOLERANCE, 0.0, 1, STOP),
+            OK
+        );
+        assert_eq!(exports::fmi2EnterInitializationMode(c), OK);
+        assert_eq!(exports::fmi2ExitInitializationMode(c), OK);
+        let before = ALLOCATIONS.load(Ordering::Relaxed);
+        for i in 0..SMALL_STEPS_PER_RUN {
+            let t = f64::from(i) * SMALL_STEP;
+            assert_eq!(exports::fmi2DoStep(c, t, SMALL_STEP, 1), OK);
+        }
+        let allocations = ALLOCATIONS.load(Ordering::Relaxed) - before;
+        exports::fmi2FreeInstance(c);
+        allocations
+    }
+}
+
+fn allocation_check(_: &mut Criterion) {
+    let allocations = count_do_step_allocations();
+    println!(
+        "allocations in {SMALL_STEPS_PER_RUN} fmi2DoStep calls at 10 us (2 s impact, in-process): {allocations}"
+    );
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("target/report/bench");
+    if std::fs::create_dir_all(&dir).is_ok() {
+        let _ = std::fs::write(
+            dir.join("fmu_c_api_alloc.json"),
+            format!(
+                "{{\"do_step_calls\": {SMALL_STEPS_PER_RUN}, \"step\": {SMALL_STEP:e}, \"allocations\": {allocations}}}\n"
+            ),
+        );
+    }
+}
+
+fn config() -> Criterion {
+    Criterion::default()
+        .sample_size(20)
+        .warm_up_time(Duration::from_millis(500))
+        .measurement_time(Duration::from_secs(2))
+}
+
+criterion_group! {
+    name = benches;
+    config = config();
+    targets = allocation_check, bench_default_run, bench_small_steps
+}
+criterion_main!(benches);

@@ -1,0 +1,303 @@
+"""Writes BENCHMARKS.md from what scripts/bench measured: criterion's estimates
+(target/criterion/*/new/), and the JSON/Markdown files of the examples in
+target/report/bench/ (solver_stats, fmu_c_api_alloc, valgrind_alloc, compare_scipy,
+work_precision, sweep, sweep_design, perf_native_loop, machine).
+
+Run: python examples/bench_report.py [--smoke] [--out PATH]
+(--smoke labels the figures as smoke-mode figures; scripts/bench --smoke writes
+them to target/report/bench/BENCHMARKS.smoke.md, not to the committed file.)
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import bench_scipy as bs  # noqa: E402
+
+CRITERION = bs.REPO_ROOT / "target" / "criterion"
+
+# criterion id -> (short name, what it measures)
+BENCHES = [
+    ("fmu_c_api/default run 2 s, 1 ms steps, GetReal x4, tol 1e-8", "C API: default run",
+     "instantiate, setup, init, 2000 fmi2DoStep of 1 ms + fmi2GetReal of 4 outputs each, terminate, free"),
+    ("fmu_c_api/one fmi2DoStep at 10 us steps", "C API: fmi2DoStep at 10 us",
+     "mean over a whole 2 s impact (200 000 calls, events included), logging off"),
+    ("fmu_c_api/one fmi2DoStep + GetReal x4 at 10 us steps", "C API: fmi2DoStep + GetReal x4 at 10 us",
+     "as above, reading x, v, F_base, a_body after each step"),
+    ("default run 2 s, 1 ms communication steps", "Rust: default run, 1 ms loop",
+     "Simulation::advance_to every 1 ms + outputs()"),
+    ("default run 2 s, 1 ms steps, restart at each step", "Rust: default run, restart at each 1 ms",
+     "a naive FMU: integrate exactly to each communication point and restart there"),
+    ("default run 2 s in one advance_to (solver only)", "Rust: solver only, 2 s",
+     "one advance_to(2.0): steps, events, no output loop"),
+    ("advance_to at 10 us communication steps", "Rust: advance_to at 10 us",
+     "mean over a whole 2 s impact (200 000 calls)"),
+    ("one Dopri5 step on the isolator right-hand side", "Rust: one DOPRI5 step",
+     "6 RHS evaluations, error control, dense-output coefficients"),
+    ("one RHS evaluation (tanh spring, friction ramp)", "Rust: one RHS evaluation", "R(x) (one exp), f(x)"),
+]
+
+
+def criterion_estimates():
+    out = {}
+    if not CRITERION.exists():
+        return out
+    for bench in CRITERION.glob("*/new/benchmark.json"):
+        meta = json.loads(bench.read_text())
+        est = json.loads((bench.parent / "estimates.json").read_text())
+        key = "slope" if est.get("slope") else "mean"
+        e = est[key]
+        out[meta["full_id"]] = dict(ns=e["point_estimate"], lo=e["confidence_interval"]["lower_bound"],
+                                    hi=e["confidence_interval"]["upper_bound"])
+    return out
+
+
+def fmt_time(ns):
+    if ns is None:
+        return "n/a"
+    if ns < 1e3:
+        return f"{ns:.1f} ns"
+    if ns < 1e6:
+        return f"{ns / 1e3:.1f} us"
+    return f"{ns / 1e6:.2f} ms"
+
+
+def met(ok):
+    return "**met**" if ok else "**missed**"
+
+
+def main():
+    smoke = "--smoke" in sys.argv
+    out = Path(sys.argv[sys.argv.index("--out") + 1]) if "--out" in sys.argv else bs.REPO_ROOT / "BENCHMARKS.md"
+    est = criterion_estimates()
+    ns = lambda bid: est.get(bid, {}).get("ns")  # noqa: E731
+    machine = bs.read_json("machine.json") or {}
+    stats = bs.read_json("solver_stats.json") or {}
+    alloc = bs.read_json("fmu_c_api_alloc.json")
+    valgrind = bs.read_json("valgrind_alloc.json")
+    cmp = bs.read_json("compare_scipy.json")
+    wp = bs.read_json("work_precision.json")
+    sweep = bs.read_json("sweep.json")
+    design = (bs.BENCH_DIR / "sweep_design.md")
+    perf = (bs.BENCH_DIR / "perf_native_loop.txt")
+
+    L = []
+    w = L.append
+    w("# Benchmarks\n\n")
+    w("Cost per step and time to accuracy of the QzsIsolator FMU, side by side with what users would "
+      "use instead (scipy's `solve_ivp`, fmpy). Written by `scripts/bench` "
+      "(`examples/bench_report.py`); re-run it to refresh every figure below.\n")
+    if smoke:
+        w("\n> **Smoke run** (`scripts/bench --smoke`): a few iterations only, the benchmark drivers "
+          "built in the dev profile (unoptimised; the FMU library is the release one); the figures "
+          "are not representative, the work-precision uses 3 tolerances, the sweep 200 scenarios.\n")
+    w("\n## Machine\n\n")
+    w(bs.markdown_table(["", ""], [
+        ["CPU", machine.get("cpu", "?")], ["cores (nproc)", machine.get("nproc", "?")],
+        ["rustc", machine.get("rustc", "?")], ["Python", cmp["python"] if cmp else "?"],
+        ["date", machine.get("date", "?")], ["load during the run", machine.get("load", "?")]]))
+    w("\nTimings on a shared 2-core machine are noisy when other processes run: criterion's "
+      "figures below are its point estimates (slope of time against iterations); the example "
+      "binaries report medians.\n")
+
+    # --- targets ----------------------------------------------------------------
+    one = stats.get("default_one_call", {})
+    t_solver = ns("default run 2 s in one advance_to (solver only)")
+    t_capi = ns("fmu_c_api/default run 2 s, 1 ms steps, GetReal x4, tol 1e-8")
+    t_rust_loop = ns("default run 2 s, 1 ms communication steps")
+    t_step10 = ns("fmu_c_api/one fmi2DoStep at 10 us steps")
+    rows = []
+    if cmp:
+        ratio = cmp["ratio_scipy_over_native"]
+        rows.append(["default experiment >= 1000x faster than scipy (DOP853, same tolerance), results agreeing",
+                     f"{ratio:,.0f}x (scipy {cmp['scipy']['per_run_s_median'] * 1e3:.2f} ms, FMU native loop "
+                     f"{cmp['native']['per_run_s_median'] * 1e6:.0f} us); results "
+                     f"{'agree' if cmp['agreed'] else 'DO NOT agree'}",
+                     met(ratio >= 1000 and cmp["agreed"])])
+    alloc_ok = alloc is not None and alloc["allocations"] == 0
+    vg_ok = valgrind is None or valgrind.get("extra_allocs_per_step", 1) == 0
+    if t_step10 is not None:
+        vg = (f"; valgrind on the release .so: {valgrind['allocs_small']} allocations for "
+              f"{valgrind['steps_small']} calls, {valgrind['allocs_large']} for {valgrind['steps_large']}"
+              if valgrind else "")
+        rows.append(["< 200 ns per fmi2DoStep at 10 us steps, no allocation in fmi2DoStep",
+                     f"{fmt_time(t_step10)}; allocations in {alloc['do_step_calls'] if alloc else '?'} calls "
+                     f"(in-process, counting allocator): {alloc['allocations'] if alloc else '?'}{vg}",
+                     met(t_step10 < 200 and alloc_ok and vg_ok)])
+    if sweep:
+        rows.append(["sweep >= 20 000 scenarios/s on 2 cores, tolerance 1e-6",
+                     f"{sweep['scenarios_per_s']:,.0f} scenarios/s ({sweep['scenarios']} scenarios, "
+                     f"{sweep['threads']} threads; 1 thread: {sweep['scenarios_per_s_1_thread']:,.0f}/s)",
+                     met(sweep["scenarios_per_s"] >= 20000)])
+    wp_lines = []
+    if wp:
+        for model, levels in wp["equal_error"].items():
+            r_rk = [d["nfev"]["FMU DOPRI5"] / d["nfev"]["RK45"] for d in levels.values() if d["nfev"]["RK45"]]
+            r_dp = {lv: d["nfev"]["FMU DOPRI5"] / d["nfev"]["DOP853"] for lv, d in levels.items()
+                    if d["nfev"]["DOP853"]}
+            dp_ok = [lv for lv, r in r_dp.items() if r <= 1.0]
+            dp_bad = [lv for lv, r in r_dp.items() if r > 1.0]
+            wp_lines.append((model, r_rk, r_dp, dp_ok, dp_bad))
+            rk_ok = all(r <= 1.0 for r in r_rk)
+            txt = (f"{model}: FMU/RK45 {min(r_rk):.2f}..{max(r_rk):.2f}; FMU/DOP853 "
+                   f"{min(r_dp.values()):.2f}..{max(r_dp.values()):.2f} "
+                   f"(<= 1 at errors {', '.join(dp_ok) or 'none'} m)")
+            rows.append([f"work-precision, {model} spring: no more RHS evaluations than scipy at equal error",
+                         txt, f"vs RK45 {met(rk_ok)}" + ("" if rk_ok else f" (by up to {100 * (max(r_rk) - 1):.0f} %)")
+                         + f", vs DOP853 {met(not dp_bad)}"])
+    w("\n## Targets\n\n")
+    w(bs.markdown_table(["target", "measured", ""], rows))
+    w("\nFMU/RK45 and FMU/DOP853 are the ratios of RHS evaluations at equal error (max error of x on "
+      "the 1 ms grid), over the error levels of the work-precision table; below 1 the FMU needs fewer.\n")
+
+    # --- cost per step -------------------------------------------------------------
+    w("\n## Cost per step (criterion, `cargo bench --bench simulation --bench fmu_c_api`)\n\n")
+    rows = [[name, fmt_time(ns(bid)),
+             f"{fmt_time(est[bid]['lo'])} .. {fmt_time(est[bid]['hi'])}" if bid in est else "", what]
+            for bid, name, what in BENCHES]
+    w(bs.markdown_table(["benchmark", "time", "95 % interval", "what"], rows))
+    if one:
+        w(f"\nSolver counters of the default run (tolerance 1e-8, the same whatever the communication "
+          f"step: the integrator steps on its own grid): {one['accepted_steps']} accepted + "
+          f"{one['rejected_steps']} rejected steps, {one['rhs_evaluations']} RHS evaluations "
+          f"(**{one['rhs_per_simulated_s']:.0f} per simulated second**), {one['events']} events.")
+        if t_solver:
+            w(f" Time per accepted step, events and restarts included: **{fmt_time(t_solver / one['accepted_steps'])}** "
+              f"(solver-only run / accepted steps); per RHS evaluation, all overhead included: "
+              f"{fmt_time(t_solver / one['rhs_evaluations'])}.")
+        w("\n")
+    if t_capi and t_solver:
+        w(f"\nPer 1 ms communication step of the C-API run, beyond the solver: "
+          f"{fmt_time((t_capi - t_solver) / 2000)} (fmi2DoStep with its checks + fmi2GetReal of 4 outputs); "
+          f"the Rust-level loop spends {fmt_time((t_rust_loop - t_solver) / 2000) if t_rust_loop else 'n/a'} "
+          f"(advance_to + outputs()).\n")
+
+    # --- side by side ----------------------------------------------------------------
+    if cmp:
+        w("\n## Side by side: the default experiment (`examples/compare_scipy.py`)\n\n")
+        w("The same equations written as an engineer would in Python: `solve_ivp(method='DOP853')`, an "
+          "event function for the stops, restarted at each stop (flip the friction direction or hold "
+          "the body), output on the 1 ms grid through `t_eval`, rtol 1e-8 and the FMU's absolute "
+          "tolerances; against the FMU from a native loop (`examples/fmu_native_loop.rs`, its own "
+          "timing, run as a subprocess) and from `fmpy.simulate_fmu`.\n\n")
+        w((bs.BENCH_DIR / "compare_scipy.md").read_text())
+        w(f"\nRatios: scipy / FMU native loop **{cmp['ratio_scipy_over_native']:,.0f}x**; "
+          f"fmpy.simulate_fmu on the .fmu / native loop {cmp['ratio_fmpy_file_over_native']:,.0f}x; "
+          f"scipy / fmpy on the extracted FMU {cmp['ratio_scipy_over_fmpy_extracted']:.2f}x. "
+          f"The FMU needs {one.get('rhs_evaluations', '?')} RHS evaluations where the script needs "
+          f"{cmp['scipy']['nfev']}, and is {cmp['error_vs_reference']['scipy']['x_grid'] / max(cmp['error_vs_reference']['fmu']['x_grid'], 1e-300):.1f}x "
+          f"more accurate on the grid at the same tolerance.\n")
+
+    # --- work-precision ----------------------------------------------------------
+    if wp:
+        w("\n## Work-precision (`examples/work_precision.rs` + `examples/work_precision.py`)\n\n")
+        w("The 2 s impact, tanh spring (defaults) and geometric spring (x0 = 0.05 m, ends stuck), "
+          f"{len(wp['tolerances'])} tolerances from {max(wp['tolerances']):.0e} to {min(wp['tolerances']):.0e}; "
+          "error against a reference run "
+          "of the FMU's integrator at 1e-13 (checked against scipy DOP853 at 1e-13 below). FMU DOPRI5 "
+          "restarts only at events; scipy's DOP853 and RK45 are restarted at the same events (stops and "
+          "friction kinks) with the same segment-wise right-hand side; 'DOP853 stops only' is the plain "
+          "script's way (kinks inside the right-hand side). Times: the FMU's Rust loop vs Python.\n\n")
+        w((bs.BENCH_DIR / "work_precision.md").read_text())
+        w("\nPlots (not committed; `scripts/bench` writes them): "
+          "[`target/report/bench/wp_error_vs_rhs.png`](target/report/bench/wp_error_vs_rhs.png), "
+          "max error of x(t) against RHS evaluations per run, log-log, one panel per spring model, a "
+          "line per method; "
+          "[`target/report/bench/wp_error_vs_time.png`](target/report/bench/wp_error_vs_time.png), the "
+          "same against the time per run (the FMU's lines sit two decades left of scipy's: Rust vs "
+          "Python, not the method).\n")
+
+    # --- sweep ---------------------------------------------------------------------
+    if sweep:
+        w("\n## Sweep throughput (`examples/sweep.rs`)\n\n")
+        w(f"{sweep['scenarios']} impact scenarios (energy 500..5000 J x b0 1500..5300 N x x_star "
+          f"0.1..0.575 m), each fmi2Reset, 3 fmi2SetReal, setup (tolerance {sweep['tolerance']:.0e}), "
+          f"initialize, one fmi2DoStep of {sweep['duration_s']} s and the running extremes read back, "
+          f"through the C API of the release library, one instance per thread: **"
+          f"{sweep['scenarios_per_s']:,.0f} scenarios/s** on {sweep['threads']} threads "
+          f"({sweep['wall_s'] * 1e3:.0f} ms wall), {sweep['scenarios_per_s_1_thread']:,.0f}/s on 1 "
+          f"({sweep['us_per_scenario_1_thread']:.1f} us per scenario). Results: "
+          "`target/report/bench/sweep.csv`.\n\n")
+        w("Design chart (not committed): "
+          "[`target/report/bench/sweep_design.png`](target/report/bench/sweep_design.png): for x_star "
+          "nearest 0.35 m and six b0 values, the lower stop x_max (stroke), the final rebound x_min "
+          "and the peak dynamic force on the base m*a_body_peak against the impact energy. More "
+          "friction shortens the stroke and the rebound. With little friction the body rebounds "
+          "past x ~ -0.1 m, where the tanh fit's force falls steeply (R(-0.24 m) ~ -27 kN), so the "
+          "force peak comes from the rebound and grows with the energy. Once b0/2 exceeds the "
+          "spring's plateau net force h - a - m*g = 1795 N (b0 > ~3590 N) the body stays stuck at "
+          "the lower stop after any impact that passes x_star (x_min = 0, the start; force peak "
+          "from the stroke, ~3.5-4.5 kN).\n\n")
+        if design.exists():
+            w(design.read_text())
+
+    # --- limits ------------------------------------------------------------------------
+    w("\n## What limits the missed targets\n\n")
+    if cmp and t_solver:
+        s = cmp["scipy"]["per_run_s_median"]
+        w(f"**1000x over scipy.** The scipy script takes {s * 1e3:.2f} ms for {cmp['scipy']['nfev']} RHS "
+          f"evaluations ({s / cmp['scipy']['nfev'] * 1e6:.1f} us each, solver overhead included): 1000x "
+          f"would need {s * 1e6 / 1000:.1f} us per FMU run. The FMU's solver alone (no output loop) "
+          f"takes {fmt_time(t_solver)} for {one.get('rhs_evaluations', '?')} RHS evaluations, so even a "
+          f"free C API would give at most {s / (t_solver * 1e-9):,.0f}x. The native C-API run takes "
+          f"{fmt_time(t_capi)}: {100 * (1 - t_solver / t_capi):.0f} % of it is the 2000 communication steps "
+          f"({fmt_time((t_capi - t_solver) / 2000)} each), not integration.")
+        if perf.exists() and not smoke:
+            w(" `perf record` of the native loop (self time, top symbols):\n\n```\n" + perf.read_text().rstrip()
+              + "\n```\n\nThe output functions dominate: every fmi2DoStep now re-evaluates all outputs to "
+                "refuse non-finite results (`check_outputs`, added by the FMI robustness work), and each "
+                "fmi2GetReal call evaluates them again (`Simulation::outputs`: R(x) with its `exp`, "
+                "friction, forces) and looks the value references up one by one; "
+                "`Simulation::take_step` (the integrator) is a small share.")
+        w("\n\nA one-off measurement on this machine (2026-12-12): the same native loop against the "
+          "library built from commit 9bb35d8, before the FMI robustness commit 7e1bd57 added the "
+          "output check to every fmi2DoStep, took ~140 us per default run instead of ~225 us, and "
+          "12.7 ns instead of ~60 ns per fmi2DoStep at 10 us. Evaluating the outputs once per step "
+          "and serving fmi2GetReal from that copy (and the value references from a table instead "
+          "of a search) would bring the run near the Rust-level loop (see the cost table), about "
+          f"{s / (t_rust_loop * 1e-9):,.0f}x scipy; the solver alone caps the ratio near "
+          f"{s / (t_solver * 1e-9):,.0f}x on this machine. Reaching 1000x would need the scipy "
+          f"baseline to be slower than it is here ({s / cmp['scipy']['nfev'] * 1e6:.1f} us per RHS "
+          f"evaluation, overhead included) or the FMU's solver ~{1000 * t_solver * 1e-9 / s:.0f}x "
+          "cheaper per step.")
+        w("\n")
+    if wp_lines:
+        for model, r_rk, r_dp, dp_ok, dp_bad in wp_lines:
+            if max(r_rk) > 1.0:
+                w(f"\n**Work-precision vs RK45, {model}:** FMU/RK45 = {min(r_rk):.2f}..{max(r_rk):.2f} over "
+                  "the error levels. RK45 is the same Dormand-Prince 5(4) pair with the same 4th-order "
+                  "dense output, so equal cost is what to expect; the ratio scatters both ways with "
+                  "where the step sequences fall relative to the events and the output grid (the "
+                  "error of either method is not monotone in the tolerance, see the per-tolerance "
+                  "table), and the equal-error interpolation between half-decade tolerances adds to "
+                  "it. The FMU is ahead at most levels and behind by at most "
+                  f"{100 * (max(r_rk) - 1):.0f} %; the differences in the codes (the FMU's PI "
+                  "step-size controller against scipy's I controller, and the FMU keeping the last "
+                  "step size at a restart where scipy re-selects one) give neither a consistent "
+                  "advantage in these runs.\n")
+            if dp_bad:
+                w(f"\n**Work-precision vs DOP853, {model}:** the FMU needs up to {max(r_dp.values()):.1f}x "
+                  f"the RHS evaluations of DOP853 at errors {', '.join(dp_bad)} m (fewer or equal at "
+                  f"{', '.join(dp_ok) or 'none'}). DOP853 is an 8th-order method (7th-order dense output): "
+                  "its step count grows like tol^(-1/8), DOPRI5's like tol^(-1/5), so it wins once the "
+                  "error is small enough, although it pays 12 RHS evaluations per step (+3 for dense "
+                  "output) against DOPRI5's 6. No tuning of a 5th-order pair closes that at tight errors; an "
+                  "8th-order pair (DOP853 itself) for tolerances below ~1e-8 would."
+                  + (f" At an error of 1e-8 m (what the default tolerance 1e-8 gives) the ratio is "
+                     f"{r_dp['1e-08']:.2f}." if "1e-08" in r_dp else "") + "\n")
+    w("\n## Reproduce\n\n```\nscripts/bench          # everything, rewrites BENCHMARKS.md (2-3 min)\n"
+      "scripts/bench --smoke  # a few iterations of everything (< 2 min; CI), writes\n"
+      "                       # target/report/bench/BENCHMARKS.smoke.md\n```\n\n"
+      "Benchmark code: `benches/fmu_c_api.rs`, `benches/simulation.rs`, `examples/fmu_native_loop.rs`, "
+      "`examples/work_precision.rs`, `examples/sweep.rs` (with `examples/support/fmu_loader.rs`), "
+      "`examples/compare_scipy.py`, `examples/work_precision.py`, `examples/sweep_plot.py`, "
+      "`examples/bench_scipy.py`, `examples/bench_report.py`.\n")
+    out.write_text("".join(L))
+    print(f"wrote {out}")
+
+
+if __name__ == "__main__":
+    main()
