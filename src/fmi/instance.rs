@@ -253,13 +253,14 @@ impl Instance {
     /// Reads Reals. Parameters and the input are read as set; outputs need the
     /// simulation, which is built (and the parameters checked) only if one is asked for.
     pub fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> Outcome {
-        let mut params = self.current_parameters();
+        let mut params = None;
         let mut outputs = None;
         for (&vr, value) in vrs.iter().zip(values.iter_mut()) {
             let v = Self::variable("fmi2GetReal", vr, |t| t == BaseType::Real, "Real")?;
             *value = match v.causality {
                 Causality::Parameter => {
-                    *real_parameter(&mut params, v.var).expect("Real parameter")
+                    let p = params.get_or_insert_with(|| self.current_parameters());
+                    *real_parameter(p, v.var).expect("Real parameter")
                 }
                 Causality::Input => self.core.a_base,
                 Causality::Output => {
@@ -465,7 +466,9 @@ impl Instance {
         let reached = sim.time();
         let [x, v, _] = *sim.state();
         let a_base = sim.base_acceleration();
-        check_outputs(sim, "fmi2DoStep")?;
+        // The outputs are not computed here: fmi2GetReal/fmi2GetBoolean compute them
+        // from the state when they are read, and refuse any that is not finite. The
+        // integrator itself never accepts a non-finite state.
         let c = &mut self.core;
         match result {
             Ok(()) => {

@@ -393,10 +393,24 @@ pub const FRICTION_MODEL_ITEMS: [(&str, i32, &str); 3] = [
 
 /// The table row of a value reference of the given base-type family, if any.
 pub fn lookup(value_reference: u32) -> Option<&'static Variable> {
-    VARIABLES
-        .iter()
-        .find(|v| v.value_reference == value_reference)
+    let index = *INDEX_BY_VALUE_REFERENCE.get(value_reference as usize)?;
+    VARIABLES.get(usize::from(index))
 }
+
+/// Largest value reference in use.
+const MAX_VALUE_REFERENCE: usize = 310;
+
+/// `VARIABLES` index of each value reference (`u8::MAX`: none), built at compile time
+/// so that fmi2Get/Set find a variable in O(1) on the hot path.
+const INDEX_BY_VALUE_REFERENCE: [u8; MAX_VALUE_REFERENCE + 1] = {
+    let mut index = [u8::MAX; MAX_VALUE_REFERENCE + 1];
+    let mut i = 0;
+    while i < VARIABLES.len() {
+        index[VARIABLES[i].value_reference as usize] = i as u8;
+        i += 1;
+    }
+    index
+};
 
 /// Where the value of a Real parameter lives in [`Parameters`].
 pub fn real_parameter(p: &mut Parameters, var: Var) -> Option<&mut f64> {
@@ -547,6 +561,17 @@ pub fn output_dependencies(var: Var) -> (bool, &'static [Var]) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn lookup_finds_every_variable_and_nothing_else() {
+        for v in &VARIABLES {
+            assert_eq!(lookup(v.value_reference).map(|f| f.name), Some(v.name));
+        }
+        let known: Vec<u32> = VARIABLES.iter().map(|v| v.value_reference).collect();
+        for vr in (0..400).chain([u32::MAX, 1 << 31]) {
+            assert_eq!(lookup(vr).is_some(), known.contains(&vr), "vr {vr}");
+        }
+    }
 
     #[test]
     fn value_references_and_names_are_unique() {
