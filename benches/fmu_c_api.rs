@@ -16,8 +16,8 @@
 //!
 //! Run: `./build-fmu && cargo bench --bench fmu_c_api`. 20 samples, ~2 s each.
 
-#[path = "../examples/support/fmu_loader.rs"]
-mod fmu_loader;
+#[path = "../examples/support/fmi_api.rs"]
+mod fmi_api;
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::hint::black_box;
@@ -25,7 +25,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::{Duration, Instant};
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use fmu_loader::{Fmu, Instance, OK, vr};
+use fmi_api::{Api, Instance, OK, vr};
 
 /// Counts allocations (and reallocations) made by this process's Rust code.
 struct Counting;
@@ -65,7 +65,7 @@ fn outputs() -> [u32; 4] {
 }
 
 /// The default experiment, life cycle included; returns the last outputs.
-fn default_run(fmu: &Fmu, vrs: &[u32; 4]) -> [f64; 4] {
+fn default_run(fmu: &Api, vrs: &[u32; 4]) -> [f64; 4] {
     let mut inst = Instance::new(fmu, "bench");
     inst.setup(TOLERANCE, 0.0, Some(STOP));
     inst.initialize();
@@ -81,7 +81,7 @@ fn default_run(fmu: &Fmu, vrs: &[u32; 4]) -> [f64; 4] {
 }
 
 fn bench_default_run(c: &mut Criterion) {
-    let fmu = Fmu::load().expect("FMU library");
+    let fmu = Api::open_release().expect("FMU library");
     let vrs = outputs();
     c.bench_function(
         "fmu_c_api/default run 2 s, 1 ms steps, GetReal x4, tol 1e-8",
@@ -97,7 +97,7 @@ struct SmallSteps<'a> {
 }
 
 impl<'a> SmallSteps<'a> {
-    fn new(fmu: &'a Fmu) -> Self {
+    fn new(fmu: &'a Api) -> Self {
         let mut s = Self {
             inst: Instance::new(fmu, "bench-10us"),
             step: 0,
@@ -139,7 +139,7 @@ impl<'a> SmallSteps<'a> {
 }
 
 fn bench_small_steps(c: &mut Criterion) {
-    let fmu = Fmu::load().expect("FMU library");
+    let fmu = Api::open_release().expect("FMU library");
     let vrs = outputs();
     let mut steps = SmallSteps::new(&fmu);
     c.bench_function("fmu_c_api/one fmi2DoStep at 10 us steps", |b| {
@@ -164,13 +164,7 @@ fn bench_small_steps(c: &mut Criterion) {
 fn count_do_step_allocations() -> u64 {
     use fmi_sys::fmi2::*;
     use qzs_isolator::fmi::exports;
-    let callbacks = fmi2CallbackFunctions {
-        logger: Some(fmi_sys::fmi2::logger::callback_logger_handler),
-        allocateMemory: None,
-        freeMemory: None,
-        stepFinished: None,
-        componentEnvironment: std::ptr::null_mut(),
-    };
+    let callbacks = fmi_api::callbacks();
     let guid = std::ffi::CString::new(qzs_isolator::fmi::model_description::GUID).unwrap();
     // SAFETY: valid arguments throughout, as a host passes them; one instance, freed
     // at the end.

@@ -292,7 +292,7 @@ def main():
       "scripts/bench --smoke  # a few iterations of everything (< 2 min; CI), writes\n"
       "                       # target/report/bench/BENCHMARKS.smoke.md\n```\n\n"
       "Benchmark code: `benches/fmu_c_api.rs`, `benches/simulation.rs`, `examples/fmu_native_loop.rs`, "
-      "`examples/work_precision.rs`, `examples/sweep.rs` (with `examples/support/fmu_loader.rs`), "
+      "`examples/work_precision.rs`, `examples/sweep.rs` (with `examples/support/fmi_api.rs`), "
       "`examples/compare_scipy.py`, `examples/work_precision.py`, `examples/sweep_plot.py`, "
       "`examples/bench_scipy.py`, `examples/bench_report.py`.\n")
     out.write_text("".join(L))

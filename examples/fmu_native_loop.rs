@@ -12,10 +12,10 @@
 //!
 //! `examples/compare_scipy.py` runs it as a subprocess, next to scipy and fmpy.
 
-#[path = "support/fmu_loader.rs"]
-mod fmu_loader;
+#[path = "support/fmi_api.rs"]
+mod fmi_api;
 
-use fmu_loader::{Fmu, Instance, OK, vr};
+use fmi_api::{Api, Instance, OK, vr};
 use std::time::{Duration, Instant};
 
 const STEPS: usize = 2000;
@@ -28,7 +28,7 @@ struct Record {
     x_min: f64,
 }
 
-fn run(fmu: &Fmu, record: &mut Record) {
+fn run(fmu: &Api, record: &mut Record) {
     let vrs = [vr("x"), vr("v"), vr("a_body"), vr("F_base")];
     let extremes = [vr("x_max"), vr("x_min")];
     let mut inst = Instance::new(fmu, "native-loop");
@@ -53,7 +53,7 @@ fn arg_value(args: &[String], name: &str) -> Option<String> {
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
-    let fmu = Fmu::load().unwrap_or_else(|e| panic!("{e}"));
+    let fmu = Api::open_release().unwrap_or_else(|e| panic!("{e}"));
 
     if let Some(n) = arg_value(&args, "--steps-10us") {
         let n: u32 = n.parse().expect("--steps-10us N");

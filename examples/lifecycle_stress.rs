@@ -8,70 +8,13 @@
 //! Usage: `lifecycle_stress [LIBRARY] [CYCLES]`; by default the `libqzs_isolator.so`
 //! next to this example's directory and 10 000 cycles.
 
+#[path = "support/fmi_api.rs"]
+mod fmi_api;
+
+use fmi_api::Api;
 use fmi_sys::fmi2::*;
 use std::ffi::CString;
 use std::path::PathBuf;
-
-/// The FMU's functions this program calls.
-struct Api {
-    instantiate: fmi2InstantiateTYPE,
-    free_instance: fmi2FreeInstanceTYPE,
-    set_debug_logging: fmi2SetDebugLoggingTYPE,
-    setup_experiment: fmi2SetupExperimentTYPE,
-    enter_initialization_mode: fmi2EnterInitializationModeTYPE,
-    exit_initialization_mode: fmi2ExitInitializationModeTYPE,
-    terminate: fmi2TerminateTYPE,
-    reset: fmi2ResetTYPE,
-    get_real: fmi2GetRealTYPE,
-    get_boolean: fmi2GetBooleanTYPE,
-    set_real: fmi2SetRealTYPE,
-    set_integer: fmi2SetIntegerTYPE,
-    get_fmu_state: fmi2GetFMUstateTYPE,
-    set_fmu_state: fmi2SetFMUstateTYPE,
-    free_fmu_state: fmi2FreeFMUstateTYPE,
-    serialized_fmu_state_size: fmi2SerializedFMUstateSizeTYPE,
-    serialize_fmu_state: fmi2SerializeFMUstateTYPE,
-    de_serialize_fmu_state: fmi2DeSerializeFMUstateTYPE,
-    do_step: fmi2DoStepTYPE,
-    get_real_status: fmi2GetRealStatusTYPE,
-}
-
-macro_rules! symbol {
-    ($lib:expr, $name:literal) => {{
-        // SAFETY: the symbol has the standard's signature (the FMU checks its exports
-        // against fmi-sys's types at compile time).
-        let s = unsafe { $lib.get(concat!($name, "\0").as_bytes()) }
-            .unwrap_or_else(|e| panic!("{} is not exported: {e}", $name));
-        *s
-    }};
-}
-
-impl Api {
-    fn load(lib: &libloading::Library) -> Self {
-        Self {
-            instantiate: symbol!(lib, "fmi2Instantiate"),
-            free_instance: symbol!(lib, "fmi2FreeInstance"),
-            set_debug_logging: symbol!(lib, "fmi2SetDebugLogging"),
-            setup_experiment: symbol!(lib, "fmi2SetupExperiment"),
-            enter_initialization_mode: symbol!(lib, "fmi2EnterInitializationMode"),
-            exit_initialization_mode: symbol!(lib, "fmi2ExitInitializationMode"),
-            terminate: symbol!(lib, "fmi2Terminate"),
-            reset: symbol!(lib, "fmi2Reset"),
-            get_real: symbol!(lib, "fmi2GetReal"),
-            get_boolean: symbol!(lib, "fmi2GetBoolean"),
-            set_real: symbol!(lib, "fmi2SetReal"),
-            set_integer: symbol!(lib, "fmi2SetInteger"),
-            get_fmu_state: symbol!(lib, "fmi2GetFMUstate"),
-            set_fmu_state: symbol!(lib, "fmi2SetFMUstate"),
-            free_fmu_state: symbol!(lib, "fmi2FreeFMUstate"),
-            serialized_fmu_state_size: symbol!(lib, "fmi2SerializedFMUstateSize"),
-            serialize_fmu_state: symbol!(lib, "fmi2SerializeFMUstate"),
-            de_serialize_fmu_state: symbol!(lib, "fmi2DeSerializeFMUstate"),
-            do_step: symbol!(lib, "fmi2DoStep"),
-            get_real_status: symbol!(lib, "fmi2GetRealStatus"),
-        }
-    }
-}
 
 const OK: fmi2Status = fmi2Status_fmi2OK;
 const ERROR: fmi2Status = fmi2Status_fmi2Error;
@@ -253,41 +196,27 @@ unsafe fn cycle(api: &Api, i: u32, callbacks: &fmi2CallbackFunctions, guid: &CSt
 
 fn main() {
     let mut args = std::env::args().skip(1);
+    // By default target/<profile>/libqzs_isolator.so, seen from
+    // target/<profile>/examples/lifecycle_stress.
     let library = args.next().map_or_else(
-        || {
-            let exe = std::env::current_exe().expect("own path");
-            // target/<profile>/examples/lifecycle_stress -> target/<profile>/
-            exe.parent()
-                .and_then(|p| p.parent())
-                .expect("target dir")
-                .join("libqzs_isolator.so")
-        },
+        || fmi_api::cargo_library().expect("libqzs_isolator.so not found (cargo build first)"),
         PathBuf::from,
     );
     let cycles: u32 = args
         .next()
         .map_or(10_000, |n| n.parse().expect("CYCLES must be a number"));
-    // SAFETY: loading the FMU library, whose initializers are Rust's.
-    let lib = unsafe { libloading::Library::new(&library) }
-        .unwrap_or_else(|e| panic!("cannot load {}: {e}", library.display()));
-    let api = Api::load(&lib);
+    let api = Api::open(&library).unwrap_or_else(|e| panic!("{e}"));
     // fmi-sys's C logger formats each message and hands it to the `log` crate, which
     // has no logger installed here: messages are made and dropped, as in a quiet host.
-    let callbacks = fmi2CallbackFunctions {
-        logger: Some(fmi_sys::fmi2::logger::callback_logger_handler),
-        allocateMemory: None,
-        freeMemory: None,
-        stepFinished: None,
-        componentEnvironment: std::ptr::null_mut(),
-    };
+    let callbacks = fmi_api::callbacks();
     let guid = CString::new(qzs_isolator::fmi::model_description::GUID).unwrap();
     let mut last = 0.0;
     for i in 0..cycles {
-        // SAFETY: `api` holds the library's functions; `lib` outlives the loop.
+        // SAFETY: `api` holds the library's functions and keeps it loaded.
         last = unsafe { cycle(&api, i, &callbacks, &guid) };
         assert!(last.is_finite());
     }
-    drop(lib);
+    drop(api);
     println!(
         "{cycles} life cycles of {} done (last x = {last} m)",
         library.display()

@@ -16,10 +16,10 @@
 //!
 //! `cargo run --release --example sweep [-- --smoke]` (`--smoke`: 200 scenarios).
 
-#[path = "support/fmu_loader.rs"]
-mod fmu_loader;
+#[path = "support/fmi_api.rs"]
+mod fmi_api;
 
-use fmu_loader::{Fmu, Instance, OK, vr};
+use fmi_api::{Api, Instance, OK, vr};
 use std::fmt::Write as _;
 use std::path::Path;
 use std::time::Instant;
@@ -96,7 +96,7 @@ fn simulate(inst: &mut Instance, refs: &Refs, s: &Scenario) -> Outcome {
 
 /// Runs every scenario on `threads` threads (one instance each, scenarios dealt out
 /// in turn); returns the outcomes in scenario order and the wall time, s.
-fn sweep(fmu: &Fmu, refs: &Refs, scenarios: &[Scenario], threads: usize) -> (Vec<Outcome>, f64) {
+fn sweep(fmu: &Api, refs: &Refs, scenarios: &[Scenario], threads: usize) -> (Vec<Outcome>, f64) {
     let mut outcomes = vec![Outcome::default(); scenarios.len()];
     let start = Instant::now();
     let parts: Vec<Vec<(usize, Outcome)>> = std::thread::scope(|scope| {
@@ -131,7 +131,7 @@ fn main() {
     } else {
         grid(25, 20, 20)
     };
-    let fmu = Fmu::load().unwrap_or_else(|e| panic!("{e}"));
+    let fmu = Api::open_release().unwrap_or_else(|e| panic!("{e}"));
     let refs = Refs {
         inputs: [vr("v_start"), vr("b0"), vr("x_star")],
         outputs: [

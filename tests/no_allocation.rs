@@ -3,6 +3,9 @@
 //! rlib (`qzs_isolator::fmi::exports`), with logging off, under a counting global
 //! allocator. This file holds only this test: the allocator is process-wide.
 
+#[path = "../examples/support/fmi_api.rs"]
+mod fmi_api; // for its callbacks
+
 use fmi_sys::fmi2::*;
 use qzs_isolator::fmi::exports::*;
 use qzs_isolator::fmi::model_description::GUID;
@@ -71,13 +74,7 @@ fn do_step_and_a_whole_co_simulation_step_do_not_allocate() {
     // The counter works.
     assert!(allocations_in(|| drop(std::hint::black_box(vec![1u8; 64]))) >= 1);
 
-    let callbacks = fmi2CallbackFunctions {
-        logger: Some(fmi_sys::fmi2::logger::callback_logger_handler),
-        allocateMemory: None,
-        freeMemory: None,
-        stepFinished: None,
-        componentEnvironment: std::ptr::null_mut(),
-    };
+    let callbacks = fmi_api::callbacks();
     let guid = CString::new(GUID).unwrap();
     // SAFETY: valid arguments; the instance is freed at the end.
     let c = unsafe {

@@ -2,6 +2,17 @@
 //! (libloading), as a host simulator does, and captures what it logs.
 #![allow(dead_code)] // each test file uses a different part of the harness
 
+#[path = "../../examples/support/fmi_api.rs"]
+mod fmi_api;
+
+/// The FMU's functions ([`Api::load`] below) and the callbacks a host passes:
+/// fmi-sys's C logger, which formats the variadic message and forwards it to the `log`
+/// crate, which the harness captures.
+pub use fmi_api::{Api, callbacks};
+
+#[allow(unused_imports)] // only tests/fmu_c_api.rs checks the list
+pub use fmi_api::MANDATORY_FUNCTIONS;
+
 use fmi_sys::fmi2::*;
 use std::collections::HashMap;
 use std::ffi::{CStr, CString};
@@ -131,163 +142,23 @@ pub fn forget_messages(instance: &str) {
 /// Path of the FMU binary under test: `QZS_FMU_LIB`, or the cdylib cargo built next
 /// to this test executable.
 pub fn library_path() -> PathBuf {
-    if let Ok(p) = std::env::var("QZS_FMU_LIB") {
-        return PathBuf::from(p);
-    }
-    let exe = std::env::current_exe().unwrap();
-    let deps = exe.parent().unwrap();
-    for dir in [deps, deps.parent().unwrap()] {
-        let candidate = dir.join("libqzs_isolator.so");
-        if candidate.exists() {
-            return candidate;
-        }
-    }
-    panic!("libqzs_isolator.so not found next to {}", exe.display());
-}
-
-/// The FMU's functions, loaded from the shared library.
-pub struct Api {
-    _lib: libloading::Library,
-    pub get_types_platform: unsafe extern "C" fn() -> *const std::ffi::c_char,
-    pub get_version: unsafe extern "C" fn() -> *const std::ffi::c_char,
-    pub set_debug_logging: fmi2SetDebugLoggingTYPE,
-    pub instantiate: fmi2InstantiateTYPE,
-    pub free_instance: fmi2FreeInstanceTYPE,
-    pub setup_experiment: fmi2SetupExperimentTYPE,
-    pub enter_initialization_mode: fmi2EnterInitializationModeTYPE,
-    pub exit_initialization_mode: fmi2ExitInitializationModeTYPE,
-    pub terminate: fmi2TerminateTYPE,
-    pub reset: fmi2ResetTYPE,
-    pub get_real: fmi2GetRealTYPE,
-    pub get_integer: fmi2GetIntegerTYPE,
-    pub get_boolean: fmi2GetBooleanTYPE,
-    pub get_string: fmi2GetStringTYPE,
-    pub set_real: fmi2SetRealTYPE,
-    pub set_integer: fmi2SetIntegerTYPE,
-    pub set_boolean: fmi2SetBooleanTYPE,
-    pub set_string: fmi2SetStringTYPE,
-    pub get_fmu_state: fmi2GetFMUstateTYPE,
-    pub set_fmu_state: fmi2SetFMUstateTYPE,
-    pub free_fmu_state: fmi2FreeFMUstateTYPE,
-    pub serialized_fmu_state_size: fmi2SerializedFMUstateSizeTYPE,
-    pub serialize_fmu_state: fmi2SerializeFMUstateTYPE,
-    pub de_serialize_fmu_state: fmi2DeSerializeFMUstateTYPE,
-    pub get_directional_derivative: fmi2GetDirectionalDerivativeTYPE,
-    pub set_real_input_derivatives: fmi2SetRealInputDerivativesTYPE,
-    pub get_real_output_derivatives: fmi2GetRealOutputDerivativesTYPE,
-    pub do_step: fmi2DoStepTYPE,
-    pub cancel_step: fmi2CancelStepTYPE,
-    pub get_status: fmi2GetStatusTYPE,
-    pub get_real_status: fmi2GetRealStatusTYPE,
-    pub get_integer_status: fmi2GetIntegerStatusTYPE,
-    pub get_boolean_status: fmi2GetBooleanStatusTYPE,
-    pub get_string_status: fmi2GetStringStatusTYPE,
-}
-
-/// The 34 mandatory FMI 2.0 Co-Simulation functions.
-pub const MANDATORY_FUNCTIONS: [&str; 34] = [
-    "fmi2GetTypesPlatform",
-    "fmi2GetVersion",
-    "fmi2SetDebugLogging",
-    "fmi2Instantiate",
-    "fmi2FreeInstance",
-    "fmi2SetupExperiment",
-    "fmi2EnterInitializationMode",
-    "fmi2ExitInitializationMode",
-    "fmi2Terminate",
-    "fmi2Reset",
-    "fmi2GetReal",
-    "fmi2GetInteger",
-    "fmi2GetBoolean",
-    "fmi2GetString",
-    "fmi2SetReal",
-    "fmi2SetInteger",
-    "fmi2SetBoolean",
-    "fmi2SetString",
-    "fmi2GetFMUstate",
-    "fmi2SetFMUstate",
-    "fmi2FreeFMUstate",
-    "fmi2SerializedFMUstateSize",
-    "fmi2SerializeFMUstate",
-    "fmi2DeSerializeFMUstate",
-    "fmi2GetDirectionalDerivative",
-    "fmi2SetRealInputDerivatives",
-    "fmi2GetRealOutputDerivatives",
-    "fmi2DoStep",
-    "fmi2CancelStep",
-    "fmi2GetStatus",
-    "fmi2GetRealStatus",
-    "fmi2GetIntegerStatus",
-    "fmi2GetBooleanStatus",
-    "fmi2GetStringStatus",
-];
-
-macro_rules! load {
-    ($lib:expr, $name:literal) => {{
-        // SAFETY: the symbol is declared with the standard's signature.
-        let symbol = unsafe { $lib.get(concat!($name, "\0").as_bytes()) }
-            .unwrap_or_else(|e| panic!("{} is not exported: {e}", $name));
-        *symbol
-    }};
+    fmi_api::library_from_env()
+        .or_else(fmi_api::cargo_library)
+        .unwrap_or_else(|| {
+            let exe = std::env::current_exe().unwrap();
+            panic!("libqzs_isolator.so not found next to {}", exe.display())
+        })
 }
 
 impl Api {
+    /// The FMU's functions from [`library_path`], loaded once per test process (after
+    /// installing the log capture).
     pub fn load() -> &'static Api {
         static API: OnceLock<Api> = OnceLock::new();
         API.get_or_init(|| {
             capture();
-            // SAFETY: loading our own FMU library, whose initializers are Rust's.
-            let lib = unsafe { libloading::Library::new(library_path()) }.expect("load FMU");
-            Api {
-                get_types_platform: load!(lib, "fmi2GetTypesPlatform"),
-                get_version: load!(lib, "fmi2GetVersion"),
-                set_debug_logging: load!(lib, "fmi2SetDebugLogging"),
-                instantiate: load!(lib, "fmi2Instantiate"),
-                free_instance: load!(lib, "fmi2FreeInstance"),
-                setup_experiment: load!(lib, "fmi2SetupExperiment"),
-                enter_initialization_mode: load!(lib, "fmi2EnterInitializationMode"),
-                exit_initialization_mode: load!(lib, "fmi2ExitInitializationMode"),
-                terminate: load!(lib, "fmi2Terminate"),
-                reset: load!(lib, "fmi2Reset"),
-                get_real: load!(lib, "fmi2GetReal"),
-                get_integer: load!(lib, "fmi2GetInteger"),
-                get_boolean: load!(lib, "fmi2GetBoolean"),
-                get_string: load!(lib, "fmi2GetString"),
-                set_real: load!(lib, "fmi2SetReal"),
-                set_integer: load!(lib, "fmi2SetInteger"),
-                set_boolean: load!(lib, "fmi2SetBoolean"),
-                set_string: load!(lib, "fmi2SetString"),
-                get_fmu_state: load!(lib, "fmi2GetFMUstate"),
-                set_fmu_state: load!(lib, "fmi2SetFMUstate"),
-                free_fmu_state: load!(lib, "fmi2FreeFMUstate"),
-                serialized_fmu_state_size: load!(lib, "fmi2SerializedFMUstateSize"),
-                serialize_fmu_state: load!(lib, "fmi2SerializeFMUstate"),
-                de_serialize_fmu_state: load!(lib, "fmi2DeSerializeFMUstate"),
-                get_directional_derivative: load!(lib, "fmi2GetDirectionalDerivative"),
-                set_real_input_derivatives: load!(lib, "fmi2SetRealInputDerivatives"),
-                get_real_output_derivatives: load!(lib, "fmi2GetRealOutputDerivatives"),
-                do_step: load!(lib, "fmi2DoStep"),
-                cancel_step: load!(lib, "fmi2CancelStep"),
-                get_status: load!(lib, "fmi2GetStatus"),
-                get_real_status: load!(lib, "fmi2GetRealStatus"),
-                get_integer_status: load!(lib, "fmi2GetIntegerStatus"),
-                get_boolean_status: load!(lib, "fmi2GetBooleanStatus"),
-                get_string_status: load!(lib, "fmi2GetStringStatus"),
-                _lib: lib,
-            }
+            Api::open(&library_path()).unwrap_or_else(|e| panic!("load FMU: {e}"))
         })
-    }
-}
-
-/// The callbacks a host passes: fmi-sys's C logger (it formats the variadic message
-/// and forwards it to the `log` crate, which the harness captures).
-pub fn callbacks() -> fmi2CallbackFunctions {
-    fmi2CallbackFunctions {
-        logger: Some(fmi_sys::fmi2::logger::callback_logger_handler),
-        allocateMemory: None,
-        freeMemory: None,
-        stepFinished: None,
-        componentEnvironment: std::ptr::null_mut(),
     }
 }
 
@@ -670,7 +541,7 @@ unsafe impl Send for FmuState {}
 /// The version string the library reports.
 pub fn version(api: &Api) -> String {
     // SAFETY: returns a static NUL-terminated string.
-    unsafe { CStr::from_ptr((api.get_version)()) }
+    unsafe { CStr::from_ptr((api.get_version.unwrap())()) }
         .to_string_lossy()
         .into_owned()
 }
