@@ -167,8 +167,18 @@ unsafe fn input_slice<'a, T>(
     function: &str,
     what: &str,
 ) -> Outcome<&'a [T]> {
-    if n == 0 {
+    if !is_host_array(ptr, n, function, what)? {
         return Ok(&[]);
+    }
+    // SAFETY: non-NULL and, by the caller's contract, valid for n elements.
+    Ok(unsafe { std::slice::from_raw_parts(ptr, n) })
+}
+
+/// Whether `(ptr, n)` is a non-empty host array; an error for a NULL pointer with
+/// `n > 0` or a length no array can have.
+fn is_host_array<T>(ptr: *const T, n: usize, function: &str, what: &str) -> Outcome<bool> {
+    if n == 0 {
+        return Ok(false);
     }
     if ptr.is_null() {
         return Err(Failure::error(format!(
@@ -180,8 +190,7 @@ unsafe fn input_slice<'a, T>(
             "{function}: n = {n} is not a valid array length"
         )));
     }
-    // SAFETY: non-NULL and, by the caller's contract, valid for n elements.
-    Ok(unsafe { std::slice::from_raw_parts(ptr, n) })
+    Ok(true)
 }
 
 /// As [`input_slice`], for an array the function writes.
@@ -194,18 +203,8 @@ unsafe fn output_slice<'a, T>(
     function: &str,
     what: &str,
 ) -> Outcome<&'a mut [T]> {
-    if n == 0 {
+    if !is_host_array(ptr.cast_const(), n, function, what)? {
         return Ok(&mut []);
-    }
-    if ptr.is_null() {
-        return Err(Failure::error(format!(
-            "{function}: {what} is NULL but n = {n}"
-        )));
-    }
-    if n > isize::MAX as usize / std::mem::size_of::<T>().max(1) {
-        return Err(Failure::error(format!(
-            "{function}: n = {n} is not a valid array length"
-        )));
     }
     // SAFETY: non-NULL and, by the caller's contract, valid and exclusive for n elements.
     Ok(unsafe { std::slice::from_raw_parts_mut(ptr, n) })

@@ -502,36 +502,39 @@ pub fn format_real(v: f64) -> String {
     s.strip_suffix(".0").map(str::to_owned).unwrap_or(s)
 }
 
+/// Number of variables that are not outputs: the parameters and the input.
+const KNOWN_COUNT: usize = {
+    let mut count = 0;
+    let mut i = 0;
+    while i < VARIABLES.len() {
+        if !matches!(VARIABLES[i].causality, Causality::Output) {
+            count += 1;
+        }
+        i += 1;
+    }
+    count
+};
+
+/// Every parameter and the input, in table order: all that decides the state of
+/// motion at the start.
+const KNOWNS: [Var; KNOWN_COUNT] = {
+    let mut knowns = [Var::M; KNOWN_COUNT];
+    let (mut i, mut j) = (0, 0);
+    while i < VARIABLES.len() {
+        if !matches!(VARIABLES[i].causality, Causality::Output) {
+            knowns[j] = VARIABLES[i].var;
+            j += 1;
+        }
+        i += 1;
+    }
+    knowns
+};
+
 /// Which parameters (and the input) an output depends on, for `ModelStructure`.
 /// `direct_on_input`: the output changes at once when `a_base` changes (direct
 /// feedthrough: through the stuck friction force, or a breakaway of a stuck body).
 pub fn output_dependencies(var: Var) -> (bool, &'static [Var]) {
     use Var::*;
-    // Everything that decides the state of motion at the start.
-    const ALL_PHYSICS: &[Var] = &[
-        M,
-        G,
-        H,
-        K,
-        D,
-        A,
-        X0,
-        L1,
-        L2,
-        C1,
-        C2,
-        Alpha1,
-        Alpha2,
-        CLin,
-        B0,
-        XStar,
-        CV,
-        XStart,
-        VStart,
-        SpringModel,
-        FrictionModel,
-        ABase,
-    ];
     const SPRING: &[Var] = &[
         H,
         K,
@@ -553,7 +556,7 @@ pub fn output_dependencies(var: Var) -> (bool, &'static [Var]) {
         V => (false, &[VStart]),
         FSpring => (false, SPRING),
         EDissipated => (false, &[]),
-        ABody | FFriction | FBase | ABodyPeak | Stuck => (true, ALL_PHYSICS),
+        ABody | FFriction | FBase | ABodyPeak | Stuck => (true, &KNOWNS),
         _ => (false, &[]),
     }
 }
