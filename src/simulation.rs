@@ -10,7 +10,7 @@
 //! step instead of a restart.
 
 use crate::model::dynamics::{self, DISSIPATED, Event, MAX_EVENTS, Mode, STATE_LEN, State, V, X};
-use crate::model::{FrictionPiece, ParameterError, Parameters, friction_level, friction_piece};
+use crate::model::{FrictionPiece, ParameterError, Parameters, friction_piece};
 use crate::solver::roots::first_crossing;
 use crate::solver::{Dopri5, SolverStats, StepError};
 
@@ -458,11 +458,6 @@ impl Simulation {
             a_body_peak: self.a_body_peak.max(a_body.abs()),
             stuck: self.mode == Mode::Stuck,
         }
-    }
-
-    /// Friction level at the current displacement, N.
-    pub fn friction_level(&self) -> f64 {
-        friction_level(&self.params, self.state[X])
     }
 }
 

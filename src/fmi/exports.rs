@@ -335,7 +335,7 @@ fn instantiate(
             );
         }
     }
-    let mut instance = Box::new(Instance::new(Logger::new(
+    let instance = Box::new(Instance::new(Logger::new(
         Some(logger),
         environment,
         CString::from(name),
@@ -357,7 +357,6 @@ fn instantiate(
             ),
         }
     }
-    instance.core = InstanceCore::new();
     Some(instance)
 }
 
