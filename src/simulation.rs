@@ -12,7 +12,7 @@
 use crate::model::dynamics::{self, DISSIPATED, Event, MAX_EVENTS, Mode, STATE_LEN, State, V, X};
 use crate::model::{FrictionPiece, ParameterError, Parameters, friction_piece};
 use crate::solver::roots::first_crossing;
-use crate::solver::{Dopri5, SolverStats, StepError};
+use crate::solver::{Integrator, SolverStats, StepError};
 
 /// Relative tolerance used when the caller gives none (SPEC: DefaultExperiment).
 pub const DEFAULT_TOLERANCE: f64 = 1e-8;
@@ -126,7 +126,7 @@ pub struct Simulation {
     mode: Mode,
     /// Piece of the friction law the current segment integrates with.
     piece: FrictionPiece,
-    integrator: Dopri5<STATE_LEN>,
+    integrator: Integrator<STATE_LEN>,
     /// Current time and the state there.
     time: f64,
     state: State,
@@ -181,7 +181,7 @@ impl Simulation {
             a_base: 0.0,
             mode: Mode::of_motion(&params, state[X], state[V], 0.0),
             piece: FrictionPiece::Saturated,
-            integrator: Dopri5::new(tolerance, atol),
+            integrator: Integrator::for_tolerance(tolerance, atol),
             time: start_time,
             state,
             pending: None,
@@ -219,11 +219,11 @@ impl Simulation {
     }
 
     pub fn tolerance(&self) -> f64 {
-        self.integrator.rtol
+        self.integrator.rtol()
     }
 
     pub fn solver_stats(&self) -> SolverStats {
-        self.integrator.stats
+        self.integrator.stats()
     }
 
     /// Sets the base acceleration from now on (m/s2, + down). A change restarts the

@@ -277,7 +277,8 @@ fn default_tolerance_run_agrees_with_a_tight_tolerance_run() {
     assert_eq!(sim_normal.event_count, sim_tight.event_count);
 
     // Tolerance proportionality: at tol 1e-10 the error is ~100x smaller (measured
-    // 2.0e-10 m); bound 1e-9 m, 1/100 of the bound above.
+    // 8.7e-11 m, by DOP853, which the simulation uses below 1e-8); bound 1e-9 m, 1/100
+    // of the bound above.
     let (tol10, _, _) = sampled_run(p, 1e-10, 1000, 2000, |_| {});
     let err_x10 = max_abs_diff(tol10.iter().map(|o| o.x), tight.iter().map(|o| o.x));
     println!("self-convergence 1e-10 vs 1e-12: max |dx| {err_x10:.2e} m");
@@ -373,11 +374,11 @@ fn linear_energy_drift(tolerance: f64, periods: f64) -> (f64, f64, u64) {
 #[test]
 fn linear_spring_conserves_energy_over_100_periods() {
     // The energy of an exact solution is constant: E0 = m*V0^2/2 + c_lin*(x_eq + x0)^2/2
-    // - m*g*x_eq = 2031.56 J (analytic). DOPRI5 is not symplectic: the energy error grows
-    // linearly in time, proportionally to the tolerance. Measured drift over 100 periods
-    // (42.5 s, 200 stop events):
-    //   tol 1e-8 (default): 1.4e-6,   tol 1e-10: 1.3e-8,   tol 1e-12: 1.3e-10,
-    // so below 1e-9 relative needs tol 1e-12.
+    // - m*g*x_eq = 2031.56 J (analytic). Runge-Kutta methods are not symplectic: the
+    // energy error grows linearly in time, proportionally to the tolerance. Measured
+    // drift over 100 periods (42.5 s, 200 stop events): tol 1e-8 (default, DOPRI5):
+    // 1.4e-6; tol 1e-12 (DOP853, used below 1e-8): 6.3e-11. So below 1e-9 relative
+    // needs a tight tolerance; the test uses 1e-12.
     let drift_at = |tol| {
         let (drift, stop_error, steps) = linear_energy_drift(tol, 100.0);
         println!(
@@ -387,7 +388,7 @@ fn linear_spring_conserves_energy_over_100_periods() {
     };
     let (drift, stop_error) = drift_at(1e-12);
     assert!(drift < 1e-9, "energy drift {drift}");
-    // The phase error accumulates too; after 200 stops it is ~6e-14 s (measured): the
+    // The phase error accumulates too; after 200 stops it is ~3.5e-12 s (measured): the
     // tolerance 1e-11 s is the first stop's 1e-10 s scaled down with the tolerance.
     assert!(stop_error < 1e-11, "200th stop time error {stop_error}");
     // The default tolerance: drift below 1e-5 = 1000 x tol (7x the measured 1.4e-6,
@@ -694,7 +695,7 @@ fn restarting_at_each_communication_point_agrees_to_the_tolerance() {
     assert!(sim_restarted.solver_stats().accepted_steps >= 2000);
 
     // The difference is tolerance-proportional: at tol 1e-10 it is ~100x smaller
-    // (measured 2.0e-10 m), so bound 1e-9 m.
+    // (measured 8.8e-11 m), so bound 1e-9 m.
     let (normal, _, _) = sampled_run(p, 1e-10, 1000, 2000, |_| {});
     let (restarted, _, _) = sampled_run(p, 1e-10, 1000, 2000, |s| s.restart_at_each_advance = true);
     let dx_tight = max_abs_diff(normal.iter().map(|o| o.x), restarted.iter().map(|o| o.x));

@@ -4,7 +4,7 @@ use super::{DEFAULT_MAX_STEPS_PER_ADVANCE, Simulation};
 use crate::model::dynamics::{Event, Mode};
 use crate::model::{FrictionModel, FrictionPiece, KinkSite, Parameters, SpringModel};
 use crate::persist::{DecodeError, WordReader, WordWriter};
-use crate::solver::Dopri5;
+use crate::solver::Integrator;
 
 const MODES: [Mode; 3] = [Mode::SlidingDown, Mode::SlidingUp, Mode::Stuck];
 const EVENTS: [Event; 3] = [
@@ -98,7 +98,7 @@ impl Simulation {
         let a_base = r.finite("a_base")?;
         let mode = MODES[r.index(3, "friction mode")? as usize];
         let piece = FrictionPiece::ALL[r.index(3, "friction piece")? as usize];
-        let integrator = Dopri5::decode(r)?;
+        let integrator = Integrator::decode(r)?;
         let time = r.finite("time")?;
         let state = r.finite_array("state")?;
         let pending = match r.index(4, "pending event")? {

@@ -244,46 +244,23 @@ impl<const N: usize> Dopri5<N> {
         self.t = t;
     }
 
-    /// Weighted RMS norm of `e` with scale `atol + rtol*max(|a|, |b|)` (Hairer's norm).
     fn error_norm(&self, e: &[f64; N], a: &[f64; N], b: &[f64; N]) -> f64 {
-        let mut sum = 0.0;
-        for i in 0..N {
-            let scale = self.atol[i] + self.rtol * a[i].abs().max(b[i].abs());
-            let r = e[i] / scale;
-            sum += r * r;
-        }
-        (sum / N as f64).sqrt()
+        super::control::weighted_rms(e, a, b, self.rtol, &self.atol)
     }
 
-    /// First step size, by Hairer's algorithm (HNW I, section II.4): makes the Euler
-    /// step's local error about the tolerance.
+    /// First step size (Hairer's algorithm for a 4th-order error estimate).
     fn initial_step(&mut self, rhs: &mut impl FnMut(f64, &[f64; N]) -> [f64; N]) -> f64 {
-        let zero = [0.0; N];
-        let d0 = self.error_norm(&self.y, &self.y, &zero);
-        let d1 = self.error_norm(&self.f, &self.y, &zero);
-        let h0 = if d0 < 1e-5 || d1 < 1e-5 {
-            1e-6
-        } else {
-            0.01 * d0 / d1
-        }
-        .min(self.max_step);
-        let mut y1 = self.y;
-        for (y, f) in y1.iter_mut().zip(&self.f) {
-            *y += h0 * f;
-        }
-        let f1 = rhs(self.t + h0, &y1);
         self.stats.rhs_evaluations = self.stats.rhs_evaluations.saturating_add(1);
-        let mut df = [0.0; N];
-        for i in 0..N {
-            df[i] = f1[i] - self.f[i];
-        }
-        let d2 = self.error_norm(&df, &self.y, &zero) / h0;
-        let h1 = if d1.max(d2) <= 1e-15 {
-            (h0 * 1e-3).max(1e-6)
-        } else {
-            (0.01 / d1.max(d2)).powf(0.2)
-        };
-        (100.0 * h0).min(h1).min(self.max_step)
+        super::control::initial_step(
+            4,
+            self.t,
+            &self.y,
+            &self.f,
+            self.rtol,
+            &self.atol,
+            self.max_step,
+            rhs,
+        )
     }
 
     /// Takes one accepted step from the current point (retrying with smaller steps as

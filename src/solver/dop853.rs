@@ -1,0 +1,392 @@
+//! Dormand-Prince 8(5,3) (Hairer's DOP853) with its 7th-order dense output: the
+//! stepper for tight tolerances, where its order beats DOPRI5's 5 (HNW I, II.10).
+//!
+//! Same interface and the same plain-`Copy` state as [`super::Dopri5`]. The dense output
+//! needs 3 more stages per step; they are computed for every accepted step, since
+//! a co-simulation reads the state inside nearly every step.
+
+use super::control::{initial_step, weighted_rms};
+use super::dop853_coefficients::{A, C, D, E3, E5, STAGES, STAGES_EXTENDED};
+use super::{SolverStats, StepError};
+
+const SAFETY: f64 = 0.9;
+const MIN_FACTOR: f64 = 0.2;
+const MAX_FACTOR: f64 = 10.0;
+/// Step-size exponent: the error estimate is of order 7 (`err ~ h^8`).
+const EXPONENT: f64 = -1.0 / 8.0;
+const MAX_ATTEMPTS: u32 = 100;
+
+/// Adaptive DOP853 stepper for `N` components, with dense output over its last step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Dop853<const N: usize> {
+    pub rtol: f64,
+    pub atol: [f64; N],
+    pub max_step: f64,
+    t: f64,
+    y: [f64; N],
+    f: [f64; N],
+    h: f64,
+    /// Dense output of the last step over `[t_old, t_old + h_dense]`.
+    t_old: f64,
+    h_dense: f64,
+    y_old: [f64; N],
+    coefficients: [[f64; N]; 7],
+    pub stats: SolverStats,
+}
+
+/// `y + h * sum_j a[j] k[j]` over the first `stages` stages.
+fn stage_point<const N: usize>(
+    y: &[f64; N],
+    h: f64,
+    a: &[f64; STAGES_EXTENDED],
+    k: &[[f64; N]; STAGES_EXTENDED],
+    stages: usize,
+) -> [f64; N] {
+    let mut p = *y;
+    for (j, kj) in k.iter().enumerate().take(stages) {
+        if a[j] != 0.0 {
+            for i in 0..N {
+                p[i] += h * a[j] * kj[i];
+            }
+        }
+    }
+    p
+}
+
+impl<const N: usize> Dop853<N> {
+    pub fn new(rtol: f64, atol: [f64; N]) -> Self {
+        Self {
+            rtol,
+            atol,
+            max_step: f64::INFINITY,
+            t: 0.0,
+            y: [0.0; N],
+            f: [0.0; N],
+            h: 0.0,
+            t_old: 0.0,
+            h_dense: 0.0,
+            y_old: [0.0; N],
+            coefficients: [[0.0; N]; 7],
+            stats: SolverStats::default(),
+        }
+    }
+
+    pub fn time(&self) -> f64 {
+        self.t
+    }
+
+    pub fn state(&self) -> &[f64; N] {
+        &self.y
+    }
+
+    /// Starts afresh from `(t, y)`; keeps the proposed step size as a first guess.
+    pub fn restart(
+        &mut self,
+        t: f64,
+        y: [f64; N],
+        rhs: &mut impl FnMut(f64, &[f64; N]) -> [f64; N],
+    ) -> Result<(), StepError> {
+        self.t = t;
+        self.y = y;
+        self.f = rhs(t, &y);
+        self.stats.rhs_evaluations = self.stats.rhs_evaluations.saturating_add(1);
+        self.t_old = t;
+        self.h_dense = 0.0;
+        self.y_old = y;
+        self.coefficients = [[0.0; N]; 7];
+        if self.f.iter().all(|v| v.is_finite()) {
+            Ok(())
+        } else {
+            Err(StepError::NonFiniteDerivative { t })
+        }
+    }
+
+    /// Moves the current point back to `t` inside the last step (see `Dopri5::truncate`).
+    pub fn truncate(&mut self, t: f64) {
+        debug_assert!(t >= self.t_old && t <= self.t);
+        self.y = self.dense(t);
+        self.t = t;
+    }
+
+    /// One accepted step, ending at `t_limit` at the latest.
+    pub fn step_until(
+        &mut self,
+        rhs: &mut impl FnMut(f64, &[f64; N]) -> [f64; N],
+        t_limit: f64,
+    ) -> Result<(), StepError> {
+        if self.h <= 0.0 || !self.h.is_finite() {
+            self.stats.rhs_evaluations = self.stats.rhs_evaluations.saturating_add(1);
+            self.h = initial_step(
+                7,
+                self.t,
+                &self.y,
+                &self.f,
+                self.rtol,
+                &self.atol,
+                self.max_step,
+                rhs,
+            );
+        }
+        let mut h = self.h.min(self.max_step);
+        let mut clamped = false;
+        if self.t + h >= t_limit {
+            h = t_limit - self.t;
+            clamped = true;
+        }
+        let mut rejected = false;
+        for _ in 0..MAX_ATTEMPTS {
+            if h <= 16.0 * f64::EPSILON * self.t.abs().max(1e-300) || h < 1e-300 {
+                return Err(StepError::StepSizeTooSmall { t: self.t, h });
+            }
+            let mut k = [[0.0; N]; STAGES_EXTENDED];
+            k[0] = self.f;
+            for s in 1..STAGES {
+                let p = stage_point(&self.y, h, &A[s], &k, s);
+                k[s] = rhs(self.t + C[s] * h, &p);
+            }
+            // Row STAGES of A holds the 8th-order weights.
+            let y_new = stage_point(&self.y, h, &A[STAGES], &k, STAGES);
+            k[STAGES] = rhs(self.t + h, &y_new);
+            self.stats.rhs_evaluations = self.stats.rhs_evaluations.saturating_add(12);
+            let err = self.error_norm(&k, h, &y_new);
+            if err.is_finite() && err <= 1.0 {
+                self.set_dense_output(&mut k, h, &y_new, rhs);
+                let mut factor =
+                    (SAFETY * err.max(1e-10).powf(EXPONENT)).clamp(MIN_FACTOR, MAX_FACTOR);
+                if rejected {
+                    factor = factor.min(1.0);
+                }
+                self.y_old = self.y;
+                self.t_old = self.t;
+                self.h_dense = h;
+                self.y = y_new;
+                self.f = k[STAGES];
+                self.t = if clamped { t_limit } else { self.t + h };
+                self.h = if clamped {
+                    self.h.max(h * factor)
+                } else {
+                    h * factor
+                }
+                .min(self.max_step);
+                self.stats.accepted_steps = self.stats.accepted_steps.saturating_add(1);
+                return Ok(());
+            }
+            self.stats.rejected_steps = self.stats.rejected_steps.saturating_add(1);
+            rejected = true;
+            let factor = if err.is_finite() {
+                (SAFETY * err.powf(EXPONENT)).max(MIN_FACTOR)
+            } else {
+                MIN_FACTOR
+            };
+            h *= factor;
+            clamped = false;
+        }
+        Err(StepError::StepSizeTooSmall { t: self.t, h })
+    }
+
+    /// Hairer's DOP853 error norm: the 5th-order estimate, damped by the 3rd-order one
+    /// where that is much larger (HNW I, II.10).
+    fn error_norm(&self, k: &[[f64; N]; STAGES_EXTENDED], h: f64, y_new: &[f64; N]) -> f64 {
+        let mut e5 = [0.0; N];
+        let mut e3 = [0.0; N];
+        for (j, kj) in k.iter().enumerate().take(STAGES + 1) {
+            for i in 0..N {
+                e5[i] += E5[j] * kj[i];
+                e3[i] += E3[j] * kj[i];
+            }
+        }
+        // weighted_rms^2 * N is the plain sum of squares of the scaled estimates.
+        let n = N as f64;
+        let e5_2 = weighted_rms(&e5, &self.y, y_new, self.rtol, &self.atol).powi(2) * n;
+        let e3_2 = weighted_rms(&e3, &self.y, y_new, self.rtol, &self.atol).powi(2) * n;
+        if e5_2 == 0.0 && e3_2 == 0.0 {
+            return 0.0;
+        }
+        h.abs() * e5_2 / (n * (e5_2 + 0.01 * e3_2)).sqrt()
+    }
+
+    /// The 3 extra stages and the 7 coefficients of the interpolant over the step.
+    fn set_dense_output(
+        &mut self,
+        k: &mut [[f64; N]; STAGES_EXTENDED],
+        h: f64,
+        y_new: &[f64; N],
+        rhs: &mut impl FnMut(f64, &[f64; N]) -> [f64; N],
+    ) {
+        for s in STAGES + 1..STAGES_EXTENDED {
+            let p = stage_point(&self.y, h, &A[s], k, s);
+            k[s] = rhs(self.t + C[s] * h, &p);
+        }
+        self.stats.rhs_evaluations = self.stats.rhs_evaluations.saturating_add(3);
+        let f_old = k[0];
+        let f_new = k[STAGES];
+        let mut c = [[0.0; N]; 7];
+        for i in 0..N {
+            let delta = y_new[i] - self.y[i];
+            c[0][i] = delta;
+            c[1][i] = h * f_old[i] - delta;
+            c[2][i] = 2.0 * delta - h * (f_new[i] + f_old[i]);
+        }
+        for (r, d) in D.iter().enumerate() {
+            for (j, kj) in k.iter().enumerate() {
+                if d[j] != 0.0 {
+                    for i in 0..N {
+                        c[3 + r][i] += h * d[j] * kj[i];
+                    }
+                }
+            }
+        }
+        self.coefficients = c;
+    }
+
+    /// Solution at `t` in the last step (7th order).
+    pub fn dense(&self, t: f64) -> [f64; N] {
+        if self.h_dense == 0.0 || t == self.t {
+            return self.y;
+        }
+        self.dense_theta((t - self.t_old) / self.h_dense)
+    }
+
+    /// Dense output at the fraction `theta` of the last step: the nested form
+    /// `c0 + (1-x)(c1 + x(c2 + (1-x)(c3 + ...)))` times `x`, plus the start point.
+    pub fn dense_theta(&self, theta: f64) -> [f64; N] {
+        let mut y = [0.0; N];
+        for (index, c) in self.coefficients.iter().rev().enumerate() {
+            let weight = if index % 2 == 0 { theta } else { 1.0 - theta };
+            for i in 0..N {
+                y[i] = (y[i] + c[i]) * weight;
+            }
+        }
+        for (yi, start) in y.iter_mut().zip(&self.y_old) {
+            *yi += start;
+        }
+        y
+    }
+
+    pub fn time_at(&self, theta: f64) -> f64 {
+        self.t_old + theta * self.h_dense
+    }
+
+    pub fn encode(&self, w: &mut crate::persist::WordWriter) {
+        w.f64(self.rtol);
+        w.f64s(&self.atol);
+        w.f64(self.max_step);
+        w.f64(self.t);
+        w.f64s(&self.y);
+        w.f64s(&self.f);
+        w.f64(self.h);
+        w.f64(self.t_old);
+        w.f64(self.h_dense);
+        w.f64s(&self.y_old);
+        for c in &self.coefficients {
+            w.f64s(c);
+        }
+        w.u64(self.stats.accepted_steps);
+        w.u64(self.stats.rejected_steps);
+        w.u64(self.stats.rhs_evaluations);
+    }
+
+    pub fn decode(r: &mut crate::persist::WordReader) -> Result<Self, crate::persist::DecodeError> {
+        use crate::persist::DecodeError;
+        let rtol = r.finite("solver tolerance")?;
+        if !(rtol > 0.0 && rtol < 1.0) {
+            return Err(DecodeError(format!(
+                "solver tolerance {rtol} is out of range"
+            )));
+        }
+        let atol = r.finite_array("absolute tolerance")?;
+        let max_step = r.f64()?;
+        if max_step.is_nan() || max_step <= 0.0 {
+            return Err(DecodeError("solver maximum step is invalid".into()));
+        }
+        let mut s = Self::new(rtol, atol);
+        s.max_step = max_step;
+        s.t = r.finite("solver time")?;
+        s.y = r.finite_array("solver state")?;
+        s.f = r.finite_array("solver derivative")?;
+        s.h = r.finite("solver step size")?;
+        s.t_old = r.finite("solver step start")?;
+        s.h_dense = r.finite("solver step length")?;
+        s.y_old = r.finite_array("solver step start state")?;
+        for c in &mut s.coefficients {
+            *c = r.finite_array("dense output")?;
+        }
+        s.stats.accepted_steps = r.u64()?;
+        s.stats.rejected_steps = r.u64()?;
+        s.stats.rhs_evaluations = r.u64()?;
+        Ok(s)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// y' = cos(t) y, y(0) = 1: y = exp(sin t).
+    fn rhs(t: f64, y: &[f64; 1]) -> [f64; 1] {
+        [t.cos() * y[0]]
+    }
+
+    #[test]
+    fn an_adaptive_run_meets_a_tight_tolerance_at_steps_and_in_between() {
+        let mut s = Dop853::new(1e-10, [1e-12]);
+        s.restart(0.0, [1.0], &mut rhs).unwrap();
+        let mut worst: f64 = 0.0;
+        while s.time() < 10.0 {
+            s.step_until(&mut rhs, 10.0).unwrap();
+            for q in 0..=8 {
+                let theta = f64::from(q) / 8.0;
+                let t = s.time_at(theta);
+                let exact = t.sin().exp();
+                worst = worst.max((s.dense_theta(theta)[0] - exact).abs());
+            }
+        }
+        assert_eq!(s.time(), 10.0);
+        // Tolerance 1e-10 on a solution of size up to e = 2.7, over 10 time units (about
+        // 1.6 periods of sin): the global error is a few times rtol*|y|. Measured
+        // 1.3e-9; bound 5e-9.
+        assert!(worst < 5e-9, "worst error {worst}");
+        // An 8th-order method needs few steps for this.
+        assert!(s.stats.accepted_steps < 80, "{:?}", s.stats);
+    }
+
+    #[test]
+    fn dense_output_is_continuous_at_both_ends_of_a_step() {
+        let mut s = Dop853::new(1e-8, [1e-10]);
+        s.restart(0.0, [1.0], &mut rhs).unwrap();
+        s.step_until(&mut rhs, f64::INFINITY).unwrap();
+        let start = s.dense_theta(0.0)[0];
+        assert!((start - 1.0).abs() < 1e-15);
+        let end = s.dense_theta(1.0)[0];
+        assert!((end - s.state()[0]).abs() < 1e-14);
+    }
+
+    #[test]
+    fn global_error_is_eighth_order() {
+        // Fixed steps (no error control): halving h divides the error by ~2^8.
+        let run = |n: u32| {
+            let mut s = Dop853::new(0.5, [1e10]); // tolerance so loose every step is accepted
+            s.restart(0.0, [1.0], &mut rhs).unwrap();
+            let h = 2.0 / f64::from(n);
+            for i in 1..=n {
+                s.h = h;
+                s.step_until(&mut rhs, f64::from(i) * h).unwrap();
+            }
+            (s.state()[0] - 2f64.sin().exp()).abs()
+        };
+        let (e1, e2) = (run(4), run(8));
+        let order = (e1 / e2).log2();
+        assert!(order > 7.0 && order < 9.5, "order {order} ({e1:e}, {e2:e})");
+    }
+
+    #[test]
+    fn encode_decode_round_trips() {
+        let mut s = Dop853::new(1e-9, [1e-12]);
+        s.restart(0.0, [1.0], &mut rhs).unwrap();
+        s.step_until(&mut rhs, 5.0).unwrap();
+        let mut w = crate::persist::WordWriter::default();
+        s.encode(&mut w);
+        let back = Dop853::<1>::decode(&mut crate::persist::WordReader::new(&w.words)).unwrap();
+        assert_eq!(back, s);
+    }
+}
