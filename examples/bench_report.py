@@ -135,8 +135,8 @@ def main():
     wp_lines = []
     if wp:
         for model, levels in wp["equal_error"].items():
-            r_rk = [d["nfev"]["FMU DOPRI5"] / d["nfev"]["RK45"] for d in levels.values() if d["nfev"]["RK45"]]
-            r_dp = {lv: d["nfev"]["FMU DOPRI5"] / d["nfev"]["DOP853"] for lv, d in levels.items()
+            r_rk = [d["nfev"]["FMU"] / d["nfev"]["RK45"] for d in levels.values() if d["nfev"]["RK45"]]
+            r_dp = {lv: d["nfev"]["FMU"] / d["nfev"]["DOP853"] for lv, d in levels.items()
                     if d["nfev"]["DOP853"]}
             dp_ok = [lv for lv, r in r_dp.items() if r <= 1.0]
             dp_bad = [lv for lv, r in r_dp.items() if r > 1.0]
@@ -197,8 +197,8 @@ def main():
         w("The 2 s impact, tanh spring (defaults) and geometric spring (x0 = 0.05 m, ends stuck), "
           f"{len(wp['tolerances'])} tolerances from {max(wp['tolerances']):.0e} to {min(wp['tolerances']):.0e}; "
           "error against a reference run "
-          "of the FMU's integrator at 1e-13 (checked against scipy DOP853 at 1e-13 below). FMU DOPRI5 "
-          "restarts only at events; scipy's DOP853 and RK45 are restarted at the same events (stops and "
+          "of the FMU's integrator at 1e-13 (checked against scipy DOP853 at 1e-13 below). The FMU "
+          "integrates with DOPRI5 at tolerances >= 1e-8 and DOP853 below, and restarts only at events; scipy's DOP853 and RK45 are restarted at the same events (stops and "
           "friction kinks) with the same segment-wise right-hand side; 'DOP853 stops only' is the plain "
           "script's way (kinks inside the right-hand side). Times: the FMU's Rust loop vs Python.\n\n")
         w((bs.BENCH_DIR / "work_precision.md").read_text())
@@ -282,10 +282,9 @@ def main():
                 w(f"\n**Work-precision vs DOP853, {model}:** the FMU needs up to {max(r_dp.values()):.1f}x "
                   f"the RHS evaluations of DOP853 at errors {', '.join(dp_bad)} m (fewer or equal at "
                   f"{', '.join(dp_ok) or 'none'}). DOP853 is an 8th-order method (7th-order dense output): "
-                  "its step count grows like tol^(-1/8), DOPRI5's like tol^(-1/5), so it wins once the "
-                  "error is small enough, although it pays 12 RHS evaluations per step (+3 for dense "
-                  "output) against DOPRI5's 6. No tuning of a 5th-order pair closes that at tight errors; an "
-                  "8th-order pair (DOP853 itself) for tolerances below ~1e-8 would."
+                  "its step count grows like tol^(-1/8), DOPRI5's like tol^(-1/5). The FMU switches to "
+                  "DOP853 below tolerance 1e-8; where it still needs more, that is the crossover "
+                  "region and the scatter of the step-size sequences."
                   + (f" At an error of 1e-8 m (what the default tolerance 1e-8 gives) the ratio is "
                      f"{r_dp['1e-08']:.2f}." if "1e-08" in r_dp else "") + "\n")
     w("\n## Reproduce\n\n```\nscripts/bench          # everything, rewrites BENCHMARKS.md (2-3 min)\n"

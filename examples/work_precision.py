@@ -1,6 +1,6 @@
 """Work-precision, FMU integrator against scipy, on the same problem (the 2 s impact,
-both QZS spring models). Reads what examples/work_precision.rs wrote (the Rust
-DOPRI5 at each tolerance and the reference at 1e-13) and adds, at the same
+both QZS spring models). Reads what examples/work_precision.rs wrote (the FMU's
+integrator, DOPRI5 at tolerances >= 1e-8 and DOP853 below, at each tolerance and the reference at 1e-13) and adds, at the same
 tolerances (same rtol, same absolute scales), scipy's solve_ivp:
 
 - DOP853, restarted at every event (stops and friction kinks), one smooth
@@ -86,7 +86,7 @@ def main():
     rust = read_rust()
     tolerances = sorted({p["tol"] for pts in rust.values() for p in pts}, reverse=True)
     budget = 0.0 if smoke else 0.3
-    results = {m: {"FMU DOPRI5": rust[m]} for m in MODELS}
+    results = {m: {"FMU": rust[m]} for m in MODELS}
     csv_rows = []
     reference_check = {}
     for model, overrides in MODELS.items():
@@ -127,11 +127,11 @@ def main():
         for level in ERROR_LEVELS:
             row = {label: equal_error_nfev(pts, level) for label, pts in results[model].items()}
             times = {label: equal_error_nfev(pts, level, "time") for label, pts in results[model].items()}
-            if row["FMU DOPRI5"] is None:
+            if row["FMU"] is None:
                 continue
             equal[model][f"{level:.0e}"] = dict(nfev=row, time=times)
 
-    labels = ["FMU DOPRI5"] + [m[0] for m in METHODS]
+    labels = ["FMU"] + [m[0] for m in METHODS]
     md = ["Error: the largest |x(t) - x_ref(t)| on the 1 ms grid, x_ref the 1e-13 reference.\n"]
     for model in MODELS:
         md.append(f"\n### {model}\n\nRHS evaluations needed for a given error (log-log interpolation "
@@ -140,7 +140,7 @@ def main():
         rows = []
         for level, d in equal[model].items():
             n = d["nfev"]
-            ours = n["FMU DOPRI5"]
+            ours = n["FMU"]
             ratio = lambda lb: f"{ours / n[lb]:.2f}" if n[lb] else "-"  # noqa: E731
             rows.append([level] + [f"{n[lb]:.0f}" if n[lb] is not None else "-" for lb in labels]
                         + [ratio("DOP853"), ratio("RK45")])
@@ -163,7 +163,7 @@ def main():
                                               equal_error=equal, reference_check=reference_check,
                                               python=bs.python_for_report()))
 
-    styles = {"FMU DOPRI5": ("k", "o"), "DOP853": ("tab:blue", "s"), "RK45": ("tab:orange", "^"),
+    styles = {"FMU": ("k", "o"), "DOP853": ("tab:blue", "s"), "RK45": ("tab:orange", "^"),
               "DOP853 stops only": ("tab:green", "v")}
     for key, xlabel, name in [("nfev", "RHS evaluations per run", "wp_error_vs_rhs.png"),
                               ("time", "time per run, s", "wp_error_vs_time.png")]:

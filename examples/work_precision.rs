@@ -1,5 +1,5 @@
-//! Work-precision of the FMU's integrator (DOPRI5 with dense output, restarted only
-//! at events) on the default 2 s impact, for both QZS spring models:
+//! Work-precision of the FMU's integrator (DOPRI5 at tolerances >= 1e-8, DOP853
+//! below, both with dense output, restarted only at events) on the default 2 s impact, for both QZS spring models:
 //! - `tanh`: the defaults (paper case 2);
 //! - `geometric`: the derived spring geometry with `x0 = 0.05 m` (R(0) ~ m*g, as
 //!   tests/physics.rs uses; the body ends stuck in the depression).
@@ -112,7 +112,7 @@ fn main() {
         let mut buffer = Vec::new();
         let reference = run(params, REFERENCE_TOLERANCE, &mut buffer);
         let mut reference_csv = format!(
-            "# reference: Rust DOPRI5 at tolerance {REFERENCE_TOLERANCE:e}; x_max = {:.17e}, x_min = {:.17e}, {} RHS evaluations\nt,x\n",
+            "# reference: the FMU's integrator (DOP853) at tolerance {REFERENCE_TOLERANCE:e}; x_max = {:.17e}, x_min = {:.17e}, {} RHS evaluations\nt,x\n",
             reference.x_max, reference.x_min, reference.rhs_evaluations
         );
         for (i, x) in reference.x.iter().enumerate() {
