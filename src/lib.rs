@@ -3,7 +3,7 @@
 //!
 //! Three layers, each usable on its own:
 //! - [`model`]: forces, friction law, friction modes and event functions (pure physics);
-//! - [`solver`]: adaptive Dormand-Prince integration, dense output, root finding;
+//! - [`solver`]: adaptive Dormand-Prince integration (DOPRI5, DOP853), dense output, root finding;
 //! - [`simulation`]: the two joined into a running simulation with located events;
 //!
 //! and the FMI 2.0 C API on top (module `fmi`), which holds no physics.

@@ -252,7 +252,9 @@ fn default_tolerance_run_agrees_with_a_tight_tolerance_run() {
     let (tight, _, sim_tight) = sampled_run(p, 1e-12, 1000, 2000, |_| {});
     // The 1e-12 run is the reference: its own error is ~1e-4 of the 1e-8 run's (the
     // error is tolerance-proportional). Measured against it at tol 1e-8: max |dx|
-    // 1.8e-8 m, |dx_max| 4e-10 m, |dx_min| 6e-10 m. The bound is the 1e-7 m.
+    // 2.8e-9 m, |dx_max| 3.6e-10 m, |dx_min| 4.2e-10 m (DOP853, which the simulation
+    // uses at 1e-8 and below; DOPRI5 at 1e-8 gave 1.8e-8 m). The bound is the issue's
+    // 1e-7 m.
     //
     // The largest |dx| comes after the slow ~1 s creep back up the QZS plateau under
     // a net force of only c_2 ~ 112 N, which turns small errors into a phase error.
@@ -376,8 +378,8 @@ fn linear_spring_conserves_energy_over_100_periods() {
     // The energy of an exact solution is constant: E0 = m*V0^2/2 + c_lin*(x_eq + x0)^2/2
     // - m*g*x_eq = 2031.56 J (analytic). Runge-Kutta methods are not symplectic: the
     // energy error grows linearly in time, proportionally to the tolerance. Measured
-    // drift over 100 periods (42.5 s, 200 stop events): tol 1e-8 (default, DOPRI5):
-    // 1.4e-6; tol 1e-12 (DOP853, used below 1e-8): 6.3e-11. So below 1e-9 relative
+    // drift over 100 periods (42.5 s, 200 stop events): tol 1e-8 (default): 1.3e-6;
+    // tol 1e-12: 6.3e-11 (both DOP853). So below 1e-9 relative
     // needs a tight tolerance; the test uses 1e-12.
     let drift_at = |tol| {
         let (drift, stop_error, steps) = linear_energy_drift(tol, 100.0);
@@ -391,7 +393,7 @@ fn linear_spring_conserves_energy_over_100_periods() {
     // The phase error accumulates too; after 200 stops it is ~3.5e-12 s (measured): the
     // tolerance 1e-11 s is the first stop's 1e-10 s scaled down with the tolerance.
     assert!(stop_error < 1e-11, "200th stop time error {stop_error}");
-    // The default tolerance: drift below 1e-5 = 1000 x tol (7x the measured 1.4e-6,
+    // The default tolerance: drift below 1e-5 = 1000 x tol (7x the measured 1.3e-6,
     // which is ~1.4e-8 per period: 1.4 x tol per period).
     let (drift_default, _) = drift_at(1e-8);
     assert!(
@@ -687,7 +689,7 @@ fn restarting_at_each_communication_point_agrees_to_the_tolerance() {
     );
     // The restarting run integrates exactly to each communication point (no dense
     // output) with steps of at most 1 ms, so it is far more accurate than the normal
-    // run, and their difference is the normal run's own error: measured 1.8e-8 m,
+    // run, and their difference is the normal run's own error: measured 2.8e-9 m,
     // extremes 6e-10 m. Both are held to the self-convergence bound, 1e-7 m.
     assert!(dx < 1e-7 && dext < 1e-7, "dx {dx}, extremes {dext}");
     assert_eq!(sim_normal.event_count, sim_restarted.event_count);

@@ -265,7 +265,8 @@ positive upward; <code>F_base = R + F_friction + c_v v</code> is the force passe
 base, positive downward; <code>a_body = a_base + x''</code>.</li>
 </ul>
 <h2>Simulation</h2>
-<p>Adaptive Dormand-Prince 5(4) with dense output. The tolerance of
+<p>Adaptive Dormand-Prince integration with dense output: DOP853 (8th order) at
+tolerances of 1e-8 and tighter, DOPRI5 (5th order) above. The tolerance of
 <code>fmi2SetupExperiment</code> is the integrator's relative tolerance (default 1e-8).
 The integrator steps independently of the communication grid and restarts only when
 an input changes, so results do not depend on the communication step size.

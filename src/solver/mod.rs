@@ -14,10 +14,11 @@ pub mod roots;
 pub use dop853::Dop853;
 pub use dopri5::{Dopri5, SolverStats, StepError};
 
-/// Relative tolerances below this use DOP853: there its 8th order needs fewer
-/// right-hand-side evaluations than DOPRI5 for the same error (BENCHMARKS.md,
-/// work-precision); at and above it DOPRI5 needs fewer.
-pub const HIGH_ORDER_BELOW: f64 = 1e-8;
+/// Relative tolerances at or below this use DOP853, looser ones DOPRI5. Measured on
+/// the isolator (BENCHMARKS.md, work-precision): at tolerance 1e-8 DOPRI5 needs 861
+/// right-hand-side evaluations for an error of 1.8e-8 m, DOP853 at 3.2e-9 needs 855
+/// for 1.3e-9 m; at 1e-7 and looser DOPRI5 needs fewer for the same error.
+pub const HIGH_ORDER_AT_OR_BELOW: f64 = 1e-8;
 
 /// The stepper of a simulation: DOPRI5 or DOP853, behind one interface.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -37,9 +38,9 @@ macro_rules! delegate {
 }
 
 impl<const N: usize> Integrator<N> {
-    /// The stepper suited to relative tolerance `rtol` (see [`HIGH_ORDER_BELOW`]).
+    /// The stepper suited to relative tolerance `rtol` (see [`HIGH_ORDER_AT_OR_BELOW`]).
     pub fn for_tolerance(rtol: f64, atol: [f64; N]) -> Self {
-        if rtol < HIGH_ORDER_BELOW {
+        if rtol <= HIGH_ORDER_AT_OR_BELOW {
             Self::Dop853(Dop853::new(rtol, atol))
         } else {
             Self::Dopri5(Dopri5::new(rtol, atol))
