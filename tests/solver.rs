@@ -16,7 +16,7 @@ fn fixed_step<const N: usize>(
     rhs: &mut impl FnMut(f64, &[f64; N]) -> [f64; N],
 ) -> Dopri5<N> {
     let mut s = Dopri5::new(1.0, [1e6; N]);
-    s.max_step = h;
+    s.base.max_step = h;
     s.restart(t0, y0, rhs).unwrap();
     for _ in 0..20 {
         s.step(rhs).unwrap();
@@ -171,7 +171,7 @@ fn dense_output_is_continuous_and_fourth_order_accurate() {
     }
     println!(
         "adaptive rtol 1e-10: {} steps, worst error at steps {worst_at_steps:.2e}, in dense output {worst:.2e}",
-        s.stats.accepted_steps
+        s.base.stats.accepted_steps
     );
     assert!(worst < 1e-9, "dense output error {worst}");
 }
@@ -186,14 +186,14 @@ fn a_step_too_large_for_the_tolerance_is_rejected_and_retried_smaller() {
         s.step(&mut rhs).unwrap();
     }
     let loose_step = s.time() - s.dense_start();
-    let before = s.stats;
+    let before = s.base.stats;
     assert_eq!(before.rejected_steps, 0);
     // Tighten by 1e9: the proposed step now fails the error test and must be retried.
-    s.rtol = 1e-12;
-    s.atol = [1e-15];
+    s.base.rtol = 1e-12;
+    s.base.atol = [1e-15];
     let (t0, y0) = (s.time(), s.state()[0]);
     s.step(&mut rhs).unwrap();
-    let after = s.stats;
+    let after = s.base.stats;
     let h = s.time() - t0;
     println!(
         "rejection: loose step {loose_step:.3e}, tight step {h:.3e}, {} rejections",

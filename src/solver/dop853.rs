@@ -5,9 +5,10 @@
 //! needs 3 more stages per step; they are computed for every accepted step, since
 //! a co-simulation reads the state inside nearly every step.
 
-use super::control::{initial_step, weighted_rms};
+use super::StepError;
+use super::control::weighted_rms;
 use super::dop853_coefficients::{A, C, D, E3, E5, STAGES, STAGES_EXTENDED};
-use super::{SolverStats, StepError};
+use super::stepper::StepperBase;
 
 const SAFETY: f64 = 0.9;
 const MIN_FACTOR: f64 = 0.2;
@@ -19,19 +20,10 @@ const MAX_ATTEMPTS: u32 = 100;
 /// Adaptive DOP853 stepper for `N` components, with dense output over its last step.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Dop853<const N: usize> {
-    pub rtol: f64,
-    pub atol: [f64; N],
-    pub max_step: f64,
-    t: f64,
-    y: [f64; N],
-    f: [f64; N],
-    h: f64,
-    /// Dense output of the last step over `[t_old, t_old + h_dense]`.
-    t_old: f64,
-    h_dense: f64,
-    y_old: [f64; N],
+    /// Tolerances, current point, last step, counters (shared with DOPRI5).
+    pub base: StepperBase<N>,
+    /// The 7 coefficients of the interpolant over the last step.
     coefficients: [[f64; N]; 7],
-    pub stats: SolverStats,
 }
 
 /// `y + h * sum_j a[j] k[j]` over the first `stages` stages.
@@ -56,27 +48,17 @@ fn stage_point<const N: usize>(
 impl<const N: usize> Dop853<N> {
     pub fn new(rtol: f64, atol: [f64; N]) -> Self {
         Self {
-            rtol,
-            atol,
-            max_step: f64::INFINITY,
-            t: 0.0,
-            y: [0.0; N],
-            f: [0.0; N],
-            h: 0.0,
-            t_old: 0.0,
-            h_dense: 0.0,
-            y_old: [0.0; N],
+            base: StepperBase::new(rtol, atol),
             coefficients: [[0.0; N]; 7],
-            stats: SolverStats::default(),
         }
     }
 
     pub fn time(&self) -> f64 {
-        self.t
+        self.base.t
     }
 
     pub fn state(&self) -> &[f64; N] {
-        &self.y
+        &self.base.y
     }
 
     /// Starts afresh from `(t, y)`; keeps the proposed step size as a first guess.
@@ -86,26 +68,15 @@ impl<const N: usize> Dop853<N> {
         y: [f64; N],
         rhs: &mut impl FnMut(f64, &[f64; N]) -> [f64; N],
     ) -> Result<(), StepError> {
-        self.t = t;
-        self.y = y;
-        self.f = rhs(t, &y);
-        self.stats.rhs_evaluations = self.stats.rhs_evaluations.saturating_add(1);
-        self.t_old = t;
-        self.h_dense = 0.0;
-        self.y_old = y;
         self.coefficients = [[0.0; N]; 7];
-        if self.f.iter().all(|v| v.is_finite()) {
-            Ok(())
-        } else {
-            Err(StepError::NonFiniteDerivative { t })
-        }
+        self.base.restart(t, y, rhs)
     }
 
     /// Moves the current point back to `t` inside the last step (see `Dopri5::truncate`).
     pub fn truncate(&mut self, t: f64) {
-        debug_assert!(t >= self.t_old && t <= self.t);
-        self.y = self.dense(t);
-        self.t = t;
+        debug_assert!(t >= self.base.t_old && t <= self.base.t);
+        self.base.y = self.dense(t);
+        self.base.t = t;
     }
 
     /// One accepted step, ending at `t_limit` at the latest.
@@ -114,40 +85,22 @@ impl<const N: usize> Dop853<N> {
         rhs: &mut impl FnMut(f64, &[f64; N]) -> [f64; N],
         t_limit: f64,
     ) -> Result<(), StepError> {
-        if self.h <= 0.0 || !self.h.is_finite() {
-            self.stats.rhs_evaluations = self.stats.rhs_evaluations.saturating_add(1);
-            self.h = initial_step(
-                7,
-                self.t,
-                &self.y,
-                &self.f,
-                self.rtol,
-                &self.atol,
-                self.max_step,
-                rhs,
-            );
-        }
-        let mut h = self.h.min(self.max_step);
-        let mut clamped = false;
-        if self.t + h >= t_limit {
-            h = t_limit - self.t;
-            clamped = true;
-        }
+        // The first-step heuristic for a 7th-order error estimate.
+        let (mut h, mut clamped) = self.base.trial_step(7, rhs, t_limit);
         let mut rejected = false;
         for _ in 0..MAX_ATTEMPTS {
-            if h <= 16.0 * f64::EPSILON * self.t.abs().max(1e-300) || h < 1e-300 {
-                return Err(StepError::StepSizeTooSmall { t: self.t, h });
-            }
+            self.base.check_step_size(h)?;
+            let (t, y) = (self.base.t, self.base.y);
             let mut k = [[0.0; N]; STAGES_EXTENDED];
-            k[0] = self.f;
+            k[0] = self.base.f;
             for s in 1..STAGES {
-                let p = stage_point(&self.y, h, &A[s], &k, s);
-                k[s] = rhs(self.t + C[s] * h, &p);
+                let p = stage_point(&y, h, &A[s], &k, s);
+                k[s] = rhs(t + C[s] * h, &p);
             }
             // Row STAGES of A holds the 8th-order weights.
-            let y_new = stage_point(&self.y, h, &A[STAGES], &k, STAGES);
-            k[STAGES] = rhs(self.t + h, &y_new);
-            self.stats.rhs_evaluations = self.stats.rhs_evaluations.saturating_add(12);
+            let y_new = stage_point(&y, h, &A[STAGES], &k, STAGES);
+            k[STAGES] = rhs(t + h, &y_new);
+            self.base.stats.rhs_evaluations = self.base.stats.rhs_evaluations.saturating_add(12);
             let err = self.error_norm(&k, h, &y_new);
             if err.is_finite() && err <= 1.0 {
                 self.set_dense_output(&mut k, h, &y_new, rhs);
@@ -156,22 +109,11 @@ impl<const N: usize> Dop853<N> {
                 if rejected {
                     factor = factor.min(1.0);
                 }
-                self.y_old = self.y;
-                self.t_old = self.t;
-                self.h_dense = h;
-                self.y = y_new;
-                self.f = k[STAGES];
-                self.t = if clamped { t_limit } else { self.t + h };
-                self.h = if clamped {
-                    self.h.max(h * factor)
-                } else {
-                    h * factor
-                }
-                .min(self.max_step);
-                self.stats.accepted_steps = self.stats.accepted_steps.saturating_add(1);
+                self.base
+                    .accept(h, clamped.then_some(t_limit), y_new, k[STAGES], factor);
                 return Ok(());
             }
-            self.stats.rejected_steps = self.stats.rejected_steps.saturating_add(1);
+            self.base.reject();
             rejected = true;
             let factor = if err.is_finite() {
                 (SAFETY * err.powf(EXPONENT)).max(MIN_FACTOR)
@@ -181,7 +123,7 @@ impl<const N: usize> Dop853<N> {
             h *= factor;
             clamped = false;
         }
-        Err(StepError::StepSizeTooSmall { t: self.t, h })
+        Err(StepError::StepSizeTooSmall { t: self.base.t, h })
     }
 
     /// Hairer's DOP853 error norm: the 5th-order estimate, damped by the 3rd-order one
@@ -196,16 +138,17 @@ impl<const N: usize> Dop853<N> {
             }
         }
         // weighted_rms^2 * N is the plain sum of squares of the scaled estimates.
-        let n = N as f64;
-        let e5_2 = weighted_rms(&e5, &self.y, y_new, self.rtol, &self.atol).powi(2) * n;
-        let e3_2 = weighted_rms(&e3, &self.y, y_new, self.rtol, &self.atol).powi(2) * n;
+        let (b, n) = (&self.base, N as f64);
+        let e5_2 = weighted_rms(&e5, &b.y, y_new, b.rtol, &b.atol).powi(2) * n;
+        let e3_2 = weighted_rms(&e3, &b.y, y_new, b.rtol, &b.atol).powi(2) * n;
         if e5_2 == 0.0 && e3_2 == 0.0 {
             return 0.0;
         }
         h.abs() * e5_2 / (n * (e5_2 + 0.01 * e3_2)).sqrt()
     }
 
-    /// The 3 extra stages and the 7 coefficients of the interpolant over the step.
+    /// The 3 extra stages and the 7 coefficients of the interpolant over the step
+    /// from the current point to `y_new`.
     fn set_dense_output(
         &mut self,
         k: &mut [[f64; N]; STAGES_EXTENDED],
@@ -213,16 +156,17 @@ impl<const N: usize> Dop853<N> {
         y_new: &[f64; N],
         rhs: &mut impl FnMut(f64, &[f64; N]) -> [f64; N],
     ) {
+        let (t, y) = (self.base.t, self.base.y);
         for s in STAGES + 1..STAGES_EXTENDED {
-            let p = stage_point(&self.y, h, &A[s], k, s);
-            k[s] = rhs(self.t + C[s] * h, &p);
+            let p = stage_point(&y, h, &A[s], k, s);
+            k[s] = rhs(t + C[s] * h, &p);
         }
-        self.stats.rhs_evaluations = self.stats.rhs_evaluations.saturating_add(3);
+        self.base.stats.rhs_evaluations = self.base.stats.rhs_evaluations.saturating_add(3);
         let f_old = k[0];
         let f_new = k[STAGES];
         let mut c = [[0.0; N]; 7];
         for i in 0..N {
-            let delta = y_new[i] - self.y[i];
+            let delta = y_new[i] - y[i];
             c[0][i] = delta;
             c[1][i] = h * f_old[i] - delta;
             c[2][i] = 2.0 * delta - h * (f_new[i] + f_old[i]);
@@ -241,10 +185,9 @@ impl<const N: usize> Dop853<N> {
 
     /// Solution at `t` in the last step (7th order).
     pub fn dense(&self, t: f64) -> [f64; N] {
-        if self.h_dense == 0.0 || t == self.t {
-            return self.y;
-        }
-        self.dense_theta((t - self.t_old) / self.h_dense)
+        self.base
+            .theta_of(t)
+            .map_or(self.base.y, |theta| self.dense_theta(theta))
     }
 
     /// Dense output at the fraction `theta` of the last step: the nested form
@@ -257,64 +200,30 @@ impl<const N: usize> Dop853<N> {
                 y[i] = (y[i] + c[i]) * weight;
             }
         }
-        for (yi, start) in y.iter_mut().zip(&self.y_old) {
+        for (yi, start) in y.iter_mut().zip(&self.base.y_old) {
             *yi += start;
         }
         y
     }
 
     pub fn time_at(&self, theta: f64) -> f64 {
-        self.t_old + theta * self.h_dense
+        self.base.time_at(theta)
     }
 
     pub fn encode(&self, w: &mut crate::persist::WordWriter) {
-        w.f64(self.rtol);
-        w.f64s(&self.atol);
-        w.f64(self.max_step);
-        w.f64(self.t);
-        w.f64s(&self.y);
-        w.f64s(&self.f);
-        w.f64(self.h);
-        w.f64(self.t_old);
-        w.f64(self.h_dense);
-        w.f64s(&self.y_old);
+        self.base.encode(w);
         for c in &self.coefficients {
             w.f64s(c);
         }
-        w.u64(self.stats.accepted_steps);
-        w.u64(self.stats.rejected_steps);
-        w.u64(self.stats.rhs_evaluations);
     }
 
     pub fn decode(r: &mut crate::persist::WordReader) -> Result<Self, crate::persist::DecodeError> {
-        use crate::persist::DecodeError;
-        let rtol = r.finite("solver tolerance")?;
-        if !(rtol > 0.0 && rtol < 1.0) {
-            return Err(DecodeError(format!(
-                "solver tolerance {rtol} is out of range"
-            )));
-        }
-        let atol = r.finite_array("absolute tolerance")?;
-        let max_step = r.f64()?;
-        if max_step.is_nan() || max_step <= 0.0 {
-            return Err(DecodeError("solver maximum step is invalid".into()));
-        }
-        let mut s = Self::new(rtol, atol);
-        s.max_step = max_step;
-        s.t = r.finite("solver time")?;
-        s.y = r.finite_array("solver state")?;
-        s.f = r.finite_array("solver derivative")?;
-        s.h = r.finite("solver step size")?;
-        s.t_old = r.finite("solver step start")?;
-        s.h_dense = r.finite("solver step length")?;
-        s.y_old = r.finite_array("solver step start state")?;
-        for c in &mut s.coefficients {
+        let base = StepperBase::decode(r)?;
+        let mut coefficients = [[0.0; N]; 7];
+        for c in &mut coefficients {
             *c = r.finite_array("dense output")?;
         }
-        s.stats.accepted_steps = r.u64()?;
-        s.stats.rejected_steps = r.u64()?;
-        s.stats.rhs_evaluations = r.u64()?;
-        Ok(s)
+        Ok(Self { base, coefficients })
     }
 }
 
@@ -347,7 +256,7 @@ mod tests {
         // 1.3e-9; bound 5e-9.
         assert!(worst < 5e-9, "worst error {worst}");
         // An 8th-order method needs few steps for this.
-        assert!(s.stats.accepted_steps < 80, "{:?}", s.stats);
+        assert!(s.base.stats.accepted_steps < 80, "{:?}", s.base.stats);
     }
 
     #[test]
@@ -369,7 +278,7 @@ mod tests {
             s.restart(0.0, [1.0], &mut rhs).unwrap();
             let h = 2.0 / f64::from(n);
             for i in 1..=n {
-                s.h = h;
+                s.base.h = h;
                 s.step_until(&mut rhs, f64::from(i) * h).unwrap();
             }
             (s.state()[0] - 2f64.sin().exp()).abs()

@@ -4,6 +4,8 @@
 //! so an FMU can copy and serialize it. The right-hand side is passed to every call,
 //! which lets the caller switch the equations (a friction mode) between steps.
 
+use super::stepper::StepperBase;
+
 /// Nodes of the Dormand-Prince 5(4) pair: J. R. Dormand, P. J. Prince, "A family of
 /// embedded Runge-Kutta formulae", J. Comp. Appl. Math. 6 (1980); the same tableau as
 /// Hairer's DOPRI5 and scipy's `RK45`.
@@ -146,27 +148,12 @@ impl std::error::Error for StepError {}
 /// its last step.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Dopri5<const N: usize> {
-    /// Relative tolerance.
-    pub rtol: f64,
-    /// Absolute tolerance, in the units of each component.
-    pub atol: [f64; N],
-    /// Largest step allowed, s.
-    pub max_step: f64,
-    /// Current point: the end of the last step, or the restart point.
-    t: f64,
-    y: [f64; N],
-    /// `f(t, y)`, reused as the first stage of the next step (FSAL).
-    f: [f64; N],
-    /// Step size to try next; 0 until the first step chooses one.
-    h: f64,
+    /// Tolerances, current point, last step, counters (shared with DOP853).
+    pub base: StepperBase<N>,
     /// Error norm of the last accepted step, for the PI controller.
     err_old: f64,
-    /// Dense output of the last step: it covers `[t_old, t_old + h_dense]`.
-    t_old: f64,
-    h_dense: f64,
-    y_old: [f64; N],
+    /// Dense output coefficients of the last step.
     q: [[f64; N]; 4],
-    pub stats: SolverStats,
 }
 
 impl<const N: usize> Dopri5<N> {
@@ -174,40 +161,30 @@ impl<const N: usize> Dopri5<N> {
     /// started: call [`Dopri5::restart`] first.
     pub fn new(rtol: f64, atol: [f64; N]) -> Self {
         Self {
-            rtol,
-            atol,
-            max_step: f64::INFINITY,
-            t: 0.0,
-            y: [0.0; N],
-            f: [0.0; N],
-            h: 0.0,
+            base: StepperBase::new(rtol, atol),
             err_old: 1e-4,
-            t_old: 0.0,
-            h_dense: 0.0,
-            y_old: [0.0; N],
             q: [[0.0; N]; 4],
-            stats: SolverStats::default(),
         }
     }
 
     /// Current time (end of the last step).
     pub fn time(&self) -> f64 {
-        self.t
+        self.base.t
     }
 
     /// Current state (at [`Dopri5::time`]).
     pub fn state(&self) -> &[f64; N] {
-        &self.y
+        &self.base.y
     }
 
     /// Derivative at the current point.
     pub fn derivative(&self) -> &[f64; N] {
-        &self.f
+        &self.base.f
     }
 
     /// Start of the interval covered by the dense output.
     pub fn dense_start(&self) -> f64 {
-        self.t_old
+        self.base.t_old
     }
 
     /// Starts integrating afresh from `(t, y)`, for example after an event changed the
@@ -219,48 +196,22 @@ impl<const N: usize> Dopri5<N> {
         y: [f64; N],
         rhs: &mut impl FnMut(f64, &[f64; N]) -> [f64; N],
     ) -> Result<(), StepError> {
-        self.t = t;
-        self.y = y;
-        self.f = rhs(t, &y);
-        self.stats.rhs_evaluations = self.stats.rhs_evaluations.saturating_add(1);
         self.err_old = 1e-4;
-        self.t_old = t;
-        self.h_dense = 0.0;
-        self.y_old = y;
         self.q = [[0.0; N]; 4];
-        if self.f.iter().all(|v| v.is_finite()) {
-            Ok(())
-        } else {
-            Err(StepError::NonFiniteDerivative { t })
-        }
+        self.base.restart(t, y, rhs)
     }
 
     /// Moves the current point back to `t` inside the last step (the time of an event
     /// found there), keeping the dense output. The derivative there is not known: the
     /// caller must [`Dopri5::restart`] before the next step.
     pub fn truncate(&mut self, t: f64) {
-        debug_assert!(t >= self.t_old && t <= self.t);
-        self.y = self.dense(t);
-        self.t = t;
+        debug_assert!(t >= self.base.t_old && t <= self.base.t);
+        self.base.y = self.dense(t);
+        self.base.t = t;
     }
 
     fn error_norm(&self, e: &[f64; N], a: &[f64; N], b: &[f64; N]) -> f64 {
-        super::control::weighted_rms(e, a, b, self.rtol, &self.atol)
-    }
-
-    /// First step size (Hairer's algorithm for a 4th-order error estimate).
-    fn initial_step(&mut self, rhs: &mut impl FnMut(f64, &[f64; N]) -> [f64; N]) -> f64 {
-        self.stats.rhs_evaluations = self.stats.rhs_evaluations.saturating_add(1);
-        super::control::initial_step(
-            4,
-            self.t,
-            &self.y,
-            &self.f,
-            self.rtol,
-            &self.atol,
-            self.max_step,
-            rhs,
-        )
+        super::control::weighted_rms(e, a, b, self.base.rtol, &self.base.atol)
     }
 
     /// Takes one accepted step from the current point (retrying with smaller steps as
@@ -280,25 +231,17 @@ impl<const N: usize> Dopri5<N> {
         rhs: &mut impl FnMut(f64, &[f64; N]) -> [f64; N],
         t_limit: f64,
     ) -> Result<(), StepError> {
-        if self.h <= 0.0 || !self.h.is_finite() {
-            self.h = self.initial_step(rhs);
-        }
-        let mut h = self.h.min(self.max_step);
-        let mut clamped = false;
-        if self.t + h >= t_limit {
-            h = t_limit - self.t;
-            clamped = true;
-        }
+        // The first-step heuristic for a 4th-order error estimate.
+        let (mut h, mut clamped) = self.base.trial_step(4, rhs, t_limit);
         let mut rejected = false;
         for _ in 0..MAX_ATTEMPTS {
-            if h <= 16.0 * f64::EPSILON * self.t.abs().max(1e-300) || h < 1e-300 {
-                return Err(StepError::StepSizeTooSmall { t: self.t, h });
-            }
+            self.base.check_step_size(h)?;
+            let (t, y) = (self.base.t, self.base.y);
             let mut k = [[0.0; N]; 7];
-            k[0] = self.f;
-            let mut y_new = self.y;
+            k[0] = self.base.f;
+            let mut y_new = y;
             for s in 1..7 {
-                let mut ys = self.y;
+                let mut ys = y;
                 for (j, kj) in k.iter().enumerate().take(s) {
                     let a = A[s][j];
                     if a != 0.0 {
@@ -307,20 +250,20 @@ impl<const N: usize> Dopri5<N> {
                         }
                     }
                 }
-                k[s] = rhs(self.t + C[s] * h, &ys);
+                k[s] = rhs(t + C[s] * h, &ys);
                 if s == 6 {
                     // Stage 7 is evaluated at the 5th-order solution (FSAL).
                     y_new = ys;
                 }
             }
-            self.stats.rhs_evaluations = self.stats.rhs_evaluations.saturating_add(6);
+            self.base.stats.rhs_evaluations = self.base.stats.rhs_evaluations.saturating_add(6);
             let mut e = [0.0; N];
             for (j, kj) in k.iter().enumerate() {
                 for i in 0..N {
                     e[i] += h * E[j] * kj[i];
                 }
             }
-            let err = self.error_norm(&e, &self.y, &y_new);
+            let err = self.error_norm(&e, &y, &y_new);
             if err.is_finite() && err <= 1.0 {
                 // PI controller (HNW I, II.4, eq. 4.13 and the DOPRI5 code).
                 let err_clamped = err.max(1e-10);
@@ -344,23 +287,11 @@ impl<const N: usize> Dopri5<N> {
                     }
                 }
                 self.q = q;
-                self.y_old = self.y;
-                self.t_old = self.t;
-                self.h_dense = h;
-                self.y = y_new;
-                self.f = k[6];
-                self.t = if clamped { t_limit } else { self.t + h };
-                // A step shortened to hit the limit says little about the next one.
-                self.h = if clamped {
-                    self.h.max(h * factor)
-                } else {
-                    h * factor
-                }
-                .min(self.max_step);
-                self.stats.accepted_steps = self.stats.accepted_steps.saturating_add(1);
+                self.base
+                    .accept(h, clamped.then_some(t_limit), y_new, k[6], factor);
                 return Ok(());
             }
-            self.stats.rejected_steps = self.stats.rejected_steps.saturating_add(1);
+            self.base.reject();
             rejected = true;
             let factor = if err.is_finite() {
                 (SAFETY * err.powf(-ALPHA)).max(MIN_FACTOR)
@@ -370,93 +301,56 @@ impl<const N: usize> Dopri5<N> {
             h *= factor;
             clamped = false;
         }
-        Err(StepError::StepSizeTooSmall { t: self.t, h })
+        Err(StepError::StepSizeTooSmall { t: self.base.t, h })
     }
 
     /// Solution at `t` in the last step, from the dense output (4th order).
     pub fn dense(&self, t: f64) -> [f64; N] {
-        if self.h_dense == 0.0 || t == self.t {
-            // The current point itself (the 5th-order solution at a step's end).
-            return self.y;
-        }
-        self.dense_theta((t - self.t_old) / self.h_dense)
+        // The current point itself is the 5th-order solution at a step's end.
+        self.base
+            .theta_of(t)
+            .map_or(self.base.y, |theta| self.dense_theta(theta))
     }
 
     /// Dense output at the fraction `theta` of the last step.
     pub fn dense_theta(&self, theta: f64) -> [f64; N] {
-        let mut y = self.y_old;
+        let mut y = self.base.y_old;
         let [q0, q1, q2, q3] = &self.q;
         for (i, yi) in y.iter_mut().enumerate() {
             // Horner: h * theta * (q0 + theta*(q1 + theta*(q2 + theta*q3)))
             let poly = q0[i] + theta * (q1[i] + theta * (q2[i] + theta * q3[i]));
-            *yi += self.h_dense * theta * poly;
+            *yi += self.base.h_dense * theta * poly;
         }
         y
     }
 
     /// Time at the fraction `theta` of the last step.
     pub fn time_at(&self, theta: f64) -> f64 {
-        self.t_old + theta * self.h_dense
+        self.base.time_at(theta)
     }
 
     /// End time of the last step as taken (before any truncation).
     pub fn step_end(&self) -> f64 {
-        self.t_old + self.h_dense
+        self.base.t_old + self.base.h_dense
     }
-}
 
-impl<const N: usize> Dopri5<N> {
     /// Writes the whole stepper state (see [`crate::persist`]).
     pub fn encode(&self, w: &mut crate::persist::WordWriter) {
-        w.f64(self.rtol);
-        w.f64s(&self.atol);
-        w.f64(self.max_step);
-        w.f64(self.t);
-        w.f64s(&self.y);
-        w.f64s(&self.f);
-        w.f64(self.h);
+        self.base.encode(w);
         w.f64(self.err_old);
-        w.f64(self.t_old);
-        w.f64(self.h_dense);
-        w.f64s(&self.y_old);
         for q in &self.q {
             w.f64s(q);
         }
-        w.u64(self.stats.accepted_steps);
-        w.u64(self.stats.rejected_steps);
-        w.u64(self.stats.rhs_evaluations);
     }
 
     /// Reads a stepper written by [`Dopri5::encode`], checking that every value is usable.
     pub fn decode(r: &mut crate::persist::WordReader) -> Result<Self, crate::persist::DecodeError> {
-        use crate::persist::DecodeError;
-        let rtol = r.finite("solver tolerance")?;
-        if !(rtol > 0.0 && rtol < 1.0) {
-            return Err(DecodeError(format!(
-                "solver tolerance {rtol} is out of range"
-            )));
+        let base = StepperBase::decode(r)?;
+        let err_old = r.finite("solver error memory")?;
+        let mut q = [[0.0; N]; 4];
+        for row in &mut q {
+            *row = r.finite_array("dense output")?;
         }
-        let atol = r.finite_array("absolute tolerance")?;
-        let max_step = r.f64()?;
-        if max_step.is_nan() || max_step <= 0.0 {
-            return Err(DecodeError("solver maximum step is invalid".into()));
-        }
-        let mut s = Self::new(rtol, atol);
-        s.max_step = max_step;
-        s.t = r.finite("solver time")?;
-        s.y = r.finite_array("solver state")?;
-        s.f = r.finite_array("solver derivative")?;
-        s.h = r.finite("solver step size")?;
-        s.err_old = r.finite("solver error memory")?;
-        s.t_old = r.finite("solver step start")?;
-        s.h_dense = r.finite("solver step length")?;
-        s.y_old = r.finite_array("solver step start state")?;
-        for q in &mut s.q {
-            *q = r.finite_array("dense output")?;
-        }
-        s.stats.accepted_steps = r.u64()?;
-        s.stats.rejected_steps = r.u64()?;
-        s.stats.rhs_evaluations = r.u64()?;
-        Ok(s)
+        Ok(Self { base, err_old, q })
     }
 }

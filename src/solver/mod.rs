@@ -10,6 +10,7 @@ pub mod dop853;
 pub mod dop853_coefficients;
 pub mod dopri5;
 pub mod roots;
+pub mod stepper;
 
 pub use dop853::Dop853;
 pub use dopri5::{Dopri5, SolverStats, StepError};
@@ -48,11 +49,11 @@ impl<const N: usize> Integrator<N> {
     }
 
     pub fn rtol(&self) -> f64 {
-        delegate!(self, s => s.rtol)
+        delegate!(self, s => s.base.rtol)
     }
 
     pub fn stats(&self) -> SolverStats {
-        delegate!(self, s => s.stats)
+        delegate!(self, s => s.base.stats)
     }
 
     pub fn time(&self) -> f64 {
