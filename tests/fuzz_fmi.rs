@@ -161,6 +161,30 @@ struct Session<'a> {
     errored: bool,
 }
 
+impl<'a> Session<'a> {
+    /// A session on `fmu` that has made no call yet, with every status category logged.
+    fn new(
+        fmu: Instance,
+        rng: &'a mut Rng,
+        tally: &'a mut Tally,
+        label: String,
+        trace: bool,
+    ) -> Self {
+        Self {
+            fmu,
+            rng,
+            tally,
+            label,
+            trace,
+            states: Vec::new(),
+            bytes: Vec::new(),
+            errors_logged: true,
+            warnings_logged: true,
+            errored: false,
+        }
+    }
+}
+
 impl Session<'_> {
     /// Runs one FMI call under the watchdog and checks the rules every call obeys.
     fn call(&mut self, what: &str, f: impl FnOnce(&Instance) -> fmi2Status) -> fmi2Status {
@@ -717,18 +741,7 @@ fn random_call_sequences() {
         let label = format!("sequence {i}");
         let fmu = Instance::try_new(&format!("fuzz_{i}"), rng.chance(0.3)).expect("instantiate");
         let calls = 20 + rng.below(80);
-        let mut session = Session {
-            fmu,
-            rng: &mut rng,
-            tally: &mut tally,
-            label,
-            trace,
-            states: Vec::new(),
-            bytes: Vec::new(),
-            errors_logged: true,
-            warnings_logged: true,
-            errored: false,
-        };
+        let mut session = Session::new(fmu, &mut rng, &mut tally, label, trace);
         // Most sequences start the usual way, so that stepping gets explored.
         if session.rng.chance(0.7) {
             session.initialize();
@@ -783,18 +796,7 @@ fn random_and_mutated_serialized_states() {
         // A new instance per case: a case that broke one must not spoil the next.
         let fmu = Instance::quiet(&format!("fuzz_deserialize_{i}"));
         fmu.initialize();
-        let mut session = Session {
-            fmu,
-            rng: &mut rng,
-            tally: &mut tally,
-            label: format!("case {i}"),
-            trace,
-            states: Vec::new(),
-            bytes: Vec::new(),
-            errors_logged: true,
-            warnings_logged: true,
-            errored: false,
-        };
+        let mut session = Session::new(fmu, &mut rng, &mut tally, format!("case {i}"), trace);
         let bytes = if session.rng.chance(0.2) {
             random_bytes(session.rng)
         } else {
@@ -878,18 +880,13 @@ fn every_word_of_a_state_set_to_special_values() {
         for w in 0..words {
             let fmu = Instance::quiet(&format!("fuzz_word_{k}_{w}"));
             fmu.initialize();
-            let mut session = Session {
+            let mut session = Session::new(
                 fmu,
-                rng: &mut rng,
-                tally: &mut tally,
-                label: format!("state {k} word {w}"),
+                &mut rng,
+                &mut tally,
+                format!("state {k} word {w}"),
                 trace,
-                states: Vec::new(),
-                bytes: Vec::new(),
-                errors_logged: true,
-                warnings_logged: true,
-                errored: false,
-            };
+            );
             for value in special_words() {
                 cases += 1;
                 let mut bytes = original.clone();

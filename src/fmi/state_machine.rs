@@ -17,6 +17,19 @@ pub enum MachineState {
 }
 
 impl MachineState {
+    /// Every state, in the order of their codes.
+    pub const ALL: [Self; 9] = [
+        Self::Instantiated,
+        Self::InitializationMode,
+        Self::StepComplete,
+        Self::StepInProgress,
+        Self::StepFailed,
+        Self::StepCanceled,
+        Self::Terminated,
+        Self::Error,
+        Self::Fatal,
+    ];
+
     const fn bit(self) -> u16 {
         1 << (self as u16)
     }
@@ -40,20 +53,7 @@ impl MachineState {
     }
 
     pub fn from_code(code: u8) -> Option<Self> {
-        use MachineState::*;
-        [
-            Instantiated,
-            InitializationMode,
-            StepComplete,
-            StepInProgress,
-            StepFailed,
-            StepCanceled,
-            Terminated,
-            Error,
-            Fatal,
-        ]
-        .get(usize::from(code))
-        .copied()
+        Self::ALL.get(usize::from(code)).copied()
     }
 }
 
@@ -91,16 +91,7 @@ const fn mask(states: &[MachineState]) -> u16 {
     m
 }
 
-const ANY_BUT_FATAL: u16 = mask(&[
-    S::Instantiated,
-    S::InitializationMode,
-    S::StepComplete,
-    S::StepInProgress,
-    S::StepFailed,
-    S::StepCanceled,
-    S::Terminated,
-    S::Error,
-]);
+const ANY_BUT_FATAL: u16 = mask(&MachineState::ALL) & !S::Fatal.bit();
 /// States from which the instance may be freed, reset, or its FMU state handled.
 /// The standard leaves `fatal` out of fmi2FreeInstance; freeing is always safe here,
 /// so a host that tidies up after a fatal error does not leak the instance.
