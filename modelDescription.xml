@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="QzsIsolator" guid="{8f3b6a2e-5c1d-4e7a-9b2f-2d6c1e0a9f41}" description="Impact and vibration isolator with quasi-zero stiffness and displacement-dependent Coulomb friction; events (stops, stick-slip, friction kinks) located in time" author="QzsIsolator developers" version="0.1.0" generationTool="qzs_isolator (Rust)" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="QzsIsolator" guid="{62563a56-f85e-9d02-f5d2-eb4e7d6e787f}" description="Impact and vibration isolator with quasi-zero stiffness and displacement-dependent Coulomb friction; events (stops, stick-slip, friction kinks) located in time" author="QzsIsolator developers" version="0.1.0" generationTool="qzs_isolator (Rust)" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="QzsIsolator" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="1"><BaseUnit/></Unit>
@@ -171,6 +171,26 @@
     <ScalarVariable name="stuck" valueReference="310" description="Body held by static friction" causality="output" variability="discrete" initial="calculated">
       <Boolean/>
     </ScalarVariable>
+    <!-- 34 -->
+    <ScalarVariable name="a_body_max" valueReference="311" description="Largest a_body since the start (signed; located on the solution)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m/s2"/>
+    </ScalarVariable>
+    <!-- 35 -->
+    <ScalarVariable name="a_body_min" valueReference="312" description="Smallest a_body since the start (signed; located on the solution)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m/s2"/>
+    </ScalarVariable>
+    <!-- 36 -->
+    <ScalarVariable name="F_base_max" valueReference="313" description="Largest F_base since the start (signed, + down; located on the solution)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="N"/>
+    </ScalarVariable>
+    <!-- 37 -->
+    <ScalarVariable name="F_base_min" valueReference="314" description="Smallest F_base since the start (signed, + down; located on the solution)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="N"/>
+    </ScalarVariable>
+    <!-- 38 -->
+    <ScalarVariable name="sliding" valueReference="315" description="Friction mode: +1 sliding down, -1 sliding up, 0 stuck" causality="output" variability="discrete" initial="calculated">
+      <Integer/>
+    </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
@@ -185,6 +205,11 @@
       <Unknown index="31" dependencies=""/>
       <Unknown index="32" dependencies="22"/>
       <Unknown index="33" dependencies="22"/>
+      <Unknown index="34" dependencies="22"/>
+      <Unknown index="35" dependencies="22"/>
+      <Unknown index="36" dependencies="22"/>
+      <Unknown index="37" dependencies="22"/>
+      <Unknown index="38" dependencies="22"/>
     </Outputs>
     <InitialUnknowns>
       <Unknown index="23" dependencies="18"/>
@@ -198,6 +223,11 @@
       <Unknown index="31" dependencies="18"/>
       <Unknown index="32" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22"/>
       <Unknown index="33" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22"/>
+      <Unknown index="34" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22"/>
+      <Unknown index="35" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22"/>
+      <Unknown index="36" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22"/>
+      <Unknown index="37" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22"/>
+      <Unknown index="38" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

@@ -165,7 +165,7 @@ fn count_do_step_allocations() -> u64 {
     use fmi_sys::fmi2::*;
     use qzs_isolator::fmi::exports;
     let callbacks = fmi_api::callbacks();
-    let guid = std::ffi::CString::new(qzs_isolator::fmi::model_description::GUID).unwrap();
+    let guid = std::ffi::CString::new(qzs_isolator::fmi::model_description::guid()).unwrap();
     // SAFETY: valid arguments throughout, as a host passes them; one instance, freed
     // at the end.
     unsafe {

@@ -23,10 +23,14 @@ use qzs_isolator::solver::{Dopri5, SolverStats};
 /// The FMU's default experiment: start 0, stop 2 s, 1 ms communication steps, tol 1e-8.
 fn default_run(params: Parameters, restart_at_each_advance: bool) -> f64 {
     let mut sim = Simulation::new(params, 0.0, DEFAULT_TOLERANCE).expect("valid defaults");
-    sim.restart_at_each_advance = restart_at_each_advance;
     for i in 1..=2000u32 {
-        sim.advance_to(f64::from(i) / 1000.0, |_| {})
-            .expect("advance");
+        let t = f64::from(i) / 1000.0;
+        if restart_at_each_advance {
+            sim.advance_to_restarting(t, |_| {})
+        } else {
+            sim.advance_to(t, |_| {})
+        }
+        .expect("advance");
         black_box(sim.outputs());
     }
     sim.outputs().x_max

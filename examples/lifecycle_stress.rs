@@ -209,7 +209,7 @@ fn main() {
     // fmi-sys's C logger formats each message and hands it to the `log` crate, which
     // has no logger installed here: messages are made and dropped, as in a quiet host.
     let callbacks = fmi_api::callbacks();
-    let guid = CString::new(qzs_isolator::fmi::model_description::GUID).unwrap();
+    let guid = CString::new(qzs_isolator::fmi::model_description::guid()).unwrap();
     let mut last = 0.0;
     for i in 0..cycles {
         // SAFETY: `api` holds the library's functions and keeps it loaded.

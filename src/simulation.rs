@@ -11,7 +11,7 @@
 
 use crate::model::dynamics::{self, DISSIPATED, Event, MAX_EVENTS, Mode, STATE_LEN, State, V, X};
 use crate::model::{FrictionPiece, ParameterError, Parameters, friction_piece};
-use crate::solver::roots::first_crossing;
+use crate::solver::location::{SAMPLE_INTERVALS, StepSamples};
 use crate::solver::{Integrator, SolverStats, StepError};
 
 /// Relative tolerance used when the caller gives none (SPEC: DefaultExperiment).
@@ -114,7 +114,92 @@ pub struct Outputs {
     pub x_max: f64,
     pub x_min: f64,
     pub a_body_peak: f64,
+    pub a_body_max: f64,
+    pub a_body_min: f64,
+    pub f_base_max: f64,
+    pub f_base_min: f64,
     pub stuck: bool,
+    /// `+1` sliding down, `-1` sliding up, `0` stuck.
+    pub sliding: i32,
+}
+
+/// Signed extremes of the body's absolute acceleration and of the base force over a
+/// stretch of the trajectory.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Extremes {
+    pub a_body_max: f64,
+    pub a_body_min: f64,
+    pub f_base_max: f64,
+    pub f_base_min: f64,
+}
+
+impl Extremes {
+    /// The extremes of a single point.
+    pub fn at(a_body: f64, f_base: f64) -> Self {
+        Self {
+            a_body_max: a_body,
+            a_body_min: a_body,
+            f_base_max: f_base,
+            f_base_min: f_base,
+        }
+    }
+
+    pub fn include(&mut self, a_body: f64, f_base: f64) {
+        self.a_body_max = self.a_body_max.max(a_body);
+        self.a_body_min = self.a_body_min.min(a_body);
+        self.f_base_max = self.f_base_max.max(f_base);
+        self.f_base_min = self.f_base_min.min(f_base);
+    }
+}
+
+/// Most candidate extremes one step can hold: one per sample bracket, plus the end.
+pub const MAX_STEP_CANDIDATES: usize = SAMPLE_INTERVALS + 1;
+
+/// The points of the integrator's current step where `a_body` and `F_base` may take
+/// their extremes: where the jerk vanishes inside the step (located on the dense
+/// output), and the end of the step (the left limit: an event may make them jump
+/// there). They join the running extremes as the simulation passes them; a restart
+/// drops those not yet reached, since that part of the step is never lived.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepCandidates {
+    pub len: usize,
+    /// `(time, a_body, F_base)`, in time order.
+    pub points: [(f64, f64, f64); MAX_STEP_CANDIDATES],
+}
+
+impl Default for StepCandidates {
+    fn default() -> Self {
+        Self {
+            len: 0,
+            points: [(0.0, 0.0, 0.0); MAX_STEP_CANDIDATES],
+        }
+    }
+}
+
+impl StepCandidates {
+    pub(crate) fn push(&mut self, time: f64, a_body: f64, f_base: f64) {
+        if self.len < MAX_STEP_CANDIDATES {
+            self.points[self.len] = (time, a_body, f_base);
+            self.len += 1;
+        }
+    }
+
+    /// The candidates reached by time `t`.
+    fn up_to(&self, t: f64) -> impl Iterator<Item = &(f64, f64, f64)> {
+        self.points[..self.len]
+            .iter()
+            .take_while(move |(time, _, _)| *time <= t)
+    }
+}
+
+/// How [`Simulation::advance`] treats the requested time.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Stepping {
+    /// The integrator keeps its own grid; the requested time is read off the dense output.
+    OwnGrid,
+    /// Integrate exactly to the requested time and restart there, as a naive
+    /// co-simulation FMU does (for comparisons only).
+    RestartAtEachRequest,
 }
 
 /// A running simulation of the isolator. Plain `Copy` data: an FMU state is a copy.
@@ -135,20 +220,15 @@ pub struct Simulation {
     /// Extremes of `x` at the stops located so far (and at the start).
     stop_x_max: f64,
     stop_x_min: f64,
-    /// Largest `|a_body|` at the step ends and events passed so far.
-    a_body_peak: f64,
-    /// `|a_body|` at the end of the integrator's current step (left limit), merged
-    /// into `a_body_peak` once the simulation passes that point. Sampling only at
-    /// step ends and events keeps the peak independent of the requested times.
-    step_end_peak: f64,
+    /// Extremes of `a_body` and `F_base` over the trajectory up to the start of the
+    /// integrator's current step (events and restarts included, both limits).
+    extremes: Extremes,
+    /// Candidate extremes inside the integrator's current step.
+    candidates: StepCandidates,
     /// Number of events located since the start.
     pub event_count: u64,
     /// Step budget of one call of [`Simulation::advance_to`].
     pub max_steps_per_advance: u64,
-    /// Integrate exactly to every requested time and restart the integrator there, as
-    /// a naive co-simulation FMU would. Only for comparisons: the results agree to the
-    /// tolerance either way, at the cost of at least one step per request.
-    pub restart_at_each_advance: bool,
 }
 
 impl Simulation {
@@ -187,14 +267,14 @@ impl Simulation {
             pending: None,
             stop_x_max: state[X],
             stop_x_min: state[X],
-            a_body_peak: 0.0,
-            step_end_peak: 0.0,
+            extremes: Extremes::at(0.0, 0.0),
+            candidates: StepCandidates::default(),
             event_count: 0,
             max_steps_per_advance: DEFAULT_MAX_STEPS_PER_ADVANCE,
-            restart_at_each_advance: false,
         };
         sim.restart_here()?;
-        sim.note_acceleration(sim.mode, &state);
+        let (a_body, f_base) = sim.acceleration_and_base_force();
+        sim.extremes = Extremes::at(a_body, f_base);
         Ok(sim)
     }
 
@@ -244,20 +324,34 @@ impl Simulation {
             return Ok(None);
         }
         let before = *self;
-        self.a_base = a_base;
         let mode_before = self.mode;
+        self.close_step();
+        self.a_base = a_base;
         if let Err(e) = self.restart_here() {
             *self = before;
             return Err(e);
         }
-        self.note_acceleration(self.mode, &self.state.clone());
+        self.note_extremes_here();
         Ok((self.mode != mode_before).then_some((mode_before, self.mode)))
+    }
+
+    /// Ends the integrator's current step at the current time, before a restart: the
+    /// candidate extremes reached so far and the point here (the left limit, with the
+    /// input and mode so far) join the running extremes; the rest of the step, never
+    /// lived, is dropped.
+    fn close_step(&mut self) {
+        for &(_, a_body, f_base) in self.candidates.up_to(self.time) {
+            self.extremes.include(a_body, f_base);
+        }
+        self.candidates = StepCandidates::default();
+        self.note_extremes_here();
     }
 
     /// Restarts the integrator from the current time and state, in the mode the state
     /// calls for.
     fn restart_here(&mut self) -> Result<(), SimulationError> {
         self.pending = None;
+        self.candidates = StepCandidates::default();
         self.mode = Mode::of_motion(&self.params, self.state[X], self.state[V], self.a_base);
         self.piece = friction_piece(&self.params, self.state[X], self.mode.direction());
         let (p, mode, piece, a_base) = (self.params, self.mode, self.piece, self.a_base);
@@ -275,6 +369,27 @@ impl Simulation {
     pub fn advance_to(
         &mut self,
         t_target: f64,
+        on_event: impl FnMut(&EventRecord),
+    ) -> Result<(), SimulationError> {
+        self.advance(t_target, Stepping::OwnGrid, on_event)
+    }
+
+    /// As [`Simulation::advance_to`], but integrates exactly to `t_target` and
+    /// restarts the integrator there, as a naive co-simulation FMU would. Only for
+    /// comparisons (benchmarks, tests): the results agree to the tolerance either way,
+    /// at the cost of at least one step per call.
+    pub fn advance_to_restarting(
+        &mut self,
+        t_target: f64,
+        on_event: impl FnMut(&EventRecord),
+    ) -> Result<(), SimulationError> {
+        self.advance(t_target, Stepping::RestartAtEachRequest, on_event)
+    }
+
+    fn advance(
+        &mut self,
+        t_target: f64,
+        stepping: Stepping,
         mut on_event: impl FnMut(&EventRecord),
     ) -> Result<(), SimulationError> {
         if !t_target.is_finite() {
@@ -289,6 +404,7 @@ impl Simulation {
                 target: t_target,
             });
         }
+        let restart_at_target = stepping == Stepping::RestartAtEachRequest;
         let mut steps = 0u64;
         loop {
             if self.mode == Mode::Stuck {
@@ -300,14 +416,17 @@ impl Simulation {
             if t_target < segment_end {
                 self.state = self.integrator.dense(t_target);
                 self.time = t_target;
-                if self.restart_at_each_advance {
+                if restart_at_target {
+                    self.close_step();
                     self.restart_here()?;
                 }
                 return Ok(());
             }
             // The simulation reaches the end of the current step.
-            self.a_body_peak = self.a_body_peak.max(self.step_end_peak);
-            self.step_end_peak = 0.0;
+            for &(_, a_body, f_base) in self.candidates.up_to(f64::INFINITY) {
+                self.extremes.include(a_body, f_base);
+            }
+            self.candidates = StepCandidates::default();
             if let Some(event) = self.pending.take() {
                 let record = self.apply_event(event)?;
                 on_event(&record);
@@ -316,7 +435,7 @@ impl Simulation {
             self.state = *self.integrator.state();
             self.time = segment_end;
             if t_target == segment_end {
-                if self.restart_at_each_advance {
+                if restart_at_target {
                     self.restart_here()?;
                 }
                 return Ok(());
@@ -327,8 +446,7 @@ impl Simulation {
                     steps,
                 });
             }
-            // A naive FMU integrates exactly to the requested time and restarts there.
-            let limit = if self.restart_at_each_advance {
+            let limit = if restart_at_target {
                 t_target
             } else {
                 f64::INFINITY
@@ -338,8 +456,9 @@ impl Simulation {
         }
     }
 
-    /// One integrator step in the current mode; if an event function crosses zero in
-    /// it, the step is cut back to the earliest crossing and the event left pending.
+    /// One integrator step in the current mode. The step is cut back to the earliest
+    /// zero of any event function inside it, and that event left pending; then the
+    /// candidate extremes of `a_body` and `F_base` on the part kept are located.
     fn take_step(&mut self, t_limit: f64) -> Result<(), SimulationError> {
         let (p, mode, piece, a_base) = (self.params, self.mode, self.piece, self.a_base);
         let (events, count) = dynamics::active_events(&p, mode);
@@ -364,39 +483,56 @@ impl Simulation {
             &mut |_, y| dynamics::segment_derivatives(&p, mode, piece, a_base, y),
             t_limit,
         )?;
-        let end = *self.integrator.state();
-        let mut earliest: Option<(f64, Event)> = None;
+        // The earliest zero of every event function on the part of the step kept so
+        // far: each search is limited to what the ones before it left, so the last cut
+        // is the earliest event. Scanning brackets inside the step (not just its ends)
+        // sees a kink the body crosses and recrosses before the step ends.
+        let mut samples = StepSamples::of_last_step(&self.integrator, start);
+        let mut earliest = None;
         for (&side, &event) in sides.iter().zip(&events[..count]) {
             if side == 0.0 {
                 continue;
             }
             let g = |y: &State| side * dynamics::event_function(&p, mode, event, y);
-            let g_end = g(&end);
-            if g_end > 0.0 {
-                continue;
-            }
             let g_start = g(&start).max(f64::MIN_POSITIVE);
-            let integrator = &self.integrator;
-            let theta = first_crossing(
-                |theta| g(&integrator.dense_theta(theta)),
-                0.0,
-                g_start,
-                1.0,
-                g_end,
-                1e-15,
-            );
-            if earliest.is_none_or(|(t, _)| theta < t) {
-                earliest = Some((theta, event));
+            if samples
+                .cut_at_earliest_zero(&self.integrator, g_start, g)
+                .is_some()
+            {
+                earliest = Some(event);
             }
         }
-        if let Some((theta, event)) = earliest {
-            let t_event = self.integrator.time_at(theta).min(self.integrator.time());
+        if let Some(event) = earliest {
+            let t_event = self
+                .integrator
+                .time_at(samples.end().0)
+                .min(self.integrator.time());
             self.integrator.truncate(t_event);
+            samples.set_end_state(*self.integrator.state());
             self.pending = Some(event);
         }
-        // Acceleration at the end of the step, in the mode of the step (left limit).
-        let end = *self.integrator.state();
-        self.step_end_peak = self.absolute_acceleration(mode, &end).abs();
+        // Extremes of a_body (and so of F_base = m (g - a_body)) inside the kept part:
+        // where the jerk changes sign, located on the dense output; and the end of the
+        // step in the mode of the step (the left limit at an event).
+        let integrator = &self.integrator;
+        let candidates = &mut self.candidates;
+        *candidates = StepCandidates::default();
+        let point = |y: &State| {
+            let f = dynamics::segment_forces(&p, mode, piece, a_base, y);
+            (a_base + f.relative_acceleration, f.base)
+        };
+        samples.for_each_sign_change(
+            integrator,
+            |y| dynamics::segment_jerk(&p, mode, piece, a_base, y),
+            |theta, y| {
+                let (a_body, f_base) = point(&y);
+                candidates.push(integrator.time_at(theta), a_body, f_base);
+            },
+        );
+        let (a_body, f_base) = point(&samples.end().1);
+        // The end last: it is the latest point, and the buffer keeps room for it.
+        candidates.len = candidates.len.min(MAX_STEP_CANDIDATES - 1);
+        candidates.push(integrator.time(), a_body, f_base);
         Ok(())
     }
 
@@ -416,7 +552,8 @@ impl Simulation {
         self.event_count = self.event_count.saturating_add(1);
         // A stop decides stick or turn back; a kink keeps the mode.
         self.restart_here()?;
-        self.note_acceleration(self.mode, &y);
+        // The right limit: a stop can make the acceleration jump.
+        self.note_extremes_here();
         Ok(EventRecord {
             time: self.time,
             event,
@@ -426,15 +563,15 @@ impl Simulation {
         })
     }
 
-    fn absolute_acceleration(&self, mode: Mode, y: &State) -> f64 {
-        self.a_base + dynamics::relative_acceleration(&self.params, mode, y, self.a_base)
+    /// `a_body` and `F_base` at the current time and state, in the current mode.
+    fn acceleration_and_base_force(&self) -> (f64, f64) {
+        let f = dynamics::forces(&self.params, self.mode, &self.state, self.a_base);
+        (self.a_base + f.relative_acceleration, f.base)
     }
 
-    fn note_acceleration(&mut self, mode: Mode, y: &State) {
-        let a = self.absolute_acceleration(mode, y).abs();
-        if a > self.a_body_peak {
-            self.a_body_peak = a;
-        }
+    fn note_extremes_here(&mut self) {
+        let (a_body, f_base) = self.acceleration_and_base_force();
+        self.extremes.include(a_body, f_base);
     }
 
     /// The outputs of SPEC section 2 at the current time.
@@ -443,6 +580,13 @@ impl Simulation {
         let (x, v) = (y[X], y[V]);
         let forces = dynamics::forces(&self.params, self.mode, y, self.a_base);
         let a_body = self.a_base + forces.relative_acceleration;
+        // The running extremes: those up to the start of the current step, the
+        // candidates of the step reached so far, and the present point.
+        let mut extremes = self.extremes;
+        for &(_, a, f) in self.candidates.up_to(self.time) {
+            extremes.include(a, f);
+        }
+        extremes.include(a_body, forces.base);
         Outputs {
             x,
             v,
@@ -455,8 +599,13 @@ impl Simulation {
             // stops' extremes and the current x.
             x_max: self.stop_x_max.max(x),
             x_min: self.stop_x_min.min(x),
-            a_body_peak: self.a_body_peak.max(a_body.abs()),
+            a_body_peak: extremes.a_body_max.abs().max(extremes.a_body_min.abs()),
+            a_body_max: extremes.a_body_max,
+            a_body_min: extremes.a_body_min,
+            f_base_max: extremes.f_base_max,
+            f_base_min: extremes.f_base_min,
             stuck: self.mode == Mode::Stuck,
+            sliding: self.mode.direction() as i32,
         }
     }
 }

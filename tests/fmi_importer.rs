@@ -10,7 +10,7 @@ use fmi::fmi2::import::Fmi2Import;
 use fmi::fmi2::instance::{CoSimulation, Common, InstanceCS};
 use fmi::fmi2::schema::{Causality, Initial, ScalarVariableElement, Variability};
 use fmi::traits::{FmiImport, FmiStatus};
-use qzs_isolator::fmi::model_description::{GUID, MODEL_IDENTIFIER};
+use qzs_isolator::fmi::model_description::{MODEL_IDENTIFIER, guid};
 use qzs_isolator::fmi::variables::{self, BaseType, VARIABLES};
 use std::path::{Path, PathBuf};
 
@@ -98,7 +98,7 @@ fn importer_parses_the_model_description_and_sees_every_variable() {
     let md = import.model_description();
     assert_eq!(md.fmi_version, "2.0");
     assert_eq!(md.model_name, MODEL_IDENTIFIER);
-    assert_eq!(md.guid, GUID);
+    assert_eq!(md.guid, guid());
 
     // The archive holds what SPEC section 2 lists, and its XML is the committed one.
     let dir = import.archive_path();

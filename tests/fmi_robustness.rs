@@ -9,8 +9,7 @@
 mod common;
 
 use common::{
-    DISCARD, ERROR, FmuState, GUID, Instance, InstantiateArgs, OK, callbacks, messages_of, vr,
-    within,
+    DISCARD, ERROR, FmuState, Instance, InstantiateArgs, OK, callbacks, messages_of, vr, within,
 };
 use fmi_sys::fmi2::*;
 use std::ffi::{CStr, CString};
@@ -534,14 +533,14 @@ fn reset_restores_every_start_value_time_and_extreme() {
 // 2. Instantiation
 // ---------------------------------------------------------------------------------
 
-fn guid() -> CString {
-    CString::new(GUID).unwrap()
+fn guid_c() -> CString {
+    CString::new(common::guid()).unwrap()
 }
 
 #[test]
 fn instantiate_refuses_a_null_or_empty_instance_name_and_says_why() {
     let callbacks = callbacks();
-    let guid = guid();
+    let guid = guid_c();
     for name in [None, Some(c"")] {
         let c = InstantiateArgs {
             name,
@@ -564,7 +563,7 @@ fn instantiate_refuses_a_null_or_empty_instance_name_and_says_why() {
 
 #[test]
 fn instantiate_refuses_null_callbacks_or_logger() {
-    let guid = guid();
+    let guid = guid_c();
     let no_logger = fmi2CallbackFunctions {
         logger: None,
         ..callbacks()
@@ -586,7 +585,7 @@ fn instantiate_refuses_null_callbacks_or_logger() {
 #[test]
 fn instantiate_refuses_a_wrong_null_or_empty_guid_and_names_it() {
     let callbacks = callbacks();
-    let right = guid();
+    let right = guid_c();
     let cases: [(&CStr, Option<&CStr>, &str); 3] = [
         (
             c"rb_guid_wrong",
@@ -606,7 +605,7 @@ fn instantiate_refuses_a_wrong_null_or_empty_guid_and_names_it() {
         let log = messages_of(name.to_str().unwrap());
         assert!(
             log.iter()
-                .any(|l| l.message.contains(expected) && l.message.contains(GUID)),
+                .any(|l| l.message.contains(expected) && l.message.contains(common::guid())),
             "{log:?}"
         );
     }
@@ -615,7 +614,7 @@ fn instantiate_refuses_a_wrong_null_or_empty_guid_and_names_it() {
 #[test]
 fn instantiate_refuses_model_exchange_and_says_why() {
     let callbacks = callbacks();
-    let guid = guid();
+    let guid = guid_c();
     let c = InstantiateArgs {
         fmu_type: fmi2Type_fmi2ModelExchange,
         ..InstantiateArgs::valid(c"rb_model_exchange", &callbacks, &guid)
@@ -634,7 +633,7 @@ fn instantiate_refuses_model_exchange_and_says_why() {
 #[test]
 fn instantiate_accepts_null_and_every_form_of_file_uri_as_resource_location() {
     let callbacks = callbacks();
-    let guid = guid();
+    let guid = guid_c();
     let cases: [(&CStr, Option<&CStr>, Option<&str>); 5] = [
         (c"rb_resources_null", None, None),
         (

@@ -4,7 +4,7 @@
 
 use qzs_isolator::Parameters;
 use qzs_isolator::fmi::logging::LogCategory;
-use qzs_isolator::fmi::model_description::{GUID, MODEL_IDENTIFIER, model_description_xml};
+use qzs_isolator::fmi::model_description::{MODEL_IDENTIFIER, guid, model_description_xml};
 use qzs_isolator::fmi::variables::{
     BaseType, Causality, FRICTION_MODEL_ITEMS, SPRING_MODEL_ITEMS, VARIABLES, Var,
     output_dependencies,
@@ -284,6 +284,7 @@ enum Start {
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Kind {
     Real,
+    Integer,
     Enumeration,
     Boolean,
 }
@@ -296,7 +297,7 @@ fn spec_table() -> Vec<(
     Option<&'static str>,
     Start,
 )> {
-    use Kind::{Boolean, Enumeration, Real};
+    use Kind::{Boolean, Enumeration, Integer, Real};
     use Start::{Integer as I, None as N, Real as R};
     let p = "parameter";
     vec![
@@ -333,7 +334,12 @@ fn spec_table() -> Vec<(
         ("x_max", "output", Real, Some("m"), N),
         ("x_min", "output", Real, Some("m"), N),
         ("a_body_peak", "output", Real, Some("m/s2"), N),
+        ("a_body_max", "output", Real, Some("m/s2"), N),
+        ("a_body_min", "output", Real, Some("m/s2"), N),
+        ("F_base_max", "output", Real, Some("N"), N),
+        ("F_base_min", "output", Real, Some("N"), N),
         ("stuck", "output", Boolean, None, N),
+        ("sliding", "output", Integer, None, N),
     ]
 }
 
@@ -450,12 +456,14 @@ fn kind_of(v: &ScalarVariable) -> Kind {
     );
     if v.real.is_some() {
         Kind::Real
+    } else if v.integer.is_some() {
+        Kind::Integer
     } else if v.enumeration.is_some() {
         Kind::Enumeration
     } else if v.boolean.is_some() {
         Kind::Boolean
     } else {
-        panic!("{}: neither Real, Enumeration nor Boolean", v.name)
+        panic!("{}: neither Real, Integer, Enumeration nor Boolean", v.name)
     }
 }
 
@@ -464,6 +472,7 @@ fn start_text(v: &ScalarVariable) -> Option<&str> {
         .as_ref()
         .and_then(|r| r.start.as_deref())
         .or(v.enumeration.as_ref().and_then(|e| e.start.as_deref()))
+        .or(v.integer.as_ref().and_then(|i| i.start.as_deref()))
         .or(v.boolean.as_ref().and_then(|b| b.start.as_deref()))
 }
 
@@ -540,7 +549,7 @@ fn root_element_is_fmi_2_without_xsi_namespace() {
     let md = parsed();
     assert_eq!(md.fmi_version, "2.0");
     assert_eq!(md.model_name, MODEL_IDENTIFIER);
-    assert_eq!(md.guid, GUID);
+    assert_eq!(md.guid, guid());
     let g = md.guid.trim_start_matches('{').trim_end_matches('}');
     let groups: Vec<usize> = g.split('-').map(str::len).collect();
     assert!(
@@ -782,7 +791,9 @@ fn variables_agree_with_the_compiled_table() {
         let (variability, initial) = match (t.causality, t.base_type) {
             (Causality::Parameter, _) => ("fixed", Some("exact")),
             (Causality::Input, _) => ("continuous", None),
-            (Causality::Output, BaseType::Boolean) => ("discrete", Some("calculated")),
+            (Causality::Output, BaseType::Boolean | BaseType::Integer) => {
+                ("discrete", Some("calculated"))
+            }
             (Causality::Output, _) => ("continuous", Some("calculated")),
         };
         assert_eq!(
@@ -811,6 +822,10 @@ fn variables_agree_with_the_compiled_table() {
                     Some(type_name),
                     "{n}: declaredType"
                 );
+                assert!(t.unit.is_none());
+            }
+            BaseType::Integer => {
+                assert_eq!(kind_of(x), Kind::Integer, "{n}: type");
                 assert!(t.unit.is_none());
             }
             BaseType::Boolean => {
@@ -937,7 +952,7 @@ fn model_structure_lists_every_output_with_its_dependencies() {
         .filter(|(_, v)| v.causality.as_deref() == Some("output"))
         .map(|(i, _)| i + 1)
         .collect();
-    assert_eq!(outputs.len(), 11);
+    assert_eq!(outputs.len(), 16);
     let ms = &md.model_structure;
     assert!(
         ms.derivatives

@@ -8,7 +8,7 @@ mod fmi_api; // for its callbacks
 
 use fmi_sys::fmi2::*;
 use qzs_isolator::fmi::exports::*;
-use qzs_isolator::fmi::model_description::GUID;
+use qzs_isolator::fmi::model_description::guid;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 use std::ffi::CString;
@@ -75,7 +75,7 @@ fn do_step_and_a_whole_co_simulation_step_do_not_allocate() {
     assert!(allocations_in(|| drop(std::hint::black_box(vec![1u8; 64]))) >= 1);
 
     let callbacks = fmi_api::callbacks();
-    let guid = CString::new(GUID).unwrap();
+    let guid = CString::new(guid()).unwrap();
     // SAFETY: valid arguments; the instance is freed at the end.
     let c = unsafe {
         fmi2Instantiate(

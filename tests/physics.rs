@@ -28,20 +28,32 @@ const IMPACT_ENERGY: f64 = 2000.0;
 /// Times are computed as `i / points_per_second`, never accumulated, so that runs with
 /// different communication steps meet at bitwise identical times (`i/n` is the
 /// correctly rounded value of the same rational number for every `n`).
+/// How [`sampled_run`] advances: on the integrator's own grid (as the FMU does), or
+/// restarting at every point (as a naive co-simulation FMU does).
+#[derive(Clone, Copy)]
+enum Stepping {
+    OwnGrid,
+    Restarting,
+}
+
 fn sampled_run(
     params: Parameters,
     tolerance: f64,
     points_per_second: u32,
     last_point: u32,
-    configure: impl FnOnce(&mut Simulation),
+    stepping: Stepping,
 ) -> (Vec<Outputs>, Vec<EventRecord>, Simulation) {
     let mut sim = Simulation::new(params, 0.0, tolerance).expect("valid parameters");
-    configure(&mut sim);
     let mut outputs = vec![sim.outputs()];
     let mut events = Vec::new();
     for i in 1..=last_point {
         let t = f64::from(i) / f64::from(points_per_second);
-        sim.advance_to(t, |e| events.push(*e)).expect("advance");
+        let on_event = |e: &EventRecord| events.push(*e);
+        match stepping {
+            Stepping::OwnGrid => sim.advance_to(t, on_event),
+            Stepping::Restarting => sim.advance_to_restarting(t, on_event),
+        }
+        .expect("advance");
         outputs.push(sim.outputs());
     }
     (outputs, events, sim)
@@ -248,8 +260,8 @@ fn case2_reproduces_every_published_number_within_two_percent() {
 #[test]
 fn default_tolerance_run_agrees_with_a_tight_tolerance_run() {
     let p = Parameters::default();
-    let (normal, _, sim_normal) = sampled_run(p, DEFAULT_TOLERANCE, 1000, 2000, |_| {});
-    let (tight, _, sim_tight) = sampled_run(p, 1e-12, 1000, 2000, |_| {});
+    let (normal, _, sim_normal) = sampled_run(p, DEFAULT_TOLERANCE, 1000, 2000, Stepping::OwnGrid);
+    let (tight, _, sim_tight) = sampled_run(p, 1e-12, 1000, 2000, Stepping::OwnGrid);
     // The 1e-12 run is the reference: its own error is ~1e-4 of the 1e-8 run's (the
     // error is tolerance-proportional). Measured against it at tol 1e-8: max |dx|
     // 2.8e-9 m, |dx_max| 3.6e-10 m, |dx_min| 4.2e-10 m (DOP853, which the simulation
@@ -281,7 +293,7 @@ fn default_tolerance_run_agrees_with_a_tight_tolerance_run() {
     // Tolerance proportionality: at tol 1e-10 the error is ~100x smaller (measured
     // 8.7e-11 m, by DOP853, which the simulation uses below 1e-8); bound 1e-9 m, 1/100
     // of the bound above.
-    let (tol10, _, _) = sampled_run(p, 1e-10, 1000, 2000, |_| {});
+    let (tol10, _, _) = sampled_run(p, 1e-10, 1000, 2000, Stepping::OwnGrid);
     let err_x10 = max_abs_diff(tol10.iter().map(|o| o.x), tight.iter().map(|o| o.x));
     println!("self-convergence 1e-10 vs 1e-12: max |dx| {err_x10:.2e} m");
     assert!(err_x10 < 1e-9, "max |dx| at tol 1e-10 = {err_x10}");
@@ -412,7 +424,7 @@ fn linear_spring_conserves_energy_over_100_periods() {
 /// the run's outputs.
 fn energy_balance_error(p: Parameters) -> (f64, Vec<Outputs>, Vec<EventRecord>) {
     let e0 = mechanical_energy(&p, p.x_start, p.v_start);
-    let (outputs, events, _) = sampled_run(p, DEFAULT_TOLERANCE, 1000, 2000, |_| {});
+    let (outputs, events, _) = sampled_run(p, DEFAULT_TOLERANCE, 1000, 2000, Stepping::OwnGrid);
     let err = outputs
         .iter()
         .map(|o| (mechanical_energy(&p, o.x, o.v) + o.e_dissipated - e0).abs() / e0.abs())
@@ -492,7 +504,8 @@ fn at_rest_with_constant_friction() -> Parameters {
 fn body_at_rest_within_the_friction_level_stays_stuck_exactly() {
     let p = at_rest_with_constant_friction();
     assert!(applied_force(&p, 0.0, 0.0, 0.0).abs() < friction_level(&p, 0.0));
-    let (outputs, events, mut sim) = sampled_run(p, DEFAULT_TOLERANCE, 1000, 2000, |_| {});
+    let (outputs, events, mut sim) =
+        sampled_run(p, DEFAULT_TOLERANCE, 1000, 2000, Stepping::OwnGrid);
     // Stuck means exactly stuck: no drift of x, v exactly 0, no event (SPEC section 1).
     for o in &outputs {
         assert!(o.stuck);
@@ -581,7 +594,7 @@ fn body_sliding_to_rest_sticks_with_exactly_zero_velocity() {
         v_start: 0.5,
         ..at_rest_with_constant_friction()
     };
-    let (outputs, events, sim) = sampled_run(p, DEFAULT_TOLERANCE, 1000, 2000, |_| {});
+    let (outputs, events, sim) = sampled_run(p, DEFAULT_TOLERANCE, 1000, 2000, Stepping::OwnGrid);
     assert_eq!(events.len(), 1, "one stop, then nothing: {events:?}");
     let stop = events[0];
     assert_eq!(stop.event, Event::Stop);
@@ -638,7 +651,7 @@ fn results_do_not_depend_on_the_communication_step() {
     let runs: Vec<(u32, Vec<Outputs>, Simulation)> = [10_000u32, 1000, 100, 10]
         .into_iter()
         .map(|n| {
-            let (outputs, _, sim) = sampled_run(p, DEFAULT_TOLERANCE, n, 2 * n, |_| {});
+            let (outputs, _, sim) = sampled_run(p, DEFAULT_TOLERANCE, n, 2 * n, Stepping::OwnGrid);
             let every = (n / 10) as usize;
             (n, outputs.into_iter().step_by(every).collect(), sim)
         })
@@ -675,10 +688,9 @@ fn results_do_not_depend_on_the_communication_step() {
 #[test]
 fn restarting_at_each_communication_point_agrees_to_the_tolerance() {
     let p = Parameters::default();
-    let (normal, _, sim_normal) = sampled_run(p, DEFAULT_TOLERANCE, 1000, 2000, |_| {});
-    let (restarted, _, sim_restarted) = sampled_run(p, DEFAULT_TOLERANCE, 1000, 2000, |s| {
-        s.restart_at_each_advance = true
-    });
+    let (normal, _, sim_normal) = sampled_run(p, DEFAULT_TOLERANCE, 1000, 2000, Stepping::OwnGrid);
+    let (restarted, _, sim_restarted) =
+        sampled_run(p, DEFAULT_TOLERANCE, 1000, 2000, Stepping::Restarting);
     let dx = max_abs_diff(normal.iter().map(|o| o.x), restarted.iter().map(|o| o.x));
     let (a, b) = (normal.last().unwrap(), restarted.last().unwrap());
     let dext = (a.x_max - b.x_max).abs().max((a.x_min - b.x_min).abs());
@@ -698,8 +710,8 @@ fn restarting_at_each_communication_point_agrees_to_the_tolerance() {
 
     // The difference is tolerance-proportional: at tol 1e-10 it is ~100x smaller
     // (measured 8.8e-11 m), so bound 1e-9 m.
-    let (normal, _, _) = sampled_run(p, 1e-10, 1000, 2000, |_| {});
-    let (restarted, _, _) = sampled_run(p, 1e-10, 1000, 2000, |s| s.restart_at_each_advance = true);
+    let (normal, _, _) = sampled_run(p, 1e-10, 1000, 2000, Stepping::OwnGrid);
+    let (restarted, _, _) = sampled_run(p, 1e-10, 1000, 2000, Stepping::Restarting);
     let dx_tight = max_abs_diff(normal.iter().map(|o| o.x), restarted.iter().map(|o| o.x));
     println!("restart at each 1 ms, tol 1e-10: max |dx| {dx_tight:.2e} m");
     assert!(dx_tight < 1e-9, "dx at tol 1e-10: {dx_tight}");

@@ -170,7 +170,7 @@ impl<'a> Instance<'a> {
     /// `fmi2Instantiate` of a Co-Simulation instance with debug logging off.
     pub fn new(api: &'a Api, name: &str) -> Self {
         let name = CString::new(name).expect("no NUL in the name");
-        let guid = CString::new(qzs_isolator::fmi::model_description::GUID).expect("GUID");
+        let guid = CString::new(qzs_isolator::fmi::model_description::guid()).expect("GUID");
         let callbacks = callbacks();
         let resources: &CStr = c"file:///tmp";
         // SAFETY: valid NUL-terminated strings and callbacks for the duration of the

@@ -17,7 +17,7 @@
 use super::fmu_state;
 use super::instance::{Failure, Instance, InstanceCore, Outcome};
 use super::logging::{LogCategory, Logger, log_to};
-use super::model_description::GUID;
+use super::model_description::guid;
 use super::state_machine::{Function, MachineState};
 use fmi_sys::fmi2::*;
 use std::ffi::{CStr, CString, c_char};
@@ -312,26 +312,27 @@ fn instantiate(
     }
     // SAFETY: as above.
     match unsafe { c_str(fmu_guid) }.map(CStr::to_bytes) {
-        Some(g) if g == GUID.as_bytes() => {}
+        Some(g) if g == guid().as_bytes() => {}
         Some([]) => {
             return fail(
                 Some(name),
-                &format!("fmi2Instantiate: fmuGUID is empty; this FMU is {GUID}"),
+                &format!("fmi2Instantiate: fmuGUID is empty; this FMU is {}", guid()),
             );
         }
         Some(g) => {
             return fail(
                 Some(name),
                 &format!(
-                    "fmi2Instantiate: wrong GUID {:?}; this FMU is {GUID}",
-                    String::from_utf8_lossy(g)
+                    "fmi2Instantiate: wrong GUID {:?}; this FMU is {}",
+                    String::from_utf8_lossy(g),
+                    guid()
                 ),
             );
         }
         None => {
             return fail(
                 Some(name),
-                &format!("fmi2Instantiate: fmuGUID is NULL; this FMU is {GUID}"),
+                &format!("fmi2Instantiate: fmuGUID is NULL; this FMU is {}", guid()),
             );
         }
     }
@@ -1090,7 +1091,7 @@ mod tests {
             stepFinished: None,
             componentEnvironment: std::ptr::null_mut(),
         };
-        let guid = CString::new(GUID).unwrap();
+        let guid = CString::new(guid()).unwrap();
         // SAFETY: valid strings and callbacks for the duration of the call.
         let c = unsafe {
             fmi2Instantiate(

@@ -22,7 +22,7 @@ const MAGIC: &[u8; 8] = b"QZSISOST";
 /// Version 2: the Simulation's friction piece and the instance's
 /// `terminate_requested` were added. Version 3: the integration method (DOPRI5 or
 /// DOP853) is recorded before the stepper.
-const VERSION: u32 = 3;
+const VERSION: u32 = 4;
 const HEADER_LEN: usize = 24;
 
 /// FNV-1a, 64 bit: a few lines, and enough to catch corruption (not tampering).

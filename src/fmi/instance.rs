@@ -5,8 +5,8 @@
 use super::logging::{LogCategory, Logger};
 use super::state_machine::MachineState;
 use super::variables::{
-    self, BaseType, Causality, Var, enumeration_parameter, format_real, lookup, real_output,
-    real_parameter, set_enumeration_parameter,
+    self, BaseType, Causality, Var, enumeration_parameter, format_real, integer_output, lookup,
+    real_output, real_parameter, set_enumeration_parameter,
 };
 use crate::model::{Mode, Parameters};
 use crate::simulation::{DEFAULT_TOLERANCE, EventRecord, Outputs, Simulation, SimulationError};
@@ -295,10 +295,16 @@ impl Instance {
             let v = Self::variable(
                 "fmi2GetInteger",
                 vr,
-                |t| matches!(t, BaseType::Enumeration(_)),
+                |t| matches!(t, BaseType::Enumeration(_) | BaseType::Integer),
                 "Integer or Enumeration",
             )?;
-            *value = enumeration_parameter(&params, v.var).expect("enumeration");
+            *value = match v.causality {
+                Causality::Output => {
+                    let o = self.simulation("fmi2GetInteger")?.outputs();
+                    integer_output(&o, v.var).expect("Integer output")
+                }
+                _ => enumeration_parameter(&params, v.var).expect("enumeration"),
+            };
         }
         Ok(())
     }
@@ -404,7 +410,7 @@ impl Instance {
             let v = Self::variable(
                 "fmi2SetInteger",
                 vr,
-                |t| matches!(t, BaseType::Enumeration(_)),
+                |t| matches!(t, BaseType::Enumeration(_) | BaseType::Integer),
                 "Integer or Enumeration",
             )?;
             self.check_settable("fmi2SetInteger", v)?;
@@ -448,7 +454,10 @@ impl Instance {
                 "fmi2DoStep: expected currentCommunicationPoint = {now} but was {current}"
             )));
         }
-        let target = current + step;
+        // The master's time may differ from ours within the slack above; the step
+        // runs from our own time, so that rounding in the master's clock cannot make
+        // the FMU step backwards or drift.
+        let target = now + step;
         if let Some(stop) = stop_time
             && target > stop + TIME_MATCH_TOLERANCE * stop.abs().max(1.0)
         {

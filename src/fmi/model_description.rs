@@ -11,8 +11,33 @@ use std::fmt::Write;
 
 /// `modelIdentifier`: the name of the binary and the prefix-free function names.
 pub const MODEL_IDENTIFIER: &str = "QzsIsolator";
-/// Identifies this interface: change it whenever the variable table changes.
-pub const GUID: &str = "{8f3b6a2e-5c1d-4e7a-9b2f-2d6c1e0a9f41}";
+/// The GUID of this interface: a hash of the model description with the GUID left
+/// out, so that any change of the interface (a variable, a unit, a capability, the
+/// version) changes it, and nothing else does. Computed once per process.
+pub fn guid() -> &'static str {
+    static GUID: std::sync::OnceLock<String> = std::sync::OnceLock::new();
+    GUID.get_or_init(|| guid_of(&model_description_with_guid("")))
+}
+
+/// A GUID-shaped (8-4-4-4-12 hex) FNV-1a 128-bit hash of `text`.
+pub fn guid_of(text: &str) -> String {
+    const OFFSET: u128 = 0x6c62_272e_07bb_0142_62b8_2175_6295_c58d;
+    const PRIME: u128 = 0x0000_0000_0100_0000_0000_0000_0000_013b;
+    let mut h = OFFSET;
+    for &b in text.as_bytes() {
+        h ^= u128::from(b);
+        h = h.wrapping_mul(PRIME);
+    }
+    let hex = format!("{h:032x}");
+    format!(
+        "{{{}-{}-{}-{}-{}}}",
+        &hex[0..8],
+        &hex[8..12],
+        &hex[12..16],
+        &hex[16..20],
+        &hex[20..32]
+    )
+}
 
 /// A unit: name, SI base-unit exponents (kg, m, s, rad), and a display unit with its factor.
 type UnitDefinition = (&'static str, [i32; 4], Option<(&'static str, f64)>);
@@ -49,12 +74,17 @@ fn index_of(var: Var) -> usize {
 
 /// The complete `modelDescription.xml`.
 pub fn model_description_xml() -> String {
+    model_description_with_guid(guid())
+}
+
+/// The model description with `guid` as its GUID.
+fn model_description_with_guid(guid: &str) -> String {
     let mut x = String::new();
     let w = &mut x;
     let _ = writeln!(w, r#"<?xml version="1.0" encoding="UTF-8"?>"#);
     let _ = writeln!(
         w,
-        r#"<fmiModelDescription fmiVersion="2.0" modelName="{MODEL_IDENTIFIER}" guid="{GUID}" description="Impact and vibration isolator with quasi-zero stiffness and displacement-dependent Coulomb friction; events (stops, stick-slip, friction kinks) located in time" author="QzsIsolator developers" version="{}" generationTool="qzs_isolator (Rust)" variableNamingConvention="flat" numberOfEventIndicators="0">"#,
+        r#"<fmiModelDescription fmiVersion="2.0" modelName="{MODEL_IDENTIFIER}" guid="{guid}" description="Impact and vibration isolator with quasi-zero stiffness and displacement-dependent Coulomb friction; events (stops, stick-slip, friction kinks) located in time" author="QzsIsolator developers" version="{}" generationTool="qzs_isolator (Rust)" variableNamingConvention="flat" numberOfEventIndicators="0">"#,
         env!("CARGO_PKG_VERSION")
     );
     let _ = writeln!(
@@ -132,7 +162,7 @@ pub fn model_description_xml() -> String {
             Causality::Parameter => ("fixed", Some("exact")),
             Causality::Input => ("continuous", None),
             Causality::Output => match v.base_type {
-                BaseType::Boolean => ("discrete", Some("calculated")),
+                BaseType::Boolean | BaseType::Integer => ("discrete", Some("calculated")),
                 _ => ("continuous", Some("calculated")),
             },
         };
@@ -163,6 +193,7 @@ pub fn model_description_xml() -> String {
                 format!("<Real{attributes}{start}/>")
             }
             BaseType::Enumeration(t) => format!(r#"<Enumeration declaredType="{t}"{start}/>"#),
+            BaseType::Integer => format!("<Integer{start}/>"),
             BaseType::Boolean => format!("<Boolean{start}/>"),
         };
         let _ = writeln!(w, "      {element}");
@@ -216,6 +247,7 @@ pub fn documentation_html() -> String {
         let kind = match v.base_type {
             BaseType::Real => "Real".to_owned(),
             BaseType::Enumeration(t) => format!("Enumeration ({t})"),
+            BaseType::Integer => "Integer".to_owned(),
             BaseType::Boolean => "Boolean".to_owned(),
         };
         let _ = writeln!(
@@ -239,7 +271,7 @@ table{{border-collapse:collapse}}td,th{{border:1px solid #999;padding:2px 6px}}c
 quasi-zero stiffness (QZS) and displacement-dependent Coulomb friction. A protected
 mass <code>m</code> sits on an elastic system with restoring force <code>R(x)</code>
 and a friction device of level <code>f(x)</code>; the base it stands on may
-accelerate (<code>a_base</code>, input). GUID <code>{GUID}</code>.</p>
+accelerate (<code>a_base</code>, input). GUID <code>{}</code>.</p>
 <h2>Equations and sign conventions</h2>
 <ul>
 <li><code>x</code>: displacement of the body relative to the base, positive
@@ -281,6 +313,7 @@ body stops at <code>x_max = 0.700 m</code> (paper: 0.70), crosses <code>x_star</
 -0.11); 88.4 % of the impact energy is dissipated in the first oscillation
 (paper: 0.88).</p>
 </body></html>
-"#
+"#,
+        guid()
     )
 }

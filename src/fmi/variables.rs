@@ -4,7 +4,7 @@
 //! proves the committed file is current and agrees with the table).
 //!
 //! Value references are stable: they are part of the FMU's interface. Parameters are
-//! 0-18 (Real) and 100-101 (Enumeration), the input is 200, outputs are 300-310.
+//! 0-18 (Real) and 100-101 (Enumeration), the input is 200, outputs are 300-315.
 
 use crate::model::{FrictionModel, Parameters, SpringModel};
 use crate::simulation::Outputs;
@@ -15,6 +15,8 @@ pub enum BaseType {
     Real,
     /// An enumeration (read and written with fmi2GetInteger/fmi2SetInteger).
     Enumeration(&'static str),
+    /// A plain Integer (fmi2GetInteger).
+    Integer,
     Boolean,
 }
 
@@ -70,7 +72,12 @@ pub enum Var {
     XMax,
     XMin,
     ABodyPeak,
+    ABodyMax,
+    ABodyMin,
+    FBaseMax,
+    FBaseMin,
     Stuck,
+    Sliding,
 }
 
 /// One row of the variable table.
@@ -109,7 +116,7 @@ const fn real(
 use Causality::{Input, Output, Parameter};
 
 /// The variable table, in the order of `ModelVariables`.
-pub const VARIABLES: [Variable; 33] = [
+pub const VARIABLES: [Variable; 38] = [
     real(Var::M, "m", 0, Parameter, Some("kg"), "Protected mass"),
     real(
         Var::G,
@@ -365,6 +372,48 @@ pub const VARIABLES: [Variable; 33] = [
         display_unit: None,
         description: "Body held by static friction",
     },
+    real(
+        Var::ABodyMax,
+        "a_body_max",
+        311,
+        Output,
+        Some("m/s2"),
+        "Largest a_body since the start (signed; located on the solution)",
+    ),
+    real(
+        Var::ABodyMin,
+        "a_body_min",
+        312,
+        Output,
+        Some("m/s2"),
+        "Smallest a_body since the start (signed; located on the solution)",
+    ),
+    real(
+        Var::FBaseMax,
+        "F_base_max",
+        313,
+        Output,
+        Some("N"),
+        "Largest F_base since the start (signed, + down; located on the solution)",
+    ),
+    real(
+        Var::FBaseMin,
+        "F_base_min",
+        314,
+        Output,
+        Some("N"),
+        "Smallest F_base since the start (signed, + down; located on the solution)",
+    ),
+    Variable {
+        var: Var::Sliding,
+        name: "sliding",
+        value_reference: 315,
+        base_type: BaseType::Integer,
+        causality: Output,
+        unit: None,
+        display_unit: None,
+        description: "Friction mode: +1 sliding down, -1 sliding up, 0 stuck",
+    },
 ];
 
 /// The value of every `(name, value)` item of an enumeration type.
@@ -398,7 +447,7 @@ pub fn lookup(value_reference: u32) -> Option<&'static Variable> {
 }
 
 /// Largest value reference in use.
-const MAX_VALUE_REFERENCE: usize = 310;
+const MAX_VALUE_REFERENCE: usize = 315;
 
 /// `VARIABLES` index of each value reference (`u8::MAX`: none), built at compile time
 /// so that fmi2Get/Set find a variable in O(1) on the hot path.
@@ -467,6 +516,14 @@ pub fn set_enumeration_parameter(
     Ok(())
 }
 
+/// Value of an Integer output.
+pub fn integer_output(o: &Outputs, var: Var) -> Option<i32> {
+    match var {
+        Var::Sliding => Some(o.sliding),
+        _ => None,
+    }
+}
+
 /// Value of a Real output.
 pub fn real_output(o: &Outputs, var: Var) -> Option<f64> {
     Some(match var {
@@ -480,6 +537,10 @@ pub fn real_output(o: &Outputs, var: Var) -> Option<f64> {
         Var::XMax => o.x_max,
         Var::XMin => o.x_min,
         Var::ABodyPeak => o.a_body_peak,
+        Var::ABodyMax => o.a_body_max,
+        Var::ABodyMin => o.a_body_min,
+        Var::FBaseMax => o.f_base_max,
+        Var::FBaseMin => o.f_base_min,
         _ => return None,
     })
 }
@@ -556,7 +617,8 @@ pub fn output_dependencies(var: Var) -> (bool, &'static [Var]) {
         V => (false, &[VStart]),
         FSpring => (false, SPRING),
         EDissipated => (false, &[]),
-        ABody | FFriction | FBase | ABodyPeak | Stuck => (true, &KNOWNS),
+        ABody | FFriction | FBase | ABodyPeak | ABodyMax | ABodyMin | FBaseMax | FBaseMin
+        | Stuck | Sliding => (true, &KNOWNS),
         _ => (false, &[]),
     }
 }
@@ -600,7 +662,9 @@ mod tests {
             match v.causality {
                 Causality::Parameter | Causality::Input => assert!(start_value(v.var).is_some()),
                 Causality::Output => assert!(
-                    real_output(&o, v.var).is_some() || v.base_type == BaseType::Boolean,
+                    real_output(&o, v.var).is_some()
+                        || integer_output(&o, v.var).is_some()
+                        || v.base_type == BaseType::Boolean,
                     "{}",
                     v.name
                 ),

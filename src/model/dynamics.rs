@@ -8,9 +8,10 @@
 
 use super::friction::{
     FrictionPiece, KinkSite, friction_level, friction_piece, piece_friction_level,
+    piece_friction_slope,
 };
 use super::parameters::Parameters;
-use super::spring::{restoring_force, spring_potential};
+use super::spring::{restoring_force, restoring_stiffness, spring_potential};
 
 /// Number of integrated state components: displacement, velocity, dissipated energy.
 pub const STATE_LEN: usize = 3;
@@ -76,24 +77,52 @@ pub fn applied_force(p: &Parameters, x: f64, v: f64, a_base: f64) -> f64 {
     p.m * (p.g - a_base) - restoring_force(p, x) - p.c_v * v
 }
 
-/// Friction force on the body, N, + up. Sliding: `sign(v)*f(x)`; stuck: whatever
-/// balances the applied forces.
-pub fn friction_force(p: &Parameters, mode: Mode, x: f64, a_base: f64) -> f64 {
-    match mode {
-        Mode::Stuck => applied_force(p, x, 0.0, a_base),
-        sliding => sliding.direction() * friction_level(p, x),
+/// All forces at one state, each computed once.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Forces {
+    /// `R(x)`, N, + up.
+    pub spring: f64,
+    /// Friction on the body, N, + up: `sign(v)*f(x)` sliding, whatever balances the
+    /// applied forces when stuck.
+    pub friction: f64,
+    /// Passed to the base: spring + friction + damper, N, + down.
+    pub base: f64,
+    /// Relative acceleration `x''`, m/s2.
+    pub relative_acceleration: f64,
+}
+
+/// The equation of motion, stated once: the forces and the acceleration at state `y`
+/// in `mode`, with the friction level by the formula of `piece` (continued smoothly
+/// past the segment's kink events, see [`FrictionPiece`]). Every other function here
+/// that needs a force or an acceleration goes through this one.
+pub fn segment_forces(
+    p: &Parameters,
+    mode: Mode,
+    piece: FrictionPiece,
+    a_base: f64,
+    y: &State,
+) -> Forces {
+    let (x, v) = (y[X], y[V]);
+    let spring = restoring_force(p, x);
+    let applied = p.m * (p.g - a_base) - spring - p.c_v * v;
+    let friction = match mode {
+        // Static friction balances the applied force exactly (v = 0 when stuck).
+        Mode::Stuck => applied,
+        sliding => sliding.direction() * piece_friction_level(p, piece, x),
+    };
+    Forces {
+        spring,
+        friction,
+        base: spring + friction + p.c_v * v,
+        relative_acceleration: (applied - friction) / p.m,
     }
 }
 
-/// Relative acceleration `x''`, m/s2.
-pub fn relative_acceleration(p: &Parameters, mode: Mode, y: &State, a_base: f64) -> f64 {
-    match mode {
-        Mode::Stuck => 0.0,
-        sliding => {
-            let (x, v) = (y[X], y[V]);
-            (applied_force(p, x, v, a_base) - sliding.direction() * friction_level(p, x)) / p.m
-        }
-    }
+/// The forces and the acceleration at state `y` in `mode`, with the friction law's
+/// piece at `y` (the piece the body moves into when exactly on a kink).
+pub fn forces(p: &Parameters, mode: Mode, y: &State, a_base: f64) -> Forces {
+    let piece = friction_piece(p, y[X], mode.direction());
+    segment_forces(p, mode, piece, a_base, y)
 }
 
 /// Right-hand side `dy/dt` in a given mode. The sign of friction comes from the mode,
@@ -105,7 +134,8 @@ pub fn derivatives(p: &Parameters, mode: Mode, a_base: f64, y: &State) -> State 
 
 /// Right-hand side of one segment between events: friction by the formula of
 /// `piece`, continued smoothly past the segment's kink events (see
-/// [`FrictionPiece`]). Inside the piece's range it equals [`derivatives`].
+/// [`FrictionPiece`]). Inside the piece's range it equals [`derivatives`]. The
+/// dissipated power is the work rate of friction and damper, `F_friction*v + c_v*v^2`.
 pub fn segment_derivatives(
     p: &Parameters,
     mode: Mode,
@@ -115,49 +145,38 @@ pub fn segment_derivatives(
 ) -> State {
     match mode {
         Mode::Stuck => [0.0; STATE_LEN],
-        sliding => {
-            let (x, v) = (y[X], y[V]);
-            let s = sliding.direction();
-            let f = piece_friction_level(p, piece, x);
-            let acceleration = (applied_force(p, x, v, a_base) - s * f) / p.m;
-            [v, acceleration, s * f * v + p.c_v * v * v]
+        _ => {
+            let v = y[V];
+            let f = segment_forces(p, mode, piece, a_base, y);
+            [v, f.relative_acceleration, (f.friction + p.c_v * v) * v]
         }
     }
 }
 
-/// Total force the isolator passes to the base, N, + down: spring + friction + damper.
-pub fn base_force(p: &Parameters, mode: Mode, y: &State, a_base: f64) -> f64 {
-    forces(p, mode, y, a_base).base
-}
-
-/// All forces at one state, each computed once.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Forces {
-    /// `R(x)`, N, + up.
-    pub spring: f64,
-    /// Friction on the body, N, + up.
-    pub friction: f64,
-    /// Passed to the base: spring + friction + damper, N, + down.
-    pub base: f64,
-    /// Relative acceleration `x''`, m/s2.
-    pub relative_acceleration: f64,
-}
-
-/// The forces and the acceleration at state `y` in `mode`.
-pub fn forces(p: &Parameters, mode: Mode, y: &State, a_base: f64) -> Forces {
-    let (x, v) = (y[X], y[V]);
-    let spring = restoring_force(p, x);
-    let applied = p.m * (p.g - a_base) - spring - p.c_v * v;
-    let friction = match mode {
-        // Static friction balances the applied force exactly (v = 0 when stuck).
-        Mode::Stuck => applied,
-        sliding => sliding.direction() * friction_level(p, x),
-    };
-    Forces {
-        spring,
-        friction,
-        base: spring + friction + p.c_v * v,
-        relative_acceleration: (applied - friction) / p.m,
+/// Time derivative of the relative acceleration along the motion (the jerk), m/s3,
+/// with the base acceleration held: differentiating the equation of motion gives
+/// `m x''' = -(R'(x) + sign(v) f'(x)) v - c_v x''`. Zero while stuck. Its sign changes
+/// bracket the extremes of `a_body` (and of `F_base = m (g - a_body)`) inside a step.
+pub fn segment_jerk(
+    p: &Parameters,
+    mode: Mode,
+    piece: FrictionPiece,
+    a_base: f64,
+    y: &State,
+) -> f64 {
+    match mode {
+        Mode::Stuck => 0.0,
+        sliding => {
+            let (x, v) = (y[X], y[V]);
+            let stiffness =
+                restoring_stiffness(p, x) + sliding.direction() * piece_friction_slope(p, piece);
+            let damping = if p.c_v == 0.0 {
+                0.0
+            } else {
+                p.c_v * segment_forces(p, mode, piece, a_base, y).relative_acceleration
+            };
+            -(stiffness * v + damping) / p.m
+        }
     }
 }
 
@@ -253,8 +272,8 @@ mod tests {
         let expected = (p.m * p.g - restoring_force(&p, 0.5) - f) / p.m;
         assert!((down[V] - expected).abs() < 1e-12);
         assert!((down[DISSIPATED] - f * 2.0).abs() < 1e-9);
-        assert_eq!(friction_force(&p, Mode::SlidingDown, 0.5, 0.0), f);
-        assert_eq!(friction_force(&p, Mode::SlidingUp, 0.5, 0.0), -f);
+        assert_eq!(forces(&p, Mode::SlidingDown, &y, 0.0).friction, f);
+        assert_eq!(forces(&p, Mode::SlidingUp, &y, 0.0).friction, -f);
         assert_eq!(derivatives(&p, Mode::Stuck, 0.0, &y), [0.0; STATE_LEN]);
     }
 
@@ -266,23 +285,66 @@ mod tests {
         };
         let y = [0.0, 0.0, 0.0];
         // Static: the base carries the weight, m*g, whatever spring/friction share.
-        let f_base = base_force(&p, Mode::Stuck, &y, 0.0);
-        assert!((f_base - p.m * p.g).abs() < 1e-9);
+        let f = forces(&p, Mode::Stuck, &y, 0.0);
+        assert!((f.base - p.m * p.g).abs() < 1e-9);
+        assert_eq!(f.relative_acceleration, 0.0);
     }
 
     #[test]
-    fn forces_agree_with_the_single_force_functions() {
-        let p = Parameters::default();
+    fn base_force_is_newtons_law_for_the_body() {
+        // The body's absolute acceleration is g - F_base/m in every mode: the isolator's
+        // force on it is -F_base. So the extremes of F_base are those of a_body.
+        let p = Parameters {
+            c_v: 300.0,
+            ..Parameters::default()
+        };
         for mode in [Mode::SlidingDown, Mode::SlidingUp, Mode::Stuck] {
-            let y = [0.2, if mode == Mode::Stuck { 0.0 } else { 1.5 }, 0.0];
-            let f = forces(&p, mode, &y, 0.7);
-            assert_eq!(f.spring, restoring_force(&p, 0.2));
-            assert_eq!(f.friction, friction_force(&p, mode, 0.2, 0.7));
-            let a = relative_acceleration(&p, mode, &y, 0.7);
-            assert!((f.relative_acceleration - a).abs() < 1e-12);
-            let base = f.spring + f.friction + p.c_v * y[V];
-            assert_eq!(f.base, base);
+            for x in [-0.1, 0.0, 0.2, 0.35, 0.6] {
+                let v = if mode == Mode::Stuck {
+                    0.0
+                } else {
+                    1.5 * mode.direction()
+                };
+                let f = forces(&p, mode, &[x, v, 0.0], 0.7);
+                let a_body = 0.7 + f.relative_acceleration;
+                let newton = p.m * (p.g - a_body);
+                assert!((f.base - newton).abs() < 1e-9 * p.m * p.g, "{mode:?} x={x}");
+            }
         }
+    }
+
+    #[test]
+    fn jerk_is_the_time_derivative_of_the_acceleration() {
+        // Central difference of x'' along the motion (x + v dt, v + x'' dt) against the
+        // analytic jerk, on every piece of the friction law and with a damper. The
+        // difference quotient's error is O(dt^2) ~ 1e-8 relative at dt = 1e-5 s.
+        let p = Parameters {
+            c_v: 500.0,
+            ..Parameters::default()
+        };
+        for mode in [Mode::SlidingDown, Mode::SlidingUp] {
+            for x in [-0.05, 0.1, 0.5] {
+                let v = 2.0 * mode.direction();
+                let piece = friction_piece(&p, x, mode.direction());
+                let acceleration =
+                    |y: &State| segment_forces(&p, mode, piece, 0.3, y).relative_acceleration;
+                let y = [x, v, 0.0];
+                let a = acceleration(&y);
+                let dt = 1e-5;
+                let ahead = acceleration(&[x + v * dt, v + a * dt, 0.0]);
+                let behind = acceleration(&[x - v * dt, v - a * dt, 0.0]);
+                let numeric = (ahead - behind) / (2.0 * dt);
+                let jerk = segment_jerk(&p, mode, piece, 0.3, &y);
+                assert!(
+                    (jerk - numeric).abs() < 1e-6 * jerk.abs().max(1.0),
+                    "{mode:?} x={x}: {jerk} vs {numeric}"
+                );
+            }
+        }
+        assert_eq!(
+            segment_jerk(&p, Mode::Stuck, FrictionPiece::Ramp, 0.0, &[0.1, 0.0, 0.0]),
+            0.0
+        );
     }
 
     #[test]

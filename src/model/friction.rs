@@ -70,6 +70,14 @@ pub fn piece_friction_level(p: &Parameters, piece: FrictionPiece, x: f64) -> f64
     }
 }
 
+/// Slope `df/dx` of the friction level by the formula of `piece`, N/m.
+pub fn piece_friction_slope(p: &Parameters, piece: FrictionPiece) -> f64 {
+    match (p.friction_model, piece) {
+        (FrictionModel::Variable, FrictionPiece::Ramp) => 0.5 * p.b0 / p.x_star,
+        _ => 0.0,
+    }
+}
+
 /// Displacements at which `f(x)` has a kink, where the right-hand side of the equation
 /// of motion is not smooth and the integrator must restart.
 pub fn friction_kinks(p: &Parameters) -> &'static [KinkSite] {

@@ -68,8 +68,10 @@ pub fn restoring_stiffness(p: &Parameters, x: f64) -> f64 {
     let s = x + p.x0;
     match p.spring_model {
         SpringModel::Tanh => {
-            let sech = 1.0 / (p.k * s + p.d).cosh();
-            p.h * p.k * sech * sech
+            // sech^2 z = 1 - tanh^2 z = 4 e / (1 + e)^2 with e = exp(-2|z|): one exp, as
+            // in `tanh`, and no cancellation where tanh z is close to 1.
+            let e = (-2.0 * (p.k * s + p.d).abs()).exp();
+            p.h * p.k * 4.0 * e / ((1.0 + e) * (1.0 + e))
         }
         SpringModel::Geometric => geometric_pairs(p).iter().map(|q| q.stiffness(s)).sum(),
         SpringModel::Linear => p.c_lin,

@@ -1,6 +1,8 @@
 //! Writing and reading a whole [`Simulation`] as words (for FMU state serialization).
 
-use super::{DEFAULT_MAX_STEPS_PER_ADVANCE, Simulation};
+use super::{
+    DEFAULT_MAX_STEPS_PER_ADVANCE, Extremes, MAX_STEP_CANDIDATES, Simulation, StepCandidates,
+};
 use crate::model::dynamics::{Event, Mode};
 use crate::model::{FrictionModel, FrictionPiece, KinkSite, Parameters, SpringModel};
 use crate::persist::{DecodeError, WordReader, WordWriter};
@@ -81,15 +83,15 @@ impl Simulation {
             None => w.u64(0),
             Some(e) => w.u64(1 + code_of(&EVENTS, &e)),
         }
-        w.f64s(&[
-            self.stop_x_max,
-            self.stop_x_min,
-            self.a_body_peak,
-            self.step_end_peak,
-        ]);
+        w.f64s(&[self.stop_x_max, self.stop_x_min]);
+        let e = &self.extremes;
+        w.f64s(&[e.a_body_max, e.a_body_min, e.f_base_max, e.f_base_min]);
+        w.u64(self.candidates.len as u64);
+        for &(time, a_body, f_base) in &self.candidates.points[..self.candidates.len] {
+            w.f64s(&[time, a_body, f_base]);
+        }
         w.u64(self.event_count);
         w.u64(self.max_steps_per_advance);
-        w.bool(self.restart_at_each_advance);
     }
 
     /// Reads a simulation written by [`Simulation::encode`], checking every value.
@@ -107,8 +109,23 @@ impl Simulation {
         };
         let stop_x_max = r.finite("x_max")?;
         let stop_x_min = r.finite("x_min")?;
-        let a_body_peak = r.finite("a_body_peak")?;
-        let step_end_peak = r.finite("a_body at the step end")?;
+        let extremes = Extremes {
+            a_body_max: r.finite("a_body_max")?,
+            a_body_min: r.finite("a_body_min")?,
+            f_base_max: r.finite("F_base_max")?,
+            f_base_min: r.finite("F_base_min")?,
+        };
+        let mut candidates = StepCandidates::default();
+        let len = r.index(
+            MAX_STEP_CANDIDATES as u64 + 1,
+            "number of candidate extremes",
+        )?;
+        for _ in 0..len {
+            let time = r.finite("time of a candidate extreme")?;
+            let a_body = r.finite("a_body at a candidate extreme")?;
+            let f_base = r.finite("F_base at a candidate extreme")?;
+            candidates.push(time, a_body, f_base);
+        }
         let event_count = r.u64()?;
         // The work one call may do: a state must not lift the bound (a foreign or
         // corrupted one could otherwise make a single step run for ever).
@@ -119,7 +136,6 @@ impl Simulation {
                  {DEFAULT_MAX_STEPS_PER_ADVANCE} is required"
             )));
         }
-        let restart_at_each_advance = r.bool()?;
         Ok(Self {
             params,
             a_base,
@@ -131,11 +147,10 @@ impl Simulation {
             pending,
             stop_x_max,
             stop_x_min,
-            a_body_peak,
-            step_end_peak,
+            extremes,
+            candidates,
             event_count,
             max_steps_per_advance,
-            restart_at_each_advance,
         })
     }
 }

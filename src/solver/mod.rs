@@ -9,6 +9,7 @@ pub mod control;
 pub mod dop853;
 pub mod dop853_coefficients;
 pub mod dopri5;
+pub mod location;
 pub mod roots;
 pub mod stepper;
 

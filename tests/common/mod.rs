@@ -20,7 +20,9 @@ use std::path::PathBuf;
 use std::sync::{Mutex, OnceLock};
 use std::time::{Duration, Instant};
 
-pub const GUID: &str = qzs_isolator::fmi::model_description::GUID;
+pub fn guid() -> &'static str {
+    qzs_isolator::fmi::model_description::guid()
+}
 pub const OK: fmi2Status = fmi2Status_fmi2OK;
 pub const WARNING: fmi2Status = fmi2Status_fmi2Warning;
 pub const DISCARD: fmi2Status = fmi2Status_fmi2Discard;
@@ -230,7 +232,7 @@ impl Instance {
     pub fn try_new(name: &str, logging_on: bool) -> Option<Self> {
         let callbacks = callbacks();
         let cname = CString::new(name).unwrap();
-        let guid = CString::new(GUID).unwrap();
+        let guid = CString::new(guid()).unwrap();
         let c = InstantiateArgs {
             logging_on,
             ..InstantiateArgs::valid(&cname, &callbacks, &guid)
