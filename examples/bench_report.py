@@ -69,6 +69,111 @@ def met(ok):
     return "**met**" if ok else "**missed**"
 
 
+def peers_section(peers):
+    """The C peers at equal accuracy (examples/bench_peers.py, benches/peers/)."""
+    P = peers["peers"]
+    L = ["\n## Peers at equal accuracy: SUNDIALS CVODE and fixed-step RK4 (`benches/peers/`, "
+         "`examples/bench_peers.py`)\n\n"]
+    L.append(
+        "The default experiment (2000 J impact, tanh spring, variable friction with stick-slip, 0..2 s, x at "
+        "every 1 ms communication point) written in C from `src/model/` (`benches/peers/qzs_model.h`: the "
+        "same three states, friction modes, frozen friction pieces and events) and integrated the way other "
+        "FMUs do it:\n\n"
+        "- **SUNDIALS CVODE** (`cvode_peer.c`, Debian libsundials-dev"
+        + (f", SUNDIALS {P['cvode_bdf']['sundials']}" if "cvode_bdf" in P else "") +
+        ") as a Modelica tool's co-simulation FMU integrates: zero-crossing functions for the stop v = 0, "
+        "the kinks x = 0 and x = x_star and, while stuck, the breakaway margin; CVODE's root finding "
+        "locates them, the event is applied (v = 0 and stick or turn back; the next friction piece) and "
+        "CVodeReInit restarts; the 1 ms communication points are CVode calls in CV_NORMAL mode (it "
+        "steps past them and interpolates). BDF with Newton and a dense linear solver (what Modelica "
+        "tools use; difference-quotient Jacobian, its RHS evaluations counted) and Adams with fixed-point "
+        "iteration (CVODE's non-stiff option); the FMU's absolute tolerances (tol x [1e-3 m, 1e-2 m/s, "
+        "1e-3 J]); tolerances 1e-4..1e-12 in half decades.\n"
+        "- **Fixed-step RK4** (`rk4_peer.c`) in the FMI Reference FMUs' style: a fixed solver step, the "
+        "event indicators checked for a sign change after each step (the Reference FMUs' `doFixedStep`, "
+        "there with forward Euler). *Located*: the crossing found inside the step by regula falsi "
+        "(Illinois) on re-stepped RK4, the rest of the step integrated in the new mode; x at the "
+        "communication points by cubic Hermite interpolation when the step does not divide 1 ms. "
+        "*Step end*: the event handled at the end of the step where it is seen, unlocated, as "
+        "`doFixedStep` does.\n\n"
+        "Error against the tight scipy reference of the side-by-side section (DOP853 at rtol 1e-13, "
+        "restarted at every stop and kink): the largest |x - x_ref| on the 1 ms grid / the errors of "
+        "x_max / x_min / x(2 s). Equal accuracy: the peer's cheapest measured setting whose grid error is "
+        "at most the FMU default run's. Times: each C program's median over repeated runs, a run from "
+        "creation to free (context, solver memory, the 2000 communication steps); the FMU's native "
+        "C-API loop measured again in the same step. The C code is built with `cc -O3` and calls "
+        "libm's `tanh` (generated C code would); the FMU evaluates tanh through one `exp`. The machine "
+        "is shared with other work: the times are noisy (a few tens of per cent between runs), the "
+        "counts of RHS evaluations and steps are not.\n\n")
+    L.append((bs.BENCH_DIR / "peers.md").read_text())
+    fmu = peers["fmu"]
+    parts = []
+    for key, name in (("cvode_bdf", "CVODE BDF"), ("cvode_adams", "CVODE Adams"),
+                      ("rk4_located", "RK4 (events located)")):
+        p = P.get(key)
+        if p and p.get("ratio_to_fmu"):
+            b = p["equal_accuracy"]
+            what = f"tol {b['tol']:.1e}" if "tol" in b else f"h = {b['h'] * 1e3:.3g} ms"
+            parts.append(f"{name} {p['ratio_to_fmu']:.1f}x ({what}, {b['rhs']} RHS evaluations)")
+    if parts:
+        L.append(f"\nAt equal accuracy the peers take, relative to the FMU's native loop "
+                 f"({fmu['per_run_s_median'] * 1e6:.0f} us): " + "; ".join(parts) + ".")
+    if "cvode_bdf" in P:
+        loosest = max(P["cvode_bdf"]["rows"], key=lambda r: r["tol"])
+        L.append(f" CVODE's cost is mostly per step and per communication point, not in the model: at "
+                 f"its loosest tolerance ({loosest['tol']:.0e}) BDF takes {loosest['per_run_s_median'] * 1e6:.0f} "
+                 f"us for {loosest['rhs']} RHS evaluations and {loosest['steps']} steps.")
+    se = P.get("rk4_step_end")
+    if se and not se.get("equal_accuracy"):
+        best = min(se["rows"], key=lambda r: r["error"]["x_grid"])
+        L.append(f" Unlocated events (the Reference FMUs' way) leave an O(h) error at every stop: "
+                 f"{best['error']['x_grid']:.1e} m on the grid even at h = {best['h'] * 1e3:.3g} ms, "
+                 f"so that RK4 never reaches the FMU's accuracy.")
+    L.append("\n")
+    return "".join(L)
+
+
+def dask_section(d, native):
+    """The Dask sweep tool's throughput (examples/sweep_dask.py bench)."""
+    us = lambda v: f"{v:,.1f}"  # noqa: E731
+    L = ["\n## Sweeps on Dask (`examples/sweep_dask.py`, `examples/qzs_sweep.py`)\n\n"]
+    L.append(
+        f"The sweep tool (README, \"Sweeps on Dask\") on the native sweep's {d['scenarios']} scenarios "
+        f"(tolerance {d['tolerance']:.0e}): through fmpy, one FMU2Slave per worker, instantiated once, and "
+        "per scenario fmi2Reset, the fmi2SetReal of v_start, b0 and x_star, setup, initialization, one "
+        "fmi2DoStep of 2 s and the outputs read back. *Direct loop*: that loop in one Python process, no "
+        "Dask. *Dask*: a LocalCluster of worker processes (1 thread each), the scenarios in batches (about 8 "
+        "tasks per worker, at most 500 scenarios each), the FMU's bytes scattered to the workers once per "
+        "sweep, the result table gathered; the 1-worker figure pins every task to one worker of the same "
+        f"cluster. Medians of {d['repeats']} sweeps, after a warm-up that loads the FMU on every worker "
+        f"(starting the cluster took {d['cluster_startup_s']:.1f} s, not counted). Shared machine: noisy.\n\n")
+    rows = []
+    nat = d.get("native_us_per_scenario_1_thread")
+    if native:
+        rows.append(["native C-API loop (`examples/sweep.rs`), 1 thread", us(native["us_per_scenario_1_thread"]),
+                     f"{native['scenarios_per_s_1_thread']:,.0f}", "-"])
+        rows.append([f"native C-API loop, {native['threads']} threads", "-", f"{native['scenarios_per_s']:,.0f}", "-"])
+    for key, name in (("direct", "fmpy direct loop, 1 process"), ("dask_1", "Dask, 1 worker"),
+                      ("dask_2", "Dask, 2 workers")):
+        r = d[key]
+        over = f"{r['us_per_scenario'] - nat:,.1f}" if nat else "-"
+        rows.append([name, us(r["us_per_scenario"]), f"{r['scenarios_per_s']:,.0f}", over])
+    L.append(bs.markdown_table(["sweep of the same scenarios", "us per scenario (wall / scenarios)",
+                                "scenarios/s", "overhead vs the native loop, us per scenario"], rows))
+    L.append(f"\nThe Dask results equal the direct loop's, row for row and bit for bit: "
+             f"{'yes' if d['dask_equals_direct'] else 'NO'} ({d['ok']} of {d['scenarios']} scenarios ok). "
+             f"2 workers / 1 worker: {d['dask_2']['scenarios_per_s'] / d['dask_1']['scenarios_per_s']:.2f}x on "
+             "this 2-core machine."
+             + (f" The fmpy path (ctypes calls, Python objects) adds {d['direct']['us_per_scenario'] - nat:,.0f} us "
+                f"per scenario to the native {nat:.1f} us; Dask adds "
+                f"{d['dask_1']['us_per_scenario'] - d['direct']['us_per_scenario']:,.0f} us more on one worker "
+                "(tasks, serialization, gathering)." if nat else "")
+             + " `fmpy.simulate_fmu`, which instantiates and frees the FMU in every call and records the outputs "
+             "at every communication step, takes milliseconds per run (side-by-side section); the tool keeps "
+             "one instance per worker and makes one fmi2DoStep per scenario.\n")
+    return "".join(L)
+
+
 def main():
     smoke = "--smoke" in sys.argv
     out = Path(sys.argv[sys.argv.index("--out") + 1]) if "--out" in sys.argv else bs.REPO_ROOT / "BENCHMARKS.md"
@@ -81,6 +186,8 @@ def main():
     cmp = bs.read_json("compare_scipy.json")
     wp = bs.read_json("work_precision.json")
     sweep = bs.read_json("sweep.json")
+    peers = bs.read_json("peers.json")
+    dask = bs.read_json("sweep_dask.json")
     design = (bs.BENCH_DIR / "sweep_design.md")
     perf = (bs.BENCH_DIR / "perf_native_loop.txt")
 
@@ -88,7 +195,9 @@ def main():
     w = L.append
     w("# Benchmarks\n\n")
     w("Cost per step and time to accuracy of the QzsIsolator FMU, side by side with what users would "
-      "use instead (scipy's `solve_ivp`, fmpy). Written by `scripts/bench` "
+      "use instead (scipy's `solve_ivp`, fmpy, and in C: SUNDIALS CVODE as a Modelica tool's FMU "
+      "integrates, a fixed-step RK4 FMU), and the throughput of sweeps (native, and fmpy on Dask). "
+      "Written by `scripts/bench` "
       "(`examples/bench_report.py`); re-run it to refresh every figure below.\n")
     if smoke:
         w("\n> **Smoke run** (`scripts/bench --smoke`): a few iterations only, the benchmark drivers "
@@ -191,6 +300,10 @@ def main():
           f"{cmp['scipy']['nfev']}, and is {cmp['error_vs_reference']['scipy']['x_grid'] / max(cmp['error_vs_reference']['fmu']['x_grid'], 1e-300):.1f}x "
           f"more accurate on the grid at the same tolerance.\n")
 
+    # --- peers ---------------------------------------------------------------------
+    if peers:
+        w(peers_section(peers))
+
     # --- work-precision ----------------------------------------------------------
     if wp:
         w("\n## Work-precision (`examples/work_precision.rs` + `examples/work_precision.py`)\n\n")
@@ -233,6 +346,10 @@ def main():
           "from the stroke, ~3.5-4.5 kN).\n\n")
         if design.exists():
             w(design.read_text())
+
+    # --- sweeps on Dask ------------------------------------------------------------------
+    if dask:
+        w(dask_section(dask, sweep))
 
     # --- limits ------------------------------------------------------------------------
     w("\n## What limits the missed targets\n\n")
@@ -293,7 +410,8 @@ def main():
       "Benchmark code: `benches/fmu_c_api.rs`, `benches/simulation.rs`, `examples/fmu_native_loop.rs`, "
       "`examples/work_precision.rs`, `examples/sweep.rs` (with `examples/support/fmi_api.rs`), "
       "`examples/compare_scipy.py`, `examples/work_precision.py`, `examples/sweep_plot.py`, "
-      "`examples/bench_scipy.py`, `examples/bench_report.py`.\n")
+      "`benches/peers/` (the C peers) with `examples/bench_peers.py`, `examples/sweep_dask.py` "
+      "(with `examples/qzs_sweep.py`), `examples/bench_scipy.py`, `examples/bench_report.py`.\n")
     out.write_text("".join(L))
     print(f"wrote {out}")
 

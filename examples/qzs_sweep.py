@@ -1,0 +1,438 @@
+"""Scenario sweeps of the QzsIsolator FMU through fmpy, in process or on Dask distributed.
+
+A scenario table (CSV or Parquet; pandas) has one row per scenario. Its columns are
+FMU variable names (parameters, or the input a_base, held constant), plus optional
+``scenario`` (an id, kept as it is), ``stop_time`` (s, default: the model's
+DefaultExperiment) and ``tolerance`` (default: the DefaultExperiment's, or the
+``tolerance`` argument). An empty cell leaves that variable at its start value. The
+result has one row per scenario, in the table's order: the scenario's columns, then
+the outputs the FMU has of ``RESULT_OUTPUTS`` (the running extremes x_max, x_min,
+a_body_peak and, when the model description has them, F_base_max, F_base_min,
+a_body_max, a_body_min; E_dissipated; the final state x, v, stuck), then ``status``
+("ok" or "error") and ``error`` (the failure and the FMU's log messages; empty when ok).
+
+How a scenario runs: each worker thread extracts the FMU once and instantiates one
+FMU2Slave once; every scenario then is fmi2Reset (except the first), fmi2Set* of its
+values, fmi2SetupExperiment, initialization, ONE fmi2DoStep to the stop time (the FMU
+steps internally and its results do not depend on the communication step), and the
+outputs read back. A scenario that fails (an FMU call returning fmi2Error, or a value
+the model refuses) becomes an error row, and the instance is recovered with fmi2Reset,
+or, when the FMU refuses that, freed and instantiated again. The library stays loaded:
+fmpy's ``FMU2Slave.freeInstance()`` also unloads it, so the raw fmi2FreeInstance is
+used instead.
+
+Entry points: ``run_local`` (this process, no Dask), ``run_sweep`` (Dask: a
+LocalCluster by default, or an existing client / a scheduler address), ``read_table``
+and ``write_table``. examples/sweep_dask.py is the command line.
+"""
+
+from __future__ import annotations
+
+import atexit
+import ctypes
+import hashlib
+import math
+import os
+import shutil
+import tempfile
+import threading
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+REPO_ROOT = Path(__file__).resolve().parent.parent
+DEFAULT_FMU = REPO_ROOT / "target" / "fmu" / "QzsIsolator.fmu"
+
+# Wanted outputs, in the result's column order; those the FMU lacks are left out.
+RESULT_OUTPUTS = ["x_max", "x_min", "a_body_peak", "F_base_max", "F_base_min", "a_body_max",
+                  "a_body_min", "E_dissipated", "x", "v", "stuck"]
+RESERVED = ("scenario", "stop_time", "tolerance")
+SETTABLE = ("parameter", "input")
+
+
+def default_fmu() -> Path:
+    env = os.environ.get("QZS_FMU")
+    return Path(env).expanduser().resolve() if env else DEFAULT_FMU
+
+
+# ---------------------------------------------------------------------------
+# Tables
+# ---------------------------------------------------------------------------
+
+def read_table(path):
+    """A scenario (or result) table from CSV or Parquet, by the file's suffix."""
+    import pandas as pd
+
+    path = Path(path)
+    if path.suffix.lower() in (".parquet", ".pq"):
+        df = pd.read_parquet(path)
+    else:
+        df = pd.read_csv(path)
+    if "status" in df.columns and "error" in df.columns:  # a result table
+        df["error"] = df["error"].fillna("").astype(str)
+    for col in df.columns:  # True/False columns (stuck), empty where a scenario failed
+        if df[col].dtype == object:
+            values = set(df[col].dropna().unique())
+            if values and values <= {True, False, "True", "False"}:
+                df[col] = df[col].map(lambda v: v if pd.isna(v) else v in (True, "True")).astype("boolean")
+    return df
+
+
+def write_table(df, path):
+    """Writes a table as CSV or Parquet, by the file's suffix (directories made).
+    CSV floats are written with 17 significant digits, so a round trip is exact."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    if path.suffix.lower() in (".parquet", ".pq"):
+        df.to_parquet(path, index=False)
+    else:
+        df.to_csv(path, index=False, float_format="%.17g")
+    return path
+
+
+# ---------------------------------------------------------------------------
+# The model description: what can be set, what is read back
+# ---------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class Plan:
+    """What a sweep sets and reads, from the model description."""
+    settable: dict   # name -> (value reference, 'Real'|'Integer'|'Boolean')
+    reals: tuple     # (name, vr) of the Real outputs read back
+    booleans: tuple  # (name, vr) of the Boolean outputs read back
+    default_stop_time: float
+    default_tolerance: float | None
+
+
+def make_plan(md, outputs=None) -> Plan:
+    variables = {v.name: v for v in md.modelVariables}
+    settable = {}
+    for v in md.modelVariables:
+        if v.causality in SETTABLE:
+            kind = {"Enumeration": "Integer"}.get(v.type, v.type)
+            settable[v.name] = (v.valueReference, kind)
+    reals, booleans = [], []
+    for name in (outputs or RESULT_OUTPUTS):
+        v = variables.get(name)
+        if v is None:
+            if outputs:
+                raise ValueError(f"the FMU has no variable {name!r}")
+            continue
+        (reals if v.type == "Real" else booleans if v.type == "Boolean" else []).append(
+            (name, v.valueReference))
+    de = md.defaultExperiment
+    stop = float(de.stopTime) if de is not None and de.stopTime is not None else 2.0
+    tol = float(de.tolerance) if de is not None and de.tolerance is not None else None
+    return Plan(settable, tuple(reals), tuple(booleans), stop, tol)
+
+
+def check_columns(columns, plan: Plan):
+    """Refuses a table with a column that is neither settable nor reserved (before any
+    scenario runs, so that a typo does not cost a whole sweep of error rows)."""
+    unknown = [c for c in columns if c not in RESERVED and c not in plan.settable]
+    if unknown:
+        raise ValueError(f"scenario columns {unknown} are not parameters or inputs of the FMU "
+                         f"(settable: {sorted(plan.settable)}; reserved: {list(RESERVED)})")
+
+
+def result_columns(scenario_columns, plan: Plan):
+    return list(scenario_columns) + [n for n, _ in plan.reals] + [n for n, _ in plan.booleans] + [
+        "status", "error"]
+
+
+def _is_missing(value):
+    return value is None or (isinstance(value, float) and math.isnan(value))
+
+
+# ---------------------------------------------------------------------------
+# One worker's FMU instance
+# ---------------------------------------------------------------------------
+
+class FmuRunner:
+    """One FMU instance, extracted and instantiated once, reused across scenarios."""
+
+    def __init__(self, fmu_path, outputs=None, instance_name="sweep"):
+        import fmpy
+        from fmpy.fmi2 import FMU2Slave
+
+        self.unzipdir = tempfile.mkdtemp(prefix="qzs_sweep_")
+        atexit.register(shutil.rmtree, self.unzipdir, True)
+        fmpy.extract(str(fmu_path), self.unzipdir)
+        self.md = fmpy.read_model_description(self.unzipdir)
+        self.plan = make_plan(self.md, outputs)
+        self.messages = []
+        self._callbacks = self._make_callbacks()
+        self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=self.unzipdir,
+                             modelIdentifier=self.md.coSimulation.modelIdentifier,
+                             instanceName=instance_name)
+        self._instantiate()
+        self.fresh = True  # no scenario run since instantiation
+        self.reinstantiations = 0
+
+    def _make_callbacks(self):
+        from fmpy.fmi2 import (fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
+                               fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
+        from fmpy import calloc, free
+
+        def logger(_env, _name, status, category, message):
+            self.messages.append((int(status), (category or b"").decode("utf-8", "replace"),
+                                  (message or b"").decode("utf-8", "replace")))
+
+        cb = fmi2CallbackFunctions()
+        cb.logger = fmi2CallbackLoggerTYPE(logger)
+        cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+        cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        try:  # fmpy's C proxy formats printf-style messages (as simulate_fmu does)
+            from fmpy.logging import addLoggerProxy
+            addLoggerProxy(ctypes.byref(cb))
+        except Exception:  # noqa: BLE001 - without it the raw format string is logged
+            pass
+        return cb
+
+    def _instantiate(self):
+        self.fmu.instantiate(callbacks=self._callbacks, loggingOn=False)
+
+    def _recover(self):
+        """Back to the instantiated state after a failure: fmi2Reset, or (when the
+        FMU refuses it, e.g. after fmi2Fatal) the raw fmi2FreeInstance, which keeps
+        the library loaded, and a new instance."""
+        try:
+            self.fmu.reset()
+            return
+        except Exception:  # noqa: BLE001
+            pass
+        self.fmu.fmi2FreeInstance(self.fmu.component)
+        self.fmu.component = None
+        self._instantiate()
+        self.reinstantiations += 1
+
+    def run(self, scenario: dict, tolerance=None, stop_time=None, steps=1):
+        """Runs one scenario (a dict of column -> value); returns the result row."""
+        plan = self.plan
+        row = dict(scenario)
+        for name, _ in plan.reals:
+            row[name] = math.nan
+        for name, _ in plan.booleans:
+            row[name] = None
+        self.messages.clear()
+        try:
+            if not self.fresh:
+                self.fmu.reset()
+            self.fresh = False
+            t_stop = scenario.get("stop_time")
+            t_stop = float(t_stop) if not _is_missing(t_stop) else (
+                stop_time if stop_time is not None else plan.default_stop_time)
+            tol = scenario.get("tolerance")
+            tol = float(tol) if not _is_missing(tol) else (
+                tolerance if tolerance is not None else plan.default_tolerance)
+            for name, value in scenario.items():
+                if name in RESERVED or _is_missing(value):
+                    continue
+                vr, kind = plan.settable[name]
+                if kind == "Real":
+                    self.fmu.setReal([vr], [float(value)])
+                elif kind == "Integer":
+                    self.fmu.setInteger([vr], [int(value)])
+                elif kind == "Boolean":
+                    self.fmu.setBoolean([vr], [bool(value)])
+                else:
+                    raise ValueError(f"{name}: cannot set a {kind} variable")
+            self.fmu.setupExperiment(tolerance=tol, startTime=0.0, stopTime=t_stop)
+            self.fmu.enterInitializationMode()
+            self.fmu.exitInitializationMode()
+            for i in range(steps):
+                t0, t1 = t_stop * i / steps, t_stop * (i + 1) / steps
+                self.fmu.doStep(currentCommunicationPoint=t0, communicationStepSize=t1 - t0)
+            if plan.reals:
+                values = self.fmu.getReal([vr for _, vr in plan.reals])
+                row.update({name: float(v) for (name, _), v in zip(plan.reals, values)})
+            if plan.booleans:
+                values = self.fmu.getBoolean([vr for _, vr in plan.booleans])
+                row.update({name: bool(v) for (name, _), v in zip(plan.booleans, values)})
+            row["status"], row["error"] = "ok", ""
+        except Exception as e:  # noqa: BLE001 - the scenario's failure, not the sweep's
+            log = "; ".join(m for s, _, m in self.messages if s >= 1)
+            row["status"] = "error"
+            row["error"] = f"{e}" + (f" [FMU log: {log}]" if log else "")
+            for name, _ in plan.reals:
+                row[name] = math.nan
+            for name, _ in plan.booleans:
+                row[name] = None
+            self._recover()
+            self.fresh = True
+        return row
+
+
+# ---------------------------------------------------------------------------
+# Per-worker cache and the Dask task
+# ---------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class FmuBlob:
+    """The FMU's bytes, shipped to the workers once (scattered), with their digest."""
+    digest: str
+    data: bytes
+
+    @classmethod
+    def from_path(cls, path):
+        data = Path(path).read_bytes()
+        return cls(hashlib.sha256(data).hexdigest(), data)
+
+
+_RUNNERS = {}
+_RUNNERS_LOCK = threading.Lock()
+
+
+def worker_runner(blob: FmuBlob, outputs=None) -> FmuRunner:
+    """This thread's runner for the FMU `blob` (extracted and instantiated on first use)."""
+    key = (blob.digest, tuple(outputs or ()), threading.get_ident())
+    runner = _RUNNERS.get(key)
+    if runner is None:
+        with _RUNNERS_LOCK:
+            fmu_dir = Path(tempfile.gettempdir()) / f"qzs_sweep_fmu_{blob.digest[:16]}"
+            fmu_dir.mkdir(exist_ok=True)
+            fmu_file = fmu_dir / "QzsIsolator.fmu"
+            if not fmu_file.exists():
+                tmp = fmu_dir / f"QzsIsolator.fmu.{os.getpid()}.{threading.get_ident()}"
+                tmp.write_bytes(blob.data)
+                os.replace(tmp, fmu_file)
+        runner = FmuRunner(fmu_file, outputs, instance_name=f"sweep-{os.getpid()}-{threading.get_ident()}")
+        _RUNNERS[key] = runner
+    return runner
+
+
+def run_batch(blob: FmuBlob, batch, tolerance=None, stop_time=None, outputs=None, steps=1):
+    """Dask task: runs a batch [(row index, scenario dict)] on this worker's instance;
+    returns [(row index, result dict)]."""
+    runner = worker_runner(blob, outputs)
+    return [(i, runner.run(s, tolerance=tolerance, stop_time=stop_time, steps=steps)) for i, s in batch]
+
+
+# ---------------------------------------------------------------------------
+# Sweeps
+# ---------------------------------------------------------------------------
+
+def _records(scenarios, plan):
+    check_columns(scenarios.columns, plan)
+    cols = list(scenarios.columns)
+    out = []
+    for i, values in enumerate(scenarios.itertuples(index=False, name=None)):
+        rec = {}
+        for c, v in zip(cols, values):
+            if isinstance(v, np.generic):
+                v = v.item()
+            rec[c] = v
+        out.append((i, rec))
+    return out
+
+
+def _frame(rows, scenarios, plan):
+    import pandas as pd
+
+    df = pd.DataFrame(rows, columns=result_columns(scenarios.columns, plan))
+    for name, _ in plan.booleans:
+        df[name] = df[name].astype("boolean")
+    return df
+
+
+def run_local(scenarios, fmu=None, tolerance=None, stop_time=None, outputs=None, steps=1, runner=None):
+    """The sweep in this process, one instance, no Dask (the direct loop)."""
+    runner = runner or FmuRunner(fmu or default_fmu(), outputs)
+    rows = [runner.run(s, tolerance=tolerance, stop_time=stop_time, steps=steps)
+            for _, s in _records(scenarios, runner.plan)]
+    return _frame(rows, scenarios, runner.plan)
+
+
+def plan_for(fmu, outputs=None) -> Plan:
+    import fmpy
+
+    return make_plan(fmpy.read_model_description(str(fmu)), outputs)
+
+
+def local_cluster(n_workers=2, threads_per_worker=1, processes=True):
+    """A LocalCluster for sweeps: one FMU instance per worker thread; no dashboard."""
+    from distributed import LocalCluster
+
+    return LocalCluster(n_workers=n_workers, threads_per_worker=threads_per_worker, processes=processes,
+                        dashboard_address=None, silence_logs=40)
+
+
+def run_sweep(scenarios, fmu=None, *, client=None, scheduler=None, n_workers=2, threads_per_worker=1,
+              processes=True, batch_size=None, tolerance=None, stop_time=None, outputs=None, steps=1,
+              progress=None, workers=None, stats=None):
+    """The sweep on Dask distributed; returns the result table (pandas), one row per
+    scenario in the table's order.
+
+    client: an existing distributed.Client; else `scheduler` (address of a running
+    scheduler, e.g. tcp://host:8786), else a LocalCluster of `n_workers` workers
+    (processes by default, `threads_per_worker` each), closed at the end.
+    batch_size: scenarios per task (default: about 8 tasks per worker thread, at most
+    500 scenarios each). progress: a tqdm bar on stderr (default: when stderr is a
+    terminal). workers: restrict the tasks to these worker addresses.
+    stats: a dict to receive timings (wall_s, tasks, batch_size).
+    """
+    from distributed import Client, as_completed
+
+    fmu = Path(fmu or default_fmu())
+    plan = plan_for(fmu, outputs)
+    records = _records(scenarios, plan)
+    own_client = client is None
+    cluster = None
+    if own_client:
+        if scheduler:
+            client = Client(scheduler)
+        else:
+            cluster = local_cluster(n_workers, threads_per_worker, processes)
+            client = Client(cluster)
+    try:
+        if scheduler and own_client:
+            # Workers elsewhere do not have this module: ship it.
+            client.upload_file(str(Path(__file__).resolve()))
+        started = time.perf_counter()
+        blob = FmuBlob.from_path(fmu)
+        blob_future = client.scatter(blob, broadcast=True, workers=workers, hash=False)
+        n_threads = sum(client.nthreads(workers).values()) if workers else sum(client.nthreads().values())
+        if batch_size is None:
+            batch_size = max(1, min(500, math.ceil(len(records) / (8 * max(1, n_threads)))))
+        batches = [records[i:i + batch_size] for i in range(0, len(records), batch_size)]
+        futures = [client.submit(run_batch, blob_future, b, tolerance, stop_time, outputs, steps,
+                                 workers=workers, pure=False) for b in batches]
+        rows = [None] * len(records)
+        show = progress if progress is not None else _stderr_is_tty()
+        bar = None
+        if show and records:
+            from tqdm import tqdm
+            bar = tqdm(total=len(records), unit="scenario", desc="sweep", smoothing=0.1)
+        for future in as_completed(futures):
+            done = future.result()
+            for i, row in done:
+                rows[i] = row
+            if bar is not None:
+                bar.update(len(done))
+        if bar is not None:
+            bar.close()
+        if stats is not None:
+            stats.update(wall_s=time.perf_counter() - started, tasks=len(batches), batch_size=batch_size,
+                         threads=n_threads)
+    finally:
+        if own_client:
+            client.close()
+            if cluster is not None:
+                cluster.close()
+    return _frame(rows, scenarios, plan)
+
+
+def _stderr_is_tty():
+    import sys
+
+    try:
+        return sys.stderr.isatty()
+    except Exception:  # noqa: BLE001
+        return False
+
+
+def impact_velocity(energy, m=142.85):
+    """v_start of an impact of `energy` J into mass m: sqrt(2 E / m)."""
+    return np.sqrt(2.0 * np.asarray(energy, dtype=float) / m)
