@@ -31,12 +31,14 @@ from __future__ import annotations
 import atexit
 import ctypes
 import hashlib
+import io
 import math
 import os
 import shutil
 import tempfile
 import threading
 import time
+import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -153,13 +155,18 @@ def _is_missing(value):
 class FmuRunner:
     """One FMU instance, extracted and instantiated once, reused across scenarios."""
 
-    def __init__(self, fmu_path, outputs=None, instance_name="sweep"):
+    def __init__(self, fmu, outputs=None, instance_name="sweep"):
+        """fmu: the .fmu's path, or its bytes (as shipped to a worker)."""
         import fmpy
         from fmpy.fmi2 import FMU2Slave
 
         self.unzipdir = tempfile.mkdtemp(prefix="qzs_sweep_")
         atexit.register(shutil.rmtree, self.unzipdir, True)
-        fmpy.extract(str(fmu_path), self.unzipdir)
+        if isinstance(fmu, (bytes, bytearray)):
+            with zipfile.ZipFile(io.BytesIO(fmu)) as z:
+                z.extractall(self.unzipdir)
+        else:
+            fmpy.extract(str(fmu), self.unzipdir)
         self.md = fmpy.read_model_description(self.unzipdir)
         self.plan = make_plan(self.md, outputs)
         self.messages = []
@@ -290,16 +297,9 @@ def worker_runner(blob: FmuBlob, outputs=None) -> FmuRunner:
     key = (blob.digest, tuple(outputs or ()), threading.get_ident())
     runner = _RUNNERS.get(key)
     if runner is None:
+        runner = FmuRunner(blob.data, outputs, instance_name=f"sweep-{os.getpid()}-{threading.get_ident()}")
         with _RUNNERS_LOCK:
-            fmu_dir = Path(tempfile.gettempdir()) / f"qzs_sweep_fmu_{blob.digest[:16]}"
-            fmu_dir.mkdir(exist_ok=True)
-            fmu_file = fmu_dir / "QzsIsolator.fmu"
-            if not fmu_file.exists():
-                tmp = fmu_dir / f"QzsIsolator.fmu.{os.getpid()}.{threading.get_ident()}"
-                tmp.write_bytes(blob.data)
-                os.replace(tmp, fmu_file)
-        runner = FmuRunner(fmu_file, outputs, instance_name=f"sweep-{os.getpid()}-{threading.get_ident()}")
-        _RUNNERS[key] = runner
+            _RUNNERS[key] = runner
     return runner
 
 

@@ -9,7 +9,7 @@ Options: --fmu PATH (default target/fmu/QzsIsolator.fmu or $QZS_FMU); --schedule
 (a running Dask scheduler, e.g. tcp://host:8786; default: a LocalCluster); --workers N
 (LocalCluster workers, default 2); --threads (LocalCluster with threads in one process
 instead of worker processes); --batch-size N; --tolerance TOL; --stop-time S;
---no-progress.
+--progress / --no-progress (the tqdm bar; default: when stderr is a terminal).
 
 The design study: impact energies 500..4000 J (v_start = sqrt(2 E / m)) against a grid
 of friction designs (b0, x_star); the design with the least peak force on the base,
@@ -42,7 +42,7 @@ X_MAX_LIMIT = 0.8  # m
 def sweep_kwargs(args):
     return dict(scheduler=args.scheduler, n_workers=args.workers, processes=not args.threads,
                 batch_size=args.batch_size, tolerance=args.tolerance, stop_time=args.stop_time,
-                progress=False if args.no_progress else None)
+                progress=False if args.no_progress else (True if args.progress else None))
 
 
 # ---------------------------------------------------------------------------
@@ -297,6 +297,7 @@ def main(argv=None):
         p.add_argument("--batch-size", type=int, default=None)
         p.add_argument("--tolerance", type=float, default=None)
         p.add_argument("--stop-time", type=float, default=None)
+        p.add_argument("--progress", action="store_true", help="a progress bar even when stderr is no terminal")
         p.add_argument("--no-progress", action="store_true")
 
     p = sub.add_parser("run", help="scenario table in, results out")
