@@ -63,20 +63,20 @@ def cmd_run(args):
 # design study
 # ---------------------------------------------------------------------------
 
-def design_table(quick=False):
+PAPER_DESIGN = dict(b0=3366.69, x_star=0.35)
+ENERGIES = np.arange(500.0, 4000.1, 500.0)
+
+
+def design_table(b0s, x_stars, paper=False):
+    """Every design (b0, x_star) at every energy; with the paper's design if asked."""
     import pandas as pd
 
-    energies = np.arange(500.0, 4000.1, 500.0)
-    b0s = np.linspace(1000.0, 12000.0, 12 if quick else 23)
-    x_stars = np.linspace(0.025, 0.60, 6 if quick else 24)
-    rows = [dict(b0=b0, x_star=xs, v_start=float(qs.impact_velocity(e, MASS)), energy_J=e)
-            for b0 in b0s for xs in x_stars for e in energies]
-    # The paper's design (the defaults) for comparison.
-    rows += [dict(b0=3366.69, x_star=0.35, v_start=float(qs.impact_velocity(e, MASS)), energy_J=e)
-             for e in energies]
-    df = pd.DataFrame(rows)
-    df.insert(0, "scenario", range(len(df)))
-    return df
+    designs = [(b0, xs) for b0 in b0s for xs in x_stars]
+    if paper:
+        designs.append((PAPER_DESIGN["b0"], PAPER_DESIGN["x_star"]))
+    rows = [dict(b0=float(b0), x_star=float(xs), v_start=float(qs.impact_velocity(e, MASS)), energy_J=e)
+            for b0, xs in designs for e in ENERGIES]
+    return pd.DataFrame(rows)
 
 
 def peak_base_force(res):
@@ -86,51 +86,96 @@ def peak_base_force(res):
     return MASS * (G + res["a_body_peak"]), "m (g + a_body_peak), an upper bound of max |F_base|"
 
 
-def cmd_design(args):
-    import pandas as pd
-
-    table = design_table(args.quick)
-    scen = table.drop(columns=["energy_J"])
-    stats = {}
-    res = qs.run_sweep(scen, args.fmu, stats=stats, **sweep_kwargs(args))
+def sweep_designs(table, args, client):
+    res = qs.run_sweep(table.drop(columns=["energy_J"]), args.fmu, client=client, batch_size=args.batch_size,
+                       tolerance=args.tolerance, stop_time=args.stop_time,
+                       progress=False if args.no_progress else (True if args.progress else None))
     res["energy_J"] = table["energy_J"].values
     res["peak_F_base_N"], label = peak_base_force(res)
+    return res, label
+
+
+def per_design(res):
+    return res.groupby(["b0", "x_star"]).agg(
+        worst_peak_F_base_N=("peak_F_base_N", "max"), worst_x_max_m=("x_max", "max"),
+        failed=("status", lambda s: int((s != "ok").sum()))).reset_index()
+
+
+def best_design(designs):
+    feasible = designs[(designs["worst_x_max_m"] <= X_MAX_LIMIT) & (designs["failed"] == 0)]
+    return (None if feasible.empty else feasible.loc[feasible["worst_peak_F_base_N"].idxmin()]), feasible
+
+
+def cmd_design(args):
+    import pandas as pd
+    from distributed import Client
+
+    b0s = np.linspace(1000.0, 12000.0, 12 if args.quick else 23)
+    x_stars = np.linspace(0.025, 0.60, 6 if args.quick else 24)
+    started = time.perf_counter()
+    if args.scheduler:
+        client, cluster = Client(args.scheduler), None
+    else:
+        cluster = qs.local_cluster(args.workers, 1, not args.threads)
+        client = Client(cluster)
+    try:
+        # 1. The coarse grid, and the paper's design.
+        coarse, label = sweep_designs(design_table(b0s, x_stars, paper=True), args, client)
+        is_paper = (coarse["b0"] == PAPER_DESIGN["b0"]) & (coarse["x_star"] == PAPER_DESIGN["x_star"])
+        paper_rows, coarse = coarse[is_paper], coarse[~is_paper]
+        grid_designs = per_design(coarse)
+        best, _ = best_design(grid_designs)
+        # 2. A finer grid around the coarse optimum (one coarse step either way).
+        fine = coarse[:0]
+        if best is not None:
+            db, dx = b0s[1] - b0s[0], x_stars[1] - x_stars[0]
+            fb = np.linspace(max(0.0, best["b0"] - db), best["b0"] + db, 11)
+            fx = np.linspace(max(0.005, best["x_star"] - dx), best["x_star"] + dx, 11)
+            fine, _ = sweep_designs(design_table(fb, fx), args, client)
+        threads = sum(client.nthreads().values())
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+    wall = time.perf_counter() - started
+    res = pd.concat([coarse, fine, paper_rows], ignore_index=True)
     failed = res[res["status"] != "ok"]
     if len(failed):
         print(f"warning: {len(failed)} scenarios failed, e.g. {failed['error'].iloc[0]}")
     REPORT_DIR.mkdir(parents=True, exist_ok=True)
     qs.write_table(res, REPORT_DIR / "sweep_design_study.csv")
 
-    paper = (res["b0"] == 3366.69) & (res["x_star"] == 0.35)
-    grid = res[~paper]
-    per_design = grid.groupby(["b0", "x_star"]).agg(
-        worst_peak_F_base_N=("peak_F_base_N", "max"), worst_x_max_m=("x_max", "max"),
-        failed=("status", lambda s: int((s != "ok").sum()))).reset_index()
-    feasible = per_design[(per_design["worst_x_max_m"] <= X_MAX_LIMIT) & (per_design["failed"] == 0)]
-    lines = [f"# Friction design study (examples/sweep_dask.py design)\n\n",
-             f"{len(res)} scenarios ({stats['wall_s']:.1f} s on {stats['threads']} Dask worker threads): "
-             f"impact energies {table['energy_J'].min():.0f}..{table['energy_J'].max():.0f} J into {MASS} kg, "
-             f"b0 {grid['b0'].min():.0f}..{grid['b0'].max():.0f} N x x_star "
-             f"{grid['x_star'].min():.3f}..{grid['x_star'].max():.3f} m, and the paper's design "
-             f"(b0 = 3366.69 N, x_star = 0.35 m). Peak force on the base: {label}. Constraint: "
-             f"x_max <= {X_MAX_LIMIT} m at every energy.\n\n"]
-    if feasible.empty:
-        lines.append("No design of the grid meets the constraint at every energy.\n")
-        best = None
+    swept = pd.concat([coarse, fine], ignore_index=True)
+    designs = per_design(swept)
+    best, feasible = best_design(designs)
+    lines = ["# Friction design study (examples/sweep_dask.py design)\n\n",
+             f"{len(res)} scenarios ({wall:.1f} s with the cluster's start, {threads} Dask worker threads): "
+             f"impact energies {ENERGIES.min():.0f}..{ENERGIES.max():.0f} J into {MASS} kg; a grid of "
+             f"b0 {b0s.min():.0f}..{b0s.max():.0f} N x x_star {x_stars.min():.3f}..{x_stars.max():.3f} m, "
+             f"then a finer one around its optimum ({len(fine)} scenarios); the paper's design "
+             f"(b0 = {PAPER_DESIGN['b0']} N, x_star = {PAPER_DESIGN['x_star']} m) for comparison. Peak force "
+             f"on the base: {label}. Constraint: x_max <= {X_MAX_LIMIT} m at every energy.\n\n"]
+    if best is None:
+        lines.append("No design of the grid meets the constraint at every energy.\n\n")
     else:
-        best = feasible.loc[feasible["worst_peak_F_base_N"].idxmin()]
-        paper_rows = res[paper]
         lines.append(
             f"**Optimum over all energies: b0 = {best['b0']:.0f} N, x_star = {best['x_star']:.3f} m**: "
             f"peak force on the base {best['worst_peak_F_base_N'] / 1e3:.2f} kN (worst energy), "
             f"x_max {best['worst_x_max_m']:.3f} m at the worst energy. The paper's design: "
             f"{paper_rows['peak_F_base_N'].max() / 1e3:.2f} kN, x_max {paper_rows['x_max'].max():.3f} m"
             f"{' (violates the constraint)' if paper_rows['x_max'].max() > X_MAX_LIMIT else ''}. "
-            f"{len(feasible)} of {len(per_design)} designs are feasible.\n\n")
-    lines.append("Each energy's own optimum (least peak force with x_max <= 0.8 m at that energy):\n\n")
-    lines.append("| energy, J | b0, N | x_star, m | peak force, kN | x_max, m | optimum over all energies: peak force, kN | x_max, m |\n")
-    lines.append("|---|---|---|---|---|---|---|\n")
-    for e, grp in grid.groupby("energy_J"):
+            f"{len(feasible)} of {len(designs)} designs swept are feasible.")
+        edges = [f"{name} = {best[name]:g} is the smallest swept" if best[name] == swept[name].min() else
+                 f"{name} = {best[name]:g} is the largest swept"
+                 for name in ("b0", "x_star") if best[name] in (swept[name].min(), swept[name].max())]
+        if edges:
+            lines.append(f" The optimum lies on the edge of what was swept ({'; '.join(edges)}).")
+        lines.append("\n\n")
+    lines.append(f"Each energy's own optimum (least peak force with x_max <= {X_MAX_LIMIT} m at that energy), "
+                 "and the optimum over all energies at each energy:\n\n")
+    lines.append("| energy, J | b0, N | x_star, m | peak force, kN | x_max, m | optimum over all energies: "
+                 "peak force, kN | x_max, m |\n|---|---|---|---|---|---|---|\n")
+    for e, grp in swept.groupby("energy_J"):
         ok = grp[(grp["x_max"] <= X_MAX_LIMIT) & (grp["status"] == "ok")]
         at_best = grp[(grp["b0"] == best["b0"]) & (grp["x_star"] == best["x_star"])] if best is not None else grp[:0]
         cells = [f"{e:.0f}"]
@@ -147,21 +192,21 @@ def cmd_design(args):
         lines.append("| " + " | ".join(cells) + " |\n")
     text = "".join(lines)
     (REPORT_DIR / "sweep_design_study.md").write_text(text)
-    plot_design(res, grid, per_design, best, label, REPORT_DIR / "sweep_design_study.png")
+    plot_design(paper_rows, swept, grid_designs, best, label, REPORT_DIR / "sweep_design_study.png")
     print(text)
     print(f"wrote {REPORT_DIR / 'sweep_design_study.csv'}, .md and .png")
 
 
-def plot_design(res, grid, per_design, best, label, path):
+def plot_design(paper, swept, grid_designs, best, label, path):
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    b0s = np.sort(per_design["b0"].unique())
-    xss = np.sort(per_design["x_star"].unique())
-    peak = per_design.pivot(index="x_star", columns="b0", values="worst_peak_F_base_N").loc[xss, b0s].values
-    xmax = per_design.pivot(index="x_star", columns="b0", values="worst_x_max_m").loc[xss, b0s].values
+    b0s = np.sort(grid_designs["b0"].unique())
+    xss = np.sort(grid_designs["x_star"].unique())
+    peak = grid_designs.pivot(index="x_star", columns="b0", values="worst_peak_F_base_N").loc[xss, b0s].values
+    xmax = grid_designs.pivot(index="x_star", columns="b0", values="worst_x_max_m").loc[xss, b0s].values
     fig, (ax, ax2) = plt.subplots(1, 2, figsize=(12.5, 5.0), gridspec_kw=dict(width_ratios=[1.25, 1]))
     masked = np.ma.masked_where(xmax > X_MAX_LIMIT, peak / 1e3)
     from matplotlib.colors import ListedColormap
@@ -175,16 +220,16 @@ def plot_design(res, grid, per_design, best, label, path):
     if best is not None:
         ax.plot(best["b0"], best["x_star"], marker="*", color="white", markeredgecolor="black", markersize=16,
                 label=f"optimum: b0 {best['b0']:.0f} N, x_star {best['x_star']:.3f} m")
-    ax.plot(3366.69, 0.35, marker="o", color="orange", markeredgecolor="black", label="paper's design")
+    ax.plot(PAPER_DESIGN["b0"], PAPER_DESIGN["x_star"], marker="o", color="orange", markeredgecolor="black", label="paper's design")
     ax.set_xlabel("b0, N")
     ax.set_ylabel("x_star, m")
     ax.set_title(f"Design map, 500..4000 J (grey: x_max > {X_MAX_LIMIT} m at some energy)", fontsize=10)
     ax.legend(loc="upper right", fontsize=8)
 
-    paper = res[(res["b0"] == 3366.69) & (res["x_star"] == 0.35)].sort_values("energy_J")
+    paper = paper.sort_values("energy_J")
     ax2.plot(paper["energy_J"], paper["peak_F_base_N"] / 1e3, "o-", color="orange", label="paper's design: peak force")
     if best is not None:
-        opt = grid[(grid["b0"] == best["b0"]) & (grid["x_star"] == best["x_star"])].sort_values("energy_J")
+        opt = swept[(swept["b0"] == best["b0"]) & (swept["x_star"] == best["x_star"])].sort_values("energy_J")
         ax2.plot(opt["energy_J"], opt["peak_F_base_N"] / 1e3, "*-", color="C0", label="optimum: peak force")
     ax2.set_xlabel("impact energy, J")
     ax2.set_ylabel(f"peak force on the base, kN ({label.split(',')[0]})")
