@@ -1212,6 +1212,31 @@ fn communication_point_must_match_the_fmus_time_within_relative_1e_9() {
 }
 
 #[test]
+fn a_step_from_within_the_slack_runs_from_the_fmus_own_time() {
+    // Regression: the target used to be the master's currentCommunicationPoint + h.
+    // After reaching t = 1, doStep(1 - 5e-10, 1e-10) is accepted (within the 1e-9
+    // slack) and aimed at 1 - 4e-10, behind the FMU: "cannot go back in time", and the
+    // instance was lost. Now it runs from the FMU's own time to 1 + 1e-10, exactly as
+    // doStep(1, 1e-10) does on a twin.
+    let fmu = Instance::new("rb_slack");
+    let twin = Instance::new("rb_slack_twin");
+    for f in [&fmu, &twin] {
+        f.initialize();
+        assert_eq!(f.run(0.0, 0.5, 2).0, OK);
+        assert_eq!(f.last_successful_time(), (OK, 1.0));
+    }
+    assert_eq!(fmu.do_step(1.0 - 5e-10, 1e-10), OK, "{:?}", fmu.messages());
+    assert_eq!(twin.do_step(1.0, 1e-10), OK);
+    assert_eq!(fmu.last_successful_time(), (OK, 1.0 + 1e-10));
+    for v in [vr::X, vr::V, vr::E_DISSIPATED, vr::X_MAX] {
+        assert_eq!(fmu.real(v).to_bits(), twin.real(v).to_bits());
+    }
+    // And the next step from the master's slightly-off clock continues seamlessly.
+    assert_eq!(fmu.do_step(1.0 + 1e-10 + 5e-10, 1e-3), OK);
+    assert_eq!(fmu.last_successful_time(), (OK, 1.0 + 1e-10 + 1e-3));
+}
+
+#[test]
 fn a_step_past_the_stop_time_is_an_error() {
     let fmu = Instance::new("rb_stop_time");
     assert_eq!(fmu.setup(Some(1e-8), 0.0, Some(0.01)), OK);

@@ -64,6 +64,11 @@ pub mod vr {
     pub const X_MIN: u32 = 308;
     pub const A_BODY_PEAK: u32 = 309;
     pub const STUCK: u32 = 310;
+    pub const A_BODY_MAX: u32 = 311;
+    pub const A_BODY_MIN: u32 = 312;
+    pub const F_BASE_MAX: u32 = 313;
+    pub const F_BASE_MIN: u32 = 314;
+    pub const SLIDING: u32 = 315;
 
     /// The Real parameters, 0..=18.
     pub const REAL_PARAMETERS: [u32; 19] = [
