@@ -164,10 +164,16 @@ def dask_section(d, native):
              f"{'yes' if d['dask_equals_direct'] else 'NO'} ({d['ok']} of {d['scenarios']} scenarios ok). "
              f"2 workers / 1 worker: {d['dask_2']['scenarios_per_s'] / d['dask_1']['scenarios_per_s']:.2f}x on "
              "this 2-core machine."
+             + (f" In the same run the native sweep gained only "
+                f"{native['scenarios_per_s'] / native['scenarios_per_s_1_thread']:.2f}x from its second thread: "
+                "the second core was busy with other work, so the 2-worker figure shows that contention, "
+                "not Dask's scaling."
+                if native and native["scenarios_per_s"] < 1.3 * native["scenarios_per_s_1_thread"] else "")
              + (f" The fmpy path (ctypes calls, Python objects) adds {d['direct']['us_per_scenario'] - nat:,.0f} us "
-                f"per scenario to the native {nat:.1f} us; Dask adds "
-                f"{d['dask_1']['us_per_scenario'] - d['direct']['us_per_scenario']:,.0f} us more on one worker "
-                "(tasks, serialization, gathering)." if nat else "")
+                f"per scenario to the native {nat:.1f} us; the 1-worker Dask sweep took "
+                f"{d['dask_1']['us_per_scenario'] - d['direct']['us_per_scenario']:,.0f} us more per scenario "
+                "than the direct loop (Dask's tasks, serialization and gathering, and whatever else ran on "
+                "the machine meanwhile)." if nat else "")
              + " `fmpy.simulate_fmu`, which instantiates and frees the FMU in every call and records the outputs "
              "at every communication step, takes milliseconds per run (side-by-side section); the tool keeps "
              "one instance per worker and makes one fmi2DoStep per scenario.\n")
