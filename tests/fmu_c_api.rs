@@ -40,6 +40,11 @@ fn library_links_nothing_beyond_the_c_runtime() {
             "libgcc_s.so",
             "ld-linux",
             "/lib64/ld-linux",
+            // Parts of glibc before 2.34, which the packaged binary is linked against
+            // (glibc 2.17, see build-fmu): the C runtime too.
+            "libpthread.so",
+            "libdl.so",
+            "librt.so",
         ];
         assert!(
             allowed.iter().any(|a| name.contains(a)),

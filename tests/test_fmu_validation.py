@@ -53,10 +53,15 @@ def test_validate_fmu_reports_no_problems(fmu_file):
     assert validate_fmu(fmu_file) == []
 
 
+def test_fmpy_lists_both_platforms(fmu_file):
+    # SPEC 2.1: linux64 and win64 (darwin64 is not built: see the README).
+    assert sorted(fmpy.supported_platforms(fmu_file)) == ["linux64", "win64"]
+
+
 def test_archive_layout(fmu_file):
     names = set(zipfile.ZipFile(fmu_file).namelist())
     for required in ("modelDescription.xml", "binaries/linux64/QzsIsolator.so",
-                     "documentation/index.html"):
+                     "binaries/win64/QzsIsolator.dll", "documentation/index.html"):
         assert required in names, f"{required} missing from the FMU"
 
 

@@ -296,6 +296,16 @@ springs, <code>R = F_sigma(x + x0)</code> with
 positive upward; <code>F_base = R + F_friction + c_v v</code> is the force passed to the
 base, positive downward; <code>a_body = a_base + x''</code>.</li>
 </ul>
+<h2>Platforms</h2>
+<ul>
+<li><code>binaries/linux64/QzsIsolator.so</code>: x86_64 Linux with glibc 2.17 or newer;
+links only the C runtime.</li>
+<li><code>binaries/win64/QzsIsolator.dll</code>: x86_64 Windows 10 or newer; needs only
+system DLLs.</li>
+<li><code>darwin64</code> is not included: macOS binaries need Apple's SDK. A Mac user
+builds <code>binaries/darwin64/QzsIsolator.dylib</code> natively with the project's
+<code>./build-fmu</code> and adds it to the archive.</li>
+</ul>
 <h2>Simulation</h2>
 <p>Adaptive Dormand-Prince integration with dense output: DOP853 (8th order) at
 tolerances of 1e-8 and tighter, DOPRI5 (5th order) above. The tolerance of
