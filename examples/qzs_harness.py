@@ -42,7 +42,8 @@ DEFAULTS = dict(
 )
 
 OUTPUTS = ["x", "v", "a_body", "F_spring", "F_friction", "F_base", "E_dissipated",
-           "x_max", "x_min", "a_body_peak", "stuck"]
+           "x_max", "x_min", "a_body_peak", "a_body_max", "a_body_min", "F_base_max",
+           "F_base_min", "stuck", "sliding"]
 
 SPRING_MODELS = {1: "tanh", 2: "geometric", 3: "linear"}
 FRICTION_MODELS = {0: "none", 1: "constant", 2: "variable"}
@@ -52,6 +53,11 @@ IMPACT_ENERGY = 2000.0  # J, the paper's impact
 # SPEC section 4, case 1 (constant friction)
 CASE1_START_VALUES = dict(friction_model=1, x0=0.0, b0=2805.57)
 CASE1_PAPER_X_MAX = 0.703  # m, eq. 4
+# Paper case 2 (the defaults): lower stop x_max and first upper stop x_2 of the model,
+# from the independent scipy solution (qzs_reference.reference_first_oscillation,
+# DOP853 at rtol 1e-12, stops and kinks as events). Tests compare the FMU with these.
+CASE2_X_MAX_REFERENCE = 0.699922097718  # m
+CASE2_X_MIN_REFERENCE = -0.110033788731  # m
 
 # SPEC section 4, case 2 (defaults): (key, label, paper value, unit)
 CASE2_ROWS = [

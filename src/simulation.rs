@@ -22,10 +22,11 @@ pub const DEFAULT_TOLERANCE: f64 = 1e-8;
 const ABSOLUTE_SCALE: State = [1e-3, 1e-2, 1e-3];
 
 /// Internal steps one call of [`Simulation::advance_to`] may take before it gives up,
-/// so that no input can make a call run unbounded: about 25 ms in a release build
-/// (0.4 s unoptimized). The paper's whole 2 s impact takes ~150 steps, so only absurd
-/// input (a stiffness far beyond the model's range, a step of years) reaches it; a
-/// shorter communication step then gets further, since the budget is per call.
+/// so that no input can make a call run unbounded: about 65 ms of CPU in a release
+/// build (1 s unoptimized) on the stiff model of the robustness tests. The paper's
+/// whole 2 s impact takes 40 steps, so only absurd input (a stiffness far beyond the
+/// model's range, a step of years) reaches it; a shorter communication step then gets
+/// further, since the budget is per call.
 pub const DEFAULT_MAX_STEPS_PER_ADVANCE: u64 = 100_000;
 
 /// Why the simulation could not do what was asked. The state before the call is kept

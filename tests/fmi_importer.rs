@@ -14,6 +14,12 @@ use qzs_isolator::fmi::model_description::{MODEL_IDENTIFIER, guid};
 use qzs_isolator::fmi::variables::{self, BaseType, VARIABLES};
 use std::path::{Path, PathBuf};
 
+/// Paper case 2 (the defaults): the lower stop and the first upper stop from an
+/// independent solution, scipy's DOP853 at rtol 1e-12 with the stops and kinks as
+/// events (examples/qzs_reference.py, `reference_first_oscillation`).
+const CASE2_X_MAX: f64 = 0.699_922_097_718;
+const CASE2_X_MIN: f64 = -0.110_033_788_731;
+
 /// Where `./build-fmu` writes the FMU.
 fn fmu_path() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("target/fmu/QzsIsolator.fmu")
@@ -146,7 +152,7 @@ fn importer_parses_the_model_description_and_sees_every_variable() {
         let (variability, initial) = match (&sv.causality, t.base_type) {
             (Causality::Parameter, _) => (Variability::Fixed, Some(Initial::Exact)),
             (Causality::Input, _) => (Variability::Continuous, None),
-            (Causality::Output, BaseType::Boolean) => {
+            (Causality::Output, BaseType::Boolean | BaseType::Integer) => {
                 (Variability::Discrete, Some(Initial::Calculated))
             }
             (Causality::Output, _) => (Variability::Continuous, Some(Initial::Calculated)),
@@ -165,6 +171,9 @@ fn importer_parses_the_model_description_and_sees_every_variable() {
             (ScalarVariableElement::Enumeration, BaseType::Enumeration(_)) => {}
             (ScalarVariableElement::Boolean(b), BaseType::Boolean) => {
                 assert_eq!(b.start, None, "{n}");
+            }
+            (ScalarVariableElement::Integer(i), BaseType::Integer) => {
+                assert_eq!(i.start, None, "{n}");
             }
             (e, b) => panic!("{n}: importer sees {e:?}, table says {b:?}"),
         }
@@ -276,9 +285,12 @@ fn default_experiment_through_the_importer_reproduces_the_paper() {
         (x_min + 0.11).abs() <= 0.02 * 0.11,
         "x_min {x_min} vs the paper's -0.11"
     );
-    // The model's own values (tight-tolerance reference, 5 decimals).
-    assert!((x_max - 0.69992).abs() < 1e-5, "x_max {x_max}");
-    assert!((x_min + 0.11003).abs() < 1e-5, "x_min {x_min}");
+    // The model's own values: the independent scipy solution of the same equations at
+    // rtol 1e-12 (examples/qzs_reference.py) gives x_max = 0.6999220977 m and
+    // x_min = -0.1100337887 m; the FMU at its default tolerance 1e-8 agrees to 3.6e-10
+    // and 4.1e-10 m. Bound 2e-9 m: 5x that, the FMU's self-convergence level.
+    assert!((x_max - CASE2_X_MAX).abs() < 2e-9, "x_max {x_max}");
+    assert!((x_min - CASE2_X_MIN).abs() < 2e-9, "x_min {x_min}");
     // The extremes are located between communication points, so they bound the samples,
     // and a 1 ms grid lands close to them (v = 0 there).
     assert!(
@@ -395,7 +407,10 @@ fn parameters_set_through_the_importer_give_the_constant_friction_case() {
     initialize(&mut fmu, name, Some(1e-8), 0.0, 2.0);
     run(&mut fmu, name, 0.0, 1e-3, 2000);
     let x_max = real(&mut fmu, name, vr::X_MAX);
-    assert!((x_max - 0.69992).abs() < 1e-5, "after reset: x_max {x_max}");
+    assert!(
+        (x_max - CASE2_X_MAX).abs() < 2e-9,
+        "after reset: x_max {x_max}"
+    );
 
     // An out-of-range enumeration is refused with an error, not taken.
     Common::reset(&mut fmu).expect("reset");

@@ -15,8 +15,11 @@ use fmi_sys::fmi2::*;
 use std::ffi::{CStr, CString};
 use std::time::Duration;
 
-/// Generous limit for one FMI call in a hang check (debug build, busy 2-core machine).
-const HANG_LIMIT: Duration = Duration::from_secs(5);
+/// Bound on the CPU time of one FMI call (see `common::within`: CPU time, so waiting
+/// for a core on a loaded machine does not count). The costliest call here is a step
+/// that uses up its budget of 100 000 internal steps on the stiff model: 0.97 s of CPU
+/// in a debug build, 65 ms in a release build. 4x the debug figure.
+const HANG_LIMIT: Duration = Duration::from_secs(4);
 
 /// Start time at which a stiff linear spring (see [`stiff`]) needs steps below the
 /// resolution of `t`: the integrator cannot meet the tolerance on the first step.
@@ -526,7 +529,10 @@ fn reset_restores_every_start_value_time_and_extreme() {
     assert_eq!(fmu.real(vr::E_DISSIPATED), 0.0);
     assert_eq!(bits(&fmu.outputs()), fresh_outputs);
     assert_eq!(run_default_from_initialization_mode(&fmu), expected);
-    assert_eq!(fmu.last_successful_time(), (OK, 1.0));
+    // The FMU's own time: 1000 steps of 1 ms, added up in floating point as the fresh
+    // instance added them (1.0000000000000007).
+    assert_eq!(fmu.last_successful_time(), fresh.last_successful_time());
+    assert!((fmu.last_successful_time().1 - 1.0).abs() < 1e-14);
 }
 
 // ---------------------------------------------------------------------------------
@@ -1245,7 +1251,9 @@ fn a_step_past_the_stop_time_is_an_error() {
     assert_eq!(fmu.run(0.0, 1e-3, 10).0, OK);
     fmu.expect(
         ERROR,
-        &["fmi2DoStep: a step to t = 0.011 s goes past the stop time 0.01 s"],
+        // The target is the FMU's own time plus the step: 10 steps of 1 ms add up to
+        // 0.010000000000000002 in floating point.
+        &["fmi2DoStep: a step to t = 0.011000000000000003 s goes past the stop time 0.01 s"],
         |f| f.do_step(0.01, 1e-3),
     );
     // A stop time before the start time is refused when it is set.

@@ -28,9 +28,11 @@ use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::time::{Duration, Instant};
 
-/// Hang check per call (debug build on a busy machine; normal calls take microseconds,
-/// a step that exhausts its budget well under a second).
-const CALL_LIMIT: Duration = Duration::from_secs(10);
+/// Bound on the CPU time of one call (see `common::within`): normal calls take
+/// microseconds; a step that uses up its whole budget of 100 000 internal steps takes
+/// about 1 s in a debug build and 65 ms in a release build (the stiff model of
+/// `fmi_robustness`). 4x the debug figure.
+const CALL_LIMIT: Duration = Duration::from_secs(4);
 
 /// xorshift64* (Vigna, "An experimental exploration of Marsaglia's xorshift
 /// generators, scrambled", 2016): small, fast and good enough to pick test cases.

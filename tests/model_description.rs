@@ -4,7 +4,9 @@
 
 use qzs_isolator::Parameters;
 use qzs_isolator::fmi::logging::LogCategory;
-use qzs_isolator::fmi::model_description::{MODEL_IDENTIFIER, guid, model_description_xml};
+use qzs_isolator::fmi::model_description::{
+    MODEL_IDENTIFIER, guid, guid_of, model_description_xml,
+};
 use qzs_isolator::fmi::variables::{
     BaseType, Causality, FRICTION_MODEL_ITEMS, SPRING_MODEL_ITEMS, VARIABLES, Var,
     output_dependencies,
@@ -1143,4 +1145,26 @@ fn optional_attributes_are_consistent() {
             assert!(e.quantity.as_ref().is_none_or(|q| !q.is_empty()));
         }
     }
+}
+
+#[test]
+fn guid_is_a_hash_of_the_interface() {
+    // SPEC 2.4: the GUID changes whenever the interface changes. It is the FNV-1a
+    // 128-bit hash of the model description with the GUID left empty, so it is
+    // recomputed from the committed file here, and any edit of that text (a variable,
+    // a unit, a capability, the version) gives another one.
+    let xml = committed_xml();
+    let g = guid();
+    assert_eq!(xml.matches(g).count(), 1, "the GUID appears once");
+    let blank = xml.replace(&format!(r#"guid="{g}""#), r#"guid="""#);
+    assert_ne!(blank, xml);
+    assert_eq!(guid_of(&blank), g);
+    // One changed character anywhere changes the GUID.
+    let edited = blank.replacen("Protected mass", "Protected masS", 1);
+    assert_ne!(edited, blank);
+    assert_ne!(guid_of(&edited), g);
+    let renamed = blank.replacen(r#"name="a_body_max""#, r#"name="a_body_mx""#, 1);
+    assert_ne!(guid_of(&renamed), g);
+    // Not the hand-written GUID the FMU carried before it was derived.
+    assert_ne!(g, "{8f3b6a2e-5c1d-4e7a-9b2f-2d6c1e0a9f41}");
 }

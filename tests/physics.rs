@@ -15,7 +15,8 @@ use qzs_isolator::model::{
 };
 use qzs_isolator::scenarios::{paper_case_1, paper_case_2, run_first_oscillation};
 use qzs_isolator::simulation::{
-    DEFAULT_TOLERANCE, EventRecord, Outputs, Simulation, SimulationError,
+    DEFAULT_MAX_STEPS_PER_ADVANCE, DEFAULT_TOLERANCE, EventRecord, Outputs, Simulation,
+    SimulationError,
 };
 
 /// Impact energy of the paper's experiments, J (SPEC section 4).
@@ -729,6 +730,25 @@ fn step_budget_and_bad_input_are_errors_not_hangs() {
         Err(SimulationError::TooManySteps { steps: 3, .. }) => {}
         other => panic!("expected TooManySteps, got {other:?}"),
     }
+    // The work of one call is bounded by counted steps, not by time: a model far too
+    // stiff for the tolerance (1e12 N/m on 1 g) stops after exactly the budget.
+    let stiff = Parameters {
+        spring_model: qzs_isolator::model::SpringModel::Linear,
+        c_lin: 1e12,
+        m: 1e-3,
+        ..Parameters::default()
+    };
+    let mut sim = Simulation::new(stiff, 0.0, DEFAULT_TOLERANCE).unwrap();
+    let steps_before = sim.solver_stats().accepted_steps;
+    match sim.advance_to(1.0, |_| {}) {
+        Err(SimulationError::TooManySteps { steps, t }) => {
+            assert_eq!(steps, DEFAULT_MAX_STEPS_PER_ADVANCE);
+            assert!(t > 0.0 && t < 1.0);
+        }
+        other => panic!("expected TooManySteps, got {other:?}"),
+    }
+    let accepted = sim.solver_stats().accepted_steps - steps_before;
+    assert_eq!(accepted, DEFAULT_MAX_STEPS_PER_ADVANCE);
     let mut sim = Simulation::new(Parameters::default(), 0.0, DEFAULT_TOLERANCE).unwrap();
     sim.advance_to(0.5, |_| {}).unwrap();
     let before = sim;

@@ -26,7 +26,10 @@ def test_case2_matches_paper_within_2_percent(case2, key, label, paper, unit):
 def test_case2_matches_tight_tolerance_reference(case2, case2_reference, key):
     """The FMU (tolerance 1e-8) against scipy DOP853 at rtol 1e-12 (qzs_reference)."""
     _, q = case2
-    assert q[key] == pytest.approx(case2_reference[key], rel=2e-6, abs=1e-6)
+    # Achieved: at most 5.3e-8 relative (v_zero_up; the velocities at the crossings are
+    # read off the 1e-4 s output grid), 4e-10 m on the stops, 2.4e-11 s on their times.
+    # Bounds: 2e-7 relative, and 2e-9 absolute for the values near zero.
+    assert q[key] == pytest.approx(case2_reference[key], rel=2e-7, abs=2e-9)
 
 
 def test_case2_first_oscillation_shape(case2):
@@ -56,7 +59,8 @@ def test_case1_against_reference(case1):
     ref, _ = reference_first_oscillation(H.CASE1_START_VALUES, stop_time=2.0)
     _, q = case1
     for key in ("x_max", "x_2", "F_x2", "E_x2", "v_x_star_down", "v_x_star_up", "v_zero_up"):
-        assert q[key] == pytest.approx(ref[key], rel=2e-6, abs=1e-6), key
+        # Achieved: at most 9.9e-8 relative (x_2 = -0.0088 m: 8.7e-10 m); as case 2.
+        assert q[key] == pytest.approx(ref[key], rel=2e-7, abs=2e-9), key
 
 
 def test_case1_ends_stuck_in_static_balance(case1):
@@ -82,9 +86,12 @@ def test_results_do_not_depend_on_output_interval():
     coarse = H.simulate(stop_time=2.0, output_interval=1e-2)
     idx = np.searchsorted(fine["time"], coarse["time"])
     assert np.allclose(fine["time"][idx], coarse["time"], atol=1e-12, rtol=0)
-    for name, tol in (("x", 1e-6), ("v", 1e-5), ("E_dissipated", 1e-4), ("x_max", 1e-7)):
-        dev = np.max(np.abs(fine[name][idx] - coarse[name]))
-        assert dev <= tol, f"{name}: max deviation {dev:.3g} between 1e-3 and 1e-2 steps"
+    # The integrator's grid does not depend on the communication points, so the
+    # results are not just close: they are the same numbers.
+    for name in ("x", "v", "E_dissipated", "x_max", "x_min", "a_body_max", "a_body_min",
+                 "F_base_max", "F_base_min", "a_body_peak", "sliding"):
+        assert np.array_equal(fine[name][idx], coarse[name]), \
+            f"{name}: 1e-3 and 1e-2 s steps differ by {np.max(np.abs(fine[name][idx] - coarse[name])):.3g}"
 
 
 def test_tolerance_is_the_integrator_tolerance():
@@ -154,7 +161,9 @@ def test_energy_balance(c_v):
 
     x, v = res["x"], res["v"]
     balance = 0.5 * m * p["v_start"] ** 2 + m * g * x - (U(x) - U(0.0)) - 0.5 * m * v ** 2
-    assert np.max(np.abs(balance - res["E_dissipated"])) < 1e-3
+    # Achieved: 1.7e-5 J (c_v = 0) and 1.1e-5 J (c_v = 250) out of ~2000 J, i.e. ~1e-8
+    # relative: the integrator's tolerance. Bound 5e-5 J.
+    assert np.max(np.abs(balance - res["E_dissipated"])) < 5e-5
 
 
 def test_linear_spring_without_friction_is_harmonic():
@@ -193,7 +202,10 @@ def test_energy_series_x2_varies_little():
     xm = np.array([q[e]["x_max"] for e in q])
     f2 = np.array([q[e]["F_x2"] for e in q])
     assert np.all(np.isfinite(x2)) and np.all(x2 < 0), x2
-    assert q[2000.0]["x_2"] == pytest.approx(-0.11003, abs=2e-4)  # coarser grid, same value
+    # The 2000 J run is paper case 2: x_2 = -0.1100337887 m in the rtol 1e-12 scipy
+    # reference (qzs_reference). Here x_2 is read off a 1 ms grid (energy_series), so
+    # it is within ~v*dt of the located stop; bound 2e-4 m.
+    assert q[2000.0]["x_2"] == pytest.approx(H.CASE2_X_MIN_REFERENCE, abs=2e-4)
     # a factor 4 in energy moves the lower stop by ~0.86 m but x_2 by < 2 cm
     assert np.ptp(x2) < 0.2 * abs(q[2000.0]["x_2"])
     assert np.ptp(x2) < 0.05 * np.ptp(xm)

@@ -28,6 +28,7 @@ ENUM_PARAMETERS = {"spring_model": 1, "friction_model": 2}
 REAL_OUTPUTS = {
     "x": "m", "v": "m/s", "a_body": "m/s2", "F_spring": "N", "F_friction": "N",
     "F_base": "N", "E_dissipated": "J", "x_max": "m", "x_min": "m", "a_body_peak": "m/s2",
+    "a_body_max": "m/s2", "a_body_min": "m/s2", "F_base_max": "N", "F_base_min": "N",
 }
 
 
@@ -82,7 +83,8 @@ def test_header_and_capabilities(md):
 
 
 def test_variable_names_are_exactly_the_spec(variables):
-    expected = set(PARAMETERS) | set(ENUM_PARAMETERS) | set(REAL_OUTPUTS) | {"a_base", "stuck"}
+    expected = set(PARAMETERS) | set(ENUM_PARAMETERS) | set(REAL_OUTPUTS) | {"a_base", "stuck",
+                                                                             "sliding"}
     assert set(variables) == expected
 
 
@@ -133,9 +135,14 @@ def test_stuck_output(variables):
     assert (v.type, v.causality) == ("Boolean", "output")
 
 
+def test_sliding_output(variables):
+    v = variables["sliding"]
+    assert (v.type, v.causality, v.variability) == ("Integer", "output", "discrete")
+
+
 def test_model_structure_lists_every_output(md, variables):
     listed = [u.variable.name for u in md.outputs]
-    assert sorted(listed) == sorted(list(REAL_OUTPUTS) + ["stuck"])
+    assert sorted(listed) == sorted(list(REAL_OUTPUTS) + ["stuck", "sliding"])
     for u in md.outputs:
         deps = u.dependencies
         assert deps is not None, f"{u.variable.name}: dependencies not given"
@@ -154,7 +161,9 @@ def test_plain_simulate_fmu_is_the_paper_experiment(fmu_file):
     assert res["time"][0] == 0.0
     assert res["time"][-1] == pytest.approx(2.0)
     assert res["x_max"][-1] == pytest.approx(0.70, rel=0.02)
-    assert res["x_max"][-1] == pytest.approx(0.699922, abs=1e-5)
+    # The model's own value (scipy reference at rtol 1e-12: 0.6999220977 m); fmpy's
+    # default run uses the default experiment's tolerance 1e-8, good to 4e-10 m here.
+    assert res["x_max"][-1] == pytest.approx(H.CASE2_X_MAX_REFERENCE, abs=2e-9)
     for name in list(REAL_OUTPUTS) + ["stuck"]:
         assert name in res.dtype.names
 

@@ -122,6 +122,10 @@ impl Simulation {
         )?;
         for _ in 0..len {
             let time = r.finite("time of a candidate extreme")?;
+            // In time order, as a step lists them (the outputs take them in order).
+            if candidates.len > 0 && time < candidates.points[candidates.len - 1].0 {
+                return Err(DecodeError("candidate extremes are not in time order".into()));
+            }
             let a_body = r.finite("a_body at a candidate extreme")?;
             let f_base = r.finite("F_base at a candidate extreme")?;
             candidates.push(time, a_body, f_base);

@@ -18,7 +18,7 @@ use std::collections::HashMap;
 use std::ffi::{CStr, CString};
 use std::path::PathBuf;
 use std::sync::{Mutex, OnceLock};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 pub fn guid() -> &'static str {
     qzs_isolator::fmi::model_description::guid()
@@ -553,18 +553,37 @@ pub fn version(api: &Api) -> String {
         .into_owned()
 }
 
-/// Runs `f` and fails the test if it takes longer than `limit`: a hang check, not a
-/// benchmark (choose `limit` generously). A call that never returns cannot be
-/// unwound, so a watchdog thread ends the whole test process when a guarded call
-/// is still running at three times its limit, naming the call.
+/// Runs `f` and fails the test if it needs more than `limit` of this thread's CPU
+/// time: a bound on the work one call may do, not a benchmark. CPU time, not wall
+/// time: on a loaded 2-core machine a call may wait for a core far longer than it
+/// computes (a 5 s wall-clock limit once took 14 s there), and waiting is no hang.
+/// A call that never returns cannot be unwound, so a watchdog thread ends the whole
+/// test process when a guarded call is still running after twenty times its limit in
+/// wall time, naming the call.
 pub fn within<T>(limit: Duration, what: &str, f: impl FnOnce() -> T) -> T {
-    let id = watchdog::arm(limit * 3, what);
-    let start = Instant::now();
+    let id = watchdog::arm(limit * 20, what);
+    let start = thread_cpu_time();
     let out = f();
-    let took = start.elapsed();
+    let took = thread_cpu_time().saturating_sub(start);
     watchdog::disarm(id);
-    assert!(took <= limit, "{what} took {took:?}, more than {limit:?}");
+    assert!(
+        took <= limit,
+        "{what} used {took:?} of CPU time, more than {limit:?}"
+    );
     out
+}
+
+/// CPU time this thread has used so far, from Linux's `/proc/thread-self/schedstat`
+/// (its first field: nanoseconds on the CPU).
+pub fn thread_cpu_time() -> Duration {
+    let text = std::fs::read_to_string("/proc/thread-self/schedstat")
+        .expect("/proc/thread-self/schedstat (Linux) is readable");
+    let nanos: u64 = text
+        .split_whitespace()
+        .next()
+        .and_then(|field| field.parse().ok())
+        .expect("schedstat starts with the CPU time in ns");
+    Duration::from_nanos(nanos)
 }
 
 mod watchdog {
