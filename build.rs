@@ -48,8 +48,11 @@ fn main() {
             }
             fs::write(&def, text).expect("write .def");
             println!("cargo:rustc-cdylib-link-arg={}", def.display());
-            // No link time in the PE headers: same sources, same bytes.
+            // Same sources, same bytes: no link time in the PE headers, and no COFF
+            // symbol table (it would name the random temporary directories in which
+            // rustc makes the import libraries of std's raw-dylib imports).
             println!("cargo:rustc-cdylib-link-arg=-Wl,--no-insert-timestamp");
+            println!("cargo:rustc-cdylib-link-arg=-Wl,--strip-all");
         }
         Ok("macos") => {
             let list = out.join("exported_symbols.txt");

@@ -157,13 +157,15 @@ def test_win64_exports_exactly_what_linux64_exports(binaries):
     assert "callback_log" not in exports
 
 
-def test_win64_dll_is_a_64_bit_pe_without_a_link_time(binaries):
+def test_win64_dll_is_a_64_bit_pe_without_link_time_or_symbol_table(binaries):
     data = binaries["dll"].read_bytes()
     pe = struct.unpack_from("<I", data, 0x3C)[0]
     assert data[pe:pe + 4] == b"PE\0\0"
-    machine, _, timestamp = struct.unpack_from("<HHI", data, pe + 4)
+    machine, _, timestamp, symbols_at, n_symbols = struct.unpack_from("<HHIII", data, pe + 4)
     assert machine == 0x8664, "not x86_64"
-    assert timestamp == 0, "a link time in the PE header would break determinism"
+    # Either would make the bytes depend on when and where it was linked.
+    assert timestamp == 0, "a link time in the PE header"
+    assert (symbols_at, n_symbols) == (0, 0), "a COFF symbol table"
 
 
 # ---------------------------------------------------------------------------------
