@@ -226,6 +226,10 @@ pub struct Simulation {
     extremes: Extremes,
     /// Candidate extremes inside the integrator's current step.
     candidates: StepCandidates,
+    /// The jerk at the end of the integrator's current step, which is where the next
+    /// step starts unless the integrator restarts (then `None`): saves evaluating it
+    /// twice.
+    step_end_jerk: Option<f64>,
     /// Number of events located since the start.
     pub event_count: u64,
     /// Step budget of one call of [`Simulation::advance_to`].
@@ -270,6 +274,7 @@ impl Simulation {
             stop_x_min: state[X],
             extremes: Extremes::at(0.0, 0.0),
             candidates: StepCandidates::default(),
+            step_end_jerk: None,
             event_count: 0,
             max_steps_per_advance: DEFAULT_MAX_STEPS_PER_ADVANCE,
         };
@@ -353,6 +358,7 @@ impl Simulation {
     fn restart_here(&mut self) -> Result<(), SimulationError> {
         self.pending = None;
         self.candidates = StepCandidates::default();
+        self.step_end_jerk = None;
         self.mode = Mode::of_motion(&self.params, self.state[X], self.state[V], self.a_base);
         self.piece = friction_piece(&self.params, self.state[X], self.mode.direction());
         let (p, mode, piece, a_base) = (self.params, self.mode, self.piece, self.a_base);
@@ -522,14 +528,15 @@ impl Simulation {
             let f = dynamics::segment_forces(&p, mode, piece, a_base, y);
             (a_base + f.relative_acceleration, f.base)
         };
-        samples.for_each_sign_change(
+        self.step_end_jerk = Some(samples.for_each_sign_change(
             integrator,
+            self.step_end_jerk,
             |y| dynamics::segment_jerk(&p, mode, piece, a_base, y),
             |theta, y| {
                 let (a_body, f_base) = point(&y);
                 candidates.push(integrator.time_at(theta), a_body, f_base);
             },
-        );
+        ));
         let (a_body, f_base) = point(&samples.end().1);
         // The end last: it is the latest point, and the buffer keeps room for it.
         candidates.len = candidates.len.min(MAX_STEP_CANDIDATES - 1);

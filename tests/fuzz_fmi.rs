@@ -446,14 +446,17 @@ impl Session<'_> {
 
     /// fmi2DoStep, then the checks of its result.
     fn step(&mut self, current: f64, h: f64) {
+        // The FMU's own time: a step runs from there (the master's time may differ
+        // within the slack), so it ends at exactly `now + h`.
+        let (s_before, now) = self.fmu.last_successful_time();
         let status = self.call(&format!("do_step({current:e}, {h:e})"), |f| {
             f.do_step(current, h)
         });
         if status == OK {
             let (s, after) = self.fmu.last_successful_time();
-            if s == OK && after != current + h {
+            if s == OK && s_before == OK && after != now + h {
                 self.find(format!(
-                    "do_step({current}, {h}) OK but last successful time {after}"
+                    "do_step({current}, {h}) from t = {now} OK but last successful time {after}"
                 ));
             }
             self.get_reals();

@@ -88,6 +88,17 @@ fn decode_core(r: &mut WordReader) -> Result<InstanceCore, DecodeError> {
         false => None,
         true => Some(Simulation::decode(r)?),
     };
+    // Outside `error` the last successful time is the simulation's own time, from
+    // which the next step runs: a state where they differ was not written by an FMU.
+    if let Some(sim) = &simulation
+        && machine != MachineState::Error
+        && sim.time() != last_successful_time
+    {
+        return Err(DecodeError(format!(
+            "last successful time {last_successful_time} s is not the simulation's time {} s",
+            sim.time()
+        )));
+    }
     Ok(InstanceCore {
         machine,
         params,

@@ -90,6 +90,13 @@ impl Simulation {
         for &(time, a_body, f_base) in &self.candidates.points[..self.candidates.len] {
             w.f64s(&[time, a_body, f_base]);
         }
+        match self.step_end_jerk {
+            None => w.u64(0),
+            Some(j) => {
+                w.u64(1);
+                w.f64(j);
+            }
+        }
         w.u64(self.event_count);
         w.u64(self.max_steps_per_advance);
     }
@@ -124,12 +131,18 @@ impl Simulation {
             let time = r.finite("time of a candidate extreme")?;
             // In time order, as a step lists them (the outputs take them in order).
             if candidates.len > 0 && time < candidates.points[candidates.len - 1].0 {
-                return Err(DecodeError("candidate extremes are not in time order".into()));
+                return Err(DecodeError(
+                    "candidate extremes are not in time order".into(),
+                ));
             }
             let a_body = r.finite("a_body at a candidate extreme")?;
             let f_base = r.finite("F_base at a candidate extreme")?;
             candidates.push(time, a_body, f_base);
         }
+        let step_end_jerk = match r.index(2, "jerk flag")? {
+            0 => None,
+            _ => Some(r.finite("jerk at the step end")?),
+        };
         let event_count = r.u64()?;
         // The work one call may do: a state must not lift the bound (a foreign or
         // corrupted one could otherwise make a single step run for ever).
@@ -153,6 +166,7 @@ impl Simulation {
             stop_x_min,
             extremes,
             candidates,
+            step_end_jerk,
             event_count,
             max_steps_per_advance,
         })

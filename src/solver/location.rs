@@ -12,11 +12,16 @@
 use super::Integrator;
 use super::roots::first_crossing;
 
-/// Brackets per step. A zero pair closer together than a quarter of a step can still
-/// hide between two samples, but the step size control makes that rare: a step is
-/// chosen so that the solution is a smooth low-order polynomial over it, and a pair of
-/// zeros that close means a feature much shorter than the step.
-pub const SAMPLE_INTERVALS: usize = 4;
+/// Brackets per step: the dense output is sampled at the ends and the middle of each
+/// step. The step's two ends alone would do for what matters most: the event
+/// functions are searched one after another, each on the part of the step the ones
+/// before it left (so `x - x_star` is searched only up to the stop, where its sign
+/// shows the crossing). The middle sample catches a pair of zeros of one function in
+/// the same step: for two extremes of the acceleration to share half a step, the step
+/// would have to span a whole period of the motion, far beyond what the error control
+/// allows. Each sample costs a dense-output evaluation and a jerk evaluation; with two
+/// brackets the location adds about a fifth to a default run (BENCHMARKS.md).
+pub const SAMPLE_INTERVALS: usize = 2;
 /// Samples per step, both ends included.
 pub const SAMPLES: usize = SAMPLE_INTERVALS + 1;
 
@@ -101,14 +106,17 @@ impl<const N: usize> StepSamples<N> {
     /// Calls `found(theta, y)` at each zero of `d` on the kept part, in time order,
     /// where `d` changes sign between two samples (a zero exactly at a sample counts
     /// once). With `d` the time derivative of a quantity, these are its extremes
-    /// inside the step.
+    /// inside the step. `d_start` is `d` at the start of the step, if already known
+    /// (the end value of the step before, when the integrator did not restart in
+    /// between); returns `d` at the end of the kept part.
     pub fn for_each_sign_change(
         &self,
         integrator: &Integrator<N>,
+        d_start: Option<f64>,
         d: impl Fn(&[f64; N]) -> f64,
         mut found: impl FnMut(f64, [f64; N]),
-    ) {
-        let mut d_a = d(&self.y[0]);
+    ) -> f64 {
+        let mut d_a = d_start.unwrap_or_else(|| d(&self.y[0]));
         for i in 1..=self.kept {
             let d_b = d(&self.y[i]);
             if (d_a > 0.0 && d_b <= 0.0) || (d_a < 0.0 && d_b >= 0.0) {
@@ -131,6 +139,7 @@ impl<const N: usize> StepSamples<N> {
             }
             d_a = d_b;
         }
+        d_a
     }
 }
 
@@ -186,6 +195,7 @@ mod tests {
         // d/dt y0 = y1; y0 has its maximum 0.5 at t = 1.
         samples.for_each_sign_change(
             &integrator,
+            None,
             |y| y[1],
             |theta, y| extremes.push((integrator.time_at(theta), y[0])),
         );
