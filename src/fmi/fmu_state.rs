@@ -181,6 +181,7 @@ mod tests {
         let mut sim = Simulation::new(core.params, 0.0, 1e-8).unwrap();
         sim.advance_to(0.25, |_| {}).unwrap();
         core.simulation = Some(sim);
+        core.last_successful_time = 0.25;
         core.machine = MachineState::StepComplete;
         core.stop_time = Some(2.0);
         core
@@ -191,6 +192,17 @@ mod tests {
         let core = running_core();
         let bytes = serialize(&core);
         assert_eq!(deserialize(&bytes).unwrap(), core);
+    }
+
+    #[test]
+    fn a_last_successful_time_off_the_simulation_is_refused() {
+        let mut core = running_core();
+        core.last_successful_time = 0.25 + 1e-12;
+        let e = deserialize(&serialize(&core)).unwrap_err();
+        assert!(e.0.contains("is not the simulation's time"), "{e:?}");
+        // In `error` the two may differ (the step failed after an event).
+        core.machine = MachineState::Error;
+        assert_eq!(deserialize(&serialize(&core)).unwrap(), core);
     }
 
     #[test]

@@ -72,9 +72,18 @@ impl Mode {
 }
 
 /// Every force on the body in the base's frame except friction, N, + down: gravity,
-/// the inertial force of the base's acceleration, the spring and the damper.
+/// the inertial force of the base's acceleration, the spring and the damper. It is
+/// the friction force static friction would have to supply, so it is read off the
+/// equation of motion in the stuck mode.
 pub fn applied_force(p: &Parameters, x: f64, v: f64, a_base: f64) -> f64 {
-    p.m * (p.g - a_base) - restoring_force(p, x) - p.c_v * v
+    segment_forces(
+        p,
+        Mode::Stuck,
+        FrictionPiece::Saturated,
+        a_base,
+        &[x, v, 0.0],
+    )
+    .friction
 }
 
 /// All forces at one state, each computed once.
