@@ -306,8 +306,9 @@ static void checks(void) {
             logged(guid));
 
   clear_log();
-  c = fmi.Instantiate("me", fmi2ModelExchange, guid, NULL, &callbacks, fmi2False, fmi2False);
-  CHECK("model_exchange_is_refused", c == NULL && logged("fmuType"));
+  c = fmi.Instantiate("", fmi2CoSimulation, guid, NULL, &callbacks, fmi2False, fmi2False);
+  CHECK("empty_instance_name_is_refused_and_named",
+        c == NULL && logged("fmi2Instantiate: instanceName is NULL or empty"));
 
   clear_log();
   c = instantiate("sequence");
