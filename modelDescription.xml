@@ -1,6 +1,7 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="QzsIsolator" guid="{62563a56-f85e-9d02-f5d2-eb4e7d6e787f}" description="Impact and vibration isolator with quasi-zero stiffness and displacement-dependent Coulomb friction; events (stops, stick-slip, friction kinks) located in time" author="QzsIsolator developers" version="0.1.0" generationTool="qzs_isolator (Rust)" variableNamingConvention="flat" numberOfEventIndicators="0">
-  <CoSimulation modelIdentifier="QzsIsolator" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
+<fmiModelDescription fmiVersion="2.0" modelName="QzsIsolator" guid="{72bee857-0027-9122-e484-b710b197422d}" description="Impact and vibration isolator with quasi-zero stiffness and displacement-dependent Coulomb friction; events (stops, stick-slip, friction kinks) located in time" author="QzsIsolator developers" version="0.1.0" generationTool="qzs_isolator (Rust)" variableNamingConvention="flat" numberOfEventIndicators="5">
+  <ModelExchange modelIdentifier="QzsIsolator" needsExecutionTool="false" completedIntegratorStepNotNeeded="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"/>
+  <CoSimulation modelIdentifier="QzsIsolator" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"/>
   <UnitDefinitions>
     <Unit name="1"><BaseUnit/></Unit>
     <Unit name="kg"><BaseUnit kg="1"/></Unit>
@@ -12,6 +13,7 @@
     <Unit name="N/m"><BaseUnit kg="1" s="-2"/></Unit>
     <Unit name="N.s/m"><BaseUnit kg="1" s="-1"/></Unit>
     <Unit name="J"><BaseUnit kg="1" m="2" s="-2"/></Unit>
+    <Unit name="W"><BaseUnit kg="1" m="2" s="-3"/></Unit>
     <Unit name="rad"><BaseUnit rad="1"/><DisplayUnit name="deg" factor="57.29577951308232"/></Unit>
   </UnitDefinitions>
   <TypeDefinitions>
@@ -191,6 +193,18 @@
     <ScalarVariable name="sliding" valueReference="315" description="Friction mode: +1 sliding down, -1 sliding up, 0 stuck" causality="output" variability="discrete" initial="calculated">
       <Integer/>
     </ScalarVariable>
+    <!-- 39 -->
+    <ScalarVariable name="der(x)" valueReference="400" description="Derivative of the continuous state x (Model Exchange): v" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s" derivative="23"/>
+    </ScalarVariable>
+    <!-- 40 -->
+    <ScalarVariable name="der(v)" valueReference="401" description="Derivative of the continuous state v (Model Exchange): x''; 0 while stuck" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s2" derivative="24"/>
+    </ScalarVariable>
+    <!-- 41 -->
+    <ScalarVariable name="der(E_dissipated)" valueReference="402" description="Derivative of the continuous state E_dissipated (Model Exchange): the power of friction and damper" causality="local" variability="continuous" initial="calculated">
+      <Real unit="W" derivative="29"/>
+    </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
@@ -211,6 +225,11 @@
       <Unknown index="37" dependencies="22"/>
       <Unknown index="38" dependencies="22"/>
     </Outputs>
+    <Derivatives>
+      <Unknown index="39" dependencies="24"/>
+      <Unknown index="40" dependencies="23 24 22"/>
+      <Unknown index="41" dependencies="23 24"/>
+    </Derivatives>
     <InitialUnknowns>
       <Unknown index="23" dependencies="18"/>
       <Unknown index="24" dependencies="19"/>
@@ -228,6 +247,9 @@
       <Unknown index="36" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22"/>
       <Unknown index="37" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22"/>
       <Unknown index="38" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22"/>
+      <Unknown index="39" dependencies="19"/>
+      <Unknown index="40" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22"/>
+      <Unknown index="41" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

@@ -584,41 +584,164 @@ impl Simulation {
 
     /// The outputs of SPEC section 2 at the current time.
     pub fn outputs(&self) -> Outputs {
-        let y = &self.state;
-        let (x, v) = (y[X], y[V]);
-        let forces = dynamics::forces(&self.params, self.mode, y, self.a_base);
-        let a_body = self.a_base + forces.relative_acceleration;
-        // The running extremes: those up to the start of the current step, the
-        // candidates of the step reached so far, and the present point.
+        // The running extremes: those up to the start of the current step and the
+        // candidates of the step reached so far (`outputs_of` adds the present point).
         let mut extremes = self.extremes;
         for &(_, a, f) in self.candidates.up_to(self.time) {
             extremes.include(a, f);
         }
-        extremes.include(a_body, forces.base);
-        Outputs {
-            x,
-            v,
-            a_body,
-            f_spring: forces.spring,
-            f_friction: forces.friction,
-            f_base: forces.base,
-            e_dissipated: y[DISSIPATED],
-            // Between stops x moves monotonically, so the running extremes are the
-            // stops' extremes and the current x.
-            x_max: self.stop_x_max.max(x),
-            x_min: self.stop_x_min.min(x),
-            a_body_peak: extremes.a_body_max.abs().max(extremes.a_body_min.abs()),
-            a_body_max: extremes.a_body_max,
-            a_body_min: extremes.a_body_min,
-            f_base_max: extremes.f_base_max,
-            f_base_min: extremes.f_base_min,
-            stuck: self.mode == Mode::Stuck,
-            sliding: self.mode.direction() as i32,
+        let piece = friction_piece(&self.params, self.state[X], self.mode.direction());
+        outputs_of(
+            &self.params,
+            self.mode,
+            piece,
+            self.a_base,
+            &self.state,
+            (self.stop_x_min, self.stop_x_max),
+            extremes,
+        )
+    }
+
+    /// The partial derivatives of the outputs at the present point (see
+    /// [`Sensitivities`]); in co-simulation the input is the only known.
+    pub fn sensitivities(&self) -> Sensitivities {
+        let mut extremes = self.extremes;
+        for &(_, a, f) in self.candidates.up_to(self.time) {
+            extremes.include(a, f);
         }
+        let piece = friction_piece(&self.params, self.state[X], self.mode.direction());
+        sensitivities_of(
+            &self.params,
+            self.mode,
+            piece,
+            self.a_base,
+            &self.state,
+            (self.stop_x_min, self.stop_x_max),
+            extremes,
+        )
     }
 }
 
+/// The outputs at state `y` in `mode` (friction by `piece`), given the extremes of
+/// `x` at the stops so far and the running extremes of `a_body` and `F_base` up to
+/// now; the present point joins both. Shared by co-simulation and Model Exchange.
+pub(crate) fn outputs_of(
+    p: &Parameters,
+    mode: Mode,
+    piece: FrictionPiece,
+    a_base: f64,
+    y: &State,
+    (stop_x_min, stop_x_max): (f64, f64),
+    mut extremes: Extremes,
+) -> Outputs {
+    let (x, v) = (y[X], y[V]);
+    let forces = dynamics::segment_forces(p, mode, piece, a_base, y);
+    let a_body = a_base + forces.relative_acceleration;
+    extremes.include(a_body, forces.base);
+    Outputs {
+        x,
+        v,
+        a_body,
+        f_spring: forces.spring,
+        f_friction: forces.friction,
+        f_base: forces.base,
+        e_dissipated: y[DISSIPATED],
+        // Between stops x moves monotonically, so the running extremes are the stops'
+        // extremes and the current x.
+        x_max: stop_x_max.max(x),
+        x_min: stop_x_min.min(x),
+        a_body_peak: extremes.a_body_max.abs().max(extremes.a_body_min.abs()),
+        a_body_max: extremes.a_body_max,
+        a_body_min: extremes.a_body_min,
+        f_base_max: extremes.f_base_max,
+        f_base_min: extremes.f_base_min,
+        stuck: mode == Mode::Stuck,
+        sliding: mode.direction() as i32,
+    }
+}
+
+/// Partial derivatives of a quantity with respect to `(x, v, E_dissipated, a_base)`:
+/// the continuous states and the input.
+pub type Sensitivity = nalgebra::RowVector4<f64>;
+
+/// The exact partial derivatives of the Real outputs and of the state derivatives at
+/// the present point, in the present mode (the interface Jacobian of SPEC 2.3). The
+/// running extremes follow the present point where it is the extreme, and are
+/// constant otherwise.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sensitivities {
+    pub x: Sensitivity,
+    pub v: Sensitivity,
+    pub a_body: Sensitivity,
+    pub f_spring: Sensitivity,
+    pub f_friction: Sensitivity,
+    pub f_base: Sensitivity,
+    pub e_dissipated: Sensitivity,
+    pub x_max: Sensitivity,
+    pub x_min: Sensitivity,
+    pub a_body_peak: Sensitivity,
+    pub a_body_max: Sensitivity,
+    pub a_body_min: Sensitivity,
+    pub f_base_max: Sensitivity,
+    pub f_base_min: Sensitivity,
+    /// Of `d[x, v, E_dissipated]/dt`.
+    pub derivatives: [Sensitivity; STATE_LEN],
+}
+
+/// A gradient over `(x, v, a_base)` as a [`Sensitivity`] (no dependence on `E`).
+fn lift(g: &dynamics::Gradient) -> Sensitivity {
+    Sensitivity::new(g[0], g[1], 0.0, g[2])
+}
+
+/// The sensitivities at the same point [`outputs_of`] describes (same arguments).
+pub(crate) fn sensitivities_of(
+    p: &Parameters,
+    mode: Mode,
+    piece: FrictionPiece,
+    a_base: f64,
+    y: &State,
+    (stop_x_min, stop_x_max): (f64, f64),
+    extremes: Extremes,
+) -> Sensitivities {
+    let f = dynamics::segment_forces(p, mode, piece, a_base, y);
+    let g = dynamics::segment_force_gradients(p, mode, piece, y);
+    let a_body = a_base + f.relative_acceleration;
+    let d_a_body = lift(&g.relative_acceleration) + Sensitivity::new(0.0, 0.0, 0.0, 1.0);
+    let d_f_base = lift(&g.base);
+    let zero = Sensitivity::zeros();
+    let where_extreme = |present: f64, extreme: f64, is_max: bool, d: Sensitivity| {
+        let reached = if is_max {
+            present >= extreme
+        } else {
+            present <= extreme
+        };
+        if reached { d } else { zero }
+    };
+    let d_x = Sensitivity::new(1.0, 0.0, 0.0, 0.0);
+    let peak_before = extremes.a_body_max.abs().max(extremes.a_body_min.abs());
+    let rows = dynamics::segment_derivative_gradients(p, mode, piece, a_base, y);
+    Sensitivities {
+        x: d_x,
+        v: Sensitivity::new(0.0, 1.0, 0.0, 0.0),
+        a_body: d_a_body,
+        f_spring: lift(&g.spring),
+        f_friction: lift(&g.friction),
+        f_base: d_f_base,
+        e_dissipated: Sensitivity::new(0.0, 0.0, 1.0, 0.0),
+        x_max: where_extreme(y[X], stop_x_max, true, d_x),
+        x_min: where_extreme(y[X], stop_x_min, false, d_x),
+        a_body_peak: where_extreme(a_body.abs(), peak_before, true, d_a_body * a_body.signum()),
+        a_body_max: where_extreme(a_body, extremes.a_body_max, true, d_a_body),
+        a_body_min: where_extreme(a_body, extremes.a_body_min, false, d_a_body),
+        f_base_max: where_extreme(f.base, extremes.f_base_max, true, d_f_base),
+        f_base_min: where_extreme(f.base, extremes.f_base_min, false, d_f_base),
+        derivatives: rows.map(|r| lift(&r)),
+    }
+}
+
+pub mod model_exchange;
 mod persist;
+pub use model_exchange::ModelExchange;
 pub use persist::{decode_parameters, encode_parameters};
 
 #[cfg(test)]

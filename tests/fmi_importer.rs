@@ -132,7 +132,8 @@ fn importer_parses_the_model_description_and_sees_every_variable() {
     assert_eq!(cs.can_not_use_memory_management_functions, Some(true));
     assert_eq!(cs.needs_execution_tool, Some(false));
     assert_eq!(cs.can_be_instantiated_only_once_per_process, Some(false));
-    assert!(md.model_exchange.is_none());
+    let me = md.model_exchange.as_ref().expect("ModelExchange");
+    assert_eq!(me.model_identifier, MODEL_IDENTIFIER);
 
     let de = md.default_experiment.as_ref().expect("DefaultExperiment");
     assert_eq!(de.start_time, Some(0.0));
@@ -155,7 +156,9 @@ fn importer_parses_the_model_description_and_sees_every_variable() {
             (Causality::Output, BaseType::Boolean | BaseType::Integer) => {
                 (Variability::Discrete, Some(Initial::Calculated))
             }
-            (Causality::Output, _) => (Variability::Continuous, Some(Initial::Calculated)),
+            (Causality::Output | Causality::Local, _) => {
+                (Variability::Continuous, Some(Initial::Calculated))
+            }
             (c, _) => panic!("{n}: unexpected causality {c}"),
         };
         assert_eq!(sv.variability, Some(variability), "{n}");
@@ -165,7 +168,12 @@ fn importer_parses_the_model_description_and_sees_every_variable() {
             (ScalarVariableElement::Real(r), BaseType::Real) => {
                 let expected = start.map(|s| s.parse::<f64>().unwrap());
                 assert_eq!(r.start.map(f64::to_bits), expected.map(f64::to_bits), "{n}");
-                assert!(r.derivative.is_none(), "{n}");
+                // The state derivatives name their state by its 1-based index.
+                let state = variables::STATES
+                    .iter()
+                    .find(|&&(_, der)| der == t.var)
+                    .map(|&(state, _)| VARIABLES.iter().position(|v| v.var == state).unwrap() + 1);
+                assert_eq!(r.derivative.map(|d| d as usize), state, "{n}");
             }
             // rust-fmi 0.8 keeps neither declaredType nor start of an Enumeration.
             (ScalarVariableElement::Enumeration, BaseType::Enumeration(_)) => {}
@@ -231,9 +239,17 @@ fn importer_parses_the_model_description_and_sees_every_variable() {
     let indices = |l: &[fmi::fmi2::schema::Fmi2VariableDependency]| -> Vec<u32> {
         l.iter().map(|u| u.index).collect()
     };
+    let derivatives: Vec<u32> = VARIABLES
+        .iter()
+        .enumerate()
+        .filter(|(_, v)| v.causality == variables::Causality::Local)
+        .map(|(i, _)| i as u32 + 1)
+        .collect();
+    assert_eq!(derivatives.len(), 3, "der(x), der(v), der(E_dissipated)");
     assert_eq!(indices(&ms.outputs.unknowns), outputs);
-    assert_eq!(indices(&ms.initial_unknowns.unknowns), outputs);
-    assert!(ms.derivatives.unknowns.is_empty());
+    assert_eq!(indices(&ms.derivatives.unknowns), derivatives);
+    let initial: Vec<u32> = outputs.iter().chain(&derivatives).copied().collect();
+    assert_eq!(indices(&ms.initial_unknowns.unknowns), initial);
     let a_base = VARIABLES.iter().position(|v| v.name == "a_base").unwrap() as u32 + 1;
     for u in &ms.outputs.unknowns {
         assert!(u.dependencies.iter().all(|&d| d == a_base), "{u:?}");

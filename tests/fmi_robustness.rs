@@ -618,20 +618,20 @@ fn instantiate_refuses_a_wrong_null_or_empty_guid_and_names_it() {
 }
 
 #[test]
-fn instantiate_refuses_model_exchange_and_says_why() {
+fn instantiate_refuses_an_unknown_interface_type_and_says_why() {
     let callbacks = callbacks();
     let guid = guid_c();
     let c = InstantiateArgs {
-        fmu_type: fmi2Type_fmi2ModelExchange,
-        ..InstantiateArgs::valid(c"rb_model_exchange", &callbacks, &guid)
+        fmu_type: 7,
+        ..InstantiateArgs::valid(c"rb_fmu_type", &callbacks, &guid)
     }
     .call();
     assert!(c.is_null());
-    let log = messages_of("rb_model_exchange");
+    let log = messages_of("rb_fmu_type");
     assert!(
-        log.iter()
-            .any(|l| l.message.contains("fmuType = 0 is not supported")
-                && l.message.contains("Co-Simulation only")),
+        log.iter().any(|l| l
+            .message
+            .contains("fmuType = 7 is not an interface of this FMU")),
         "{log:?}"
     );
 }
@@ -1477,10 +1477,24 @@ fn truncated_corrupted_or_foreign_bytes_are_refused() {
     refused(&version, &["format version 99 is not supported"]);
     // Checksum made right, content wrong: every value is still checked.
     let mut forged = bytes.clone();
-    forged[24..32].copy_from_slice(&42u64.to_le_bytes()); // calling-sequence state
+    forged[24..32].copy_from_slice(&42u64.to_le_bytes()); // interface type
+    let sum = fnv1a(&forged[24..]);
+    forged[16..24].copy_from_slice(&sum.to_le_bytes());
+    refused(&forged, &["interface type has the invalid code 42"]);
+    let mut forged = bytes.clone();
+    forged[32..40].copy_from_slice(&42u64.to_le_bytes()); // calling-sequence state
     let sum = fnv1a(&forged[24..]);
     forged[16..24].copy_from_slice(&sum.to_le_bytes());
     refused(&forged, &["calling-sequence state has the invalid code 42"]);
+    // A Co-Simulation state that claims Model Exchange's event mode.
+    let mut forged = bytes.clone();
+    forged[32..40].copy_from_slice(&9u64.to_le_bytes());
+    let sum = fnv1a(&forged[24..]);
+    forged[16..24].copy_from_slice(&sum.to_le_bytes());
+    refused(
+        &forged,
+        &["calling-sequence state eventMode does not belong"],
+    );
     // A NULL buffer with a size.
     // SAFETY: NULL is what is tested.
     fmu.expect(ERROR, &["serializedState is NULL"], |f| unsafe {

@@ -342,6 +342,9 @@ fn spec_table() -> Vec<(
         ("F_base_min", "output", Real, Some("N"), N),
         ("stuck", "output", Boolean, None, N),
         ("sliding", "output", Integer, None, N),
+        ("der(x)", "local", Real, Some("m/s"), N),
+        ("der(v)", "local", Real, Some("m/s2"), N),
+        ("der(E_dissipated)", "local", Real, Some("W"), N),
     ]
 }
 
@@ -359,6 +362,7 @@ fn expected_units() -> Vec<UnitRow> {
         ("N/m", [1, 0, -2, 0], None),
         ("N.s/m", [1, 0, -1, 0], None),
         ("J", [1, 2, -2, 0], None),
+        ("W", [1, 2, -3, 0], None),
         ("1/m", [0, -1, 0, 0], None),
         (
             "rad",
@@ -567,8 +571,25 @@ fn root_element_is_fmi_2_without_xsi_namespace() {
     assert!(md.generation_tool.as_deref().is_some_and(|a| !a.is_empty()));
     assert_eq!(md.version.as_deref(), Some(env!("CARGO_PKG_VERSION")));
     assert_eq!(md.variable_naming_convention.as_deref(), Some("flat"));
-    assert_eq!(md.number_of_event_indicators, Some(0));
-    assert!(md.model_exchange.is_none(), "Co-Simulation only");
+    // Model Exchange's indicators: stop, breakaway, the two kinks, the jerk's sign.
+    assert_eq!(md.number_of_event_indicators, Some(5));
+    let me = md
+        .model_exchange
+        .as_ref()
+        .expect("ModelExchange and CoSimulation");
+    assert_eq!(
+        me.get("modelIdentifier").map(String::as_str),
+        Some(MODEL_IDENTIFIER)
+    );
+    assert_eq!(
+        me.get("providesDirectionalDerivative").map(String::as_str),
+        Some("true")
+    );
+    assert_eq!(
+        me.get("completedIntegratorStepNotNeeded")
+            .map(String::as_str),
+        Some("false")
+    );
     assert!(md.copyright.is_none() && md.license.is_none());
     assert!(
         md.generation_date_and_time.is_none(),
@@ -592,7 +613,8 @@ fn co_simulation_capabilities_of_spec_section_2() {
     assert_ne!(cs.can_interpolate_inputs, Some(true));
     assert_eq!(cs.max_output_derivative_order.unwrap_or(0), 0);
     assert_ne!(cs.can_run_asynchronuously, Some(true));
-    assert_ne!(cs.provides_directional_derivative, Some(true));
+    // The exact interface Jacobian (SPEC 2.3), in both interfaces.
+    assert_eq!(cs.provides_directional_derivative, Some(true));
 }
 
 #[test]
@@ -793,6 +815,7 @@ fn variables_agree_with_the_compiled_table() {
         let (variability, initial) = match (t.causality, t.base_type) {
             (Causality::Parameter, _) => ("fixed", Some("exact")),
             (Causality::Input, _) => ("continuous", None),
+            (Causality::Local, _) => ("continuous", Some("calculated")),
             (Causality::Output, BaseType::Boolean | BaseType::Integer) => {
                 ("discrete", Some("calculated"))
             }
@@ -814,7 +837,12 @@ fn variables_agree_with_the_compiled_table() {
                     t.display_unit,
                     "{n}: displayUnit"
                 );
-                assert!(r.declared_type.is_none() && r.derivative.is_none());
+                assert!(r.declared_type.is_none());
+                let state = qzs_isolator::fmi::variables::STATES
+                    .iter()
+                    .find(|&&(_, der)| der == t.var)
+                    .map(|&(state, _)| index_of(state) as u32);
+                assert_eq!(r.derivative, state, "{n}: derivative");
             }
             BaseType::Enumeration(type_name) => {
                 assert_eq!(kind_of(x), Kind::Enumeration, "{n}: type");
@@ -835,8 +863,8 @@ fn variables_agree_with_the_compiled_table() {
                 assert!(t.unit.is_none());
             }
         }
-        // Outputs are calculated: no start value.
-        if t.causality == Causality::Output {
+        // Outputs and the derivatives are calculated: no start value.
+        if matches!(t.causality, Causality::Output | Causality::Local) {
             assert_eq!(start_text(x), None, "{n}: an output has no start");
         } else {
             assert!(start_text(x).is_some(), "{n}: start value required");
@@ -877,9 +905,8 @@ fn start_values_are_exactly_the_defaults() {
             let text = v.real.as_ref().and_then(|r| r.start.as_deref()).expect(n);
             assert_eq!(parse_f64(text, n).to_bits(), 0f64.to_bits(), "{n}: start");
         } else {
-            assert_eq!(
-                v.causality.as_deref(),
-                Some("output"),
+            assert!(
+                matches!(v.causality.as_deref(), Some("output" | "local")),
                 "{n}: unexpected parameter"
             );
         }
@@ -956,12 +983,31 @@ fn model_structure_lists_every_output_with_its_dependencies() {
         .collect();
     assert_eq!(outputs.len(), 16);
     let ms = &md.model_structure;
-    assert!(
-        ms.derivatives
-            .as_ref()
-            .is_none_or(|d| d.unknowns.is_empty()),
-        "CS: no Derivatives"
-    );
+    // Model Exchange: der(x), der(v), der(E_dissipated) with their true dependencies.
+    let index_of_name = |n: &str| vars.iter().position(|v| v.name == n).unwrap() + 1;
+    let derivatives = ms.derivatives.as_ref().expect("Derivatives");
+    let expected: Vec<(usize, Vec<usize>)> = vec![
+        (index_of_name("der(x)"), vec![index_of_name("v")]),
+        (
+            index_of_name("der(v)"),
+            vec![
+                index_of_name("x"),
+                index_of_name("v"),
+                index_of_name("a_base"),
+            ],
+        ),
+        (
+            index_of_name("der(E_dissipated)"),
+            vec![index_of_name("x"), index_of_name("v")],
+        ),
+    ];
+    let got: Vec<(usize, Vec<usize>)> = derivatives
+        .unknowns
+        .iter()
+        .map(|u| (u.index, u.dependency_indices()))
+        .collect();
+    assert_eq!(got, expected, "Derivatives");
+    let derivative_indices: Vec<usize> = expected.iter().map(|e| e.0).collect();
     let listed = |l: &Option<UnknownList>, what: &str| -> Vec<usize> {
         l.as_ref()
             .unwrap_or_else(|| panic!("ModelStructure has no {what}"))
@@ -971,9 +1017,12 @@ fn model_structure_lists_every_output_with_its_dependencies() {
             .collect()
     };
     assert_eq!(listed(&ms.outputs, "Outputs"), outputs, "Outputs");
+    // InitialUnknowns: the outputs and the state derivatives (fmpy's validation asks
+    // for exactly these), in index order.
+    let initial: Vec<usize> = outputs.iter().chain(&derivative_indices).copied().collect();
     assert_eq!(
         listed(&ms.initial_unknowns, "InitialUnknowns"),
-        outputs,
+        initial,
         "InitialUnknowns"
     );
 
@@ -1021,7 +1070,10 @@ fn model_structure_lists_every_output_with_its_dependencies() {
             );
         }
         let table = &VARIABLES[u.index - 1];
-        let (_, on) = output_dependencies(table.var);
+        let on = match qzs_isolator::fmi::variables::derivative_dependencies(table.var) {
+            Some((_, initial)) => initial,
+            None => output_dependencies(table.var).1,
+        };
         let mut expected: Vec<usize> = on.iter().map(|&v| index_of(v)).collect();
         expected.sort_unstable();
         assert_eq!(deps, expected, "InitialUnknowns of {}", table.name);
@@ -1106,8 +1158,10 @@ fn optional_attributes_are_consistent() {
     for v in &md.model_variables.variables {
         let n = v.name.as_str();
         if let Some(r) = &v.real {
-            // Co-Simulation: no state derivatives are exposed.
-            assert!(r.derivative.is_none() && r.reinit.is_none(), "{n}");
+            // Only the state derivatives name a state; no state is reinitialized
+            // by an event except through fmi2NewDiscreteStates' flag.
+            assert_eq!(r.derivative.is_some(), n.starts_with("der("), "{n}");
+            assert!(r.reinit.is_none(), "{n}");
             assert!(
                 r.declared_type.as_ref().is_none_or(|t| types.contains(t)),
                 "{n}"

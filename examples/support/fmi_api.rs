@@ -72,8 +72,8 @@ macro_rules! fmi2_api {
             $(#[doc = concat!("`", $symbol, "`")] pub $field: $type,)*
         }
 
-        /// The 34 mandatory FMI 2.0 Co-Simulation functions.
-        pub const MANDATORY_FUNCTIONS: [&str; 34] = [$($symbol),*];
+        /// The FMI 2.0 functions of Co-Simulation and Model Exchange (44).
+        pub const MANDATORY_FUNCTIONS: [&str; 44] = [$($symbol),*];
 
         impl Api {
             /// Loads the library at `path` and looks up every mandatory function.
@@ -133,6 +133,16 @@ fmi2_api! {
     get_integer_status: fmi2GetIntegerStatusTYPE = "fmi2GetIntegerStatus",
     get_boolean_status: fmi2GetBooleanStatusTYPE = "fmi2GetBooleanStatus",
     get_string_status: fmi2GetStringStatusTYPE = "fmi2GetStringStatus",
+    enter_event_mode: fmi2EnterEventModeTYPE = "fmi2EnterEventMode",
+    new_discrete_states: fmi2NewDiscreteStatesTYPE = "fmi2NewDiscreteStates",
+    enter_continuous_time_mode: fmi2EnterContinuousTimeModeTYPE = "fmi2EnterContinuousTimeMode",
+    completed_integrator_step: fmi2CompletedIntegratorStepTYPE = "fmi2CompletedIntegratorStep",
+    set_time: fmi2SetTimeTYPE = "fmi2SetTime",
+    set_continuous_states: fmi2SetContinuousStatesTYPE = "fmi2SetContinuousStates",
+    get_derivatives: fmi2GetDerivativesTYPE = "fmi2GetDerivatives",
+    get_event_indicators: fmi2GetEventIndicatorsTYPE = "fmi2GetEventIndicators",
+    get_continuous_states: fmi2GetContinuousStatesTYPE = "fmi2GetContinuousStates",
+    get_nominals_of_continuous_states: fmi2GetNominalsOfContinuousStatesTYPE = "fmi2GetNominalsOfContinuousStates",
 }
 
 impl Api {

@@ -1,4 +1,5 @@
-//! The FMI 2.0 Co-Simulation C API: every mandatory function, `#[no_mangle]`.
+//! The FMI 2.0 C API, Co-Simulation and Model Exchange: every function of both,
+//! `#[no_mangle]`.
 //!
 //! Each function checks its raw arguments, turns them into Rust types (slices,
 //! `&str`, `&mut Instance`) or an error status, checks the calling sequence against
@@ -15,7 +16,7 @@
 #![allow(clippy::missing_safety_doc)] // one contract for all exports: see above
 
 use super::fmu_state;
-use super::instance::{Failure, Instance, InstanceCore, Outcome};
+use super::instance::{Failure, Instance, InstanceCore, Interface, Outcome};
 use super::logging::{LogCategory, Logger, log_to};
 use super::model_description::guid;
 use super::state_machine::{Function, MachineState};
@@ -71,6 +72,16 @@ check_signatures!(
     fmi2GetIntegerStatus: fmi2GetIntegerStatusTYPE,
     fmi2GetBooleanStatus: fmi2GetBooleanStatusTYPE,
     fmi2GetStringStatus: fmi2GetStringStatusTYPE,
+    fmi2EnterEventMode: fmi2EnterEventModeTYPE,
+    fmi2NewDiscreteStates: fmi2NewDiscreteStatesTYPE,
+    fmi2EnterContinuousTimeMode: fmi2EnterContinuousTimeModeTYPE,
+    fmi2CompletedIntegratorStep: fmi2CompletedIntegratorStepTYPE,
+    fmi2SetTime: fmi2SetTimeTYPE,
+    fmi2SetContinuousStates: fmi2SetContinuousStatesTYPE,
+    fmi2GetDerivatives: fmi2GetDerivativesTYPE,
+    fmi2GetEventIndicators: fmi2GetEventIndicatorsTYPE,
+    fmi2GetContinuousStates: fmi2GetContinuousStatesTYPE,
+    fmi2GetNominalsOfContinuousStates: fmi2GetNominalsOfContinuousStatesTYPE,
 );
 
 /// Text of a panic payload, for the fatal-error message.
@@ -302,14 +313,19 @@ fn instantiate(
             return fail(None, "fmi2Instantiate: instanceName is NULL or empty");
         }
     };
-    if fmu_type != fmi2Type_fmi2CoSimulation {
-        return fail(
-            Some(name),
-            &format!(
-                "fmi2Instantiate: fmuType = {fmu_type} is not supported: this FMU provides Co-Simulation only (fmi2CoSimulation = 1)"
-            ),
-        );
-    }
+    #[allow(non_upper_case_globals)] // bindgen's names for the fmi2Type values
+    let interface = match fmu_type {
+        fmi2Type_fmi2CoSimulation => Interface::CoSimulation,
+        fmi2Type_fmi2ModelExchange => Interface::ModelExchange,
+        _ => {
+            return fail(
+                Some(name),
+                &format!(
+                    "fmi2Instantiate: fmuType = {fmu_type} is not an interface of this FMU: fmi2ModelExchange = 0 or fmi2CoSimulation = 1"
+                ),
+            );
+        }
+    };
     // SAFETY: as above.
     match unsafe { c_str(fmu_guid) }.map(CStr::to_bytes) {
         Some(g) if g == guid().as_bytes() => {}
@@ -336,12 +352,10 @@ fn instantiate(
             );
         }
     }
-    let instance = Box::new(Instance::new(Logger::new(
-        Some(logger),
-        environment,
-        CString::from(name),
-        logging_on,
-    )));
+    let instance = Box::new(Instance::new(
+        Logger::new(Some(logger), environment, CString::from(name), logging_on),
+        interface,
+    ));
     // The FMU has no resources; the location is only checked and reported.
     // SAFETY: as above.
     if let Some(location) = unsafe { c_str(resource_location) } {
@@ -768,6 +782,12 @@ pub unsafe extern "C" fn fmi2SetFMUstate(c: fmi2Component, FMUstate: fmi2FMUstat
     with_instance(c, Function::FmuState, "fmi2SetFMUstate", |inst| {
         // SAFETY: the host passes a state from this FMU.
         let state = unsafe { state_ref(FMUstate, "fmi2SetFMUstate")? };
+        if state.core.interface != inst.core.interface {
+            return Err(Failure::error(format!(
+                "fmi2SetFMUstate: the state is of a {:?} instance, this one is {:?}",
+                state.core.interface, inst.core.interface
+            )));
+        }
         inst.core = state.core;
         Ok(())
     })
@@ -877,23 +897,25 @@ pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi2GetDirectionalDerivative(
     c: fmi2Component,
-    _vUnknown_ref: *const fmi2ValueReference,
-    _nUnknown: usize,
-    _vKnown_ref: *const fmi2ValueReference,
-    _nKnown: usize,
-    _dvKnown: *const fmi2Real,
-    _dvUnknown: *mut fmi2Real,
+    vUnknown_ref: *const fmi2ValueReference,
+    nUnknown: usize,
+    vKnown_ref: *const fmi2ValueReference,
+    nKnown: usize,
+    dvKnown: *const fmi2Real,
+    dvUnknown: *mut fmi2Real,
 ) -> fmi2Status {
-    with_instance(
-        c,
-        Function::GetDirectionalDerivative,
-        "fmi2GetDirectionalDerivative",
-        |_| {
-            Err(Failure::error(
-                "fmi2GetDirectionalDerivative: not supported (providesDirectionalDerivative = false)",
-            ))
-        },
-    )
+    const NAME: &str = "fmi2GetDirectionalDerivative";
+    with_instance(c, Function::GetDirectionalDerivative, NAME, |inst| {
+        // SAFETY: the host passes nUnknown and nKnown elements in each array.
+        let unknowns = unsafe { input_slice(vUnknown_ref, nUnknown, NAME, "vUnknown_ref[]")? };
+        // SAFETY: as above.
+        let knowns = unsafe { input_slice(vKnown_ref, nKnown, NAME, "vKnown_ref[]")? };
+        // SAFETY: as above.
+        let dv_known = unsafe { input_slice(dvKnown, nKnown, NAME, "dvKnown[]")? };
+        // SAFETY: as above.
+        let dv_unknown = unsafe { output_slice(dvUnknown, nUnknown, NAME, "dvUnknown[]")? };
+        inst.directional_derivative(unknowns, knowns, dv_known, dv_unknown)
+    })
 }
 
 // ---------------------------------------------------------------------------------
@@ -1045,6 +1067,178 @@ pub unsafe extern "C" fn fmi2GetStringStatus(
     get_status(c, "fmi2GetStringStatus", value, |_| {
         not_available("fmi2GetStringStatus", s)
     })
+}
+
+// ---------------------------------------------------------------------------------
+// Model Exchange functions
+// ---------------------------------------------------------------------------------
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2EnterEventMode(c: fmi2Component) -> fmi2Status {
+    with_instance(c, Function::EnterEventMode, "fmi2EnterEventMode", |inst| {
+        inst.enter_event_mode()
+    })
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2NewDiscreteStates(
+    c: fmi2Component,
+    fmi2eventInfo: *mut fmi2EventInfo,
+) -> fmi2Status {
+    const NAME: &str = "fmi2NewDiscreteStates";
+    with_instance(c, Function::NewDiscreteStates, NAME, |inst| {
+        if fmi2eventInfo.is_null() {
+            return Err(Failure::error(format!("{NAME}: eventInfo is NULL")));
+        }
+        let info = inst.new_discrete_states()?;
+        // SAFETY: checked non-NULL; the host passes a writable fmi2EventInfo.
+        let out = unsafe { &mut *fmi2eventInfo };
+        // One call settles every switch (see model::indicators::update), so no
+        // further iteration is needed; no time events.
+        out.newDiscreteStatesNeeded = 0;
+        out.terminateSimulation = 0;
+        out.nominalsOfContinuousStatesChanged = 0;
+        out.valuesOfContinuousStatesChanged =
+            fmi2Boolean::from(info.values_of_continuous_states_changed);
+        out.nextEventTimeDefined = 0;
+        out.nextEventTime = 0.0;
+        Ok(())
+    })
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2EnterContinuousTimeMode(c: fmi2Component) -> fmi2Status {
+    with_instance(
+        c,
+        Function::EnterContinuousTimeMode,
+        "fmi2EnterContinuousTimeMode",
+        |inst| inst.enter_continuous_time_mode(),
+    )
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2CompletedIntegratorStep(
+    c: fmi2Component,
+    _noSetFMUStatePriorToCurrentPoint: fmi2Boolean,
+    enterEventMode: *mut fmi2Boolean,
+    terminateSimulation: *mut fmi2Boolean,
+) -> fmi2Status {
+    const NAME: &str = "fmi2CompletedIntegratorStep";
+    with_instance(c, Function::CompletedIntegratorStep, NAME, |inst| {
+        if enterEventMode.is_null() || terminateSimulation.is_null() {
+            return Err(Failure::error(format!(
+                "{NAME}: enterEventMode or terminateSimulation is NULL"
+            )));
+        }
+        let enter = inst.completed_integrator_step()?;
+        // SAFETY: both checked non-NULL; the host passes writable booleans.
+        unsafe {
+            *enterEventMode = fmi2Boolean::from(enter);
+            *terminateSimulation = 0;
+        }
+        Ok(())
+    })
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2SetTime(c: fmi2Component, time: fmi2Real) -> fmi2Status {
+    with_instance(c, Function::SetTime, "fmi2SetTime", |inst| {
+        inst.set_time(time)
+    })
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2SetContinuousStates(
+    c: fmi2Component,
+    x: *const fmi2Real,
+    nx: usize,
+) -> fmi2Status {
+    const NAME: &str = "fmi2SetContinuousStates";
+    with_instance(c, Function::SetContinuousStates, NAME, |inst| {
+        // SAFETY: the host passes nx states.
+        let x = unsafe { input_slice(x, nx, NAME, "x[]")? };
+        inst.set_continuous_states(x)
+    })
+}
+
+/// Body of the functions that fill a host array of `n` Reals.
+fn get_vector(
+    c: fmi2Component,
+    function: Function,
+    name: &'static str,
+    ptr: *mut fmi2Real,
+    n: usize,
+    get: impl FnOnce(&mut Instance, &mut [f64]) -> Outcome,
+) -> fmi2Status {
+    with_instance(c, function, name, |inst| {
+        // SAFETY: the host passes n writable elements.
+        let out = unsafe { output_slice(ptr, n, name, "array")? };
+        get(inst, out)
+    })
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2GetDerivatives(
+    c: fmi2Component,
+    derivatives: *mut fmi2Real,
+    nx: usize,
+) -> fmi2Status {
+    get_vector(
+        c,
+        Function::GetDerivatives,
+        "fmi2GetDerivatives",
+        derivatives,
+        nx,
+        Instance::get_derivatives,
+    )
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2GetEventIndicators(
+    c: fmi2Component,
+    eventIndicators: *mut fmi2Real,
+    ni: usize,
+) -> fmi2Status {
+    get_vector(
+        c,
+        Function::GetEventIndicators,
+        "fmi2GetEventIndicators",
+        eventIndicators,
+        ni,
+        Instance::get_event_indicators,
+    )
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2GetContinuousStates(
+    c: fmi2Component,
+    x: *mut fmi2Real,
+    nx: usize,
+) -> fmi2Status {
+    get_vector(
+        c,
+        Function::GetEventIndicators,
+        "fmi2GetContinuousStates",
+        x,
+        nx,
+        Instance::get_continuous_states,
+    )
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2GetNominalsOfContinuousStates(
+    c: fmi2Component,
+    x_nominal: *mut fmi2Real,
+    nx: usize,
+) -> fmi2Status {
+    get_vector(
+        c,
+        Function::GetNominalsOfContinuousStates,
+        "fmi2GetNominalsOfContinuousStates",
+        x_nominal,
+        nx,
+        Instance::get_nominals_of_continuous_states,
+    )
 }
 
 #[cfg(test)]

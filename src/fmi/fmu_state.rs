@@ -13,15 +13,17 @@
 //! Truncated, corrupted or foreign bytes are refused with a message; a state read
 //! back continues bit-identically.
 
-use super::instance::InstanceCore;
+use super::instance::{InstanceCore, Interface};
 use super::state_machine::MachineState;
 use crate::persist::{DecodeError, WordReader, WordWriter};
-use crate::simulation::Simulation;
+use crate::simulation::{ModelExchange, Simulation};
 
 const MAGIC: &[u8; 8] = b"QZSISOST";
 /// Version 2: the Simulation's friction piece and the instance's
 /// `terminate_requested` were added. Version 3: the integration method (DOPRI5 or
-/// DOP853) is recorded before the stepper.
+/// DOP853) is recorded before the stepper. Version 4: the running extremes of `a_body`
+/// and `F_base` with the current step's candidates; the interface type (Co-Simulation
+/// or Model Exchange) first, and the Model Exchange model last.
 const VERSION: u32 = 4;
 const HEADER_LEN: usize = 24;
 
@@ -36,6 +38,10 @@ fn checksum(bytes: &[u8]) -> u64 {
 }
 
 fn encode_core(core: &InstanceCore, w: &mut WordWriter) {
+    w.u64(match core.interface {
+        Interface::CoSimulation => 0,
+        Interface::ModelExchange => 1,
+    });
     w.u64(u64::from(core.machine.code()));
     crate::simulation::encode_parameters(&core.params, w);
     w.f64(core.a_base);
@@ -57,11 +63,40 @@ fn encode_core(core: &InstanceCore, w: &mut WordWriter) {
             sim.encode(w);
         }
     }
+    match &core.model_exchange {
+        None => w.u64(0),
+        Some(me) => {
+            w.u64(1);
+            me.encode(w);
+        }
+    }
 }
 
 fn decode_core(r: &mut WordReader) -> Result<InstanceCore, DecodeError> {
-    let machine = MachineState::from_code(r.index(9, "calling-sequence state")? as u8)
-        .expect("index checked");
+    let interface = match r.index(2, "interface type")? {
+        0 => Interface::CoSimulation,
+        _ => Interface::ModelExchange,
+    };
+    let machine = MachineState::from_code(
+        r.index(MachineState::ALL.len() as u64, "calling-sequence state")? as u8,
+    )
+    .expect("index checked");
+    let model_exchange_state = matches!(
+        machine,
+        MachineState::EventMode | MachineState::ContinuousTimeMode
+    );
+    let co_simulation_state = matches!(
+        machine,
+        MachineState::StepComplete | MachineState::StepFailed | MachineState::StepCanceled
+    );
+    if (interface == Interface::CoSimulation && model_exchange_state)
+        || (interface == Interface::ModelExchange && co_simulation_state)
+    {
+        return Err(DecodeError(format!(
+            "calling-sequence state {} does not belong to the state's interface",
+            machine.name()
+        )));
+    }
     // fmi2GetFMUstate is not allowed in these states, so no state holds them.
     if matches!(machine, MachineState::StepInProgress | MachineState::Fatal) {
         return Err(DecodeError(format!(
@@ -88,6 +123,17 @@ fn decode_core(r: &mut WordReader) -> Result<InstanceCore, DecodeError> {
         false => None,
         true => Some(Simulation::decode(r)?),
     };
+    let model_exchange = match r.bool()? {
+        false => None,
+        true => Some(ModelExchange::decode(r)?),
+    };
+    if (interface == Interface::CoSimulation && model_exchange.is_some())
+        || (interface == Interface::ModelExchange && simulation.is_some())
+    {
+        return Err(DecodeError(
+            "the state holds a model of the other interface".into(),
+        ));
+    }
     // Outside `error` the last successful time is the simulation's own time, from
     // which the next step runs: a state where they differ was not written by an FMU.
     if let Some(sim) = &simulation
@@ -100,6 +146,7 @@ fn decode_core(r: &mut WordReader) -> Result<InstanceCore, DecodeError> {
         )));
     }
     Ok(InstanceCore {
+        interface,
         machine,
         params,
         a_base,
@@ -107,6 +154,7 @@ fn decode_core(r: &mut WordReader) -> Result<InstanceCore, DecodeError> {
         start_time,
         stop_time,
         simulation,
+        model_exchange,
         last_successful_time,
         terminate_requested,
     })
@@ -177,7 +225,7 @@ mod tests {
     use super::*;
 
     fn running_core() -> InstanceCore {
-        let mut core = InstanceCore::new();
+        let mut core = InstanceCore::new(Interface::CoSimulation);
         let mut sim = Simulation::new(core.params, 0.0, 1e-8).unwrap();
         sim.advance_to(0.25, |_| {}).unwrap();
         core.simulation = Some(sim);

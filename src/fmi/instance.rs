@@ -5,11 +5,14 @@
 use super::logging::{LogCategory, Logger};
 use super::state_machine::MachineState;
 use super::variables::{
-    self, BaseType, Causality, Var, enumeration_parameter, format_real, integer_output, lookup,
-    real_output, real_parameter, set_enumeration_parameter,
+    self, BaseType, Causality, STATES, Var, enumeration_parameter, format_real, integer_output,
+    lookup, real_output, real_parameter, set_enumeration_parameter,
 };
+use crate::model::indicators::EVENT_INDICATORS;
 use crate::model::{Mode, Parameters};
-use crate::simulation::{DEFAULT_TOLERANCE, EventRecord, Outputs, Simulation, SimulationError};
+use crate::simulation::{
+    DEFAULT_TOLERANCE, EventRecord, ModelExchange, Outputs, Simulation, SimulationError,
+};
 use crate::solver::StepError;
 use fmi_sys::fmi2;
 
@@ -41,9 +44,17 @@ pub type Outcome<T = ()> = Result<T, Failure>;
 /// Relative mismatch allowed between `currentCommunicationPoint` and the FMU's time.
 const TIME_MATCH_TOLERANCE: f64 = 1e-9;
 
+/// Which FMI 2.0 interface an instance was instantiated for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Interface {
+    CoSimulation,
+    ModelExchange,
+}
+
 /// Everything an FMU state holds: the instance without its logger. Plain data.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct InstanceCore {
+    pub interface: Interface,
     pub machine: MachineState,
     /// Values set by the host; the simulation is built from them at initialization.
     pub params: Parameters,
@@ -51,8 +62,10 @@ pub struct InstanceCore {
     pub tolerance: f64,
     pub start_time: f64,
     pub stop_time: Option<f64>,
-    /// Exists from the first use in initialization mode on.
+    /// Co-Simulation: exists from the first use in initialization mode on.
     pub simulation: Option<Simulation>,
+    /// Model Exchange: the same.
+    pub model_exchange: Option<ModelExchange>,
     pub last_successful_time: f64,
     /// The last step failed in a way no shorter step gets past: the answer to
     /// fmi2GetBooleanStatus(fmi2Terminated).
@@ -60,8 +73,9 @@ pub struct InstanceCore {
 }
 
 impl InstanceCore {
-    pub fn new() -> Self {
+    pub fn new(interface: Interface) -> Self {
         Self {
+            interface,
             machine: MachineState::Instantiated,
             params: Parameters::default(),
             a_base: 0.0,
@@ -69,6 +83,7 @@ impl InstanceCore {
             start_time: 0.0,
             stop_time: None,
             simulation: None,
+            model_exchange: None,
             last_successful_time: 0.0,
             terminate_requested: false,
         }
@@ -77,7 +92,7 @@ impl InstanceCore {
 
 impl Default for InstanceCore {
     fn default() -> Self {
-        Self::new()
+        Self::new(Interface::CoSimulation)
     }
 }
 
@@ -139,10 +154,10 @@ fn check_outputs(sim: &Simulation, function: &str) -> Outcome {
 }
 
 impl Instance {
-    pub fn new(logger: Logger) -> Self {
+    pub fn new(logger: Logger, interface: Interface) -> Self {
         Self {
             logger,
-            core: InstanceCore::new(),
+            core: InstanceCore::new(interface),
         }
     }
 
@@ -190,6 +205,7 @@ impl Instance {
     pub fn enter_initialization_mode(&mut self) -> Outcome {
         self.core.machine = MachineState::InitializationMode;
         self.core.simulation = None;
+        self.core.model_exchange = None;
         self.core.terminate_requested = false;
         Ok(())
     }
@@ -215,9 +231,46 @@ impl Instance {
         Ok(c.simulation.as_mut().expect("just built"))
     }
 
+    /// The Model Exchange model, built from the values set so far if it does not
+    /// exist yet (initialization mode): this is where parameters are validated.
+    pub fn model(&mut self, function: &str) -> Outcome<&mut ModelExchange> {
+        let c = &mut self.core;
+        if c.model_exchange.is_none() {
+            let p = &c.params;
+            let me = ModelExchange::new(c.params, c.start_time, c.a_base).map_err(|e| {
+                let text = explain(&e, [p.x_start, p.v_start], c.a_base);
+                Failure::error(format!("{function}: {text}"))
+            })?;
+            c.model_exchange = Some(me);
+        }
+        Ok(c.model_exchange.as_mut().expect("just built"))
+    }
+
+    /// The outputs now, from whichever interface the instance runs.
+    pub fn outputs(&mut self, function: &str) -> Outcome<Outputs> {
+        match self.core.interface {
+            Interface::CoSimulation => Ok(self.simulation(function)?.outputs()),
+            Interface::ModelExchange => Ok(self.model(function)?.outputs()),
+        }
+    }
+
     pub fn exit_initialization_mode(&mut self) -> Outcome {
-        self.simulation("fmi2ExitInitializationMode")?;
-        self.core.machine = MachineState::StepComplete;
+        match self.core.interface {
+            Interface::CoSimulation => {
+                self.simulation("fmi2ExitInitializationMode")?;
+                self.core.machine = MachineState::StepComplete;
+            }
+            Interface::ModelExchange => {
+                let me = self.model("fmi2ExitInitializationMode")?;
+                if let Some((name, value)) = non_finite_output(&me.outputs()) {
+                    return Err(Failure::error(format!(
+                        "fmi2ExitInitializationMode: the model is outside the range where it \
+                         is defined at the start: {name} = {value}"
+                    )));
+                }
+                self.core.machine = MachineState::EventMode;
+            }
+        }
         Ok(())
     }
 
@@ -228,7 +281,7 @@ impl Instance {
 
     /// Back to `instantiated` with every start value, time and extreme restored.
     pub fn reset(&mut self) -> Outcome {
-        self.core = InstanceCore::new();
+        self.core = InstanceCore::new(self.core.interface);
         Ok(())
     }
 
@@ -266,9 +319,16 @@ impl Instance {
                 Causality::Output => {
                     let o = match outputs {
                         Some(o) => o,
-                        None => *outputs.insert(self.simulation("fmi2GetReal")?.outputs()),
+                        None => *outputs.insert(self.outputs("fmi2GetReal")?),
                     };
                     real_output(&o, v.var).expect("Real output")
+                }
+                Causality::Local => {
+                    let index = STATES
+                        .iter()
+                        .position(|&(_, der)| der == v.var)
+                        .expect("the locals are the state derivatives");
+                    self.state_derivatives("fmi2GetReal")?[index]
                 }
             };
             if !value.is_finite() {
@@ -300,7 +360,7 @@ impl Instance {
             )?;
             *value = match v.causality {
                 Causality::Output => {
-                    let o = self.simulation("fmi2GetInteger")?.outputs();
+                    let o = self.outputs("fmi2GetInteger")?;
                     integer_output(&o, v.var).expect("Integer output")
                 }
                 _ => enumeration_parameter(&params, v.var).expect("enumeration"),
@@ -313,7 +373,7 @@ impl Instance {
         for (&vr, value) in vrs.iter().zip(values.iter_mut()) {
             let v = Self::variable("fmi2GetBoolean", vr, |t| t == BaseType::Boolean, "Boolean")?;
             debug_assert_eq!(v.var, Var::Stuck);
-            *value = i32::from(self.simulation("fmi2GetBoolean")?.outputs().stuck);
+            *value = i32::from(self.outputs("fmi2GetBoolean")?.stuck);
         }
         Ok(())
     }
@@ -329,11 +389,32 @@ impl Instance {
         }
     }
 
+    /// `dy/dt` of `[x, v, E_dissipated]` now: Model Exchange's derivatives, or in
+    /// Co-Simulation those of the present state in the present mode.
+    fn state_derivatives(&mut self, function: &str) -> Outcome<[f64; 3]> {
+        match self.core.interface {
+            Interface::ModelExchange => Ok(self.model(function)?.derivatives()),
+            Interface::CoSimulation => {
+                let sim = self.simulation(function)?;
+                Ok(crate::model::dynamics::derivatives(
+                    sim.parameters(),
+                    sim.mode(),
+                    sim.base_acceleration(),
+                    sim.state(),
+                ))
+            }
+        }
+    }
+
     /// Checks that `v` may be set now.
     fn check_settable(&self, function: &str, v: &variables::Variable) -> Outcome {
         match v.causality {
             Causality::Output => Err(Failure::error(format!(
                 "{function}: variable {} is an output and cannot be set",
+                v.name
+            ))),
+            Causality::Local => Err(Failure::error(format!(
+                "{function}: variable {} is calculated by the model and cannot be set",
                 v.name
             ))),
             Causality::Parameter
@@ -371,7 +452,7 @@ impl Instance {
                     self.core.simulation = None;
                 }
                 Causality::Input => self.set_base_acceleration(value)?,
-                Causality::Output => unreachable!("refused above"),
+                Causality::Output | Causality::Local => unreachable!("refused above"),
             }
         }
         Ok(())
@@ -379,6 +460,15 @@ impl Instance {
 
     fn set_base_acceleration(&mut self, value: f64) -> Outcome {
         self.core.a_base = value;
+        if self.core.interface == Interface::ModelExchange {
+            if let Some(me) = self.core.model_exchange.as_mut() {
+                // Event and continuous-time mode: the indicators tell the importer
+                // whether the new input breaks a stuck body away.
+                me.set_base_acceleration(value)
+                    .map_err(|e| Failure::error(format!("fmi2SetReal: {e}")))?;
+            }
+            return Ok(());
+        }
         if self.core.machine != MachineState::StepComplete {
             // Before or during initialization the simulation is (re)built on demand.
             self.core.simulation = None;
@@ -541,4 +631,232 @@ fn log_event(logger: &Logger, e: &EventRecord) {
         mode_name(e.mode_after)
     );
     logger.log(fmi2::fmi2Status_fmi2OK, LogCategory::Events, &message);
+}
+
+impl Instance {
+    /// fmi2GetDirectionalDerivative: `dv_unknown = J dv_known`, with the exact
+    /// Jacobian from the model layer. The knowns are the input `a_base` and, in Model
+    /// Exchange, the continuous states; the unknowns are Real outputs and state
+    /// derivatives.
+    pub fn directional_derivative(
+        &mut self,
+        unknowns: &[u32],
+        knowns: &[u32],
+        dv_known: &[f64],
+        dv_unknown: &mut [f64],
+    ) -> Outcome {
+        const F: &str = "fmi2GetDirectionalDerivative";
+        let mut columns = [0usize; 4];
+        let mut seed = crate::simulation::Sensitivity::zeros();
+        for (i, &vr) in knowns.iter().enumerate() {
+            let v = Self::variable(F, vr, |t| t == BaseType::Real, "Real")?;
+            let column = variables::known_column(v.var)
+                .filter(|&c| c == 3 || self.core.interface == Interface::ModelExchange)
+                .ok_or_else(|| {
+                    Failure::error(format!(
+                        "{F}: {} is not a known: the knowns are a_base{}",
+                        v.name,
+                        if self.core.interface == Interface::ModelExchange {
+                            " and the continuous states x, v, E_dissipated"
+                        } else {
+                            " (in Co-Simulation the states are not inputs)"
+                        }
+                    ))
+                })?;
+            if !dv_known[i].is_finite() {
+                return Err(Failure::error(format!(
+                    "{F}: dvKnown[{i}] = {} is not finite",
+                    dv_known[i]
+                )));
+            }
+            columns[column] += 1;
+            if columns[column] > 1 {
+                return Err(Failure::error(format!("{F}: {} is listed twice", v.name)));
+            }
+            seed[column] = dv_known[i];
+        }
+        let sensitivities = match self.core.interface {
+            Interface::CoSimulation => self.simulation(F)?.sensitivities(),
+            Interface::ModelExchange => self.model(F)?.sensitivities(),
+        };
+        for (&vr, out) in unknowns.iter().zip(dv_unknown.iter_mut()) {
+            let v = Self::variable(F, vr, |t| t == BaseType::Real, "Real")?;
+            let row = variables::real_sensitivity(&sensitivities, v.var).ok_or_else(|| {
+                Failure::error(format!(
+                    "{F}: {} is not an unknown: the unknowns are Real outputs and state derivatives",
+                    v.name
+                ))
+            })?;
+            let value = row.dot(&seed);
+            if !value.is_finite() {
+                return Err(Failure::error(format!(
+                    "{F}: the derivative of {} is not finite here",
+                    v.name
+                )));
+            }
+            *out = value;
+        }
+        Ok(())
+    }
+}
+
+/// What fmi2NewDiscreteStates reports (the fields of `fmi2EventInfo`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct EventInfo {
+    pub values_of_continuous_states_changed: bool,
+}
+
+/// Model Exchange.
+impl Instance {
+    /// Refuses a Model Exchange function on a Co-Simulation instance (where the state
+    /// table alone would allow it: in initialization mode, terminated or error).
+    fn model_exchange_only(&self, function: &str) -> Outcome {
+        match self.core.interface {
+            Interface::ModelExchange => Ok(()),
+            Interface::CoSimulation => Err(Failure::error(format!(
+                "{function}: this instance was instantiated for Co-Simulation; the function \
+                 belongs to Model Exchange"
+            ))),
+        }
+    }
+
+    /// Checks that the host's array has the length the model's vector has.
+    fn check_length(function: &str, what: &str, got: usize, expected: usize) -> Outcome {
+        if got == expected {
+            Ok(())
+        } else {
+            Err(Failure::error(format!(
+                "{function}: {what} = {got}, but this model has {expected}"
+            )))
+        }
+    }
+
+    pub fn set_time(&mut self, t: f64) -> Outcome {
+        self.model_exchange_only("fmi2SetTime")?;
+        self.model("fmi2SetTime")?
+            .set_time(t)
+            .map_err(|e| Failure::error(format!("fmi2SetTime: {e}")))
+    }
+
+    pub fn set_continuous_states(&mut self, x: &[f64]) -> Outcome {
+        const F: &str = "fmi2SetContinuousStates";
+        self.model_exchange_only(F)?;
+        Self::check_length(F, "nx", x.len(), STATES.len())?;
+        let y = [x[0], x[1], x[2]];
+        self.model(F)?
+            .set_state(y)
+            .map_err(|e| Failure::error(format!("{F}: {e}; the state is kept")))
+    }
+
+    pub fn get_continuous_states(&mut self, x: &mut [f64]) -> Outcome {
+        const F: &str = "fmi2GetContinuousStates";
+        self.model_exchange_only(F)?;
+        Self::check_length(F, "nx", x.len(), STATES.len())?;
+        x.copy_from_slice(self.model(F)?.state());
+        Ok(())
+    }
+
+    pub fn get_nominals_of_continuous_states(&mut self, x: &mut [f64]) -> Outcome {
+        const F: &str = "fmi2GetNominalsOfContinuousStates";
+        self.model_exchange_only(F)?;
+        Self::check_length(F, "nx", x.len(), STATES.len())?;
+        x.copy_from_slice(&crate::simulation::model_exchange::NOMINALS);
+        Ok(())
+    }
+
+    pub fn get_derivatives(&mut self, dx: &mut [f64]) -> Outcome {
+        const F: &str = "fmi2GetDerivatives";
+        self.model_exchange_only(F)?;
+        Self::check_length(F, "nx", dx.len(), STATES.len())?;
+        let me = self.model(F)?;
+        let d = me.derivatives();
+        if let Some(i) = d.iter().position(|v| !v.is_finite()) {
+            let [x, v, _] = *me.state();
+            return Err(Failure::error(format!(
+                "{F}: der({}) = {} at x = {} m, v = {} m/s: the model is not defined there",
+                variables::VARIABLES
+                    .iter()
+                    .find(|var| var.var == STATES[i].0)
+                    .map_or("?", |var| var.name),
+                d[i],
+                format_real(x),
+                format_real(v)
+            )));
+        }
+        dx.copy_from_slice(&d);
+        Ok(())
+    }
+
+    pub fn get_event_indicators(&mut self, z: &mut [f64]) -> Outcome {
+        const F: &str = "fmi2GetEventIndicators";
+        self.model_exchange_only(F)?;
+        Self::check_length(F, "ni", z.len(), EVENT_INDICATORS)?;
+        let me = self.model(F)?;
+        let values = me.event_indicators();
+        if let Some(i) = values.iter().position(|v| !v.is_finite()) {
+            return Err(Failure::error(format!(
+                "{F}: indicator {i} = {} is not finite: the model is not defined at this state",
+                values[i]
+            )));
+        }
+        z.copy_from_slice(&values);
+        Ok(())
+    }
+
+    pub fn enter_event_mode(&mut self) -> Outcome {
+        self.model_exchange_only("fmi2EnterEventMode")?;
+        self.model("fmi2EnterEventMode")?.enter_event_mode();
+        self.core.machine = MachineState::EventMode;
+        Ok(())
+    }
+
+    pub fn new_discrete_states(&mut self) -> Outcome<EventInfo> {
+        const F: &str = "fmi2NewDiscreteStates";
+        self.model_exchange_only(F)?;
+        let logging = self.logger.is_enabled(LogCategory::Events);
+        let me = self.model(F)?;
+        let mode_before = me.mode();
+        let (update, changed) = me.new_discrete_states();
+        let (t, [x, v, _], mode) = (me.time(), *me.state(), me.mode());
+        if logging && update != Default::default() {
+            let mut what = Vec::new();
+            if update.stopped {
+                what.push("stop (v = 0)");
+            }
+            if update.piece_changed {
+                what.push("friction-law kink");
+            }
+            if update.extremum {
+                what.push("extreme of a_body and F_base");
+            }
+            if update.mode_changed && !update.stopped {
+                what.push("breakaway");
+            }
+            let message = format!(
+                "t = {t:.12} s: {} at x = {x:.9} m, v = {v:.9} m/s; mode {} -> {}",
+                what.join(", "),
+                mode_name(mode_before),
+                mode_name(mode)
+            );
+            self.logger
+                .log(fmi2::fmi2Status_fmi2OK, LogCategory::Events, &message);
+        }
+        Ok(EventInfo {
+            values_of_continuous_states_changed: changed,
+        })
+    }
+
+    pub fn enter_continuous_time_mode(&mut self) -> Outcome {
+        self.model_exchange_only("fmi2EnterContinuousTimeMode")?;
+        self.core.machine = MachineState::ContinuousTimeMode;
+        Ok(())
+    }
+
+    /// Returns `enterEventMode`: never, the model has no step events (its events are
+    /// all state events, seen by the indicators).
+    pub fn completed_integrator_step(&mut self) -> Outcome<bool> {
+        self.model_exchange_only("fmi2CompletedIntegratorStep")?;
+        self.model("fmi2CompletedIntegratorStep")?.completed_step();
+        Ok(false)
+    }
 }

@@ -4,9 +4,10 @@
 
 use super::logging::LogCategory;
 use super::variables::{
-    BaseType, Causality, FRICTION_MODEL_ITEMS, SPRING_MODEL_ITEMS, VARIABLES, Var, format_real,
-    output_dependencies, start_value,
+    BaseType, Causality, FRICTION_MODEL_ITEMS, SPRING_MODEL_ITEMS, STATES, VARIABLES, Var,
+    derivative_dependencies, format_real, output_dependencies, start_value,
 };
+use crate::model::indicators::EVENT_INDICATORS;
 use std::fmt::Write;
 
 /// `modelIdentifier`: the name of the binary and the prefix-free function names.
@@ -42,7 +43,7 @@ pub fn guid_of(text: &str) -> String {
 /// A unit: name, SI base-unit exponents (kg, m, s, rad), and a display unit with its factor.
 type UnitDefinition = (&'static str, [i32; 4], Option<(&'static str, f64)>);
 
-const UNITS: [UnitDefinition; 11] = [
+const UNITS: [UnitDefinition; 12] = [
     ("1", [0, 0, 0, 0], None),
     ("kg", [1, 0, 0, 0], None),
     ("m", [0, 1, 0, 0], None),
@@ -53,6 +54,7 @@ const UNITS: [UnitDefinition; 11] = [
     ("N/m", [1, 0, -2, 0], None),
     ("N.s/m", [1, 0, -1, 0], None),
     ("J", [1, 2, -2, 0], None),
+    ("W", [1, 2, -3, 0], None),
     ("rad", [0, 0, 0, 1], Some(("deg", 57.29577951308232))),
 ];
 
@@ -84,12 +86,16 @@ fn model_description_with_guid(guid: &str) -> String {
     let _ = writeln!(w, r#"<?xml version="1.0" encoding="UTF-8"?>"#);
     let _ = writeln!(
         w,
-        r#"<fmiModelDescription fmiVersion="2.0" modelName="{MODEL_IDENTIFIER}" guid="{guid}" description="Impact and vibration isolator with quasi-zero stiffness and displacement-dependent Coulomb friction; events (stops, stick-slip, friction kinks) located in time" author="QzsIsolator developers" version="{}" generationTool="qzs_isolator (Rust)" variableNamingConvention="flat" numberOfEventIndicators="0">"#,
+        r#"<fmiModelDescription fmiVersion="2.0" modelName="{MODEL_IDENTIFIER}" guid="{guid}" description="Impact and vibration isolator with quasi-zero stiffness and displacement-dependent Coulomb friction; events (stops, stick-slip, friction kinks) located in time" author="QzsIsolator developers" version="{}" generationTool="qzs_isolator (Rust)" variableNamingConvention="flat" numberOfEventIndicators="{EVENT_INDICATORS}">"#,
         env!("CARGO_PKG_VERSION")
     );
     let _ = writeln!(
         w,
-        r#"  <CoSimulation modelIdentifier="{MODEL_IDENTIFIER}" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>"#
+        r#"  <ModelExchange modelIdentifier="{MODEL_IDENTIFIER}" needsExecutionTool="false" completedIntegratorStepNotNeeded="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"/>"#
+    );
+    let _ = writeln!(
+        w,
+        r#"  <CoSimulation modelIdentifier="{MODEL_IDENTIFIER}" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"/>"#
     );
     let _ = writeln!(w, "  <UnitDefinitions>");
     for (name, [kg, m, s, rad], display) in UNITS {
@@ -161,6 +167,7 @@ fn model_description_with_guid(guid: &str) -> String {
         let (variability, initial) = match v.causality {
             Causality::Parameter => ("fixed", Some("exact")),
             Causality::Input => ("continuous", None),
+            Causality::Local => ("continuous", Some("calculated")),
             Causality::Output => match v.base_type {
                 BaseType::Boolean | BaseType::Integer => ("discrete", Some("calculated")),
                 _ => ("continuous", Some("calculated")),
@@ -189,6 +196,9 @@ fn model_description_with_guid(guid: &str) -> String {
                 }
                 if let Some(display) = v.display_unit {
                     let _ = write!(attributes, r#" displayUnit="{display}""#);
+                }
+                if let Some(&(state, _)) = STATES.iter().find(|(_, der)| *der == v.var) {
+                    let _ = write!(attributes, r#" derivative="{}""#, index_of(state));
                 }
                 format!("<Real{attributes}{start}/>")
             }
@@ -221,6 +231,18 @@ fn model_description_with_guid(guid: &str) -> String {
         );
     }
     let _ = writeln!(w, "    </Outputs>");
+    let _ = writeln!(w, "    <Derivatives>");
+    for &(_, der) in &STATES {
+        let (on, _) = derivative_dependencies(der).expect("a derivative");
+        let deps: Vec<String> = on.iter().map(|&d| index_of(d).to_string()).collect();
+        let _ = writeln!(
+            w,
+            r#"      <Unknown index="{}" dependencies="{}"/>"#,
+            index_of(der),
+            deps.join(" ")
+        );
+    }
+    let _ = writeln!(w, "    </Derivatives>");
     let _ = writeln!(w, "    <InitialUnknowns>");
     for v in &outputs {
         let (_, on) = output_dependencies(v.var);
@@ -229,6 +251,16 @@ fn model_description_with_guid(guid: &str) -> String {
             w,
             r#"      <Unknown index="{}" dependencies="{}"/>"#,
             index_of(v.var),
+            deps.join(" ")
+        );
+    }
+    for &(_, der) in &STATES {
+        let (_, on) = derivative_dependencies(der).expect("a derivative");
+        let deps: Vec<String> = on.iter().map(|&d| index_of(d).to_string()).collect();
+        let _ = writeln!(
+            w,
+            r#"      <Unknown index="{}" dependencies="{}"/>"#,
+            index_of(der),
             deps.join(" ")
         );
     }

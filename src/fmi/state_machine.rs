@@ -1,8 +1,12 @@
-//! The FMI 2.0 Co-Simulation calling sequence (FMI 2.0.4, section 4.2.4) as one table:
-//! for each function, the set of instance states in which it may be called.
+//! The FMI 2.0 calling sequences of Co-Simulation (FMI 2.0.4, section 4.2.4) and
+//! Model Exchange (section 3.2.3) as one table: for each function, the set of
+//! instance states in which it may be called. A Co-Simulation instance never enters
+//! the Model Exchange states and vice versa, so one table serves both, as in the FMI
+//! Reference FMUs: an ME call on a CS instance fails by the table.
 
-/// States of a Co-Simulation slave. `fmi2DoStep` here is synchronous, so
-/// `StepInProgress` is never entered, but the table keeps it to stay the standard's.
+/// States of an instance. `fmi2DoStep` here is synchronous, so `StepInProgress` is
+/// never entered, but the table keeps it to stay the standard's. `EventMode` and
+/// `ContinuousTimeMode` are Model Exchange's.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum MachineState {
     Instantiated,
@@ -14,11 +18,13 @@ pub enum MachineState {
     Terminated,
     Error,
     Fatal,
+    EventMode,
+    ContinuousTimeMode,
 }
 
 impl MachineState {
     /// Every state, in the order of their codes.
-    pub const ALL: [Self; 9] = [
+    pub const ALL: [Self; 11] = [
         Self::Instantiated,
         Self::InitializationMode,
         Self::StepComplete,
@@ -28,6 +34,8 @@ impl MachineState {
         Self::Terminated,
         Self::Error,
         Self::Fatal,
+        Self::EventMode,
+        Self::ContinuousTimeMode,
     ];
 
     const fn bit(self) -> u16 {
@@ -45,6 +53,8 @@ impl MachineState {
             Self::Terminated => "terminated",
             Self::Error => "error",
             Self::Fatal => "fatal",
+            Self::EventMode => "eventMode",
+            Self::ContinuousTimeMode => "continuousTimeMode",
         }
     }
 
@@ -77,6 +87,16 @@ pub enum Function {
     DoStep,
     CancelStep,
     GetStatus,
+    EnterEventMode,
+    NewDiscreteStates,
+    EnterContinuousTimeMode,
+    CompletedIntegratorStep,
+    SetTime,
+    SetContinuousStates,
+    /// fmi2GetEventIndicators, fmi2GetContinuousStates.
+    GetEventIndicators,
+    GetDerivatives,
+    GetNominalsOfContinuousStates,
 }
 
 use MachineState as S;
@@ -103,12 +123,24 @@ const FREEABLE: u16 = mask(&[
     S::StepCanceled,
     S::Terminated,
     S::Error,
+    S::EventMode,
+    S::ContinuousTimeMode,
 ]);
 const READABLE: u16 = mask(&[
     S::InitializationMode,
     S::StepComplete,
     S::StepFailed,
     S::StepCanceled,
+    S::Terminated,
+    S::Error,
+    S::EventMode,
+    S::ContinuousTimeMode,
+]);
+/// Model Exchange: where the model's state can be read.
+const ME_READABLE: u16 = mask(&[
+    S::InitializationMode,
+    S::EventMode,
+    S::ContinuousTimeMode,
     S::Terminated,
     S::Error,
 ]);
@@ -121,10 +153,29 @@ impl Function {
             Self::FreeInstance => FREEABLE | S::Fatal.bit(),
             Self::SetupExperiment | Self::EnterInitializationMode => S::Instantiated.bit(),
             Self::ExitInitializationMode => S::InitializationMode.bit(),
-            Self::Terminate => mask(&[S::StepComplete, S::StepFailed]),
+            Self::Terminate => mask(&[
+                S::StepComplete,
+                S::StepFailed,
+                S::EventMode,
+                S::ContinuousTimeMode,
+            ]),
             Self::Reset | Self::FmuState => FREEABLE,
             Self::Get | Self::GetDirectionalDerivative => READABLE,
-            Self::SetReal | Self::SetIntegerBooleanString | Self::SetRealInputDerivatives => {
+            // In continuous-time mode only continuous inputs (checked by the setter).
+            Self::SetReal => mask(&[
+                S::Instantiated,
+                S::InitializationMode,
+                S::StepComplete,
+                S::EventMode,
+                S::ContinuousTimeMode,
+            ]),
+            Self::SetIntegerBooleanString => mask(&[
+                S::Instantiated,
+                S::InitializationMode,
+                S::StepComplete,
+                S::EventMode,
+            ]),
+            Self::SetRealInputDerivatives => {
                 mask(&[S::Instantiated, S::InitializationMode, S::StepComplete])
             }
             Self::GetRealOutputDerivatives => mask(&[
@@ -141,6 +192,23 @@ impl Function {
                 S::StepInProgress,
                 S::StepFailed,
                 S::Terminated,
+            ]),
+            Self::EnterEventMode => mask(&[S::EventMode, S::ContinuousTimeMode]),
+            Self::NewDiscreteStates | Self::EnterContinuousTimeMode => S::EventMode.bit(),
+            Self::CompletedIntegratorStep | Self::SetContinuousStates => {
+                S::ContinuousTimeMode.bit()
+            }
+            Self::SetTime => mask(&[S::EventMode, S::ContinuousTimeMode]),
+            Self::GetEventIndicators => ME_READABLE,
+            Self::GetDerivatives => {
+                mask(&[S::EventMode, S::ContinuousTimeMode, S::Terminated, S::Error])
+            }
+            Self::GetNominalsOfContinuousStates => mask(&[
+                S::Instantiated,
+                S::EventMode,
+                S::ContinuousTimeMode,
+                S::Terminated,
+                S::Error,
             ]),
         }
     }
@@ -179,33 +247,67 @@ mod tests {
         assert!(!Function::Reset.is_allowed_in(S::Fatal));
     }
 
-    /// The standard's table (FMI 2.0.4, section 4.2.4), every state, written out
-    /// independently of the masks above. Columns: instantiated, initializationMode,
-    /// stepComplete, stepInProgress, stepFailed, stepCanceled, terminated, error,
-    /// fatal. The one deliberate extension: fmi2FreeInstance in `fatal` (the
+    /// The standard's tables (FMI 2.0.4, sections 4.2.4 and 3.2.3), every state,
+    /// written out independently of the masks above. Columns: instantiated,
+    /// initializationMode, stepComplete, stepInProgress, stepFailed, stepCanceled,
+    /// terminated, error, fatal (Co-Simulation), eventMode, continuousTimeMode (Model
+    /// Exchange). The one deliberate extension: fmi2FreeInstance in `fatal` (the
     /// standard allows no call there, which would leak the instance; a caught panic
     /// leaves its memory intact, so freeing it is safe).
     #[test]
     fn the_table_is_the_standards() {
         use Function as F;
-        let table: [(F, [u8; 9]); 17] = [
-            (F::SetDebugLogging, [1, 1, 1, 1, 1, 1, 1, 1, 0]),
-            (F::FreeInstance, [1, 1, 1, 0, 1, 1, 1, 1, 1]),
-            (F::SetupExperiment, [1, 0, 0, 0, 0, 0, 0, 0, 0]),
-            (F::EnterInitializationMode, [1, 0, 0, 0, 0, 0, 0, 0, 0]),
-            (F::ExitInitializationMode, [0, 1, 0, 0, 0, 0, 0, 0, 0]),
-            (F::Terminate, [0, 0, 1, 0, 1, 0, 0, 0, 0]),
-            (F::Reset, [1, 1, 1, 0, 1, 1, 1, 1, 0]),
-            (F::Get, [0, 1, 1, 0, 1, 1, 1, 1, 0]),
-            (F::SetReal, [1, 1, 1, 0, 0, 0, 0, 0, 0]),
-            (F::SetIntegerBooleanString, [1, 1, 1, 0, 0, 0, 0, 0, 0]),
-            (F::FmuState, [1, 1, 1, 0, 1, 1, 1, 1, 0]),
-            (F::GetDirectionalDerivative, [0, 1, 1, 0, 1, 1, 1, 1, 0]),
-            (F::SetRealInputDerivatives, [1, 1, 1, 0, 0, 0, 0, 0, 0]),
-            (F::GetRealOutputDerivatives, [0, 0, 1, 0, 1, 1, 1, 1, 0]),
-            (F::DoStep, [0, 0, 1, 0, 0, 0, 0, 0, 0]),
-            (F::CancelStep, [0, 0, 0, 1, 0, 0, 0, 0, 0]),
-            (F::GetStatus, [0, 0, 1, 1, 1, 0, 1, 0, 0]),
+        let table: [(F, [u8; 11]); 26] = [
+            (F::SetDebugLogging, [1, 1, 1, 1, 1, 1, 1, 1, 0, 1, 1]),
+            (F::FreeInstance, [1, 1, 1, 0, 1, 1, 1, 1, 1, 1, 1]),
+            (F::SetupExperiment, [1, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0]),
+            (
+                F::EnterInitializationMode,
+                [1, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0],
+            ),
+            (F::ExitInitializationMode, [0, 1, 0, 0, 0, 0, 0, 0, 0, 0, 0]),
+            (F::Terminate, [0, 0, 1, 0, 1, 0, 0, 0, 0, 1, 1]),
+            (F::Reset, [1, 1, 1, 0, 1, 1, 1, 1, 0, 1, 1]),
+            (F::Get, [0, 1, 1, 0, 1, 1, 1, 1, 0, 1, 1]),
+            (F::SetReal, [1, 1, 1, 0, 0, 0, 0, 0, 0, 1, 1]),
+            (
+                F::SetIntegerBooleanString,
+                [1, 1, 1, 0, 0, 0, 0, 0, 0, 1, 0],
+            ),
+            (F::FmuState, [1, 1, 1, 0, 1, 1, 1, 1, 0, 1, 1]),
+            (
+                F::GetDirectionalDerivative,
+                [0, 1, 1, 0, 1, 1, 1, 1, 0, 1, 1],
+            ),
+            (
+                F::SetRealInputDerivatives,
+                [1, 1, 1, 0, 0, 0, 0, 0, 0, 0, 0],
+            ),
+            (
+                F::GetRealOutputDerivatives,
+                [0, 0, 1, 0, 1, 1, 1, 1, 0, 0, 0],
+            ),
+            (F::DoStep, [0, 0, 1, 0, 0, 0, 0, 0, 0, 0, 0]),
+            (F::CancelStep, [0, 0, 0, 1, 0, 0, 0, 0, 0, 0, 0]),
+            (F::GetStatus, [0, 0, 1, 1, 1, 0, 1, 0, 0, 0, 0]),
+            (F::EnterEventMode, [0, 0, 0, 0, 0, 0, 0, 0, 0, 1, 1]),
+            (F::NewDiscreteStates, [0, 0, 0, 0, 0, 0, 0, 0, 0, 1, 0]),
+            (
+                F::EnterContinuousTimeMode,
+                [0, 0, 0, 0, 0, 0, 0, 0, 0, 1, 0],
+            ),
+            (
+                F::CompletedIntegratorStep,
+                [0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 1],
+            ),
+            (F::SetTime, [0, 0, 0, 0, 0, 0, 0, 0, 0, 1, 1]),
+            (F::SetContinuousStates, [0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 1]),
+            (F::GetEventIndicators, [0, 1, 0, 0, 0, 0, 1, 1, 0, 1, 1]),
+            (F::GetDerivatives, [0, 0, 0, 0, 0, 0, 1, 1, 0, 1, 1]),
+            (
+                F::GetNominalsOfContinuousStates,
+                [1, 0, 0, 0, 0, 0, 1, 1, 0, 1, 1],
+            ),
         ];
         for (function, row) in table {
             for (code, &allowed) in row.iter().enumerate() {
@@ -222,9 +324,9 @@ mod tests {
 
     #[test]
     fn codes_round_trip() {
-        for code in 0..9 {
+        for code in 0..11 {
             assert_eq!(MachineState::from_code(code).unwrap().code(), code);
         }
-        assert!(MachineState::from_code(9).is_none());
+        assert!(MachineState::from_code(11).is_none());
     }
 }

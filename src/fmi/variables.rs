@@ -4,10 +4,10 @@
 //! proves the committed file is current and agrees with the table).
 //!
 //! Value references are stable: they are part of the FMU's interface. Parameters are
-//! 0-18 (Real) and 100-101 (Enumeration), the input is 200, outputs are 300-315.
+//! 0-18 (Real) and 100-101 (Enumeration), the input is 200, outputs are 300-315, the state derivatives 400-402.
 
 use crate::model::{FrictionModel, Parameters, SpringModel};
-use crate::simulation::Outputs;
+use crate::simulation::{Outputs, Sensitivities, Sensitivity};
 
 /// Which FMI base type a variable has.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -25,6 +25,8 @@ pub enum Causality {
     Parameter,
     Input,
     Output,
+    /// Computed inside the model and not an output: the state derivatives.
+    Local,
 }
 
 impl Causality {
@@ -33,6 +35,7 @@ impl Causality {
             Self::Parameter => "parameter",
             Self::Input => "input",
             Self::Output => "output",
+            Self::Local => "local",
         }
     }
 }
@@ -78,6 +81,9 @@ pub enum Var {
     FBaseMin,
     Stuck,
     Sliding,
+    DerX,
+    DerV,
+    DerEDissipated,
 }
 
 /// One row of the variable table.
@@ -116,7 +122,7 @@ const fn real(
 use Causality::{Input, Output, Parameter};
 
 /// The variable table, in the order of `ModelVariables`.
-pub const VARIABLES: [Variable; 38] = [
+pub const VARIABLES: [Variable; 41] = [
     real(Var::M, "m", 0, Parameter, Some("kg"), "Protected mass"),
     real(
         Var::G,
@@ -414,6 +420,38 @@ pub const VARIABLES: [Variable; 38] = [
         display_unit: None,
         description: "Friction mode: +1 sliding down, -1 sliding up, 0 stuck",
     },
+    real(
+        Var::DerX,
+        "der(x)",
+        400,
+        Causality::Local,
+        Some("m/s"),
+        "Derivative of the continuous state x (Model Exchange): v",
+    ),
+    real(
+        Var::DerV,
+        "der(v)",
+        401,
+        Causality::Local,
+        Some("m/s2"),
+        "Derivative of the continuous state v (Model Exchange): x''; 0 while stuck",
+    ),
+    real(
+        Var::DerEDissipated,
+        "der(E_dissipated)",
+        402,
+        Causality::Local,
+        Some("W"),
+        "Derivative of the continuous state E_dissipated (Model Exchange): the power of friction and damper",
+    ),
+];
+
+/// The continuous states of Model Exchange, in the order of the state vector, and
+/// their derivatives.
+pub const STATES: [(Var, Var); 3] = [
+    (Var::X, Var::DerX),
+    (Var::V, Var::DerV),
+    (Var::EDissipated, Var::DerEDissipated),
 ];
 
 /// The value of every `(name, value)` item of an enumeration type.
@@ -447,7 +485,7 @@ pub fn lookup(value_reference: u32) -> Option<&'static Variable> {
 }
 
 /// Largest value reference in use.
-const MAX_VALUE_REFERENCE: usize = 315;
+const MAX_VALUE_REFERENCE: usize = 402;
 
 /// `VARIABLES` index of each value reference (`u8::MAX`: none), built at compile time
 /// so that fmi2Get/Set find a variable in O(1) on the hot path.
@@ -524,6 +562,42 @@ pub fn integer_output(o: &Outputs, var: Var) -> Option<i32> {
     }
 }
 
+/// The partial derivatives of a Real output or state derivative.
+pub fn real_sensitivity(s: &Sensitivities, var: Var) -> Option<Sensitivity> {
+    Some(match var {
+        Var::X => s.x,
+        Var::V => s.v,
+        Var::ABody => s.a_body,
+        Var::FSpring => s.f_spring,
+        Var::FFriction => s.f_friction,
+        Var::FBase => s.f_base,
+        Var::EDissipated => s.e_dissipated,
+        Var::XMax => s.x_max,
+        Var::XMin => s.x_min,
+        Var::ABodyPeak => s.a_body_peak,
+        Var::ABodyMax => s.a_body_max,
+        Var::ABodyMin => s.a_body_min,
+        Var::FBaseMax => s.f_base_max,
+        Var::FBaseMin => s.f_base_min,
+        Var::DerX => s.derivatives[0],
+        Var::DerV => s.derivatives[1],
+        Var::DerEDissipated => s.derivatives[2],
+        _ => return None,
+    })
+}
+
+/// The column of a known in a [`Sensitivity`]: the states `x`, `v`, `E_dissipated`
+/// and the input `a_base`.
+pub fn known_column(var: Var) -> Option<usize> {
+    match var {
+        Var::X => Some(0),
+        Var::V => Some(1),
+        Var::EDissipated => Some(2),
+        Var::ABase => Some(3),
+        _ => None,
+    }
+}
+
 /// Value of a Real output.
 pub fn real_output(o: &Outputs, var: Var) -> Option<f64> {
     Some(match var {
@@ -568,7 +642,7 @@ const KNOWN_COUNT: usize = {
     let mut count = 0;
     let mut i = 0;
     while i < VARIABLES.len() {
-        if !matches!(VARIABLES[i].causality, Causality::Output) {
+        if !matches!(VARIABLES[i].causality, Causality::Output | Causality::Local) {
             count += 1;
         }
         i += 1;
@@ -582,7 +656,7 @@ const KNOWNS: [Var; KNOWN_COUNT] = {
     let mut knowns = [Var::M; KNOWN_COUNT];
     let (mut i, mut j) = (0, 0);
     while i < VARIABLES.len() {
-        if !matches!(VARIABLES[i].causality, Causality::Output) {
+        if !matches!(VARIABLES[i].causality, Causality::Output | Causality::Local) {
             knowns[j] = VARIABLES[i].var;
             j += 1;
         }
@@ -623,6 +697,21 @@ pub fn output_dependencies(var: Var) -> (bool, &'static [Var]) {
     }
 }
 
+/// What a state derivative depends on, for `ModelStructure/Derivatives` (states and
+/// the input) and for `InitialUnknowns` (parameters and the input).
+pub fn derivative_dependencies(var: Var) -> Option<(&'static [Var], &'static [Var])> {
+    use Var::*;
+    Some(match var {
+        // der(x) = v
+        DerX => (&[V], &[VStart]),
+        // m x'' = m (g - a_base) - R(x) - c_v v - s f(x); 0 while stuck
+        DerV => (&[X, V, ABase], &KNOWNS),
+        // (s f(x) + c_v v) v
+        DerEDissipated => (&[X, V], &KNOWNS),
+        _ => return None,
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -633,7 +722,7 @@ mod tests {
             assert_eq!(lookup(v.value_reference).map(|f| f.name), Some(v.name));
         }
         let known: Vec<u32> = VARIABLES.iter().map(|v| v.value_reference).collect();
-        for vr in (0..400).chain([u32::MAX, 1 << 31]) {
+        for vr in (0..500).chain([u32::MAX, 1 << 31]) {
             assert_eq!(lookup(vr).is_some(), known.contains(&vr), "vr {vr}");
         }
     }
@@ -668,6 +757,7 @@ mod tests {
                     "{}",
                     v.name
                 ),
+                Causality::Local => assert!(STATES.iter().any(|&(_, der)| der == v.var)),
             }
         }
     }

@@ -12,6 +12,7 @@ use super::friction::{
 };
 use super::parameters::Parameters;
 use super::spring::{restoring_force, restoring_stiffness, spring_potential};
+use nalgebra::RowVector3;
 
 /// Number of integrated state components: displacement, velocity, dissipated energy.
 pub const STATE_LEN: usize = 3;
@@ -185,6 +186,80 @@ pub fn segment_jerk(
                 p.c_v * segment_forces(p, mode, piece, a_base, y).relative_acceleration
             };
             -(stiffness * v + damping) / p.m
+        }
+    }
+}
+
+/// A gradient with respect to `(x, v, a_base)`: the state components the forces
+/// depend on and the input.
+pub type Gradient = RowVector3<f64>;
+
+/// The partial derivatives of [`Forces`] at one state, each a [`Gradient`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ForceGradients {
+    pub spring: Gradient,
+    pub friction: Gradient,
+    pub base: Gradient,
+    pub relative_acceleration: Gradient,
+}
+
+/// The exact derivatives of [`segment_forces`] with respect to `x`, `v` and `a_base`,
+/// in the same mode and with the same friction piece: the analytic Jacobian that
+/// directional derivatives are built from. Sliding, friction is `sign(v) f(x)`;
+/// stuck, it is the applied force, so there `F_base = m (g - a_base)` and
+/// `dF_base/da_base = -m`.
+pub fn segment_force_gradients(
+    p: &Parameters,
+    mode: Mode,
+    piece: FrictionPiece,
+    y: &State,
+) -> ForceGradients {
+    let stiffness = restoring_stiffness(p, y[X]);
+    let spring = Gradient::new(stiffness, 0.0, 0.0);
+    match mode {
+        Mode::Stuck => ForceGradients {
+            spring,
+            // applied = m (g - a_base) - R(x) - c_v v
+            friction: Gradient::new(-stiffness, -p.c_v, -p.m),
+            base: Gradient::new(0.0, 0.0, -p.m),
+            relative_acceleration: Gradient::zeros(),
+        },
+        sliding => {
+            let friction = Gradient::new(
+                sliding.direction() * piece_friction_slope(p, piece),
+                0.0,
+                0.0,
+            );
+            let base = spring + friction + Gradient::new(0.0, p.c_v, 0.0);
+            ForceGradients {
+                spring,
+                friction,
+                base,
+                // m x'' = m (g - a_base) - F_base
+                relative_acceleration: -base / p.m + Gradient::new(0.0, 0.0, -1.0),
+            }
+        }
+    }
+}
+
+/// The Jacobian of [`segment_derivatives`]: row `i` is the gradient of `dy_i/dt` with
+/// respect to `(x, v, a_base)` (no derivative depends on `E_dissipated`).
+pub fn segment_derivative_gradients(
+    p: &Parameters,
+    mode: Mode,
+    piece: FrictionPiece,
+    a_base: f64,
+    y: &State,
+) -> [Gradient; STATE_LEN] {
+    match mode {
+        Mode::Stuck => [Gradient::zeros(); STATE_LEN],
+        _ => {
+            let v = y[V];
+            let f = segment_forces(p, mode, piece, a_base, y);
+            let g = segment_force_gradients(p, mode, piece, y);
+            // d/dt E = (F_friction + c_v v) v
+            let power = g.friction * v + Gradient::new(0.0, f.friction + 2.0 * p.c_v * v, 0.0);
+            [Gradient::new(0.0, 1.0, 0.0), g.relative_acceleration, power]
         }
     }
 }

@@ -3,6 +3,7 @@
 
 pub mod dynamics;
 pub mod friction;
+pub mod indicators;
 pub mod parameters;
 pub mod spring;
 

@@ -4,6 +4,7 @@ use super::{
     DEFAULT_MAX_STEPS_PER_ADVANCE, Extremes, MAX_STEP_CANDIDATES, Simulation, StepCandidates,
 };
 use crate::model::dynamics::{Event, Mode};
+use crate::model::indicators::DiscreteState;
 use crate::model::{FrictionModel, FrictionPiece, KinkSite, Parameters, SpringModel};
 use crate::persist::{DecodeError, WordReader, WordWriter};
 use crate::solver::Integrator;
@@ -68,6 +69,37 @@ pub fn decode_parameters(r: &mut WordReader) -> Result<Parameters, DecodeError> 
     Ok(p)
 }
 
+pub(crate) fn encode_extremes(e: &Extremes, w: &mut WordWriter) {
+    w.f64s(&[e.a_body_max, e.a_body_min, e.f_base_max, e.f_base_min]);
+}
+
+pub(crate) fn decode_extremes(r: &mut WordReader) -> Result<Extremes, DecodeError> {
+    Ok(Extremes {
+        a_body_max: r.finite("a_body_max")?,
+        a_body_min: r.finite("a_body_min")?,
+        f_base_max: r.finite("F_base_max")?,
+        f_base_min: r.finite("F_base_min")?,
+    })
+}
+
+/// Writes a Model Exchange discrete state: mode, piece, jerk sign.
+pub(crate) fn encode_discrete(d: &DiscreteState, w: &mut WordWriter) {
+    w.u64(code_of(&MODES, &d.mode));
+    w.u64(code_of(&FrictionPiece::ALL, &d.piece));
+    w.bool(d.jerk_sign > 0.0);
+}
+
+pub(crate) fn decode_discrete(r: &mut WordReader) -> Result<DiscreteState, DecodeError> {
+    let mode = MODES[r.index(3, "friction mode")? as usize];
+    let piece = FrictionPiece::ALL[r.index(3, "friction piece")? as usize];
+    let jerk_sign = if r.bool()? { 1.0 } else { -1.0 };
+    Ok(DiscreteState {
+        mode,
+        piece,
+        jerk_sign,
+    })
+}
+
 impl Simulation {
     /// Writes the complete simulation, so that [`Simulation::decode`] continues it
     /// bit for bit.
@@ -84,8 +116,7 @@ impl Simulation {
             Some(e) => w.u64(1 + code_of(&EVENTS, &e)),
         }
         w.f64s(&[self.stop_x_max, self.stop_x_min]);
-        let e = &self.extremes;
-        w.f64s(&[e.a_body_max, e.a_body_min, e.f_base_max, e.f_base_min]);
+        encode_extremes(&self.extremes, w);
         w.u64(self.candidates.len as u64);
         for &(time, a_body, f_base) in &self.candidates.points[..self.candidates.len] {
             w.f64s(&[time, a_body, f_base]);
@@ -116,12 +147,7 @@ impl Simulation {
         };
         let stop_x_max = r.finite("x_max")?;
         let stop_x_min = r.finite("x_min")?;
-        let extremes = Extremes {
-            a_body_max: r.finite("a_body_max")?,
-            a_body_min: r.finite("a_body_min")?,
-            f_base_max: r.finite("F_base_max")?,
-            f_base_min: r.finite("F_base_min")?,
-        };
+        let extremes = decode_extremes(r)?;
         let mut candidates = StepCandidates::default();
         let len = r.index(
             MAX_STEP_CANDIDATES as u64 + 1,

@@ -1,0 +1,291 @@
+//! The isolator for Model Exchange: the importer integrates the continuous states
+//! `[x, v, E_dissipated]`, this holds the discrete state (friction mode, friction-law
+//! piece, the jerk's sign), answers with derivatives and event indicators from the
+//! model layer, and makes the event updates. No integrator here, and no second copy
+//! of the physics: derivatives, indicators and updates are `model::dynamics` and
+//! `model::indicators`.
+//!
+//! Running extremes are recorded only at points the importer has accepted: at every
+//! event (both sides) and at `completed_step`. Between those, `x` is monotone between
+//! stops, and the extremes of `a_body` and `F_base` inside a step are events of their
+//! own (indicator 4, the jerk's sign change), so they are exact too.
+
+use super::{Extremes, Outputs, Sensitivities, SimulationError, outputs_of, sensitivities_of};
+use crate::model::dynamics::{self, State, V, X};
+use crate::model::indicators::{self, DiscreteState, EVENT_INDICATORS, Update};
+use crate::model::{Mode, Parameters};
+
+/// Nominal magnitudes of `[x, v, E_dissipated]` (m, m/s, J), for importers that scale
+/// their absolute tolerances by them.
+pub const NOMINALS: State = [0.1, 1.0, 1000.0];
+
+/// A Model Exchange instance's model state. Plain `Copy` data.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ModelExchange {
+    params: Parameters,
+    a_base: f64,
+    time: f64,
+    state: State,
+    discrete: DiscreteState,
+    stop_x_max: f64,
+    stop_x_min: f64,
+    extremes: Extremes,
+    /// Events with a switch (stop, breakaway, kink, extreme) since the start.
+    pub event_count: u64,
+}
+
+impl ModelExchange {
+    /// The initial state of `params` at `start_time`, with base acceleration `a_base`.
+    pub fn new(params: Parameters, start_time: f64, a_base: f64) -> Result<Self, SimulationError> {
+        params
+            .validate()
+            .map_err(SimulationError::InvalidParameter)?;
+        for (name, value) in [("startTime", start_time), ("a_base", a_base)] {
+            if !value.is_finite() {
+                return Err(SimulationError::NonFiniteInput { name, value });
+            }
+        }
+        let state = [params.x_start, params.v_start, 0.0];
+        let discrete = DiscreteState::of(&params, a_base, &state);
+        let mut me = Self {
+            params,
+            a_base,
+            time: start_time,
+            state,
+            discrete,
+            stop_x_max: state[X],
+            stop_x_min: state[X],
+            extremes: Extremes::at(0.0, 0.0),
+            event_count: 0,
+        };
+        let (a_body, f_base) = me.acceleration_and_base_force();
+        me.extremes = Extremes::at(a_body, f_base);
+        Ok(me)
+    }
+
+    pub fn parameters(&self) -> &Parameters {
+        &self.params
+    }
+
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+
+    pub fn state(&self) -> &State {
+        &self.state
+    }
+
+    pub fn mode(&self) -> Mode {
+        self.discrete.mode
+    }
+
+    pub fn discrete_state(&self) -> &DiscreteState {
+        &self.discrete
+    }
+
+    pub fn base_acceleration(&self) -> f64 {
+        self.a_base
+    }
+
+    /// fmi2SetTime. The model is autonomous between input changes; the time is kept
+    /// for the outputs and the FMU state.
+    pub fn set_time(&mut self, t: f64) -> Result<(), SimulationError> {
+        if !t.is_finite() {
+            return Err(SimulationError::NonFiniteInput {
+                name: "time",
+                value: t,
+            });
+        }
+        self.time = t;
+        Ok(())
+    }
+
+    /// fmi2SetContinuousStates: the importer's (trial) state. Refused unless finite.
+    pub fn set_state(&mut self, y: State) -> Result<(), SimulationError> {
+        if let Some(&value) = y.iter().find(|v| !v.is_finite()) {
+            return Err(SimulationError::NonFiniteInput {
+                name: "continuous state",
+                value,
+            });
+        }
+        self.state = y;
+        Ok(())
+    }
+
+    pub fn set_base_acceleration(&mut self, a_base: f64) -> Result<(), SimulationError> {
+        if !a_base.is_finite() {
+            return Err(SimulationError::NonFiniteInput {
+                name: "a_base",
+                value: a_base,
+            });
+        }
+        self.a_base = a_base;
+        Ok(())
+    }
+
+    /// `dy/dt` in the frozen discrete state: zero while stuck.
+    pub fn derivatives(&self) -> State {
+        let d = &self.discrete;
+        dynamics::segment_derivatives(&self.params, d.mode, d.piece, self.a_base, &self.state)
+    }
+
+    pub fn event_indicators(&self) -> [f64; EVENT_INDICATORS] {
+        indicators::event_indicators(&self.params, &self.discrete, self.a_base, &self.state)
+    }
+
+    /// fmi2EnterEventMode: the point where the importer stopped is part of the
+    /// trajectory (the left limit of whatever switches now).
+    pub fn enter_event_mode(&mut self) {
+        self.note_extremes_here();
+    }
+
+    /// fmi2NewDiscreteStates: the event update. Returns what changed and whether the
+    /// continuous state did (a stop sets `v` to exactly 0).
+    pub fn new_discrete_states(&mut self) -> (Update, bool) {
+        let before = self.state;
+        self.note_extremes_here();
+        let u = indicators::update(
+            &self.params,
+            &mut self.discrete,
+            self.a_base,
+            &mut self.state,
+        );
+        if u.stopped {
+            self.stop_x_max = self.stop_x_max.max(self.state[X]);
+            self.stop_x_min = self.stop_x_min.min(self.state[X]);
+        }
+        if u.stopped || u.mode_changed || u.piece_changed || u.extremum {
+            self.event_count = self.event_count.saturating_add(1);
+        }
+        // The right limit: a stop or breakaway can make the acceleration jump.
+        self.note_extremes_here();
+        let changed = self.state[V].to_bits() != before[V].to_bits();
+        (u, changed)
+    }
+
+    /// fmi2CompletedIntegratorStep: the importer accepted the current state.
+    pub fn completed_step(&mut self) {
+        self.note_extremes_here();
+    }
+
+    fn acceleration_and_base_force(&self) -> (f64, f64) {
+        let d = &self.discrete;
+        let f = dynamics::segment_forces(&self.params, d.mode, d.piece, self.a_base, &self.state);
+        (self.a_base + f.relative_acceleration, f.base)
+    }
+
+    fn note_extremes_here(&mut self) {
+        let (a_body, f_base) = self.acceleration_and_base_force();
+        self.extremes.include(a_body, f_base);
+    }
+
+    /// The outputs of SPEC section 2 at the current (possibly trial) state.
+    pub fn outputs(&self) -> Outputs {
+        let d = &self.discrete;
+        outputs_of(
+            &self.params,
+            d.mode,
+            d.piece,
+            self.a_base,
+            &self.state,
+            (self.stop_x_min, self.stop_x_max),
+            self.extremes,
+        )
+    }
+
+    /// The partial derivatives of the outputs and derivatives at the present state.
+    pub fn sensitivities(&self) -> Sensitivities {
+        let d = &self.discrete;
+        sensitivities_of(
+            &self.params,
+            d.mode,
+            d.piece,
+            self.a_base,
+            &self.state,
+            (self.stop_x_min, self.stop_x_max),
+            self.extremes,
+        )
+    }
+
+    /// Writes the complete state, so that [`ModelExchange::decode`] continues it bit for bit.
+    pub fn encode(&self, w: &mut crate::persist::WordWriter) {
+        super::encode_parameters(&self.params, w);
+        w.f64s(&[self.a_base, self.time]);
+        w.f64s(&self.state);
+        super::persist::encode_discrete(&self.discrete, w);
+        w.f64s(&[self.stop_x_max, self.stop_x_min]);
+        super::persist::encode_extremes(&self.extremes, w);
+        w.u64(self.event_count);
+    }
+
+    pub fn decode(r: &mut crate::persist::WordReader) -> Result<Self, crate::persist::DecodeError> {
+        let params = super::decode_parameters(r)?;
+        let a_base = r.finite("a_base")?;
+        let time = r.finite("time")?;
+        let state = r.finite_array("continuous state")?;
+        let discrete = super::persist::decode_discrete(r)?;
+        let stop_x_max = r.finite("x_max")?;
+        let stop_x_min = r.finite("x_min")?;
+        let extremes = super::persist::decode_extremes(r)?;
+        let event_count = r.u64()?;
+        Ok(Self {
+            params,
+            a_base,
+            time,
+            state,
+            discrete,
+            stop_x_max,
+            stop_x_min,
+            extremes,
+            event_count,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::dynamics::STATE_LEN;
+
+    /// Forward Euler with event handling as a simple importer does it (no root
+    /// location): the paper's impact, to the first stop and back.
+    #[test]
+    fn a_fixed_step_importer_reproduces_the_lower_stop() {
+        let mut me = ModelExchange::new(Parameters::default(), 0.0, 0.0).unwrap();
+        let h = 1e-6;
+        let mut z = me.event_indicators();
+        let mut t = 0.0;
+        while t < 0.5 {
+            let dy = me.derivatives();
+            let mut y = *me.state();
+            for i in 0..STATE_LEN {
+                y[i] += h * dy[i];
+            }
+            t += h;
+            me.set_time(t).unwrap();
+            me.set_state(y).unwrap();
+            let z_new = me.event_indicators();
+            if z.iter().zip(&z_new).any(|(a, b)| (*a > 0.0) != (*b > 0.0)) {
+                me.enter_event_mode();
+                me.new_discrete_states();
+            } else {
+                me.completed_step();
+            }
+            z = me.event_indicators();
+        }
+        // CS and the scipy reference: x_max = 0.6999221 m. Euler's error is O(h):
+        // ~1e-6 m at h = 1e-6 s.
+        let x_max = me.outputs().x_max;
+        assert!((x_max - 0.699_922_1).abs() < 2e-5, "x_max {x_max}");
+    }
+
+    #[test]
+    fn encode_decode_round_trips() {
+        let me = ModelExchange::new(Parameters::default(), 0.0, 1.5).unwrap();
+        let mut w = crate::persist::WordWriter::default();
+        me.encode(&mut w);
+        let mut r = crate::persist::WordReader::new(&w.words);
+        assert_eq!(ModelExchange::decode(&mut r).unwrap(), me);
+        assert!(r.is_at_end());
+    }
+}
