@@ -16,9 +16,20 @@ pub const MODEL_IDENTIFIER: &str = "QzsIsolator";
 /// out, so that any change of the interface (a variable, a unit, a capability, the
 /// version) changes it, and nothing else does. Computed once per process.
 pub fn guid() -> &'static str {
-    static GUID: std::sync::OnceLock<String> = std::sync::OnceLock::new();
-    GUID.get_or_init(|| guid_of(&model_description_with_guid("")))
+    // A fixed-size buffer, not a String: the library may be unloaded, and a heap
+    // block held by a static would then be leaked (valgrind-check counts it).
+    static GUID: std::sync::OnceLock<[u8; GUID_LEN]> = std::sync::OnceLock::new();
+    let bytes = GUID.get_or_init(|| {
+        let text = guid_of(&model_description_with_guid(""));
+        let mut buffer = [0u8; GUID_LEN];
+        buffer.copy_from_slice(text.as_bytes());
+        buffer
+    });
+    std::str::from_utf8(bytes).expect("hex digits and punctuation")
 }
+
+/// Length of `{8-4-4-4-12}`.
+const GUID_LEN: usize = 38;
 
 /// A GUID-shaped (8-4-4-4-12 hex) FNV-1a 128-bit hash of `text`.
 pub fn guid_of(text: &str) -> String {
@@ -299,7 +310,7 @@ pub fn documentation_html() -> String {
 table{{border-collapse:collapse}}td,th{{border:1px solid #999;padding:2px 6px}}code,pre{{background:#f4f4f4}}</style>
 </head><body>
 <h1>QzsIsolator</h1>
-<p>An FMI 2.0 Co-Simulation model of an impact and vibration isolator with
+<p>An FMI 2.0 model (Co-Simulation and Model Exchange) of an impact and vibration isolator with
 quasi-zero stiffness (QZS) and displacement-dependent Coulomb friction. A protected
 mass <code>m</code> sits on an elastic system with restoring force <code>R(x)</code>
 and a friction device of level <code>f(x)</code>; the base it stands on may

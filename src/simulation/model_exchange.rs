@@ -280,6 +280,70 @@ mod tests {
     }
 
     #[test]
+    fn noise_near_the_breakaway_threshold_gives_no_event_cascade() {
+        // Constant friction, body at rest at the neutral position, the base's
+        // acceleration held for 1 ms at a time at 98..102 % of the breakaway level
+        // (xorshift noise). An importer with fixed Euler steps of 10 us: every event
+        // update must leave all indicators strictly positive (so the importer cannot
+        // fire the same event again at the same instant), and the events stay
+        // bounded by the input changes (a breakaway and a stop per change at most).
+        let p = Parameters {
+            friction_model: crate::model::FrictionModel::Constant,
+            v_start: 0.0,
+            ..Parameters::default()
+        };
+        let threshold = 0.5 * p.b0 / p.m;
+        let mut me = ModelExchange::new(p, 0.0, 0.0).unwrap();
+        let mut rng: u64 = 0x2545_f491_4f6c_dd1d;
+        let (h, mut t, mut events, mut changes, mut stuck_samples) = (1e-5, 0.0, 0, 0, 0);
+        for ms in 0..1000 {
+            rng ^= rng << 13;
+            rng ^= rng >> 7;
+            rng ^= rng << 17;
+            let noise = (rng >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0;
+            me.set_base_acceleration(-threshold * (1.0 + 0.02 * noise))
+                .unwrap();
+            changes += 1;
+            // The input change itself may have crossed an indicator.
+            let mut z = [1.0; EVENT_INDICATORS];
+            for _ in 0..100 {
+                let z_now = me.event_indicators();
+                if z.iter().zip(&z_now).any(|(a, b)| (*a > 0.0) != (*b > 0.0)) {
+                    me.enter_event_mode();
+                    let (u, _) = me.new_discrete_states();
+                    events += usize::from(u != Update::default());
+                    let after = me.event_indicators();
+                    assert!(after.iter().all(|&v| v > 0.0), "t = {t}: {after:?}");
+                }
+                z = me.event_indicators();
+                let dy = me.derivatives();
+                let mut y = *me.state();
+                for i in 0..STATE_LEN {
+                    y[i] += h * dy[i];
+                }
+                t += h;
+                me.set_time(t).unwrap();
+                me.set_state(y).unwrap();
+                me.completed_step();
+            }
+            stuck_samples += usize::from(me.mode() == Mode::Stuck);
+            let _ = ms;
+        }
+        assert!(
+            events > 10,
+            "{events} events: the noise should break the body away"
+        );
+        assert!(
+            events <= 3 * changes,
+            "{events} events for {changes} input changes"
+        );
+        assert!(
+            stuck_samples > 0 && stuck_samples < 1000,
+            "{stuck_samples} stuck"
+        );
+    }
+
+    #[test]
     fn encode_decode_round_trips() {
         let me = ModelExchange::new(Parameters::default(), 0.0, 1.5).unwrap();
         let mut w = crate::persist::WordWriter::default();
