@@ -582,22 +582,30 @@ impl Simulation {
         self.extremes.include(a_body, f_base);
     }
 
-    /// The outputs of SPEC section 2 at the current time.
-    pub fn outputs(&self) -> Outputs {
-        // The running extremes: those up to the start of the current step and the
-        // candidates of the step reached so far (`outputs_of` adds the present point).
+    /// The friction piece at the present point, and the running extremes of `a_body`
+    /// and `F_base` up to it: those up to the start of the current step and the
+    /// candidates of the step reached so far (the present point itself is added by
+    /// `outputs_of` and `sensitivities_of`).
+    fn present(&self) -> (FrictionPiece, Extremes) {
         let mut extremes = self.extremes;
         for &(_, a, f) in self.candidates.up_to(self.time) {
             extremes.include(a, f);
         }
         let piece = friction_piece(&self.params, self.state[X], self.mode.direction());
+        (piece, extremes)
+    }
+
+    /// The outputs of SPEC section 2 at the current time.
+    pub fn outputs(&self) -> Outputs {
+        let (piece, extremes) = self.present();
+        let x_range = (self.stop_x_min, self.stop_x_max);
         outputs_of(
             &self.params,
             self.mode,
             piece,
             self.a_base,
             &self.state,
-            (self.stop_x_min, self.stop_x_max),
+            x_range,
             extremes,
         )
     }
@@ -605,18 +613,15 @@ impl Simulation {
     /// The partial derivatives of the outputs at the present point (see
     /// [`Sensitivities`]); in co-simulation the input is the only known.
     pub fn sensitivities(&self) -> Sensitivities {
-        let mut extremes = self.extremes;
-        for &(_, a, f) in self.candidates.up_to(self.time) {
-            extremes.include(a, f);
-        }
-        let piece = friction_piece(&self.params, self.state[X], self.mode.direction());
+        let (piece, extremes) = self.present();
+        let x_range = (self.stop_x_min, self.stop_x_max);
         sensitivities_of(
             &self.params,
             self.mode,
             piece,
             self.a_base,
             &self.state,
-            (self.stop_x_min, self.stop_x_max),
+            x_range,
             extremes,
         )
     }

@@ -242,38 +242,28 @@ fn model_description_with_guid(guid: &str) -> String {
         );
     }
     let _ = writeln!(w, "    </Outputs>");
-    let _ = writeln!(w, "    <Derivatives>");
-    for &(_, der) in &STATES {
-        let (on, _) = derivative_dependencies(der).expect("a derivative");
+    // One `<Unknown>` with its dependencies, by 1-based index.
+    let unknown = |w: &mut String, var: Var, on: &[Var]| {
         let deps: Vec<String> = on.iter().map(|&d| index_of(d).to_string()).collect();
         let _ = writeln!(
             w,
             r#"      <Unknown index="{}" dependencies="{}"/>"#,
-            index_of(der),
+            index_of(var),
             deps.join(" ")
         );
+    };
+    let derivative = |der: Var| derivative_dependencies(der).expect("a state derivative");
+    let _ = writeln!(w, "    <Derivatives>");
+    for &(_, der) in &STATES {
+        unknown(w, der, derivative(der).0);
     }
     let _ = writeln!(w, "    </Derivatives>");
     let _ = writeln!(w, "    <InitialUnknowns>");
     for v in &outputs {
-        let (_, on) = output_dependencies(v.var);
-        let deps: Vec<String> = on.iter().map(|&d| index_of(d).to_string()).collect();
-        let _ = writeln!(
-            w,
-            r#"      <Unknown index="{}" dependencies="{}"/>"#,
-            index_of(v.var),
-            deps.join(" ")
-        );
+        unknown(w, v.var, output_dependencies(v.var).1);
     }
     for &(_, der) in &STATES {
-        let (_, on) = derivative_dependencies(der).expect("a derivative");
-        let deps: Vec<String> = on.iter().map(|&d| index_of(d).to_string()).collect();
-        let _ = writeln!(
-            w,
-            r#"      <Unknown index="{}" dependencies="{}"/>"#,
-            index_of(der),
-            deps.join(" ")
-        );
+        unknown(w, der, derivative(der).1);
     }
     let _ = writeln!(w, "    </InitialUnknowns>");
     let _ = writeln!(w, "  </ModelStructure>");
