@@ -431,11 +431,16 @@ static void checks(void) {
   c = instantiate("unsupported");
   initialize(c, 2.0);
   {
-    fmi2ValueReference u = VR_X, k = VR_A_BASE;
-    double dv = 1.0, out = 0.0;
-    CHECK("directional_derivatives_are_refused_as_unsupported",
-          fmi.GetDirectionalDerivative(c, &u, 1, &k, 1, &dv, &out) == fmi2Error &&
-              logged("fmi2GetDirectionalDerivative: not supported"));
+    /* Sliding (the default impact at t = 0): F_base = R + s f + c_v v does not depend
+       on a_base, so dF_base/da_base = 0 exactly; in Co-Simulation the state x is not
+       a known, and asking for it is an error that names it. */
+    fmi2ValueReference u = VR_F_BASE, k = VR_A_BASE, x = VR_X;
+    double dv = 1.0, out = 1.0;
+    int sliding = fmi.GetDirectionalDerivative(c, &u, 1, &k, 1, &dv, &out) == fmi2OK &&
+                  out == 0.0;
+    int refused = fmi.GetDirectionalDerivative(c, &u, 1, &x, 1, &dv, &out) == fmi2Error &&
+                  logged("fmi2GetDirectionalDerivative: x is not a known");
+    CHECK("directional_derivative_of_the_interface_and_a_refused_known", sliding && refused);
   }
   fmi.FreeInstance(c);
 
