@@ -283,7 +283,8 @@ impl Session<'_> {
         if self.errored && self.rng.chance(0.6) {
             return self.recover();
         }
-        match self.rng.below(24) {
+        match self.rng.below(32) {
+            24..=31 => self.model_exchange_call(),
             0 => {
                 let tol = if self.rng.chance(0.7) {
                     10f64.powf(-3.0 - 9.0 * self.rng.unit())
@@ -347,7 +348,8 @@ impl Session<'_> {
                     value = v;
                     s
                 });
-                if status == OK && !(0..=3).contains(&value) {
+                // Enumerations 0..=3, `sliding` -1..=1.
+                if status == OK && !(-1..=3).contains(&value) {
                     self.find(format!("get_integer({r}) = {value} with OK"));
                 }
             }
@@ -411,6 +413,169 @@ impl Session<'_> {
                 });
             }
         }
+    }
+
+    /// One Model Exchange call, mostly a step of a forward-Euler importer; on a
+    /// Co-Simulation instance every one of them must be refused.
+    fn model_exchange_call(&mut self) {
+        const NX: usize = 3;
+        const NZ: usize = 5;
+        // SAFETY (every raw call below): a live instance and arrays of the lengths
+        // passed.
+        match self.rng.below(10) {
+            0 => {
+                self.call("enter_event_mode", |f| unsafe {
+                    (f.api.enter_event_mode.unwrap())(f.c)
+                });
+            }
+            1 => self.new_discrete_states(),
+            2 => {
+                self.call("enter_continuous_time_mode", |f| unsafe {
+                    (f.api.enter_continuous_time_mode.unwrap())(f.c)
+                });
+            }
+            3 => {
+                let t = self.rng.real();
+                self.call(&format!("set_time({t:e})"), |f| unsafe {
+                    (f.api.set_time.unwrap())(f.c, t)
+                });
+            }
+            4 => {
+                let n = self.rng.pick(&[NX, NX, NX, 0, 2, 4]);
+                let x: Vec<f64> = (0..n)
+                    .map(|_| match self.rng.below(4) {
+                        0 => self.rng.real(),
+                        _ => self.rng.unit() * 2.0 - 0.5,
+                    })
+                    .collect();
+                self.call(&format!("set_continuous_states({x:?})"), |f| unsafe {
+                    (f.api.set_continuous_states.unwrap())(f.c, x.as_ptr(), x.len())
+                });
+            }
+            5 => {
+                let n = self.rng.pick(&[NX, NX, 1, 4]);
+                let mut out = vec![f64::NAN; n];
+                let which = self.rng.below(3);
+                let status = self.call(&format!("get_vector[{which}]({n})"), |f| unsafe {
+                    match which {
+                        0 => (f.api.get_derivatives.unwrap())(f.c, out.as_mut_ptr(), n),
+                        1 => (f.api.get_continuous_states.unwrap())(f.c, out.as_mut_ptr(), n),
+                        _ => (f.api.get_nominals_of_continuous_states.unwrap())(
+                            f.c,
+                            out.as_mut_ptr(),
+                            n,
+                        ),
+                    }
+                });
+                if status == OK && out.iter().any(|v| !v.is_finite()) {
+                    self.find(format!("get_vector[{which}] = {out:?} with OK"));
+                }
+            }
+            6 => {
+                let unknowns = self.rng.vrs();
+                let knowns = self.rng.vrs();
+                let seeds: Vec<f64> = knowns.iter().map(|_| self.rng.real()).collect();
+                let mut out = vec![f64::NAN; unknowns.len()];
+                let status = self.call(
+                    &format!("directional({unknowns:?}, {knowns:?}, {seeds:?})"),
+                    |f| unsafe {
+                        (f.api.get_directional_derivative.unwrap())(
+                            f.c,
+                            unknowns.as_ptr(),
+                            unknowns.len(),
+                            knowns.as_ptr(),
+                            knowns.len(),
+                            seeds.as_ptr(),
+                            out.as_mut_ptr(),
+                        )
+                    },
+                );
+                if status == OK && out.iter().any(|v| !v.is_finite()) {
+                    self.find(format!("directional derivative {out:?} with OK"));
+                }
+            }
+            _ => {
+                // An Euler step as an importer takes it, with the event handling.
+                let h = 10f64.powf(self.rng.unit() * 3.0 - 6.0);
+                let mut x = [0.0; NX];
+                let mut dx = [0.0; NX];
+                let got = self.call("euler: get states", |f| unsafe {
+                    (f.api.get_continuous_states.unwrap())(f.c, x.as_mut_ptr(), NX)
+                });
+                let got_d = self.call("euler: get derivatives", |f| unsafe {
+                    (f.api.get_derivatives.unwrap())(f.c, dx.as_mut_ptr(), NX)
+                });
+                if got != OK || got_d != OK {
+                    return;
+                }
+                let y: Vec<f64> = x.iter().zip(&dx).map(|(x, d)| x + h * d).collect();
+                self.call("euler: set states", |f| unsafe {
+                    (f.api.set_continuous_states.unwrap())(f.c, y.as_ptr(), NX)
+                });
+                let mut enter = 0;
+                let mut terminate = 0;
+                self.call("euler: completed step", |f| unsafe {
+                    (f.api.completed_integrator_step.unwrap())(f.c, 1, &mut enter, &mut terminate)
+                });
+                let mut z = [0.0; NZ];
+                let status = self.call("euler: indicators", |f| unsafe {
+                    (f.api.get_event_indicators.unwrap())(f.c, z.as_mut_ptr(), NZ)
+                });
+                if status == OK && z.iter().any(|&v| v <= 0.0) {
+                    self.call("euler: enter_event_mode", |f| unsafe {
+                        (f.api.enter_event_mode.unwrap())(f.c)
+                    });
+                    self.new_discrete_states();
+                    self.call("euler: enter_continuous_time_mode", |f| unsafe {
+                        (f.api.enter_continuous_time_mode.unwrap())(f.c)
+                    });
+                }
+            }
+        }
+    }
+
+    /// fmi2NewDiscreteStates and its oracle: one call settles every switch, and
+    /// afterwards every event indicator is strictly positive (no event cascade).
+    fn new_discrete_states(&mut self) {
+        let mut info = fmi2EventInfo {
+            newDiscreteStatesNeeded: 9,
+            terminateSimulation: 9,
+            nominalsOfContinuousStatesChanged: 9,
+            valuesOfContinuousStatesChanged: 9,
+            nextEventTimeDefined: 9,
+            nextEventTime: -1.0,
+        };
+        // SAFETY: a live instance and a writable fmi2EventInfo.
+        let status = self.call("new_discrete_states", |f| unsafe {
+            (f.api.new_discrete_states.unwrap())(f.c, &mut info)
+        });
+        if status != OK {
+            return;
+        }
+        if info.newDiscreteStatesNeeded != 0 || info.terminateSimulation != 0 {
+            self.find("new_discrete_states asks for another iteration".into());
+        }
+        let mut z = [0.0; 5];
+        // SAFETY: as above.
+        let status = self.call("indicators after the update", |f| unsafe {
+            (f.api.get_event_indicators.unwrap())(f.c, z.as_mut_ptr(), 5)
+        });
+        if status == OK && z.iter().any(|&v| v <= 0.0) {
+            self.find(format!(
+                "an indicator is not positive after the update: {z:?}"
+            ));
+        }
+    }
+
+    /// The usual Model Exchange start: initialization, the first event update, and
+    /// continuous-time mode.
+    fn initialize_model_exchange(&mut self) {
+        self.initialize();
+        self.new_discrete_states();
+        // SAFETY: a live instance.
+        self.call("enter_continuous_time_mode", |f| unsafe {
+            (f.api.enter_continuous_time_mode.unwrap())(f.c)
+        });
     }
 
     fn get_reals(&mut self) {
@@ -757,6 +922,35 @@ fn random_call_sequences() {
         session.finish();
     }
     report("random_call_sequences", n, &tally, started);
+}
+
+#[test]
+fn random_model_exchange_call_sequences() {
+    let started = Instant::now();
+    let n = iterations() / 2;
+    let mut tally = Tally::default();
+    let trace = trace();
+    for i in 0..n {
+        let mut rng = Rng::new(seed() ^ 0x4d45 ^ (i as u64).wrapping_mul(0x9e37_79b9));
+        let label = format!("ME sequence {i}");
+        let fmu = Instance::model_exchange(&format!("fuzz_me_{i}"), rng.chance(0.3))
+            .expect("instantiate");
+        let calls = 20 + rng.below(120);
+        let mut session = Session::new(fmu, &mut rng, &mut tally, label, trace);
+        if session.rng.chance(0.8) {
+            session.initialize_model_exchange();
+        }
+        for _ in 0..calls {
+            // Mostly the importer's own calls, so that integration gets explored.
+            if session.rng.chance(0.6) {
+                session.model_exchange_call();
+            } else {
+                session.random_call();
+            }
+        }
+        session.finish();
+    }
+    report("random_model_exchange_call_sequences", n, &tally, started);
 }
 
 /// Valid serialized states from several points of several runs.

@@ -5,9 +5,8 @@
 
 mod common;
 
-use common::{ERROR, FmuState, Instance, InstantiateArgs, OK, callbacks, vr};
+use common::{ERROR, FmuState, Instance, OK, vr};
 use fmi_sys::fmi2::*;
-use std::ffi::CString;
 
 /// Value references of the state derivatives.
 const DER_X: u32 = 400;
@@ -18,16 +17,7 @@ const NZ: usize = 5;
 
 /// A Model Exchange instance.
 fn model_exchange(name: &str) -> Instance {
-    let callbacks = callbacks();
-    let cname = CString::new(name).unwrap();
-    let guid = CString::new(common::guid()).unwrap();
-    let c = InstantiateArgs {
-        fmu_type: fmi2Type_fmi2ModelExchange,
-        ..InstantiateArgs::valid(&cname, &callbacks, &guid)
-    }
-    .call();
-    // SAFETY: NULL or an instance just made, owned by nobody else.
-    unsafe { Instance::adopt(c, name) }.expect("fmi2Instantiate(ModelExchange)")
+    Instance::model_exchange(name, true).expect("fmi2Instantiate(ModelExchange)")
 }
 
 // The ME calls, each with valid arguments for this model.
@@ -210,9 +200,7 @@ fn me_table() -> Vec<(&'static str, Call, [u8; 6])> {
             "fmi2SetInteger",
             // No variables: the table alone decides (the Integers are all fixed
             // parameters, refused after initialization with their own message).
-            |f| unsafe {
-                (f.api.set_integer.unwrap())(f.c, std::ptr::null(), 0, std::ptr::null())
-            },
+            |f| unsafe { (f.api.set_integer.unwrap())(f.c, std::ptr::null(), 0, std::ptr::null()) },
             [1, 1, 1, 0, 0, 0],
         ),
         (
@@ -396,7 +384,10 @@ fn derivatives_are_the_equation_of_motion_and_zero_while_stuck() {
     // At x = 0 the variable friction is zero: m x'' = m g - R(0).
     let p = qzs_isolator::model::Parameters::default();
     let expected = (p.m * p.g - qzs_isolator::model::restoring_force(&p, 0.0)) / p.m;
-    assert!((dx[1] - expected).abs() <= 1e-12 * p.g, "{dx:?} vs {expected}");
+    assert!(
+        (dx[1] - expected).abs() <= 1e-12 * p.g,
+        "{dx:?} vs {expected}"
+    );
     assert_eq!(f.get_reals(&[DER_X, DER_V, DER_E]).1, dx.to_vec());
     let (_, z) = indicators(&f);
     assert!(z.iter().all(|&z| z > 0.0), "{z:?}");

@@ -153,6 +153,10 @@ pub fn update(p: &Parameters, d: &mut DiscreteState, a_base: f64, y: &mut State)
             if applied.abs() > friction_level(p, y[X]) {
                 // Breakaway, the way the net force pushes; v stays 0.
                 *d = DiscreteState::with_mode(p, Mode::at_rest(p, y[X], a_base), a_base, y);
+            } else {
+                // A stuck body does not move, but an importer may set its state: keep
+                // the kink indicators relative to where it is.
+                d.piece = friction_piece(p, y[X], 0.0);
             }
         }
         sliding => {

@@ -247,6 +247,21 @@ impl Instance {
         unsafe { Self::adopt(c, name) }
     }
 
+    /// A Model Exchange instance (debug logging as `logging_on`).
+    pub fn model_exchange(name: &str, logging_on: bool) -> Option<Self> {
+        let callbacks = callbacks();
+        let cname = CString::new(name).unwrap();
+        let guid = CString::new(guid()).unwrap();
+        let c = InstantiateArgs {
+            logging_on,
+            fmu_type: fmi2Type_fmi2ModelExchange,
+            ..InstantiateArgs::valid(&cname, &callbacks, &guid)
+        }
+        .call();
+        // SAFETY: NULL or an instance just made, owned by nobody else.
+        unsafe { Self::adopt(c, name) }
+    }
+
     /// Takes ownership of an instance made by a raw fmi2Instantiate call.
     ///
     /// # Safety
