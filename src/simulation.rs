@@ -10,7 +10,7 @@
 //! step instead of a restart.
 
 use crate::model::dynamics::{self, DISSIPATED, Event, MAX_EVENTS, Mode, STATE_LEN, State, V, X};
-use crate::model::{FrictionPiece, ParameterError, Parameters, friction_piece};
+use crate::model::{FrictionPiece, ParameterError, Parameters, friction, friction_piece, spring};
 use crate::solver::location::{SAMPLE_INTERVALS, StepSamples};
 use crate::solver::{Integrator, SolverStats, StepError};
 
@@ -528,15 +528,28 @@ impl Simulation {
             let f = dynamics::segment_forces(&p, mode, piece, a_base, y);
             (a_base + f.relative_acceleration, f.base)
         };
-        self.step_end_jerk = Some(samples.for_each_sign_change(
-            integrator,
-            self.step_end_jerk,
-            |y| dynamics::segment_jerk(&p, mode, piece, a_base, y),
-            |theta, y| {
-                let (a_body, f_base) = point(&y);
-                candidates.push(integrator.time_at(theta), a_body, f_base);
-            },
-        ));
+        // Without a damper the jerk is -(R'(x) + sign(v) f'(x)) v / m. When the
+        // stiffness has one sign for every x (tanh, linear) and the friction slope of
+        // this segment does not oppose it, the jerk keeps one sign while v does (up to
+        // the stop that ends the segment): a_body is monotone on the step, its
+        // extremes are at the step's ends, and there is nothing to locate inside.
+        let monotone = p.c_v == 0.0
+            && spring::stiffness_sign(&p).is_some_and(|sign| {
+                sign * mode.direction() * friction::piece_friction_slope(&p, piece) >= 0.0
+            });
+        self.step_end_jerk = if monotone {
+            None
+        } else {
+            Some(samples.for_each_sign_change(
+                integrator,
+                self.step_end_jerk,
+                |y| dynamics::segment_jerk(&p, mode, piece, a_base, y),
+                |theta, y| {
+                    let (a_body, f_base) = point(&y);
+                    candidates.push(integrator.time_at(theta), a_body, f_base);
+                },
+            ))
+        };
         let (a_body, f_base) = point(&samples.end().1);
         // The end last: it is the latest point, and the buffer keeps room for it.
         candidates.len = candidates.len.min(MAX_STEP_CANDIDATES - 1);
@@ -580,6 +593,13 @@ impl Simulation {
     fn note_extremes_here(&mut self) {
         let (a_body, f_base) = self.acceleration_and_base_force();
         self.extremes.include(a_body, f_base);
+    }
+
+    /// `a_body` and the forces at the current time: the outputs that need the model's
+    /// forces, as [`Simulation::outputs`] has them, without the running extremes.
+    pub fn present_forces(&self) -> (f64, dynamics::Forces) {
+        let f = dynamics::forces(&self.params, self.mode, &self.state, self.a_base);
+        (self.a_base + f.relative_acceleration, f)
     }
 
     /// The friction piece at the present point, and the running extremes of `a_body`

@@ -23,8 +23,10 @@ const MAGIC: &[u8; 8] = b"QZSISOST";
 /// `terminate_requested` were added. Version 3: the integration method (DOPRI5 or
 /// DOP853) is recorded before the stepper. Version 4: the running extremes of `a_body`
 /// and `F_base` with the current step's candidates; the interface type (Co-Simulation
-/// or Model Exchange) first, and the Model Exchange model last.
-const VERSION: u32 = 4;
+/// or Model Exchange) first, and the Model Exchange model last. Version 5: the
+/// steppers' step-size controller memory (predictive, and DOP853's PI) and whether the
+/// last step was shortened to a time limit.
+const VERSION: u32 = 5;
 const HEADER_LEN: usize = 24;
 
 /// FNV-1a, 64 bit: a few lines, and enough to catch corruption (not tampering).

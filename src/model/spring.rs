@@ -58,7 +58,7 @@ pub fn restoring_force(p: &Parameters, x: f64) -> f64 {
     let s = x + p.x0;
     match p.spring_model {
         SpringModel::Tanh => p.h * tanh(p.k * s + p.d) - p.a,
-        SpringModel::Geometric => geometric_pairs(p).iter().map(|q| q.force(s)).sum(),
+        SpringModel::Geometric => geometric_force(p, s),
         SpringModel::Linear => p.c_lin * s,
     }
 }
@@ -73,9 +73,21 @@ pub fn restoring_stiffness(p: &Parameters, x: f64) -> f64 {
             let e = (-2.0 * (p.k * s + p.d).abs()).exp();
             p.h * p.k * 4.0 * e / ((1.0 + e) * (1.0 + e))
         }
-        SpringModel::Geometric => geometric_pairs(p).iter().map(|q| q.stiffness(s)).sum(),
+        SpringModel::Geometric => geometric_stiffness(p, s),
         SpringModel::Linear => p.c_lin,
     }
+}
+
+/// A sign `s` (`+1` or `-1`) with `s * dR/dx >= 0` at every `x`, when the model has
+/// one (tanh: `h*k*sech^2`, linear: `c_lin`); `None` for the geometric springs, whose
+/// stiffness changes sign (snap-through).
+pub fn stiffness_sign(p: &Parameters) -> Option<f64> {
+    let scale = match p.spring_model {
+        SpringModel::Tanh => p.h * p.k,
+        SpringModel::Linear => p.c_lin,
+        SpringModel::Geometric => return None,
+    };
+    Some(if scale >= 0.0 { 1.0 } else { -1.0 })
 }
 
 /// Potential energy of the elastic system, J, with `dU/dx = R(x)` and `U = 0` where the
@@ -115,6 +127,19 @@ struct SpringPair {
     rate: f64,
     /// Axial distance from the body's end to the frame's end, `l*cos(alpha)`, m.
     axial_offset: f64,
+}
+
+// The geometric model's functions are kept out of line: inlined, the optimizer
+// hoists the pairs' `cos` calls out of the `match`, so that every evaluation of the
+// tanh model paid for them too.
+#[inline(never)]
+fn geometric_force(p: &Parameters, s: f64) -> f64 {
+    geometric_pairs(p).iter().map(|q| q.force(s)).sum()
+}
+
+#[inline(never)]
+fn geometric_stiffness(p: &Parameters, s: f64) -> f64 {
+    geometric_pairs(p).iter().map(|q| q.stiffness(s)).sum()
 }
 
 fn geometric_pairs(p: &Parameters) -> [SpringPair; 2] {

@@ -10,11 +10,29 @@ use super::control::weighted_rms;
 use super::dop853_coefficients::{A, C, D, E3, E5, STAGES, STAGES_EXTENDED};
 use super::stepper::StepperBase;
 
+// Step-size control as in Hairer's dop853.f (HNW I, II.4 and II.10): a PI
+// (Gustafsson) controller, `h_new = h * SAFETY * err^-EXPONENT * err_old^BETA`, with the
+// step-size change limited to [MIN_FACTOR, MAX_FACTOR] (dop853.f's fac1, fac2), and
+// never larger than what Gustafsson's predictive controller gives (see `step_until`).
+// dop853.f takes `beta` as a parameter (default 0, the plain I controller; HNW
+// recommend 0.04..0.08 for DOPRI5). 0.03 here: measured on the isolator (2 spring
+// models x 5 energies x tolerances 1e-8, 1e-10), 0.02, 0.03 and 0.04 all keep
+// rejections at 5-7 % of the accepted steps (the I controller: 19 %); 0.04 let the
+// energy drift of the linear oscillator at tolerance 1e-12 double (tests/physics.rs).
 const SAFETY: f64 = 0.9;
-const MIN_FACTOR: f64 = 0.2;
-const MAX_FACTOR: f64 = 10.0;
-/// Step-size exponent: the error estimate is of order 7 (`err ~ h^8`).
-const EXPONENT: f64 = -1.0 / 8.0;
+const MIN_FACTOR: f64 = 0.333;
+const MAX_FACTOR: f64 = 6.0;
+const BETA: f64 = 0.03;
+/// `1/8 - 0.2 * BETA` (dop853.f's `expo1`): the error estimate is of order 7
+/// (`err ~ h^8`).
+const EXPONENT: f64 = 1.0 / 8.0 - 0.2 * BETA;
+/// The controller's memory after a (re)start: dop853.f's initial `facold`.
+const ERR_OLD_START: f64 = 1e-4;
+/// Largest growth of the very first step, whose size comes from the crude
+/// first-step heuristic rather than from a measured error: SUNDIALS CVODE's `ETAMX1`.
+/// The heuristic often undershoots by orders of magnitude (err ~ 1e-11), and
+/// MAX_FACTOR alone would need several steps to recover.
+const MAX_FACTOR_FIRST_STEP: f64 = 1e4;
 const MAX_ATTEMPTS: u32 = 100;
 
 /// Adaptive DOP853 stepper for `N` components, with dense output over its last step.
@@ -22,33 +40,92 @@ const MAX_ATTEMPTS: u32 = 100;
 pub struct Dop853<const N: usize> {
     /// Tolerances, current point, last step, counters (shared with DOPRI5).
     pub base: StepperBase<N>,
+    /// Error norm of the last accepted step (at least 1e-4), for the PI controller.
+    err_old: f64,
+    /// Size and error norm (at least 1e-2) of the last accepted step since the
+    /// restart, for the predictive controller; `h_acc = 0` before the first.
+    h_acc: f64,
+    err_acc: f64,
     /// The 7 coefficients of the interpolant over the last step.
     coefficients: [[f64; N]; 7],
 }
 
-/// `y + h * sum_j a[j] k[j]` over the first `stages` stages.
-fn stage_point<const N: usize>(
-    y: &[f64; N],
+/// `h * sum_j A[S][j] k[j]` over the stages before stage `S`, as a sum with the
+/// tableau's zeros left out at compile time (`S` and `A` are constants, so the
+/// loops unroll and the zero tests fold away).
+#[inline(always)]
+fn stage_increment<const S: usize, const N: usize>(
     h: f64,
-    a: &[f64; STAGES_EXTENDED],
     k: &[[f64; N]; STAGES_EXTENDED],
-    stages: usize,
 ) -> [f64; N] {
-    let mut p = *y;
-    for (j, kj) in k.iter().enumerate().take(stages) {
-        if a[j] != 0.0 {
+    let mut sum = [0.0; N];
+    for (j, kj) in k.iter().enumerate().take(S) {
+        let a = A[S][j];
+        if a != 0.0 {
             for i in 0..N {
-                p[i] += h * a[j] * kj[i];
+                sum[i] += a * kj[i];
             }
         }
     }
+    for s in &mut sum {
+        *s *= h;
+    }
+    sum
+}
+
+/// `y + h * sum_j A[S][j] k[j]`: the point of stage `S`.
+#[inline(always)]
+fn stage_point<const S: usize, const N: usize>(
+    y: &[f64; N],
+    h: f64,
+    k: &[[f64; N]; STAGES_EXTENDED],
+) -> [f64; N] {
+    let d = stage_increment::<S, N>(h, k);
+    let mut p = *y;
+    for i in 0..N {
+        p[i] += d[i];
+    }
     p
+}
+
+/// Evaluates stage `S` into `k[S]`.
+#[inline(always)]
+fn stage<const S: usize, const N: usize>(
+    t: f64,
+    y: &[f64; N],
+    h: f64,
+    k: &mut [[f64; N]; STAGES_EXTENDED],
+    rhs: &mut impl FnMut(f64, &[f64; N]) -> [f64; N],
+) {
+    let p = stage_point::<S, N>(y, h, k);
+    k[S] = rhs(t + C[S] * h, &p);
+}
+
+/// `sum_j w[j] k[j]` over the first `J` stages, the zeros of the constant weights
+/// `w` left out at compile time.
+#[inline(always)]
+fn weighted_sum<const J: usize, const N: usize>(
+    w: &[f64; J],
+    k: &[[f64; N]; STAGES_EXTENDED],
+) -> [f64; N] {
+    let mut sum = [0.0; N];
+    for (j, kj) in k.iter().enumerate().take(J) {
+        if w[j] != 0.0 {
+            for i in 0..N {
+                sum[i] += w[j] * kj[i];
+            }
+        }
+    }
+    sum
 }
 
 impl<const N: usize> Dop853<N> {
     pub fn new(rtol: f64, atol: [f64; N]) -> Self {
         Self {
             base: StepperBase::new(rtol, atol),
+            err_old: ERR_OLD_START,
+            h_acc: 0.0,
+            err_acc: 1e-2,
             coefficients: [[0.0; N]; 7],
         }
     }
@@ -61,7 +138,9 @@ impl<const N: usize> Dop853<N> {
         &self.base.y
     }
 
-    /// Starts afresh from `(t, y)`; keeps the proposed step size as a first guess.
+    /// Starts afresh from `(t, y)`; keeps the proposed step size as a first guess, at
+    /// most the last accepted step (see [`StepperBase::restart`]), and clears the
+    /// controller's memory.
     pub fn restart(
         &mut self,
         t: f64,
@@ -69,6 +148,8 @@ impl<const N: usize> Dop853<N> {
         rhs: &mut impl FnMut(f64, &[f64; N]) -> [f64; N],
     ) -> Result<(), StepError> {
         self.coefficients = [[0.0; N]; 7];
+        self.err_old = ERR_OLD_START;
+        self.h_acc = 0.0;
         self.base.restart(t, y, rhs)
     }
 
@@ -77,6 +158,36 @@ impl<const N: usize> Dop853<N> {
         debug_assert!(t >= self.base.t_old && t <= self.base.t);
         self.base.y = self.dense(t);
         self.base.t = t;
+        self.base.cap_step_after_cut();
+    }
+
+    /// The 12 stages of a step of size `h` from the current point (the first is the
+    /// derivative there) and the 8th-order solution, with `k[12]` its derivative.
+    #[inline(always)]
+    fn stages(
+        &self,
+        h: f64,
+        k: &mut [[f64; N]; STAGES_EXTENDED],
+        rhs: &mut impl FnMut(f64, &[f64; N]) -> [f64; N],
+    ) -> [f64; N] {
+        let (t, y) = (self.base.t, &self.base.y);
+        k[0] = self.base.f;
+        stage::<1, N>(t, y, h, k, rhs);
+        stage::<2, N>(t, y, h, k, rhs);
+        stage::<3, N>(t, y, h, k, rhs);
+        stage::<4, N>(t, y, h, k, rhs);
+        stage::<5, N>(t, y, h, k, rhs);
+        stage::<6, N>(t, y, h, k, rhs);
+        stage::<7, N>(t, y, h, k, rhs);
+        stage::<8, N>(t, y, h, k, rhs);
+        stage::<9, N>(t, y, h, k, rhs);
+        stage::<10, N>(t, y, h, k, rhs);
+        stage::<11, N>(t, y, h, k, rhs);
+        // Row STAGES of A holds the 8th-order weights; the derivative at the new
+        // point is the next step's first stage (FSAL).
+        let y_new = stage_point::<STAGES, N>(y, h, k);
+        k[STAGES] = rhs(t + h, &y_new);
+        y_new
     }
 
     /// One accepted step, ending at `t_limit` at the latest.
@@ -85,30 +196,42 @@ impl<const N: usize> Dop853<N> {
         rhs: &mut impl FnMut(f64, &[f64; N]) -> [f64; N],
         t_limit: f64,
     ) -> Result<(), StepError> {
-        // The first-step heuristic for a 7th-order error estimate.
+        // A step size from the first-step heuristic (7th-order error estimate), not
+        // from a measured error, may grow by more than MAX_FACTOR.
+        let first_step = self.base.h <= 0.0 || !self.base.h.is_finite();
         let (mut h, mut clamped) = self.base.trial_step(7, rhs, t_limit);
         let mut rejected = false;
         for _ in 0..MAX_ATTEMPTS {
             self.base.check_step_size(h)?;
-            let (t, y) = (self.base.t, self.base.y);
             let mut k = [[0.0; N]; STAGES_EXTENDED];
-            k[0] = self.base.f;
-            for s in 1..STAGES {
-                let p = stage_point(&y, h, &A[s], &k, s);
-                k[s] = rhs(t + C[s] * h, &p);
-            }
-            // Row STAGES of A holds the 8th-order weights.
-            let y_new = stage_point(&y, h, &A[STAGES], &k, STAGES);
-            k[STAGES] = rhs(t + h, &y_new);
+            let y_new = self.stages(h, &mut k, rhs);
             self.base.stats.rhs_evaluations = self.base.stats.rhs_evaluations.saturating_add(12);
             let err = self.error_norm(&k, h, &y_new);
             if err.is_finite() && err <= 1.0 {
                 self.set_dense_output(&mut k, h, &y_new, rhs);
-                let mut factor =
-                    (SAFETY * err.max(1e-10).powf(EXPONENT)).clamp(MIN_FACTOR, MAX_FACTOR);
+                let mut factor = if first_step && !rejected {
+                    // No error history yet: plain I control on the measured error.
+                    (SAFETY * err.max(1e-300).powf(-1.0 / 8.0))
+                        .clamp(MIN_FACTOR, MAX_FACTOR_FIRST_STEP)
+                } else {
+                    (SAFETY * err.max(1e-10).powf(-EXPONENT) * self.err_old.powf(BETA))
+                        .clamp(MIN_FACTOR, MAX_FACTOR)
+                };
+                if self.h_acc > 0.0 {
+                    // Gustafsson's predictive controller (as in Hairer's RADAU5): the
+                    // trend of the last two errors, so that a growing error shrinks
+                    // the step before it is rejected. Never larger than the PI step.
+                    let predicted = SAFETY
+                        * (h / self.h_acc)
+                        * (self.err_acc / (err * err).max(f64::MIN_POSITIVE)).powf(1.0 / 8.0);
+                    factor = factor.min(predicted.clamp(MIN_FACTOR, MAX_FACTOR));
+                }
                 if rejected {
                     factor = factor.min(1.0);
                 }
+                self.h_acc = h;
+                self.err_acc = err.max(1e-2);
+                self.err_old = err.max(ERR_OLD_START);
                 self.base
                     .accept(h, clamped.then_some(t_limit), y_new, k[STAGES], factor);
                 return Ok(());
@@ -116,7 +239,7 @@ impl<const N: usize> Dop853<N> {
             self.base.reject();
             rejected = true;
             let factor = if err.is_finite() {
-                (SAFETY * err.powf(EXPONENT)).max(MIN_FACTOR)
+                (SAFETY * err.powf(-EXPONENT)).max(MIN_FACTOR)
             } else {
                 MIN_FACTOR
             };
@@ -129,14 +252,8 @@ impl<const N: usize> Dop853<N> {
     /// Hairer's DOP853 error norm: the 5th-order estimate, damped by the 3rd-order one
     /// where that is much larger (HNW I, II.10).
     fn error_norm(&self, k: &[[f64; N]; STAGES_EXTENDED], h: f64, y_new: &[f64; N]) -> f64 {
-        let mut e5 = [0.0; N];
-        let mut e3 = [0.0; N];
-        for (j, kj) in k.iter().enumerate().take(STAGES + 1) {
-            for i in 0..N {
-                e5[i] += E5[j] * kj[i];
-                e3[i] += E3[j] * kj[i];
-            }
-        }
+        let e5 = weighted_sum(&E5, k);
+        let e3 = weighted_sum(&E3, k);
         // weighted_rms^2 * N is the plain sum of squares of the scaled estimates.
         let (b, n) = (&self.base, N as f64);
         let e5_2 = weighted_rms(&e5, &b.y, y_new, b.rtol, &b.atol).powi(2) * n;
@@ -157,10 +274,9 @@ impl<const N: usize> Dop853<N> {
         rhs: &mut impl FnMut(f64, &[f64; N]) -> [f64; N],
     ) {
         let (t, y) = (self.base.t, self.base.y);
-        for s in STAGES + 1..STAGES_EXTENDED {
-            let p = stage_point(&y, h, &A[s], k, s);
-            k[s] = rhs(t + C[s] * h, &p);
-        }
+        stage::<13, N>(t, &y, h, k, rhs);
+        stage::<14, N>(t, &y, h, k, rhs);
+        stage::<15, N>(t, &y, h, k, rhs);
         self.base.stats.rhs_evaluations = self.base.stats.rhs_evaluations.saturating_add(3);
         let f_old = k[0];
         let f_new = k[STAGES];
@@ -171,13 +287,15 @@ impl<const N: usize> Dop853<N> {
             c[1][i] = h * f_old[i] - delta;
             c[2][i] = 2.0 * delta - h * (f_new[i] + f_old[i]);
         }
-        for (r, d) in D.iter().enumerate() {
-            for (j, kj) in k.iter().enumerate() {
-                if d[j] != 0.0 {
-                    for i in 0..N {
-                        c[3 + r][i] += h * d[j] * kj[i];
-                    }
-                }
+        let rows = [
+            weighted_sum(&D[0], k),
+            weighted_sum(&D[1], k),
+            weighted_sum(&D[2], k),
+            weighted_sum(&D[3], k),
+        ];
+        for (r, row) in rows.iter().enumerate() {
+            for i in 0..N {
+                c[3 + r][i] = h * row[i];
             }
         }
         self.coefficients = c;
@@ -212,6 +330,9 @@ impl<const N: usize> Dop853<N> {
 
     pub fn encode(&self, w: &mut crate::persist::WordWriter) {
         self.base.encode(w);
+        w.f64(self.err_old);
+        w.f64(self.h_acc);
+        w.f64(self.err_acc);
         for c in &self.coefficients {
             w.f64s(c);
         }
@@ -219,11 +340,25 @@ impl<const N: usize> Dop853<N> {
 
     pub fn decode(r: &mut crate::persist::WordReader) -> Result<Self, crate::persist::DecodeError> {
         let base = StepperBase::decode(r)?;
+        let err_old = r.finite("solver error memory")?;
+        let h_acc = r.finite("solver last accepted step")?;
+        let err_acc = r.finite("solver last accepted error")?;
+        if !(err_old > 0.0 && err_acc > 0.0 && h_acc >= 0.0) {
+            return Err(crate::persist::DecodeError(
+                "solver controller memory is out of range".into(),
+            ));
+        }
         let mut coefficients = [[0.0; N]; 7];
         for c in &mut coefficients {
             *c = r.finite_array("dense output")?;
         }
-        Ok(Self { base, coefficients })
+        Ok(Self {
+            base,
+            err_old,
+            h_acc,
+            err_acc,
+            coefficients,
+        })
     }
 }
 

@@ -152,6 +152,10 @@ pub struct Dopri5<const N: usize> {
     pub base: StepperBase<N>,
     /// Error norm of the last accepted step, for the PI controller.
     err_old: f64,
+    /// Size and error norm (at least 1e-2) of the last accepted step since the
+    /// restart, for the predictive controller; `h_acc = 0` before the first.
+    h_acc: f64,
+    err_acc: f64,
     /// Dense output coefficients of the last step.
     q: [[f64; N]; 4],
 }
@@ -163,6 +167,8 @@ impl<const N: usize> Dopri5<N> {
         Self {
             base: StepperBase::new(rtol, atol),
             err_old: 1e-4,
+            h_acc: 0.0,
+            err_acc: 1e-2,
             q: [[0.0; N]; 4],
         }
     }
@@ -197,6 +203,7 @@ impl<const N: usize> Dopri5<N> {
         rhs: &mut impl FnMut(f64, &[f64; N]) -> [f64; N],
     ) -> Result<(), StepError> {
         self.err_old = 1e-4;
+        self.h_acc = 0.0;
         self.q = [[0.0; N]; 4];
         self.base.restart(t, y, rhs)
     }
@@ -208,6 +215,7 @@ impl<const N: usize> Dopri5<N> {
         debug_assert!(t >= self.base.t_old && t <= self.base.t);
         self.base.y = self.dense(t);
         self.base.t = t;
+        self.base.cap_step_after_cut();
     }
 
     fn error_norm(&self, e: &[f64; N], a: &[f64; N], b: &[f64; N]) -> f64 {
@@ -270,9 +278,18 @@ impl<const N: usize> Dopri5<N> {
                 let mut factor =
                     SAFETY * err_clamped.powf(-ALPHA) * self.err_old.max(1e-4).powf(BETA);
                 factor = factor.clamp(MIN_FACTOR, MAX_FACTOR);
+                if self.h_acc > 0.0 {
+                    // Gustafsson's predictive controller, as in `Dop853::step_until`.
+                    let predicted = SAFETY
+                        * (h / self.h_acc)
+                        * (self.err_acc / (err * err).max(f64::MIN_POSITIVE)).powf(0.2);
+                    factor = factor.min(predicted.clamp(MIN_FACTOR, MAX_FACTOR));
+                }
                 if rejected {
                     factor = factor.min(1.0);
                 }
+                self.h_acc = h;
+                self.err_acc = err.max(1e-2);
                 self.err_old = err;
                 // Dense output coefficients over this step.
                 let mut q = [[0.0; N]; 4];
@@ -338,6 +355,8 @@ impl<const N: usize> Dopri5<N> {
     pub fn encode(&self, w: &mut crate::persist::WordWriter) {
         self.base.encode(w);
         w.f64(self.err_old);
+        w.f64(self.h_acc);
+        w.f64(self.err_acc);
         for q in &self.q {
             w.f64s(q);
         }
@@ -347,10 +366,23 @@ impl<const N: usize> Dopri5<N> {
     pub fn decode(r: &mut crate::persist::WordReader) -> Result<Self, crate::persist::DecodeError> {
         let base = StepperBase::decode(r)?;
         let err_old = r.finite("solver error memory")?;
+        let h_acc = r.finite("solver last accepted step")?;
+        let err_acc = r.finite("solver last accepted error")?;
+        if !(err_acc > 0.0 && h_acc >= 0.0) {
+            return Err(crate::persist::DecodeError(
+                "solver controller memory is out of range".into(),
+            ));
+        }
         let mut q = [[0.0; N]; 4];
         for row in &mut q {
             *row = r.finite_array("dense output")?;
         }
-        Ok(Self { base, err_old, q })
+        Ok(Self {
+            base,
+            err_old,
+            h_acc,
+            err_acc,
+            q,
+        })
     }
 }

@@ -26,6 +26,9 @@ pub struct StepperBase<const N: usize> {
     pub t_old: f64,
     pub h_dense: f64,
     pub y_old: [f64; N],
+    /// The last step was shortened to end at a time limit (its length says nothing
+    /// about the step size the error control allows).
+    pub clamped: bool,
     pub stats: SolverStats,
 }
 
@@ -42,6 +45,7 @@ impl<const N: usize> StepperBase<N> {
             t_old: 0.0,
             h_dense: 0.0,
             y_old: [0.0; N],
+            clamped: false,
             stats: SolverStats::default(),
         }
     }
@@ -123,12 +127,22 @@ impl<const N: usize> StepperBase<N> {
         self.y = y_new;
         self.f = f_new;
         self.t = clamped_to.unwrap_or(self.t + h);
+        self.clamped = clamped_to.is_some();
         self.h = match clamped_to {
             Some(_) => self.h.max(h * factor),
             None => h * factor,
         }
         .min(self.max_step);
         self.stats.accepted_steps = self.stats.accepted_steps.saturating_add(1);
+    }
+
+    /// After the last step was cut back to an event: the step size proposed for the
+    /// next step was predicted for the old right-hand side beyond the event, so
+    /// it may be no larger than the last accepted step.
+    pub fn cap_step_after_cut(&mut self) {
+        if self.h_dense > 0.0 && !self.clamped {
+            self.h = self.h.min(self.h_dense);
+        }
     }
 
     pub fn reject(&mut self) {
@@ -156,6 +170,7 @@ impl<const N: usize> StepperBase<N> {
         w.f64(self.t_old);
         w.f64(self.h_dense);
         w.f64s(&self.y_old);
+        w.bool(self.clamped);
         w.u64(self.stats.accepted_steps);
         w.u64(self.stats.rejected_steps);
         w.u64(self.stats.rhs_evaluations);
@@ -183,6 +198,7 @@ impl<const N: usize> StepperBase<N> {
         s.t_old = r.finite("solver step start")?;
         s.h_dense = r.finite("solver step length")?;
         s.y_old = r.finite_array("solver step start state")?;
+        s.clamped = r.bool()?;
         s.stats.accepted_steps = r.u64()?;
         s.stats.rejected_steps = r.u64()?;
         s.stats.rhs_evaluations = r.u64()?;
