@@ -8,6 +8,7 @@ use super::variables::{
     self, BaseType, Causality, STATES, Var, enumeration_parameter, format_real, integer_output,
     lookup, real_output, real_parameter, set_enumeration_parameter,
 };
+use crate::model::dynamics::{DISSIPATED, V, X};
 use crate::model::indicators::EVENT_INDICATORS;
 use crate::model::{Mode, Parameters};
 use crate::simulation::{
@@ -308,8 +309,13 @@ impl Instance {
     pub fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> Outcome {
         let mut params = None;
         let mut outputs = None;
+        let mut forces = None;
         for (&vr, value) in vrs.iter().zip(values.iter_mut()) {
-            let v = Self::variable("fmi2GetReal", vr, |t| t == BaseType::Real, "Real")?;
+            // The check as `Self::variable` makes it, with its message built out of line.
+            let v = match lookup(vr) {
+                Some(v) if v.base_type == BaseType::Real => v,
+                _ => return Err(not_a_real("fmi2GetReal", vr)),
+            };
             *value = match v.causality {
                 Causality::Parameter => {
                     let p = params.get_or_insert_with(|| self.current_parameters());
@@ -317,11 +323,37 @@ impl Instance {
                 }
                 Causality::Input => self.core.a_base,
                 Causality::Output => {
-                    let o = match outputs {
-                        Some(o) => o,
-                        None => *outputs.insert(self.outputs("fmi2GetReal")?),
-                    };
-                    real_output(&o, v.var).expect("Real output")
+                    match (self.core.interface, self.core.simulation.as_ref()) {
+                        // Co-Simulation: the integrated state is read as it is; only
+                        // what needs the forces (with an exp) or the extremes computes
+                        // them, once per call.
+                        (Interface::CoSimulation, Some(sim)) => match v.var {
+                            Var::X => sim.state()[X],
+                            Var::V => sim.state()[V],
+                            Var::EDissipated => sim.state()[DISSIPATED],
+                            Var::ABody | Var::FSpring | Var::FFriction | Var::FBase => {
+                                let (a_body, f) =
+                                    *forces.get_or_insert_with(|| sim.present_forces());
+                                match v.var {
+                                    Var::ABody => a_body,
+                                    Var::FSpring => f.spring,
+                                    Var::FFriction => f.friction,
+                                    _ => f.base,
+                                }
+                            }
+                            var => {
+                                let o = outputs.get_or_insert_with(|| sim.outputs());
+                                real_output(o, var).expect("Real output")
+                            }
+                        },
+                        _ => {
+                            let o = match outputs {
+                                Some(o) => o,
+                                None => *outputs.insert(self.outputs("fmi2GetReal")?),
+                            };
+                            real_output(&o, v.var).expect("Real output")
+                        }
+                    }
                 }
                 Causality::Local => {
                     let index = STATES
@@ -332,11 +364,7 @@ impl Instance {
                 }
             };
             if !value.is_finite() {
-                return Err(Failure::error(format!(
-                    "fmi2GetReal: {} = {value} is not finite: the model is outside the range \
-                     where it is defined",
-                    v.name
-                )));
+                return Err(not_finite("fmi2GetReal", v.name, *value));
             }
         }
         Ok(())
@@ -535,7 +563,9 @@ impl Instance {
         }
         let stop_time = self.core.stop_time;
         let logger_events = self.logger.is_enabled(LogCategory::Events);
-        self.simulation("fmi2DoStep")?;
+        if self.core.simulation.is_none() {
+            self.simulation("fmi2DoStep")?;
+        }
         let sim = self.core.simulation.as_mut().expect("built above");
         let now = sim.time();
         if !current.is_finite() || (current - now).abs() > TIME_MATCH_TOLERANCE * now.abs().max(1.0)
@@ -602,6 +632,25 @@ impl Instance {
     }
 }
 
+/// The failure of a value reference that is unknown or not a Real.
+#[cold]
+#[inline(never)]
+fn not_a_real(function: &str, vr: u32) -> Failure {
+    match Instance::variable(function, vr, |t| t == BaseType::Real, "Real") {
+        Err(failure) => failure,
+        Ok(_) => unreachable!("value reference {vr} is a Real"),
+    }
+}
+
+#[cold]
+#[inline(never)]
+fn not_finite(function: &str, name: &str, value: f64) -> Failure {
+    Failure::error(format!(
+        "{function}: {name} = {value} is not finite: the model is outside the range \
+         where it is defined"
+    ))
+}
+
 fn mode_name(mode: Mode) -> &'static str {
     match mode {
         Mode::SlidingDown => "sliding down",
@@ -612,7 +661,6 @@ fn mode_name(mode: Mode) -> &'static str {
 
 fn log_event(logger: &Logger, e: &EventRecord) {
     use crate::model::Event;
-    use crate::model::dynamics::{V, X};
     let what = match e.event {
         Event::Stop => "stop (v = 0)",
         Event::FrictionKink(crate::model::KinkSite::RampStart) => {
