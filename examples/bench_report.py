@@ -1,7 +1,7 @@
 """Writes BENCHMARKS.md from what scripts/bench measured: criterion's estimates
 (target/criterion/*/new/), and the JSON/Markdown files of the examples in
 target/report/bench/ (solver_stats, fmu_c_api_alloc, valgrind_alloc, compare_scipy,
-work_precision, sweep, sweep_design, perf_native_loop, machine).
+work_precision, wp_energies.csv, callgrind, sweep, sweep_design, perf_native_loop, machine).
 
 Run: python examples/bench_report.py [--smoke] [--out PATH]
 (--smoke labels the figures as smoke-mode figures; scripts/bench --smoke writes
@@ -180,6 +180,55 @@ def dask_section(d, native):
     return "".join(L)
 
 
+def energies_section(path):
+    """The step controller across impact energies and both spring models (FMU only)."""
+    import csv
+    rows = list(csv.DictReader(path.open()))
+    if not rows:
+        return "", None
+    acc = sum(int(r["accepted_steps"]) for r in rows)
+    rej = sum(int(r["rejected_steps"]) for r in rows)
+    tols = sorted({float(r["tolerance"]) for r in rows}, reverse=True)
+    out = ["\n## Step control across impact energies (`examples/work_precision.rs`)\n\n",
+           "The FMU's integrator (DOPRI5 above tolerance 1e-8, DOP853 at and below) on the 2 s impact "
+           "at five impact energies (v_start = sqrt(2 E / m)), for both spring models (geometric: "
+           "x0 = 0.05 m), against each scenario's own run at tolerance 1e-13. Both steppers use a PI "
+           "controller (Gustafsson/Hairer, beta = 0.04) limited by Gustafsson's predictive controller "
+           "(as in Hairer's RADAU5), cap the step after a restart at an event by the last accepted "
+           "step, and let the very first step grow by up to 1e4 (CVODE's ETAMX1). Each cell: max "
+           "error of x on the 1 ms grid; RHS evaluations; accepted / rejected steps.\n\n",
+           f"Over all {len(rows)} runs: {acc} accepted and {rej} rejected steps "
+           f"(**{100 * rej / max(acc, 1):.1f} % rejected**).\n"]
+    for model in dict.fromkeys(r["model"] for r in rows):
+        out.append(f"\n### {model}\n\n")
+        table = []
+        for energy in dict.fromkeys(r["energy_j"] for r in rows if r["model"] == model):
+            cells = {float(r["tolerance"]): r for r in rows
+                     if r["model"] == model and r["energy_j"] == energy}
+            line = [f"{float(energy):.0f} J"]
+            for t in tols:
+                r = cells.get(t)
+                line.append("-" if r is None else
+                            f"{float(r['err_x_grid_m']):.1e}; {r['rhs_evaluations']}; "
+                            f"{r['accepted_steps']} / {r['rejected_steps']}")
+            table.append(line)
+        out.append(bs.markdown_table(["energy"] + [f"tol {t:.0e}" for t in tols], table))
+    return "".join(out), (acc, rej)
+
+
+def callgrind_section(cg):
+    rows = [[name, f"{cg[key]:,.0f}", what] for key, name, what in [
+        ("c_api", "C API: default run", "as the criterion benchmark: instantiate .. free, 2000 "
+         "fmi2DoStep + fmi2GetReal of 4 outputs"),
+        ("rust_loop", "Rust: default run, 1 ms loop", "Simulation::advance_to every 1 ms + outputs()"),
+        ("rust_solver", "Rust: solver only, 2 s", "one advance_to(2.0)")] if key in cg]
+    return ("\n## Instruction counts (callgrind)\n\n"
+            "Instructions per run (`valgrind --tool=callgrind` on `examples/fmu_native_loop.rs`, "
+            "the difference of 5 runs and 1 run, / 4): unlike the times, they do not depend on the "
+            "load of the machine.\n\n"
+            + bs.markdown_table(["run", "instructions", "what"], rows))
+
+
 def main():
     smoke = "--smoke" in sys.argv
     out = Path(sys.argv[sys.argv.index("--out") + 1]) if "--out" in sys.argv else bs.REPO_ROOT / "BENCHMARKS.md"
@@ -196,6 +245,10 @@ def main():
     dask = bs.read_json("sweep_dask.json")
     design = (bs.BENCH_DIR / "sweep_design.md")
     perf = (bs.BENCH_DIR / "perf_native_loop.txt")
+    cg = bs.read_json("callgrind.json")
+    wp_energies = bs.BENCH_DIR / "wp_energies.csv"
+    energies_md, energies_counts = (energies_section(wp_energies) if wp_energies.exists()
+                                    else ("", None))
 
     L = []
     w = L.append
@@ -232,6 +285,27 @@ def main():
                      f"{cmp['native']['per_run_s_median'] * 1e6:.0f} us); results "
                      f"{'agree' if cmp['agreed'] else 'DO NOT agree'}",
                      met(ratio >= 1000 and cmp["agreed"])])
+    if t_capi is not None:
+        native = f", native loop median {cmp['native']['per_run_s_median'] * 1e6:.0f} us" if cmp else ""
+        cg_txt = f"; {cg['c_api']:,.0f} instructions per run (callgrind)" if cg and "c_api" in cg else ""
+        rows.append(["default C-API run (2000 fmi2DoStep of 1 ms + fmi2GetReal of 4 outputs) within 1.5x "
+                     "of its floor: about 55 us on a quiet machine",
+                     f"{fmt_time(t_capi)} (criterion){native}{cg_txt}", met(t_capi <= 55e3)])
+    if t_solver is not None:
+        cg_txt = (f"; {cg['rust_solver']:,.0f} instructions (callgrind)"
+                  if cg and "rust_solver" in cg else "")
+        rows.append(["solver-only default run (one advance_to(2.0)) <= 15 us",
+                     f"{fmt_time(t_solver)}{cg_txt}", met(t_solver <= 15e3)])
+    if one:
+        share = one["rejected_steps"] / max(one["accepted_steps"], 1)
+        txt = (f"default run: {one['rejected_steps']} rejected / {one['accepted_steps']} accepted "
+               f"({100 * share:.1f} %)")
+        ok = share < 0.1
+        if energies_counts:
+            acc, rej = energies_counts
+            txt += f"; 2 spring models x 5 energies x 7 tolerances: {rej} / {acc} ({100 * rej / acc:.1f} %)"
+            ok = ok and rej < 0.1 * acc
+        rows.append(["rejected steps < 10 % of accepted, controller not tuned to one problem", txt, met(ok)])
     alloc_ok = alloc is not None and alloc["allocations"] == 0
     vg_ok = valgrind is None or valgrind.get("extra_allocs_per_step", 1) == 0
     if t_step10 is not None:
@@ -290,6 +364,9 @@ def main():
           f"the Rust-level loop spends {fmt_time((t_rust_loop - t_solver) / 2000) if t_rust_loop else 'n/a'} "
           f"(advance_to + outputs()).\n")
 
+    if cg:
+        w(callgrind_section(cg))
+
     # --- side by side ----------------------------------------------------------------
     if cmp:
         w("\n## Side by side: the default experiment (`examples/compare_scipy.py`)\n\n")
@@ -329,6 +406,8 @@ def main():
           "same against the time per run (the FMU's lines sit two decades left of scipy's: Rust vs "
           "Python, not the method).\n")
 
+    w(energies_md)
+
     # --- sweep ---------------------------------------------------------------------
     if sweep:
         w("\n## Sweep throughput (`examples/sweep.rs`)\n\n")
@@ -359,33 +438,30 @@ def main():
 
     # --- limits ------------------------------------------------------------------------
     w("\n## What limits the missed targets\n\n")
-    if cmp and t_solver:
+    if cmp and t_solver and t_capi:
         s = cmp["scipy"]["per_run_s_median"]
-        w(f"**1000x over scipy.** The scipy script takes {s * 1e3:.2f} ms for {cmp['scipy']['nfev']} RHS "
-          f"evaluations ({s / cmp['scipy']['nfev'] * 1e6:.1f} us each, solver overhead included): 1000x "
-          f"would need {s * 1e6 / 1000:.1f} us per FMU run. The FMU's solver alone (no output loop) "
-          f"takes {fmt_time(t_solver)} for {one.get('rhs_evaluations', '?')} RHS evaluations, so even a "
-          f"free C API would give at most {s / (t_solver * 1e-9):,.0f}x. The native C-API run takes "
-          f"{fmt_time(t_capi)}: {100 * (1 - t_solver / t_capi):.0f} % of it is the 2000 communication steps "
-          f"({fmt_time((t_capi - t_solver) / 2000)} each), not integration.")
+        nat = cmp["native"]["per_run_s_median"]
+        w(f"**1000x over scipy, 55 us, 15 us.** The scipy script takes {s * 1e3:.2f} ms for "
+          f"{cmp['scipy']['nfev']} RHS evaluations ({s / cmp['scipy']['nfev'] * 1e6:.1f} us each, solver "
+          f"overhead included): 1000x would need {s * 1e6 / 1000:.1f} us per FMU run, and the native loop "
+          f"took {nat * 1e6:.0f} us in the same step. The solver alone (no output loop) takes "
+          f"{fmt_time(t_solver)} for {one.get('rhs_evaluations', '?')} RHS evaluations, so even a free C "
+          f"API would give at most {s / (t_solver * 1e-9):,.0f}x; the C-API run spends "
+          f"{fmt_time((t_capi - t_solver) / 2000)} per communication step beyond the solver.")
+        if cg and {"c_api", "rust_solver"} <= cg.keys():
+            per_step = (cg["c_api"] - cg["rust_solver"]) / 2000
+            w(f" In instructions: {cg['rust_solver']:,.0f} for the solver (about "
+              f"{cg['rust_solver'] / max(one.get('rhs_evaluations', 1), 1):.0f} per RHS evaluation, "
+              "of which the RHS itself, R(x) through one `exp` and the friction law, is about 135; the "
+              "rest is the unrolled stage and error arithmetic, the dense output, the event and "
+              "extremum sampling and the bookkeeping of events and restarts), and "
+              f"{per_step:,.0f} per communication step (the FMI wrappers' checks, the dense output at "
+              "the target, and one evaluation of the forces, with its `exp`, for a_body and F_base; "
+              "x and v are read from the state). The times in this report come from a shared, busy "
+              "machine: instructions per nanosecond vary between runs by up to 2x.")
         if perf.exists() and not smoke:
             w(" `perf record` of the native loop (self time, top symbols):\n\n```\n" + perf.read_text().rstrip()
-              + "\n```\n\nThe output functions dominate: every fmi2DoStep now re-evaluates all outputs to "
-                "refuse non-finite results (`check_outputs`, added by the FMI robustness work), and each "
-                "fmi2GetReal call evaluates them again (`Simulation::outputs`: R(x) with its `exp`, "
-                "friction, forces) and looks the value references up one by one; "
-                "`Simulation::take_step` (the integrator) is a small share.")
-        w("\n\nA one-off measurement on this machine (2026-12-12): the same native loop against the "
-          "library built from commit 9bb35d8, before the FMI robustness commit 7e1bd57 added the "
-          "output check to every fmi2DoStep, took ~140 us per default run instead of ~225 us, and "
-          "12.7 ns instead of ~60 ns per fmi2DoStep at 10 us. Evaluating the outputs once per step "
-          "and serving fmi2GetReal from that copy (and the value references from a table instead "
-          "of a search) would bring the run near the Rust-level loop (see the cost table), about "
-          f"{s / (t_rust_loop * 1e-9):,.0f}x scipy; the solver alone caps the ratio near "
-          f"{s / (t_solver * 1e-9):,.0f}x on this machine. Reaching 1000x would need the scipy "
-          f"baseline to be slower than it is here ({s / cmp['scipy']['nfev'] * 1e6:.1f} us per RHS "
-          f"evaluation, overhead included) or the FMU's solver ~{1000 * t_solver * 1e-9 / s:.0f}x "
-          "cheaper per step.")
+              + "\n```\n")
         w("\n")
     if wp_lines:
         for model, r_rk, r_dp, dp_ok, dp_bad in wp_lines:

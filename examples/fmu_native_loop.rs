@@ -8,7 +8,13 @@
 //! - `--runs N`: timed runs (default: as many as fit in 1 s, at least 20);
 //! - `--csv PATH`: writes t, x, v, a_body, F_base, x_max, x_min of one run;
 //! - `--steps-10us N`: instead, one instance makes N `fmi2DoStep` calls of 10 us and
-//!   nothing else (for counting the allocations of the library under valgrind).
+//!   nothing else (for counting the allocations of the library under valgrind);
+//! - `--count N [--api c|rust-loop|rust-solver]`: instead, N untimed runs of the C-API
+//!   loop above, or of the same experiment through the Rust API (`rust-loop`:
+//!   `Simulation::advance_to` every 1 ms and `outputs()`; `rust-solver`: one
+//!   `advance_to(2.0)`), each in a function `fmu_native_loop::measured_*`, for
+//!   counting instructions with `valgrind --tool=callgrind --toggle-collect=...`
+//!   (`scripts/bench`).
 //!
 //! `examples/compare_scipy.py` runs it as a subprocess, next to scipy and fmpy.
 
@@ -16,6 +22,8 @@
 mod fmi_api;
 
 use fmi_api::{Api, Instance, OK, vr};
+use qzs_isolator::model::Parameters;
+use qzs_isolator::simulation::Simulation;
 use std::time::{Duration, Instant};
 
 const STEPS: usize = 2000;
@@ -45,6 +53,28 @@ fn run(fmu: &Api, record: &mut Record) {
     inst.terminate();
 }
 
+#[inline(never)]
+fn measured_c(fmu: &Api, record: &mut Record) {
+    run(fmu, record);
+}
+
+#[inline(never)]
+fn measured_rust_loop(params: Parameters) -> f64 {
+    let mut sim = Simulation::new(params, 0.0, 1e-8).expect("valid defaults");
+    for i in 1..=STEPS {
+        sim.advance_to(i as f64 / 1000.0, |_| {}).expect("advance");
+        std::hint::black_box(sim.outputs());
+    }
+    sim.outputs().x_max
+}
+
+#[inline(never)]
+fn measured_rust_solver(params: Parameters) -> f64 {
+    let mut sim = Simulation::new(params, 0.0, 1e-8).expect("valid defaults");
+    sim.advance_to(2.0, |_| {}).expect("advance");
+    sim.outputs().x_max
+}
+
 fn arg_value(args: &[String], name: &str) -> Option<String> {
     args.iter()
         .position(|a| a == name)
@@ -72,6 +102,24 @@ fn main() {
         x_max: 0.0,
         x_min: 0.0,
     };
+    if let Some(n) = arg_value(&args, "--count") {
+        let n: u32 = n.parse().expect("--count N");
+        let api = arg_value(&args, "--api").unwrap_or_else(|| "c".into());
+        let params = std::hint::black_box(Parameters::default());
+        for _ in 0..n {
+            match api.as_str() {
+                "c" => measured_c(&fmu, &mut record),
+                "rust-loop" => record.x_max = measured_rust_loop(params),
+                "rust-solver" => record.x_max = measured_rust_solver(params),
+                other => panic!("--api {other}: c, rust-loop or rust-solver"),
+            }
+        }
+        println!(
+            "{{\"runs\": {n}, \"api\": \"{api}\", \"x_max\": {:e}}}",
+            record.x_max
+        );
+        return;
+    }
     // Warm-up, and the run whose results are written.
     run(&fmu, &mut record);
     if let Some(path) = arg_value(&args, "--csv") {

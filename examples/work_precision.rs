@@ -163,4 +163,57 @@ fn main() {
     std::fs::write(dir.join("wp_rust.csv"), csv).expect("write wp_rust.csv");
     std::fs::write(dir.join("wp_rust.md"), md).expect("write wp_rust.md");
     println!("wrote {}", dir.join("wp_rust.csv").display());
+    energies(&models, smoke, &dir);
+}
+
+/// Impact energies of the step-controller table, J.
+const ENERGIES: [f64; 5] = [500.0, 1000.0, 2000.0, 3000.0, 4000.0];
+
+/// The FMU's integrator across impact energies (`v_start = sqrt(2 E / m)`) for both
+/// spring models, at decade tolerances: error of x on the 1 ms grid against the
+/// model's own 1e-13 run, RHS evaluations, accepted and rejected steps. Writes
+/// `wp_energies.csv` (for `examples/bench_report.py`).
+fn energies(models: &[(&str, Parameters)], smoke: bool, dir: &Path) {
+    let tolerances: Vec<f64> = if smoke {
+        vec![1e-6, 1e-10]
+    } else {
+        (5..=11).map(|k| 10f64.powi(-k)).collect()
+    };
+    let mut csv = String::from(
+        "model,energy_j,tolerance,err_x_grid_m,err_x_max_m,rhs_evaluations,accepted_steps,rejected_steps,events\n",
+    );
+    let (mut accepted, mut rejected) = (0u64, 0u64);
+    let mut buffer = Vec::new();
+    for &(name, base) in models {
+        for energy in ENERGIES {
+            let params = Parameters {
+                v_start: Parameters::impact_velocity(base.m, energy),
+                ..base
+            };
+            let reference = run(params, REFERENCE_TOLERANCE, &mut buffer);
+            buffer = reference.x.clone();
+            for &tol in &tolerances {
+                let r = run(params, tol, &mut buffer);
+                let err_grid =
+                    r.x.iter()
+                        .zip(&reference.x)
+                        .map(|(a, b)| (a - b).abs())
+                        .fold(0.0, f64::max);
+                let err_max = (r.x_max - reference.x_max).abs();
+                let _ = writeln!(
+                    csv,
+                    "{name},{energy},{tol:e},{err_grid:e},{err_max:e},{},{},{},{}",
+                    r.rhs_evaluations, r.accepted, r.rejected, r.events
+                );
+                accepted += r.accepted;
+                rejected += r.rejected;
+                buffer = r.x;
+            }
+        }
+    }
+    std::fs::write(dir.join("wp_energies.csv"), csv).expect("write wp_energies.csv");
+    eprintln!(
+        "energies: {accepted} accepted, {rejected} rejected steps ({:.1} %)",
+        100.0 * rejected as f64 / accepted as f64
+    );
 }
