@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="QzsIsolator" guid="{72bee857-0027-9122-e484-b710b197422d}" description="Impact and vibration isolator with quasi-zero stiffness and displacement-dependent Coulomb friction; events (stops, stick-slip, friction kinks) located in time" author="QzsIsolator developers" version="0.1.0" generationTool="qzs_isolator (Rust)" variableNamingConvention="flat" numberOfEventIndicators="5">
+<fmiModelDescription fmiVersion="2.0" modelName="QzsIsolator" guid="{e6a81ab6-8cc1-c18f-0e33-5f2790733435}" description="Impact and vibration isolator with quasi-zero stiffness and displacement-dependent Coulomb friction; events (stops, stick-slip, friction kinks) located in time" author="QzsIsolator developers" version="0.1.0" generationTool="qzs_isolator (Rust)" variableNamingConvention="flat" numberOfEventIndicators="5">
   <ModelExchange modelIdentifier="QzsIsolator" needsExecutionTool="false" completedIntegratorStepNotNeeded="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"/>
   <CoSimulation modelIdentifier="QzsIsolator" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"/>
   <UnitDefinitions>
@@ -16,22 +16,6 @@
     <Unit name="W"><BaseUnit kg="1" m="2" s="-3"/></Unit>
     <Unit name="rad"><BaseUnit rad="1"/><DisplayUnit name="deg" factor="57.29577951308232"/></Unit>
   </UnitDefinitions>
-  <TypeDefinitions>
-    <SimpleType name="SpringModel" description="Restoring force model">
-      <Enumeration>
-        <Item name="tanh" value="1" description="The paper's fit, eq. 10: R = h*tanh(k*(x+x0)+d) - a"/>
-        <Item name="geometric" value="2" description="Two symmetric pairs of inclined linear springs (paper eq. 1, picture 2)"/>
-        <Item name="linear" value="3" description="Linear reference spring: R = c_lin*(x+x0)"/>
-      </Enumeration>
-    </SimpleType>
-    <SimpleType name="FrictionModel" description="Friction level model">
-      <Enumeration>
-        <Item name="none" value="0" description="No friction"/>
-        <Item name="constant" value="1" description="Constant friction level b0/2"/>
-        <Item name="variable" value="2" description="Paper eq. 9: 0 for x &lt;= 0, b0*x/(2*x_star) up to x_star, b0/2 beyond"/>
-      </Enumeration>
-    </SimpleType>
-  </TypeDefinitions>
   <LogCategories>
     <Category name="logEvents" description="Friction mode switches (stop, stick, breakaway) and friction-law kinks"/>
     <Category name="logCalls" description="FMI function calls"/>
@@ -43,7 +27,7 @@
   <ModelVariables>
     <!-- 1 -->
     <ScalarVariable name="m" valueReference="0" description="Protected mass" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="kg" start="142.85"/>
+      <Real unit="kg" min="0" start="142.85"/>
     </ScalarVariable>
     <!-- 2 -->
     <ScalarVariable name="g" valueReference="1" description="Gravity, acting in +x (down)" causality="parameter" variability="fixed" initial="exact">
@@ -55,7 +39,7 @@
     </ScalarVariable>
     <!-- 4 -->
     <ScalarVariable name="k" valueReference="3" description="tanh fit: rate" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="1/m" start="6.5"/>
+      <Real unit="1/m" min="0" start="6.5"/>
     </ScalarVariable>
     <!-- 5 -->
     <ScalarVariable name="d" valueReference="4" description="tanh fit: phase (dimensionless)" causality="parameter" variability="fixed" initial="exact">
@@ -71,43 +55,43 @@
     </ScalarVariable>
     <!-- 8 -->
     <ScalarVariable name="l1" valueReference="7" description="Geometric model: unstrained length of spring pair 1" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m" start="0.6"/>
+      <Real unit="m" min="0" start="0.6"/>
     </ScalarVariable>
     <!-- 9 -->
     <ScalarVariable name="l2" valueReference="8" description="Geometric model: unstrained length of spring pair 2" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m" start="0.59"/>
+      <Real unit="m" min="0" start="0.59"/>
     </ScalarVariable>
     <!-- 10 -->
     <ScalarVariable name="c1" valueReference="9" description="Geometric model: rate of each spring of pair 1" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="N/m" start="57900"/>
+      <Real unit="N/m" min="0" start="57900"/>
     </ScalarVariable>
     <!-- 11 -->
     <ScalarVariable name="c2" valueReference="10" description="Geometric model: rate of each spring of pair 2" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="N/m" start="6960"/>
+      <Real unit="N/m" min="0" start="6960"/>
     </ScalarVariable>
     <!-- 12 -->
     <ScalarVariable name="alpha1" valueReference="11" description="Geometric model: unstrained inclination of pair 1 from the axis of motion" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="rad" displayUnit="deg" start="1.1344640137963142"/>
+      <Real unit="rad" displayUnit="deg" min="0" max="3.141592653589793" start="1.1344640137963142"/>
     </ScalarVariable>
     <!-- 13 -->
     <ScalarVariable name="alpha2" valueReference="12" description="Geometric model: unstrained inclination of pair 2 from the axis of motion" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="rad" displayUnit="deg" start="0.20943951023931956"/>
+      <Real unit="rad" displayUnit="deg" min="0" max="3.141592653589793" start="0.20943951023931956"/>
     </ScalarVariable>
     <!-- 14 -->
     <ScalarVariable name="c_lin" valueReference="13" description="Linear model: spring rate" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="N/m" start="31173"/>
+      <Real unit="N/m" min="0" start="31173"/>
     </ScalarVariable>
     <!-- 15 -->
     <ScalarVariable name="b0" valueReference="14" description="Friction scale: the friction level is at most b0/2" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="N" start="3366.69"/>
+      <Real unit="N" min="0" start="3366.69"/>
     </ScalarVariable>
     <!-- 16 -->
     <ScalarVariable name="x_star" valueReference="15" description="Variable friction: end of the friction ramp (section AB)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m" start="0.35"/>
+      <Real unit="m" min="0" start="0.35"/>
     </ScalarVariable>
     <!-- 17 -->
     <ScalarVariable name="c_v" valueReference="16" description="Viscous damping coefficient" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="N.s/m" start="0"/>
+      <Real unit="N.s/m" min="0" start="0"/>
     </ScalarVariable>
     <!-- 18 -->
     <ScalarVariable name="x_start" valueReference="17" description="Initial displacement (+ down)" causality="parameter" variability="fixed" initial="exact">
@@ -118,12 +102,12 @@
       <Real unit="m/s" start="5.291634914655725"/>
     </ScalarVariable>
     <!-- 20 -->
-    <ScalarVariable name="spring_model" valueReference="100" description="Restoring force model: 1 tanh, 2 geometric, 3 linear" causality="parameter" variability="fixed" initial="exact">
-      <Enumeration declaredType="SpringModel" start="1"/>
+    <ScalarVariable name="spring_model" valueReference="100" description="Restoring force model: 1 tanh (the paper's fit, eq. 10), 2 geometric (two pairs of inclined springs, eq. 1), 3 linear (reference spring c_lin)" causality="parameter" variability="fixed" initial="exact">
+      <Integer min="1" max="3" start="1"/>
     </ScalarVariable>
     <!-- 21 -->
-    <ScalarVariable name="friction_model" valueReference="101" description="Friction level model: 0 none, 1 constant, 2 variable" causality="parameter" variability="fixed" initial="exact">
-      <Enumeration declaredType="FrictionModel" start="2"/>
+    <ScalarVariable name="friction_model" valueReference="101" description="Friction level model: 0 none, 1 constant (b0/2), 2 variable (paper eq. 9: 0 for x &lt;= 0, a ramp to b0/2 at x_star, b0/2 beyond)" causality="parameter" variability="fixed" initial="exact">
+      <Integer min="0" max="2" start="2"/>
     </ScalarVariable>
     <!-- 22 -->
     <ScalarVariable name="a_base" valueReference="200" description="Absolute acceleration of the base (+ down)" causality="input" variability="continuous">

@@ -175,13 +175,13 @@ fn importer_parses_the_model_description_and_sees_every_variable() {
                     .map(|&(state, _)| VARIABLES.iter().position(|v| v.var == state).unwrap() + 1);
                 assert_eq!(r.derivative.map(|d| d as usize), state, "{n}");
             }
-            // rust-fmi 0.8 keeps neither declaredType nor start of an Enumeration.
-            (ScalarVariableElement::Enumeration, BaseType::Enumeration(_)) => {}
             (ScalarVariableElement::Boolean(b), BaseType::Boolean) => {
                 assert_eq!(b.start, None, "{n}");
             }
             (ScalarVariableElement::Integer(i), BaseType::Integer) => {
-                assert_eq!(i.start, None, "{n}");
+                // The model choices start at their defaults; `sliding` has no start.
+                let expected = start.map(|s| s.parse::<i32>().unwrap());
+                assert_eq!(i.start, expected, "{n}");
             }
             (e, b) => panic!("{n}: importer sees {e:?}, table says {b:?}"),
         }
@@ -216,15 +216,13 @@ fn importer_parses_the_model_description_and_sees_every_variable() {
     assert_eq!(rad.display_unit.len(), 1);
     assert_eq!(rad.display_unit[0].name, "deg");
 
-    let types: Vec<&str> = md
-        .type_definitions
-        .as_ref()
-        .expect("TypeDefinitions")
-        .types
-        .iter()
-        .map(|t| t.name.as_str())
-        .collect();
-    assert_eq!(types, ["SpringModel", "FrictionModel"]);
+    // The model choices are Integers (importers such as libcosim ignore
+    // Enumerations): no type definitions are needed.
+    assert!(
+        md.type_definitions
+            .as_ref()
+            .is_none_or(|t| t.types.is_empty())
+    );
     let categories = md.log_categories.as_ref().expect("LogCategories");
     assert!(categories.categories.iter().any(|c| c.name == "logEvents"));
 
@@ -428,7 +426,7 @@ fn parameters_set_through_the_importer_give_the_constant_friction_case() {
         "after reset: x_max {x_max}"
     );
 
-    // An out-of-range enumeration is refused with an error, not taken.
+    // An out-of-range model choice is refused with an error, not taken.
     Common::reset(&mut fmu).expect("reset");
     assert!(fmu.set_integer(&[vr::FRICTION_MODEL], &[7]).is_err());
     assert!(!errors_of(name).is_empty(), "the refusal is logged");

@@ -7,10 +7,7 @@ use qzs_isolator::fmi::logging::LogCategory;
 use qzs_isolator::fmi::model_description::{
     MODEL_IDENTIFIER, guid, guid_of, model_description_xml,
 };
-use qzs_isolator::fmi::variables::{
-    BaseType, Causality, FRICTION_MODEL_ITEMS, SPRING_MODEL_ITEMS, VARIABLES, Var,
-    output_dependencies,
-};
+use qzs_isolator::fmi::variables::{BaseType, Causality, VARIABLES, Var, output_dependencies};
 use serde::Deserialize;
 use std::collections::{BTreeMap, BTreeSet};
 
@@ -128,6 +125,7 @@ struct TypeDefinitions {
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
+#[allow(dead_code)] // the schema's fields, parsed to prove there are no others
 struct SimpleType {
     name: String,
     description: Option<String>,
@@ -137,6 +135,7 @@ struct SimpleType {
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
+#[allow(dead_code)] // as above
 struct EnumerationType {
     quantity: Option<String>,
     #[serde(rename = "Item", default)]
@@ -145,6 +144,7 @@ struct EnumerationType {
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
+#[allow(dead_code)] // as above
 struct Item {
     name: String,
     value: i32,
@@ -224,6 +224,7 @@ struct RealVariable {
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields, rename_all = "camelCase")]
+#[allow(dead_code)] // declaredType: parsed, and no variable needs one any more
 struct TypedVariable {
     declared_type: Option<String>,
     quantity: Option<String>,
@@ -299,13 +300,13 @@ fn spec_table() -> Vec<(
     Option<&'static str>,
     Start,
 )> {
-    use Kind::{Boolean, Enumeration, Integer, Real};
+    use Kind::{Boolean, Integer, Real};
     use Start::{Integer as I, None as N, Real as R};
     let p = "parameter";
     vec![
         ("m", p, Real, Some("kg"), R(142.85)),
         ("g", p, Real, Some("m/s2"), R(9.82)),
-        ("spring_model", p, Enumeration, None, I(1)),
+        ("spring_model", p, Integer, None, I(1)),
         ("h", p, Real, Some("N"), R(53500.0)),
         ("k", p, Real, Some("1/m"), R(6.5)),
         // SPEC's unit "1": dimensionless (unit="1" or no unit attribute).
@@ -319,7 +320,7 @@ fn spec_table() -> Vec<(
         ("alpha1", p, Real, Some("rad"), R(65f64.to_radians())),
         ("alpha2", p, Real, Some("rad"), R(12f64.to_radians())),
         ("c_lin", p, Real, Some("N/m"), R(31173.0)),
-        ("friction_model", p, Enumeration, None, I(2)),
+        ("friction_model", p, Integer, None, I(2)),
         ("b0", p, Real, Some("N"), R(3366.69)),
         ("x_star", p, Real, Some("m"), R(0.35)),
         ("c_v", p, Real, Some("N.s/m"), R(0.0)),
@@ -718,69 +719,62 @@ fn every_unit_is_defined_with_its_si_dimensions() {
 }
 
 #[test]
-fn enumeration_types_match_the_table() {
+fn every_range_checked_parameter_declares_its_range() {
+    // SPEC 2.2: min/max in the XML, from the table Parameters::validate checks, so a
+    // tool shows the range the FMU enforces. A strict bound (m > 0) is declared as
+    // its limit; the value at the limit itself is refused by the FMU.
     let md = parsed();
-    let types = md.type_definitions.expect("TypeDefinitions element");
-    let expected = [
-        ("SpringModel", &SPRING_MODEL_ITEMS),
-        ("FrictionModel", &FRICTION_MODEL_ITEMS),
-    ];
-    assert_eq!(types.simple_types.len(), expected.len());
-    for (name, items) in expected {
-        let t = types
-            .simple_types
-            .iter()
-            .find(|t| t.name == name)
-            .unwrap_or_else(|| panic!("no SimpleType {name}"));
-        assert!(t.description.as_deref().is_some_and(|d| !d.is_empty()));
-        let e = t.enumeration.as_ref().expect("an Enumeration type");
-        let got: Vec<(&str, i32, &str)> = e
-            .items
-            .iter()
-            .map(|i| {
-                (
-                    i.name.as_str(),
-                    i.value,
-                    i.description.as_deref().unwrap_or(""),
-                )
-            })
-            .collect();
-        assert_eq!(got, items.to_vec(), "items of {name}");
-    }
-    // SPEC: 1 tanh, 2 geometric, 3 linear; 0 none, 1 constant, 2 variable.
-    let values = |items: &[(&'static str, i32, &str)]| -> Vec<(&'static str, i32)> {
-        items.iter().map(|(n, v, _)| (*n, *v)).collect()
-    };
-    assert_eq!(
-        values(&SPRING_MODEL_ITEMS),
-        [("tanh", 1), ("geometric", 2), ("linear", 3)]
-    );
-    assert_eq!(
-        values(&FRICTION_MODEL_ITEMS),
-        [("none", 0), ("constant", 1), ("variable", 2)]
-    );
-    // Every enumeration variable refers to a defined type, and its start is an item.
-    for v in &md.model_variables.variables {
-        if let Some(e) = &v.enumeration {
-            let t = e.declared_type.as_deref().expect("declaredType");
-            let st = types
-                .simple_types
-                .iter()
-                .find(|s| s.name == t)
-                .unwrap_or_else(|| panic!("{}: declaredType {t} is not defined", v.name));
-            let start: i32 = e.start.as_deref().expect("start").parse().unwrap();
-            assert!(
-                st.enumeration
-                    .as_ref()
-                    .unwrap()
-                    .items
-                    .iter()
-                    .any(|i| i.value == start),
-                "{}: start {start} is no item of {t}",
-                v.name
-            );
+    let mut declared = 0;
+    for (name, range, _) in qzs_isolator::model::parameters::RANGES {
+        let v = variable(&md, name);
+        let r = v.real.as_ref().expect(name);
+        let min = r.min.as_deref().map(|t| parse_f64(t, name));
+        let max = r.max.as_deref().map(|t| parse_f64(t, name));
+        assert_eq!(min, range.min, "{name}: min");
+        assert_eq!(max, range.max, "{name}: max");
+        declared += usize::from(min.is_some() || max.is_some());
+        // The bound really is the one enforced: just past it is refused.
+        if let Some(lo) = range.min {
+            let mut p = Parameters::default();
+            let field = qzs_isolator::fmi::variables::real_parameter(
+                &mut p,
+                VARIABLES.iter().find(|t| t.name == name).unwrap().var,
+            )
+            .unwrap();
+            *field = lo - 1e-9;
+            assert!(p.validate().is_err(), "{name} below min accepted");
         }
     }
+    assert!(
+        declared >= 10,
+        "{declared} Real parameters with a declared range"
+    );
+    // The model choices: Integers with min/max (libcosim ignores Enumerations).
+    for (name, lo, hi, start) in [
+        ("spring_model", "1", "3", "1"),
+        ("friction_model", "0", "2", "2"),
+    ] {
+        let v = variable(&md, name);
+        let i = v
+            .integer
+            .as_ref()
+            .unwrap_or_else(|| panic!("{name} is an Integer"));
+        assert_eq!(
+            (i.min.as_deref(), i.max.as_deref(), i.start.as_deref()),
+            (Some(lo), Some(hi), Some(start)),
+            "{name}"
+        );
+        assert!(
+            v.description.as_deref().is_some_and(|d| d.contains("1 ")),
+            "{name}: values listed"
+        );
+    }
+    assert!(
+        md.type_definitions
+            .as_ref()
+            .is_none_or(|t| t.simple_types.is_empty()),
+        "no Enumeration types left"
+    );
 }
 
 #[test]
@@ -844,16 +838,6 @@ fn variables_agree_with_the_compiled_table() {
                     .map(|&(state, _)| index_of(state) as u32);
                 assert_eq!(r.derivative, state, "{n}: derivative");
             }
-            BaseType::Enumeration(type_name) => {
-                assert_eq!(kind_of(x), Kind::Enumeration, "{n}: type");
-                let e = x.enumeration.as_ref().unwrap();
-                assert_eq!(
-                    e.declared_type.as_deref(),
-                    Some(type_name),
-                    "{n}: declaredType"
-                );
-                assert!(t.unit.is_none());
-            }
             BaseType::Integer => {
                 assert_eq!(kind_of(x), Kind::Integer, "{n}: type");
                 assert!(t.unit.is_none());
@@ -891,7 +875,7 @@ fn start_values_are_exactly_the_defaults() {
             seen += 1;
         } else if let Some(&default) = enumerations.get(n) {
             let text = v
-                .enumeration
+                .integer
                 .as_ref()
                 .and_then(|e| e.start.as_deref())
                 .expect(n);

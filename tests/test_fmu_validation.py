@@ -108,14 +108,21 @@ def test_angles_display_in_degrees(variables):
 
 
 @pytest.mark.parametrize("name", sorted(ENUM_PARAMETERS))
-def test_enumeration_parameter(variables, name):
+def test_model_choice_parameter(variables, name):
+    # Integers with min/max, not Enumerations: libcosim ignores Enumeration variables.
     v = variables[name]
-    assert v.type == "Enumeration"
+    assert v.type == "Integer"
     assert v.causality == "parameter"
     assert v.variability == "fixed"
     assert int(v.start) == ENUM_PARAMETERS[name]
-    items = {int(i.value) for i in v.declaredType.items}
-    assert items == ({1, 2, 3} if name == "spring_model" else {0, 1, 2})
+    assert (int(v.min), int(v.max)) == ((1, 3) if name == "spring_model" else (0, 2))
+
+
+@pytest.mark.parametrize("name", ["m", "k", "c_lin", "b0", "x_star", "c_v", "alpha1"])
+def test_range_checked_parameters_declare_their_range(variables, name):
+    v = variables[name]
+    assert v.min is not None, f"{name}: min"
+    assert float(v.min) <= float(v.start)
 
 
 def test_input(variables):

@@ -5,8 +5,8 @@
 use super::logging::{LogCategory, Logger};
 use super::state_machine::MachineState;
 use super::variables::{
-    self, BaseType, Causality, STATES, Var, enumeration_parameter, format_real, integer_output,
-    lookup, real_output, real_parameter, set_enumeration_parameter,
+    self, BaseType, Causality, STATES, Var, format_real, integer_output, integer_parameter, lookup,
+    real_output, real_parameter, set_integer_parameter,
 };
 use crate::model::dynamics::{DISSIPATED, V, X};
 use crate::model::indicators::EVENT_INDICATORS;
@@ -380,18 +380,13 @@ impl Instance {
     pub fn get_integer(&mut self, vrs: &[u32], values: &mut [i32]) -> Outcome {
         let params = self.current_parameters();
         for (&vr, value) in vrs.iter().zip(values.iter_mut()) {
-            let v = Self::variable(
-                "fmi2GetInteger",
-                vr,
-                |t| matches!(t, BaseType::Enumeration(_) | BaseType::Integer),
-                "Integer or Enumeration",
-            )?;
+            let v = Self::variable("fmi2GetInteger", vr, |t| t == BaseType::Integer, "Integer")?;
             *value = match v.causality {
                 Causality::Output => {
                     let o = self.outputs("fmi2GetInteger")?;
                     integer_output(&o, v.var).expect("Integer output")
                 }
-                _ => enumeration_parameter(&params, v.var).expect("enumeration"),
+                _ => integer_parameter(&params, v.var).expect("Integer parameter"),
             };
         }
         Ok(())
@@ -525,14 +520,9 @@ impl Instance {
     pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Outcome {
         let mut params = self.core.params;
         for (&vr, &value) in vrs.iter().zip(values) {
-            let v = Self::variable(
-                "fmi2SetInteger",
-                vr,
-                |t| matches!(t, BaseType::Enumeration(_) | BaseType::Integer),
-                "Integer or Enumeration",
-            )?;
+            let v = Self::variable("fmi2SetInteger", vr, |t| t == BaseType::Integer, "Integer")?;
             self.check_settable("fmi2SetInteger", v)?;
-            set_enumeration_parameter(&mut params, v.var, value).map_err(|allowed| {
+            set_integer_parameter(&mut params, v.var, value).map_err(|allowed| {
                 Failure::error(format!(
                     "fmi2SetInteger: {} = {value} is out of range: {allowed} is required",
                     v.name

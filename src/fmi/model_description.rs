@@ -4,8 +4,8 @@
 
 use super::logging::LogCategory;
 use super::variables::{
-    BaseType, Causality, FRICTION_MODEL_ITEMS, SPRING_MODEL_ITEMS, STATES, VARIABLES, Var,
-    derivative_dependencies, format_real, output_dependencies, start_value,
+    BaseType, Causality, STATES, VARIABLES, Var, declared_range, derivative_dependencies,
+    format_real, output_dependencies, start_value,
 };
 use crate::model::indicators::EVENT_INDICATORS;
 use std::fmt::Write;
@@ -85,6 +85,19 @@ fn index_of(var: Var) -> usize {
         + 1
 }
 
+/// ` min=".." max=".."` of a parameter with a declared range (empty otherwise).
+fn range_attributes(var: Var) -> String {
+    let (min, max) = declared_range(var);
+    let mut a = String::new();
+    if let Some(min) = min {
+        let _ = write!(a, r#" min="{}""#, format_real(min));
+    }
+    if let Some(max) = max {
+        let _ = write!(a, r#" max="{}""#, format_real(max));
+    }
+    a
+}
+
 /// The complete `modelDescription.xml`.
 pub fn model_description_xml() -> String {
     model_description_with_guid(guid())
@@ -134,31 +147,6 @@ fn model_description_with_guid(guid: &str) -> String {
         }
     }
     let _ = writeln!(w, "  </UnitDefinitions>");
-    let _ = writeln!(w, "  <TypeDefinitions>");
-    for (type_name, description, items) in [
-        ("SpringModel", "Restoring force model", &SPRING_MODEL_ITEMS),
-        (
-            "FrictionModel",
-            "Friction level model",
-            &FRICTION_MODEL_ITEMS,
-        ),
-    ] {
-        let _ = writeln!(
-            w,
-            r#"    <SimpleType name="{type_name}" description="{description}">"#
-        );
-        let _ = writeln!(w, "      <Enumeration>");
-        for (name, value, text) in items {
-            let _ = writeln!(
-                w,
-                r#"        <Item name="{name}" value="{value}" description="{}"/>"#,
-                escape(text)
-            );
-        }
-        let _ = writeln!(w, "      </Enumeration>");
-        let _ = writeln!(w, "    </SimpleType>");
-    }
-    let _ = writeln!(w, "  </TypeDefinitions>");
     let _ = writeln!(w, "  <LogCategories>");
     for c in LogCategory::ALL {
         let _ = writeln!(
@@ -208,13 +196,13 @@ fn model_description_with_guid(guid: &str) -> String {
                 if let Some(display) = v.display_unit {
                     let _ = write!(attributes, r#" displayUnit="{display}""#);
                 }
+                attributes.push_str(&range_attributes(v.var));
                 if let Some(&(state, _)) = STATES.iter().find(|(_, der)| *der == v.var) {
                     let _ = write!(attributes, r#" derivative="{}""#, index_of(state));
                 }
                 format!("<Real{attributes}{start}/>")
             }
-            BaseType::Enumeration(t) => format!(r#"<Enumeration declaredType="{t}"{start}/>"#),
-            BaseType::Integer => format!("<Integer{start}/>"),
+            BaseType::Integer => format!("<Integer{}{start}/>", range_attributes(v.var)),
             BaseType::Boolean => format!("<Boolean{start}/>"),
         };
         let _ = writeln!(w, "      {element}");
@@ -279,7 +267,6 @@ pub fn documentation_html() -> String {
         let start = start_value(v.var).unwrap_or_default();
         let kind = match v.base_type {
             BaseType::Real => "Real".to_owned(),
-            BaseType::Enumeration(t) => format!("Enumeration ({t})"),
             BaseType::Integer => "Integer".to_owned(),
             BaseType::Boolean => "Boolean".to_owned(),
         };

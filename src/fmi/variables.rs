@@ -4,7 +4,7 @@
 //! proves the committed file is current and agrees with the table).
 //!
 //! Value references are stable: they are part of the FMU's interface. Parameters are
-//! 0-18 (Real) and 100-101 (Enumeration), the input is 200, outputs are 300-315, the state derivatives 400-402.
+//! 0-18 (Real) and 100-101 (Integer), the input is 200, outputs are 300-315, the state derivatives 400-402.
 
 use crate::model::{FrictionModel, Parameters, SpringModel};
 use crate::simulation::{Outputs, Sensitivities, Sensitivity};
@@ -13,9 +13,9 @@ use crate::simulation::{Outputs, Sensitivities, Sensitivity};
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum BaseType {
     Real,
-    /// An enumeration (read and written with fmi2GetInteger/fmi2SetInteger).
-    Enumeration(&'static str),
-    /// A plain Integer (fmi2GetInteger).
+    /// An Integer (fmi2GetInteger/fmi2SetInteger). The model choices are Integers
+    /// with min/max rather than Enumerations: some importers (libcosim) ignore
+    /// Enumeration variables, so their users could not choose a model.
     Integer,
     Boolean,
 }
@@ -264,21 +264,21 @@ pub const VARIABLES: [Variable; 41] = [
         var: Var::SpringModel,
         name: "spring_model",
         value_reference: 100,
-        base_type: BaseType::Enumeration("SpringModel"),
+        base_type: BaseType::Integer,
         causality: Parameter,
         unit: None,
         display_unit: None,
-        description: "Restoring force model: 1 tanh, 2 geometric, 3 linear",
+        description: "Restoring force model: 1 tanh (the paper's fit, eq. 10), 2 geometric (two pairs of inclined springs, eq. 1), 3 linear (reference spring c_lin)",
     },
     Variable {
         var: Var::FrictionModel,
         name: "friction_model",
         value_reference: 101,
-        base_type: BaseType::Enumeration("FrictionModel"),
+        base_type: BaseType::Integer,
         causality: Parameter,
         unit: None,
         display_unit: None,
-        description: "Friction level model: 0 none, 1 constant, 2 variable",
+        description: "Friction level model: 0 none, 1 constant (b0/2), 2 variable (paper eq. 9: 0 for x <= 0, a ramp to b0/2 at x_star, b0/2 beyond)",
     },
     real(
         Var::ABase,
@@ -454,30 +454,6 @@ pub const STATES: [(Var, Var); 3] = [
     (Var::EDissipated, Var::DerEDissipated),
 ];
 
-/// The value of every `(name, value)` item of an enumeration type.
-pub const SPRING_MODEL_ITEMS: [(&str, i32, &str); 3] = [
-    (
-        "tanh",
-        1,
-        "The paper's fit, eq. 10: R = h*tanh(k*(x+x0)+d) - a",
-    ),
-    (
-        "geometric",
-        2,
-        "Two symmetric pairs of inclined linear springs (paper eq. 1, picture 2)",
-    ),
-    ("linear", 3, "Linear reference spring: R = c_lin*(x+x0)"),
-];
-pub const FRICTION_MODEL_ITEMS: [(&str, i32, &str); 3] = [
-    ("none", 0, "No friction"),
-    ("constant", 1, "Constant friction level b0/2"),
-    (
-        "variable",
-        2,
-        "Paper eq. 9: 0 for x <= 0, b0*x/(2*x_star) up to x_star, b0/2 beyond",
-    ),
-];
-
 /// The table row of a value reference of the given base-type family, if any.
 pub fn lookup(value_reference: u32) -> Option<&'static Variable> {
     let index = *INDEX_BY_VALUE_REFERENCE.get(value_reference as usize)?;
@@ -525,8 +501,8 @@ pub fn real_parameter(p: &mut Parameters, var: Var) -> Option<&mut f64> {
     })
 }
 
-/// Value of an enumeration parameter.
-pub fn enumeration_parameter(p: &Parameters, var: Var) -> Option<i32> {
+/// Value of an Integer parameter (a model choice).
+pub fn integer_parameter(p: &Parameters, var: Var) -> Option<i32> {
     match var {
         Var::SpringModel => Some(p.spring_model as i32),
         Var::FrictionModel => Some(p.friction_model as i32),
@@ -534,12 +510,8 @@ pub fn enumeration_parameter(p: &Parameters, var: Var) -> Option<i32> {
     }
 }
 
-/// Sets an enumeration parameter; `Err` names the allowed range.
-pub fn set_enumeration_parameter(
-    p: &mut Parameters,
-    var: Var,
-    value: i32,
-) -> Result<(), &'static str> {
+/// Sets an Integer parameter; `Err` names the allowed values.
+pub fn set_integer_parameter(p: &mut Parameters, var: Var, value: i32) -> Result<(), &'static str> {
     match var {
         Var::SpringModel => {
             p.spring_model =
@@ -549,9 +521,24 @@ pub fn set_enumeration_parameter(
             p.friction_model =
                 FrictionModel::from_index(value).ok_or("0 (none), 1 (constant) or 2 (variable)")?;
         }
-        _ => return Err("not an enumeration"),
+        _ => return Err("not an Integer parameter"),
     }
     Ok(())
+}
+
+/// The `min`/`max` of a parameter, as the XML declares them: from the table that
+/// `Parameters::validate` checks (an exclusive bound such as `m > 0` is declared as
+/// its limit, `min="0"`), and the model choices' values.
+pub fn declared_range(var: Var) -> (Option<f64>, Option<f64>) {
+    match var {
+        Var::SpringModel => (Some(1.0), Some(3.0)),
+        Var::FrictionModel => (Some(0.0), Some(2.0)),
+        _ => VARIABLES
+            .iter()
+            .find(|v| v.var == var && v.causality == Causality::Parameter)
+            .and_then(|v| crate::model::parameters::range_of(v.name))
+            .map_or((None, None), |r| (r.min, r.max)),
+    }
 }
 
 /// Value of an Integer output.
@@ -625,7 +612,7 @@ pub fn start_value(var: Var) -> Option<String> {
     if let Some(v) = real_parameter(&mut p, var) {
         return Some(format_real(*v));
     }
-    if let Some(v) = enumeration_parameter(&p, var) {
+    if let Some(v) = integer_parameter(&p, var) {
         return Some(v.to_string());
     }
     (var == Var::ABase).then(|| format_real(0.0))

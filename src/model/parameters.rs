@@ -152,38 +152,38 @@ impl Parameters {
         (2.0 * energy / m).sqrt()
     }
 
-    /// Checks every parameter against the range in which the model is defined.
+    /// The Real parameters' values, in the order of [`RANGES`].
+    fn real_values(&self) -> [f64; 19] {
+        [
+            self.m,
+            self.g,
+            self.h,
+            self.k,
+            self.d,
+            self.a,
+            self.x0,
+            self.l1,
+            self.l2,
+            self.c1,
+            self.c2,
+            self.alpha1,
+            self.alpha2,
+            self.c_lin,
+            self.b0,
+            self.x_star,
+            self.c_v,
+            self.x_start,
+            self.v_start,
+        ]
+    }
+
+    /// Checks every parameter against the range in which the model is defined
+    /// ([`RANGES`], which the model description's `min`/`max` come from too).
     /// All parameters are checked, whatever model is selected, so that switching the
     /// model later can never expose an invalid value.
     pub fn validate(&self) -> Result<(), ParameterError> {
-        type Check = (&'static str, f64, fn(f64) -> bool, &'static str);
-        let positive: fn(f64) -> bool = |v| v.is_finite() && v > 0.0;
-        let non_negative: fn(f64) -> bool = |v| v.is_finite() && v >= 0.0;
-        let finite: fn(f64) -> bool = f64::is_finite;
-        let angle: fn(f64) -> bool = |v| v.is_finite() && v > 0.0 && v < std::f64::consts::PI;
-        let checks: [Check; 19] = [
-            ("m", self.m, positive, "m > 0 (finite)"),
-            ("g", self.g, finite, "a finite g"),
-            ("h", self.h, finite, "a finite h"),
-            ("k", self.k, positive, "k > 0 (finite)"),
-            ("d", self.d, finite, "a finite d"),
-            ("a", self.a, finite, "a finite a"),
-            ("x0", self.x0, finite, "a finite x0"),
-            ("l1", self.l1, positive, "l1 > 0 (finite)"),
-            ("l2", self.l2, positive, "l2 > 0 (finite)"),
-            ("c1", self.c1, non_negative, "c1 >= 0 (finite)"),
-            ("c2", self.c2, non_negative, "c2 >= 0 (finite)"),
-            ("alpha1", self.alpha1, angle, "0 < alpha1 < pi rad"),
-            ("alpha2", self.alpha2, angle, "0 < alpha2 < pi rad"),
-            ("c_lin", self.c_lin, positive, "c_lin > 0 (finite)"),
-            ("b0", self.b0, non_negative, "b0 >= 0 (finite)"),
-            ("x_star", self.x_star, positive, "x_star > 0 (finite)"),
-            ("c_v", self.c_v, non_negative, "c_v >= 0 (finite)"),
-            ("x_start", self.x_start, finite, "a finite x_start"),
-            ("v_start", self.v_start, finite, "a finite v_start"),
-        ];
-        for (name, value, ok, allowed) in checks {
-            if !ok(value) {
+        for (&(name, range, allowed), value) in RANGES.iter().zip(self.real_values()) {
+            if !range.contains(value) {
                 return Err(ParameterError {
                     name,
                     value,
@@ -193,6 +193,77 @@ impl Parameters {
         }
         Ok(())
     }
+}
+
+/// Where a Real parameter is defined: always finite, and within `min`/`max` where
+/// given (exclusive bounds where `strict`: a mass must be positive, not zero).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Range {
+    pub min: Option<f64>,
+    pub max: Option<f64>,
+    pub strict: bool,
+}
+
+impl Range {
+    const FINITE: Self = Self {
+        min: None,
+        max: None,
+        strict: false,
+    };
+    const POSITIVE: Self = Self {
+        min: Some(0.0),
+        max: None,
+        strict: true,
+    };
+    const NON_NEGATIVE: Self = Self {
+        min: Some(0.0),
+        max: None,
+        strict: false,
+    };
+    const ANGLE: Self = Self {
+        min: Some(0.0),
+        max: Some(std::f64::consts::PI),
+        strict: true,
+    };
+
+    pub fn contains(&self, v: f64) -> bool {
+        let above = self
+            .min
+            .is_none_or(|lo| if self.strict { v > lo } else { v >= lo });
+        let below = self
+            .max
+            .is_none_or(|hi| if self.strict { v < hi } else { v <= hi });
+        v.is_finite() && above && below
+    }
+}
+
+/// The admissible range of every Real parameter, in field order, with the text an
+/// error message gives. The single source of `validate` and of the XML's min/max.
+pub const RANGES: [(&str, Range, &str); 19] = [
+    ("m", Range::POSITIVE, "m > 0 (finite)"),
+    ("g", Range::FINITE, "a finite g"),
+    ("h", Range::FINITE, "a finite h"),
+    ("k", Range::POSITIVE, "k > 0 (finite)"),
+    ("d", Range::FINITE, "a finite d"),
+    ("a", Range::FINITE, "a finite a"),
+    ("x0", Range::FINITE, "a finite x0"),
+    ("l1", Range::POSITIVE, "l1 > 0 (finite)"),
+    ("l2", Range::POSITIVE, "l2 > 0 (finite)"),
+    ("c1", Range::NON_NEGATIVE, "c1 >= 0 (finite)"),
+    ("c2", Range::NON_NEGATIVE, "c2 >= 0 (finite)"),
+    ("alpha1", Range::ANGLE, "0 < alpha1 < pi rad"),
+    ("alpha2", Range::ANGLE, "0 < alpha2 < pi rad"),
+    ("c_lin", Range::POSITIVE, "c_lin > 0 (finite)"),
+    ("b0", Range::NON_NEGATIVE, "b0 >= 0 (finite)"),
+    ("x_star", Range::POSITIVE, "x_star > 0 (finite)"),
+    ("c_v", Range::NON_NEGATIVE, "c_v >= 0 (finite)"),
+    ("x_start", Range::FINITE, "a finite x_start"),
+    ("v_start", Range::FINITE, "a finite v_start"),
+];
+
+/// The range of the Real parameter `name`, if it is one.
+pub fn range_of(name: &str) -> Option<Range> {
+    RANGES.iter().find(|r| r.0 == name).map(|r| r.1)
 }
 
 #[cfg(test)]
