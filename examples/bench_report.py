@@ -394,7 +394,7 @@ def main():
           f"{len(wp['tolerances'])} tolerances from {max(wp['tolerances']):.0e} to {min(wp['tolerances']):.0e}; "
           "error against a reference run "
           "of the FMU's integrator at 1e-13 (checked against scipy DOP853 at 1e-13 below). The FMU "
-          "integrates with DOPRI5 at tolerances >= 1e-8 and DOP853 below, and restarts only at events; scipy's DOP853 and RK45 are restarted at the same events (stops and "
+          "integrates with DOPRI5 above tolerance 1e-8 and DOP853 at and below, and restarts only at events; scipy's DOP853 and RK45 are restarted at the same events (stops and "
           "friction kinks) with the same segment-wise right-hand side; 'DOP853 stops only' is the plain "
           "script's way (kinks inside the right-hand side). Times: the FMU's Rust loop vs Python.\n\n")
         w((bs.BENCH_DIR / "work_precision.md").read_text())
@@ -459,6 +459,12 @@ def main():
               "the target, and one evaluation of the forces, with its `exp`, for a_body and F_base; "
               "x and v are read from the state). The times in this report come from a shared, busy "
               "machine: instructions per nanosecond vary between runs by up to 2x.")
+        w(f" Against the goals: the solver-only run is {t_solver / 15e3:.1f}x the 15 us goal and the "
+          f"C-API run {t_capi / 55e3:.1f}x the 55 us goal (criterion) or {nat * 1e6 / 55:.1f}x (native "
+          "loop median). Below this, the per-step work of the FMI layer (checks in the exported "
+          "wrappers, `fmi2GetReal`'s lookup per value reference) and the solver's stage arithmetic "
+          "(about 1100 instructions per DOP853 step attempt for 3 components, not vectorised) are what "
+          "is left; the RHS evaluations themselves are about 100k instructions of the solver's total.")
         if perf.exists() and not smoke:
             w(" `perf record` of the native loop (self time, top symbols):\n\n```\n" + perf.read_text().rstrip()
               + "\n```\n")
