@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="QzsIsolator" guid="{e6a81ab6-8cc1-c18f-0e33-5f2790733435}" description="Impact and vibration isolator with quasi-zero stiffness and displacement-dependent Coulomb friction; events (stops, stick-slip, friction kinks) located in time" author="QzsIsolator developers" version="0.1.0" generationTool="qzs_isolator (Rust)" variableNamingConvention="flat" numberOfEventIndicators="5">
+<fmiModelDescription fmiVersion="2.0" modelName="QzsIsolator" guid="{b7ea65f4-4248-14d3-7da1-84fff3d2608f}" description="Impact and vibration isolator with quasi-zero stiffness and displacement-dependent Coulomb friction; events (stops, stick-slip, friction kinks) located in time" author="QzsIsolator developers" version="0.1.0" generationTool="qzs_isolator (Rust)" variableNamingConvention="flat" numberOfEventIndicators="5">
   <ModelExchange modelIdentifier="QzsIsolator" needsExecutionTool="false" completedIntegratorStepNotNeeded="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"/>
   <CoSimulation modelIdentifier="QzsIsolator" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"/>
   <UnitDefinitions>
@@ -110,130 +110,134 @@
       <Integer min="0" max="2" start="2"/>
     </ScalarVariable>
     <!-- 22 -->
+    <ScalarVariable name="start_in_equilibrium" valueReference="102" description="true: start at the static equilibrium R(x) = m (g - a_base(0)) nearest to x = 0; x_start is then ignored" causality="parameter" variability="fixed" initial="exact">
+      <Boolean start="false"/>
+    </ScalarVariable>
+    <!-- 23 -->
     <ScalarVariable name="a_base" valueReference="200" description="Absolute acceleration of the base (+ down)" causality="input" variability="continuous">
       <Real unit="m/s2" start="0"/>
     </ScalarVariable>
-    <!-- 23 -->
+    <!-- 24 -->
     <ScalarVariable name="x" valueReference="300" description="Displacement of the body relative to the base (+ down)" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
-    <!-- 24 -->
+    <!-- 25 -->
     <ScalarVariable name="v" valueReference="301" description="Velocity of the body relative to the base (+ down)" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s"/>
     </ScalarVariable>
-    <!-- 25 -->
+    <!-- 26 -->
     <ScalarVariable name="a_body" valueReference="302" description="Absolute acceleration of the body, a_base + x'' (+ down)" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s2"/>
     </ScalarVariable>
-    <!-- 26 -->
+    <!-- 27 -->
     <ScalarVariable name="F_spring" valueReference="303" description="Restoring force R(x) (+ up on the body)" causality="output" variability="continuous" initial="calculated">
       <Real unit="N"/>
     </ScalarVariable>
-    <!-- 27 -->
+    <!-- 28 -->
     <ScalarVariable name="F_friction" valueReference="304" description="Friction force on the body (+ up)" causality="output" variability="continuous" initial="calculated">
       <Real unit="N"/>
     </ScalarVariable>
-    <!-- 28 -->
+    <!-- 29 -->
     <ScalarVariable name="F_base" valueReference="305" description="Total force the isolator passes to the base, R + friction + damper (+ down)" causality="output" variability="continuous" initial="calculated">
       <Real unit="N"/>
     </ScalarVariable>
-    <!-- 29 -->
+    <!-- 30 -->
     <ScalarVariable name="E_dissipated" valueReference="306" description="Work done by friction and damper since the start" causality="output" variability="continuous" initial="calculated">
       <Real unit="J"/>
     </ScalarVariable>
-    <!-- 30 -->
+    <!-- 31 -->
     <ScalarVariable name="x_max" valueReference="307" description="Largest x since the start (located exactly)" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
-    <!-- 31 -->
+    <!-- 32 -->
     <ScalarVariable name="x_min" valueReference="308" description="Smallest x since the start (located exactly)" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
-    <!-- 32 -->
+    <!-- 33 -->
     <ScalarVariable name="a_body_peak" valueReference="309" description="Largest abs(a_body) since the start" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s2"/>
     </ScalarVariable>
-    <!-- 33 -->
+    <!-- 34 -->
     <ScalarVariable name="stuck" valueReference="310" description="Body held by static friction" causality="output" variability="discrete" initial="calculated">
       <Boolean/>
     </ScalarVariable>
-    <!-- 34 -->
+    <!-- 35 -->
     <ScalarVariable name="a_body_max" valueReference="311" description="Largest a_body since the start (signed; located on the solution)" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s2"/>
     </ScalarVariable>
-    <!-- 35 -->
+    <!-- 36 -->
     <ScalarVariable name="a_body_min" valueReference="312" description="Smallest a_body since the start (signed; located on the solution)" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s2"/>
     </ScalarVariable>
-    <!-- 36 -->
+    <!-- 37 -->
     <ScalarVariable name="F_base_max" valueReference="313" description="Largest F_base since the start (signed, + down; located on the solution)" causality="output" variability="continuous" initial="calculated">
       <Real unit="N"/>
     </ScalarVariable>
-    <!-- 37 -->
+    <!-- 38 -->
     <ScalarVariable name="F_base_min" valueReference="314" description="Smallest F_base since the start (signed, + down; located on the solution)" causality="output" variability="continuous" initial="calculated">
       <Real unit="N"/>
     </ScalarVariable>
-    <!-- 38 -->
+    <!-- 39 -->
     <ScalarVariable name="sliding" valueReference="315" description="Friction mode: +1 sliding down, -1 sliding up, 0 stuck" causality="output" variability="discrete" initial="calculated">
       <Integer/>
     </ScalarVariable>
-    <!-- 39 -->
-    <ScalarVariable name="der(x)" valueReference="400" description="Derivative of the continuous state x (Model Exchange): v" causality="local" variability="continuous" initial="calculated">
-      <Real unit="m/s" derivative="23"/>
-    </ScalarVariable>
     <!-- 40 -->
-    <ScalarVariable name="der(v)" valueReference="401" description="Derivative of the continuous state v (Model Exchange): x''; 0 while stuck" causality="local" variability="continuous" initial="calculated">
-      <Real unit="m/s2" derivative="24"/>
+    <ScalarVariable name="der(x)" valueReference="400" description="Derivative of the continuous state x (Model Exchange): v" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s" derivative="24"/>
     </ScalarVariable>
     <!-- 41 -->
+    <ScalarVariable name="der(v)" valueReference="401" description="Derivative of the continuous state v (Model Exchange): x''; 0 while stuck" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s2" derivative="25"/>
+    </ScalarVariable>
+    <!-- 42 -->
     <ScalarVariable name="der(E_dissipated)" valueReference="402" description="Derivative of the continuous state E_dissipated (Model Exchange): the power of friction and damper" causality="local" variability="continuous" initial="calculated">
-      <Real unit="W" derivative="29"/>
+      <Real unit="W" derivative="30"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
-      <Unknown index="23" dependencies=""/>
       <Unknown index="24" dependencies=""/>
-      <Unknown index="25" dependencies="22"/>
-      <Unknown index="26" dependencies=""/>
-      <Unknown index="27" dependencies="22"/>
-      <Unknown index="28" dependencies="22"/>
-      <Unknown index="29" dependencies=""/>
+      <Unknown index="25" dependencies=""/>
+      <Unknown index="26" dependencies="23"/>
+      <Unknown index="27" dependencies=""/>
+      <Unknown index="28" dependencies="23"/>
+      <Unknown index="29" dependencies="23"/>
       <Unknown index="30" dependencies=""/>
       <Unknown index="31" dependencies=""/>
-      <Unknown index="32" dependencies="22"/>
-      <Unknown index="33" dependencies="22"/>
-      <Unknown index="34" dependencies="22"/>
-      <Unknown index="35" dependencies="22"/>
-      <Unknown index="36" dependencies="22"/>
-      <Unknown index="37" dependencies="22"/>
-      <Unknown index="38" dependencies="22"/>
+      <Unknown index="32" dependencies=""/>
+      <Unknown index="33" dependencies="23"/>
+      <Unknown index="34" dependencies="23"/>
+      <Unknown index="35" dependencies="23"/>
+      <Unknown index="36" dependencies="23"/>
+      <Unknown index="37" dependencies="23"/>
+      <Unknown index="38" dependencies="23"/>
+      <Unknown index="39" dependencies="23"/>
     </Outputs>
     <Derivatives>
-      <Unknown index="39" dependencies="24"/>
-      <Unknown index="40" dependencies="23 24 22"/>
-      <Unknown index="41" dependencies="23 24"/>
+      <Unknown index="40" dependencies="25"/>
+      <Unknown index="41" dependencies="24 25 23"/>
+      <Unknown index="42" dependencies="24 25"/>
     </Derivatives>
     <InitialUnknowns>
-      <Unknown index="23" dependencies="18"/>
-      <Unknown index="24" dependencies="19"/>
-      <Unknown index="25" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22"/>
-      <Unknown index="26" dependencies="3 4 5 6 7 8 9 10 11 12 13 14 18 20"/>
-      <Unknown index="27" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22"/>
-      <Unknown index="28" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22"/>
-      <Unknown index="29" dependencies=""/>
-      <Unknown index="30" dependencies="18"/>
+      <Unknown index="24" dependencies="18"/>
+      <Unknown index="25" dependencies="19"/>
+      <Unknown index="26" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23"/>
+      <Unknown index="27" dependencies="3 4 5 6 7 8 9 10 11 12 13 14 18 20"/>
+      <Unknown index="28" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23"/>
+      <Unknown index="29" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23"/>
+      <Unknown index="30" dependencies=""/>
       <Unknown index="31" dependencies="18"/>
-      <Unknown index="32" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22"/>
-      <Unknown index="33" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22"/>
-      <Unknown index="34" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22"/>
-      <Unknown index="35" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22"/>
-      <Unknown index="36" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22"/>
-      <Unknown index="37" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22"/>
-      <Unknown index="38" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22"/>
-      <Unknown index="39" dependencies="19"/>
-      <Unknown index="40" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22"/>
-      <Unknown index="41" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22"/>
+      <Unknown index="32" dependencies="18"/>
+      <Unknown index="33" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23"/>
+      <Unknown index="34" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23"/>
+      <Unknown index="35" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23"/>
+      <Unknown index="36" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23"/>
+      <Unknown index="37" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23"/>
+      <Unknown index="38" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23"/>
+      <Unknown index="39" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23"/>
+      <Unknown index="40" dependencies="19"/>
+      <Unknown index="41" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23"/>
+      <Unknown index="42" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

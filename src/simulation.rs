@@ -48,6 +48,11 @@ pub enum SimulationError {
     },
     /// The integrator could not meet the tolerance.
     Solver(StepError),
+    /// `start_in_equilibrium`: the spring cannot carry the load `m (g - a_base)`
+    /// anywhere within the search range.
+    NoEquilibrium {
+        a_base: f64,
+    },
     /// The step budget of one call was used up before the target time.
     TooManySteps {
         t: f64,
@@ -75,6 +80,11 @@ impl std::fmt::Display for SimulationError {
                 )
             }
             Self::Solver(e) => e.fmt(f),
+            Self::NoEquilibrium { a_base } => write!(
+                f,
+                "start_in_equilibrium: the spring carries m (g - a_base) (a_base = {a_base} m/s2) nowhere within {} m of the neutral position",
+                crate::model::spring::EQUILIBRIUM_SEARCH
+            ),
             Self::TooManySteps { t, steps } => write!(
                 f,
                 "gave up at t = {t} s after {steps} internal steps in one call (the input is too extreme for the tolerance)"
@@ -244,9 +254,26 @@ impl Simulation {
         start_time: f64,
         tolerance: f64,
     ) -> Result<Self, SimulationError> {
+        Self::with_base_acceleration(params, start_time, tolerance, 0.0)
+    }
+
+    /// As [`Simulation::new`], with base acceleration `a_base` from the start (which
+    /// decides the static equilibrium of `start_in_equilibrium`).
+    pub fn with_base_acceleration(
+        params: Parameters,
+        start_time: f64,
+        tolerance: f64,
+        a_base: f64,
+    ) -> Result<Self, SimulationError> {
         params
             .validate()
             .map_err(SimulationError::InvalidParameter)?;
+        if !a_base.is_finite() {
+            return Err(SimulationError::NonFiniteInput {
+                name: "a_base",
+                value: a_base,
+            });
+        }
         if !(tolerance.is_finite() && tolerance > 0.0 && tolerance < 1.0) {
             return Err(SimulationError::InvalidTolerance(tolerance));
         }
@@ -260,11 +287,14 @@ impl Simulation {
         for a in &mut atol {
             *a *= tolerance;
         }
-        let state = [params.x_start, params.v_start, 0.0];
+        let x = params
+            .initial_displacement(a_base)
+            .ok_or(SimulationError::NoEquilibrium { a_base })?;
+        let state = [x, params.v_start, 0.0];
         let mut sim = Self {
             params,
-            a_base: 0.0,
-            mode: Mode::of_motion(&params, state[X], state[V], 0.0),
+            a_base,
+            mode: Mode::of_motion(&params, state[X], state[V], a_base),
             piece: FrictionPiece::Saturated,
             integrator: Integrator::for_tolerance(tolerance, atol),
             time: start_time,
@@ -613,6 +643,13 @@ impl Simulation {
         }
         let piece = friction_piece(&self.params, self.state[X], self.mode.direction());
         (piece, extremes)
+    }
+
+    /// The smallest and largest `x` so far (`x_min`, `x_max`), without the rest of
+    /// the outputs.
+    pub fn displacement_range(&self) -> (f64, f64) {
+        let x = self.state[X];
+        (self.stop_x_min.min(x), self.stop_x_max.max(x))
     }
 
     /// The outputs of SPEC section 2 at the current time.

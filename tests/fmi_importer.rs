@@ -54,10 +54,13 @@ fn log_of(name: &str) -> Vec<String> {
         .collect()
 }
 
+/// Errors and warnings logged, except the one expected warning of the paper's own
+/// rebound: x_2 = -0.11 m lies below x = -x0, where the tanh fit is extrapolated.
 fn errors_of(name: &str) -> Vec<String> {
     common::messages_of(name)
         .into_iter()
         .filter(|l| l.level <= log::Level::Warn)
+        .filter(|l| !l.message.contains("restoring-force characteristic"))
         .map(|l| l.message)
         .collect()
 }
@@ -176,7 +179,9 @@ fn importer_parses_the_model_description_and_sees_every_variable() {
                 assert_eq!(r.derivative.map(|d| d as usize), state, "{n}");
             }
             (ScalarVariableElement::Boolean(b), BaseType::Boolean) => {
-                assert_eq!(b.start, None, "{n}");
+                // start_in_equilibrium starts false; the output `stuck` has no start.
+                let expected = start.map(|s| s == "true");
+                assert_eq!(b.start, expected, "{n}");
             }
             (ScalarVariableElement::Integer(i), BaseType::Integer) => {
                 // The model choices start at their defaults; `sliding` has no start.

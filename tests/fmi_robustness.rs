@@ -1615,3 +1615,41 @@ fn null_component_is_refused_by_every_function() {
         (api.free_instance.unwrap())(null);
     }
 }
+
+#[test]
+fn start_in_equilibrium_is_a_settable_boolean_and_the_range_warning_comes_once() {
+    const START_IN_EQUILIBRIUM: u32 = 102;
+    let fmu = in_initialization_mode("rb_equilibrium");
+    assert_eq!(fmu.set_real(vr::M, 100.0), OK);
+    assert_eq!(fmu.set_real(vr::V_START, 0.0), OK);
+    assert_eq!(fmu.set_boolean(START_IN_EQUILIBRIUM, true), OK);
+    assert_eq!(fmu.get_boolean(START_IN_EQUILIBRIUM), (OK, true));
+    assert_eq!(fmu.exit_init(), OK);
+    let x_eq = fmu.real(vr::X);
+    // 100 kg on the isolator tuned for 142.85 kg rests 16 mm higher (started at x = 0
+    // it would swing between 0 and -32 mm around that point for ever).
+    assert!((-0.020..-0.012).contains(&x_eq), "x_eq {x_eq}");
+    assert_eq!(fmu.run(0.0, 1e-3, 500).0, OK);
+    assert!(
+        (fmu.real(vr::X) - x_eq).abs() < 1e-12,
+        "the body stays at rest"
+    );
+    // The paper's impact rebounds to x = -0.11 m, below x = -x0 = -0.045 m where the
+    // tanh fit is extrapolated: one warning, naming the range, and the step succeeds.
+    let fmu = Instance::new("rb_range_warning");
+    fmu.initialize();
+    assert_eq!(fmu.run(0.0, 1e-3, 2000).0, OK);
+    let warnings: Vec<String> = fmu
+        .messages()
+        .into_iter()
+        .filter(|m| m.contains("restoring-force characteristic"))
+        .collect();
+    assert_eq!(warnings.len(), 1, "{warnings:?}");
+    assert!(warnings[0].contains("beyond -0.045 m"), "{warnings:?}");
+    // The linear reference is valid everywhere: no warning.
+    let fmu = in_initialization_mode("rb_range_linear");
+    assert_eq!(fmu.set_integer(vr::SPRING_MODEL, 3), OK);
+    assert_eq!(fmu.exit_init(), OK);
+    assert_eq!(fmu.run(0.0, 1e-3, 2000).0, OK);
+    assert!(!fmu.logged(&["restoring-force characteristic"]));
+}

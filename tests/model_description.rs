@@ -282,6 +282,7 @@ enum Start {
     None,
     Real(f64),
     Integer(i32),
+    Boolean(bool),
 }
 
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -321,6 +322,13 @@ fn spec_table() -> Vec<(
         ("alpha2", p, Real, Some("rad"), R(12f64.to_radians())),
         ("c_lin", p, Real, Some("N/m"), R(31173.0)),
         ("friction_model", p, Integer, None, I(2)),
+        (
+            "start_in_equilibrium",
+            p,
+            Boolean,
+            None,
+            Start::Boolean(false),
+        ),
         ("b0", p, Real, Some("N"), R(3366.69)),
         ("x_star", p, Real, Some("m"), R(0.35)),
         ("c_v", p, Real, Some("N.s/m"), R(0.0)),
@@ -888,6 +896,10 @@ fn start_values_are_exactly_the_defaults() {
         } else if n == "a_base" {
             let text = v.real.as_ref().and_then(|r| r.start.as_deref()).expect(n);
             assert_eq!(parse_f64(text, n).to_bits(), 0f64.to_bits(), "{n}: start");
+        } else if n == "start_in_equilibrium" {
+            let text = v.boolean.as_ref().and_then(|b| b.start.as_deref());
+            assert_eq!(text, Some("false"), "{n}: start");
+            seen += 1;
         } else {
             assert!(
                 matches!(v.causality.as_deref(), Some("output" | "local")),
@@ -897,7 +909,7 @@ fn start_values_are_exactly_the_defaults() {
     }
     assert_eq!(
         seen,
-        reals.len() + enumerations.len(),
+        reals.len() + enumerations.len() + 1,
         "every parameter has a start"
     );
 }
@@ -932,6 +944,7 @@ fn spec_section_2_table_is_matched() {
         let text = start_text(v);
         match start {
             Start::None => assert_eq!(text, None, "{name}: no start"),
+            Start::Boolean(b) => assert_eq!(text, Some(if b { "true" } else { "false" }), "{name}"),
             Start::Integer(i) => {
                 assert_eq!(text.and_then(|t| t.parse().ok()), Some(i), "{name}: start");
             }
@@ -1170,7 +1183,17 @@ fn optional_attributes_are_consistent() {
             .flatten()
         {
             assert!(t.quantity.as_ref().is_none_or(|q| !q.is_empty()), "{n}");
-            let start = number(&t.start, n).filter(|_| v.boolean.is_none());
+            let start = if v.boolean.is_some() {
+                assert!(
+                    t.start
+                        .as_deref()
+                        .is_none_or(|s| s == "true" || s == "false"),
+                    "{n}: a Boolean start is true or false"
+                );
+                None
+            } else {
+                number(&t.start, n)
+            };
             let (min, max) = (number(&t.min, n), number(&t.max, n));
             for value in start.into_iter() {
                 assert!(min.is_none_or(|lo| lo <= value), "{n}: {value} < min");

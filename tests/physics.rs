@@ -810,3 +810,63 @@ fn friction_kinks_are_located_on_the_kink() {
             >= 3
     );
 }
+
+#[test]
+fn start_in_equilibrium_puts_the_body_where_the_spring_carries_it() {
+    use qzs_isolator::model::{SpringModel, restoring_force};
+    // A 100 kg body on the default isolator (tuned for 142.85 kg): from x = 0 it
+    // would rise to -32 mm and oscillate for ever about -16 mm (no friction below
+    // x = 0). Started in
+    // equilibrium it stays put. For every spring model, and with the base accelerating
+    // upward at 1 g (a_base = -g doubles the load). Tolerance: R(x) = load to 1e-9
+    // relative (bisection to full precision); x constant to 1e-12 m over 2 s.
+    for spring_model in [
+        SpringModel::Tanh,
+        SpringModel::Geometric,
+        SpringModel::Linear,
+    ] {
+        for a_base in [0.0, -9.82] {
+            let p = Parameters {
+                m: 100.0,
+                spring_model,
+                v_start: 0.0,
+                x_start: 0.3, // ignored
+                start_in_equilibrium: true,
+                ..Parameters::default()
+            };
+            let load = p.m * (p.g - a_base);
+            let mut sim = Simulation::with_base_acceleration(p, 0.0, DEFAULT_TOLERANCE, a_base)
+                .expect("an equilibrium exists");
+            let x_eq = sim.state()[X];
+            assert!(
+                (restoring_force(&p, x_eq) - load).abs() <= 1e-9 * load,
+                "{spring_model:?}, a_base {a_base}: R({x_eq}) vs {load}"
+            );
+            sim.advance_to(2.0, |_| {}).unwrap();
+            assert!(
+                (sim.state()[X] - x_eq).abs() < 1e-12,
+                "{spring_model:?}: moved"
+            );
+            assert_eq!(sim.state()[V], 0.0);
+        }
+    }
+    // The default mass on the tanh spring: the equilibrium is within 0.2 mm of x = 0
+    // (R(0) = m g - 10.4 N; the stiffness there is ~22.8 kN/m).
+    let p = Parameters {
+        start_in_equilibrium: true,
+        v_start: 0.0,
+        ..Parameters::default()
+    };
+    let x_eq = Simulation::new(p, 0.0, DEFAULT_TOLERANCE).unwrap().state()[X];
+    assert!(x_eq.abs() < 1e-3 && x_eq > 0.0, "x_eq {x_eq}");
+    // A load no spring position carries is an error, not a silent start at x_start.
+    let hopeless = Parameters {
+        m: 1e6,
+        start_in_equilibrium: true,
+        ..Parameters::default()
+    };
+    assert!(matches!(
+        Simulation::new(hopeless, 0.0, DEFAULT_TOLERANCE),
+        Err(SimulationError::NoEquilibrium { .. })
+    ));
+}

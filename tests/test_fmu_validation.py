@@ -85,7 +85,7 @@ def test_header_and_capabilities(md):
 def test_variable_names_are_exactly_the_spec(variables):
     expected = set(PARAMETERS) | set(ENUM_PARAMETERS) | set(REAL_OUTPUTS) | {"a_base", "stuck",
                                                                              "sliding"} \
-        | {"der(x)", "der(v)", "der(E_dissipated)"}
+        | {"der(x)", "der(v)", "der(E_dissipated)", "start_in_equilibrium"}
     assert set(variables) == expected
 
 

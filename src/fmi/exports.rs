@@ -688,7 +688,7 @@ pub unsafe extern "C" fn fmi2SetBoolean(
         vr,
         nvr,
         value,
-        |inst, vrs, _| inst.set_boolean(vrs),
+        |inst, vrs, values| inst.set_boolean(vrs, values),
     )
 }
 

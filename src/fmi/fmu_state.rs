@@ -25,8 +25,9 @@ const MAGIC: &[u8; 8] = b"QZSISOST";
 /// and `F_base` with the current step's candidates; the interface type (Co-Simulation
 /// or Model Exchange) first, and the Model Exchange model last. Version 5: the
 /// steppers' step-size controller memory (predictive, and DOP853's PI) and whether the
-/// last step was shortened to a time limit.
-const VERSION: u32 = 5;
+/// last step was shortened to a time limit. Version 6: `start_in_equilibrium` with the
+/// parameters, and whether the range warning was given.
+const VERSION: u32 = 6;
 const HEADER_LEN: usize = 24;
 
 /// FNV-1a, 64 bit: a few lines, and enough to catch corruption (not tampering).
@@ -58,6 +59,7 @@ fn encode_core(core: &InstanceCore, w: &mut WordWriter) {
     }
     w.f64(core.last_successful_time);
     w.bool(core.terminate_requested);
+    w.bool(core.range_warned);
     match &core.simulation {
         None => w.u64(0),
         Some(sim) => {
@@ -121,6 +123,7 @@ fn decode_core(r: &mut WordReader) -> Result<InstanceCore, DecodeError> {
     };
     let last_successful_time = r.finite("last successful time")?;
     let terminate_requested = r.bool()?;
+    let range_warned = r.bool()?;
     let simulation = match r.bool()? {
         false => None,
         true => Some(Simulation::decode(r)?),
@@ -159,6 +162,7 @@ fn decode_core(r: &mut WordReader) -> Result<InstanceCore, DecodeError> {
         model_exchange,
         last_successful_time,
         terminate_requested,
+        range_warned,
     })
 }
 

@@ -32,6 +32,13 @@ impl Failure {
         }
     }
 
+    pub fn warning(message: impl Into<String>) -> Self {
+        Self {
+            status: fmi2::fmi2Status_fmi2Warning,
+            message: message.into(),
+        }
+    }
+
     pub fn discard(message: impl Into<String>) -> Self {
         Self {
             status: fmi2::fmi2Status_fmi2Discard,
@@ -71,6 +78,9 @@ pub struct InstanceCore {
     /// The last step failed in a way no shorter step gets past: the answer to
     /// fmi2GetBooleanStatus(fmi2Terminated).
     pub terminate_requested: bool,
+    /// The motion has left the range where the restoring-force characteristic is
+    /// valid, and the warning about it was given (once per run).
+    pub range_warned: bool,
 }
 
 impl InstanceCore {
@@ -87,6 +97,7 @@ impl InstanceCore {
             model_exchange: None,
             last_successful_time: 0.0,
             terminate_requested: false,
+            range_warned: false,
         }
     }
 }
@@ -217,15 +228,12 @@ impl Instance {
         let c = &mut self.core;
         if c.simulation.is_none() {
             let p = &c.params;
-            let mut sim = Simulation::new(c.params, c.start_time, c.tolerance).map_err(|e| {
-                let text = explain(&e, [p.x_start, p.v_start], 0.0);
-                Failure::error(format!("{function}: {text}"))
-            })?;
-            sim.set_base_acceleration(c.a_base).map_err(|e| {
-                let [x, v, _] = *sim.state();
-                let text = explain(&e, [x, v], c.a_base);
-                Failure::error(format!("{function}: {text}"))
-            })?;
+            let sim =
+                Simulation::with_base_acceleration(c.params, c.start_time, c.tolerance, c.a_base)
+                    .map_err(|e| {
+                    let text = explain(&e, [p.x_start, p.v_start], c.a_base);
+                    Failure::error(format!("{function}: {text}"))
+                })?;
             check_outputs(&sim, function)?;
             c.simulation = Some(sim);
         }
@@ -395,8 +403,16 @@ impl Instance {
     pub fn get_boolean(&mut self, vrs: &[u32], values: &mut [i32]) -> Outcome {
         for (&vr, value) in vrs.iter().zip(values.iter_mut()) {
             let v = Self::variable("fmi2GetBoolean", vr, |t| t == BaseType::Boolean, "Boolean")?;
-            debug_assert_eq!(v.var, Var::Stuck);
-            *value = i32::from(self.outputs("fmi2GetBoolean")?.stuck);
+            *value = i32::from(match v.causality {
+                Causality::Parameter => {
+                    variables::boolean_parameter(&self.current_parameters(), v.var)
+                        .expect("Boolean parameter")
+                }
+                _ => {
+                    debug_assert_eq!(v.var, Var::Stuck);
+                    self.outputs("fmi2GetBoolean")?.stuck
+                }
+            });
         }
         Ok(())
     }
@@ -473,6 +489,7 @@ impl Instance {
                 Causality::Parameter => {
                     *real_parameter(&mut self.core.params, v.var).expect("Real parameter") = value;
                     self.core.simulation = None;
+                    self.core.model_exchange = None;
                 }
                 Causality::Input => self.set_base_acceleration(value)?,
                 Causality::Output | Causality::Local => unreachable!("refused above"),
@@ -484,7 +501,13 @@ impl Instance {
     fn set_base_acceleration(&mut self, value: f64) -> Outcome {
         self.core.a_base = value;
         if self.core.interface == Interface::ModelExchange {
-            if let Some(me) = self.core.model_exchange.as_mut() {
+            if matches!(
+                self.core.machine,
+                MachineState::Instantiated | MachineState::InitializationMode
+            ) {
+                // Rebuilt on demand: the start (its equilibrium) depends on a_base.
+                self.core.model_exchange = None;
+            } else if let Some(me) = self.core.model_exchange.as_mut() {
                 // Event and continuous-time mode: the indicators tell the importer
                 // whether the new input breaks a stuck body away.
                 me.set_base_acceleration(value)
@@ -532,14 +555,22 @@ impl Instance {
         if !vrs.is_empty() {
             self.core.params = params;
             self.core.simulation = None;
+            self.core.model_exchange = None;
         }
         Ok(())
     }
 
-    pub fn set_boolean(&mut self, vrs: &[u32]) -> Outcome {
+    pub fn set_boolean(&mut self, vrs: &[u32], values: &[i32]) -> Outcome {
         for &vr in vrs {
             let v = Self::variable("fmi2SetBoolean", vr, |t| t == BaseType::Boolean, "Boolean")?;
             self.check_settable("fmi2SetBoolean", v)?;
+        }
+        for (&vr, &value) in vrs.iter().zip(values) {
+            let v = lookup(vr).expect("checked");
+            debug_assert_eq!(v.var, Var::StartInEquilibrium);
+            self.core.params.start_in_equilibrium = value != 0;
+            self.core.simulation = None;
+            self.core.model_exchange = None;
         }
         Ok(())
     }
@@ -593,6 +624,7 @@ impl Instance {
             Ok(()) => {
                 c.last_successful_time = target;
                 c.terminate_requested = false;
+                self.warn_once_outside_the_valid_range("fmi2DoStep");
                 Ok(())
             }
             // fmi2Discard: the step got as far as `reached`. Past a used-up step budget
@@ -735,6 +767,56 @@ impl Instance {
             *out = value;
         }
         Ok(())
+    }
+}
+
+impl Instance {
+    /// Logs a warning, the first time in a run, that the motion left the range where
+    /// the restoring-force characteristic is valid (`spring::valid_displacements`).
+    /// The call itself succeeds (the results go on, but that part of the motion is
+    /// the fit's extrapolation), so it still returns fmi2OK: the paper's own rebound
+    /// reaches x = -0.11 m, past the tanh fit's range, and a master should not treat
+    /// the default experiment as degraded.
+    fn warn_once_outside_the_valid_range(&mut self, function: &str) {
+        if self.core.range_warned {
+            return;
+        }
+        let range = match self.core.interface {
+            Interface::CoSimulation => self
+                .core
+                .simulation
+                .as_ref()
+                .map(|s| s.displacement_range()),
+            Interface::ModelExchange => self
+                .core
+                .model_exchange
+                .as_ref()
+                .map(|m| m.displacement_range()),
+        };
+        let Some((x_min, x_max)) = range else {
+            return;
+        };
+        let p = self.current_parameters();
+        let (lo, hi) = crate::model::spring::valid_displacements(&p);
+        if x_min >= lo && x_max <= hi {
+            return;
+        }
+        self.core.range_warned = true;
+        let (x, bound) = if x_min < lo { (x_min, lo) } else { (x_max, hi) };
+        let message = format!(
+            "{function}: x reached {} m, beyond {} m, where the restoring-force \
+             characteristic (spring_model {}) is no longer valid: the tanh fit holds for \
+             x + x0 >= 0 and heads toward -(h + a) below it, much stiffer than the springs' \
+             geometry; the results go on with the fit's extrapolation",
+            format_real(x),
+            format_real(bound),
+            p.spring_model as i32
+        );
+        self.logger.log(
+            fmi2::fmi2Status_fmi2Warning,
+            LogCategory::StatusWarning,
+            &message,
+        );
     }
 }
 
@@ -895,6 +977,7 @@ impl Instance {
     pub fn completed_integrator_step(&mut self) -> Outcome<bool> {
         self.model_exchange_only("fmi2CompletedIntegratorStep")?;
         self.model("fmi2CompletedIntegratorStep")?.completed_step();
+        self.warn_once_outside_the_valid_range("fmi2CompletedIntegratorStep");
         Ok(false)
     }
 }

@@ -4,7 +4,7 @@
 //! proves the committed file is current and agrees with the table).
 //!
 //! Value references are stable: they are part of the FMU's interface. Parameters are
-//! 0-18 (Real) and 100-101 (Integer), the input is 200, outputs are 300-315, the state derivatives 400-402.
+//! 0-18 (Real), 100-101 (Integer) and 102 (Boolean), the input is 200, outputs are 300-315, the state derivatives 400-402.
 
 use crate::model::{FrictionModel, Parameters, SpringModel};
 use crate::simulation::{Outputs, Sensitivities, Sensitivity};
@@ -64,6 +64,7 @@ pub enum Var {
     VStart,
     SpringModel,
     FrictionModel,
+    StartInEquilibrium,
     ABase,
     X,
     V,
@@ -122,7 +123,7 @@ const fn real(
 use Causality::{Input, Output, Parameter};
 
 /// The variable table, in the order of `ModelVariables`.
-pub const VARIABLES: [Variable; 41] = [
+pub const VARIABLES: [Variable; 42] = [
     real(Var::M, "m", 0, Parameter, Some("kg"), "Protected mass"),
     real(
         Var::G,
@@ -279,6 +280,16 @@ pub const VARIABLES: [Variable; 41] = [
         unit: None,
         display_unit: None,
         description: "Friction level model: 0 none, 1 constant (b0/2), 2 variable (paper eq. 9: 0 for x <= 0, a ramp to b0/2 at x_star, b0/2 beyond)",
+    },
+    Variable {
+        var: Var::StartInEquilibrium,
+        name: "start_in_equilibrium",
+        value_reference: 102,
+        base_type: BaseType::Boolean,
+        causality: Parameter,
+        unit: None,
+        display_unit: None,
+        description: "true: start at the static equilibrium R(x) = m (g - a_base(0)) nearest to x = 0; x_start is then ignored",
     },
     real(
         Var::ABase,
@@ -501,6 +512,11 @@ pub fn real_parameter(p: &mut Parameters, var: Var) -> Option<&mut f64> {
     })
 }
 
+/// Value of a Boolean parameter.
+pub fn boolean_parameter(p: &Parameters, var: Var) -> Option<bool> {
+    (var == Var::StartInEquilibrium).then_some(p.start_in_equilibrium)
+}
+
 /// Value of an Integer parameter (a model choice).
 pub fn integer_parameter(p: &Parameters, var: Var) -> Option<i32> {
     match var {
@@ -613,6 +629,9 @@ pub fn start_value(var: Var) -> Option<String> {
         return Some(format_real(*v));
     }
     if let Some(v) = integer_parameter(&p, var) {
+        return Some(v.to_string());
+    }
+    if let Some(v) = boolean_parameter(&p, var) {
         return Some(v.to_string());
     }
     (var == Var::ABase).then(|| format_real(0.0))

@@ -87,6 +87,9 @@ pub struct Parameters {
     pub c_v: f64,
     /// Initial displacement, m.
     pub x_start: f64,
+    /// Start at the static equilibrium `R(x) = m (g - a_base(0))` nearest to 0 instead
+    /// of at `x_start`.
+    pub start_in_equilibrium: bool,
     /// Initial velocity, m/s.
     pub v_start: f64,
 }
@@ -120,6 +123,7 @@ impl Default for Parameters {
             x_star: 0.35,
             c_v: 0.0,
             x_start: 0.0,
+            start_in_equilibrium: false,
             // sqrt(2 * 2000 J / 142.85 kg)
             v_start: 5.291634914655725,
         }
@@ -192,6 +196,18 @@ impl Parameters {
             }
         }
         Ok(())
+    }
+}
+
+impl Parameters {
+    /// The initial displacement with base acceleration `a_base` at the start:
+    /// `x_start`, or with `start_in_equilibrium` the static equilibrium nearest to 0
+    /// (`None` if the spring cannot carry the load within the search range).
+    pub fn initial_displacement(&self, a_base: f64) -> Option<f64> {
+        if !self.start_in_equilibrium {
+            return Some(self.x_start);
+        }
+        super::spring::static_equilibrium(self, self.m * (self.g - a_base))
     }
 }
 

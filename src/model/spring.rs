@@ -90,6 +90,67 @@ pub fn stiffness_sign(p: &Parameters) -> Option<f64> {
     Some(if scale >= 0.0 { 1.0 } else { -1.0 })
 }
 
+/// How far from the neutral position [`static_equilibrium`] searches, m.
+pub const EQUILIBRIUM_SEARCH: f64 = 4.0;
+
+/// The displacement nearest to 0 where the spring carries `load` (N, + down):
+/// `R(x) = load`. The characteristics need not be monotone (the geometric one has a
+/// depression), so the search walks outward from 0 in both directions in 1 mm
+/// brackets up to [`EQUILIBRIUM_SEARCH`] and bisects the first sign change to full
+/// precision.
+pub fn static_equilibrium(p: &Parameters, load: f64) -> Option<f64> {
+    let g = |x: f64| restoring_force(p, x) - load;
+    let g0 = g(0.0);
+    if g0 == 0.0 {
+        return Some(0.0);
+    }
+    let h = 1e-3;
+    let steps = (EQUILIBRIUM_SEARCH / h) as u32;
+    let (mut below, mut above) = (g0, g0);
+    for i in 1..=steps {
+        for (side, last) in [(1.0, &mut below), (-1.0, &mut above)] {
+            let x = side * f64::from(i) * h;
+            let gx = g(x);
+            if !gx.is_finite() {
+                continue;
+            }
+            if gx == 0.0 {
+                return Some(x);
+            }
+            if (gx > 0.0) != (*last > 0.0) {
+                let (mut lo, mut hi) = (x - side * h, x);
+                for _ in 0..200 {
+                    let mid = 0.5 * (lo + hi);
+                    if mid == lo || mid == hi {
+                        break;
+                    }
+                    if (g(mid) > 0.0) == (g(lo) > 0.0) {
+                        lo = mid;
+                    } else {
+                        hi = mid;
+                    }
+                }
+                return Some(if g(lo).abs() <= g(hi).abs() { lo } else { hi });
+            }
+            *last = gx;
+        }
+    }
+    None
+}
+
+/// The displacements where the restoring-force characteristic is valid. The tanh fit
+/// (paper eq. 10) describes the springs from their unstrained point on (`x + x0 >= 0`);
+/// below it the fit heads toward `-(h + a)` and pulls much harder than the springs'
+/// geometry does (1.2x the geometric model's force at x = -0.05 m, 1.5x at -0.11 m,
+/// 2.2x at -0.2 m, with the defaults). The geometric model is the springs themselves,
+/// and the linear reference is linear everywhere: both are valid at every `x`.
+pub fn valid_displacements(p: &Parameters) -> (f64, f64) {
+    match p.spring_model {
+        SpringModel::Tanh => (-p.x0, f64::INFINITY),
+        SpringModel::Geometric | SpringModel::Linear => (f64::NEG_INFINITY, f64::INFINITY),
+    }
+}
+
 /// Potential energy of the elastic system, J, with `dU/dx = R(x)` and `U = 0` where the
 /// characteristic starts (`x = -x0`). Closed form for all three models.
 pub fn spring_potential(p: &Parameters, x: f64) -> f64 {

@@ -45,7 +45,10 @@ impl ModelExchange {
                 return Err(SimulationError::NonFiniteInput { name, value });
             }
         }
-        let state = [params.x_start, params.v_start, 0.0];
+        let x = params
+            .initial_displacement(a_base)
+            .ok_or(SimulationError::NoEquilibrium { a_base })?;
+        let state = [x, params.v_start, 0.0];
         let discrete = DiscreteState::of(&params, a_base, &state);
         let mut me = Self {
             params,
@@ -177,6 +180,12 @@ impl ModelExchange {
     fn note_extremes_here(&mut self) {
         let (a_body, f_base) = self.acceleration_and_base_force();
         self.extremes.include(a_body, f_base);
+    }
+
+    /// The smallest and largest `x` at the accepted points so far and now.
+    pub fn displacement_range(&self) -> (f64, f64) {
+        let x = self.state[X];
+        (self.stop_x_min.min(x), self.stop_x_max.max(x))
     }
 
     /// The outputs of SPEC section 2 at the current (possibly trial) state.

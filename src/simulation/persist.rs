@@ -27,6 +27,7 @@ pub fn encode_parameters(p: &Parameters, w: &mut WordWriter) {
     w.f64s(&[p.x_start, p.v_start]);
     w.u64(p.spring_model as u64);
     w.u64(p.friction_model as u64);
+    w.bool(p.start_in_equilibrium);
 }
 
 /// Reads parameters and checks them with [`Parameters::validate`].
@@ -65,6 +66,7 @@ pub fn decode_parameters(r: &mut WordReader) -> Result<Parameters, DecodeError> 
         .ok()
         .and_then(FrictionModel::from_index)
         .ok_or_else(|| DecodeError(format!("friction_model code {friction} is invalid")))?;
+    p.start_in_equilibrium = r.bool()?;
     p.validate().map_err(|e| DecodeError(e.to_string()))?;
     Ok(p)
 }
