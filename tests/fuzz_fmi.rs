@@ -537,18 +537,13 @@ impl Session<'_> {
     /// fmi2NewDiscreteStates and its oracle: one call settles every switch, and
     /// afterwards every event indicator is strictly positive (no event cascade).
     fn new_discrete_states(&mut self) {
-        let mut info = fmi2EventInfo {
-            newDiscreteStatesNeeded: 9,
-            terminateSimulation: 9,
-            nominalsOfContinuousStatesChanged: 9,
-            valuesOfContinuousStatesChanged: 9,
-            nextEventTimeDefined: 9,
-            nextEventTime: -1.0,
-        };
-        // SAFETY: a live instance and a writable fmi2EventInfo.
-        let status = self.call("new_discrete_states", |f| unsafe {
-            (f.api.new_discrete_states.unwrap())(f.c, &mut info)
+        let mut info = None;
+        let status = self.call("new_discrete_states", |f| {
+            let (s, i) = f.new_discrete_states();
+            info = Some(i);
+            s
         });
+        let info = info.expect("called");
         if status != OK {
             return;
         }

@@ -26,16 +26,7 @@ fn enter_event_mode(f: &Instance) -> fmi2Status {
     unsafe { (f.api.enter_event_mode.unwrap())(f.c) }
 }
 fn new_discrete_states(f: &Instance) -> (fmi2Status, fmi2EventInfo) {
-    let mut info = fmi2EventInfo {
-        newDiscreteStatesNeeded: 9,
-        terminateSimulation: 9,
-        nominalsOfContinuousStatesChanged: 9,
-        valuesOfContinuousStatesChanged: 9,
-        nextEventTimeDefined: 9,
-        nextEventTime: -1.0,
-    };
-    let s = unsafe { (f.api.new_discrete_states.unwrap())(f.c, &mut info) };
-    (s, info)
+    f.new_discrete_states()
 }
 fn enter_continuous_time_mode(f: &Instance) -> fmi2Status {
     unsafe { (f.api.enter_continuous_time_mode.unwrap())(f.c) }

@@ -108,49 +108,38 @@ fn do_step_and_a_whole_co_simulation_step_do_not_allocate() {
     });
     assert_eq!(during_steps, 0, "allocations in 1000 fmi2DoStep calls");
 
-    // 1000 more with a base excitation, reading every output each step.
+    // Co-simulation steps `from..to` with a base excitation, reading every output
+    // each step; returns the allocations they made.
     let mut outputs = [0.0; 10];
     let mut stuck = 0;
-    let during_co_simulation = allocations_in(|| {
-        for i in 1000..2000 {
-            let t = f64::from(i) * h;
-            let a_base = 40.0 * (25.0 * t).sin();
-            // SAFETY: as above.
-            unsafe {
-                assert_eq!(fmi2SetReal(c, &A_BASE, 1, &a_base), ok);
-                assert_eq!(fmi2DoStep(c, t, h, 1), ok);
-                assert_eq!(
-                    fmi2GetReal(c, X.as_ptr(), X.len(), outputs.as_mut_ptr()),
-                    ok
-                );
-                assert_eq!(fmi2GetBoolean(c, &STUCK, 1, &mut stuck), ok);
+    let mut co_simulate = |from: u32, to: u32| {
+        allocations_in(|| {
+            for i in from..to {
+                let t = f64::from(i) * h;
+                let a_base = 40.0 * (25.0 * t).sin();
+                // SAFETY: as above.
+                unsafe {
+                    assert_eq!(fmi2SetReal(c, &A_BASE, 1, &a_base), ok);
+                    assert_eq!(fmi2DoStep(c, t, h, 1), ok);
+                    assert_eq!(
+                        fmi2GetReal(c, X.as_ptr(), X.len(), outputs.as_mut_ptr()),
+                        ok
+                    );
+                    assert_eq!(fmi2GetBoolean(c, &STUCK, 1, &mut stuck), ok);
+                }
             }
-        }
-    });
-    // The rebound passes x = -x0 here, below which the tanh fit is extrapolated: the
-    // FMU logs that warning once per run, and formatting and passing the message
-    // allocates (6 allocations measured). Nothing else may.
+        })
+    };
+    // The rebound passes x = -x0 in the first 1000, below which the tanh fit is
+    // extrapolated: the FMU logs that warning once per run, and formatting and
+    // passing the message allocates (6 allocations measured). Nothing else may.
+    let during_co_simulation = co_simulate(1000, 2000);
     assert!(
         during_co_simulation <= 8,
         "{during_co_simulation} allocations in 1000 co-simulation steps"
     );
     // After it, 1000 more co-simulation steps allocate nothing at all.
-    let after_the_warning = allocations_in(|| {
-        for i in 2000..3000 {
-            let t = f64::from(i) * h;
-            let a_base = 40.0 * (25.0 * t).sin();
-            // SAFETY: as above.
-            unsafe {
-                assert_eq!(fmi2SetReal(c, &A_BASE, 1, &a_base), ok);
-                assert_eq!(fmi2DoStep(c, t, h, 1), ok);
-                assert_eq!(
-                    fmi2GetReal(c, X.as_ptr(), X.len(), outputs.as_mut_ptr()),
-                    ok
-                );
-                assert_eq!(fmi2GetBoolean(c, &STUCK, 1, &mut stuck), ok);
-            }
-        }
-    });
+    let after_the_warning = co_simulate(2000, 3000);
     assert_eq!(
         after_the_warning, 0,
         "allocations in 1000 co-simulation steps"

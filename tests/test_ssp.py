@@ -155,9 +155,12 @@ def test_system_structure(ssp_dir):
 @pytest.mark.parametrize("name", SETS)
 def test_sets_come_from_the_model_description(ssp_dir, parameters, name):
     """Each set lists every parameter of the FMU with its type, and its start value
-    unless the set overrides it."""
+    unless the set overrides it. Booleans at their start value are left out: fmpy
+    0.3.32 would read their "false" as true."""
     got = read_set(ssp_dir, name)
-    assert list(got) == list(parameters)
+    expected = [p for p, v in parameters.items()
+                if v.type != "Boolean" or p in OVERRIDES[name]]
+    assert list(got) == expected
     for pname, (ssv_type, text) in got.items():
         var = parameters[pname]
         want_type = "Integer" if var.type == "Enumeration" else var.type

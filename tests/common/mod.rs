@@ -262,6 +262,22 @@ impl Instance {
         unsafe { Self::adopt(c, name) }
     }
 
+    /// fmi2NewDiscreteStates, with every field of the event info preset to a value
+    /// the FMU must overwrite.
+    pub fn new_discrete_states(&self) -> (fmi2Status, fmi2EventInfo) {
+        let mut info = fmi2EventInfo {
+            newDiscreteStatesNeeded: 9,
+            terminateSimulation: 9,
+            nominalsOfContinuousStatesChanged: 9,
+            valuesOfContinuousStatesChanged: 9,
+            nextEventTimeDefined: 9,
+            nextEventTime: -1.0,
+        };
+        // SAFETY: a live instance and a writable fmi2EventInfo.
+        let s = unsafe { (self.api.new_discrete_states.unwrap())(self.c, &mut info) };
+        (s, info)
+    }
+
     /// Takes ownership of an instance made by a raw fmi2Instantiate call.
     ///
     /// # Safety
