@@ -95,6 +95,16 @@ impl std::fmt::Display for SimulationError {
 
 impl std::error::Error for SimulationError {}
 
+/// `value` if it is finite, else the error naming it: inputs and times are refused
+/// unless finite.
+pub(crate) fn finite(name: &'static str, value: f64) -> Result<f64, SimulationError> {
+    if value.is_finite() {
+        Ok(value)
+    } else {
+        Err(SimulationError::NonFiniteInput { name, value })
+    }
+}
+
 impl From<StepError> for SimulationError {
     fn from(e: StepError) -> Self {
         Self::Solver(e)
@@ -164,7 +174,7 @@ impl Extremes {
 }
 
 /// Most candidate extremes one step can hold: one per sample bracket, plus the end.
-pub const MAX_STEP_CANDIDATES: usize = SAMPLE_INTERVALS + 1;
+const MAX_STEP_CANDIDATES: usize = SAMPLE_INTERVALS + 1;
 
 /// The points of the integrator's current step where `a_body` and `F_base` may take
 /// their extremes: where the jerk vanishes inside the step (located on the dense
@@ -172,10 +182,10 @@ pub const MAX_STEP_CANDIDATES: usize = SAMPLE_INTERVALS + 1;
 /// there). They join the running extremes as the simulation passes them; a restart
 /// drops those not yet reached, since that part of the step is never lived.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct StepCandidates {
-    pub len: usize,
+struct StepCandidates {
+    len: usize,
     /// `(time, a_body, F_base)`, in time order.
-    pub points: [(f64, f64, f64); MAX_STEP_CANDIDATES],
+    points: [(f64, f64, f64); MAX_STEP_CANDIDATES],
 }
 
 impl Default for StepCandidates {
@@ -188,7 +198,7 @@ impl Default for StepCandidates {
 }
 
 impl StepCandidates {
-    pub(crate) fn push(&mut self, time: f64, a_body: f64, f_base: f64) {
+    fn push(&mut self, time: f64, a_body: f64, f_base: f64) {
         if self.len < MAX_STEP_CANDIDATES {
             self.points[self.len] = (time, a_body, f_base);
             self.len += 1;
@@ -268,21 +278,11 @@ impl Simulation {
         params
             .validate()
             .map_err(SimulationError::InvalidParameter)?;
-        if !a_base.is_finite() {
-            return Err(SimulationError::NonFiniteInput {
-                name: "a_base",
-                value: a_base,
-            });
-        }
+        finite("a_base", a_base)?;
         if !(tolerance.is_finite() && tolerance > 0.0 && tolerance < 1.0) {
             return Err(SimulationError::InvalidTolerance(tolerance));
         }
-        if !start_time.is_finite() {
-            return Err(SimulationError::NonFiniteInput {
-                name: "startTime",
-                value: start_time,
-            });
-        }
+        finite("startTime", start_time)?;
         let mut atol = ABSOLUTE_SCALE;
         for a in &mut atol {
             *a *= tolerance;
@@ -350,12 +350,7 @@ impl Simulation {
         &mut self,
         a_base: f64,
     ) -> Result<Option<(Mode, Mode)>, SimulationError> {
-        if !a_base.is_finite() {
-            return Err(SimulationError::NonFiniteInput {
-                name: "a_base",
-                value: a_base,
-            });
-        }
+        finite("a_base", a_base)?;
         if a_base == self.a_base {
             return Ok(None);
         }
@@ -429,12 +424,7 @@ impl Simulation {
         stepping: Stepping,
         mut on_event: impl FnMut(&EventRecord),
     ) -> Result<(), SimulationError> {
-        if !t_target.is_finite() {
-            return Err(SimulationError::NonFiniteInput {
-                name: "target time",
-                value: t_target,
-            });
-        }
+        finite("target time", t_target)?;
         if t_target < self.time {
             return Err(SimulationError::TimeBackwards {
                 now: self.time,
@@ -632,93 +622,156 @@ impl Simulation {
         (self.a_base + f.relative_acceleration, f)
     }
 
-    /// The friction piece at the present point, and the running extremes of `a_body`
-    /// and `F_base` up to it: those up to the start of the current step and the
-    /// candidates of the step reached so far (the present point itself is added by
-    /// `outputs_of` and `sensitivities_of`).
-    fn present(&self) -> (FrictionPiece, Extremes) {
+    /// The present point: the state in its mode and friction piece, and the running
+    /// extremes up to it (those up to the start of the current step and the
+    /// candidates of the step reached so far).
+    fn present(&self) -> Present<'_> {
         let mut extremes = self.extremes;
         for &(_, a, f) in self.candidates.up_to(self.time) {
             extremes.include(a, f);
         }
-        let piece = friction_piece(&self.params, self.state[X], self.mode.direction());
-        (piece, extremes)
+        Present {
+            params: &self.params,
+            mode: self.mode,
+            piece: friction_piece(&self.params, self.state[X], self.mode.direction()),
+            a_base: self.a_base,
+            state: &self.state,
+            stops: (self.stop_x_min, self.stop_x_max),
+            extremes,
+        }
     }
 
-    /// The smallest and largest `x` so far (`x_min`, `x_max`), without the rest of
-    /// the outputs.
-    pub fn displacement_range(&self) -> (f64, f64) {
-        let x = self.state[X];
-        (self.stop_x_min.min(x), self.stop_x_max.max(x))
+    /// Where the motion so far has left the range in which the restoring-force
+    /// characteristic is valid, if it has: the `x` reached and the bound passed.
+    pub fn outside_valid_range(&self) -> Option<(f64, f64)> {
+        self.present().outside_valid_range()
+    }
+
+    /// `dy/dt` at the present state in the present mode.
+    pub fn derivatives(&self) -> State {
+        dynamics::derivatives(&self.params, self.mode, self.a_base, &self.state)
     }
 
     /// The outputs of SPEC section 2 at the current time.
     pub fn outputs(&self) -> Outputs {
-        let (piece, extremes) = self.present();
-        let x_range = (self.stop_x_min, self.stop_x_max);
-        outputs_of(
-            &self.params,
-            self.mode,
-            piece,
-            self.a_base,
-            &self.state,
-            x_range,
-            extremes,
-        )
+        self.present().outputs()
     }
 
     /// The partial derivatives of the outputs at the present point (see
     /// [`Sensitivities`]); in co-simulation the input is the only known.
     pub fn sensitivities(&self) -> Sensitivities {
-        let (piece, extremes) = self.present();
-        let x_range = (self.stop_x_min, self.stop_x_max);
-        sensitivities_of(
-            &self.params,
-            self.mode,
-            piece,
-            self.a_base,
-            &self.state,
-            x_range,
-            extremes,
-        )
+        self.present().sensitivities()
     }
 }
 
-/// The outputs at state `y` in `mode` (friction by `piece`), given the extremes of
-/// `x` at the stops so far and the running extremes of `a_body` and `F_base` up to
-/// now; the present point joins both. Shared by co-simulation and Model Exchange.
-pub(crate) fn outputs_of(
-    p: &Parameters,
-    mode: Mode,
-    piece: FrictionPiece,
-    a_base: f64,
-    y: &State,
-    (stop_x_min, stop_x_max): (f64, f64),
-    mut extremes: Extremes,
-) -> Outputs {
-    let (x, v) = (y[X], y[V]);
-    let forces = dynamics::segment_forces(p, mode, piece, a_base, y);
-    let a_body = a_base + forces.relative_acceleration;
-    extremes.include(a_body, forces.base);
-    Outputs {
-        x,
-        v,
-        a_body,
-        f_spring: forces.spring,
-        f_friction: forces.friction,
-        f_base: forces.base,
-        e_dissipated: y[DISSIPATED],
-        // Between stops x moves monotonically, so the running extremes are the stops'
-        // extremes and the current x.
-        x_max: stop_x_max.max(x),
-        x_min: stop_x_min.min(x),
-        a_body_peak: extremes.a_body_max.abs().max(extremes.a_body_min.abs()),
-        a_body_max: extremes.a_body_max,
-        a_body_min: extremes.a_body_min,
-        f_base_max: extremes.f_base_max,
-        f_base_min: extremes.f_base_min,
-        stuck: mode == Mode::Stuck,
-        sliding: mode.direction() as i32,
+/// The present point of a run, co-simulation or Model Exchange: what its outputs and
+/// their sensitivities are computed from.
+pub(crate) struct Present<'a> {
+    pub params: &'a Parameters,
+    pub mode: Mode,
+    /// The friction law's piece the present segment uses.
+    pub piece: FrictionPiece,
+    pub a_base: f64,
+    pub state: &'a State,
+    /// `(x_min, x_max)` at the stops so far.
+    pub stops: (f64, f64),
+    /// Running extremes of `a_body` and `F_base` before the present point, which
+    /// joins them in [`Present::outputs`].
+    pub extremes: Extremes,
+}
+
+impl Present<'_> {
+    /// `x_min` and `x_max` up to now: between stops x moves monotonically, so they
+    /// are the stops' extremes and the present x.
+    pub fn displacement_range(&self) -> (f64, f64) {
+        let x = self.state[X];
+        (self.stops.0.min(x), self.stops.1.max(x))
+    }
+
+    /// See [`Simulation::outside_valid_range`].
+    pub fn outside_valid_range(&self) -> Option<(f64, f64)> {
+        let (x_min, x_max) = self.displacement_range();
+        let (lo, hi) = crate::model::spring::valid_displacements(self.params);
+        if x_min < lo {
+            Some((x_min, lo))
+        } else if x_max > hi {
+            Some((x_max, hi))
+        } else {
+            None
+        }
+    }
+
+    fn forces(&self) -> dynamics::Forces {
+        dynamics::segment_forces(self.params, self.mode, self.piece, self.a_base, self.state)
+    }
+
+    /// The outputs of SPEC section 2 at this point.
+    pub fn outputs(&self) -> Outputs {
+        let forces = self.forces();
+        let a_body = self.a_base + forces.relative_acceleration;
+        let mut extremes = self.extremes;
+        extremes.include(a_body, forces.base);
+        let (x_min, x_max) = self.displacement_range();
+        Outputs {
+            x: self.state[X],
+            v: self.state[V],
+            a_body,
+            f_spring: forces.spring,
+            f_friction: forces.friction,
+            f_base: forces.base,
+            e_dissipated: self.state[DISSIPATED],
+            x_max,
+            x_min,
+            a_body_peak: extremes.a_body_max.abs().max(extremes.a_body_min.abs()),
+            a_body_max: extremes.a_body_max,
+            a_body_min: extremes.a_body_min,
+            f_base_max: extremes.f_base_max,
+            f_base_min: extremes.f_base_min,
+            stuck: self.mode == Mode::Stuck,
+            sliding: self.mode.direction() as i32,
+        }
+    }
+
+    /// The sensitivities at this point (see [`Sensitivities`]).
+    pub fn sensitivities(&self) -> Sensitivities {
+        let (p, mode, piece, a_base, y) =
+            (self.params, self.mode, self.piece, self.a_base, self.state);
+        let (stop_x_min, stop_x_max) = self.stops;
+        let extremes = self.extremes;
+        let f = self.forces();
+        let g = dynamics::segment_force_gradients(p, mode, piece, y);
+        let a_body = a_base + f.relative_acceleration;
+        let d_a_body = lift(&g.relative_acceleration) + Sensitivity::new(0.0, 0.0, 0.0, 1.0);
+        let d_f_base = lift(&g.base);
+        let zero = Sensitivity::zeros();
+        let where_extreme = |present: f64, extreme: f64, is_max: bool, d: Sensitivity| {
+            let reached = if is_max {
+                present >= extreme
+            } else {
+                present <= extreme
+            };
+            if reached { d } else { zero }
+        };
+        let d_x = Sensitivity::new(1.0, 0.0, 0.0, 0.0);
+        let peak_before = extremes.a_body_max.abs().max(extremes.a_body_min.abs());
+        let rows = dynamics::segment_derivative_gradients(p, mode, piece, a_base, y);
+        Sensitivities {
+            x: d_x,
+            v: Sensitivity::new(0.0, 1.0, 0.0, 0.0),
+            a_body: d_a_body,
+            f_spring: lift(&g.spring),
+            f_friction: lift(&g.friction),
+            f_base: d_f_base,
+            e_dissipated: Sensitivity::new(0.0, 0.0, 1.0, 0.0),
+            x_max: where_extreme(y[X], stop_x_max, true, d_x),
+            x_min: where_extreme(y[X], stop_x_min, false, d_x),
+            a_body_peak: where_extreme(a_body.abs(), peak_before, true, d_a_body * a_body.signum()),
+            a_body_max: where_extreme(a_body, extremes.a_body_max, true, d_a_body),
+            a_body_min: where_extreme(a_body, extremes.a_body_min, false, d_a_body),
+            f_base_max: where_extreme(f.base, extremes.f_base_max, true, d_f_base),
+            f_base_min: where_extreme(f.base, extremes.f_base_min, false, d_f_base),
+            derivatives: rows.map(|r| lift(&r)),
+        }
     }
 }
 
@@ -753,52 +806,6 @@ pub struct Sensitivities {
 /// A gradient over `(x, v, a_base)` as a [`Sensitivity`] (no dependence on `E`).
 fn lift(g: &dynamics::Gradient) -> Sensitivity {
     Sensitivity::new(g[0], g[1], 0.0, g[2])
-}
-
-/// The sensitivities at the same point [`outputs_of`] describes (same arguments).
-pub(crate) fn sensitivities_of(
-    p: &Parameters,
-    mode: Mode,
-    piece: FrictionPiece,
-    a_base: f64,
-    y: &State,
-    (stop_x_min, stop_x_max): (f64, f64),
-    extremes: Extremes,
-) -> Sensitivities {
-    let f = dynamics::segment_forces(p, mode, piece, a_base, y);
-    let g = dynamics::segment_force_gradients(p, mode, piece, y);
-    let a_body = a_base + f.relative_acceleration;
-    let d_a_body = lift(&g.relative_acceleration) + Sensitivity::new(0.0, 0.0, 0.0, 1.0);
-    let d_f_base = lift(&g.base);
-    let zero = Sensitivity::zeros();
-    let where_extreme = |present: f64, extreme: f64, is_max: bool, d: Sensitivity| {
-        let reached = if is_max {
-            present >= extreme
-        } else {
-            present <= extreme
-        };
-        if reached { d } else { zero }
-    };
-    let d_x = Sensitivity::new(1.0, 0.0, 0.0, 0.0);
-    let peak_before = extremes.a_body_max.abs().max(extremes.a_body_min.abs());
-    let rows = dynamics::segment_derivative_gradients(p, mode, piece, a_base, y);
-    Sensitivities {
-        x: d_x,
-        v: Sensitivity::new(0.0, 1.0, 0.0, 0.0),
-        a_body: d_a_body,
-        f_spring: lift(&g.spring),
-        f_friction: lift(&g.friction),
-        f_base: d_f_base,
-        e_dissipated: Sensitivity::new(0.0, 0.0, 1.0, 0.0),
-        x_max: where_extreme(y[X], stop_x_max, true, d_x),
-        x_min: where_extreme(y[X], stop_x_min, false, d_x),
-        a_body_peak: where_extreme(a_body.abs(), peak_before, true, d_a_body * a_body.signum()),
-        a_body_max: where_extreme(a_body, extremes.a_body_max, true, d_a_body),
-        a_body_min: where_extreme(a_body, extremes.a_body_min, false, d_a_body),
-        f_base_max: where_extreme(f.base, extremes.f_base_max, true, d_f_base),
-        f_base_min: where_extreme(f.base, extremes.f_base_min, false, d_f_base),
-        derivatives: rows.map(|r| lift(&r)),
-    }
 }
 
 pub mod model_exchange;

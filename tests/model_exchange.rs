@@ -5,7 +5,7 @@
 
 mod common;
 
-use common::{ERROR, FmuState, Instance, OK, vr};
+use common::{ERROR, Instance, OK, vr};
 use fmi_sys::fmi2::*;
 
 /// Value references of the state derivatives.
@@ -426,7 +426,6 @@ fn fmu_states_round_trip_in_model_exchange_and_are_refused_across_interfaces() {
         assert_eq!(owner.free_state(state), OK);
     }
     assert_eq!(f.free_state(&mut foreign), OK);
-    let _ = FmuState(std::ptr::null_mut());
 }
 
 #[test]

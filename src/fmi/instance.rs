@@ -32,13 +32,6 @@ impl Failure {
         }
     }
 
-    pub fn warning(message: impl Into<String>) -> Self {
-        Self {
-            status: fmi2::fmi2Status_fmi2Warning,
-            message: message.into(),
-        }
-    }
-
     pub fn discard(message: impl Into<String>) -> Self {
         Self {
             status: fmi2::fmi2Status_fmi2Discard,
@@ -433,15 +426,7 @@ impl Instance {
     fn state_derivatives(&mut self, function: &str) -> Outcome<[f64; 3]> {
         match self.core.interface {
             Interface::ModelExchange => Ok(self.model(function)?.derivatives()),
-            Interface::CoSimulation => {
-                let sim = self.simulation(function)?;
-                Ok(crate::model::dynamics::derivatives(
-                    sim.parameters(),
-                    sim.mode(),
-                    sim.base_acceleration(),
-                    sim.state(),
-                ))
-            }
+            Interface::CoSimulation => Ok(self.simulation(function)?.derivatives()),
         }
     }
 
@@ -781,28 +766,23 @@ impl Instance {
         if self.core.range_warned {
             return;
         }
-        let range = match self.core.interface {
+        let outside = match self.core.interface {
             Interface::CoSimulation => self
                 .core
                 .simulation
                 .as_ref()
-                .map(|s| s.displacement_range()),
+                .and_then(|s| s.outside_valid_range()),
             Interface::ModelExchange => self
                 .core
                 .model_exchange
                 .as_ref()
-                .map(|m| m.displacement_range()),
+                .and_then(|m| m.outside_valid_range()),
         };
-        let Some((x_min, x_max)) = range else {
+        let Some((x, bound)) = outside else {
             return;
         };
-        let p = self.current_parameters();
-        let (lo, hi) = crate::model::spring::valid_displacements(&p);
-        if x_min >= lo && x_max <= hi {
-            return;
-        }
         self.core.range_warned = true;
-        let (x, bound) = if x_min < lo { (x_min, lo) } else { (x_max, hi) };
+        let p = self.current_parameters();
         let message = format!(
             "{function}: x reached {} m, beyond {} m, where the restoring-force \
              characteristic (spring_model {}) is no longer valid: the tanh fit holds for \

@@ -10,7 +10,7 @@
 //! stops, and the extremes of `a_body` and `F_base` inside a step are events of their
 //! own (indicator 4, the jerk's sign change), so they are exact too.
 
-use super::{Extremes, Outputs, Sensitivities, SimulationError, outputs_of, sensitivities_of};
+use super::{Extremes, Outputs, Present, Sensitivities, SimulationError, finite};
 use crate::model::dynamics::{self, State, V, X};
 use crate::model::indicators::{self, DiscreteState, EVENT_INDICATORS, Update};
 use crate::model::{Mode, Parameters};
@@ -40,11 +40,8 @@ impl ModelExchange {
         params
             .validate()
             .map_err(SimulationError::InvalidParameter)?;
-        for (name, value) in [("startTime", start_time), ("a_base", a_base)] {
-            if !value.is_finite() {
-                return Err(SimulationError::NonFiniteInput { name, value });
-            }
-        }
+        finite("startTime", start_time)?;
+        finite("a_base", a_base)?;
         let x = params
             .initial_displacement(a_base)
             .ok_or(SimulationError::NoEquilibrium { a_base })?;
@@ -82,10 +79,6 @@ impl ModelExchange {
         self.discrete.mode
     }
 
-    pub fn discrete_state(&self) -> &DiscreteState {
-        &self.discrete
-    }
-
     pub fn base_acceleration(&self) -> f64 {
         self.a_base
     }
@@ -93,36 +86,21 @@ impl ModelExchange {
     /// fmi2SetTime. The model is autonomous between input changes; the time is kept
     /// for the outputs and the FMU state.
     pub fn set_time(&mut self, t: f64) -> Result<(), SimulationError> {
-        if !t.is_finite() {
-            return Err(SimulationError::NonFiniteInput {
-                name: "time",
-                value: t,
-            });
-        }
-        self.time = t;
+        self.time = finite("time", t)?;
         Ok(())
     }
 
     /// fmi2SetContinuousStates: the importer's (trial) state. Refused unless finite.
     pub fn set_state(&mut self, y: State) -> Result<(), SimulationError> {
-        if let Some(&value) = y.iter().find(|v| !v.is_finite()) {
-            return Err(SimulationError::NonFiniteInput {
-                name: "continuous state",
-                value,
-            });
+        for &value in &y {
+            finite("continuous state", value)?;
         }
         self.state = y;
         Ok(())
     }
 
     pub fn set_base_acceleration(&mut self, a_base: f64) -> Result<(), SimulationError> {
-        if !a_base.is_finite() {
-            return Err(SimulationError::NonFiniteInput {
-                name: "a_base",
-                value: a_base,
-            });
-        }
-        self.a_base = a_base;
+        self.a_base = finite("a_base", a_base)?;
         Ok(())
     }
 
@@ -182,38 +160,32 @@ impl ModelExchange {
         self.extremes.include(a_body, f_base);
     }
 
-    /// The smallest and largest `x` at the accepted points so far and now.
-    pub fn displacement_range(&self) -> (f64, f64) {
-        let x = self.state[X];
-        (self.stop_x_min.min(x), self.stop_x_max.max(x))
+    /// The present (possibly trial) point, with the extremes of the accepted points.
+    fn present(&self) -> Present<'_> {
+        Present {
+            params: &self.params,
+            mode: self.discrete.mode,
+            piece: self.discrete.piece,
+            a_base: self.a_base,
+            state: &self.state,
+            stops: (self.stop_x_min, self.stop_x_max),
+            extremes: self.extremes,
+        }
+    }
+
+    /// As [`super::Simulation::outside_valid_range`], over the accepted points and now.
+    pub fn outside_valid_range(&self) -> Option<(f64, f64)> {
+        self.present().outside_valid_range()
     }
 
     /// The outputs of SPEC section 2 at the current (possibly trial) state.
     pub fn outputs(&self) -> Outputs {
-        let d = &self.discrete;
-        outputs_of(
-            &self.params,
-            d.mode,
-            d.piece,
-            self.a_base,
-            &self.state,
-            (self.stop_x_min, self.stop_x_max),
-            self.extremes,
-        )
+        self.present().outputs()
     }
 
     /// The partial derivatives of the outputs and derivatives at the present state.
     pub fn sensitivities(&self) -> Sensitivities {
-        let d = &self.discrete;
-        sensitivities_of(
-            &self.params,
-            d.mode,
-            d.piece,
-            self.a_base,
-            &self.state,
-            (self.stop_x_min, self.stop_x_max),
-            self.extremes,
-        )
+        self.present().sensitivities()
     }
 
     /// Writes the complete state, so that [`ModelExchange::decode`] continues it bit for bit.
@@ -305,7 +277,7 @@ mod tests {
         let mut me = ModelExchange::new(p, 0.0, 0.0).unwrap();
         let mut rng: u64 = 0x2545_f491_4f6c_dd1d;
         let (h, mut t, mut events, mut changes, mut stuck_samples) = (1e-5, 0.0, 0, 0, 0);
-        for ms in 0..1000 {
+        for _ in 0..1000 {
             rng ^= rng << 13;
             rng ^= rng >> 7;
             rng ^= rng << 17;
@@ -336,7 +308,6 @@ mod tests {
                 me.completed_step();
             }
             stuck_samples += usize::from(me.mode() == Mode::Stuck);
-            let _ = ms;
         }
         assert!(
             events > 10,
