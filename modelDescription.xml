@@ -1,7 +1,7 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="QzsIsolator" guid="{b7ea65f4-4248-14d3-7da1-84fff3d2608f}" description="Impact and vibration isolator with quasi-zero stiffness and displacement-dependent Coulomb friction; events (stops, stick-slip, friction kinks) located in time" author="QzsIsolator developers" version="0.1.0" generationTool="qzs_isolator (Rust)" variableNamingConvention="flat" numberOfEventIndicators="5">
+<fmiModelDescription fmiVersion="2.0" modelName="QzsIsolator" guid="{d8ea9c88-2cf2-d609-fe34-184d6b7e66d8}" description="Impact and vibration isolator with quasi-zero stiffness and displacement-dependent Coulomb friction; events (stops, stick-slip, friction kinks) located in time" author="QzsIsolator developers" version="0.1.0" generationTool="qzs_isolator (Rust)" variableNamingConvention="flat" numberOfEventIndicators="5">
   <ModelExchange modelIdentifier="QzsIsolator" needsExecutionTool="false" completedIntegratorStepNotNeeded="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"/>
-  <CoSimulation modelIdentifier="QzsIsolator" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"/>
+  <CoSimulation modelIdentifier="QzsIsolator" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="true" maxOutputDerivativeOrder="1" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"/>
   <UnitDefinitions>
     <Unit name="1"><BaseUnit/></Unit>
     <Unit name="kg"><BaseUnit kg="1"/></Unit>
@@ -102,142 +102,174 @@
       <Real unit="m/s" start="5.291634914655725"/>
     </ScalarVariable>
     <!-- 20 -->
+    <ScalarVariable name="m_base" valueReference="19" description="Base mass: 0 for a base whose motion is prescribed by a_base; &gt; 0 for a base mass the FMU carries, driven by F_ext (force coupling: no output depends directly on F_ext through the base's motion)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg" min="0" start="0"/>
+    </ScalarVariable>
+    <!-- 21 -->
     <ScalarVariable name="spring_model" valueReference="100" description="Restoring force model: 1 tanh (the paper's fit, eq. 10), 2 geometric (two pairs of inclined springs, eq. 1), 3 linear (reference spring c_lin)" causality="parameter" variability="fixed" initial="exact">
       <Integer min="1" max="3" start="1"/>
     </ScalarVariable>
-    <!-- 21 -->
+    <!-- 22 -->
     <ScalarVariable name="friction_model" valueReference="101" description="Friction level model: 0 none, 1 constant (b0/2), 2 variable (paper eq. 9: 0 for x &lt;= 0, a ramp to b0/2 at x_star, b0/2 beyond)" causality="parameter" variability="fixed" initial="exact">
       <Integer min="0" max="2" start="2"/>
     </ScalarVariable>
-    <!-- 22 -->
+    <!-- 23 -->
     <ScalarVariable name="start_in_equilibrium" valueReference="102" description="true: start at the static equilibrium R(x) = m (g - a_base(0)) nearest to x = 0; x_start is then ignored" causality="parameter" variability="fixed" initial="exact">
       <Boolean start="false"/>
     </ScalarVariable>
-    <!-- 23 -->
-    <ScalarVariable name="a_base" valueReference="200" description="Absolute acceleration of the base (+ down)" causality="input" variability="continuous">
+    <!-- 24 -->
+    <ScalarVariable name="a_base" valueReference="200" description="Absolute acceleration of the base (+ down); read when m_base = 0" causality="input" variability="continuous">
       <Real unit="m/s2" start="0"/>
     </ScalarVariable>
-    <!-- 24 -->
+    <!-- 25 -->
+    <ScalarVariable name="F_ext" valueReference="201" description="Force of the surrounding structure on the base mass (+ down); read when m_base &gt; 0" causality="input" variability="continuous">
+      <Real unit="N" start="0"/>
+    </ScalarVariable>
+    <!-- 26 -->
     <ScalarVariable name="x" valueReference="300" description="Displacement of the body relative to the base (+ down)" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
-    <!-- 25 -->
+    <!-- 27 -->
     <ScalarVariable name="v" valueReference="301" description="Velocity of the body relative to the base (+ down)" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s"/>
     </ScalarVariable>
-    <!-- 26 -->
-    <ScalarVariable name="a_body" valueReference="302" description="Absolute acceleration of the body, a_base + x'' (+ down)" causality="output" variability="continuous" initial="calculated">
+    <!-- 28 -->
+    <ScalarVariable name="a_body" valueReference="302" description="Absolute acceleration of the body, a_b + x'' with a_b the base's (+ down)" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s2"/>
     </ScalarVariable>
-    <!-- 27 -->
+    <!-- 29 -->
     <ScalarVariable name="F_spring" valueReference="303" description="Restoring force R(x) (+ up on the body)" causality="output" variability="continuous" initial="calculated">
       <Real unit="N"/>
     </ScalarVariable>
-    <!-- 28 -->
+    <!-- 30 -->
     <ScalarVariable name="F_friction" valueReference="304" description="Friction force on the body (+ up)" causality="output" variability="continuous" initial="calculated">
       <Real unit="N"/>
     </ScalarVariable>
-    <!-- 29 -->
+    <!-- 31 -->
     <ScalarVariable name="F_base" valueReference="305" description="Total force the isolator passes to the base, R + friction + damper (+ down)" causality="output" variability="continuous" initial="calculated">
       <Real unit="N"/>
     </ScalarVariable>
-    <!-- 30 -->
+    <!-- 32 -->
     <ScalarVariable name="E_dissipated" valueReference="306" description="Work done by friction and damper since the start" causality="output" variability="continuous" initial="calculated">
       <Real unit="J"/>
     </ScalarVariable>
-    <!-- 31 -->
+    <!-- 33 -->
     <ScalarVariable name="x_max" valueReference="307" description="Largest x since the start (located exactly)" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
-    <!-- 32 -->
+    <!-- 34 -->
     <ScalarVariable name="x_min" valueReference="308" description="Smallest x since the start (located exactly)" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
-    <!-- 33 -->
+    <!-- 35 -->
     <ScalarVariable name="a_body_peak" valueReference="309" description="Largest abs(a_body) since the start" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s2"/>
     </ScalarVariable>
-    <!-- 34 -->
+    <!-- 36 -->
     <ScalarVariable name="stuck" valueReference="310" description="Body held by static friction" causality="output" variability="discrete" initial="calculated">
       <Boolean/>
     </ScalarVariable>
-    <!-- 35 -->
+    <!-- 37 -->
     <ScalarVariable name="a_body_max" valueReference="311" description="Largest a_body since the start (signed; located on the solution)" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s2"/>
     </ScalarVariable>
-    <!-- 36 -->
+    <!-- 38 -->
     <ScalarVariable name="a_body_min" valueReference="312" description="Smallest a_body since the start (signed; located on the solution)" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s2"/>
     </ScalarVariable>
-    <!-- 37 -->
+    <!-- 39 -->
     <ScalarVariable name="F_base_max" valueReference="313" description="Largest F_base since the start (signed, + down; located on the solution)" causality="output" variability="continuous" initial="calculated">
       <Real unit="N"/>
     </ScalarVariable>
-    <!-- 38 -->
+    <!-- 40 -->
     <ScalarVariable name="F_base_min" valueReference="314" description="Smallest F_base since the start (signed, + down; located on the solution)" causality="output" variability="continuous" initial="calculated">
       <Real unit="N"/>
     </ScalarVariable>
-    <!-- 39 -->
+    <!-- 41 -->
     <ScalarVariable name="sliding" valueReference="315" description="Friction mode: +1 sliding down, -1 sliding up, 0 stuck" causality="output" variability="discrete" initial="calculated">
       <Integer/>
     </ScalarVariable>
-    <!-- 40 -->
-    <ScalarVariable name="der(x)" valueReference="400" description="Derivative of the continuous state x (Model Exchange): v" causality="local" variability="continuous" initial="calculated">
-      <Real unit="m/s" derivative="24"/>
-    </ScalarVariable>
-    <!-- 41 -->
-    <ScalarVariable name="der(v)" valueReference="401" description="Derivative of the continuous state v (Model Exchange): x''; 0 while stuck" causality="local" variability="continuous" initial="calculated">
-      <Real unit="m/s2" derivative="25"/>
-    </ScalarVariable>
     <!-- 42 -->
+    <ScalarVariable name="x_base" valueReference="316" description="Absolute displacement of the base since the start (+ down)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- 43 -->
+    <ScalarVariable name="v_base" valueReference="317" description="Absolute velocity of the base (+ down; 0 at the start)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m/s"/>
+    </ScalarVariable>
+    <!-- 44 -->
+    <ScalarVariable name="der(x)" valueReference="400" description="Derivative of the continuous state x (Model Exchange): v" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s" derivative="26"/>
+    </ScalarVariable>
+    <!-- 45 -->
+    <ScalarVariable name="der(v)" valueReference="401" description="Derivative of the continuous state v (Model Exchange): x''; 0 while stuck" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s2" derivative="27"/>
+    </ScalarVariable>
+    <!-- 46 -->
     <ScalarVariable name="der(E_dissipated)" valueReference="402" description="Derivative of the continuous state E_dissipated (Model Exchange): the power of friction and damper" causality="local" variability="continuous" initial="calculated">
-      <Real unit="W" derivative="30"/>
+      <Real unit="W" derivative="32"/>
+    </ScalarVariable>
+    <!-- 47 -->
+    <ScalarVariable name="der(x_base)" valueReference="403" description="Derivative of the continuous state x_base (Model Exchange): v_base" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s" derivative="42"/>
+    </ScalarVariable>
+    <!-- 48 -->
+    <ScalarVariable name="der(v_base)" valueReference="404" description="Derivative of the continuous state v_base (Model Exchange): the base's acceleration (a_base when m_base = 0)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s2" derivative="43"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
-      <Unknown index="24" dependencies=""/>
-      <Unknown index="25" dependencies=""/>
-      <Unknown index="26" dependencies="23"/>
+      <Unknown index="26" dependencies=""/>
       <Unknown index="27" dependencies=""/>
-      <Unknown index="28" dependencies="23"/>
-      <Unknown index="29" dependencies="23"/>
-      <Unknown index="30" dependencies=""/>
-      <Unknown index="31" dependencies=""/>
+      <Unknown index="28" dependencies="24 25"/>
+      <Unknown index="29" dependencies=""/>
+      <Unknown index="30" dependencies="24 25"/>
+      <Unknown index="31" dependencies="24 25"/>
       <Unknown index="32" dependencies=""/>
-      <Unknown index="33" dependencies="23"/>
-      <Unknown index="34" dependencies="23"/>
-      <Unknown index="35" dependencies="23"/>
-      <Unknown index="36" dependencies="23"/>
-      <Unknown index="37" dependencies="23"/>
-      <Unknown index="38" dependencies="23"/>
-      <Unknown index="39" dependencies="23"/>
+      <Unknown index="33" dependencies=""/>
+      <Unknown index="34" dependencies=""/>
+      <Unknown index="35" dependencies="24 25"/>
+      <Unknown index="36" dependencies="24 25"/>
+      <Unknown index="37" dependencies="24 25"/>
+      <Unknown index="38" dependencies="24 25"/>
+      <Unknown index="39" dependencies="24 25"/>
+      <Unknown index="40" dependencies="24 25"/>
+      <Unknown index="41" dependencies="24 25"/>
+      <Unknown index="42" dependencies=""/>
+      <Unknown index="43" dependencies=""/>
     </Outputs>
     <Derivatives>
-      <Unknown index="40" dependencies="25"/>
-      <Unknown index="41" dependencies="24 25 23"/>
-      <Unknown index="42" dependencies="24 25"/>
+      <Unknown index="44" dependencies="27"/>
+      <Unknown index="45" dependencies="26 27 24 25"/>
+      <Unknown index="46" dependencies="26 27"/>
+      <Unknown index="47" dependencies="43"/>
+      <Unknown index="48" dependencies="26 27 24 25"/>
     </Derivatives>
     <InitialUnknowns>
-      <Unknown index="24" dependencies="18"/>
-      <Unknown index="25" dependencies="19"/>
-      <Unknown index="26" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23"/>
-      <Unknown index="27" dependencies="3 4 5 6 7 8 9 10 11 12 13 14 18 20"/>
-      <Unknown index="28" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23"/>
-      <Unknown index="29" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23"/>
-      <Unknown index="30" dependencies=""/>
-      <Unknown index="31" dependencies="18"/>
-      <Unknown index="32" dependencies="18"/>
-      <Unknown index="33" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23"/>
-      <Unknown index="34" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23"/>
-      <Unknown index="35" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23"/>
-      <Unknown index="36" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23"/>
-      <Unknown index="37" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23"/>
-      <Unknown index="38" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23"/>
-      <Unknown index="39" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23"/>
-      <Unknown index="40" dependencies="19"/>
-      <Unknown index="41" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23"/>
-      <Unknown index="42" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23"/>
+      <Unknown index="26" dependencies="18"/>
+      <Unknown index="27" dependencies="19"/>
+      <Unknown index="28" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25"/>
+      <Unknown index="29" dependencies="3 4 5 6 7 8 9 10 11 12 13 14 18 21"/>
+      <Unknown index="30" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25"/>
+      <Unknown index="31" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25"/>
+      <Unknown index="32" dependencies=""/>
+      <Unknown index="33" dependencies="18"/>
+      <Unknown index="34" dependencies="18"/>
+      <Unknown index="35" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25"/>
+      <Unknown index="36" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25"/>
+      <Unknown index="37" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25"/>
+      <Unknown index="38" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25"/>
+      <Unknown index="39" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25"/>
+      <Unknown index="40" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25"/>
+      <Unknown index="41" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25"/>
+      <Unknown index="42" dependencies=""/>
+      <Unknown index="43" dependencies=""/>
+      <Unknown index="44" dependencies="19"/>
+      <Unknown index="45" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25"/>
+      <Unknown index="46" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25"/>
+      <Unknown index="47" dependencies=""/>
+      <Unknown index="48" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

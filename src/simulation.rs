@@ -9,10 +9,13 @@
 //! and a master with small communication steps costs one dense-output evaluation per
 //! step instead of a restart.
 
+use crate::model::coupling::{self, Frame};
 use crate::model::dynamics::{self, DISSIPATED, Event, MAX_EVENTS, Mode, STATE_LEN, State, V, X};
 use crate::model::{FrictionPiece, ParameterError, Parameters, friction, friction_piece, spring};
 use crate::solver::location::{SAMPLE_INTERVALS, StepSamples};
+use crate::solver::roots::first_crossing;
 use crate::solver::{Integrator, SolverStats, StepError};
+pub use input::{Drive, Input, Inputs, MAX_INPUT_ORDER, Signal};
 
 /// Relative tolerance used when the caller gives none (SPEC: DefaultExperiment).
 pub const DEFAULT_TOLERANCE: f64 = 1e-8;
@@ -36,7 +39,7 @@ pub enum SimulationError {
     InvalidParameter(ParameterError),
     /// The relative tolerance must be finite and in `(0, 1)`.
     InvalidTolerance(f64),
-    /// An input (base acceleration) or target time was NaN or infinite.
+    /// An input, an input's derivative or a target time was NaN or infinite.
     NonFiniteInput {
         name: &'static str,
         value: f64,
@@ -48,10 +51,15 @@ pub enum SimulationError {
     },
     /// The integrator could not meet the tolerance.
     Solver(StepError),
-    /// `start_in_equilibrium`: the spring cannot carry the load `m (g - a_base)`
-    /// anywhere within the search range.
+    /// `start_in_equilibrium`: the spring cannot carry the load `m (g - a_drive)`
+    /// anywhere within the search range (`a_drive`: the base's acceleration with the
+    /// body held, from `a_base` or `F_ext`).
     NoEquilibrium {
-        a_base: f64,
+        a_drive: f64,
+    },
+    /// An input derivative of an order the FMU does not interpolate.
+    InputOrder {
+        order: i64,
     },
     /// The step budget of one call was used up before the target time.
     TooManySteps {
@@ -80,10 +88,14 @@ impl std::fmt::Display for SimulationError {
                 )
             }
             Self::Solver(e) => e.fmt(f),
-            Self::NoEquilibrium { a_base } => write!(
+            Self::NoEquilibrium { a_drive } => write!(
                 f,
-                "start_in_equilibrium: the spring carries m (g - a_base) (a_base = {a_base} m/s2) nowhere within {} m of the neutral position",
+                "start_in_equilibrium: the spring carries m (g - a) (the base accelerating at a = {a_drive} m/s2) nowhere within {} m of the neutral position",
                 crate::model::spring::EQUILIBRIUM_SEARCH
+            ),
+            Self::InputOrder { order } => write!(
+                f,
+                "input derivative of order {order} is refused: orders 1 to {MAX_INPUT_ORDER} are interpolated"
             ),
             Self::TooManySteps { t, steps } => write!(
                 f,
@@ -139,6 +151,9 @@ pub struct Outputs {
     pub a_body_min: f64,
     pub f_base_max: f64,
     pub f_base_min: f64,
+    /// Absolute position and velocity of the base since the start, m and m/s, + down.
+    pub x_base: f64,
+    pub v_base: f64,
     pub stuck: bool,
     /// `+1` sliding down, `-1` sliding up, `0` stuck.
     pub sliding: i32,
@@ -227,7 +242,13 @@ enum Stepping {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Simulation {
     params: Parameters,
-    a_base: f64,
+    /// The inputs as set, anchored where they last changed.
+    inputs: Inputs,
+    /// The drive acceleration they make ([`Inputs::drive`]), anchored with them.
+    drive: Drive,
+    /// The frame that moves with the drive, at the drive's anchor (the base is at
+    /// `frame - rho * (x, v)`, [`coupling::Frame`]).
+    frame: Frame,
     /// Friction mode of the current segment (between events).
     mode: Mode,
     /// Piece of the friction law the current segment integrates with.
@@ -258,13 +279,13 @@ pub struct Simulation {
 
 impl Simulation {
     /// A simulation at `start_time` with the initial state of `params`, no base
-    /// acceleration, and relative tolerance `tolerance`.
+    /// acceleration and no external force, and relative tolerance `tolerance`.
     pub fn new(
         params: Parameters,
         start_time: f64,
         tolerance: f64,
     ) -> Result<Self, SimulationError> {
-        Self::with_base_acceleration(params, start_time, tolerance, 0.0)
+        Self::with_inputs(params, start_time, tolerance, 0.0, 0.0)
     }
 
     /// As [`Simulation::new`], with base acceleration `a_base` from the start (which
@@ -275,10 +296,23 @@ impl Simulation {
         tolerance: f64,
         a_base: f64,
     ) -> Result<Self, SimulationError> {
+        Self::with_inputs(params, start_time, tolerance, a_base, 0.0)
+    }
+
+    /// As [`Simulation::new`], with the inputs `a_base` and `F_ext` held from the
+    /// start; the coupling form of `params` reads one of them (SPEC 2.3).
+    pub fn with_inputs(
+        params: Parameters,
+        start_time: f64,
+        tolerance: f64,
+        a_base: f64,
+        f_ext: f64,
+    ) -> Result<Self, SimulationError> {
         params
             .validate()
             .map_err(SimulationError::InvalidParameter)?;
         finite("a_base", a_base)?;
+        finite("F_ext", f_ext)?;
         if !(tolerance.is_finite() && tolerance > 0.0 && tolerance < 1.0) {
             return Err(SimulationError::InvalidTolerance(tolerance));
         }
@@ -287,14 +321,20 @@ impl Simulation {
         for a in &mut atol {
             *a *= tolerance;
         }
+        let inputs = Inputs::held(start_time, a_base, f_ext);
+        let drive = inputs.drive(&params);
         let x = params
-            .initial_displacement(a_base)
-            .ok_or(SimulationError::NoEquilibrium { a_base })?;
+            .initial_displacement(drive.value)
+            .ok_or(SimulationError::NoEquilibrium {
+                a_drive: drive.value,
+            })?;
         let state = [x, params.v_start, 0.0];
         let mut sim = Self {
             params,
-            a_base,
-            mode: Mode::of_motion(&params, state[X], state[V], a_base),
+            inputs,
+            drive,
+            frame: Frame::at_start(&params, state[X], state[V]),
+            mode: Mode::of_motion(&params, state[X], state[V], drive.value),
             piece: FrictionPiece::Saturated,
             integrator: Integrator::for_tolerance(tolerance, atol),
             time: start_time,
@@ -308,7 +348,7 @@ impl Simulation {
             event_count: 0,
             max_steps_per_advance: DEFAULT_MAX_STEPS_PER_ADVANCE,
         };
-        sim.restart_here()?;
+        sim.restart_here(None)?;
         let (a_body, f_base) = sim.acceleration_and_base_force();
         sim.extremes = Extremes::at(a_body, f_base);
         Ok(sim)
@@ -330,8 +370,19 @@ impl Simulation {
         self.mode
     }
 
+    /// The present value of `input` (on its polynomial, when interpolated).
+    pub fn input(&self, input: Input) -> f64 {
+        self.inputs.signal(input).at(self.time - self.inputs.anchor)
+    }
+
+    /// The present value of `a_base`.
     pub fn base_acceleration(&self) -> f64 {
-        self.a_base
+        self.input(Input::BaseAcceleration)
+    }
+
+    /// The inputs as set, with their derivatives, anchored where they last changed.
+    pub fn inputs(&self) -> &Inputs {
+        &self.inputs
     }
 
     pub fn tolerance(&self) -> f64 {
@@ -342,28 +393,92 @@ impl Simulation {
         self.integrator.stats()
     }
 
-    /// Sets the base acceleration from now on (m/s2, + down). A change restarts the
-    /// integrator here and may break a stuck body away, or stick a body at rest;
-    /// returns the mode switch if there is one. NaN or infinite values are refused and
-    /// change nothing.
+    /// Sets the base acceleration from now on (m/s2, + down); see [`Simulation::set_input`].
     pub fn set_base_acceleration(
         &mut self,
         a_base: f64,
     ) -> Result<Option<(Mode, Mode)>, SimulationError> {
-        finite("a_base", a_base)?;
-        if a_base == self.a_base {
+        self.set_input(Input::BaseAcceleration, a_base)
+    }
+
+    /// Sets the value of `input` from now on; its derivatives (if any were set) stay.
+    /// A change of the input the coupling form reads restarts the integrator here and
+    /// may break a stuck body away, or stick a body at rest; returns the mode switch
+    /// if there is one. NaN or infinite values are refused and change nothing.
+    pub fn set_input(
+        &mut self,
+        input: Input,
+        value: f64,
+    ) -> Result<Option<(Mode, Mode)>, SimulationError> {
+        finite(input.name(), value)?;
+        self.change_inputs(|inputs| inputs.signal_mut(input).value = value)
+    }
+
+    /// Sets the time derivative of order `order` (1 or 2) of `input` from now on:
+    /// the input follows its Taylor polynomial from here (`fmi2SetRealInputDerivatives`).
+    pub fn set_input_derivative(
+        &mut self,
+        input: Input,
+        order: i64,
+        value: f64,
+    ) -> Result<Option<(Mode, Mode)>, SimulationError> {
+        if !(1..=MAX_INPUT_ORDER as i64).contains(&order) {
+            return Err(SimulationError::InputOrder { order });
+        }
+        finite(input.name(), value)?;
+        self.change_inputs(|inputs| inputs.signal_mut(input).rates[order as usize - 1] = value)
+    }
+
+    /// Holds both inputs at their present values from now on (their derivatives set
+    /// to zero): the end of an interpolated communication step.
+    pub fn hold_inputs(&mut self) -> Result<Option<(Mode, Mode)>, SimulationError> {
+        self.change_inputs(|inputs| {
+            inputs.a_base = Signal::held(inputs.a_base.value);
+            inputs.f_ext = Signal::held(inputs.f_ext.value);
+        })
+    }
+
+    /// Applies `change` to the inputs anchored now. Nothing happens if the inputs
+    /// stay the same functions of time; the integrator restarts only if the drive
+    /// changes (the input the coupling form does not read is only stored).
+    fn change_inputs(
+        &mut self,
+        change: impl FnOnce(&mut Inputs),
+    ) -> Result<Option<(Mode, Mode)>, SimulationError> {
+        let now = self.inputs.reanchored(self.time);
+        let mut inputs = now;
+        change(&mut inputs);
+        if inputs == now {
             return Ok(None);
         }
+        let drive = inputs.drive(&self.params);
+        let drive_changed = drive != self.drive_anchored_now();
         let before = *self;
         let mode_before = self.mode;
-        self.close_step();
-        self.a_base = a_base;
-        if let Err(e) = self.restart_here() {
-            *self = before;
-            return Err(e);
+        if drive_changed {
+            self.close_step();
         }
-        self.note_extremes_here();
+        self.frame = self.frame_now();
+        self.inputs = inputs;
+        self.drive = drive;
+        if drive_changed {
+            if let Err(e) = self.restart_here(None) {
+                *self = before;
+                return Err(e);
+            }
+            self.note_extremes_here();
+        }
         Ok((self.mode != mode_before).then_some((mode_before, self.mode)))
+    }
+
+    /// The present drive polynomial, anchored at the present time.
+    fn drive_anchored_now(&self) -> Drive {
+        self.inputs.reanchored(self.time).drive(&self.params)
+    }
+
+    /// The frame at the present time.
+    fn frame_now(&self) -> Frame {
+        self.drive.carry(&self.frame, self.time)
     }
 
     /// Ends the integrator's current step at the current time, before a restart: the
@@ -378,18 +493,21 @@ impl Simulation {
         self.note_extremes_here();
     }
 
-    /// Restarts the integrator from the current time and state, in the mode the state
-    /// calls for.
-    fn restart_here(&mut self) -> Result<(), SimulationError> {
+    /// Restarts the integrator from the current time and state, in `mode`, or in
+    /// the mode the state calls for.
+    fn restart_here(&mut self, mode: Option<Mode>) -> Result<(), SimulationError> {
         self.pending = None;
         self.candidates = StepCandidates::default();
         self.step_end_jerk = None;
-        self.mode = Mode::of_motion(&self.params, self.state[X], self.state[V], self.a_base);
+        let a_drive = self.drive.at(self.time);
+        self.mode = mode.unwrap_or_else(|| {
+            Mode::of_motion(&self.params, self.state[X], self.state[V], a_drive)
+        });
         self.piece = friction_piece(&self.params, self.state[X], self.mode.direction());
-        let (p, mode, piece, a_base) = (self.params, self.mode, self.piece, self.a_base);
+        let (p, mode, piece, drive) = (self.params, self.mode, self.piece, self.drive);
         self.integrator
-            .restart(self.time, self.state, &mut |_, y| {
-                dynamics::segment_derivatives(&p, mode, piece, a_base, y)
+            .restart(self.time, self.state, &mut |t, y| {
+                dynamics::segment_derivatives(&p, mode, piece, drive.at(t), y)
             })?;
         Ok(())
     }
@@ -435,9 +553,14 @@ impl Simulation {
         let mut steps = 0u64;
         loop {
             if self.mode == Mode::Stuck {
-                // No motion until an input changes (see `dynamics::active_events`).
-                self.time = t_target;
-                return Ok(());
+                // No motion until the drive breaks the body away.
+                match self.hold_until(t_target)? {
+                    None => return Ok(()),
+                    Some(record) => {
+                        on_event(&record);
+                        continue;
+                    }
+                }
             }
             let segment_end = self.integrator.time();
             if t_target < segment_end {
@@ -445,7 +568,7 @@ impl Simulation {
                 self.time = t_target;
                 if restart_at_target {
                     self.close_step();
-                    self.restart_here()?;
+                    self.restart_here(None)?;
                 }
                 return Ok(());
             }
@@ -463,7 +586,7 @@ impl Simulation {
             self.time = segment_end;
             if t_target == segment_end {
                 if restart_at_target {
-                    self.restart_here()?;
+                    self.restart_here(None)?;
                 }
                 return Ok(());
             }
@@ -483,13 +606,84 @@ impl Simulation {
         }
     }
 
+    /// A stuck body up to `t_target`: its state stays, the time moves on. With a
+    /// held input nothing else changes. With an interpolated one, `a_body = a_drive`
+    /// follows the input (its extremes are the ends and the parabola's vertex), and
+    /// the body breaks away where the force needed to hold it reaches the friction
+    /// level: then the simulation restarts there sliding and returns the event.
+    fn hold_until(&mut self, t_target: f64) -> Result<Option<EventRecord>, SimulationError> {
+        if self.drive.is_constant() {
+            self.time = t_target;
+            return Ok(None);
+        }
+        let breakaway = self.breakaway_before(t_target);
+        let t_end = breakaway.map_or(t_target, |(t, _)| t);
+        if let Some(t) = self.drive.stationary_point_within(self.time, t_end) {
+            self.time = t;
+            self.note_extremes_here();
+        }
+        self.time = t_end;
+        self.note_extremes_here();
+        let Some((_, direction)) = breakaway else {
+            return Ok(None);
+        };
+        self.restart_here(Some(direction))?;
+        self.event_count = self.event_count.saturating_add(1);
+        Ok(Some(EventRecord {
+            time: self.time,
+            event: Event::Breakaway,
+            state: self.state,
+            mode_before: Mode::Stuck,
+            mode_after: direction,
+        }))
+    }
+
+    /// Where in `(now, t_target]` the drive breaks a stuck body away, and the
+    /// direction it slides: the first time `a_drive` reaches the level at which the
+    /// force needed to hold the body, `m (g - a_drive) - R(x)`, equals `-f(x)` (it
+    /// slides up) or `+f(x)` (down). `a_drive` is a parabola, monotone on each side
+    /// of its vertex, so the brackets are the present, the vertex and the target.
+    fn breakaway_before(&self, t_target: f64) -> Option<(f64, Mode)> {
+        let p = &self.params;
+        let x = self.state[X];
+        let (spring, level) = (spring::restoring_force(p, x), friction::friction_level(p, x));
+        // Breakaway down below `a_low`, up above `a_high`.
+        let a_low = p.g - (spring + level) / p.m;
+        let a_high = p.g - (spring - level) / p.m;
+        let drive = self.drive;
+        let margin = |t: f64| {
+            let a = drive.at(t);
+            (a - a_low).min(a_high - a)
+        };
+        let mut points = [self.time, t_target, t_target];
+        if let Some(t) = drive.stationary_point_within(self.time, t_target) {
+            points[1] = t;
+        }
+        let mut g_a = margin(self.time).max(f64::MIN_POSITIVE);
+        for pair in points.windows(2) {
+            let g_b = margin(pair[1]);
+            if g_b <= 0.0 {
+                let t = first_crossing(margin, pair[0], g_a, pair[1], g_b, 1e-15 * t_target.abs().max(1.0));
+                let direction = if drive.at(t) <= a_low {
+                    Mode::SlidingDown
+                } else {
+                    Mode::SlidingUp
+                };
+                return Some((t, direction));
+            }
+            g_a = g_b;
+        }
+        None
+    }
+
     /// One integrator step in the current mode. The step is cut back to the earliest
     /// zero of any event function inside it, and that event left pending; then the
     /// candidate extremes of `a_body` and `F_base` on the part kept are located.
     fn take_step(&mut self, t_limit: f64) -> Result<(), SimulationError> {
-        let (p, mode, piece, a_base) = (self.params, self.mode, self.piece, self.a_base);
+        let (p, mode, piece, drive) = (self.params, self.mode, self.piece, self.drive);
         let (events, count) = dynamics::active_events(&p, mode);
         let start = *self.integrator.state();
+        let a_start = drive.at(self.integrator.time());
         // Side of each event function at the start; 0 for a kink the step starts on.
         // While sliding, x is strictly monotone until the Stop event ends the segment,
         // so a kink the body is just leaving cannot be crossed again in this segment.
@@ -499,28 +693,29 @@ impl Simulation {
         // bracket whose first zero is the start itself, so the event repeated forever.
         let mut sides = [1.0; MAX_EVENTS];
         for (side, &event) in sides.iter_mut().zip(&events[..count]) {
-            let g = dynamics::event_function(&p, mode, event, &start);
+            let g = dynamics::event_function(&p, mode, event, a_start, &start);
             *side = match (g == 0.0, event) {
                 (true, Event::FrictionKink(_)) => 0.0,
-                (true, Event::Stop) => dynamics::event_side_when_zero(mode, event),
+                (true, _) => dynamics::event_side_when_zero(mode, event),
                 (false, _) => g.signum(),
             };
         }
         self.integrator.step_until(
-            &mut |_, y| dynamics::segment_derivatives(&p, mode, piece, a_base, y),
+            &mut |t, y| dynamics::segment_derivatives(&p, mode, piece, drive.at(t), y),
             t_limit,
         )?;
         // The earliest zero of every event function on the part of the step kept so
         // far: each search is limited to what the ones before it left, so the last cut
         // is the earliest event. Scanning brackets inside the step (not just its ends)
-        // sees a kink the body crosses and recrosses before the step ends.
+        // sees a kink the body crosses and recrosses before the step ends. (The events
+        // of a sliding body do not depend on the drive.)
         let mut samples = StepSamples::of_last_step(&self.integrator, start);
         let mut earliest = None;
         for (&side, &event) in sides.iter().zip(&events[..count]) {
             if side == 0.0 {
                 continue;
             }
-            let g = |y: &State| side * dynamics::event_function(&p, mode, event, y);
+            let g = |y: &State| side * dynamics::event_function(&p, mode, event, a_start, y);
             let g_start = g(&start).max(f64::MIN_POSITIVE);
             if samples
                 .cut_at_earliest_zero(&self.integrator, g_start, g)
@@ -544,9 +739,10 @@ impl Simulation {
         let integrator = &self.integrator;
         let candidates = &mut self.candidates;
         *candidates = StepCandidates::default();
-        let point = |y: &State| {
-            let f = dynamics::segment_forces(&p, mode, piece, a_base, y);
-            (a_base + f.relative_acceleration, f.base)
+        let point = |t: f64, y: &State| {
+            let a_drive = drive.at(t);
+            let f = dynamics::segment_forces(&p, mode, piece, a_drive, y);
+            (f.body_acceleration(&p, a_drive), f.base)
         };
         // Without a damper the jerk is -(R'(x) + sign(v) f'(x)) v / m. When the
         // stiffness has one sign for every x (tanh, linear) and the friction slope of
@@ -563,14 +759,18 @@ impl Simulation {
             Some(samples.for_each_sign_change(
                 integrator,
                 self.step_end_jerk,
-                |y| dynamics::segment_jerk(&p, mode, piece, a_base, y),
                 |theta, y| {
-                    let (a_body, f_base) = point(&y);
-                    candidates.push(integrator.time_at(theta), a_body, f_base);
+                    let a_drive = drive.at(integrator.time_at(theta));
+                    dynamics::segment_jerk(&p, mode, piece, a_drive, y)
+                },
+                |theta, y| {
+                    let t = integrator.time_at(theta);
+                    let (a_body, f_base) = point(t, &y);
+                    candidates.push(t, a_body, f_base);
                 },
             ))
         };
-        let (a_body, f_base) = point(&samples.end().1);
+        let (a_body, f_base) = point(integrator.time(), &samples.end().1);
         // The end last: it is the latest point, and the buffer keeps room for it.
         candidates.len = candidates.len.min(MAX_STEP_CANDIDATES - 1);
         candidates.push(integrator.time(), a_body, f_base);
@@ -592,7 +792,7 @@ impl Simulation {
         // Saturating: a restored FMU state may start the count anywhere.
         self.event_count = self.event_count.saturating_add(1);
         // A stop decides stick or turn back; a kink keeps the mode.
-        self.restart_here()?;
+        self.restart_here(None)?;
         // The right limit: a stop can make the acceleration jump.
         self.note_extremes_here();
         Ok(EventRecord {
@@ -606,8 +806,8 @@ impl Simulation {
 
     /// `a_body` and `F_base` at the current time and state, in the current mode.
     fn acceleration_and_base_force(&self) -> (f64, f64) {
-        let f = dynamics::forces(&self.params, self.mode, &self.state, self.a_base);
-        (self.a_base + f.relative_acceleration, f.base)
+        let (a_body, f) = self.present_forces();
+        (a_body, f.base)
     }
 
     fn note_extremes_here(&mut self) {
@@ -618,8 +818,9 @@ impl Simulation {
     /// `a_body` and the forces at the current time: the outputs that need the model's
     /// forces, as [`Simulation::outputs`] has them, without the running extremes.
     pub fn present_forces(&self) -> (f64, dynamics::Forces) {
-        let f = dynamics::forces(&self.params, self.mode, &self.state, self.a_base);
-        (self.a_base + f.relative_acceleration, f)
+        let a_drive = self.drive.at(self.time);
+        let f = dynamics::forces(&self.params, self.mode, &self.state, a_drive);
+        (f.body_acceleration(&self.params, a_drive), f)
     }
 
     /// The present point: the state in its mode and friction piece, and the running
@@ -630,12 +831,14 @@ impl Simulation {
         for &(_, a, f) in self.candidates.up_to(self.time) {
             extremes.include(a, f);
         }
+        let frame = self.frame_now();
         Present {
             params: &self.params,
             mode: self.mode,
             piece: friction_piece(&self.params, self.state[X], self.mode.direction()),
-            a_base: self.a_base,
+            a_drive: self.drive.at(self.time),
             state: &self.state,
+            base: frame.base(&self.params, self.state[X], self.state[V]),
             stops: (self.stop_x_min, self.stop_x_max),
             extremes,
         }
@@ -649,7 +852,7 @@ impl Simulation {
 
     /// `dy/dt` at the present state in the present mode.
     pub fn derivatives(&self) -> State {
-        dynamics::derivatives(&self.params, self.mode, self.a_base, &self.state)
+        dynamics::derivatives(&self.params, self.mode, self.drive.at(self.time), &self.state)
     }
 
     /// The outputs of SPEC section 2 at the current time.
@@ -658,9 +861,30 @@ impl Simulation {
     }
 
     /// The partial derivatives of the outputs at the present point (see
-    /// [`Sensitivities`]); in co-simulation the input is the only known.
+    /// [`Sensitivities`]); in co-simulation the inputs are the only knowns.
     pub fn sensitivities(&self) -> Sensitivities {
         self.present().sensitivities()
+    }
+
+    /// The time derivatives of the states and inputs at the present point, in the
+    /// columns of a [`Sensitivity`]: a sensitivity row times this is the output's
+    /// rate of change along the motion (`fmi2GetRealOutputDerivatives`, order 1).
+    pub fn rates(&self) -> Sensitivity {
+        let present = self.present();
+        let dy = self.derivatives();
+        let (_, v_base) = present.base;
+        let a_base = present.base_acceleration();
+        let t = self.time - self.inputs.anchor;
+        let input_rate = |s: &Signal| s.shifted(t).rates[0];
+        Sensitivity::from_row_slice(&[
+            dy[X],
+            dy[V],
+            dy[DISSIPATED],
+            v_base,
+            a_base,
+            input_rate(&self.inputs.a_base),
+            input_rate(&self.inputs.f_ext),
+        ])
     }
 }
 
@@ -671,8 +895,11 @@ pub(crate) struct Present<'a> {
     pub mode: Mode,
     /// The friction law's piece the present segment uses.
     pub piece: FrictionPiece,
-    pub a_base: f64,
+    /// The drive acceleration now ([`coupling`]).
+    pub a_drive: f64,
     pub state: &'a State,
+    /// The base's position and velocity now.
+    pub base: (f64, f64),
     /// `(x_min, x_max)` at the stops so far.
     pub stops: (f64, f64),
     /// Running extremes of `a_body` and `F_base` before the present point, which
@@ -702,13 +929,18 @@ impl Present<'_> {
     }
 
     fn forces(&self) -> dynamics::Forces {
-        dynamics::segment_forces(self.params, self.mode, self.piece, self.a_base, self.state)
+        dynamics::segment_forces(self.params, self.mode, self.piece, self.a_drive, self.state)
+    }
+
+    /// The base's acceleration now, m/s2.
+    pub fn base_acceleration(&self) -> f64 {
+        coupling::base_acceleration(self.params, self.a_drive, self.forces().relative_acceleration)
     }
 
     /// The outputs of SPEC section 2 at this point.
     pub fn outputs(&self) -> Outputs {
         let forces = self.forces();
-        let a_body = self.a_base + forces.relative_acceleration;
+        let a_body = forces.body_acceleration(self.params, self.a_drive);
         let mut extremes = self.extremes;
         extremes.include(a_body, forces.base);
         let (x_min, x_max) = self.displacement_range();
@@ -727,22 +959,43 @@ impl Present<'_> {
             a_body_min: extremes.a_body_min,
             f_base_max: extremes.f_base_max,
             f_base_min: extremes.f_base_min,
+            x_base: self.base.0,
+            v_base: self.base.1,
             stuck: self.mode == Mode::Stuck,
             sliding: self.mode.direction() as i32,
         }
     }
 
+    /// A gradient over `(x, v, a_drive)` as a [`Sensitivity`]: `a_drive` maps to the
+    /// input of the coupling form.
+    fn lift(&self, g: &dynamics::Gradient) -> Sensitivity {
+        let mut s = Sensitivity::zeros();
+        s[column::X] = g[0];
+        s[column::V] = g[1];
+        let input = match Input::active(self.params) {
+            Input::BaseAcceleration => column::A_BASE,
+            Input::ExternalForce => column::F_EXT,
+        };
+        s[input] = g[2] * coupling::drive_per_input(self.params);
+        s
+    }
+
     /// The sensitivities at this point (see [`Sensitivities`]).
     pub fn sensitivities(&self) -> Sensitivities {
-        let (p, mode, piece, a_base, y) =
-            (self.params, self.mode, self.piece, self.a_base, self.state);
+        let (p, mode, piece, a_drive, y) =
+            (self.params, self.mode, self.piece, self.a_drive, self.state);
         let (stop_x_min, stop_x_max) = self.stops;
         let extremes = self.extremes;
         let f = self.forces();
         let g = dynamics::segment_force_gradients(p, mode, piece, y);
-        let a_body = a_base + f.relative_acceleration;
-        let d_a_body = lift(&g.relative_acceleration) + Sensitivity::new(0.0, 0.0, 0.0, 1.0);
-        let d_f_base = lift(&g.base);
+        let a_body = f.body_acceleration(p, a_drive);
+        let rho = coupling::body_share(p);
+        let d_drive = self.lift(&dynamics::Gradient::new(0.0, 0.0, 1.0));
+        let d_relative = self.lift(&g.relative_acceleration);
+        // a_body = a_drive + (1 - rho) x''; a_b = a_drive - rho x''
+        let d_a_body = d_drive + d_relative * (1.0 - rho);
+        let d_a_base = d_drive - d_relative * rho;
+        let d_f_base = self.lift(&g.base);
         let zero = Sensitivity::zeros();
         let where_extreme = |present: f64, extreme: f64, is_max: bool, d: Sensitivity| {
             let reached = if is_max {
@@ -752,17 +1005,22 @@ impl Present<'_> {
             };
             if reached { d } else { zero }
         };
-        let d_x = Sensitivity::new(1.0, 0.0, 0.0, 0.0);
+        let unit = |c: usize| {
+            let mut s = Sensitivity::zeros();
+            s[c] = 1.0;
+            s
+        };
+        let d_x = unit(column::X);
         let peak_before = extremes.a_body_max.abs().max(extremes.a_body_min.abs());
-        let rows = dynamics::segment_derivative_gradients(p, mode, piece, a_base, y);
+        let rows = dynamics::segment_derivative_gradients(p, mode, piece, a_drive, y);
         Sensitivities {
             x: d_x,
-            v: Sensitivity::new(0.0, 1.0, 0.0, 0.0),
+            v: unit(column::V),
             a_body: d_a_body,
-            f_spring: lift(&g.spring),
-            f_friction: lift(&g.friction),
+            f_spring: self.lift(&g.spring),
+            f_friction: self.lift(&g.friction),
             f_base: d_f_base,
-            e_dissipated: Sensitivity::new(0.0, 0.0, 1.0, 0.0),
+            e_dissipated: unit(column::E_DISSIPATED),
             x_max: where_extreme(y[X], stop_x_max, true, d_x),
             x_min: where_extreme(y[X], stop_x_min, false, d_x),
             a_body_peak: where_extreme(a_body.abs(), peak_before, true, d_a_body * a_body.signum()),
@@ -770,14 +1028,40 @@ impl Present<'_> {
             a_body_min: where_extreme(a_body, extremes.a_body_min, false, d_a_body),
             f_base_max: where_extreme(f.base, extremes.f_base_max, true, d_f_base),
             f_base_min: where_extreme(f.base, extremes.f_base_min, false, d_f_base),
-            derivatives: rows.map(|r| lift(&r)),
+            x_base: unit(column::X_BASE),
+            v_base: unit(column::V_BASE),
+            derivatives: [
+                self.lift(&rows[0]),
+                self.lift(&rows[1]),
+                self.lift(&rows[2]),
+                unit(column::V_BASE),
+                d_a_base,
+            ],
         }
     }
 }
 
-/// Partial derivatives of a quantity with respect to `(x, v, E_dissipated, a_base)`:
-/// the continuous states and the input.
-pub type Sensitivity = nalgebra::RowVector4<f64>;
+/// The columns of a [`Sensitivity`]: the Model Exchange states, then the inputs.
+pub mod column {
+    pub const X: usize = 0;
+    pub const V: usize = 1;
+    pub const E_DISSIPATED: usize = 2;
+    pub const X_BASE: usize = 3;
+    pub const V_BASE: usize = 4;
+    pub const A_BASE: usize = 5;
+    pub const F_EXT: usize = 6;
+    /// Number of columns.
+    pub const COUNT: usize = 7;
+}
+
+/// Partial derivatives of a quantity with respect to the continuous states of Model
+/// Exchange `(x, v, E_dissipated, x_base, v_base)` and the inputs `(a_base, F_ext)`,
+/// in the order of [`column`].
+pub type Sensitivity = nalgebra::RowSVector<f64, { column::COUNT }>;
+
+/// Number of Model Exchange states: the body's `[x, v, E_dissipated]` and the base's
+/// `[x_base, v_base]`.
+pub const ME_STATE_LEN: usize = STATE_LEN + 2;
 
 /// The exact partial derivatives of the Real outputs and of the state derivatives at
 /// the present point, in the present mode (the interface Jacobian of SPEC 2.3). The
@@ -799,14 +1083,13 @@ pub struct Sensitivities {
     pub a_body_min: Sensitivity,
     pub f_base_max: Sensitivity,
     pub f_base_min: Sensitivity,
-    /// Of `d[x, v, E_dissipated]/dt`.
-    pub derivatives: [Sensitivity; STATE_LEN],
+    pub x_base: Sensitivity,
+    pub v_base: Sensitivity,
+    /// Of `d[x, v, E_dissipated, x_base, v_base]/dt`.
+    pub derivatives: [Sensitivity; ME_STATE_LEN],
 }
 
-/// A gradient over `(x, v, a_base)` as a [`Sensitivity`] (no dependence on `E`).
-fn lift(g: &dynamics::Gradient) -> Sensitivity {
-    Sensitivity::new(g[0], g[1], 0.0, g[2])
-}
+mod input;
 
 pub mod model_exchange;
 mod persist;

@@ -925,41 +925,41 @@ pub unsafe extern "C" fn fmi2GetDirectionalDerivative(
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi2SetRealInputDerivatives(
     c: fmi2Component,
-    _vr: *const fmi2ValueReference,
-    _nvr: usize,
-    _order: *const fmi2Integer,
-    _value: *const fmi2Real,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    order: *const fmi2Integer,
+    value: *const fmi2Real,
 ) -> fmi2Status {
-    with_instance(
-        c,
-        Function::SetRealInputDerivatives,
-        "fmi2SetRealInputDerivatives",
-        |_| {
-            Err(Failure::error(
-                "fmi2SetRealInputDerivatives: not supported (canInterpolateInputs = false): inputs are held constant over a step",
-            ))
-        },
-    )
+    const NAME: &str = "fmi2SetRealInputDerivatives";
+    with_instance(c, Function::SetRealInputDerivatives, NAME, |inst| {
+        // SAFETY: the host passes nvr elements in each array.
+        let vrs = unsafe { input_slice(vr, nvr, NAME, "vr[]")? };
+        // SAFETY: as above.
+        let orders = unsafe { input_slice(order, nvr, NAME, "order[]")? };
+        // SAFETY: as above.
+        let values = unsafe { input_slice(value, nvr, NAME, "value[]")? };
+        inst.set_real_input_derivatives(vrs, orders, values)
+    })
 }
 
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(
     c: fmi2Component,
-    _vr: *const fmi2ValueReference,
-    _nvr: usize,
-    _order: *const fmi2Integer,
-    _value: *mut fmi2Real,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    order: *const fmi2Integer,
+    value: *mut fmi2Real,
 ) -> fmi2Status {
-    with_instance(
-        c,
-        Function::GetRealOutputDerivatives,
-        "fmi2GetRealOutputDerivatives",
-        |_| {
-            Err(Failure::error(
-                "fmi2GetRealOutputDerivatives: not supported (maxOutputDerivativeOrder = 0)",
-            ))
-        },
-    )
+    const NAME: &str = "fmi2GetRealOutputDerivatives";
+    with_instance(c, Function::GetRealOutputDerivatives, NAME, |inst| {
+        // SAFETY: the host passes nvr elements in each array.
+        let vrs = unsafe { input_slice(vr, nvr, NAME, "vr[]")? };
+        // SAFETY: as above.
+        let orders = unsafe { input_slice(order, nvr, NAME, "order[]")? };
+        // SAFETY: as above; the values are written, not read.
+        let values = unsafe { output_slice(value, nvr, NAME, "value[]")? };
+        inst.get_real_output_derivatives(vrs, orders, values)
+    })
 }
 
 #[unsafe(no_mangle)]

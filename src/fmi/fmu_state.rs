@@ -27,7 +27,7 @@ const MAGIC: &[u8; 8] = b"QZSISOST";
 /// steppers' step-size controller memory (predictive, and DOP853's PI) and whether the
 /// last step was shortened to a time limit. Version 6: `start_in_equilibrium` with the
 /// parameters, and whether the range warning was given.
-const VERSION: u32 = 6;
+const VERSION: u32 = 7;
 const HEADER_LEN: usize = 24;
 
 /// FNV-1a, 64 bit: a few lines, and enough to catch corruption (not tampering).
@@ -47,7 +47,10 @@ fn encode_core(core: &InstanceCore, w: &mut WordWriter) {
     });
     w.u64(u64::from(core.machine.code()));
     crate::simulation::encode_parameters(&core.params, w);
-    w.f64(core.a_base);
+    w.f64s(&[core.a_base, core.f_ext]);
+    for rates in &core.input_rates {
+        w.f64s(rates);
+    }
     w.f64(core.tolerance);
     w.f64(core.start_time);
     match core.stop_time {
@@ -110,6 +113,11 @@ fn decode_core(r: &mut WordReader) -> Result<InstanceCore, DecodeError> {
     }
     let params = crate::simulation::decode_parameters(r)?;
     let a_base = r.finite("a_base")?;
+    let f_ext = r.finite("F_ext")?;
+    let input_rates = [
+        r.finite_array("a_base derivatives")?,
+        r.finite_array("F_ext derivatives")?,
+    ];
     let tolerance = r.finite("tolerance")?;
     if !(tolerance > 0.0 && tolerance < 1.0) {
         return Err(DecodeError(format!(
@@ -155,6 +163,8 @@ fn decode_core(r: &mut WordReader) -> Result<InstanceCore, DecodeError> {
         machine,
         params,
         a_base,
+        f_ext,
+        input_rates,
         tolerance,
         start_time,
         stop_time,

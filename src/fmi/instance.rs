@@ -12,7 +12,8 @@ use crate::model::dynamics::{DISSIPATED, V, X};
 use crate::model::indicators::EVENT_INDICATORS;
 use crate::model::{Mode, Parameters};
 use crate::simulation::{
-    DEFAULT_TOLERANCE, EventRecord, ModelExchange, Outputs, Simulation, SimulationError,
+    DEFAULT_TOLERANCE, EventRecord, Input, ME_STATE_LEN, ModelExchange, Outputs, Simulation,
+    SimulationError,
 };
 use crate::solver::StepError;
 use fmi_sys::fmi2;
@@ -60,6 +61,10 @@ pub struct InstanceCore {
     /// Values set by the host; the simulation is built from them at initialization.
     pub params: Parameters,
     pub a_base: f64,
+    pub f_ext: f64,
+    /// Derivatives of `[a_base, F_ext]` (orders 1, 2) set before the first step; they
+    /// apply from the start. Later ones live in the simulation.
+    pub input_rates: [[f64; crate::simulation::MAX_INPUT_ORDER]; 2],
     pub tolerance: f64,
     pub start_time: f64,
     pub stop_time: Option<f64>,
@@ -83,6 +88,8 @@ impl InstanceCore {
             machine: MachineState::Instantiated,
             params: Parameters::default(),
             a_base: 0.0,
+            f_ext: 0.0,
+            input_rates: [[0.0; crate::simulation::MAX_INPUT_ORDER]; 2],
             tolerance: DEFAULT_TOLERANCE,
             start_time: 0.0,
             stop_time: None,
@@ -222,11 +229,22 @@ impl Instance {
         if c.simulation.is_none() {
             let p = &c.params;
             let sim =
-                Simulation::with_base_acceleration(c.params, c.start_time, c.tolerance, c.a_base)
+                Simulation::with_inputs(c.params, c.start_time, c.tolerance, c.a_base, c.f_ext)
+                    .and_then(|mut sim| {
+                        for (input, rates) in [Input::BaseAcceleration, Input::ExternalForce]
+                            .into_iter()
+                            .zip(c.input_rates)
+                        {
+                            for (order, rate) in (1..).zip(rates) {
+                                sim.set_input_derivative(input, order, rate)?;
+                            }
+                        }
+                        Ok(sim)
+                    })
                     .map_err(|e| {
-                    let text = explain(&e, [p.x_start, p.v_start], c.a_base);
-                    Failure::error(format!("{function}: {text}"))
-                })?;
+                        let text = explain(&e, [p.x_start, p.v_start], c.a_base);
+                        Failure::error(format!("{function}: {text}"))
+                    })?;
             check_outputs(&sim, function)?;
             c.simulation = Some(sim);
         }
@@ -239,7 +257,7 @@ impl Instance {
         let c = &mut self.core;
         if c.model_exchange.is_none() {
             let p = &c.params;
-            let me = ModelExchange::new(c.params, c.start_time, c.a_base).map_err(|e| {
+            let me = ModelExchange::new(c.params, c.start_time, c.a_base, c.f_ext).map_err(|e| {
                 let text = explain(&e, [p.x_start, p.v_start], c.a_base);
                 Failure::error(format!("{function}: {text}"))
             })?;
@@ -322,7 +340,19 @@ impl Instance {
                     let p = params.get_or_insert_with(|| self.current_parameters());
                     *real_parameter(p, v.var).expect("Real parameter")
                 }
-                Causality::Input => self.core.a_base,
+                Causality::Input => {
+                    let input = variables::input_of(v.var).expect("the inputs");
+                    match self.core.simulation.as_ref() {
+                        // On its polynomial when the master interpolates it.
+                        Some(sim) if self.core.interface == Interface::CoSimulation => {
+                            sim.input(input)
+                        }
+                        _ => match input {
+                            Input::BaseAcceleration => self.core.a_base,
+                            Input::ExternalForce => self.core.f_ext,
+                        },
+                    }
+                }
                 Causality::Output => {
                     match (self.core.interface, self.core.simulation.as_ref()) {
                         // Co-Simulation: the integrated state is read as it is; only
@@ -421,12 +451,15 @@ impl Instance {
         }
     }
 
-    /// `dy/dt` of `[x, v, E_dissipated]` now: Model Exchange's derivatives, or in
-    /// Co-Simulation those of the present state in the present mode.
-    fn state_derivatives(&mut self, function: &str) -> Outcome<[f64; 3]> {
+    /// `dy/dt` of `[x, v, E_dissipated, x_base, v_base]` now: Model Exchange's
+    /// derivatives, or in Co-Simulation those of the present state in the present mode.
+    fn state_derivatives(&mut self, function: &str) -> Outcome<[f64; ME_STATE_LEN]> {
         match self.core.interface {
             Interface::ModelExchange => Ok(self.model(function)?.derivatives()),
-            Interface::CoSimulation => Ok(self.simulation(function)?.derivatives()),
+            Interface::CoSimulation => {
+                let rates = self.simulation(function)?.rates();
+                Ok(std::array::from_fn(|i| rates[i]))
+            }
         }
     }
 
@@ -476,15 +509,20 @@ impl Instance {
                     self.core.simulation = None;
                     self.core.model_exchange = None;
                 }
-                Causality::Input => self.set_base_acceleration(value)?,
+                Causality::Input => {
+                    self.set_input(variables::input_of(v.var).expect("the inputs"), value)?
+                }
                 Causality::Output | Causality::Local => unreachable!("refused above"),
             }
         }
         Ok(())
     }
 
-    fn set_base_acceleration(&mut self, value: f64) -> Outcome {
-        self.core.a_base = value;
+    fn set_input(&mut self, input: Input, value: f64) -> Outcome {
+        match input {
+            Input::BaseAcceleration => self.core.a_base = value,
+            Input::ExternalForce => self.core.f_ext = value,
+        }
         if self.core.interface == Interface::ModelExchange {
             if matches!(
                 self.core.machine,
@@ -495,8 +533,11 @@ impl Instance {
             } else if let Some(me) = self.core.model_exchange.as_mut() {
                 // Event and continuous-time mode: the indicators tell the importer
                 // whether the new input breaks a stuck body away.
-                me.set_base_acceleration(value)
-                    .map_err(|e| Failure::error(format!("fmi2SetReal: {e}")))?;
+                match input {
+                    Input::BaseAcceleration => me.set_base_acceleration(value),
+                    Input::ExternalForce => me.set_external_force(value),
+                }
+                .map_err(|e| Failure::error(format!("fmi2SetReal: {e}")))?;
             }
             return Ok(());
         }
@@ -507,20 +548,125 @@ impl Instance {
         }
         let sim = self.simulation("fmi2SetReal")?;
         let time = sim.time();
-        let switch = sim.set_base_acceleration(value).map_err(|e| {
+        let switch = sim.set_input(input, value).map_err(|e| {
             // The simulation is unchanged: report the state it is in.
             let [x, v, _] = *sim.state();
-            let text = explain(&e, [x, v], value);
-            Failure::error(format!("fmi2SetReal: a_base = {value} is refused: {text}"))
+            let text = explain(&e, [x, v], sim.base_acceleration());
+            Failure::error(format!(
+                "fmi2SetReal: {} = {value} is refused: {text}",
+                input.name()
+            ))
         })?;
+        self.log_switch(time, switch, || format!("{} = {value}", input.name()));
+        Ok(())
+    }
+
+    fn log_switch(&self, time: f64, switch: Option<(Mode, Mode)>, cause: impl FnOnce() -> String) {
         if let Some((before, after)) = switch {
             self.log_debug(LogCategory::Events, || {
                 format!(
-                    "t = {time} s: a_base = {value} m/s2 switches the friction mode from {} to {}",
+                    "t = {time} s: {} switches the friction mode from {} to {}",
+                    cause(),
                     mode_name(before),
                     mode_name(after)
                 )
             });
+        }
+    }
+
+    /// fmi2SetRealInputDerivatives (Co-Simulation, `canInterpolateInputs`): the input
+    /// follows its Taylor polynomial from now over the next communication step, with
+    /// the derivatives given (orders 1 and 2); after the step it is held at the value
+    /// the polynomial reached, unless the master sets it again. All are checked
+    /// first, so a refused call changes nothing.
+    pub fn set_real_input_derivatives(
+        &mut self,
+        vrs: &[u32],
+        orders: &[i32],
+        values: &[f64],
+    ) -> Outcome {
+        const F: &str = "fmi2SetRealInputDerivatives";
+        let mut inputs = Vec::with_capacity(0);
+        for ((&vr, &order), &value) in vrs.iter().zip(orders).zip(values) {
+            let v = Self::variable(F, vr, |t| t == BaseType::Real, "Real")?;
+            let input = variables::input_of(v.var).ok_or_else(|| {
+                Failure::error(format!(
+                    "{F}: {} is not an input: only a_base and F_ext take derivatives",
+                    v.name
+                ))
+            })?;
+            if !(1..=crate::simulation::MAX_INPUT_ORDER as i32).contains(&order) {
+                return Err(Failure::error(format!(
+                    "{F}: order {order} for {} is refused: orders 1 to {} are interpolated",
+                    v.name,
+                    crate::simulation::MAX_INPUT_ORDER
+                )));
+            }
+            if !value.is_finite() {
+                return Err(Failure::error(format!(
+                    "{F}: the derivative of order {order} of {} = {value} is refused: it must be finite",
+                    v.name
+                )));
+            }
+            inputs.push(input);
+        }
+        if self.core.machine != MachineState::StepComplete {
+            // Before the first step: kept with the start values, applied from the start.
+            for ((input, &order), &value) in inputs.iter().zip(orders).zip(values) {
+                self.core.input_rates[*input as usize][order as usize - 1] = value;
+            }
+            self.core.simulation = None;
+            return Ok(());
+        }
+        let sim = self.simulation(F)?;
+        let before = *sim;
+        let time = sim.time();
+        let mut switch = None;
+        for ((input, &order), &value) in inputs.iter().zip(orders).zip(values) {
+            match sim.set_input_derivative(*input, i64::from(order), value) {
+                Ok(s) => switch = switch.or(s),
+                Err(e) => {
+                    *sim = before;
+                    return Err(Failure::error(format!("{F}: {e}; nothing was changed")));
+                }
+            }
+        }
+        self.log_switch(time, switch, || "an input derivative".to_owned());
+        Ok(())
+    }
+
+    /// fmi2GetRealOutputDerivatives (Co-Simulation, `maxOutputDerivativeOrder` 1):
+    /// the time derivative of each Real output at the present point, along the motion
+    /// and the inputs' polynomials (the exact Jacobian times the rates of states and
+    /// inputs). A running extreme moves only while it is reached.
+    pub fn get_real_output_derivatives(
+        &mut self,
+        vrs: &[u32],
+        orders: &[i32],
+        values: &mut [f64],
+    ) -> Outcome {
+        const F: &str = "fmi2GetRealOutputDerivatives";
+        for (&vr, &order) in vrs.iter().zip(orders) {
+            let v = Self::variable(F, vr, |t| t == BaseType::Real, "Real")?;
+            if v.causality != Causality::Output {
+                return Err(Failure::error(format!("{F}: {} is not an output", v.name)));
+            }
+            if order != 1 {
+                return Err(Failure::error(format!(
+                    "{F}: order {order} for {} is refused: maxOutputDerivativeOrder is 1",
+                    v.name
+                )));
+            }
+        }
+        let sim = self.simulation(F)?;
+        let (sensitivities, rates) = (sim.sensitivities(), sim.rates());
+        for (&vr, value) in vrs.iter().zip(values.iter_mut()) {
+            let v = lookup(vr).expect("checked");
+            let row = variables::real_sensitivity(&sensitivities, v.var).expect("a Real output");
+            *value = row.dot(&rates);
+            if !value.is_finite() {
+                return Err(not_finite(F, v.name, *value));
+            }
         }
         Ok(())
     }
@@ -592,11 +738,17 @@ impl Instance {
             )));
         }
         let logger = &self.logger;
-        let result = sim.advance_to(target, |e| {
+        let mut result = sim.advance_to(target, |e| {
             if logger_events {
                 log_event(logger, e);
             }
         });
+        // The input derivatives were for this step: from here the inputs are held at
+        // the values their polynomials reached.
+        let interpolated = !(sim.inputs().a_base.is_held() && sim.inputs().f_ext.is_held());
+        if result.is_ok() && interpolated {
+            result = sim.hold_inputs().map(|_| ());
+        }
         // On an error the simulation is at the last consistent point it reached.
         let reached = sim.time();
         let [x, v, _] = *sim.state();
@@ -676,6 +828,7 @@ fn log_event(logger: &Logger, e: &EventRecord) {
         Event::FrictionKink(crate::model::KinkSite::RampEnd) => {
             "crossing x = x_star (friction ramp end)"
         }
+        Event::Breakaway => "breakaway (the input exceeds static friction)",
     };
     let message = format!(
         "t = {:.12} s: {what} at x = {:.9} m, v = {:.9} m/s; mode {} -> {}",
@@ -701,18 +854,21 @@ impl Instance {
         dv_unknown: &mut [f64],
     ) -> Outcome {
         const F: &str = "fmi2GetDirectionalDerivative";
-        let mut columns = [0usize; 4];
+        let mut columns = [0usize; crate::simulation::column::COUNT];
         let mut seed = crate::simulation::Sensitivity::zeros();
         for (i, &vr) in knowns.iter().enumerate() {
             let v = Self::variable(F, vr, |t| t == BaseType::Real, "Real")?;
             let column = variables::known_column(v.var)
-                .filter(|&c| c == 3 || self.core.interface == Interface::ModelExchange)
+                .filter(|_| {
+                    variables::input_of(v.var).is_some()
+                        || self.core.interface == Interface::ModelExchange
+                })
                 .ok_or_else(|| {
                     Failure::error(format!(
-                        "{F}: {} is not a known: the knowns are a_base{}",
+                        "{F}: {} is not a known: the knowns are a_base and F_ext{}",
                         v.name,
                         if self.core.interface == Interface::ModelExchange {
-                            " and the continuous states x, v, E_dissipated"
+                            " and the continuous states x, v, E_dissipated, x_base, v_base"
                         } else {
                             " (in Co-Simulation the states are not inputs)"
                         }
@@ -842,7 +998,7 @@ impl Instance {
         const F: &str = "fmi2SetContinuousStates";
         self.model_exchange_only(F)?;
         Self::check_length(F, "nx", x.len(), STATES.len())?;
-        let y = [x[0], x[1], x[2]];
+        let y = std::array::from_fn(|i| x[i]);
         self.model(F)?
             .set_state(y)
             .map_err(|e| Failure::error(format!("{F}: {e}; the state is kept")))
@@ -852,7 +1008,7 @@ impl Instance {
         const F: &str = "fmi2GetContinuousStates";
         self.model_exchange_only(F)?;
         Self::check_length(F, "nx", x.len(), STATES.len())?;
-        x.copy_from_slice(self.model(F)?.state());
+        x.copy_from_slice(&self.model(F)?.state());
         Ok(())
     }
 
@@ -871,7 +1027,7 @@ impl Instance {
         let me = self.model(F)?;
         let d = me.derivatives();
         if let Some(i) = d.iter().position(|v| !v.is_finite()) {
-            let [x, v, _] = *me.state();
+            let [x, v, ..] = me.state();
             return Err(Failure::error(format!(
                 "{F}: der({}) = {} at x = {} m, v = {} m/s: the model is not defined there",
                 variables::VARIABLES
@@ -917,7 +1073,7 @@ impl Instance {
         let me = self.model(F)?;
         let mode_before = me.mode();
         let (update, changed) = me.new_discrete_states();
-        let (t, [x, v, _], mode) = (me.time(), *me.state(), me.mode());
+        let (t, [x, v, ..], mode) = (me.time(), me.state(), me.mode());
         if logging && update != Default::default() {
             let mut what = Vec::new();
             if update.stopped {

@@ -119,7 +119,7 @@ fn model_description_with_guid(guid: &str) -> String {
     );
     let _ = writeln!(
         w,
-        r#"  <CoSimulation modelIdentifier="{MODEL_IDENTIFIER}" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"/>"#
+        r#"  <CoSimulation modelIdentifier="{MODEL_IDENTIFIER}" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="true" maxOutputDerivativeOrder="1" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"/>"#
     );
     let _ = writeln!(w, "  <UnitDefinitions>");
     for (name, [kg, m, s, rad], display) in UNITS {
@@ -216,10 +216,10 @@ fn model_description_with_guid(guid: &str) -> String {
         .collect();
     let _ = writeln!(w, "    <Outputs>");
     for v in &outputs {
-        // After initialization the only known an output can depend on directly is the input.
+        // After initialization the only knowns an output can depend on directly are the inputs.
         let (direct, _) = output_dependencies(v.var);
         let deps = if direct {
-            index_of(Var::ABase).to_string()
+            format!("{} {}", index_of(Var::ABase), index_of(Var::FExt))
         } else {
             String::new()
         };

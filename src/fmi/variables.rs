@@ -4,10 +4,11 @@
 //! proves the committed file is current and agrees with the table).
 //!
 //! Value references are stable: they are part of the FMU's interface. Parameters are
-//! 0-18 (Real), 100-101 (Integer) and 102 (Boolean), the input is 200, outputs are 300-315, the state derivatives 400-402.
+//! 0-19 (Real), 100-101 (Integer) and 102 (Boolean), the inputs are 200-201, outputs are
+//! 300-317, the state derivatives 400-404.
 
 use crate::model::{FrictionModel, Parameters, SpringModel};
-use crate::simulation::{Outputs, Sensitivities, Sensitivity};
+use crate::simulation::{Outputs, Sensitivities, Sensitivity, column};
 
 /// Which FMI base type a variable has.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -62,10 +63,12 @@ pub enum Var {
     CV,
     XStart,
     VStart,
+    MBase,
     SpringModel,
     FrictionModel,
     StartInEquilibrium,
     ABase,
+    FExt,
     X,
     V,
     ABody,
@@ -82,9 +85,13 @@ pub enum Var {
     FBaseMin,
     Stuck,
     Sliding,
+    XBase,
+    VBase,
     DerX,
     DerV,
     DerEDissipated,
+    DerXBase,
+    DerVBase,
 }
 
 /// One row of the variable table.
@@ -123,7 +130,7 @@ const fn real(
 use Causality::{Input, Output, Parameter};
 
 /// The variable table, in the order of `ModelVariables`.
-pub const VARIABLES: [Variable; 42] = [
+pub const VARIABLES: [Variable; 48] = [
     real(Var::M, "m", 0, Parameter, Some("kg"), "Protected mass"),
     real(
         Var::G,
@@ -261,6 +268,14 @@ pub const VARIABLES: [Variable; 42] = [
         Some("m/s"),
         "Initial velocity (+ down); the default gives 2000 J to 142.85 kg",
     ),
+    real(
+        Var::MBase,
+        "m_base",
+        19,
+        Parameter,
+        Some("kg"),
+        "Base mass: 0 for a base whose motion is prescribed by a_base; > 0 for a base mass the FMU carries, driven by F_ext (force coupling: no output depends directly on F_ext through the base's motion)",
+    ),
     Variable {
         var: Var::SpringModel,
         name: "spring_model",
@@ -297,7 +312,15 @@ pub const VARIABLES: [Variable; 42] = [
         200,
         Input,
         Some("m/s2"),
-        "Absolute acceleration of the base (+ down)",
+        "Absolute acceleration of the base (+ down); read when m_base = 0",
+    ),
+    real(
+        Var::FExt,
+        "F_ext",
+        201,
+        Input,
+        Some("N"),
+        "Force of the surrounding structure on the base mass (+ down); read when m_base > 0",
     ),
     real(
         Var::X,
@@ -321,7 +344,7 @@ pub const VARIABLES: [Variable; 42] = [
         302,
         Output,
         Some("m/s2"),
-        "Absolute acceleration of the body, a_base + x'' (+ down)",
+        "Absolute acceleration of the body, a_b + x'' with a_b the base's (+ down)",
     ),
     real(
         Var::FSpring,
@@ -432,6 +455,22 @@ pub const VARIABLES: [Variable; 42] = [
         description: "Friction mode: +1 sliding down, -1 sliding up, 0 stuck",
     },
     real(
+        Var::XBase,
+        "x_base",
+        316,
+        Output,
+        Some("m"),
+        "Absolute displacement of the base since the start (+ down)",
+    ),
+    real(
+        Var::VBase,
+        "v_base",
+        317,
+        Output,
+        Some("m/s"),
+        "Absolute velocity of the base (+ down; 0 at the start)",
+    ),
+    real(
         Var::DerX,
         "der(x)",
         400,
@@ -455,14 +494,32 @@ pub const VARIABLES: [Variable; 42] = [
         Some("W"),
         "Derivative of the continuous state E_dissipated (Model Exchange): the power of friction and damper",
     ),
+    real(
+        Var::DerXBase,
+        "der(x_base)",
+        403,
+        Causality::Local,
+        Some("m/s"),
+        "Derivative of the continuous state x_base (Model Exchange): v_base",
+    ),
+    real(
+        Var::DerVBase,
+        "der(v_base)",
+        404,
+        Causality::Local,
+        Some("m/s2"),
+        "Derivative of the continuous state v_base (Model Exchange): the base's acceleration (a_base when m_base = 0)",
+    ),
 ];
 
 /// The continuous states of Model Exchange, in the order of the state vector, and
 /// their derivatives.
-pub const STATES: [(Var, Var); 3] = [
+pub const STATES: [(Var, Var); crate::simulation::ME_STATE_LEN] = [
     (Var::X, Var::DerX),
     (Var::V, Var::DerV),
     (Var::EDissipated, Var::DerEDissipated),
+    (Var::XBase, Var::DerXBase),
+    (Var::VBase, Var::DerVBase),
 ];
 
 /// The table row of a value reference of the given base-type family, if any.
@@ -472,7 +529,7 @@ pub fn lookup(value_reference: u32) -> Option<&'static Variable> {
 }
 
 /// Largest value reference in use.
-const MAX_VALUE_REFERENCE: usize = 402;
+const MAX_VALUE_REFERENCE: usize = 404;
 
 /// `VARIABLES` index of each value reference (`u8::MAX`: none), built at compile time
 /// so that fmi2Get/Set find a variable in O(1) on the hot path.
@@ -508,6 +565,7 @@ pub fn real_parameter(p: &mut Parameters, var: Var) -> Option<&mut f64> {
         Var::CV => &mut p.c_v,
         Var::XStart => &mut p.x_start,
         Var::VStart => &mut p.v_start,
+        Var::MBase => &mut p.m_base,
         _ => return None,
     })
 }
@@ -582,21 +640,37 @@ pub fn real_sensitivity(s: &Sensitivities, var: Var) -> Option<Sensitivity> {
         Var::ABodyMin => s.a_body_min,
         Var::FBaseMax => s.f_base_max,
         Var::FBaseMin => s.f_base_min,
+        Var::XBase => s.x_base,
+        Var::VBase => s.v_base,
         Var::DerX => s.derivatives[0],
         Var::DerV => s.derivatives[1],
         Var::DerEDissipated => s.derivatives[2],
+        Var::DerXBase => s.derivatives[3],
+        Var::DerVBase => s.derivatives[4],
         _ => return None,
     })
 }
 
-/// The column of a known in a [`Sensitivity`]: the states `x`, `v`, `E_dissipated`
-/// and the input `a_base`.
+/// The column of a known in a [`Sensitivity`]: the Model Exchange states and the
+/// inputs.
 pub fn known_column(var: Var) -> Option<usize> {
     match var {
-        Var::X => Some(0),
-        Var::V => Some(1),
-        Var::EDissipated => Some(2),
-        Var::ABase => Some(3),
+        Var::X => Some(column::X),
+        Var::V => Some(column::V),
+        Var::EDissipated => Some(column::E_DISSIPATED),
+        Var::XBase => Some(column::X_BASE),
+        Var::VBase => Some(column::V_BASE),
+        Var::ABase => Some(column::A_BASE),
+        Var::FExt => Some(column::F_EXT),
+        _ => None,
+    }
+}
+
+/// The input a variable is, if it is one.
+pub fn input_of(var: Var) -> Option<crate::simulation::Input> {
+    match var {
+        Var::ABase => Some(crate::simulation::Input::BaseAcceleration),
+        Var::FExt => Some(crate::simulation::Input::ExternalForce),
         _ => None,
     }
 }
@@ -618,6 +692,8 @@ pub fn real_output(o: &Outputs, var: Var) -> Option<f64> {
         Var::ABodyMin => o.a_body_min,
         Var::FBaseMax => o.f_base_max,
         Var::FBaseMin => o.f_base_min,
+        Var::XBase => o.x_base,
+        Var::VBase => o.v_base,
         _ => return None,
     })
 }
@@ -634,7 +710,7 @@ pub fn start_value(var: Var) -> Option<String> {
     if let Some(v) = boolean_parameter(&p, var) {
         return Some(v.to_string());
     }
-    (var == Var::ABase).then(|| format_real(0.0))
+    input_of(var).map(|_| format_real(0.0))
 }
 
 /// A Real as the XML writes it: the shortest text that reads back to the same bits.
@@ -672,8 +748,10 @@ const KNOWNS: [Var; KNOWN_COUNT] = {
 };
 
 /// Which parameters (and the input) an output depends on, for `ModelStructure`.
-/// `direct_on_input`: the output changes at once when `a_base` changes (direct
-/// feedthrough: through the stuck friction force, or a breakaway of a stuck body).
+/// `direct_on_input`: the output changes at once when the input changes (direct
+/// feedthrough: through the stuck friction force, or a breakaway of a stuck body;
+/// with `m_base > 0` the same outputs depend so on `F_ext`, never `x_base` and
+/// `v_base`, which are integrals of it).
 pub fn output_dependencies(var: Var) -> (bool, &'static [Var]) {
     use Var::*;
     const SPRING: &[Var] = &[
@@ -696,7 +774,7 @@ pub fn output_dependencies(var: Var) -> (bool, &'static [Var]) {
         X | XMax | XMin => (false, &[XStart]),
         V => (false, &[VStart]),
         FSpring => (false, SPRING),
-        EDissipated => (false, &[]),
+        EDissipated | XBase | VBase => (false, &[]),
         ABody | FFriction | FBase | ABodyPeak | ABodyMax | ABodyMin | FBaseMax | FBaseMin
         | Stuck | Sliding => (true, &KNOWNS),
         _ => (false, &[]),
@@ -710,10 +788,14 @@ pub fn derivative_dependencies(var: Var) -> Option<(&'static [Var], &'static [Va
     Some(match var {
         // der(x) = v
         DerX => (&[V], &[VStart]),
-        // m x'' = m (g - a_base) - R(x) - c_v v - s f(x); 0 while stuck
-        DerV => (&[X, V, ABase], &KNOWNS),
+        // M x'' = m (g - a_drive) - R(x) - c_v v - s f(x); 0 while stuck
+        DerV => (&[X, V, ABase, FExt], &KNOWNS),
         // (s f(x) + c_v v) v
         DerEDissipated => (&[X, V], &KNOWNS),
+        // der(x_base) = v_base
+        DerXBase => (&[VBase], &[]),
+        // a_b = a_drive - rho x''
+        DerVBase => (&[X, V, ABase, FExt], &KNOWNS),
         _ => return None,
     })
 }

@@ -1,6 +1,9 @@
 //! Equation of motion, friction modes and event functions (SPEC section 1).
 //!
-//! While sliding, `m*x'' = m*g - m*a_base - R(x) - c_v*v - sign(v)*f(x)`. Friction is
+//! While sliding, `M*x'' = m*g - m*a_drive - R(x) - c_v*v - sign(v)*f(x)`, where
+//! `a_drive` is the base's acceleration while the body is held and `M` the moving
+//! mass: `a_base` and `m` against a prescribed base, the centre of mass's acceleration
+//! and the reduced mass against a free base mass (see [`super::coupling`]). Friction is
 //! classical Coulomb: when the body comes to rest and the other forces are within the
 //! friction level it sticks, and it breaks away when they exceed it. Every switch is
 //! an event: the right-hand side for each mode is smooth, so the integrator can
@@ -10,6 +13,7 @@ use super::friction::{
     FrictionPiece, KinkSite, friction_level, friction_piece, piece_friction_level,
     piece_friction_slope,
 };
+use super::coupling::{base_acceleration, moving_mass};
 use super::parameters::Parameters;
 use super::spring::{restoring_force, restoring_stiffness, spring_potential};
 use nalgebra::RowVector3;
@@ -47,21 +51,21 @@ impl Mode {
     }
 
     /// The mode of a body that moves with velocity `v`, or is at rest at `x`.
-    pub fn of_motion(p: &Parameters, x: f64, v: f64, a_base: f64) -> Self {
+    pub fn of_motion(p: &Parameters, x: f64, v: f64, a_drive: f64) -> Self {
         if v > 0.0 {
             Self::SlidingDown
         } else if v < 0.0 {
             Self::SlidingUp
         } else {
-            Self::at_rest(p, x, a_base)
+            Self::at_rest(p, x, a_drive)
         }
     }
 
     /// The mode of a body at rest at `x`: stuck while the applied forces are within the
     /// friction level (static level = sliding level), otherwise sliding the way the net
     /// force pushes (breakaway).
-    pub fn at_rest(p: &Parameters, x: f64, a_base: f64) -> Self {
-        let applied = applied_force(p, x, 0.0, a_base);
+    pub fn at_rest(p: &Parameters, x: f64, a_drive: f64) -> Self {
+        let applied = applied_force(p, x, 0.0, a_drive);
         if applied.abs() <= friction_level(p, x) {
             Self::Stuck
         } else if applied > 0.0 {
@@ -73,15 +77,16 @@ impl Mode {
 }
 
 /// Every force on the body in the base's frame except friction, N, + down: gravity,
-/// the inertial force of the base's acceleration, the spring and the damper. It is
+/// the inertial force of the base's acceleration (`a_drive`: the body is at rest on
+/// the base), the spring and the damper. It is
 /// the friction force static friction would have to supply, so it is read off the
 /// equation of motion in the stuck mode.
-pub fn applied_force(p: &Parameters, x: f64, v: f64, a_base: f64) -> f64 {
+pub fn applied_force(p: &Parameters, x: f64, v: f64, a_drive: f64) -> f64 {
     segment_forces(
         p,
         Mode::Stuck,
         FrictionPiece::Saturated,
-        a_base,
+        a_drive,
         &[x, v, 0.0],
     )
     .friction
@@ -101,6 +106,14 @@ pub struct Forces {
     pub relative_acceleration: f64,
 }
 
+impl Forces {
+    /// The body's absolute acceleration `a_b + x''`, m/s2, + down, with drive
+    /// acceleration `a_drive` (`a_base + x''` against a prescribed base).
+    pub fn body_acceleration(&self, p: &Parameters, a_drive: f64) -> f64 {
+        base_acceleration(p, a_drive, self.relative_acceleration) + self.relative_acceleration
+    }
+}
+
 /// The equation of motion, stated once: the forces and the acceleration at state `y`
 /// in `mode`, with the friction level by the formula of `piece` (continued smoothly
 /// past the segment's kink events, see [`FrictionPiece`]). Every other function here
@@ -109,12 +122,12 @@ pub fn segment_forces(
     p: &Parameters,
     mode: Mode,
     piece: FrictionPiece,
-    a_base: f64,
+    a_drive: f64,
     y: &State,
 ) -> Forces {
     let (x, v) = (y[X], y[V]);
     let spring = restoring_force(p, x);
-    let applied = p.m * (p.g - a_base) - spring - p.c_v * v;
+    let applied = p.m * (p.g - a_drive) - spring - p.c_v * v;
     let friction = match mode {
         // Static friction balances the applied force exactly (v = 0 when stuck).
         Mode::Stuck => applied,
@@ -124,22 +137,22 @@ pub fn segment_forces(
         spring,
         friction,
         base: spring + friction + p.c_v * v,
-        relative_acceleration: (applied - friction) / p.m,
+        relative_acceleration: (applied - friction) / moving_mass(p),
     }
 }
 
 /// The forces and the acceleration at state `y` in `mode`, with the friction law's
 /// piece at `y` (the piece the body moves into when exactly on a kink).
-pub fn forces(p: &Parameters, mode: Mode, y: &State, a_base: f64) -> Forces {
+pub fn forces(p: &Parameters, mode: Mode, y: &State, a_drive: f64) -> Forces {
     let piece = friction_piece(p, y[X], mode.direction());
-    segment_forces(p, mode, piece, a_base, y)
+    segment_forces(p, mode, piece, a_drive, y)
 }
 
 /// Right-hand side `dy/dt` in a given mode. The sign of friction comes from the mode,
 /// not from `v`, so each mode's right-hand side stays smooth up to and past its events.
-pub fn derivatives(p: &Parameters, mode: Mode, a_base: f64, y: &State) -> State {
+pub fn derivatives(p: &Parameters, mode: Mode, a_drive: f64, y: &State) -> State {
     let piece = friction_piece(p, y[X], mode.direction());
-    segment_derivatives(p, mode, piece, a_base, y)
+    segment_derivatives(p, mode, piece, a_drive, y)
 }
 
 /// Right-hand side of one segment between events: friction by the formula of
@@ -150,28 +163,30 @@ pub fn segment_derivatives(
     p: &Parameters,
     mode: Mode,
     piece: FrictionPiece,
-    a_base: f64,
+    a_drive: f64,
     y: &State,
 ) -> State {
     match mode {
         Mode::Stuck => [0.0; STATE_LEN],
         _ => {
             let v = y[V];
-            let f = segment_forces(p, mode, piece, a_base, y);
+            let f = segment_forces(p, mode, piece, a_drive, y);
             [v, f.relative_acceleration, (f.friction + p.c_v * v) * v]
         }
     }
 }
 
-/// Time derivative of the relative acceleration along the motion (the jerk), m/s3,
-/// with the base acceleration held: differentiating the equation of motion gives
-/// `m x''' = -(R'(x) + sign(v) f'(x)) v - c_v x''`. Zero while stuck. Its sign changes
-/// bracket the extremes of `a_body` (and of `F_base = m (g - a_body)`) inside a step.
+/// Time derivative of the body's absolute acceleration along the motion (its jerk),
+/// m/s3. The body's own Newton law is `m a_body = m g - F_base` in every coupling
+/// form and for any input, so `m a_body' = -F_base' = -(R'(x) + sign(v) f'(x)) v -
+/// c_v x''`: the input's rate enters only through `x''`. Zero while stuck (then
+/// `a_body = a_drive`, whose extremes the caller takes from the input). Its sign
+/// changes bracket the extremes of `a_body` and of `F_base` inside a step.
 pub fn segment_jerk(
     p: &Parameters,
     mode: Mode,
     piece: FrictionPiece,
-    a_base: f64,
+    a_drive: f64,
     y: &State,
 ) -> f64 {
     match mode {
@@ -183,14 +198,14 @@ pub fn segment_jerk(
             let damping = if p.c_v == 0.0 {
                 0.0
             } else {
-                p.c_v * segment_forces(p, mode, piece, a_base, y).relative_acceleration
+                p.c_v * segment_forces(p, mode, piece, a_drive, y).relative_acceleration
             };
             -(stiffness * v + damping) / p.m
         }
     }
 }
 
-/// A gradient with respect to `(x, v, a_base)`: the state components the forces
+/// A gradient with respect to `(x, v, a_drive)`: the state components the forces
 /// depend on and the input.
 pub type Gradient = RowVector3<f64>;
 
@@ -203,11 +218,12 @@ pub struct ForceGradients {
     pub relative_acceleration: Gradient,
 }
 
-/// The exact derivatives of [`segment_forces`] with respect to `x`, `v` and `a_base`,
+/// The exact derivatives of [`segment_forces`] with respect to `x`, `v` and `a_drive`,
 /// in the same mode and with the same friction piece: the analytic Jacobian that
 /// directional derivatives are built from. Sliding, friction is `sign(v) f(x)`;
-/// stuck, it is the applied force, so there `F_base = m (g - a_base)` and
-/// `dF_base/da_base = -m`.
+/// stuck, it is the applied force, so there `F_base = m (g - a_drive)` and
+/// `dF_base/da_drive = -m`. The caller maps `a_drive` to its input
+/// ([`super::coupling::drive_per_input`]).
 pub fn segment_force_gradients(
     p: &Parameters,
     mode: Mode,
@@ -219,7 +235,7 @@ pub fn segment_force_gradients(
     match mode {
         Mode::Stuck => ForceGradients {
             spring,
-            // applied = m (g - a_base) - R(x) - c_v v
+            // applied = m (g - a_drive) - R(x) - c_v v
             friction: Gradient::new(-stiffness, -p.c_v, -p.m),
             base: Gradient::new(0.0, 0.0, -p.m),
             relative_acceleration: Gradient::zeros(),
@@ -235,27 +251,27 @@ pub fn segment_force_gradients(
                 spring,
                 friction,
                 base,
-                // m x'' = m (g - a_base) - F_base
-                relative_acceleration: -base / p.m + Gradient::new(0.0, 0.0, -1.0),
+                // M x'' = m (g - a_drive) - F_base
+                relative_acceleration: (Gradient::new(0.0, 0.0, -p.m) - base) / moving_mass(p),
             }
         }
     }
 }
 
 /// The Jacobian of [`segment_derivatives`]: row `i` is the gradient of `dy_i/dt` with
-/// respect to `(x, v, a_base)` (no derivative depends on `E_dissipated`).
+/// respect to `(x, v, a_drive)` (no derivative depends on `E_dissipated`).
 pub fn segment_derivative_gradients(
     p: &Parameters,
     mode: Mode,
     piece: FrictionPiece,
-    a_base: f64,
+    a_drive: f64,
     y: &State,
 ) -> [Gradient; STATE_LEN] {
     match mode {
         Mode::Stuck => [Gradient::zeros(); STATE_LEN],
         _ => {
             let v = y[V];
-            let f = segment_forces(p, mode, piece, a_base, y);
+            let f = segment_forces(p, mode, piece, a_drive, y);
             let g = segment_force_gradients(p, mode, piece, y);
             // d/dt E = (F_friction + c_v v) v
             let power = g.friction * v + Gradient::new(0.0, f.friction + 2.0 * p.c_v * v, 0.0);
@@ -265,7 +281,7 @@ pub fn segment_derivative_gradients(
 }
 
 /// Kinetic plus potential (spring and gravity) energy, J, with the base at rest.
-/// With `a_base = 0` its decrease equals the dissipated work.
+/// With `a_drive = 0` its decrease equals the dissipated work.
 pub fn mechanical_energy(p: &Parameters, x: f64, v: f64) -> f64 {
     0.5 * p.m * v * v + spring_potential(p, x) - p.m * p.g * x
 }
@@ -277,15 +293,20 @@ pub enum Event {
     Stop,
     /// The body crosses a kink of the friction law.
     FrictionKink(KinkSite),
+    /// A stuck body breaks away: the force needed to hold it exceeds the friction
+    /// level. The state of a stuck body does not change, only the drive does, so the
+    /// simulation locates this on the drive's polynomial, not on a step.
+    Breakaway,
 }
 
 /// Upper bound on the number of event functions of any mode.
 pub const MAX_EVENTS: usize = 3;
 
-/// The events that can end a segment of `mode`, in a fixed order. A stuck body has
-/// none: with the base acceleration constant between communication points the
-/// applied force is constant, so breakaway can only happen when an input changes, and
-/// is decided then by [`Mode::at_rest`].
+/// The events that can end a sliding segment of `mode`, located on the integrator's
+/// steps, in a fixed order. A stuck body has none here: its state is constant, so
+/// breakaway depends on the drive alone. With a held input it can only happen when
+/// the input changes, and is decided then by [`Mode::at_rest`]; with an interpolated
+/// input the simulation finds it on the drive's polynomial ([`Event::Breakaway`]).
 pub fn active_events(p: &Parameters, mode: Mode) -> ([Event; MAX_EVENTS], usize) {
     let mut events = [Event::Stop; MAX_EVENTS];
     if mode == Mode::Stuck {
@@ -300,11 +321,16 @@ pub fn active_events(p: &Parameters, mode: Mode) -> ([Event; MAX_EVENTS], usize)
 }
 
 /// Event function: positive on the side the segment started on, zero at the event.
-/// `Stop`: the velocity along the sliding direction; `FrictionKink`: `x` minus the kink.
-pub fn event_function(p: &Parameters, mode: Mode, event: Event, y: &State) -> f64 {
+/// `Stop`: the velocity along the sliding direction; `FrictionKink`: `x` minus the
+/// kink; `Breakaway`: the friction level minus the force needed to hold the body at
+/// drive acceleration `a_drive` (which only this one reads).
+pub fn event_function(p: &Parameters, mode: Mode, event: Event, a_drive: f64, y: &State) -> f64 {
     match event {
         Event::Stop => mode.direction() * y[V],
         Event::FrictionKink(site) => y[X] - site.position(p),
+        Event::Breakaway => {
+            friction_level(p, y[X]) - applied_force(p, y[X], 0.0, a_drive).abs()
+        }
     }
 }
 
@@ -313,7 +339,7 @@ pub fn event_function(p: &Parameters, mode: Mode, event: Event, y: &State) -> f6
 /// the body moves along the new direction; a kink is left along the direction too.
 pub fn event_side_when_zero(mode: Mode, event: Event) -> f64 {
     match event {
-        Event::Stop => 1.0,
+        Event::Stop | Event::Breakaway => 1.0,
         Event::FrictionKink(_) => mode.direction(),
     }
 }
@@ -324,6 +350,7 @@ pub fn snap_to_event(p: &Parameters, event: Event, mut y: State) -> State {
     match event {
         Event::Stop => y[V] = 0.0,
         Event::FrictionKink(site) => y[X] = site.position(p),
+        Event::Breakaway => {}
     }
     y
 }

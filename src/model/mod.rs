@@ -1,6 +1,7 @@
 //! Model layer: the isolator's physics as pure functions of state and parameters.
 //! Nothing here knows about integration or FMI.
 
+pub mod coupling;
 pub mod dynamics;
 pub mod friction;
 pub mod indicators;

@@ -92,6 +92,10 @@ pub struct Parameters {
     pub start_in_equilibrium: bool,
     /// Initial velocity, m/s.
     pub v_start: f64,
+    /// Mass of the base, kg: 0 for a base whose motion is prescribed (`a_base`), > 0
+    /// for a base mass the FMU carries, driven by the external force `F_ext` (SPEC
+    /// 2.3, [`super::coupling`]).
+    pub m_base: f64,
 }
 
 /// Mass of the paper's experiment, kg.
@@ -126,6 +130,7 @@ impl Default for Parameters {
             start_in_equilibrium: false,
             // sqrt(2 * 2000 J / 142.85 kg)
             v_start: 5.291634914655725,
+            m_base: 0.0,
         }
     }
 }
@@ -157,7 +162,7 @@ impl Parameters {
     }
 
     /// The Real parameters' values, in the order of [`RANGES`].
-    fn real_values(&self) -> [f64; 19] {
+    fn real_values(&self) -> [f64; 20] {
         [
             self.m,
             self.g,
@@ -178,6 +183,7 @@ impl Parameters {
             self.c_v,
             self.x_start,
             self.v_start,
+            self.m_base,
         ]
     }
 
@@ -200,14 +206,15 @@ impl Parameters {
 }
 
 impl Parameters {
-    /// The initial displacement with base acceleration `a_base` at the start:
+    /// The initial displacement with drive acceleration `a_drive` at the start (the
+    /// base's acceleration with the body held, [`super::coupling::drive_acceleration`]):
     /// `x_start`, or with `start_in_equilibrium` the static equilibrium nearest to 0
     /// (`None` if the spring cannot carry the load within the search range).
-    pub fn initial_displacement(&self, a_base: f64) -> Option<f64> {
+    pub fn initial_displacement(&self, a_drive: f64) -> Option<f64> {
         if !self.start_in_equilibrium {
             return Some(self.x_start);
         }
-        super::spring::static_equilibrium(self, self.m * (self.g - a_base))
+        super::spring::static_equilibrium(self, self.m * (self.g - a_drive))
     }
 }
 
@@ -255,7 +262,7 @@ impl Range {
 
 /// The admissible range of every Real parameter, in field order, with the text an
 /// error message gives. The single source of `validate` and of the XML's min/max.
-pub const RANGES: [(&str, Range, &str); 19] = [
+pub const RANGES: [(&str, Range, &str); 20] = [
     ("m", Range::POSITIVE, "m > 0 (finite)"),
     ("g", Range::FINITE, "a finite g"),
     ("h", Range::FINITE, "a finite h"),
@@ -275,6 +282,7 @@ pub const RANGES: [(&str, Range, &str); 19] = [
     ("c_v", Range::NON_NEGATIVE, "c_v >= 0 (finite)"),
     ("x_start", Range::FINITE, "a finite x_start"),
     ("v_start", Range::FINITE, "a finite v_start"),
+    ("m_base", Range::NON_NEGATIVE, "m_base >= 0 (finite; 0: prescribed base motion)"),
 ];
 
 /// The range of the Real parameter `name`, if it is one.

@@ -1,5 +1,5 @@
 //! The isolator for Model Exchange: the importer integrates the continuous states
-//! `[x, v, E_dissipated]`, this holds the discrete state (friction mode, friction-law
+//! `[x, v, E_dissipated, x_base, v_base]`, this holds the discrete state (friction mode, friction-law
 //! piece, the jerk's sign), answers with derivatives and event indicators from the
 //! model layer, and makes the event updates. No integrator here, and no second copy
 //! of the physics: derivatives, indicators and updates are `model::dynamics` and
@@ -10,22 +10,33 @@
 //! stops, and the extremes of `a_body` and `F_base` inside a step are events of their
 //! own (indicator 4, the jerk's sign change), so they are exact too.
 
-use super::{Extremes, Outputs, Present, Sensitivities, SimulationError, finite};
-use crate::model::dynamics::{self, State, V, X};
+use super::{Extremes, ME_STATE_LEN, Outputs, Present, Sensitivities, SimulationError, finite};
+use crate::model::coupling;
+use crate::model::dynamics::{self, STATE_LEN, State, V, X};
 use crate::model::indicators::{self, DiscreteState, EVENT_INDICATORS, Update};
 use crate::model::{Mode, Parameters};
 
-/// Nominal magnitudes of `[x, v, E_dissipated]` (m, m/s, J), for importers that scale
+/// The continuous states: `[x, v, E_dissipated, x_base, v_base]`.
+pub type MeState = [f64; ME_STATE_LEN];
+
+/// Index of `x_base` and `v_base` in [`MeState`].
+pub const X_BASE: usize = STATE_LEN;
+pub const V_BASE: usize = STATE_LEN + 1;
+
+/// Nominal magnitudes of the states (m, m/s, J, m, m/s), for importers that scale
 /// their absolute tolerances by them.
-pub const NOMINALS: State = [0.1, 1.0, 1000.0];
+pub const NOMINALS: MeState = [0.1, 1.0, 1000.0, 0.1, 1.0];
 
 /// A Model Exchange instance's model state. Plain `Copy` data.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ModelExchange {
     params: Parameters,
     a_base: f64,
+    f_ext: f64,
     time: f64,
     state: State,
+    /// `(x_base, v_base)`.
+    base: (f64, f64),
     discrete: DiscreteState,
     stop_x_max: f64,
     stop_x_min: f64,
@@ -35,23 +46,33 @@ pub struct ModelExchange {
 }
 
 impl ModelExchange {
-    /// The initial state of `params` at `start_time`, with base acceleration `a_base`.
-    pub fn new(params: Parameters, start_time: f64, a_base: f64) -> Result<Self, SimulationError> {
+    /// The initial state of `params` at `start_time`, with the inputs `a_base` and
+    /// `F_ext` (the coupling form reads one of them).
+    pub fn new(
+        params: Parameters,
+        start_time: f64,
+        a_base: f64,
+        f_ext: f64,
+    ) -> Result<Self, SimulationError> {
         params
             .validate()
             .map_err(SimulationError::InvalidParameter)?;
         finite("startTime", start_time)?;
         finite("a_base", a_base)?;
+        finite("F_ext", f_ext)?;
+        let a_drive = coupling::drive_acceleration(&params, a_base, f_ext);
         let x = params
-            .initial_displacement(a_base)
-            .ok_or(SimulationError::NoEquilibrium { a_base })?;
+            .initial_displacement(a_drive)
+            .ok_or(SimulationError::NoEquilibrium { a_drive })?;
         let state = [x, params.v_start, 0.0];
-        let discrete = DiscreteState::of(&params, a_base, &state);
+        let discrete = DiscreteState::of(&params, a_drive, &state);
         let mut me = Self {
             params,
             a_base,
+            f_ext,
             time: start_time,
             state,
+            base: (0.0, 0.0),
             discrete,
             stop_x_max: state[X],
             stop_x_min: state[X],
@@ -71,8 +92,10 @@ impl ModelExchange {
         self.time
     }
 
-    pub fn state(&self) -> &State {
-        &self.state
+    /// The continuous states `[x, v, E_dissipated, x_base, v_base]`.
+    pub fn state(&self) -> MeState {
+        let [x, v, e] = self.state;
+        [x, v, e, self.base.0, self.base.1]
     }
 
     pub fn mode(&self) -> Mode {
@@ -83,6 +106,15 @@ impl ModelExchange {
         self.a_base
     }
 
+    pub fn external_force(&self) -> f64 {
+        self.f_ext
+    }
+
+    /// The drive acceleration the inputs make ([`coupling::drive_acceleration`]).
+    fn a_drive(&self) -> f64 {
+        coupling::drive_acceleration(&self.params, self.a_base, self.f_ext)
+    }
+
     /// fmi2SetTime. The model is autonomous between input changes; the time is kept
     /// for the outputs and the FMU state.
     pub fn set_time(&mut self, t: f64) -> Result<(), SimulationError> {
@@ -91,11 +123,13 @@ impl ModelExchange {
     }
 
     /// fmi2SetContinuousStates: the importer's (trial) state. Refused unless finite.
-    pub fn set_state(&mut self, y: State) -> Result<(), SimulationError> {
+    pub fn set_state(&mut self, y: MeState) -> Result<(), SimulationError> {
         for &value in &y {
             finite("continuous state", value)?;
         }
-        self.state = y;
+        let [x, v, e, x_base, v_base] = y;
+        self.state = [x, v, e];
+        self.base = (x_base, v_base);
         Ok(())
     }
 
@@ -104,14 +138,24 @@ impl ModelExchange {
         Ok(())
     }
 
-    /// `dy/dt` in the frozen discrete state: zero while stuck.
-    pub fn derivatives(&self) -> State {
+    pub fn set_external_force(&mut self, f_ext: f64) -> Result<(), SimulationError> {
+        self.f_ext = finite("F_ext", f_ext)?;
+        Ok(())
+    }
+
+    /// `dy/dt` in the frozen discrete state: the body's (zero while stuck), then the
+    /// base's, `d/dt (x_base, v_base) = (v_base, a_b)`.
+    pub fn derivatives(&self) -> MeState {
         let d = &self.discrete;
-        dynamics::segment_derivatives(&self.params, d.mode, d.piece, self.a_base, &self.state)
+        let a_drive = self.a_drive();
+        let [dx, dv, de] =
+            dynamics::segment_derivatives(&self.params, d.mode, d.piece, a_drive, &self.state);
+        let a_b = coupling::base_acceleration(&self.params, a_drive, dv);
+        [dx, dv, de, self.base.1, a_b]
     }
 
     pub fn event_indicators(&self) -> [f64; EVENT_INDICATORS] {
-        indicators::event_indicators(&self.params, &self.discrete, self.a_base, &self.state)
+        indicators::event_indicators(&self.params, &self.discrete, self.a_drive(), &self.state)
     }
 
     /// fmi2EnterEventMode: the point where the importer stopped is part of the
@@ -125,12 +169,8 @@ impl ModelExchange {
     pub fn new_discrete_states(&mut self) -> (Update, bool) {
         let before = self.state;
         self.note_extremes_here();
-        let u = indicators::update(
-            &self.params,
-            &mut self.discrete,
-            self.a_base,
-            &mut self.state,
-        );
+        let a_drive = self.a_drive();
+        let u = indicators::update(&self.params, &mut self.discrete, a_drive, &mut self.state);
         if u.stopped {
             self.stop_x_max = self.stop_x_max.max(self.state[X]);
             self.stop_x_min = self.stop_x_min.min(self.state[X]);
@@ -151,8 +191,9 @@ impl ModelExchange {
 
     fn acceleration_and_base_force(&self) -> (f64, f64) {
         let d = &self.discrete;
-        let f = dynamics::segment_forces(&self.params, d.mode, d.piece, self.a_base, &self.state);
-        (self.a_base + f.relative_acceleration, f.base)
+        let a_drive = self.a_drive();
+        let f = dynamics::segment_forces(&self.params, d.mode, d.piece, a_drive, &self.state);
+        (f.body_acceleration(&self.params, a_drive), f.base)
     }
 
     fn note_extremes_here(&mut self) {
@@ -166,8 +207,9 @@ impl ModelExchange {
             params: &self.params,
             mode: self.discrete.mode,
             piece: self.discrete.piece,
-            a_base: self.a_base,
+            a_drive: self.a_drive(),
             state: &self.state,
+            base: self.base,
             stops: (self.stop_x_min, self.stop_x_max),
             extremes: self.extremes,
         }
@@ -191,8 +233,9 @@ impl ModelExchange {
     /// Writes the complete state, so that [`ModelExchange::decode`] continues it bit for bit.
     pub fn encode(&self, w: &mut crate::persist::WordWriter) {
         super::encode_parameters(&self.params, w);
-        w.f64s(&[self.a_base, self.time]);
+        w.f64s(&[self.a_base, self.f_ext, self.time]);
         w.f64s(&self.state);
+        w.f64s(&[self.base.0, self.base.1]);
         super::persist::encode_discrete(&self.discrete, w);
         w.f64s(&[self.stop_x_max, self.stop_x_min]);
         super::persist::encode_extremes(&self.extremes, w);
@@ -202,8 +245,10 @@ impl ModelExchange {
     pub fn decode(r: &mut crate::persist::WordReader) -> Result<Self, crate::persist::DecodeError> {
         let params = super::decode_parameters(r)?;
         let a_base = r.finite("a_base")?;
+        let f_ext = r.finite("F_ext")?;
         let time = r.finite("time")?;
         let state = r.finite_array("continuous state")?;
+        let base = (r.finite("x_base")?, r.finite("v_base")?);
         let discrete = super::persist::decode_discrete(r)?;
         let stop_x_max = r.finite("x_max")?;
         let stop_x_min = r.finite("x_min")?;
@@ -212,8 +257,10 @@ impl ModelExchange {
         Ok(Self {
             params,
             a_base,
+            f_ext,
             time,
             state,
+            base,
             discrete,
             stop_x_max,
             stop_x_min,
@@ -226,20 +273,19 @@ impl ModelExchange {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::dynamics::STATE_LEN;
 
     /// Forward Euler with event handling as a simple importer does it (no root
     /// location): the paper's impact, to the first stop and back.
     #[test]
     fn a_fixed_step_importer_reproduces_the_lower_stop() {
-        let mut me = ModelExchange::new(Parameters::default(), 0.0, 0.0).unwrap();
+        let mut me = ModelExchange::new(Parameters::default(), 0.0, 0.0, 0.0).unwrap();
         let h = 1e-6;
         let mut z = me.event_indicators();
         let mut t = 0.0;
         while t < 0.5 {
             let dy = me.derivatives();
-            let mut y = *me.state();
-            for i in 0..STATE_LEN {
+            let mut y = me.state();
+            for i in 0..ME_STATE_LEN {
                 y[i] += h * dy[i];
             }
             t += h;
@@ -274,7 +320,7 @@ mod tests {
             ..Parameters::default()
         };
         let threshold = 0.5 * p.b0 / p.m;
-        let mut me = ModelExchange::new(p, 0.0, 0.0).unwrap();
+        let mut me = ModelExchange::new(p, 0.0, 0.0, 0.0).unwrap();
         let mut rng: u64 = 0x2545_f491_4f6c_dd1d;
         let (h, mut t, mut events, mut changes, mut stuck_samples) = (1e-5, 0.0, 0, 0, 0);
         for _ in 0..1000 {
@@ -298,8 +344,8 @@ mod tests {
                 }
                 z = me.event_indicators();
                 let dy = me.derivatives();
-                let mut y = *me.state();
-                for i in 0..STATE_LEN {
+                let mut y = me.state();
+                for i in 0..ME_STATE_LEN {
                     y[i] += h * dy[i];
                 }
                 t += h;
@@ -325,7 +371,7 @@ mod tests {
 
     #[test]
     fn encode_decode_round_trips() {
-        let me = ModelExchange::new(Parameters::default(), 0.0, 1.5).unwrap();
+        let me = ModelExchange::new(Parameters::default(), 0.0, 1.5, 0.0).unwrap();
         let mut w = crate::persist::WordWriter::default();
         me.encode(&mut w);
         let mut r = crate::persist::WordReader::new(&w.words);

@@ -1,8 +1,10 @@
 //! Writing and reading a whole [`Simulation`] as words (for FMU state serialization).
 
 use super::{
-    DEFAULT_MAX_STEPS_PER_ADVANCE, Extremes, MAX_STEP_CANDIDATES, Simulation, StepCandidates,
+    DEFAULT_MAX_STEPS_PER_ADVANCE, Extremes, Inputs, MAX_STEP_CANDIDATES, Signal, Simulation,
+    StepCandidates,
 };
+use crate::model::coupling::Frame;
 use crate::model::dynamics::{Event, Mode};
 use crate::model::indicators::DiscreteState;
 use crate::model::{FrictionModel, FrictionPiece, KinkSite, Parameters, SpringModel};
@@ -10,10 +12,11 @@ use crate::persist::{DecodeError, WordReader, WordWriter};
 use crate::solver::Integrator;
 
 const MODES: [Mode; 3] = [Mode::SlidingDown, Mode::SlidingUp, Mode::Stuck];
-const EVENTS: [Event; 3] = [
+const EVENTS: [Event; 4] = [
     Event::Stop,
     Event::FrictionKink(KinkSite::RampStart),
     Event::FrictionKink(KinkSite::RampEnd),
+    Event::Breakaway,
 ];
 
 fn code_of<T: PartialEq>(table: &[T], value: &T) -> u64 {
@@ -24,7 +27,7 @@ fn code_of<T: PartialEq>(table: &[T], value: &T) -> u64 {
 pub fn encode_parameters(p: &Parameters, w: &mut WordWriter) {
     w.f64s(&[p.m, p.g, p.h, p.k, p.d, p.a, p.x0, p.l1, p.l2, p.c1, p.c2]);
     w.f64s(&[p.alpha1, p.alpha2, p.c_lin, p.b0, p.x_star, p.c_v]);
-    w.f64s(&[p.x_start, p.v_start]);
+    w.f64s(&[p.x_start, p.v_start, p.m_base]);
     w.u64(p.spring_model as u64);
     w.u64(p.friction_model as u64);
     w.bool(p.start_in_equilibrium);
@@ -53,6 +56,7 @@ pub fn decode_parameters(r: &mut WordReader) -> Result<Parameters, DecodeError> 
         &mut p.c_v,
         &mut p.x_start,
         &mut p.v_start,
+        &mut p.m_base,
     ] {
         *field = r.f64()?;
     }
@@ -69,6 +73,30 @@ pub fn decode_parameters(r: &mut WordReader) -> Result<Parameters, DecodeError> 
     p.start_in_equilibrium = r.bool()?;
     p.validate().map_err(|e| DecodeError(e.to_string()))?;
     Ok(p)
+}
+
+/// Writes both inputs: anchor, then value and derivatives of each.
+pub(crate) fn encode_inputs(i: &Inputs, w: &mut WordWriter) {
+    w.f64(i.anchor);
+    for s in [&i.a_base, &i.f_ext] {
+        w.f64(s.value);
+        w.f64s(&s.rates);
+    }
+}
+
+pub(crate) fn decode_inputs(r: &mut WordReader) -> Result<Inputs, DecodeError> {
+    let anchor = r.finite("input anchor time")?;
+    let mut signal = |name: &str| -> Result<Signal, DecodeError> {
+        Ok(Signal {
+            value: r.finite(name)?,
+            rates: r.finite_array(name)?,
+        })
+    };
+    Ok(Inputs {
+        anchor,
+        a_base: signal("a_base")?,
+        f_ext: signal("F_ext")?,
+    })
 }
 
 pub(crate) fn encode_extremes(e: &Extremes, w: &mut WordWriter) {
@@ -107,7 +135,8 @@ impl Simulation {
     /// bit for bit.
     pub fn encode(&self, w: &mut WordWriter) {
         encode_parameters(&self.params, w);
-        w.f64(self.a_base);
+        encode_inputs(&self.inputs, w);
+        w.f64s(&[self.frame.x, self.frame.v]);
         w.u64(code_of(&MODES, &self.mode));
         w.u64(code_of(&FrictionPiece::ALL, &self.piece));
         self.integrator.encode(w);
@@ -137,13 +166,17 @@ impl Simulation {
     /// Reads a simulation written by [`Simulation::encode`], checking every value.
     pub fn decode(r: &mut WordReader) -> Result<Self, DecodeError> {
         let params = decode_parameters(r)?;
-        let a_base = r.finite("a_base")?;
+        let inputs = decode_inputs(r)?;
+        let frame = Frame {
+            x: r.finite("frame position")?,
+            v: r.finite("frame velocity")?,
+        };
         let mode = MODES[r.index(3, "friction mode")? as usize];
         let piece = FrictionPiece::ALL[r.index(3, "friction piece")? as usize];
         let integrator = Integrator::decode(r)?;
         let time = r.finite("time")?;
         let state = r.finite_array("state")?;
-        let pending = match r.index(4, "pending event")? {
+        let pending = match r.index(EVENTS.len() as u64 + 1, "pending event")? {
             0 => None,
             code => Some(EVENTS[code as usize - 1]),
         };
@@ -183,7 +216,9 @@ impl Simulation {
         }
         Ok(Self {
             params,
-            a_base,
+            inputs,
+            drive: inputs.drive(&params),
+            frame,
             mode,
             piece,
             integrator,

@@ -103,7 +103,7 @@ impl<const N: usize> StepSamples<N> {
         None
     }
 
-    /// Calls `found(theta, y)` at each zero of `d` on the kept part, in time order,
+    /// Calls `found(theta, y)` at each zero of `d(theta, y)` on the kept part, in time order,
     /// where `d` changes sign between two samples (a zero exactly at a sample counts
     /// once). With `d` the time derivative of a quantity, these are its extremes
     /// inside the step. `d_start` is `d` at the start of the step, if already known
@@ -113,17 +113,17 @@ impl<const N: usize> StepSamples<N> {
         &self,
         integrator: &Integrator<N>,
         d_start: Option<f64>,
-        d: impl Fn(&[f64; N]) -> f64,
+        d: impl Fn(f64, &[f64; N]) -> f64,
         mut found: impl FnMut(f64, [f64; N]),
     ) -> f64 {
-        let mut d_a = d_start.unwrap_or_else(|| d(&self.y[0]));
+        let mut d_a = d_start.unwrap_or_else(|| d(self.theta[0], &self.y[0]));
         for i in 1..=self.kept {
-            let d_b = d(&self.y[i]);
+            let d_b = d(self.theta[i], &self.y[i]);
             if (d_a > 0.0 && d_b <= 0.0) || (d_a < 0.0 && d_b >= 0.0) {
                 // Orient the bracket so the root finder sees `> 0` then `<= 0`.
                 let sign = d_a.signum();
                 let theta = first_crossing(
-                    |theta| sign * d(&integrator.dense_theta(theta)),
+                    |theta| sign * d(theta, &integrator.dense_theta(theta)),
                     self.theta[i - 1],
                     sign * d_a,
                     self.theta[i],
@@ -196,7 +196,7 @@ mod tests {
         samples.for_each_sign_change(
             &integrator,
             None,
-            |y| y[1],
+            |_, y| y[1],
             |theta, y| extremes.push((integrator.time_at(theta), y[0])),
         );
         assert_eq!(extremes.len(), 1, "{extremes:?}");
