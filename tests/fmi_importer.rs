@@ -248,14 +248,19 @@ fn importer_parses_the_model_description_and_sees_every_variable() {
         .filter(|(_, v)| v.causality == variables::Causality::Local)
         .map(|(i, _)| i as u32 + 1)
         .collect();
-    assert_eq!(derivatives.len(), 3, "der(x), der(v), der(E_dissipated)");
+    assert_eq!(
+        derivatives.len(),
+        5,
+        "der(x), der(v), der(E_dissipated), der(x_base), der(v_base)"
+    );
     assert_eq!(indices(&ms.outputs.unknowns), outputs);
     assert_eq!(indices(&ms.derivatives.unknowns), derivatives);
     let initial: Vec<u32> = outputs.iter().chain(&derivatives).copied().collect();
     assert_eq!(indices(&ms.initial_unknowns.unknowns), initial);
-    let a_base = VARIABLES.iter().position(|v| v.name == "a_base").unwrap() as u32 + 1;
+    let input = |name: &str| VARIABLES.iter().position(|v| v.name == name).unwrap() as u32 + 1;
+    let inputs = [input("a_base"), input("F_ext")];
     for u in &ms.outputs.unknowns {
-        assert!(u.dependencies.iter().all(|&d| d == a_base), "{u:?}");
+        assert!(u.dependencies.iter().all(|d| inputs.contains(d)), "{u:?}");
     }
 }
 

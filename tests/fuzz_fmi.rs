@@ -104,9 +104,16 @@ impl Rng {
     /// A value reference: mostly real ones, sometimes neighbours and strangers.
     fn vr(&mut self) -> u32 {
         match self.below(10) {
-            0 => self.pick(&[19, 99, 102, 199, 201, 299, 311, u32::MAX, 1 << 31]),
+            0 => self.pick(&[20, 99, 103, 199, 202, 299, 318, 405, u32::MAX, 1 << 31]),
             1 => self.next() as u32,
-            2 | 3 => self.pick(&[vr::SPRING_MODEL, vr::FRICTION_MODEL, vr::A_BASE, vr::STUCK]),
+            2 | 3 => self.pick(&[
+                vr::SPRING_MODEL,
+                vr::FRICTION_MODEL,
+                vr::A_BASE,
+                vr::F_EXT,
+                vr::M_BASE,
+                vr::STUCK,
+            ]),
             4..=6 => self.pick(&vr::REAL_OUTPUTS),
             _ => self.pick(&vr::REAL_PARAMETERS),
         }
@@ -407,7 +414,7 @@ impl Session<'_> {
                 }
             }
             _ => {
-                let which = self.rng.below(3);
+                let which = self.rng.below(4);
                 self.call(&format!("unsupported[{which}]"), |f| {
                     unsupported_call(f, which)
                 });
@@ -418,7 +425,7 @@ impl Session<'_> {
     /// One Model Exchange call, mostly a step of a forward-Euler importer; on a
     /// Co-Simulation instance every one of them must be refused.
     fn model_exchange_call(&mut self) {
-        const NX: usize = 3;
+        const NX: usize = 5;
         const NZ: usize = 5;
         // SAFETY (every raw call below): a live instance and arrays of the lengths
         // passed.
@@ -441,7 +448,7 @@ impl Session<'_> {
                 });
             }
             4 => {
-                let n = self.rng.pick(&[NX, NX, NX, 0, 2, 4]);
+                let n = self.rng.pick(&[NX, NX, NX, 0, 2, 3]);
                 let x: Vec<f64> = (0..n)
                     .map(|_| match self.rng.below(4) {
                         0 => self.rng.real(),
@@ -453,7 +460,7 @@ impl Session<'_> {
                 });
             }
             5 => {
-                let n = self.rng.pick(&[NX, NX, 1, 4]);
+                let n = self.rng.pick(&[NX, NX, 1, 3]);
                 let mut out = vec![f64::NAN; n];
                 let which = self.rng.below(3);
                 let status = self.call(&format!("get_vector[{which}]({n})"), |f| unsafe {
@@ -743,11 +750,11 @@ fn status_call(f: &Instance, which: usize, kind: fmi2StatusKind) -> fmi2Status {
     }
 }
 
-/// The functions this FMU does not support (or that need a pending step), with
-/// valid arguments.
+/// fmi2CancelStep (which needs a pending step, never there), a directional
+/// derivative, and the interpolation calls with valid arguments.
 fn unsupported_call(f: &Instance, which: usize) -> fmi2Status {
     let refs = [vr::X, vr::A_BASE];
-    let order = [1, 1];
+    let order = [1, 2];
     let mut out = [0.0; 2];
     // SAFETY: arrays of two elements where the counts say two.
     unsafe {
@@ -762,12 +769,19 @@ fn unsupported_call(f: &Instance, which: usize) -> fmi2Status {
                 [1.0].as_ptr(),
                 out.as_mut_ptr(),
             ),
-            _ => (f.api.set_real_input_derivatives.unwrap())(
+            2 => (f.api.get_real_output_derivatives.unwrap())(
                 f.c,
-                refs[1..].as_ptr(),
+                refs.as_ptr(),
                 1,
                 order.as_ptr(),
-                [1.0].as_ptr(),
+                out.as_mut_ptr(),
+            ),
+            _ => (f.api.set_real_input_derivatives.unwrap())(
+                f.c,
+                [vr::A_BASE, vr::F_EXT].as_ptr(),
+                2,
+                order.as_ptr(),
+                [30.0, -1e4].as_ptr(),
             ),
         }
     }

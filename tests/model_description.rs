@@ -334,7 +334,9 @@ fn spec_table() -> Vec<(
         ("c_v", p, Real, Some("N.s/m"), R(0.0)),
         ("x_start", p, Real, Some("m"), R(0.0)),
         ("v_start", p, Real, Some("m/s"), R(5.291634914655725)),
+        ("m_base", p, Real, Some("kg"), R(0.0)),
         ("a_base", "input", Real, Some("m/s2"), R(0.0)),
+        ("F_ext", "input", Real, Some("N"), R(0.0)),
         ("x", "output", Real, Some("m"), N),
         ("v", "output", Real, Some("m/s"), N),
         ("a_body", "output", Real, Some("m/s2"), N),
@@ -351,9 +353,13 @@ fn spec_table() -> Vec<(
         ("F_base_min", "output", Real, Some("N"), N),
         ("stuck", "output", Boolean, None, N),
         ("sliding", "output", Integer, None, N),
+        ("x_base", "output", Real, Some("m"), N),
+        ("v_base", "output", Real, Some("m/s"), N),
         ("der(x)", "local", Real, Some("m/s"), N),
         ("der(v)", "local", Real, Some("m/s2"), N),
         ("der(E_dissipated)", "local", Real, Some("W"), N),
+        ("der(x_base)", "local", Real, Some("m/s"), N),
+        ("der(v_base)", "local", Real, Some("m/s2"), N),
     ]
 }
 
@@ -412,6 +418,7 @@ fn default_reals() -> BTreeMap<&'static str, f64> {
         ("c_v", p.c_v),
         ("x_start", p.x_start),
         ("v_start", p.v_start),
+        ("m_base", p.m_base),
     ])
 }
 
@@ -618,9 +625,10 @@ fn co_simulation_capabilities_of_spec_section_2() {
     assert_eq!(cs.can_not_use_memory_management_functions, Some(true));
     assert_eq!(cs.needs_execution_tool, Some(false));
     assert_eq!(cs.can_be_instantiated_only_once_per_process, Some(false));
-    // Not offered: declared false (or left at the default, false/0).
-    assert_ne!(cs.can_interpolate_inputs, Some(true));
-    assert_eq!(cs.max_output_derivative_order.unwrap_or(0), 0);
+    // Inputs follow their Taylor polynomial over a step; outputs have first derivatives.
+    assert_eq!(cs.can_interpolate_inputs, Some(true));
+    assert_eq!(cs.max_output_derivative_order, Some(1));
+    // Not offered: declared false (or left at the default).
     assert_ne!(cs.can_run_asynchronuously, Some(true));
     // The exact interface Jacobian (SPEC 2.3), in both interfaces.
     assert_eq!(cs.provides_directional_derivative, Some(true));
@@ -893,7 +901,7 @@ fn start_values_are_exactly_the_defaults() {
                 "{n}: start {text:?}"
             );
             seen += 1;
-        } else if n == "a_base" {
+        } else if matches!(n, "a_base" | "F_ext") {
             let text = v.real.as_ref().and_then(|r| r.start.as_deref()).expect(n);
             assert_eq!(parse_f64(text, n).to_bits(), 0f64.to_bits(), "{n}: start");
         } else if n == "start_in_equilibrium" {
@@ -978,9 +986,10 @@ fn model_structure_lists_every_output_with_its_dependencies() {
         .filter(|(_, v)| v.causality.as_deref() == Some("output"))
         .map(|(i, _)| i + 1)
         .collect();
-    assert_eq!(outputs.len(), 16);
+    assert_eq!(outputs.len(), 18);
     let ms = &md.model_structure;
-    // Model Exchange: der(x), der(v), der(E_dissipated) with their true dependencies.
+    // Model Exchange: the derivatives of x, v, E_dissipated, x_base, v_base with their
+    // true dependencies.
     let index_of_name = |n: &str| vars.iter().position(|v| v.name == n).unwrap() + 1;
     let derivatives = ms.derivatives.as_ref().expect("Derivatives");
     let expected: Vec<(usize, Vec<usize>)> = vec![
@@ -991,11 +1000,22 @@ fn model_structure_lists_every_output_with_its_dependencies() {
                 index_of_name("x"),
                 index_of_name("v"),
                 index_of_name("a_base"),
+                index_of_name("F_ext"),
             ],
         ),
         (
             index_of_name("der(E_dissipated)"),
             vec![index_of_name("x"), index_of_name("v")],
+        ),
+        (index_of_name("der(x_base)"), vec![index_of_name("v_base")]),
+        (
+            index_of_name("der(v_base)"),
+            vec![
+                index_of_name("x"),
+                index_of_name("v"),
+                index_of_name("a_base"),
+                index_of_name("F_ext"),
+            ],
         ),
     ];
     let got: Vec<(usize, Vec<usize>)> = derivatives
@@ -1025,13 +1045,13 @@ fn model_structure_lists_every_output_with_its_dependencies() {
 
     let causality = |i: usize| vars[i - 1].causality.as_deref().unwrap_or("local");
     let index_by_name = |n: &str| vars.iter().position(|v| v.name == n).unwrap() + 1;
-    let a_base = index_by_name("a_base");
+    let inputs = vec![index_by_name("a_base"), index_by_name("F_ext")];
     for u in &ms.outputs.as_ref().unwrap().unknowns {
         let deps = u.dependency_indices();
         assert!(u.dependencies_kind.is_none());
         // After initialization only inputs are knowns an output can depend on directly.
         assert!(
-            deps.iter().all(|&d| d == a_base),
+            deps.iter().all(|d| inputs.contains(d)),
             "Outputs {}: {deps:?}",
             u.index
         );
@@ -1039,7 +1059,7 @@ fn model_structure_lists_every_output_with_its_dependencies() {
         let (direct, _) = output_dependencies(table.var);
         assert_eq!(
             deps,
-            if direct { vec![a_base] } else { vec![] },
+            if direct { inputs.clone() } else { vec![] },
             "{}",
             table.name
         );

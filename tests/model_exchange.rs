@@ -12,7 +12,7 @@ use fmi_sys::fmi2::*;
 const DER_X: u32 = 400;
 const DER_V: u32 = 401;
 const DER_E: u32 = 402;
-const NX: usize = 3;
+const NX: usize = 5;
 const NZ: usize = 5;
 
 /// A Model Exchange instance.
@@ -318,7 +318,7 @@ fn bad_arguments_are_refused_and_the_state_is_kept() {
     // Wrong length: the model has 3 states and 5 indicators.
     f.expect(
         ERROR,
-        &["fmi2SetContinuousStates: nx = 2, but this model has 3"],
+        &["fmi2SetContinuousStates: nx = 2, but this model has 5"],
         |f| set_states(f, &[0.1, 0.2]),
     );
     let f = model_exchange("me_bad_2");

@@ -50,9 +50,11 @@ pub mod vr {
     pub const C_V: u32 = 16;
     pub const X_START: u32 = 17;
     pub const V_START: u32 = 18;
+    pub const M_BASE: u32 = 19;
     pub const SPRING_MODEL: u32 = 100;
     pub const FRICTION_MODEL: u32 = 101;
     pub const A_BASE: u32 = 200;
+    pub const F_EXT: u32 = 201;
     pub const X: u32 = 300;
     pub const V: u32 = 301;
     pub const A_BODY: u32 = 302;
@@ -69,14 +71,16 @@ pub mod vr {
     pub const F_BASE_MAX: u32 = 313;
     pub const F_BASE_MIN: u32 = 314;
     pub const SLIDING: u32 = 315;
+    pub const X_BASE: u32 = 316;
+    pub const V_BASE: u32 = 317;
 
-    /// The Real parameters, 0..=18.
-    pub const REAL_PARAMETERS: [u32; 19] = [
+    /// The Real parameters, 0..=19.
+    pub const REAL_PARAMETERS: [u32; 20] = [
         M, G, H, K, D, A, X0, L1, L2, C1, C2, ALPHA1, ALPHA2, C_LIN, B0, X_STAR, C_V, X_START,
-        V_START,
+        V_START, M_BASE,
     ];
     /// The Real outputs.
-    pub const REAL_OUTPUTS: [u32; 10] = [
+    pub const REAL_OUTPUTS: [u32; 12] = [
         X,
         V,
         A_BODY,
@@ -87,6 +91,8 @@ pub mod vr {
         X_MAX,
         X_MIN,
         A_BODY_PEAK,
+        X_BASE,
+        V_BASE,
     ];
 }
 
