@@ -295,3 +295,295 @@ fn bisect(g: impl Fn(f64) -> f64) -> f64 {
 pub fn constant_input(a: f64, dt: f64, n: u32) -> Vec<(f64, f64)> {
     (1..=n).map(|i| (f64::from(i) * dt, a)).collect()
 }
+
+/// The state of the two-mass system in absolute coordinates (+ down): the base at
+/// `x_b` with velocity `v_b`, the body at `y` with velocity `w`, and the dissipated
+/// work. The isolator's relative displacement is `y - x_b`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TwoMass {
+    pub t: f64,
+    pub x_b: f64,
+    pub v_b: f64,
+    pub y: f64,
+    pub w: f64,
+    pub e_dissipated: f64,
+    /// `+1` sliding down, `-1` sliding up, `0` stuck.
+    pub sliding: i32,
+}
+
+impl TwoMass {
+    pub fn x(&self) -> f64 {
+        self.y - self.x_b
+    }
+    pub fn v(&self) -> f64 {
+        self.w - self.v_b
+    }
+}
+
+/// A base mass `p.m_base` under the external force `f_ext` and the isolator's force,
+/// and the body on it, each by its own Newton law, with no reduced mass and no
+/// relative frame (SPEC 2.3 as written):
+/// `m_base x_b'' = m_base g + F_ext + F_base`, `m y'' = m g - F_base`, with
+/// `F_base = R(x) + friction + c v` in the relative coordinates `x = y - x_b`. Stuck,
+/// both move as one: `(m + m_base) a = (m + m_base) g + F_ext`, and the friction is
+/// what holds the body, `m (g - a) - R(x)`; the body sticks and breaks away by the
+/// same rule as in [`run`].
+pub struct TwoMassModel {
+    model: Model,
+}
+
+impl TwoMassModel {
+    pub fn new(p: Parameters) -> Self {
+        Self {
+            model: Model { p },
+        }
+    }
+
+    /// The start: base at rest at 0, body at the parameters' initial state.
+    pub fn start(&self) -> TwoMass {
+        let p = &self.model.p;
+        let mut s = TwoMass {
+            t: 0.0,
+            x_b: 0.0,
+            v_b: 0.0,
+            y: p.x_start,
+            w: p.v_start,
+            e_dissipated: 0.0,
+            sliding: 0,
+        };
+        s.sliding = self.mode(&s, 0.0);
+        s
+    }
+
+    fn held_acceleration(&self, f_ext: f64) -> f64 {
+        let p = &self.model.p;
+        p.g + f_ext / (p.m + p.m_base)
+    }
+
+    fn mode(&self, s: &TwoMass, f_ext: f64) -> i32 {
+        let v = s.v();
+        if v > 0.0 {
+            1
+        } else if v < 0.0 {
+            -1
+        } else {
+            self.model.at_rest(s.x(), self.held_acceleration(f_ext))
+        }
+    }
+
+    /// `d/dt [x_b, v_b, y, w, E]`.
+    fn rhs(&self, dir: i32, piece: Piece, f_ext: f64, u: [f64; 5]) -> [f64; 5] {
+        let p = &self.model.p;
+        if dir == 0 {
+            let a = self.held_acceleration(f_ext);
+            return [u[1], a, u[3], a, 0.0];
+        }
+        let (x, v) = (u[2] - u[0], u[3] - u[1]);
+        let friction = f64::from(dir) * self.model.level(piece, x);
+        let f_base = restoring_force(p, x) + friction + p.c_v * v;
+        [
+            u[1],
+            p.g + (f_ext + f_base) / p.m_base,
+            u[3],
+            p.g - f_base / p.m,
+            (friction + p.c_v * v) * v,
+        ]
+    }
+
+    fn rk4(&self, dir: i32, piece: Piece, f_ext: f64, u: [f64; 5], h: f64) -> [f64; 5] {
+        let add = |u: [f64; 5], k: [f64; 5], c: f64| -> [f64; 5] {
+            std::array::from_fn(|i| u[i] + c * k[i])
+        };
+        let k1 = self.rhs(dir, piece, f_ext, u);
+        let k2 = self.rhs(dir, piece, f_ext, add(u, k1, h / 2.0));
+        let k3 = self.rhs(dir, piece, f_ext, add(u, k2, h / 2.0));
+        let k4 = self.rhs(dir, piece, f_ext, add(u, k3, h));
+        std::array::from_fn(|i| u[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]))
+    }
+
+    /// From `s` to `t_end` with `f_ext` held, stops and kinks bisected; returns the
+    /// state at `t_end` and the number of events.
+    pub fn advance(&self, mut s: TwoMass, f_ext: f64, t_end: f64, h: f64) -> (TwoMass, usize) {
+        let mut events = 0;
+        s.sliding = if s.sliding == 0 || s.v() == 0.0 {
+            self.mode(&s, f_ext)
+        } else {
+            s.sliding
+        };
+        let pack = |s: &TwoMass| [s.x_b, s.v_b, s.y, s.w, s.e_dissipated];
+        let unpack = |u: [f64; 5], t: f64, sliding: i32| TwoMass {
+            t,
+            x_b: u[0],
+            v_b: u[1],
+            y: u[2],
+            w: u[3],
+            e_dissipated: u[4],
+            sliding,
+        };
+        while s.t < t_end {
+            let dir = s.sliding;
+            let piece = self.model.piece_at(s.x(), dir);
+            let step = h.min(t_end - s.t);
+            let u = pack(&s);
+            let u_new = self.rk4(dir, piece, f_ext, u, step);
+            if dir == 0 {
+                s = unpack(u_new, s.t + step, 0);
+                continue;
+            }
+            let stop_g = |u: [f64; 5]| f64::from(dir) * (u[3] - u[1]);
+            let mut earliest: Option<(f64, Option<f64>)> = None; // (fraction, kink)
+            if stop_g(u_new) <= 0.0 {
+                let th = bisect(|th| stop_g(self.rk4(dir, piece, f_ext, u, th * step)));
+                earliest = Some((th, None));
+            }
+            for xk in self.model.kinks() {
+                let g0 = s.x() - xk;
+                if g0 == 0.0 {
+                    continue;
+                }
+                let side = g0.signum();
+                let g = |u: [f64; 5]| side * (u[2] - u[0] - xk);
+                if g(u_new) <= 0.0 {
+                    let th = bisect(|th| g(self.rk4(dir, piece, f_ext, u, th * step)));
+                    if earliest.is_none_or(|(e, _)| th < e) {
+                        earliest = Some((th, Some(xk)));
+                    }
+                }
+            }
+            match earliest {
+                None => s = unpack(u_new, s.t + step, dir),
+                Some((th, kink)) => {
+                    events += 1;
+                    let mut u = self.rk4(dir, piece, f_ext, u, th * step);
+                    let t = s.t + th * step;
+                    match kink {
+                        None => {
+                            // The stop: the body moves with the base from here.
+                            u[3] = u[1];
+                            s = unpack(u, t, 0);
+                            s.sliding = self.mode(&s, f_ext);
+                        }
+                        Some(xk) => {
+                            u[2] = u[0] + xk;
+                            s = unpack(u, t, dir);
+                        }
+                    }
+                }
+            }
+        }
+        s.t = t_end;
+        (s, events)
+    }
+}
+
+/// Runs from the parameters' initial state at t = 0 with a base acceleration that is
+/// the piecewise-linear interpolation of `knots` (`(t, a_base)`, times increasing from
+/// 0; held at the last value after the last knot), up to `t_end`; samples at every
+/// knot. RK4 evaluates the input at each stage's time, so a linear input is
+/// integrated as exactly as the motion. A stuck body breaks away where
+/// `|m (g - a(t)) - R(x)|` first exceeds `f(x)`, bisected on the step.
+pub fn run_linear(p: Parameters, knots: &[(f64, f64)], t_end: f64, h: f64) -> Vec<Sample> {
+    let model = Model { p };
+    let input = |t: f64| -> f64 {
+        match knots.iter().position(|&(tk, _)| tk > t) {
+            None => knots.last().map_or(0.0, |k| k.1),
+            Some(0) => knots[0].1,
+            Some(i) => {
+                let ((t0, a0), (t1, a1)) = (knots[i - 1], knots[i]);
+                a0 + (a1 - a0) * (t - t0) / (t1 - t0)
+            }
+        }
+    };
+    let rhs = |dir: i32, piece: Piece, t: f64, y: [f64; 3]| model.rhs(dir, piece, input(t), y);
+    let rk4 = |dir: i32, piece: Piece, t: f64, y: [f64; 3], h: f64| -> [f64; 3] {
+        let add = |y: [f64; 3], k: [f64; 3], c: f64| -> [f64; 3] {
+            std::array::from_fn(|i| y[i] + c * k[i])
+        };
+        let k1 = rhs(dir, piece, t, y);
+        let k2 = rhs(dir, piece, t + h / 2.0, add(y, k1, h / 2.0));
+        let k3 = rhs(dir, piece, t + h / 2.0, add(y, k2, h / 2.0));
+        let k4 = rhs(dir, piece, t + h, add(y, k3, h));
+        std::array::from_fn(|i| y[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]))
+    };
+    let sample = |t: f64, y: [f64; 3], dir: i32| {
+        let (a_body, f_base) = model.outputs(dir, model.piece_at(y[0], dir), input(t), y);
+        Sample {
+            t,
+            x: y[0],
+            v: y[1],
+            e_dissipated: y[2],
+            a_body,
+            f_base,
+            sliding: dir,
+        }
+    };
+    let mut y = [p.x_start, p.v_start, 0.0];
+    let mut t = 0.0;
+    let mut dir = mode_of(&model, y, input(0.0));
+    let mut samples = Vec::new();
+    // Every knot is a step boundary: the input has a kink there.
+    let mut ends: Vec<f64> = knots.iter().map(|k| k.0).filter(|&tk| tk > 0.0).collect();
+    ends.push(t_end);
+    for &t_stop in ends.iter().filter(|&&tk| tk <= t_end) {
+        while t < t_stop {
+            let step = h.min(t_stop - t);
+            if dir == 0 {
+                // Held until the drive breaks it away.
+                let margin = |t: f64| {
+                    let net = p.m * (p.g - input(t)) - restoring_force(&p, y[0]);
+                    model.level(model.piece_at(y[0], 0), y[0]) - net.abs()
+                };
+                if margin(t + step) < 0.0 {
+                    let th = bisect(|th| margin(t + th * step));
+                    t += th * step;
+                    let net = p.m * (p.g - input(t)) - restoring_force(&p, y[0]);
+                    dir = if net > 0.0 { 1 } else { -1 };
+                } else {
+                    t += step;
+                }
+                continue;
+            }
+            let piece = model.piece_at(y[0], dir);
+            let y_new = rk4(dir, piece, t, y, step);
+            let mut earliest: Option<(f64, Option<f64>)> = None;
+            let stop_g = |y: [f64; 3]| f64::from(dir) * y[1];
+            if stop_g(y_new) <= 0.0 {
+                let th = bisect(|th| stop_g(rk4(dir, piece, t, y, th * step)));
+                earliest = Some((th, None));
+            }
+            for xk in model.kinks() {
+                let g0 = y[0] - xk;
+                if g0 == 0.0 {
+                    continue;
+                }
+                let side = g0.signum();
+                if side * (y_new[0] - xk) <= 0.0 {
+                    let th = bisect(|th| side * (rk4(dir, piece, t, y, th * step)[0] - xk));
+                    if earliest.is_none_or(|(e, _)| th < e) {
+                        earliest = Some((th, Some(xk)));
+                    }
+                }
+            }
+            match earliest {
+                None => {
+                    y = y_new;
+                    t += step;
+                }
+                Some((th, kink)) => {
+                    y = rk4(dir, piece, t, y, th * step);
+                    t += th * step;
+                    match kink {
+                        None => {
+                            y[1] = 0.0;
+                            dir = model.at_rest(y[0], input(t));
+                        }
+                        Some(xk) => y[0] = xk,
+                    }
+                }
+            }
+        }
+        t = t_stop;
+        samples.push(sample(t, y, dir));
+    }
+    samples
+}
