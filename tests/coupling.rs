@@ -225,3 +225,112 @@ fn the_prescribed_base_is_the_integral_of_a_base() {
     assert!(o.v_base.abs() < 1e-14, "{o:?}");
     assert!((o.x_base - 0.75).abs() < 1e-14, "{o:?}");
 }
+
+// ---------------------------------------------------------------------------------
+// Through the C API
+// ---------------------------------------------------------------------------------
+
+mod common;
+
+use common::{ERROR, Instance, OK, vr};
+
+/// fmi2SetRealInputDerivatives on the instance.
+fn set_input_derivatives(f: &Instance, vrs: &[u32], orders: &[i32], values: &[f64]) -> fmi_sys::fmi2::fmi2Status {
+    // SAFETY: a live instance; the three arrays have the length passed.
+    unsafe {
+        (f.api.set_real_input_derivatives.unwrap())(
+            f.c,
+            vrs.as_ptr(),
+            vrs.len(),
+            orders.as_ptr(),
+            values.as_ptr(),
+        )
+    }
+}
+
+/// fmi2GetRealOutputDerivatives on the instance.
+fn output_derivatives(f: &Instance, vrs: &[u32], orders: &[i32]) -> (fmi_sys::fmi2::fmi2Status, Vec<f64>) {
+    let mut out = vec![f64::NAN; vrs.len()];
+    // SAFETY: as above.
+    let s = unsafe {
+        (f.api.get_real_output_derivatives.unwrap())(
+            f.c,
+            vrs.as_ptr(),
+            vrs.len(),
+            orders.as_ptr(),
+            out.as_mut_ptr(),
+        )
+    };
+    (s, out)
+}
+
+#[test]
+fn the_fmu_takes_the_base_mass_the_force_and_input_derivatives() {
+    let f = Instance::new("coupling_c_api");
+    f.set_real(vr::M_BASE, M_BASE);
+    f.initialize();
+    // The weight carried by the mounts: the 2000 J impact, the base recoiling.
+    let carried = -(142.85 + M_BASE) * 9.82;
+    assert_eq!(f.set_real(vr::F_EXT, carried), OK);
+    let (_, n) = f.run(0.0, 1e-3, 100);
+    assert_eq!(n, 100);
+    let (x_base, v_base) = (f.real(vr::X_BASE), f.real(vr::V_BASE));
+    assert!(x_base > 0.01 && v_base > 0.0, "{x_base} {v_base}");
+    // x_base and v_base have no direct feedthrough from F_ext.
+    assert_eq!(f.set_real(vr::F_EXT, carried + 1e4), OK);
+    assert_eq!((f.real(vr::X_BASE), f.real(vr::V_BASE)), (x_base, v_base));
+    // Output derivatives: d/dt x_base = v_base, d/dt x = v.
+    let (s, d) = output_derivatives(&f, &[vr::X_BASE, vr::X], &[1, 1]);
+    assert_eq!(s, OK);
+    assert_eq!(d[0], v_base);
+    assert_eq!(d[1], f.real(vr::V));
+}
+
+#[test]
+fn bad_input_derivatives_and_output_derivative_orders_are_refused() {
+    for (vrs, orders, values, words) in [
+        (vec![vr::X], vec![1], vec![1.0], "is not an input"),
+        (vec![vr::F_EXT], vec![3], vec![1.0], "order 3"),
+        (vec![vr::A_BASE], vec![0], vec![1.0], "order 0"),
+        (vec![vr::A_BASE], vec![1], vec![f64::NAN], "must be finite"),
+        (vec![9999], vec![1], vec![1.0], "unknown value reference"),
+    ] {
+        let f = Instance::new("coupling_bad_derivatives");
+        f.initialize();
+        assert_eq!(f.do_step(0.0, 0.1), OK);
+        let before = f.outputs();
+        let mark = f.mark();
+        assert_eq!(set_input_derivatives(&f, &vrs, &orders, &values), ERROR);
+        assert!(f.logged_since(mark, &[words]), "{:?}", f.messages_since(mark));
+        assert_eq!(f.outputs(), before);
+    }
+    let f = Instance::new("coupling_bad_output_orders");
+    f.initialize();
+    for (vrs, orders, words) in [
+        (vec![vr::X], vec![2], "maxOutputDerivativeOrder is 1"),
+        (vec![vr::M], vec![1], "is not an output"),
+        (vec![vr::STUCK], vec![1], "not of type Real"),
+    ] {
+        let mark = f.mark();
+        assert_eq!(output_derivatives(&f, &vrs, &orders).0, ERROR);
+        assert!(f.logged_since(mark, &[words]), "{:?}", f.messages_since(mark));
+        f.reset();
+        f.initialize();
+    }
+}
+
+#[test]
+fn input_derivatives_set_before_the_start_apply_from_the_start() {
+    // a_base = 0 + 50 t over the first step: v_base(0.1) = 50 * 0.01 / 2 exactly.
+    let f = Instance::new("coupling_derivatives_at_start");
+    assert_eq!(f.setup(Some(1e-10), 0.0, None), OK);
+    assert_eq!(f.enter_init(), OK);
+    assert_eq!(set_input_derivatives(&f, &[vr::A_BASE], &[1], &[50.0]), OK);
+    assert_eq!(f.exit_init(), OK);
+    assert_eq!(f.do_step(0.0, 0.1), OK);
+    assert!((f.real(vr::V_BASE) - 0.25).abs() < 1e-14);
+    assert!((f.real(vr::A_BASE) - 5.0).abs() < 1e-14);
+    // After the step the input is held at the value it reached.
+    assert_eq!(f.do_step(0.1, 0.1), OK);
+    assert!((f.real(vr::V_BASE) - 0.75).abs() < 1e-13);
+}
