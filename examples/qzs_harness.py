@@ -149,8 +149,9 @@ def half_sine_input(amplitude, duration, stop_time, dt=1e-4):
 
     Negative = the base accelerates upward (SPEC: + is down), i.e. the base is pushed
     up into the body. Samples lie on the communication grid (multiples of dt); fmpy holds
-    the value at the start of each communication step for the whole step (the FMU does
-    not declare canInterpolateInputs), so the FMU sees a zero-order hold of this signal.
+    the value at the start of each communication step for the whole step (unless asked
+    to send input derivatives: see examples/input_interpolation.py), so the FMU sees a
+    zero-order hold of this signal.
     """
     n = int(round(duration / dt))
     t_pulse = np.arange(n + 1) * dt
@@ -158,7 +159,9 @@ def half_sine_input(amplitude, duration, stop_time, dt=1e-4):
     a_pulse[-1] = 0.0
     times = np.concatenate([t_pulse, [stop_time]])
     values = np.concatenate([a_pulse, [0.0]])
-    sig = np.zeros(len(times), dtype=[("time", np.float64), ("a_base", np.float64)])
+    # F_ext (read only with m_base > 0) too: fmpy warns about an input without a signal.
+    sig = np.zeros(len(times), dtype=[("time", np.float64), ("a_base", np.float64),
+                                      ("F_ext", np.float64)])
     sig["time"], sig["a_base"] = times, values
     return sig
 

@@ -126,3 +126,68 @@ def reference_first_oscillation(start_values=None, stop_time=2.0, output_interva
 
     samples = dict(time=t_grid, x=xs, v=vs, E_dissipated=es)
     return ev, samples
+
+
+def reference_ramped_input(pieces, t_end, start_values=None, rtol=1e-12, atol=1e-13):
+    """Reference for an input that is linear on each communication step: `pieces` is a
+    list of (t_i, a_i, s_i), the base acceleration a_i + s_i (t - t_i) on [t_i, t_{i+1})
+    (the last piece runs to t_end). It may jump at t_i, as fmpy's lagged slopes make it.
+    Integrates m x'' = m (g - a(t)) - R(x) - c_v v - sign(v) f(x) with scipy's DOP853,
+    with the stops and, while stuck, the breakaway where |m (g - a(t)) - R(x)| reaches
+    f(x) located as events. Returns x at every t_i and at t_end.
+    """
+    p = full_parameters(start_values)
+    m, g, c_v = p["m"], p["g"], p["c_v"]
+
+    def held_force(x, a):
+        return m * (g - a) - float(restoring_force(x, p))
+
+    def level(x):
+        return float(friction_level(x, p))
+
+    def at_rest(x, a):
+        need = held_force(x, a)
+        if abs(need) <= level(x):
+            return 0
+        return 1 if need > 0 else -1
+
+    y = np.array([p["x_start"], p["v_start"], 0.0])
+    first_a = pieces[0][1]
+    direction = (1 if y[1] > 0 else -1) if y[1] != 0 else at_rest(y[0], first_a)
+    xs = [y[0]]
+    ends = [piece[0] for piece in pieces[1:]] + [t_end]
+    for (t0, a0, slope), t1 in zip(pieces, ends):
+        def a_of(t, t0=t0, a0=a0, slope=slope):
+            return a0 + slope * (t - t0)
+        t = t0
+        if direction == 0 or y[1] == 0.0:
+            direction = at_rest(y[0], a_of(t0))
+        while t < t1:
+            if direction == 0:
+                def breakaway(tt, yy):
+                    return level(yy[0]) - abs(held_force(yy[0], a_of(tt)))
+                breakaway.terminal, breakaway.direction = True, -1.0
+                sol = solve_ivp(lambda tt, yy: [0.0, 0.0, 0.0], (t, t1), y, method="DOP853",
+                                rtol=rtol, atol=atol, events=[breakaway])
+            else:
+                def rhs(tt, yy, s=direction):
+                    f = s * level(yy[0])
+                    acc = (held_force(yy[0], a_of(tt)) - c_v * yy[1] - f) / m
+                    return [yy[1], acc, (f + c_v * yy[1]) * yy[1]]
+
+                def stop(_tt, yy, s=direction):
+                    return s * yy[1]
+                stop.terminal, stop.direction = True, -1.0
+                sol = solve_ivp(rhs, (t, t1), y, method="DOP853", rtol=rtol, atol=atol,
+                                events=[stop])
+            if sol.status != 1:
+                y = sol.y[:, -1]
+                break
+            t, y = sol.t_events[0][0], sol.y_events[0][0].copy()
+            if direction == 0:
+                direction = 1 if held_force(y[0], a_of(t)) > 0 else -1
+            else:
+                y[1] = 0.0
+                direction = at_rest(y[0], a_of(t))
+        xs.append(y[0])
+    return np.array(xs)
