@@ -646,7 +646,10 @@ impl Simulation {
     fn breakaway_before(&self, t_target: f64) -> Option<(f64, Mode)> {
         let p = &self.params;
         let x = self.state[X];
-        let (spring, level) = (spring::restoring_force(p, x), friction::friction_level(p, x));
+        let (spring, level) = (
+            spring::restoring_force(p, x),
+            friction::friction_level(p, x),
+        );
         // Breakaway down below `a_low`, up above `a_high`.
         let a_low = p.g - (spring + level) / p.m;
         let a_high = p.g - (spring - level) / p.m;
@@ -663,7 +666,14 @@ impl Simulation {
         for pair in points.windows(2) {
             let g_b = margin(pair[1]);
             if g_b <= 0.0 {
-                let t = first_crossing(margin, pair[0], g_a, pair[1], g_b, 1e-15 * t_target.abs().max(1.0));
+                let t = first_crossing(
+                    margin,
+                    pair[0],
+                    g_a,
+                    pair[1],
+                    g_b,
+                    1e-15 * t_target.abs().max(1.0),
+                );
                 let direction = if drive.at(t) <= a_low {
                     Mode::SlidingDown
                 } else {
@@ -852,7 +862,12 @@ impl Simulation {
 
     /// `dy/dt` at the present state in the present mode.
     pub fn derivatives(&self) -> State {
-        dynamics::derivatives(&self.params, self.mode, self.drive.at(self.time), &self.state)
+        dynamics::derivatives(
+            &self.params,
+            self.mode,
+            self.drive.at(self.time),
+            &self.state,
+        )
     }
 
     /// The outputs of SPEC section 2 at the current time.
@@ -934,7 +949,11 @@ impl Present<'_> {
 
     /// The base's acceleration now, m/s2.
     pub fn base_acceleration(&self) -> f64 {
-        coupling::base_acceleration(self.params, self.a_drive, self.forces().relative_acceleration)
+        coupling::base_acceleration(
+            self.params,
+            self.a_drive,
+            self.forces().relative_acceleration,
+        )
     }
 
     /// The outputs of SPEC section 2 at this point.

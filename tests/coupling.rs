@@ -48,7 +48,8 @@ fn a_stuck_body_and_its_base_move_as_one() {
     let o = sim.outputs();
     assert!((o.f_spring - p.m * p.g).abs() < 1e-6 * p.m * p.g, "{o:?}");
     assert!(o.a_body.abs() < 1e-12 && o.x_base == 0.0 && o.v_base == 0.0);
-    sim.set_input(Input::ExternalForce, carried + 500.0).unwrap();
+    sim.set_input(Input::ExternalForce, carried + 500.0)
+        .unwrap();
     sim.advance_to(1.0, |_| {}).unwrap();
     let a = 500.0 / (p.m + p.m_base);
     let o = sim.outputs();
@@ -102,8 +103,10 @@ fn an_impact_onto_a_free_base_obeys_both_newton_laws() {
     let mut stops = 0;
     for i in 1..=200 {
         let t = f64::from(i) / 100.0;
-        sim.advance_to(t, |e| stops += usize::from(e.event == qzs_isolator::model::Event::Stop))
-            .unwrap();
+        sim.advance_to(t, |e| {
+            stops += usize::from(e.event == qzs_isolator::model::Event::Stop)
+        })
+        .unwrap();
         reference = model.advance(reference, carried, t, 2e-5).0;
         ours.push(sample(&sim));
         theirs.push(sample_reference(&reference));
@@ -126,7 +129,10 @@ fn mount_force(p: &Parameters, t: f64, x_base: f64, v_base: f64) -> f64 {
     let (k, c, amplitude, duration) = (2e6, 8000.0, 1.0, 0.1);
     let omega = std::f64::consts::PI / duration;
     let (x_g, v_g) = if t < duration {
-        (amplitude / omega * (1.0 - (omega * t).cos()), amplitude * (omega * t).sin())
+        (
+            amplitude / omega * (1.0 - (omega * t).cos()),
+            amplitude * (omega * t).sin(),
+        )
     } else {
         (2.0 * amplitude / omega, 0.0)
     };
@@ -175,7 +181,10 @@ fn an_explicit_master_with_a_stiff_mount_is_stable_and_exact_for_the_held_force(
     assert!(slid, "the pulse must break the body away");
     // Stable: the base ends near the ground's final position, at rest.
     let last = ours.last().unwrap();
-    assert!((last[3] + 2.0 * 0.1 / std::f64::consts::PI).abs() < 0.01, "{last:?}");
+    assert!(
+        (last[3] + 2.0 * 0.1 / std::f64::consts::PI).abs() < 0.01,
+        "{last:?}"
+    );
     assert!(w[0] < 1e-10 && w[2] < 1e-10, "{w:?}");
 }
 
@@ -235,7 +244,12 @@ mod common;
 use common::{ERROR, Instance, OK, vr};
 
 /// fmi2SetRealInputDerivatives on the instance.
-fn set_input_derivatives(f: &Instance, vrs: &[u32], orders: &[i32], values: &[f64]) -> fmi_sys::fmi2::fmi2Status {
+fn set_input_derivatives(
+    f: &Instance,
+    vrs: &[u32],
+    orders: &[i32],
+    values: &[f64],
+) -> fmi_sys::fmi2::fmi2Status {
     // SAFETY: a live instance; the three arrays have the length passed.
     unsafe {
         (f.api.set_real_input_derivatives.unwrap())(
@@ -249,7 +263,11 @@ fn set_input_derivatives(f: &Instance, vrs: &[u32], orders: &[i32], values: &[f6
 }
 
 /// fmi2GetRealOutputDerivatives on the instance.
-fn output_derivatives(f: &Instance, vrs: &[u32], orders: &[i32]) -> (fmi_sys::fmi2::fmi2Status, Vec<f64>) {
+fn output_derivatives(
+    f: &Instance,
+    vrs: &[u32],
+    orders: &[i32],
+) -> (fmi_sys::fmi2::fmi2Status, Vec<f64>) {
     let mut out = vec![f64::NAN; vrs.len()];
     // SAFETY: as above.
     let s = unsafe {
@@ -301,7 +319,11 @@ fn bad_input_derivatives_and_output_derivative_orders_are_refused() {
         let before = f.outputs();
         let mark = f.mark();
         assert_eq!(set_input_derivatives(&f, &vrs, &orders, &values), ERROR);
-        assert!(f.logged_since(mark, &[words]), "{:?}", f.messages_since(mark));
+        assert!(
+            f.logged_since(mark, &[words]),
+            "{:?}",
+            f.messages_since(mark)
+        );
         assert_eq!(f.outputs(), before);
     }
     let f = Instance::new("coupling_bad_output_orders");
@@ -313,7 +335,11 @@ fn bad_input_derivatives_and_output_derivative_orders_are_refused() {
     ] {
         let mark = f.mark();
         assert_eq!(output_derivatives(&f, &vrs, &orders).0, ERROR);
-        assert!(f.logged_since(mark, &[words]), "{:?}", f.messages_since(mark));
+        assert!(
+            f.logged_since(mark, &[words]),
+            "{:?}",
+            f.messages_since(mark)
+        );
         f.reset();
         f.initialize();
     }

@@ -56,7 +56,10 @@ fn master(forward_slope: bool, points: u32) -> Vec<f64> {
         xs.push(sim.state()[0]);
     }
     if forward_slope {
-        assert!(breakaways >= 1, "the ramp must break the body away inside a step");
+        assert!(
+            breakaways >= 1,
+            "the ramp must break the body away inside a step"
+        );
     }
     xs
 }
@@ -86,10 +89,18 @@ fn a_forward_slope_master_gets_the_piecewise_linear_input_exactly() {
             .fold(0.0, f64::max)
     };
     let (e_interpolated, e_staircase) = (error(&interpolated), error(&staircase));
-    println!("shock table at 1 ms: interpolated {e_interpolated:.2e} m, staircase {e_staircase:.2e} m");
-    assert!(reference.iter().any(|s| s.sliding != 0), "the shock must slide the body");
+    println!(
+        "shock table at 1 ms: interpolated {e_interpolated:.2e} m, staircase {e_staircase:.2e} m"
+    );
+    assert!(
+        reference.iter().any(|s| s.sliding != 0),
+        "the shock must slide the body"
+    );
     assert!(e_interpolated < 1e-6, "{e_interpolated}");
-    assert!(e_staircase > 100.0 * e_interpolated.max(1e-7), "{e_staircase}");
+    assert!(
+        e_staircase > 100.0 * e_interpolated.max(1e-7),
+        "{e_staircase}"
+    );
 }
 
 #[test]
@@ -125,7 +136,8 @@ fn output_derivatives_are_the_rates_of_the_outputs() {
     // ~1e-9 relative, bound 1e-5.
     let mut sim = Simulation::new(Parameters::default(), 0.0, 1e-12).unwrap();
     sim.advance_to(0.05, |_| {}).unwrap();
-    sim.set_input_derivative(Input::BaseAcceleration, 1, 40.0).unwrap();
+    sim.set_input_derivative(Input::BaseAcceleration, 1, 40.0)
+        .unwrap();
     let (s, rates) = (sim.sensitivities(), sim.rates());
     let dt = 1e-6;
     let (mut ahead, mut ahead2) = (sim, sim);

@@ -12,6 +12,8 @@ use fmi_sys::fmi2::*;
 const DER_X: u32 = 400;
 const DER_V: u32 = 401;
 const DER_E: u32 = 402;
+const DER_X_BASE: u32 = 403;
+const DER_V_BASE: u32 = 404;
 const NX: usize = 5;
 const NZ: usize = 5;
 
@@ -224,7 +226,7 @@ fn me_table() -> Vec<(&'static str, Call, [u8; 6])> {
         ("fmi2SetTime", |f| set_time(f, 0.0), [0, 0, 1, 1, 0, 0]),
         (
             "fmi2SetContinuousStates",
-            |f| set_states(f, &[0.0, 5.0, 0.0]),
+            |f| set_states(f, &[0.0, 5.0, 0.0, 0.0, 0.0]),
             [0, 0, 0, 1, 0, 0],
         ),
         (
@@ -336,7 +338,7 @@ fn bad_arguments_are_refused_and_the_state_is_kept() {
             "must be finite",
             "the state is kept",
         ],
-        |f| set_states(f, &[0.1, f64::INFINITY, 0.0]),
+        |f| set_states(f, &[0.1, f64::INFINITY, 0.0, 0.0, 0.0]),
     );
     assert_eq!(
         states(&f).1,
@@ -369,7 +371,7 @@ fn derivatives_are_the_equation_of_motion_and_zero_while_stuck() {
     into_continuous_time(&f, |_| {});
     let (s, x) = states(&f);
     assert_eq!(s, OK);
-    assert_eq!(x, [0.0, 5.291634914655725, 0.0]);
+    assert_eq!(x, [0.0, 5.291634914655725, 0.0, 0.0, 0.0]);
     let (_, dx) = derivatives(&f);
     assert_eq!(dx[0], x[1], "der(x) = v");
     // At x = 0 the variable friction is zero: m x'' = m g - R(0).
@@ -379,7 +381,11 @@ fn derivatives_are_the_equation_of_motion_and_zero_while_stuck() {
         (dx[1] - expected).abs() <= 1e-12 * p.g,
         "{dx:?} vs {expected}"
     );
-    assert_eq!(f.get_reals(&[DER_X, DER_V, DER_E]).1, dx.to_vec());
+    assert_eq!(
+        f.get_reals(&[DER_X, DER_V, DER_E, DER_X_BASE, DER_V_BASE])
+            .1,
+        dx.to_vec()
+    );
     let (_, z) = indicators(&f);
     assert!(z.iter().all(|&z| z > 0.0), "{z:?}");
     // Stuck: constant friction at rest.
@@ -395,25 +401,25 @@ fn derivatives_are_the_equation_of_motion_and_zero_while_stuck() {
         b
     };
     assert_eq!(stuck, 1);
-    assert_eq!(nominals(&f).1, [0.1, 1.0, 1000.0]);
+    assert_eq!(nominals(&f).1, [0.1, 1.0, 1000.0, 0.1, 1.0]);
 }
 
 #[test]
 fn fmu_states_round_trip_in_model_exchange_and_are_refused_across_interfaces() {
     let f = model_exchange("me_state");
     into_continuous_time(&f, |_| {});
-    assert_eq!(set_states(&f, &[0.3, 2.0, 100.0]), OK);
+    assert_eq!(set_states(&f, &[0.3, 2.0, 100.0, 0.02, -0.4]), OK);
     let (s, mut saved) = f.get_state();
     assert_eq!(s, OK);
     let (_, bytes) = f.serialize(&saved);
-    assert_eq!(set_states(&f, &[0.5, -1.0, 200.0]), OK);
+    assert_eq!(set_states(&f, &[0.5, -1.0, 200.0, 0.0, 0.0]), OK);
     assert_eq!(f.set_state(&saved), OK);
-    assert_eq!(states(&f).1, [0.3, 2.0, 100.0]);
+    assert_eq!(states(&f).1, [0.3, 2.0, 100.0, 0.02, -0.4]);
     let (s, mut restored) = f.deserialize(&bytes);
     assert_eq!(s, OK);
-    assert_eq!(set_states(&f, &[0.5, -1.0, 200.0]), OK);
+    assert_eq!(set_states(&f, &[0.5, -1.0, 200.0, 0.0, 0.0]), OK);
     assert_eq!(f.set_state(&restored), OK);
-    assert_eq!(states(&f).1, [0.3, 2.0, 100.0]);
+    assert_eq!(states(&f).1, [0.3, 2.0, 100.0, 0.02, -0.4]);
     // A Co-Simulation instance refuses the Model Exchange state.
     let cs = Instance::new("me_state_cs");
     cs.initialize();
@@ -430,40 +436,70 @@ fn fmu_states_round_trip_in_model_exchange_and_are_refused_across_interfaces() {
 
 #[test]
 fn directional_derivatives_match_central_differences_of_the_derivatives() {
-    // Sliding on the ramp (x = 0.2 m, v = 3 m/s). Unknowns der(x), der(v),
-    // der(E_dissipated), a_body, F_base; knowns x, v. Central differences with step
+    // Sliding on the ramp (x = 0.2 m, v = 3 m/s), on a prescribed base and on a 50 kg
+    // base mass. Unknowns: the five state derivatives, a_body, F_base; knowns: the
+    // states and the input the coupling form reads. Central differences with step
     // 1e-6 of fmi2GetDerivatives / fmi2GetReal: error O(h^2), bound 1e-6 relative
     // (plus 1e-7 absolute for the zeros).
-    let f = model_exchange("me_jacobian");
-    into_continuous_time(&f, |_| {});
-    let y0 = [0.2, 3.0, 10.0];
-    assert_eq!(set_states(&f, &y0), OK);
-    let unknowns = [DER_X, DER_V, DER_E, vr::A_BODY, vr::F_BASE];
-    for (column, known) in [(0usize, vr::X), (1, vr::V)] {
-        let (s, analytic) = directional(&f, &unknowns, known);
-        assert_eq!(s, OK, "{:?}", f.messages());
-        let at = |delta: f64| {
-            let mut y = y0;
-            y[column] += delta;
-            assert_eq!(set_states(&f, &y), OK);
-            f.get_reals(&unknowns).1
-        };
-        let h = 1e-6;
-        let (ahead, behind) = (at(h), at(-h));
+    for (m_base, input) in [(0.0, vr::A_BASE), (50.0, vr::F_EXT)] {
+        let f = model_exchange("me_jacobian");
+        into_continuous_time(&f, |f| assert_eq!(f.set_real(vr::M_BASE, m_base), OK));
+        let y0 = [0.2, 3.0, 10.0, 0.01, -0.5];
+        let u0 = if m_base > 0.0 { -1800.0 } else { 0.0 };
         assert_eq!(set_states(&f, &y0), OK);
-        for i in 0..unknowns.len() {
-            let numeric = (ahead[i] - behind[i]) / (2.0 * h);
-            assert!(
-                (analytic[i] - numeric).abs() <= 1e-6 * analytic[i].abs() + 1e-7,
-                "d{}/d{known}: {} vs {numeric}",
-                unknowns[i],
-                analytic[i]
-            );
+        assert_eq!(f.set_real(input, u0), OK);
+        let unknowns = [
+            DER_X,
+            DER_V,
+            DER_E,
+            DER_X_BASE,
+            DER_V_BASE,
+            vr::A_BODY,
+            vr::F_BASE,
+        ];
+        let knowns = [
+            vr::X,
+            vr::V,
+            vr::E_DISSIPATED,
+            vr::X_BASE,
+            vr::V_BASE,
+            input,
+        ];
+        for (column, &known) in knowns.iter().enumerate() {
+            let (s, analytic) = directional(&f, &unknowns, known);
+            assert_eq!(s, OK, "{:?}", f.messages());
+            let h = if known == vr::F_EXT { 1e-2 } else { 1e-6 };
+            let at = |delta: f64| {
+                if column < NX {
+                    let mut y = y0;
+                    y[column] += delta;
+                    assert_eq!(set_states(&f, &y), OK);
+                } else {
+                    assert_eq!(f.set_real(input, u0 + delta), OK);
+                }
+                let values = f.get_reals(&unknowns).1;
+                assert_eq!(set_states(&f, &y0), OK);
+                assert_eq!(f.set_real(input, u0), OK);
+                values
+            };
+            let (ahead, behind) = (at(h), at(-h));
+            for i in 0..unknowns.len() {
+                let numeric = (ahead[i] - behind[i]) / (2.0 * h);
+                assert!(
+                    (analytic[i] - numeric).abs() <= 1e-6 * analytic[i].abs() + 1e-7,
+                    "m_base {m_base}: d{}/d{known}: {} vs {numeric}",
+                    unknowns[i],
+                    analytic[i]
+                );
+            }
+        }
+        if m_base == 0.0 {
+            // der(v) = x'' has d/da_base = -1 while sliding; a_body does not depend on it,
+            // and the base's acceleration is a_base itself.
+            let (_, d) = directional(&f, &[DER_V, vr::A_BODY, DER_V_BASE], vr::A_BASE);
+            assert_eq!(d, vec![-1.0, 0.0, 1.0]);
         }
     }
-    // der(v) = x'' has d/da_base = -1 while sliding; a_body does not depend on it.
-    let (_, d) = directional(&f, &[DER_V, vr::A_BODY], vr::A_BASE);
-    assert_eq!(d, vec![-1.0, 0.0]);
 }
 
 // ---------------------------------------------------------------------------------

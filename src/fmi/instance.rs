@@ -257,10 +257,11 @@ impl Instance {
         let c = &mut self.core;
         if c.model_exchange.is_none() {
             let p = &c.params;
-            let me = ModelExchange::new(c.params, c.start_time, c.a_base, c.f_ext).map_err(|e| {
-                let text = explain(&e, [p.x_start, p.v_start], c.a_base);
-                Failure::error(format!("{function}: {text}"))
-            })?;
+            let me =
+                ModelExchange::new(c.params, c.start_time, c.a_base, c.f_ext).map_err(|e| {
+                    let text = explain(&e, [p.x_start, p.v_start], c.a_base);
+                    Failure::error(format!("{function}: {text}"))
+                })?;
             c.model_exchange = Some(me);
         }
         Ok(c.model_exchange.as_mut().expect("just built"))

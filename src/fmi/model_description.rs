@@ -290,14 +290,22 @@ table{{border-collapse:collapse}}td,th{{border:1px solid #999;padding:2px 6px}}c
 <p>An FMI 2.0 model (Co-Simulation and Model Exchange) of an impact and vibration isolator with
 quasi-zero stiffness (QZS) and displacement-dependent Coulomb friction. A protected
 mass <code>m</code> sits on an elastic system with restoring force <code>R(x)</code>
-and a friction device of level <code>f(x)</code>; the base it stands on may
-accelerate (<code>a_base</code>, input). GUID <code>{}</code>.</p>
+and a friction device of level <code>f(x)</code>; the base it stands on either moves
+as prescribed (<code>a_base</code>, input) or, with <code>m_base &gt; 0</code>, is a mass
+the FMU carries, driven by the structure's force <code>F_ext</code> (input).
+GUID <code>{}</code>.</p>
 <h2>Equations and sign conventions</h2>
 <ul>
 <li><code>x</code>: displacement of the body relative to the base, positive
 <b>downward</b> (the direction of the impact); <code>x = 0</code> is the neutral
 position. Gravity and <code>a_base</code> are positive downward too.</li>
 <li>While sliding: <code>m x'' = m g - m a_base - R(x) - c_v v - sign(v) f(x)</code>.</li>
+<li>Force coupling (<code>m_base &gt; 0</code>): the base's acceleration <code>a_b</code>
+follows <code>m_base a_b = m_base g + F_ext + F_base</code> and the body
+<code>m (a_b + x'') = m g - F_base</code>; a stuck body moves with the base at
+<code>g + F_ext / (m + m_base)</code>. <code>x_base</code> and <code>v_base</code> are the
+base's motion; no output depends on <code>F_ext</code> through them directly, so an
+explicit master that computes <code>F_ext</code> from them is stable.</li>
 <li>Classical Coulomb stick-slip: when <code>v</code> reaches 0 and
 <code>|m g - m a_base - R(x)| &lt;= f(x)</code> the body sticks until that balance needs
 more than <code>f(x)</code>. Stops, sticking, breakaway and the kinks of
@@ -314,7 +322,8 @@ springs, <code>R = F_sigma(x + x0)</code> with
 <code>x_star</code>, <code>b0/2</code> beyond.</li>
 <li><code>F_spring = R(x)</code> and <code>F_friction</code> are forces on the body,
 positive upward; <code>F_base = R + F_friction + c_v v</code> is the force passed to the
-base, positive downward; <code>a_body = a_base + x''</code>.</li>
+base, positive downward; <code>a_body = a_b + x''</code> with <code>a_b</code> the base's
+acceleration.</li>
 </ul>
 <h2>Platforms</h2>
 <ul>
@@ -332,7 +341,10 @@ tolerances of 1e-8 and tighter, DOPRI5 (5th order) above. The tolerance of
 <code>fmi2SetupExperiment</code> is the integrator's relative tolerance (default 1e-8).
 The integrator steps independently of the communication grid and restarts only when
 an input changes, so results do not depend on the communication step size.
-<code>a_base</code> is held constant over each communication step.</p>
+The inputs are held constant over each communication step, unless the master gives
+their time derivatives (<code>fmi2SetRealInputDerivatives</code>, orders 1 and 2): then
+they follow their Taylor polynomial over the step, integrated exactly.
+<code>fmi2GetRealOutputDerivatives</code> gives the outputs' first derivatives.</p>
 <h2>Variables</h2>
 <table><tr><th>name</th><th>value reference</th><th>causality</th><th>type</th><th>unit</th><th>start</th><th>description</th></tr>
 {rows}</table>

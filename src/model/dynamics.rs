@@ -9,11 +9,11 @@
 //! an event: the right-hand side for each mode is smooth, so the integrator can
 //! integrate each mode separately and restart at the switch.
 
+use super::coupling::{base_acceleration, moving_mass};
 use super::friction::{
     FrictionPiece, KinkSite, friction_level, friction_piece, piece_friction_level,
     piece_friction_slope,
 };
-use super::coupling::{base_acceleration, moving_mass};
 use super::parameters::Parameters;
 use super::spring::{restoring_force, restoring_stiffness, spring_potential};
 use nalgebra::RowVector3;
@@ -328,9 +328,7 @@ pub fn event_function(p: &Parameters, mode: Mode, event: Event, a_drive: f64, y:
     match event {
         Event::Stop => mode.direction() * y[V],
         Event::FrictionKink(site) => y[X] - site.position(p),
-        Event::Breakaway => {
-            friction_level(p, y[X]) - applied_force(p, y[X], 0.0, a_drive).abs()
-        }
+        Event::Breakaway => friction_level(p, y[X]) - applied_force(p, y[X], 0.0, a_drive).abs(),
     }
 }
 

@@ -282,7 +282,11 @@ pub const RANGES: [(&str, Range, &str); 20] = [
     ("c_v", Range::NON_NEGATIVE, "c_v >= 0 (finite)"),
     ("x_start", Range::FINITE, "a finite x_start"),
     ("v_start", Range::FINITE, "a finite v_start"),
-    ("m_base", Range::NON_NEGATIVE, "m_base >= 0 (finite; 0: prescribed base motion)"),
+    (
+        "m_base",
+        Range::NON_NEGATIVE,
+        "m_base >= 0 (finite; 0: prescribed base motion)",
+    ),
 ];
 
 /// The range of the Real parameter `name`, if it is one.

@@ -210,6 +210,9 @@ mod tests {
         let v = 0.25 + tau + tau * tau - tau.powi(3) / 2.0;
         let x = 0.5 + 0.25 * tau + tau * tau / 2.0 + tau.powi(3) / 3.0 - tau.powi(4) / 8.0;
         assert!((f.v - v).abs() < 1e-13 && (f.x - x).abs() < 1e-13, "{f:?}");
-        assert_eq!(d.stationary_point_within(10.0, 12.0), Some(10.0 + 2.0 / 3.0));
+        assert_eq!(
+            d.stationary_point_within(10.0, 12.0),
+            Some(10.0 + 2.0 / 3.0)
+        );
     }
 }

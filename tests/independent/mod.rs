@@ -334,9 +334,7 @@ pub struct TwoMassModel {
 
 impl TwoMassModel {
     pub fn new(p: Parameters) -> Self {
-        Self {
-            model: Model { p },
-        }
+        Self { model: Model { p } }
     }
 
     /// The start: base at rest at 0, body at the parameters' initial state.
