@@ -43,7 +43,7 @@ DEFAULTS = dict(
 
 OUTPUTS = ["x", "v", "a_body", "F_spring", "F_friction", "F_base", "E_dissipated",
            "x_max", "x_min", "a_body_peak", "a_body_max", "a_body_min", "F_base_max",
-           "F_base_min", "stuck", "sliding"]
+           "F_base_min", "x_base", "v_base", "stuck", "sliding"]
 
 SPRING_MODELS = {1: "tanh", 2: "geometric", 3: "linear"}
 FRICTION_MODELS = {0: "none", 1: "constant", 2: "variable"}

@@ -31,7 +31,8 @@ def test_both_interfaces_are_declared_and_valid(fmu_file):
     assert md.modelExchange is not None and md.coSimulation is not None
     assert md.modelExchange.modelIdentifier == md.coSimulation.modelIdentifier == "QzsIsolator"
     assert md.numberOfEventIndicators == 5
-    assert [d.variable.name for d in md.derivatives] == ["der(x)", "der(v)", "der(E_dissipated)"]
+    assert [d.variable.name for d in md.derivatives] == [
+        "der(x)", "der(v)", "der(E_dissipated)", "der(x_base)", "der(v_base)"]
     assert md.modelExchange.providesDirectionalDerivative
     assert md.coSimulation.providesDirectionalDerivative
 
@@ -79,7 +80,7 @@ def test_fixed_step_euler_reproduces_x_max_to_its_discretization_error(fmu_file)
 
 
 def states(values):
-    return (ctypes.c_double * 3)(*values)
+    return (ctypes.c_double * len(values))(*values)
 
 
 def me_instance(fmu_file, start_values):
@@ -112,8 +113,10 @@ def test_directional_derivatives_match_central_differences(fmu_file, state):
         {"friction_model": 1, "v_start": 0.0}
     fmu, vr, unzipped = me_instance(fmu_file, sv)
     try:
-        x0 = np.array(fmu.getReal([vr["x"], vr["v"], vr["E_dissipated"]]))
-        unknowns = ["der(x)", "der(v)", "der(E_dissipated)", "a_body", "F_base", "F_friction"]
+        x0 = np.array(fmu.getReal([vr[n] for n in ("x", "v", "E_dissipated", "x_base",
+                                                   "v_base")]))
+        unknowns = ["der(x)", "der(v)", "der(E_dissipated)", "der(x_base)", "der(v_base)",
+                    "a_body", "F_base", "F_friction"]
         knowns = ["x", "v", "a_base"] if state == "sliding" else ["a_base"]
         a0 = 0.0
         for known in knowns:
@@ -123,14 +126,14 @@ def test_directional_derivatives_match_central_differences(fmu_file, state):
             def evaluate(delta):
                 if known == "a_base":
                     fmu.setReal([vr["a_base"]], [a0 + delta])
-                    fmu.setContinuousStates(states(x0), 3)
+                    fmu.setContinuousStates(states(x0), len(x0))
                 else:
                     y = x0.copy()
                     y[["x", "v"].index(known)] += delta
-                    fmu.setContinuousStates(states(y), 3)
+                    fmu.setContinuousStates(states(y), len(y))
                 values = np.array(fmu.getReal([vr[u] for u in unknowns]))
                 fmu.setReal([vr["a_base"]], [a0])
-                fmu.setContinuousStates(states(x0), 3)
+                fmu.setContinuousStates(states(x0), len(x0))
                 return values
 
             h = 1e-6 * max(1.0, abs(x0[["x", "v", "a_base"].index(known)] if known != "a_base" else 1.0))

@@ -23,12 +23,14 @@ PARAMETERS = {
     "alpha1": ("rad", math.radians(65.0)), "alpha2": ("rad", math.radians(12.0)),
     "c_lin": ("N/m", 31173.0), "b0": ("N", 3366.69), "x_star": ("m", 0.35),
     "c_v": ("N.s/m", 0.0), "x_start": ("m", 0.0), "v_start": ("m/s", 5.291634914655725),
+    "m_base": ("kg", 0.0),
 }
 ENUM_PARAMETERS = {"spring_model": 1, "friction_model": 2}
 REAL_OUTPUTS = {
     "x": "m", "v": "m/s", "a_body": "m/s2", "F_spring": "N", "F_friction": "N",
     "F_base": "N", "E_dissipated": "J", "x_max": "m", "x_min": "m", "a_body_peak": "m/s2",
     "a_body_max": "m/s2", "a_body_min": "m/s2", "F_base_max": "N", "F_base_min": "N",
+    "x_base": "m", "v_base": "m/s",
 }
 
 
@@ -83,9 +85,9 @@ def test_header_and_capabilities(md):
 
 
 def test_variable_names_are_exactly_the_spec(variables):
-    expected = set(PARAMETERS) | set(ENUM_PARAMETERS) | set(REAL_OUTPUTS) | {"a_base", "stuck",
-                                                                             "sliding"} \
-        | {"der(x)", "der(v)", "der(E_dissipated)", "start_in_equilibrium"}
+    expected = set(PARAMETERS) | set(ENUM_PARAMETERS) | set(REAL_OUTPUTS) \
+        | {"a_base", "F_ext", "stuck", "sliding", "start_in_equilibrium"} \
+        | {"der(x)", "der(v)", "der(E_dissipated)", "der(x_base)", "der(v_base)"}
     assert set(variables) == expected
 
 
@@ -154,14 +156,16 @@ def test_model_structure_lists_every_output(md, variables):
     for u in md.outputs:
         deps = u.dependencies
         assert deps is not None, f"{u.variable.name}: dependencies not given"
-        assert {d.name for d in deps} <= {"a_base"}, u.variable.name
+        assert {d.name for d in deps} <= {"a_base", "F_ext"}, u.variable.name
     deps = {u.variable.name: {d.name for d in u.dependencies} for u in md.outputs}
-    # states and functions of the state only: no direct feedthrough of the input
-    for name in ("x", "v", "F_spring", "E_dissipated", "x_max", "x_min"):
-        assert deps[name] == set(), f"{name} should not depend on a_base"
-    # while stuck, a_body = a_base and the friction force balances m*a_base
+    # states and functions of the state only: no direct feedthrough of the inputs; the
+    # base's motion is an integral of F_ext (what makes force coupling loop-free)
+    for name in ("x", "v", "F_spring", "E_dissipated", "x_max", "x_min", "x_base", "v_base"):
+        assert deps[name] == set(), f"{name} should not depend on the inputs"
+    # while stuck, a_body = a_base (or g + F_ext/(m + m_base)) and the friction force
+    # balances the inertial load
     for name in ("a_body", "F_friction", "F_base"):
-        assert deps[name] == {"a_base"}, f"{name} depends on a_base (stick phase)"
+        assert deps[name] == {"a_base", "F_ext"}, f"{name} depends on the inputs (stick phase)"
 
 
 def test_plain_simulate_fmu_is_the_paper_experiment(fmu_file):
