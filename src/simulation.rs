@@ -690,10 +690,27 @@ impl Simulation {
     /// zero of any event function inside it, and that event left pending; then the
     /// candidate extremes of `a_body` and `F_base` on the part kept are located.
     fn take_step(&mut self, t_limit: f64) -> Result<(), SimulationError> {
-        let (p, mode, piece, drive) = (self.params, self.mode, self.piece, self.drive);
+        // A held input (the common case) makes the drive a constant, and the
+        // right-hand side skips the polynomial.
+        let drive = self.drive;
+        if drive.is_constant() {
+            let a = drive.value;
+            self.take_step_with(t_limit, move |_| a)
+        } else {
+            self.take_step_with(t_limit, move |t| drive.at(t))
+        }
+    }
+
+    /// [`Simulation::take_step`] with the drive acceleration `a_drive(t)`.
+    fn take_step_with(
+        &mut self,
+        t_limit: f64,
+        a_drive: impl Fn(f64) -> f64 + Copy,
+    ) -> Result<(), SimulationError> {
+        let (p, mode, piece) = (self.params, self.mode, self.piece);
         let (events, count) = dynamics::active_events(&p, mode);
         let start = *self.integrator.state();
-        let a_start = drive.at(self.integrator.time());
+        let a_start = a_drive(self.integrator.time());
         // Side of each event function at the start; 0 for a kink the step starts on.
         // While sliding, x is strictly monotone until the Stop event ends the segment,
         // so a kink the body is just leaving cannot be crossed again in this segment.
@@ -711,7 +728,7 @@ impl Simulation {
             };
         }
         self.integrator.step_until(
-            &mut |t, y| dynamics::segment_derivatives(&p, mode, piece, drive.at(t), y),
+            &mut |t, y| dynamics::segment_derivatives(&p, mode, piece, a_drive(t), y),
             t_limit,
         )?;
         // The earliest zero of every event function on the part of the step kept so
@@ -750,9 +767,9 @@ impl Simulation {
         let candidates = &mut self.candidates;
         *candidates = StepCandidates::default();
         let point = |t: f64, y: &State| {
-            let a_drive = drive.at(t);
-            let f = dynamics::segment_forces(&p, mode, piece, a_drive, y);
-            (f.body_acceleration(&p, a_drive), f.base)
+            let a = a_drive(t);
+            let f = dynamics::segment_forces(&p, mode, piece, a, y);
+            (f.body_acceleration(&p, a), f.base)
         };
         // Without a damper the jerk is -(R'(x) + sign(v) f'(x)) v / m. When the
         // stiffness has one sign for every x (tanh, linear) and the friction slope of
@@ -770,8 +787,7 @@ impl Simulation {
                 integrator,
                 self.step_end_jerk,
                 |theta, y| {
-                    let a_drive = drive.at(integrator.time_at(theta));
-                    dynamics::segment_jerk(&p, mode, piece, a_drive, y)
+                    dynamics::segment_jerk(&p, mode, piece, a_drive(integrator.time_at(theta)), y)
                 },
                 |theta, y| {
                     let t = integrator.time_at(theta);

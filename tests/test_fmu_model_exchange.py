@@ -16,7 +16,8 @@ from fmpy.validation import validate_fmu
 
 import qzs_harness as H
 
-OUT = ["x", "v", "x_max", "x_min", "E_dissipated", "stuck", "a_body_max", "F_base_max"]
+OUT = ["x", "v", "x_max", "x_min", "E_dissipated", "stuck", "a_body_max", "F_base_max",
+       "x_base", "v_base"]
 CASE1 = {"friction_model": 1, "x0": 0.0, "b0": 2805.57}
 
 
@@ -51,6 +52,21 @@ def test_cvode_reproduces_co_simulation(fmu_file, case):
     for key in ("a_body_max", "F_base_max"):
         assert me[key][-1] == pytest.approx(cs[key][-1], rel=1e-4), key
     assert bool(me["stuck"][-1]) == bool(cs["stuck"][-1])
+
+
+def test_force_coupling_agrees_between_the_interfaces(fmu_file):
+    # The 2000 J impact onto a 50 kg base whose mounts carry the weight (F_ext held at
+    # -(m + m_base) g): CVode integrates the five states, CS its own integrator. The
+    # base recoils by centimetres; x_max, x_min and x_base agree to 2e-6 m (CVode's own
+    # error, as in the test above).
+    m, g, m_base = H.DEFAULTS["m"], H.DEFAULTS["g"], 50.0
+    sv = {"m_base": m_base, "F_ext": -(m + m_base) * g}
+    cs = run(fmu_file, "CoSimulation", sv)
+    me = run(fmu_file, "ModelExchange", sv, solver="CVode", relative_tolerance=1e-8)
+    assert np.max(np.abs(cs["x_base"])) > 0.01
+    for key in ("x_max", "x_min", "x_base"):
+        assert abs(me[key][-1] - cs[key][-1]) < 2e-6, (key, me[key][-1], cs[key][-1])
+    assert abs(me["v_base"][-1] - cs["v_base"][-1]) < 1e-4
 
 
 def test_a_sticking_case_ends_stuck_with_v_exactly_zero(fmu_file):

@@ -324,6 +324,7 @@ pub fn active_events(p: &Parameters, mode: Mode) -> ([Event; MAX_EVENTS], usize)
 /// `Stop`: the velocity along the sliding direction; `FrictionKink`: `x` minus the
 /// kink; `Breakaway`: the friction level minus the force needed to hold the body at
 /// drive acceleration `a_drive` (which only this one reads).
+#[inline]
 pub fn event_function(p: &Parameters, mode: Mode, event: Event, a_drive: f64, y: &State) -> f64 {
     match event {
         Event::Stop => mode.direction() * y[V],
