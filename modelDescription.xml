@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="QzsIsolator" guid="{d8ea9c88-2cf2-d609-fe34-184d6b7e66d8}" description="Impact and vibration isolator with quasi-zero stiffness and displacement-dependent Coulomb friction; events (stops, stick-slip, friction kinks) located in time" author="QzsIsolator developers" version="0.1.0" generationTool="qzs_isolator (Rust)" variableNamingConvention="flat" numberOfEventIndicators="5">
+<fmiModelDescription fmiVersion="2.0" modelName="QzsIsolator" guid="{d08cdd37-b305-1fe0-650a-17ad64c665e2}" description="Impact and vibration isolator with quasi-zero stiffness and displacement-dependent Coulomb friction; events (stops, stick-slip, friction kinks) located in time" author="QzsIsolator developers" version="0.1.0" generationTool="qzs_isolator (Rust)" variableNamingConvention="flat" numberOfEventIndicators="5">
   <ModelExchange modelIdentifier="QzsIsolator" needsExecutionTool="false" completedIntegratorStepNotNeeded="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"/>
   <CoSimulation modelIdentifier="QzsIsolator" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="true" maxOutputDerivativeOrder="1" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"/>
   <UnitDefinitions>
@@ -247,15 +247,15 @@
       <Unknown index="48" dependencies="26 27 24 25"/>
     </Derivatives>
     <InitialUnknowns>
-      <Unknown index="26" dependencies="18"/>
+      <Unknown index="26" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 18 20 21 23 24 25"/>
       <Unknown index="27" dependencies="19"/>
       <Unknown index="28" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25"/>
-      <Unknown index="29" dependencies="3 4 5 6 7 8 9 10 11 12 13 14 18 21"/>
+      <Unknown index="29" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 18 20 21 23 24 25"/>
       <Unknown index="30" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25"/>
       <Unknown index="31" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25"/>
       <Unknown index="32" dependencies=""/>
-      <Unknown index="33" dependencies="18"/>
-      <Unknown index="34" dependencies="18"/>
+      <Unknown index="33" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 18 20 21 23 24 25"/>
+      <Unknown index="34" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 18 20 21 23 24 25"/>
       <Unknown index="35" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25"/>
       <Unknown index="36" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25"/>
       <Unknown index="37" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25"/>

@@ -754,7 +754,11 @@ const KNOWNS: [Var; KNOWN_COUNT] = {
 /// `v_base`, which are integrals of it).
 pub fn output_dependencies(var: Var) -> (bool, &'static [Var]) {
     use Var::*;
-    const SPRING: &[Var] = &[
+    // The initial x: x_start, or with start_in_equilibrium where the spring carries
+    // m (g - a_drive), which the inputs and the base mass decide.
+    const START_POSITION: &[Var] = &[
+        M,
+        G,
         H,
         K,
         D,
@@ -768,12 +772,15 @@ pub fn output_dependencies(var: Var) -> (bool, &'static [Var]) {
         Alpha2,
         CLin,
         XStart,
+        MBase,
         SpringModel,
+        StartInEquilibrium,
+        ABase,
+        FExt,
     ];
     match var {
-        X | XMax | XMin => (false, &[XStart]),
+        X | XMax | XMin | FSpring => (false, START_POSITION),
         V => (false, &[VStart]),
-        FSpring => (false, SPRING),
         EDissipated | XBase | VBase => (false, &[]),
         ABody | FFriction | FBase | ABodyPeak | ABodyMax | ABodyMin | FBaseMax | FBaseMin
         | Stuck | Sliding => (true, &KNOWNS),
