@@ -403,7 +403,21 @@ impl Simulation {
         t_target: f64,
         on_event: impl FnMut(&EventRecord),
     ) -> Result<(), SimulationError> {
-        self.advance(t_target, Stepping::OwnGrid, on_event)
+        self.advance(t_target, Stepping::OwnGrid, false, on_event)
+            .map(|_| ())
+    }
+
+    /// As [`Simulation::advance_to`], but returns right after the first event located
+    /// before `t_target`, at its time, with `Ok(true)` (`Ok(false)`: `t_target` was
+    /// reached without one). Calling it again from there continues exactly as
+    /// `advance_to` would have (the integrator restarts at every event anyway), so
+    /// results do not depend on where a master lets the simulation stop.
+    pub fn advance_to_first_event(
+        &mut self,
+        t_target: f64,
+        on_event: impl FnMut(&EventRecord),
+    ) -> Result<bool, SimulationError> {
+        self.advance(t_target, Stepping::OwnGrid, true, on_event)
     }
 
     /// As [`Simulation::advance_to`], but integrates exactly to `t_target` and
@@ -415,15 +429,18 @@ impl Simulation {
         t_target: f64,
         on_event: impl FnMut(&EventRecord),
     ) -> Result<(), SimulationError> {
-        self.advance(t_target, Stepping::RestartAtEachRequest, on_event)
+        self.advance(t_target, Stepping::RestartAtEachRequest, false, on_event)
+            .map(|_| ())
     }
 
+    /// `Ok(true)`: stopped at an event before `t_target` (only with `stop_at_event`).
     fn advance(
         &mut self,
         t_target: f64,
         stepping: Stepping,
+        stop_at_event: bool,
         mut on_event: impl FnMut(&EventRecord),
-    ) -> Result<(), SimulationError> {
+    ) -> Result<bool, SimulationError> {
         finite("target time", t_target)?;
         if t_target < self.time {
             return Err(SimulationError::TimeBackwards {
@@ -437,7 +454,7 @@ impl Simulation {
             if self.mode == Mode::Stuck {
                 // No motion until an input changes (see `dynamics::active_events`).
                 self.time = t_target;
-                return Ok(());
+                return Ok(false);
             }
             let segment_end = self.integrator.time();
             if t_target < segment_end {
@@ -447,7 +464,7 @@ impl Simulation {
                     self.close_step();
                     self.restart_here()?;
                 }
-                return Ok(());
+                return Ok(false);
             }
             // The simulation reaches the end of the current step.
             for &(_, a_body, f_base) in self.candidates.up_to(f64::INFINITY) {
@@ -457,6 +474,9 @@ impl Simulation {
             if let Some(event) = self.pending.take() {
                 let record = self.apply_event(event)?;
                 on_event(&record);
+                if stop_at_event && record.time < t_target {
+                    return Ok(true);
+                }
                 continue;
             }
             self.state = *self.integrator.state();
@@ -465,7 +485,7 @@ impl Simulation {
                 if restart_at_target {
                     self.restart_here()?;
                 }
-                return Ok(());
+                return Ok(false);
             }
             if steps == self.max_steps_per_advance {
                 return Err(SimulationError::TooManySteps {

@@ -20,13 +20,12 @@ use super::instance::{Failure, Instance, InstanceCore, Interface, Outcome};
 use super::logging::{LogCategory, Logger, log_to};
 use super::model_description::guid;
 use super::state_machine::{Function, MachineState};
+use super::status::Status;
 use fmi_sys::fmi2::*;
 use std::ffi::{CStr, CString, c_char};
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
 const OK: fmi2Status = fmi2Status_fmi2OK;
-const WARNING: fmi2Status = fmi2Status_fmi2Warning;
-const DISCARD: fmi2Status = fmi2Status_fmi2Discard;
 const ERROR: fmi2Status = fmi2Status_fmi2Error;
 const FATAL: fmi2Status = fmi2Status_fmi2Fatal;
 
@@ -85,7 +84,7 @@ check_signatures!(
 );
 
 /// Text of a panic payload, for the fatal-error message.
-fn panic_text(payload: &(dyn std::any::Any + Send)) -> String {
+pub(super) fn panic_text(payload: &(dyn std::any::Any + Send)) -> String {
     payload
         .downcast_ref::<&str>()
         .map(|s| (*s).to_owned())
@@ -121,7 +120,7 @@ fn with_instance(
             instance.core.machine = MachineState::Fatal;
             let _ = catch_unwind(AssertUnwindSafe(|| {
                 instance.logger.log(
-                    FATAL,
+                    Status::Fatal,
                     LogCategory::StatusFatal,
                     &format!("{name}: internal error: {}", panic_text(&*payload)),
                 );
@@ -141,7 +140,7 @@ fn checked_call(
     let state = instance.core.machine;
     if !function.is_allowed_in(state) {
         instance.logger.log(
-            ERROR,
+            Status::Error,
             LogCategory::StatusError,
             &format!("{name}: illegal call in state {}", state.name()),
         );
@@ -155,14 +154,14 @@ fn checked_call(
         Ok(()) => OK,
         Err(Failure { status, message }) => {
             let category = match status {
-                WARNING | DISCARD => LogCategory::StatusWarning,
+                Status::Warning | Status::Discard => LogCategory::StatusWarning,
                 _ => LogCategory::StatusError,
             };
             instance.logger.log(status, category, &message);
-            if status == ERROR {
+            if status == Status::Error {
                 instance.core.machine = MachineState::Error;
             }
-            status
+            status.fmi2()
         }
     }
 }
@@ -172,7 +171,7 @@ fn checked_call(
 ///
 /// # Safety
 /// A non-NULL `ptr` must point to `n` valid, initialized elements.
-unsafe fn input_slice<'a, T>(
+pub(super) unsafe fn input_slice<'a, T>(
     ptr: *const T,
     n: usize,
     function: &str,
@@ -208,7 +207,7 @@ fn is_host_array<T>(ptr: *const T, n: usize, function: &str, what: &str) -> Outc
 ///
 /// # Safety
 /// A non-NULL `ptr` must point to `n` writable elements not aliased elsewhere.
-unsafe fn output_slice<'a, T>(
+pub(super) unsafe fn output_slice<'a, T>(
     ptr: *mut T,
     n: usize,
     function: &str,
@@ -225,7 +224,7 @@ unsafe fn output_slice<'a, T>(
 ///
 /// # Safety
 /// A non-NULL `s` must be a NUL-terminated string.
-unsafe fn c_str<'a>(s: *const c_char) -> Option<&'a CStr> {
+pub(super) unsafe fn c_str<'a>(s: *const c_char) -> Option<&'a CStr> {
     // SAFETY: non-NULL strings are NUL-terminated by the caller's contract.
     (!s.is_null()).then(|| unsafe { CStr::from_ptr(s) })
 }
@@ -300,7 +299,7 @@ fn instantiate(
             Some(logger),
             environment,
             name,
-            ERROR,
+            Status::Error,
             LogCategory::StatusError,
             message,
         );
@@ -366,7 +365,7 @@ fn instantiate(
             }),
             None if text.is_empty() => {}
             None => instance.logger.log(
-                WARNING,
+                Status::Warning,
                 LogCategory::StatusWarning,
                 &format!("fmi2Instantiate: fmuResourceLocation {text:?} is not a file URI; ignored (this FMU needs no resources)"),
             ),
@@ -424,7 +423,7 @@ fn report_instantiate_panic(
         callbacks.logger,
         callbacks.componentEnvironment,
         name,
-        FATAL,
+        Status::Fatal,
         LogCategory::StatusFatal,
         &format!("fmi2Instantiate: internal error: {}", panic_text(payload)),
     );
@@ -441,7 +440,7 @@ pub unsafe extern "C" fn fmi2FreeInstance(c: fmi2Component) {
         let state = instance.core.machine;
         if !Function::FreeInstance.is_allowed_in(state) {
             instance.logger.log(
-                ERROR,
+                Status::Error,
                 LogCategory::StatusError,
                 &format!("fmi2FreeInstance: illegal call in state {}", state.name()),
             );
@@ -496,7 +495,7 @@ pub unsafe extern "C" fn fmi2SetDebugLogging(
                 Ok(())
             } else {
                 Err(Failure {
-                    status: WARNING,
+                    status: Status::Warning,
                     message: format!(
                         "fmi2SetDebugLogging: unknown log categories {unknown:?}; known are logEvents, logCalls, logStatusWarning, logStatusError, logStatusFatal"
                     ),
@@ -768,28 +767,19 @@ pub unsafe extern "C" fn fmi2GetFMUstate(
     c: fmi2Component,
     FMUstate: *mut fmi2FMUstate,
 ) -> fmi2Status {
-    with_instance(c, Function::FmuState, "fmi2GetFMUstate", |inst| {
-        if FMUstate.is_null() {
-            return Err(Failure::error("fmi2GetFMUstate: FMUstate is NULL"));
-        }
-        // SAFETY: checked non-NULL; the host passes a valid slot.
-        unsafe { store_state(FMUstate, inst.core, "fmi2GetFMUstate") }
+    const F: &str = "fmi2GetFMUstate";
+    // SAFETY: the host passes a valid slot (or NULL, refused).
+    with_instance(c, Function::FmuState, F, |inst| unsafe {
+        get_state(inst, FMUstate, F)
     })
 }
 
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi2SetFMUstate(c: fmi2Component, FMUstate: fmi2FMUstate) -> fmi2Status {
-    with_instance(c, Function::FmuState, "fmi2SetFMUstate", |inst| {
-        // SAFETY: the host passes a state from this FMU.
-        let state = unsafe { state_ref(FMUstate, "fmi2SetFMUstate")? };
-        if state.core.interface != inst.core.interface {
-            return Err(Failure::error(format!(
-                "fmi2SetFMUstate: the state is of a {:?} instance, this one is {:?}",
-                state.core.interface, inst.core.interface
-            )));
-        }
-        inst.core = state.core;
-        Ok(())
+    const F: &str = "fmi2SetFMUstate";
+    // SAFETY: the host passes a state from this FMU.
+    with_instance(c, Function::FmuState, F, |inst| unsafe {
+        set_state(inst, FMUstate, F)
     })
 }
 
@@ -798,24 +788,9 @@ pub unsafe extern "C" fn fmi2FreeFMUstate(
     c: fmi2Component,
     FMUstate: *mut fmi2FMUstate,
 ) -> fmi2Status {
-    with_instance(c, Function::FmuState, "fmi2FreeFMUstate", |_| {
-        if FMUstate.is_null() {
-            return Ok(());
-        }
-        // SAFETY: non-NULL slot given by the host.
-        let slot = unsafe { &mut *FMUstate };
-        if slot.is_null() {
-            return Ok(());
-        }
-        // SAFETY: a non-NULL entry is a state from this library.
-        let state = unsafe { state_ref(*slot, "fmi2FreeFMUstate")? };
-        state.tag = 0;
-        // SAFETY: it was made by Box::into_raw in store_state and is freed once: the
-        // slot is cleared and the tag wiped.
-        drop(unsafe { Box::from_raw(std::ptr::from_mut(state)) });
-        *slot = std::ptr::null_mut();
-        Ok(())
-    })
+    const F: &str = "fmi2FreeFMUstate";
+    // SAFETY: the host passes NULL or a slot holding NULL or a state from this FMU.
+    with_instance(c, Function::FmuState, F, |_| unsafe { free_state(FMUstate, F) })
 }
 
 #[unsafe(no_mangle)]
@@ -824,15 +799,10 @@ pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
     FMUstate: fmi2FMUstate,
     size: *mut usize,
 ) -> fmi2Status {
-    with_instance(c, Function::FmuState, "fmi2SerializedFMUstateSize", |_| {
-        // SAFETY: the host passes a state from this FMU.
-        let state = unsafe { state_ref(FMUstate, "fmi2SerializedFMUstateSize")? };
-        if size.is_null() {
-            return Err(Failure::error("fmi2SerializedFMUstateSize: size is NULL"));
-        }
-        // SAFETY: checked non-NULL.
-        unsafe { *size = fmu_state::serialize(&state.core).len() };
-        Ok(())
+    const F: &str = "fmi2SerializedFMUstateSize";
+    // SAFETY: the host passes a state from this FMU and a writable size.
+    with_instance(c, Function::FmuState, F, |_| unsafe {
+        serialized_size(FMUstate, size, F)
     })
 }
 
@@ -843,27 +813,10 @@ pub unsafe extern "C" fn fmi2SerializeFMUstate(
     serializedState: *mut fmi2Byte,
     size: usize,
 ) -> fmi2Status {
-    with_instance(c, Function::FmuState, "fmi2SerializeFMUstate", |_| {
-        // SAFETY: the host passes a state from this FMU.
-        let state = unsafe { state_ref(FMUstate, "fmi2SerializeFMUstate")? };
-        let bytes = fmu_state::serialize(&state.core);
-        if size < bytes.len() {
-            return Err(Failure::error(format!(
-                "fmi2SerializeFMUstate: size = {size} is too small: the state needs {} bytes (see fmi2SerializedFMUstateSize)",
-                bytes.len()
-            )));
-        }
-        // SAFETY: the host passes a buffer of `size` bytes.
-        let out = unsafe {
-            output_slice(
-                serializedState.cast::<u8>(),
-                bytes.len(),
-                "fmi2SerializeFMUstate",
-                "serializedState",
-            )?
-        };
-        out.copy_from_slice(&bytes);
-        Ok(())
+    const F: &str = "fmi2SerializeFMUstate";
+    // SAFETY: the host passes a state from this FMU and a buffer of `size` bytes.
+    with_instance(c, Function::FmuState, F, |_| unsafe {
+        serialize_state(FMUstate, serializedState.cast(), size, F, "fmi2SerializedFMUstateSize")
     })
 }
 
@@ -874,24 +827,131 @@ pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
     size: usize,
     FMUstate: *mut fmi2FMUstate,
 ) -> fmi2Status {
-    with_instance(c, Function::FmuState, "fmi2DeSerializeFMUstate", |_| {
-        // SAFETY: the host passes `size` readable bytes.
-        let bytes = unsafe {
-            input_slice(
-                serializedState.cast::<u8>(),
-                size,
-                "fmi2DeSerializeFMUstate",
-                "serializedState",
-            )?
-        };
-        let core = fmu_state::deserialize(bytes)
-            .map_err(|e| Failure::error(format!("fmi2DeSerializeFMUstate: {e}")))?;
-        if FMUstate.is_null() {
-            return Err(Failure::error("fmi2DeSerializeFMUstate: FMUstate is NULL"));
-        }
-        // SAFETY: checked non-NULL; the host passes a valid slot.
-        unsafe { store_state(FMUstate, core, "fmi2DeSerializeFMUstate") }
+    const F: &str = "fmi2DeSerializeFMUstate";
+    // SAFETY: the host passes `size` readable bytes and a valid slot.
+    with_instance(c, Function::FmuState, F, |_| unsafe {
+        deserialize_state(serializedState.cast(), size, FMUstate, F)
     })
+}
+
+// The bodies of the FMU-state functions, shared with the FMI 3.0 glue (its
+// `fmi3FMUState` is the same opaque pointer). `function` names the caller in messages.
+
+/// Copies the instance's core into `*slot` (a new state, or the one already there).
+///
+/// # Safety
+/// `slot` must be NULL (refused) or valid for reads and writes, holding NULL or a state
+/// from this library.
+pub(super) unsafe fn get_state(inst: &Instance, slot: *mut fmi2FMUstate, function: &str) -> Outcome {
+    if slot.is_null() {
+        return Err(Failure::error(format!("{function}: FMUstate is NULL")));
+    }
+    // SAFETY: checked non-NULL; valid by the caller's contract.
+    unsafe { store_state(slot, inst.core, function) }
+}
+
+/// Restores the instance from a state of the same interface.
+///
+/// # Safety
+/// `state` must be NULL (refused) or a live state from this library.
+pub(super) unsafe fn set_state(inst: &mut Instance, state: fmi2FMUstate, function: &str) -> Outcome {
+    // SAFETY: by the caller's contract.
+    let state = unsafe { state_ref(state, function)? };
+    if state.core.interface != inst.core.interface {
+        return Err(Failure::error(format!(
+            "{function}: the state is of a {:?} instance, this one is {:?}",
+            state.core.interface, inst.core.interface
+        )));
+    }
+    inst.core = state.core;
+    Ok(())
+}
+
+/// Frees the state in `*slot` (if any) and clears the slot.
+///
+/// # Safety
+/// `slot` must be NULL or valid for reads and writes, holding NULL or a live state from
+/// this library.
+pub(super) unsafe fn free_state(slot: *mut fmi2FMUstate, function: &str) -> Outcome {
+    if slot.is_null() {
+        return Ok(());
+    }
+    // SAFETY: non-NULL slot given by the host.
+    let slot = unsafe { &mut *slot };
+    if slot.is_null() {
+        return Ok(());
+    }
+    // SAFETY: a non-NULL entry is a state from this library.
+    let state = unsafe { state_ref(*slot, function)? };
+    state.tag = 0;
+    // SAFETY: it was made by Box::into_raw in store_state and is freed once: the
+    // slot is cleared and the tag wiped.
+    drop(unsafe { Box::from_raw(std::ptr::from_mut(state)) });
+    *slot = std::ptr::null_mut();
+    Ok(())
+}
+
+/// Writes the serialized size of `state` to `*size`.
+///
+/// # Safety
+/// `state` as for [`set_state`]; `size` NULL (refused) or writable.
+pub(super) unsafe fn serialized_size(state: fmi2FMUstate, size: *mut usize, function: &str) -> Outcome {
+    // SAFETY: by the caller's contract.
+    let state = unsafe { state_ref(state, function)? };
+    if size.is_null() {
+        return Err(Failure::error(format!("{function}: size is NULL")));
+    }
+    // SAFETY: checked non-NULL.
+    unsafe { *size = fmu_state::serialize(&state.core).len() };
+    Ok(())
+}
+
+/// Serializes `state` into the host's buffer of `size` bytes.
+///
+/// # Safety
+/// `state` as for [`set_state`]; `buffer` NULL (refused) or writable for `size` bytes.
+pub(super) unsafe fn serialize_state(
+    state: fmi2FMUstate,
+    buffer: *mut u8,
+    size: usize,
+    function: &str,
+    size_function: &str,
+) -> Outcome {
+    // SAFETY: by the caller's contract.
+    let state = unsafe { state_ref(state, function)? };
+    let bytes = fmu_state::serialize(&state.core);
+    if size < bytes.len() {
+        return Err(Failure::error(format!(
+            "{function}: size = {size} is too small: the state needs {} bytes (see {size_function})",
+            bytes.len()
+        )));
+    }
+    // SAFETY: the host passes a buffer of `size` >= bytes.len() bytes.
+    let out = unsafe { output_slice(buffer, bytes.len(), function, "serializedState")? };
+    out.copy_from_slice(&bytes);
+    Ok(())
+}
+
+/// Reads a serialized state (checked) into `*slot`.
+///
+/// # Safety
+/// `bytes` NULL (refused unless `size` is 0) or readable for `size` bytes; `slot` as for
+/// [`get_state`].
+pub(super) unsafe fn deserialize_state(
+    bytes: *const u8,
+    size: usize,
+    slot: *mut fmi2FMUstate,
+    function: &str,
+) -> Outcome {
+    // SAFETY: by the caller's contract.
+    let bytes = unsafe { input_slice(bytes, size, function, "serializedState")? };
+    let core = fmu_state::deserialize(bytes)
+        .map_err(|e| Failure::error(format!("{function}: {e}")))?;
+    if slot.is_null() {
+        return Err(Failure::error(format!("{function}: FMUstate is NULL")));
+    }
+    // SAFETY: checked non-NULL; valid by the caller's contract.
+    unsafe { store_state(slot, core, function) }
 }
 
 #[unsafe(no_mangle)]

@@ -15,26 +15,26 @@ use crate::simulation::{
     DEFAULT_TOLERANCE, EventRecord, ModelExchange, Outputs, Simulation, SimulationError,
 };
 use crate::solver::StepError;
-use fmi_sys::fmi2;
+use super::status::Status;
 
 /// What a failed call reports: its status and a message naming the problem.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Failure {
-    pub status: fmi2::fmi2Status,
+    pub status: Status,
     pub message: String,
 }
 
 impl Failure {
     pub fn error(message: impl Into<String>) -> Self {
         Self {
-            status: fmi2::fmi2Status_fmi2Error,
+            status: Status::Error,
             message: message.into(),
         }
     }
 
     pub fn discard(message: impl Into<String>) -> Self {
         Self {
-            status: fmi2::fmi2Status_fmi2Discard,
+            status: Status::Discard,
             message: message.into(),
         }
     }
@@ -170,7 +170,7 @@ impl Instance {
     pub fn log_debug(&self, category: LogCategory, message: impl FnOnce() -> String) {
         if self.logger.is_enabled(category) {
             self.logger
-                .log(fmi2::fmi2Status_fmi2OK, category, &message());
+                .log(Status::Ok, category, &message());
         }
     }
 
@@ -500,7 +500,10 @@ impl Instance {
             }
             return Ok(());
         }
-        if self.core.machine != MachineState::StepComplete {
+        if matches!(
+            self.core.machine,
+            MachineState::Instantiated | MachineState::InitializationMode
+        ) {
             // Before or during initialization the simulation is (re)built on demand.
             self.core.simulation = None;
             return Ok(());
@@ -562,18 +565,20 @@ impl Instance {
 
     /// Advances from `current` by `step` to exactly `current + step`.
     pub fn do_step(&mut self, current: f64, step: f64) -> Outcome {
+        self.begin_step(current, step)
+            .and_then(|target| self.step_to(target, false))
+            .map(|_| ())
+    }
+
+    /// Checks a step from `current` by `step` and returns the time it ends at.
+    pub fn begin_step(&mut self, current: f64, step: f64) -> Outcome<f64> {
         if !(step.is_finite() && step > 0.0) {
             return Err(Failure::error(format!(
                 "fmi2DoStep: communicationStepSize = {step} must be positive and finite"
             )));
         }
         let stop_time = self.core.stop_time;
-        let logger_events = self.logger.is_enabled(LogCategory::Events);
-        if self.core.simulation.is_none() {
-            self.simulation("fmi2DoStep")?;
-        }
-        let sim = self.core.simulation.as_mut().expect("built above");
-        let now = sim.time();
+        let now = self.simulation("fmi2DoStep")?.time();
         if !current.is_finite() || (current - now).abs() > TIME_MATCH_TOLERANCE * now.abs().max(1.0)
         {
             return Err(Failure::error(format!(
@@ -591,12 +596,30 @@ impl Instance {
                 "fmi2DoStep: a step to t = {target} s goes past the stop time {stop} s"
             )));
         }
+        Ok(target)
+    }
+
+    /// The body of a step checked by [`Self::begin_step`]: advances to `target`, or with
+    /// `stop_at_event` to the first event before it (FMI 3.0's early return).
+    pub fn step_to(&mut self, target: f64, stop_at_event: bool) -> Outcome<StepEnd> {
+        let logger_events = self.logger.is_enabled(LogCategory::Events);
+        if self.core.simulation.is_none() {
+            self.simulation("fmi2DoStep")?;
+        }
+        let sim = self.core.simulation.as_mut().expect("built above");
         let logger = &self.logger;
-        let result = sim.advance_to(target, |e| {
+        let mut events = 0usize;
+        let mut on_event = |e: &EventRecord| {
+            events += 1;
             if logger_events {
                 log_event(logger, e);
             }
-        });
+        };
+        let result = if stop_at_event {
+            sim.advance_to_first_event(target, &mut on_event)
+        } else {
+            sim.advance_to(target, &mut on_event).map(|()| false)
+        };
         // On an error the simulation is at the last consistent point it reached.
         let reached = sim.time();
         let [x, v, _] = *sim.state();
@@ -606,11 +629,11 @@ impl Instance {
         // integrator itself never accepts a non-finite state.
         let c = &mut self.core;
         match result {
-            Ok(()) => {
-                c.last_successful_time = target;
+            Ok(early) => {
+                c.last_successful_time = reached;
                 c.terminate_requested = false;
                 self.warn_once_outside_the_valid_range("fmi2DoStep");
-                Ok(())
+                Ok(StepEnd { early, events })
             }
             // fmi2Discard: the step got as far as `reached`. Past a used-up step budget
             // a shorter communication step gets further (the budget is per call); past
@@ -637,6 +660,14 @@ impl Instance {
     pub fn last_successful_time(&self) -> f64 {
         self.core.last_successful_time
     }
+}
+
+/// How a step ended: at an event before its end (`early`, only when asked to stop
+/// there), and how many events it located.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct StepEnd {
+    pub early: bool,
+    pub events: usize,
 }
 
 /// The failure of a value reference that is unknown or not a Real.
@@ -685,7 +716,7 @@ fn log_event(logger: &Logger, e: &EventRecord) {
         mode_name(e.mode_before),
         mode_name(e.mode_after)
     );
-    logger.log(fmi2::fmi2Status_fmi2OK, LogCategory::Events, &message);
+    logger.log(Status::Ok, LogCategory::Events, &message);
 }
 
 impl Instance {
@@ -793,7 +824,7 @@ impl Instance {
             p.spring_model as i32
         );
         self.logger.log(
-            fmi2::fmi2Status_fmi2Warning,
+            Status::Warning,
             LogCategory::StatusWarning,
             &message,
         );
@@ -939,7 +970,7 @@ impl Instance {
                 mode_name(mode)
             );
             self.logger
-                .log(fmi2::fmi2Status_fmi2OK, LogCategory::Events, &message);
+                .log(Status::Ok, LogCategory::Events, &message);
         }
         Ok(EventInfo {
             values_of_continuous_states_changed: changed,

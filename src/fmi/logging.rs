@@ -1,6 +1,7 @@
 //! Log categories and the call into the host's logger.
 
-use fmi_sys::fmi2;
+use super::status::Status;
+use fmi_sys::{fmi2, fmi3};
 use std::ffi::{CStr, CString};
 
 /// The log categories declared in `modelDescription.xml`.
@@ -72,14 +73,20 @@ impl LogCategory {
 /// The host's logger and the per-category switches of one instance.
 #[derive(Debug)]
 pub struct Logger {
-    callback: fmi2::fmi2CallbackLogger,
-    environment: fmi2::fmi2ComponentEnvironment,
+    sink: Sink,
     instance_name: CString,
     enabled: [bool; LogCategory::ALL.len()],
 }
 
+/// The host's logging callback, as the FMI version in use defines it.
+#[derive(Debug, Clone, Copy)]
+enum Sink {
+    Fmi2(fmi2::fmi2CallbackLogger, fmi2::fmi2ComponentEnvironment),
+    Fmi3(fmi3::fmi3LogMessageCallback, fmi3::fmi3InstanceEnvironment),
+}
+
 // SAFETY: the logger is a C function pointer and an opaque environment pointer given by
-// the host; FMI 2.0 allows an instance to be used from any one thread at a time, and
+// the host; FMI 2.0 and 3.0 allow an instance to be used from any one thread at a time, and
 // calling the host's logger from that thread is what the standard prescribes.
 unsafe impl Send for Logger {}
 
@@ -90,9 +97,22 @@ impl Logger {
         instance_name: CString,
         logging_on: bool,
     ) -> Self {
+        Self::with_sink(Sink::Fmi2(callback, environment), instance_name, logging_on)
+    }
+
+    /// The logger of an FMI 3.0 instance (`logMessage` may be NULL: nothing is logged).
+    pub fn new_fmi3(
+        callback: fmi3::fmi3LogMessageCallback,
+        environment: fmi3::fmi3InstanceEnvironment,
+        instance_name: CString,
+        logging_on: bool,
+    ) -> Self {
+        Self::with_sink(Sink::Fmi3(callback, environment), instance_name, logging_on)
+    }
+
+    fn with_sink(sink: Sink, instance_name: CString, logging_on: bool) -> Self {
         let mut logger = Self {
-            callback,
-            environment,
+            sink,
             instance_name,
             enabled: [false; LogCategory::ALL.len()],
         };
@@ -128,18 +148,23 @@ impl Logger {
 
     /// Sends `message` to the host's logger if `category` is enabled. The message is
     /// passed as the argument of a `"%s"` format, never as the format itself.
-    pub fn log(&self, status: fmi2::fmi2Status, category: LogCategory, message: &str) {
+    pub fn log(&self, status: Status, category: LogCategory, message: &str) {
         if !self.is_enabled(category) {
             return;
         }
-        log_to(
-            self.callback,
-            self.environment,
-            Some(&self.instance_name),
-            status,
-            category,
-            message,
-        );
+        match self.sink {
+            Sink::Fmi2(callback, environment) => log_to(
+                callback,
+                environment,
+                Some(&self.instance_name),
+                status,
+                category,
+                message,
+            ),
+            Sink::Fmi3(callback, environment) => {
+                log_to_fmi3(callback, environment, status, category, message);
+            }
+        }
     }
 }
 
@@ -148,7 +173,7 @@ pub(super) fn log_to(
     callback: fmi2::fmi2CallbackLogger,
     environment: fmi2::fmi2ComponentEnvironment,
     instance_name: Option<&CStr>,
-    status: fmi2::fmi2Status,
+    status: Status,
     category: LogCategory,
     message: &str,
 ) {
@@ -165,9 +190,34 @@ pub(super) fn log_to(
         callback(
             environment,
             name,
-            status,
+            status.fmi2(),
             category.c_name().as_ptr(),
             c"%s".as_ptr(),
+            text.as_ptr(),
+        );
+    }
+}
+
+/// Calls an FMI 3.0 host logger directly (also used before an instance exists). Its
+/// message is a plain string (no format), so it needs no C shim.
+pub(super) fn log_to_fmi3(
+    callback: fmi3::fmi3LogMessageCallback,
+    environment: fmi3::fmi3InstanceEnvironment,
+    status: Status,
+    category: LogCategory,
+    message: &str,
+) {
+    let Some(callback) = callback else {
+        return;
+    };
+    let text = CString::new(message.replace('\0', " ")).unwrap_or_default();
+    // SAFETY: `callback` is the host's fmi3LogMessageCallback; both strings passed are
+    // valid and NUL-terminated and outlive the call.
+    unsafe {
+        callback(
+            environment,
+            status.fmi3(),
+            category.c_name().as_ptr(),
             text.as_ptr(),
         );
     }

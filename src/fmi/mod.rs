@@ -8,12 +8,16 @@
 //! - `logging`: log categories and the host's logger;
 //! - `instance`: what each function does, in safe Rust;
 //! - `fmu_state`: FMU state copies and their checked serialization;
-//! - `exports`: the `extern "C"` functions themselves.
+//! - `exports`: the `extern "C"` functions themselves;
+//! - `status`: the status of a call, mapped to `fmi2Status` and `fmi3Status`;
+//! - `fmi3`: the FMI 3.0 C API over the same instance (its own glue, table and XML).
 
 pub mod exports;
+pub mod fmi3;
 pub mod fmu_state;
 pub mod instance;
 pub mod logging;
 pub mod model_description;
 pub mod state_machine;
+pub mod status;
 pub mod variables;
