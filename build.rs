@@ -35,8 +35,8 @@ fn main() {
         !names.is_empty()
             && names
                 .iter()
-                .all(|n| n.starts_with("fmi2") && !n.contains('*')),
-        "{MAP}: expected explicit fmi2 names under global:"
+                .all(|n| (n.starts_with("fmi2") || n.starts_with("fmi3")) && !n.contains('*')),
+        "{MAP}: expected explicit fmi2 and fmi3 names under global:"
     );
     let out = PathBuf::from(env::var("OUT_DIR").expect("OUT_DIR"));
     match env::var("CARGO_CFG_TARGET_OS").as_deref() {

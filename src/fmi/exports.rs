@@ -468,7 +468,6 @@ pub unsafe extern "C" fn fmi2SetDebugLogging(
         Function::SetDebugLogging,
         "fmi2SetDebugLogging",
         |inst| {
-            let on = loggingOn != 0;
             // SAFETY: the host passes nCategories valid string pointers.
             let names = unsafe {
                 input_slice(
@@ -478,31 +477,46 @@ pub unsafe extern "C" fn fmi2SetDebugLogging(
                     "categories[]",
                 )?
             };
-            if names.is_empty() {
-                inst.logger.set_all(on);
-                return Ok(());
-            }
-            let mut unknown = Vec::new();
-            for &name in names {
-                // SAFETY: each entry is NULL or a NUL-terminated string.
-                let text = unsafe { c_str(name) }.map(|s| s.to_string_lossy().into_owned());
-                match text.as_deref().and_then(LogCategory::from_name) {
-                    Some(category) => inst.logger.set(category, on),
-                    None => unknown.push(text.unwrap_or_else(|| "NULL".into())),
-                }
-            }
-            if unknown.is_empty() {
-                Ok(())
-            } else {
-                Err(Failure {
-                    status: Status::Warning,
-                    message: format!(
-                        "fmi2SetDebugLogging: unknown log categories {unknown:?}; known are logEvents, logCalls, logStatusWarning, logStatusError, logStatusFatal"
-                    ),
-                })
-            }
+            // SAFETY: each entry is NULL or a NUL-terminated string.
+            unsafe { set_debug_logging(inst, loggingOn != 0, names, "fmi2SetDebugLogging") }
         },
     )
+}
+
+/// The body of fmi2SetDebugLogging and fmi3SetDebugLogging: all categories (none
+/// named) or the named ones on or off; unknown names are a warning.
+///
+/// # Safety
+/// Each entry of `names` must be NULL or a NUL-terminated string.
+pub(super) unsafe fn set_debug_logging(
+    inst: &mut Instance,
+    on: bool,
+    names: &[*const c_char],
+    function: &str,
+) -> Outcome {
+    if names.is_empty() {
+        inst.logger.set_all(on);
+        return Ok(());
+    }
+    let mut unknown = Vec::new();
+    for &name in names {
+        // SAFETY: each entry is NULL or a NUL-terminated string.
+        let text = unsafe { c_str(name) }.map(|s| s.to_string_lossy().into_owned());
+        match text.as_deref().and_then(LogCategory::from_name) {
+            Some(category) => inst.logger.set(category, on),
+            None => unknown.push(text.unwrap_or_else(|| "NULL".into())),
+        }
+    }
+    if unknown.is_empty() {
+        Ok(())
+    } else {
+        Err(Failure {
+            status: Status::Warning,
+            message: format!(
+                "{function}: unknown log categories {unknown:?}; known are logEvents, logCalls, logStatusWarning, logStatusError, logStatusFatal"
+            ),
+        })
+    }
 }
 
 #[unsafe(no_mangle)]

@@ -52,9 +52,9 @@ pub fn guid_of(text: &str) -> String {
 }
 
 /// A unit: name, SI base-unit exponents (kg, m, s, rad), and a display unit with its factor.
-type UnitDefinition = (&'static str, [i32; 4], Option<(&'static str, f64)>);
+pub(super) type UnitDefinition = (&'static str, [i32; 4], Option<(&'static str, f64)>);
 
-const UNITS: [UnitDefinition; 12] = [
+pub(super) const UNITS: [UnitDefinition; 12] = [
     ("1", [0, 0, 0, 0], None),
     ("kg", [1, 0, 0, 0], None),
     ("m", [0, 1, 0, 0], None),
@@ -69,7 +69,7 @@ const UNITS: [UnitDefinition; 12] = [
     ("rad", [0, 0, 0, 1], Some(("deg", 57.29577951308232))),
 ];
 
-fn escape(s: &str) -> String {
+pub(super) fn escape(s: &str) -> String {
     s.replace('&', "&amp;")
         .replace('<', "&lt;")
         .replace('>', "&gt;")
@@ -86,7 +86,7 @@ fn index_of(var: Var) -> usize {
 }
 
 /// ` min=".." max=".."` of a parameter with a declared range (empty otherwise).
-fn range_attributes(var: Var) -> String {
+pub(super) fn range_attributes(var: Var) -> String {
     let (min, max) = declared_range(var);
     let mut a = String::new();
     if let Some(min) = min {
@@ -121,42 +121,8 @@ fn model_description_with_guid(guid: &str) -> String {
         w,
         r#"  <CoSimulation modelIdentifier="{MODEL_IDENTIFIER}" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"/>"#
     );
-    let _ = writeln!(w, "  <UnitDefinitions>");
-    for (name, [kg, m, s, rad], display) in UNITS {
-        let mut base = String::new();
-        for (unit, exponent) in [("kg", kg), ("m", m), ("s", s), ("rad", rad)] {
-            if exponent != 0 {
-                let _ = write!(base, r#" {unit}="{exponent}""#);
-            }
-        }
-        match display {
-            None => {
-                let _ = writeln!(
-                    w,
-                    r#"    <Unit name="{}"><BaseUnit{base}/></Unit>"#,
-                    escape(name)
-                );
-            }
-            Some((d, factor)) => {
-                let _ = writeln!(
-                    w,
-                    r#"    <Unit name="{name}"><BaseUnit{base}/><DisplayUnit name="{d}" factor="{}"/></Unit>"#,
-                    format_real(factor)
-                );
-            }
-        }
-    }
-    let _ = writeln!(w, "  </UnitDefinitions>");
-    let _ = writeln!(w, "  <LogCategories>");
-    for c in LogCategory::ALL {
-        let _ = writeln!(
-            w,
-            r#"    <Category name="{}" description="{}"/>"#,
-            c.name(),
-            escape(c.description())
-        );
-    }
-    let _ = writeln!(w, "  </LogCategories>");
+    w.push_str(&unit_definitions(&UNITS));
+    w.push_str(&log_categories());
     let _ = writeln!(
         w,
         r#"  <DefaultExperiment startTime="0" stopTime="2" tolerance="1e-8" stepSize="0.001"/>"#
@@ -256,6 +222,56 @@ fn model_description_with_guid(guid: &str) -> String {
     let _ = writeln!(w, "    </InitialUnknowns>");
     let _ = writeln!(w, "  </ModelStructure>");
     let _ = writeln!(w, "</fmiModelDescription>");
+    x
+}
+
+/// The `<UnitDefinitions>` element (the same in FMI 2.0 and 3.0).
+pub(super) fn unit_definitions(units: &[UnitDefinition]) -> String {
+    let mut x = String::new();
+    let w = &mut x;
+    let _ = writeln!(w, "  <UnitDefinitions>");
+    for &(name, [kg, m, s, rad], display) in units {
+        let mut base = String::new();
+        for (unit, exponent) in [("kg", kg), ("m", m), ("s", s), ("rad", rad)] {
+            if exponent != 0 {
+                let _ = write!(base, r#" {unit}="{exponent}""#);
+            }
+        }
+        match display {
+            None => {
+                let _ = writeln!(
+                    w,
+                    r#"    <Unit name="{}"><BaseUnit{base}/></Unit>"#,
+                    escape(name)
+                );
+            }
+            Some((d, factor)) => {
+                let _ = writeln!(
+                    w,
+                    r#"    <Unit name="{name}"><BaseUnit{base}/><DisplayUnit name="{d}" factor="{}"/></Unit>"#,
+                    format_real(factor)
+                );
+            }
+        }
+    }
+    let _ = writeln!(w, "  </UnitDefinitions>");
+    x
+}
+
+/// The `<LogCategories>` element (the same in FMI 2.0 and 3.0).
+pub(super) fn log_categories() -> String {
+    let mut x = String::new();
+    let w = &mut x;
+    let _ = writeln!(w, "  <LogCategories>");
+    for c in LogCategory::ALL {
+        let _ = writeln!(
+            w,
+            r#"    <Category name="{}" description="{}"/>"#,
+            c.name(),
+            escape(c.description())
+        );
+    }
+    let _ = writeln!(w, "  </LogCategories>");
     x
 }
 

@@ -1,0 +1,1735 @@
+//! The FMI 3.0 C API, Co-Simulation and Model Exchange: every function of
+//! `fmi3Functions.h`, `#[no_mangle]`, exported next to the FMI 2.0 set.
+//!
+//! Each function checks its raw arguments as the FMI 2.0 glue does (the same slice
+//! and string helpers), checks the calling sequence against FMI 3.0's table, and calls
+//! the [`Instance`] methods the FMI 2.0 functions call, inside `catch_unwind`. What is
+//! new in FMI 3.0 lives here: typed get/set (Float64, Int32, Boolean), `time` and the
+//! event indicators as variables, Co-Simulation event mode, early return and the
+//! intermediate-update callback, the adjoint derivative.
+//!
+//! Messages: the instance's messages name the FMI 2.0 function they were written for
+//! (`fmi2DoStep: ...`); [`renamed`] puts the FMI 3.0 function called in its place.
+//!
+//! # Safety
+//! The contract of every `unsafe extern "C"` function here is the FMI 3.0 standard's:
+//! `instance` is NULL or an instance from `fmi3Instantiate*` not yet freed, used by
+//! one thread at a time; array arguments point to as many elements as their counts
+//! say; strings are NUL-terminated. Within that contract nothing a host passes can
+//! cause undefined behaviour; NULL pointers and bad values are refused.
+#![allow(non_snake_case)] // the FMI function names are fixed by the standard
+#![allow(clippy::missing_safety_doc)] // one contract for all exports: see above
+#![allow(clippy::too_many_arguments)] // the signatures are the standard's
+
+use super::model_description::instantiation_token;
+use super::state_machine::{Function, State};
+use super::Extra;
+use crate::fmi::exports::{
+    c_str, deserialize_state, free_state, get_state, input_slice, output_slice, panic_text,
+    serialize_state, serialized_size, set_debug_logging, set_state,
+};
+use crate::fmi::instance::{Failure, Instance, Interface, Outcome};
+use crate::fmi::logging::{LogCategory, Logger, log_to_fmi3};
+use crate::fmi::state_machine::MachineState;
+use crate::fmi::status::Status;
+use crate::fmi::variables::{STATES, lookup};
+use crate::model::indicators::EVENT_INDICATORS;
+use fmi_sys::fmi3::*;
+use std::ffi::{CStr, CString, c_char};
+use std::panic::{AssertUnwindSafe, catch_unwind};
+
+const OK: fmi3Status = fmi3Status_fmi3OK;
+const ERROR: fmi3Status = fmi3Status_fmi3Error;
+const FATAL: fmi3Status = fmi3Status_fmi3Fatal;
+
+/// The signature of every export, checked at compile time against fmi-sys's
+/// `fmi3<Name>TYPE` (bindgen of the standard's fmi3FunctionTypes.h).
+macro_rules! check_signatures {
+    ($($name:ident: $ty:ident),* $(,)?) => {
+        $(const _: $ty = Some($name);)*
+    };
+}
+check_signatures!(
+    fmi3GetVersion: fmi3GetVersionTYPE,
+    fmi3SetDebugLogging: fmi3SetDebugLoggingTYPE,
+    fmi3InstantiateModelExchange: fmi3InstantiateModelExchangeTYPE,
+    fmi3InstantiateCoSimulation: fmi3InstantiateCoSimulationTYPE,
+    fmi3InstantiateScheduledExecution: fmi3InstantiateScheduledExecutionTYPE,
+    fmi3FreeInstance: fmi3FreeInstanceTYPE,
+    fmi3EnterInitializationMode: fmi3EnterInitializationModeTYPE,
+    fmi3ExitInitializationMode: fmi3ExitInitializationModeTYPE,
+    fmi3EnterEventMode: fmi3EnterEventModeTYPE,
+    fmi3Terminate: fmi3TerminateTYPE,
+    fmi3Reset: fmi3ResetTYPE,
+    fmi3GetFloat32: fmi3GetFloat32TYPE,
+    fmi3GetFloat64: fmi3GetFloat64TYPE,
+    fmi3GetInt8: fmi3GetInt8TYPE,
+    fmi3GetUInt8: fmi3GetUInt8TYPE,
+    fmi3GetInt16: fmi3GetInt16TYPE,
+    fmi3GetUInt16: fmi3GetUInt16TYPE,
+    fmi3GetInt32: fmi3GetInt32TYPE,
+    fmi3GetUInt32: fmi3GetUInt32TYPE,
+    fmi3GetInt64: fmi3GetInt64TYPE,
+    fmi3GetUInt64: fmi3GetUInt64TYPE,
+    fmi3GetBoolean: fmi3GetBooleanTYPE,
+    fmi3GetString: fmi3GetStringTYPE,
+    fmi3GetBinary: fmi3GetBinaryTYPE,
+    fmi3GetClock: fmi3GetClockTYPE,
+    fmi3SetFloat32: fmi3SetFloat32TYPE,
+    fmi3SetFloat64: fmi3SetFloat64TYPE,
+    fmi3SetInt8: fmi3SetInt8TYPE,
+    fmi3SetUInt8: fmi3SetUInt8TYPE,
+    fmi3SetInt16: fmi3SetInt16TYPE,
+    fmi3SetUInt16: fmi3SetUInt16TYPE,
+    fmi3SetInt32: fmi3SetInt32TYPE,
+    fmi3SetUInt32: fmi3SetUInt32TYPE,
+    fmi3SetInt64: fmi3SetInt64TYPE,
+    fmi3SetUInt64: fmi3SetUInt64TYPE,
+    fmi3SetBoolean: fmi3SetBooleanTYPE,
+    fmi3SetString: fmi3SetStringTYPE,
+    fmi3SetBinary: fmi3SetBinaryTYPE,
+    fmi3SetClock: fmi3SetClockTYPE,
+    fmi3GetNumberOfVariableDependencies: fmi3GetNumberOfVariableDependenciesTYPE,
+    fmi3GetVariableDependencies: fmi3GetVariableDependenciesTYPE,
+    fmi3GetFMUState: fmi3GetFMUStateTYPE,
+    fmi3SetFMUState: fmi3SetFMUStateTYPE,
+    fmi3FreeFMUState: fmi3FreeFMUStateTYPE,
+    fmi3SerializedFMUStateSize: fmi3SerializedFMUStateSizeTYPE,
+    fmi3SerializeFMUState: fmi3SerializeFMUStateTYPE,
+    fmi3DeserializeFMUState: fmi3DeserializeFMUStateTYPE,
+    fmi3GetDirectionalDerivative: fmi3GetDirectionalDerivativeTYPE,
+    fmi3GetAdjointDerivative: fmi3GetAdjointDerivativeTYPE,
+    fmi3EnterConfigurationMode: fmi3EnterConfigurationModeTYPE,
+    fmi3ExitConfigurationMode: fmi3ExitConfigurationModeTYPE,
+    fmi3GetIntervalDecimal: fmi3GetIntervalDecimalTYPE,
+    fmi3GetIntervalFraction: fmi3GetIntervalFractionTYPE,
+    fmi3GetShiftDecimal: fmi3GetShiftDecimalTYPE,
+    fmi3GetShiftFraction: fmi3GetShiftFractionTYPE,
+    fmi3SetIntervalDecimal: fmi3SetIntervalDecimalTYPE,
+    fmi3SetIntervalFraction: fmi3SetIntervalFractionTYPE,
+    fmi3SetShiftDecimal: fmi3SetShiftDecimalTYPE,
+    fmi3SetShiftFraction: fmi3SetShiftFractionTYPE,
+    fmi3EvaluateDiscreteStates: fmi3EvaluateDiscreteStatesTYPE,
+    fmi3UpdateDiscreteStates: fmi3UpdateDiscreteStatesTYPE,
+    fmi3EnterContinuousTimeMode: fmi3EnterContinuousTimeModeTYPE,
+    fmi3CompletedIntegratorStep: fmi3CompletedIntegratorStepTYPE,
+    fmi3SetTime: fmi3SetTimeTYPE,
+    fmi3SetContinuousStates: fmi3SetContinuousStatesTYPE,
+    fmi3GetContinuousStateDerivatives: fmi3GetContinuousStateDerivativesTYPE,
+    fmi3GetEventIndicators: fmi3GetEventIndicatorsTYPE,
+    fmi3GetContinuousStates: fmi3GetContinuousStatesTYPE,
+    fmi3GetNominalsOfContinuousStates: fmi3GetNominalsOfContinuousStatesTYPE,
+    fmi3GetNumberOfEventIndicators: fmi3GetNumberOfEventIndicatorsTYPE,
+    fmi3GetNumberOfContinuousStates: fmi3GetNumberOfContinuousStatesTYPE,
+    fmi3EnterStepMode: fmi3EnterStepModeTYPE,
+    fmi3GetOutputDerivatives: fmi3GetOutputDerivativesTYPE,
+    fmi3DoStep: fmi3DoStepTYPE,
+    fmi3ActivateModelPartition: fmi3ActivateModelPartitionTYPE,
+);
+
+/// An FMI 3.0 instance: the shared [`Instance`] and what FMI 3.0 adds to it at
+/// instantiation (Co-Simulation's event mode, early return and intermediate update).
+/// An FMU state copies only the shared core: these are fixed for the instance.
+#[derive(Debug)]
+pub struct Fmi3Instance {
+    pub inner: Instance,
+    event_mode_used: bool,
+    early_return_allowed: bool,
+    intermediate_update: fmi3IntermediateUpdateCallback,
+    environment: fmi3InstanceEnvironment,
+    /// Inside the importer's `intermediateUpdate` callback (Intermediate Update Mode).
+    in_intermediate_update: bool,
+}
+
+impl Fmi3Instance {
+    fn state(&self) -> State {
+        if self.in_intermediate_update {
+            State::IntermediateUpdate
+        } else {
+            State::Machine(self.inner.core.machine)
+        }
+    }
+
+    fn co_simulation_only(&self, function: &str) -> Outcome {
+        match self.inner.core.interface {
+            Interface::CoSimulation => Ok(()),
+            Interface::ModelExchange => Err(Failure::error(format!(
+                "{function}: this instance was instantiated for Model Exchange; the function \
+                 belongs to Co-Simulation"
+            ))),
+        }
+    }
+
+    /// The value of `time`: the simulation's (or model's) time, the start time before
+    /// either exists.
+    fn time(&self) -> f64 {
+        let c = &self.inner.core;
+        match c.interface {
+            Interface::CoSimulation => c.simulation.as_ref().map(|s| s.time()),
+            Interface::ModelExchange => c.model_exchange.as_ref().map(|m| m.time()),
+        }
+        .unwrap_or(c.start_time)
+    }
+}
+
+/// `message` with a leading `fmi2<Name>:` (the instance's messages name the FMI 2.0
+/// function) replaced by `function`, the FMI 3.0 function actually called.
+pub fn renamed(message: &str, function: &str) -> String {
+    if let Some(rest) = message.strip_prefix("fmi2") {
+        let end = rest
+            .find(|c: char| !c.is_ascii_alphanumeric())
+            .unwrap_or(rest.len());
+        if rest[end..].starts_with(':') {
+            return format!("{function}{}", &rest[end..]);
+        }
+    }
+    message.to_owned()
+}
+
+/// As the FMI 2.0 `with_instance`: runs `body` on the instance behind `c` if
+/// `function` may be called now, logs any failure, moves to `error` on fmi3Error and
+/// to `fatal` on a panic. Everything after the NULL check runs inside `catch_unwind`.
+fn with_instance(
+    c: fmi3Instance,
+    function: Function,
+    name: &str,
+    body: impl FnOnce(&mut Fmi3Instance) -> Outcome,
+) -> fmi3Status {
+    if c.is_null() {
+        return ERROR;
+    }
+    // SAFETY: a non-NULL fmi3Instance is, by the FMI contract, a pointer this library
+    // returned from fmi3Instantiate* and has not freed; the host calls one instance
+    // from one thread at a time, and no other reference to it is live (the
+    // intermediate-update callback is called only between two `with_instance` calls).
+    let instance = unsafe { &mut *c.cast::<Fmi3Instance>() };
+    match catch_unwind(AssertUnwindSafe(|| {
+        checked_call(instance, function, name, body)
+    })) {
+        Ok(status) => status,
+        Err(payload) => {
+            instance.inner.core.machine = MachineState::Fatal;
+            instance.in_intermediate_update = false;
+            let _ = catch_unwind(AssertUnwindSafe(|| {
+                instance.inner.logger.log(
+                    Status::Fatal,
+                    LogCategory::StatusFatal,
+                    &format!("{name}: internal error: {}", panic_text(&*payload)),
+                );
+            }));
+            FATAL
+        }
+    }
+}
+
+fn checked_call(
+    instance: &mut Fmi3Instance,
+    function: Function,
+    name: &str,
+    body: impl FnOnce(&mut Fmi3Instance) -> Outcome,
+) -> fmi3Status {
+    let state = instance.state();
+    if !function.is_allowed_in(state) {
+        instance.inner.logger.log(
+            Status::Error,
+            LogCategory::StatusError,
+            &format!("{name}: illegal call in state {}", state.name()),
+        );
+        if state != State::Machine(MachineState::Fatal) {
+            instance.inner.core.machine = MachineState::Error;
+        }
+        return ERROR;
+    }
+    instance
+        .inner
+        .log_debug(LogCategory::Calls, || name.to_owned());
+    match body(instance) {
+        Ok(()) => OK,
+        Err(Failure { status, message }) => {
+            let category = match status {
+                Status::Warning | Status::Discard => LogCategory::StatusWarning,
+                _ => LogCategory::StatusError,
+            };
+            instance
+                .inner
+                .logger
+                .log(status, category, &renamed(&message, name));
+            if status == Status::Error {
+                instance.inner.core.machine = MachineState::Error;
+            }
+            status.fmi3()
+        }
+    }
+}
+
+/// A non-NULL output pointer, or an error naming it.
+fn out_ptr<'a, T>(p: *mut T, function: &str, what: &str) -> Outcome<&'a mut T> {
+    if p.is_null() {
+        return Err(Failure::error(format!("{function}: {what} is NULL")));
+    }
+    // SAFETY: non-NULL; by the FMI contract an output argument points to writable
+    // memory of its type that nothing else refers to during the call.
+    Ok(unsafe { &mut *p })
+}
+
+/// FMI 3.0 passes the number of values besides the number of value references
+/// (arrays may have several values per reference); this FMU has scalars only.
+fn check_counts(function: &str, n_value_references: usize, n_values: usize) -> Outcome {
+    if n_values == n_value_references {
+        Ok(())
+    } else {
+        Err(Failure::error(format!(
+            "{function}: nValues = {n_values}, but the {n_value_references} value references \
+             are all scalars: nValues must equal nValueReferences"
+        )))
+    }
+}
+
+// ---------------------------------------------------------------------------------
+// Inquire version, instantiate, free
+// ---------------------------------------------------------------------------------
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi3GetVersion() -> *const c_char {
+    catch_unwind(|| c"3.0".as_ptr()).unwrap_or(std::ptr::null())
+}
+
+/// What Co-Simulation instantiation adds to Model Exchange's arguments.
+struct CoSimulationOptions {
+    event_mode_used: bool,
+    early_return_allowed: bool,
+    required_intermediate_variables: usize,
+    intermediate_update: fmi3IntermediateUpdateCallback,
+}
+
+fn instantiate(
+    function: &str,
+    instance_name: fmi3String,
+    token: fmi3String,
+    resource_path: fmi3String,
+    logging_on: bool,
+    environment: fmi3InstanceEnvironment,
+    log_message: fmi3LogMessageCallback,
+    interface: Interface,
+    cs: CoSimulationOptions,
+) -> Option<Box<Fmi3Instance>> {
+    let fail = |message: String| {
+        log_to_fmi3(
+            log_message,
+            environment,
+            Status::Error,
+            LogCategory::StatusError,
+            &message,
+        );
+        None
+    };
+    // SAFETY: non-NULL strings from the host are NUL-terminated.
+    let name = match unsafe { c_str(instance_name) } {
+        Some(n) if !n.is_empty() => n,
+        _ => return fail(format!("{function}: instanceName is NULL or empty")),
+    };
+    let expected = instantiation_token();
+    // SAFETY: as above.
+    match unsafe { c_str(token) }.map(CStr::to_bytes) {
+        Some(t) if t == expected.as_bytes() => {}
+        Some(t) => {
+            return fail(format!(
+                "{function}: wrong instantiationToken {:?}; this FMU is {expected}",
+                String::from_utf8_lossy(t)
+            ));
+        }
+        None => {
+            return fail(format!(
+                "{function}: instantiationToken is NULL; this FMU is {expected}"
+            ));
+        }
+    }
+    if cs.required_intermediate_variables > 0 {
+        return fail(format!(
+            "{function}: nRequiredIntermediateVariables = {}, but no variable of this FMU \
+             is declared intermediateUpdate=\"true\"",
+            cs.required_intermediate_variables
+        ));
+    }
+    let instance = Box::new(Fmi3Instance {
+        inner: Instance::new(
+            Logger::new_fmi3(log_message, environment, CString::from(name), logging_on),
+            interface,
+        ),
+        event_mode_used: cs.event_mode_used,
+        early_return_allowed: cs.early_return_allowed,
+        intermediate_update: cs.intermediate_update,
+        environment,
+        in_intermediate_update: false,
+    });
+    // The FMU has no resources; the path is only reported.
+    // SAFETY: as above.
+    if let Some(path) = unsafe { c_str(resource_path) } {
+        instance.inner.log_debug(LogCategory::Calls, || {
+            format!("{function}: resources at {}", path.to_string_lossy())
+        });
+    }
+    Some(instance)
+}
+
+/// Boxes a made instance for the host; NULL when instantiation failed or panicked.
+fn into_handle(
+    made: std::thread::Result<Option<Box<Fmi3Instance>>>,
+    function: &str,
+    log_message: fmi3LogMessageCallback,
+    environment: fmi3InstanceEnvironment,
+) -> fmi3Instance {
+    match made {
+        Ok(Some(instance)) => Box::into_raw(instance).cast(),
+        Ok(None) => std::ptr::null_mut(),
+        Err(payload) => {
+            let _ = catch_unwind(AssertUnwindSafe(|| {
+                log_to_fmi3(
+                    log_message,
+                    environment,
+                    Status::Fatal,
+                    LogCategory::StatusFatal,
+                    &format!("{function}: internal error: {}", panic_text(&*payload)),
+                );
+            }));
+            std::ptr::null_mut()
+        }
+    }
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi3InstantiateModelExchange(
+    instanceName: fmi3String,
+    instantiationToken: fmi3String,
+    resourcePath: fmi3String,
+    _visible: fmi3Boolean,
+    loggingOn: fmi3Boolean,
+    instanceEnvironment: fmi3InstanceEnvironment,
+    logMessage: fmi3LogMessageCallback,
+) -> fmi3Instance {
+    const F: &str = "fmi3InstantiateModelExchange";
+    let made = catch_unwind(|| {
+        instantiate(
+            F,
+            instanceName,
+            instantiationToken,
+            resourcePath,
+            loggingOn,
+            instanceEnvironment,
+            logMessage,
+            Interface::ModelExchange,
+            CoSimulationOptions {
+                event_mode_used: false,
+                early_return_allowed: false,
+                required_intermediate_variables: 0,
+                intermediate_update: None,
+            },
+        )
+    });
+    into_handle(made, F, logMessage, instanceEnvironment)
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi3InstantiateCoSimulation(
+    instanceName: fmi3String,
+    instantiationToken: fmi3String,
+    resourcePath: fmi3String,
+    _visible: fmi3Boolean,
+    loggingOn: fmi3Boolean,
+    eventModeUsed: fmi3Boolean,
+    earlyReturnAllowed: fmi3Boolean,
+    _requiredIntermediateVariables: *const fmi3ValueReference,
+    nRequiredIntermediateVariables: usize,
+    instanceEnvironment: fmi3InstanceEnvironment,
+    logMessage: fmi3LogMessageCallback,
+    intermediateUpdate: fmi3IntermediateUpdateCallback,
+) -> fmi3Instance {
+    const F: &str = "fmi3InstantiateCoSimulation";
+    let made = catch_unwind(|| {
+        instantiate(
+            F,
+            instanceName,
+            instantiationToken,
+            resourcePath,
+            loggingOn,
+            instanceEnvironment,
+            logMessage,
+            Interface::CoSimulation,
+            CoSimulationOptions {
+                event_mode_used: eventModeUsed,
+                early_return_allowed: earlyReturnAllowed,
+                required_intermediate_variables: nRequiredIntermediateVariables,
+                intermediate_update: intermediateUpdate,
+            },
+        )
+    });
+    into_handle(made, F, logMessage, instanceEnvironment)
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi3InstantiateScheduledExecution(
+    _instanceName: fmi3String,
+    _instantiationToken: fmi3String,
+    _resourcePath: fmi3String,
+    _visible: fmi3Boolean,
+    _loggingOn: fmi3Boolean,
+    instanceEnvironment: fmi3InstanceEnvironment,
+    logMessage: fmi3LogMessageCallback,
+    _clockUpdate: fmi3ClockUpdateCallback,
+    _lockPreemption: fmi3LockPreemptionCallback,
+    _unlockPreemption: fmi3UnlockPreemptionCallback,
+) -> fmi3Instance {
+    let _ = catch_unwind(|| {
+        log_to_fmi3(
+            logMessage,
+            instanceEnvironment,
+            Status::Error,
+            LogCategory::StatusError,
+            "fmi3InstantiateScheduledExecution: this FMU supports Co-Simulation and Model \
+             Exchange, not Scheduled Execution",
+        );
+    });
+    std::ptr::null_mut()
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi3FreeInstance(instance: fmi3Instance) {
+    if instance.is_null() {
+        return;
+    }
+    let _ = catch_unwind(|| {
+        // SAFETY: as in `with_instance`.
+        let inst = unsafe { &*instance.cast::<Fmi3Instance>() };
+        let state = inst.state();
+        if !Function::FreeInstance.is_allowed_in(state) {
+            inst.inner.logger.log(
+                Status::Error,
+                LogCategory::StatusError,
+                &format!("fmi3FreeInstance: illegal call in state {}", state.name()),
+            );
+            return;
+        }
+        // SAFETY: `instance` came from fmi3Instantiate* (Box::into_raw) and the host
+        // frees it once; after this call the host must not use it.
+        drop(unsafe { Box::from_raw(instance.cast::<Fmi3Instance>()) });
+    });
+}
+
+// ---------------------------------------------------------------------------------
+// Common functions
+// ---------------------------------------------------------------------------------
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi3SetDebugLogging(
+    instance: fmi3Instance,
+    loggingOn: fmi3Boolean,
+    nCategories: usize,
+    categories: *const fmi3String,
+) -> fmi3Status {
+    const F: &str = "fmi3SetDebugLogging";
+    with_instance(instance, Function::SetDebugLogging, F, |inst| {
+        // SAFETY: the host passes nCategories string pointers.
+        let names = unsafe { input_slice(categories, nCategories, F, "categories[]")? };
+        // SAFETY: each entry is NULL or a NUL-terminated string.
+        unsafe { set_debug_logging(&mut inst.inner, loggingOn, names, F) }
+    })
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi3EnterInitializationMode(
+    instance: fmi3Instance,
+    toleranceDefined: fmi3Boolean,
+    tolerance: fmi3Float64,
+    startTime: fmi3Float64,
+    stopTimeDefined: fmi3Boolean,
+    stopTime: fmi3Float64,
+) -> fmi3Status {
+    with_instance(
+        instance,
+        Function::EnterInitializationMode,
+        "fmi3EnterInitializationMode",
+        |inst| {
+            inst.inner.setup_experiment(
+                toleranceDefined.then_some(tolerance),
+                startTime,
+                stopTimeDefined.then_some(stopTime),
+            )?;
+            inst.inner.enter_initialization_mode()
+        },
+    )
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi3ExitInitializationMode(instance: fmi3Instance) -> fmi3Status {
+    with_instance(
+        instance,
+        Function::ExitInitializationMode,
+        "fmi3ExitInitializationMode",
+        |inst| {
+            inst.inner.exit_initialization_mode()?;
+            // Co-Simulation with event mode: initialization ends in event mode too.
+            if inst.inner.core.interface == Interface::CoSimulation && inst.event_mode_used {
+                inst.inner.core.machine = MachineState::EventMode;
+            }
+            Ok(())
+        },
+    )
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi3EnterEventMode(instance: fmi3Instance) -> fmi3Status {
+    const F: &str = "fmi3EnterEventMode";
+    with_instance(instance, Function::EnterEventMode, F, |inst| {
+        match inst.inner.core.interface {
+            Interface::ModelExchange => inst.inner.enter_event_mode(),
+            Interface::CoSimulation if inst.event_mode_used => {
+                inst.inner.core.machine = MachineState::EventMode;
+                Ok(())
+            }
+            Interface::CoSimulation => Err(Failure::error(format!(
+                "{F}: the instance was instantiated with eventModeUsed = false"
+            ))),
+        }
+    })
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi3Terminate(instance: fmi3Instance) -> fmi3Status {
+    with_instance(instance, Function::Terminate, "fmi3Terminate", |inst| {
+        inst.inner.terminate()
+    })
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi3Reset(instance: fmi3Instance) -> fmi3Status {
+    with_instance(instance, Function::Reset, "fmi3Reset", |inst| {
+        inst.inner.reset()
+    })
+}
+
+// ---------------------------------------------------------------------------------
+// Getting and setting variable values
+// ---------------------------------------------------------------------------------
+
+/// Body of the fmi3Get<Type> functions: converts the arrays and calls `get`.
+fn get_values<T>(
+    c: fmi3Instance,
+    name: &str,
+    vr: *const fmi3ValueReference,
+    nvr: usize,
+    value: *mut T,
+    nvalues: usize,
+    get: impl FnOnce(&mut Fmi3Instance, &[u32], &mut [T]) -> Outcome,
+) -> fmi3Status {
+    with_instance(c, Function::Get, name, |inst| {
+        check_counts(name, nvr, nvalues)?;
+        // SAFETY: the host passes nvr value references and room for nvr values.
+        let vrs = unsafe { input_slice(vr, nvr, name, "valueReferences[]")? };
+        // SAFETY: as above.
+        let values = unsafe { output_slice(value, nvr, name, "values[]")? };
+        get(inst, vrs, values)
+    })
+}
+
+/// Body of the fmi3Set<Type> functions.
+fn set_values<T>(
+    c: fmi3Instance,
+    function: Function,
+    name: &str,
+    vr: *const fmi3ValueReference,
+    nvr: usize,
+    value: *const T,
+    nvalues: usize,
+    set: impl FnOnce(&mut Fmi3Instance, &[u32], &[T]) -> Outcome,
+) -> fmi3Status {
+    with_instance(c, function, name, |inst| {
+        check_counts(name, nvr, nvalues)?;
+        // SAFETY: the host passes nvr value references and nvr values.
+        let vrs = unsafe { input_slice(vr, nvr, name, "valueReferences[]")? };
+        // SAFETY: as above.
+        let values = unsafe { input_slice(value, nvr, name, "values[]")? };
+        set(inst, vrs, values)
+    })
+}
+
+/// fmi3GetFloat64: the table's Reals through the instance (one call, so outputs are
+/// computed once), and FMI 3.0's `time` and event indicators.
+fn get_float64(inst: &mut Fmi3Instance, vrs: &[u32], values: &mut [f64]) -> Outcome {
+    if vrs.iter().all(|&vr| Extra::of(vr).is_none()) {
+        return inst.inner.get_real(vrs, values);
+    }
+    for (&vr, value) in vrs.iter().zip(values.iter_mut()) {
+        match Extra::of(vr) {
+            None => inst.inner.get_real(&[vr], std::slice::from_mut(value))?,
+            Some(Extra::Time) => *value = inst.time(),
+            Some(Extra::Indicator(i)) => {
+                let mut z = [0.0; EVENT_INDICATORS];
+                inst.inner.get_event_indicators(&mut z)?;
+                *value = z[i];
+            }
+        }
+    }
+    Ok(())
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi3GetFloat64(
+    instance: fmi3Instance,
+    valueReferences: *const fmi3ValueReference,
+    nValueReferences: usize,
+    values: *mut fmi3Float64,
+    nValues: usize,
+) -> fmi3Status {
+    get_values(
+        instance,
+        "fmi3GetFloat64",
+        valueReferences,
+        nValueReferences,
+        values,
+        nValues,
+        get_float64,
+    )
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi3GetInt32(
+    instance: fmi3Instance,
+    valueReferences: *const fmi3ValueReference,
+    nValueReferences: usize,
+    values: *mut fmi3Int32,
+    nValues: usize,
+) -> fmi3Status {
+    get_values(
+        instance,
+        "fmi3GetInt32",
+        valueReferences,
+        nValueReferences,
+        values,
+        nValues,
+        |inst, vrs, values| inst.inner.get_integer(vrs, values),
+    )
+}
+
+/// Booleans pass through the instance's `i32` form in chunks of this size (no heap).
+const BOOLEAN_CHUNK: usize = 16;
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi3GetBoolean(
+    instance: fmi3Instance,
+    valueReferences: *const fmi3ValueReference,
+    nValueReferences: usize,
+    values: *mut fmi3Boolean,
+    nValues: usize,
+) -> fmi3Status {
+    get_values(
+        instance,
+        "fmi3GetBoolean",
+        valueReferences,
+        nValueReferences,
+        values,
+        nValues,
+        |inst, vrs, values| {
+            let mut buffer = [0i32; BOOLEAN_CHUNK];
+            for (vrs, values) in vrs.chunks(BOOLEAN_CHUNK).zip(values.chunks_mut(BOOLEAN_CHUNK)) {
+                let ints = &mut buffer[..vrs.len()];
+                inst.inner.get_boolean(vrs, ints)?;
+                for (b, &i) in values.iter_mut().zip(ints.iter()) {
+                    *b = i != 0;
+                }
+            }
+            Ok(())
+        },
+    )
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi3SetFloat64(
+    instance: fmi3Instance,
+    valueReferences: *const fmi3ValueReference,
+    nValueReferences: usize,
+    values: *const fmi3Float64,
+    nValues: usize,
+) -> fmi3Status {
+    const F: &str = "fmi3SetFloat64";
+    set_values(
+        instance,
+        Function::SetFloat64,
+        F,
+        valueReferences,
+        nValueReferences,
+        values,
+        nValues,
+        |inst, vrs, values| {
+            if let Some(extra) = vrs.iter().find_map(|&vr| Extra::of(vr)) {
+                return Err(Failure::error(format!(
+                    "{F}: variable {} cannot be set: {}",
+                    extra.name(),
+                    match extra {
+                        Extra::Time => "it is the independent variable",
+                        Extra::Indicator(_) => "it is calculated by the model",
+                    }
+                )));
+            }
+            inst.inner.set_real(vrs, values)
+        },
+    )
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi3SetInt32(
+    instance: fmi3Instance,
+    valueReferences: *const fmi3ValueReference,
+    nValueReferences: usize,
+    values: *const fmi3Int32,
+    nValues: usize,
+) -> fmi3Status {
+    set_values(
+        instance,
+        Function::SetDiscrete,
+        "fmi3SetInt32",
+        valueReferences,
+        nValueReferences,
+        values,
+        nValues,
+        |inst, vrs, values| inst.inner.set_integer(vrs, values),
+    )
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi3SetBoolean(
+    instance: fmi3Instance,
+    valueReferences: *const fmi3ValueReference,
+    nValueReferences: usize,
+    values: *const fmi3Boolean,
+    nValues: usize,
+) -> fmi3Status {
+    const F: &str = "fmi3SetBoolean";
+    set_values(
+        instance,
+        Function::SetDiscrete,
+        F,
+        valueReferences,
+        nValueReferences,
+        values.cast::<u8>(),
+        nValues,
+        |inst, vrs, bytes| {
+            // Read as bytes: a host's byte other than 0 or 1 must not be a Rust bool.
+            let mut ints = Vec::with_capacity(bytes.len());
+            for (&vr, &b) in vrs.iter().zip(bytes) {
+                if b > 1 {
+                    return Err(Failure::error(format!(
+                        "{F}: value {b} for value reference {vr} is not a Boolean (0 or 1)"
+                    )));
+                }
+                ints.push(i32::from(b));
+            }
+            inst.inner.set_boolean(vrs, &ints)
+        },
+    )
+}
+
+/// The failure of a get or set of a type this FMU has no variables of.
+fn no_variables_of(
+    c: fmi3Instance,
+    name: &str,
+    type_name: &str,
+    vr: *const fmi3ValueReference,
+    nvr: usize,
+) -> fmi3Status {
+    with_instance(c, Function::Unsupported, name, |_| {
+        // SAFETY: the host passes nvr value references.
+        let vrs = unsafe { input_slice(vr, nvr, name, "valueReferences[]")? };
+        match vrs.first() {
+            None => Ok(()),
+            Some(&vr) => {
+                let what = match (lookup(vr), Extra::of(vr)) {
+                    (Some(v), _) => format!("{} is of type {:?}", v.name, v.base_type),
+                    (None, Some(extra)) => format!("{} is of type Float64", extra.name()),
+                    (None, None) => "it is unknown".to_owned(),
+                };
+                Err(Failure::error(format!(
+                    "{name}: this FMU has no {type_name} variables; value reference {vr}: {what}"
+                )))
+            }
+        }
+    })
+}
+
+/// The failure of a function this FMU does not support (a capability it does not
+/// declare), with the reason.
+fn unsupported(c: fmi3Instance, name: &str, why: &str) -> fmi3Status {
+    with_instance(c, Function::Unsupported, name, |_| {
+        Err(Failure::error(format!("{name}: {why}")))
+    })
+}
+
+/// Get and set functions of the types without variables here.
+macro_rules! no_variables {
+    ($($get:ident, $set:ident, $ty:ty, $type_name:literal;)*) => {$(
+        #[unsafe(no_mangle)]
+        pub unsafe extern "C" fn $get(
+            instance: fmi3Instance,
+            valueReferences: *const fmi3ValueReference,
+            nValueReferences: usize,
+            _values: *mut $ty,
+            _nValues: usize,
+        ) -> fmi3Status {
+            no_variables_of(instance, stringify!($get), $type_name, valueReferences, nValueReferences)
+        }
+
+        #[unsafe(no_mangle)]
+        pub unsafe extern "C" fn $set(
+            instance: fmi3Instance,
+            valueReferences: *const fmi3ValueReference,
+            nValueReferences: usize,
+            _values: *const $ty,
+            _nValues: usize,
+        ) -> fmi3Status {
+            no_variables_of(instance, stringify!($set), $type_name, valueReferences, nValueReferences)
+        }
+    )*};
+}
+no_variables! {
+    fmi3GetFloat32, fmi3SetFloat32, fmi3Float32, "Float32";
+    fmi3GetInt8, fmi3SetInt8, fmi3Int8, "Int8";
+    fmi3GetUInt8, fmi3SetUInt8, fmi3UInt8, "UInt8";
+    fmi3GetInt16, fmi3SetInt16, fmi3Int16, "Int16";
+    fmi3GetUInt16, fmi3SetUInt16, fmi3UInt16, "UInt16";
+    fmi3GetUInt32, fmi3SetUInt32, fmi3UInt32, "UInt32";
+    fmi3GetInt64, fmi3SetInt64, fmi3Int64, "Int64";
+    fmi3GetUInt64, fmi3SetUInt64, fmi3UInt64, "UInt64";
+    fmi3GetString, fmi3SetString, fmi3String, "String";
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi3GetBinary(
+    instance: fmi3Instance,
+    valueReferences: *const fmi3ValueReference,
+    nValueReferences: usize,
+    _valueSizes: *mut usize,
+    _values: *mut fmi3Binary,
+    _nValues: usize,
+) -> fmi3Status {
+    no_variables_of(
+        instance,
+        "fmi3GetBinary",
+        "Binary",
+        valueReferences,
+        nValueReferences,
+    )
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi3SetBinary(
+    instance: fmi3Instance,
+    valueReferences: *const fmi3ValueReference,
+    nValueReferences: usize,
+    _valueSizes: *const usize,
+    _values: *const fmi3Binary,
+    _nValues: usize,
+) -> fmi3Status {
+    no_variables_of(
+        instance,
+        "fmi3SetBinary",
+        "Binary",
+        valueReferences,
+        nValueReferences,
+    )
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi3GetClock(
+    instance: fmi3Instance,
+    valueReferences: *const fmi3ValueReference,
+    nValueReferences: usize,
+    _values: *mut fmi3Clock,
+) -> fmi3Status {
+    no_variables_of(
+        instance,
+        "fmi3GetClock",
+        "Clock",
+        valueReferences,
+        nValueReferences,
+    )
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi3SetClock(
+    instance: fmi3Instance,
+    valueReferences: *const fmi3ValueReference,
+    nValueReferences: usize,
+    _values: *const fmi3Clock,
+) -> fmi3Status {
+    no_variables_of(
+        instance,
+        "fmi3SetClock",
+        "Clock",
+        valueReferences,
+        nValueReferences,
+    )
+}
+
+// ---------------------------------------------------------------------------------
+// Unsupported capabilities: variable dependencies, configuration mode, clocks,
+// output derivatives, scheduled execution
+// ---------------------------------------------------------------------------------
+
+const NO_PER_ELEMENT_DEPENDENCIES: &str =
+    "providesPerElementDependencies is false: the dependencies are in modelDescription.xml";
+const NO_STRUCTURAL_PARAMETERS: &str =
+    "this FMU has no structural parameters, so no configuration mode";
+const NO_CLOCKS: &str = "this FMU has no clocks";
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi3GetNumberOfVariableDependencies(
+    instance: fmi3Instance,
+    _valueReference: fmi3ValueReference,
+    _nDependencies: *mut usize,
+) -> fmi3Status {
+    unsupported(
+        instance,
+        "fmi3GetNumberOfVariableDependencies",
+        NO_PER_ELEMENT_DEPENDENCIES,
+    )
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi3GetVariableDependencies(
+    instance: fmi3Instance,
+    _dependent: fmi3ValueReference,
+    _elementIndicesOfDependent: *mut usize,
+    _independents: *mut fmi3ValueReference,
+    _elementIndicesOfIndependents: *mut usize,
+    _dependencyKinds: *mut fmi3DependencyKind,
+    _nDependencies: usize,
+) -> fmi3Status {
+    unsupported(
+        instance,
+        "fmi3GetVariableDependencies",
+        NO_PER_ELEMENT_DEPENDENCIES,
+    )
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi3EnterConfigurationMode(instance: fmi3Instance) -> fmi3Status {
+    unsupported(
+        instance,
+        "fmi3EnterConfigurationMode",
+        NO_STRUCTURAL_PARAMETERS,
+    )
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi3ExitConfigurationMode(instance: fmi3Instance) -> fmi3Status {
+    unsupported(
+        instance,
+        "fmi3ExitConfigurationMode",
+        NO_STRUCTURAL_PARAMETERS,
+    )
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi3GetIntervalDecimal(
+    instance: fmi3Instance,
+    _valueReferences: *const fmi3ValueReference,
+    _nValueReferences: usize,
+    _intervals: *mut fmi3Float64,
+    _qualifiers: *mut fmi3IntervalQualifier,
+) -> fmi3Status {
+    unsupported(instance, "fmi3GetIntervalDecimal", NO_CLOCKS)
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi3GetIntervalFraction(
+    instance: fmi3Instance,
+    _valueReferences: *const fmi3ValueReference,
+    _nValueReferences: usize,
+    _counters: *mut fmi3UInt64,
+    _resolutions: *mut fmi3UInt64,
+    _qualifiers: *mut fmi3IntervalQualifier,
+) -> fmi3Status {
+    unsupported(instance, "fmi3GetIntervalFraction", NO_CLOCKS)
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi3GetShiftDecimal(
+    instance: fmi3Instance,
+    _valueReferences: *const fmi3ValueReference,
+    _nValueReferences: usize,
+    _shifts: *mut fmi3Float64,
+) -> fmi3Status {
+    unsupported(instance, "fmi3GetShiftDecimal", NO_CLOCKS)
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi3GetShiftFraction(
+    instance: fmi3Instance,
+    _valueReferences: *const fmi3ValueReference,
+    _nValueReferences: usize,
+    _counters: *mut fmi3UInt64,
+    _resolutions: *mut fmi3UInt64,
+) -> fmi3Status {
+    unsupported(instance, "fmi3GetShiftFraction", NO_CLOCKS)
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi3SetIntervalDecimal(
+    instance: fmi3Instance,
+    _valueReferences: *const fmi3ValueReference,
+    _nValueReferences: usize,
+    _intervals: *const fmi3Float64,
+) -> fmi3Status {
+    unsupported(instance, "fmi3SetIntervalDecimal", NO_CLOCKS)
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi3SetIntervalFraction(
+    instance: fmi3Instance,
+    _valueReferences: *const fmi3ValueReference,
+    _nValueReferences: usize,
+    _counters: *const fmi3UInt64,
+    _resolutions: *const fmi3UInt64,
+) -> fmi3Status {
+    unsupported(instance, "fmi3SetIntervalFraction", NO_CLOCKS)
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi3SetShiftDecimal(
+    instance: fmi3Instance,
+    _valueReferences: *const fmi3ValueReference,
+    _nValueReferences: usize,
+    _shifts: *const fmi3Float64,
+) -> fmi3Status {
+    unsupported(instance, "fmi3SetShiftDecimal", NO_CLOCKS)
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi3SetShiftFraction(
+    instance: fmi3Instance,
+    _valueReferences: *const fmi3ValueReference,
+    _nValueReferences: usize,
+    _counters: *const fmi3UInt64,
+    _resolutions: *const fmi3UInt64,
+) -> fmi3Status {
+    unsupported(instance, "fmi3SetShiftFraction", NO_CLOCKS)
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi3GetOutputDerivatives(
+    instance: fmi3Instance,
+    _valueReferences: *const fmi3ValueReference,
+    _nValueReferences: usize,
+    _orders: *const fmi3Int32,
+    _values: *mut fmi3Float64,
+    _nValues: usize,
+) -> fmi3Status {
+    unsupported(
+        instance,
+        "fmi3GetOutputDerivatives",
+        "maxOutputDerivativeOrder is 0",
+    )
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi3ActivateModelPartition(
+    instance: fmi3Instance,
+    _clockReference: fmi3ValueReference,
+    _activationTime: fmi3Float64,
+) -> fmi3Status {
+    unsupported(
+        instance,
+        "fmi3ActivateModelPartition",
+        "this FMU does not support Scheduled Execution",
+    )
+}
+
+// ---------------------------------------------------------------------------------
+// FMU state (the bodies are the FMI 2.0 layer's; fmi3FMUState is the same pointer)
+// ---------------------------------------------------------------------------------
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi3GetFMUState(
+    instance: fmi3Instance,
+    FMUState: *mut fmi3FMUState,
+) -> fmi3Status {
+    const F: &str = "fmi3GetFMUState";
+    // SAFETY: the host passes a valid slot (or NULL, refused).
+    with_instance(instance, Function::FmuState, F, |inst| unsafe {
+        get_state(&inst.inner, FMUState, F)
+    })
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi3SetFMUState(
+    instance: fmi3Instance,
+    FMUState: fmi3FMUState,
+) -> fmi3Status {
+    const F: &str = "fmi3SetFMUState";
+    // SAFETY: the host passes a state from this FMU.
+    with_instance(instance, Function::FmuState, F, |inst| unsafe {
+        set_state(&mut inst.inner, FMUState, F)
+    })
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi3FreeFMUState(
+    instance: fmi3Instance,
+    FMUState: *mut fmi3FMUState,
+) -> fmi3Status {
+    const F: &str = "fmi3FreeFMUState";
+    // SAFETY: the host passes NULL or a slot holding NULL or a state from this FMU.
+    with_instance(instance, Function::FmuState, F, |_| unsafe {
+        free_state(FMUState, F)
+    })
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi3SerializedFMUStateSize(
+    instance: fmi3Instance,
+    FMUState: fmi3FMUState,
+    size: *mut usize,
+) -> fmi3Status {
+    const F: &str = "fmi3SerializedFMUStateSize";
+    // SAFETY: the host passes a state from this FMU and a writable size.
+    with_instance(instance, Function::FmuState, F, |_| unsafe {
+        serialized_size(FMUState, size, F)
+    })
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi3SerializeFMUState(
+    instance: fmi3Instance,
+    FMUState: fmi3FMUState,
+    serializedState: *mut fmi3Byte,
+    size: usize,
+) -> fmi3Status {
+    const F: &str = "fmi3SerializeFMUState";
+    // SAFETY: the host passes a state from this FMU and a buffer of `size` bytes.
+    with_instance(instance, Function::FmuState, F, |_| unsafe {
+        serialize_state(
+            FMUState,
+            serializedState,
+            size,
+            F,
+            "fmi3SerializedFMUStateSize",
+        )
+    })
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi3DeserializeFMUState(
+    instance: fmi3Instance,
+    serializedState: *const fmi3Byte,
+    size: usize,
+    FMUState: *mut fmi3FMUState,
+) -> fmi3Status {
+    const F: &str = "fmi3DeserializeFMUState";
+    // SAFETY: the host passes `size` readable bytes and a valid slot.
+    with_instance(instance, Function::FmuState, F, |_| unsafe {
+        deserialize_state(serializedState, size, FMUState, F)
+    })
+}
+
+// ---------------------------------------------------------------------------------
+// Partial derivatives
+// ---------------------------------------------------------------------------------
+
+/// The four arrays of fmi3GetDirectionalDerivative / fmi3GetAdjointDerivative as
+/// slices: `seed` has `n_seed` entries and `sensitivity` `n_sensitivity`, each of
+/// which must be the count of knowns or unknowns the function says.
+struct DerivativeArgs<'a> {
+    unknowns: &'a [u32],
+    knowns: &'a [u32],
+    seed: &'a [f64],
+    sensitivity: &'a mut [f64],
+}
+
+/// # Safety
+/// The pointers must be valid for their counts (FMI contract).
+unsafe fn derivative_args<'a>(
+    name: &str,
+    unknowns: *const fmi3ValueReference,
+    n_unknowns: usize,
+    knowns: *const fmi3ValueReference,
+    n_knowns: usize,
+    seed: *const fmi3Float64,
+    n_seed: usize,
+    sensitivity: *mut fmi3Float64,
+    n_sensitivity: usize,
+    (seed_len, seed_of): (usize, &str),
+    (sensitivity_len, sensitivity_of): (usize, &str),
+) -> Outcome<DerivativeArgs<'a>> {
+    if n_seed != seed_len || n_sensitivity != sensitivity_len {
+        return Err(Failure::error(format!(
+            "{name}: nSeed = {n_seed} and nSensitivity = {n_sensitivity}, but this FMU's \
+             variables are scalars: nSeed must be {seed_of} = {seed_len} and nSensitivity \
+             {sensitivity_of} = {sensitivity_len}"
+        )));
+    }
+    // SAFETY: valid for their counts by the caller's contract.
+    unsafe {
+        Ok(DerivativeArgs {
+            unknowns: input_slice(unknowns, n_unknowns, name, "unknowns[]")?,
+            knowns: input_slice(knowns, n_knowns, name, "knowns[]")?,
+            seed: input_slice(seed, n_seed, name, "seed[]")?,
+            sensitivity: output_slice(sensitivity, n_sensitivity, name, "sensitivity[]")?,
+        })
+    }
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi3GetDirectionalDerivative(
+    instance: fmi3Instance,
+    unknowns: *const fmi3ValueReference,
+    nUnknowns: usize,
+    knowns: *const fmi3ValueReference,
+    nKnowns: usize,
+    seed: *const fmi3Float64,
+    nSeed: usize,
+    sensitivity: *mut fmi3Float64,
+    nSensitivity: usize,
+) -> fmi3Status {
+    const F: &str = "fmi3GetDirectionalDerivative";
+    with_instance(instance, Function::Derivatives, F, |inst| {
+        // SAFETY: the host passes arrays of the counts given.
+        let a = unsafe {
+            derivative_args(
+                F,
+                unknowns,
+                nUnknowns,
+                knowns,
+                nKnowns,
+                seed,
+                nSeed,
+                sensitivity,
+                nSensitivity,
+                (nKnowns, "nKnowns"),
+                (nUnknowns, "nUnknowns"),
+            )?
+        };
+        inst.inner
+            .directional_derivative(a.unknowns, a.knowns, a.seed, a.sensitivity)
+    })
+}
+
+/// fmi3GetAdjointDerivative: `sensitivity = J^T seed`, one column of `J` (one known
+/// seeded with 1) per known, from the same Jacobian as the directional derivative.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi3GetAdjointDerivative(
+    instance: fmi3Instance,
+    unknowns: *const fmi3ValueReference,
+    nUnknowns: usize,
+    knowns: *const fmi3ValueReference,
+    nKnowns: usize,
+    seed: *const fmi3Float64,
+    nSeed: usize,
+    sensitivity: *mut fmi3Float64,
+    nSensitivity: usize,
+) -> fmi3Status {
+    const F: &str = "fmi3GetAdjointDerivative";
+    with_instance(instance, Function::Derivatives, F, |inst| {
+        // SAFETY: the host passes arrays of the counts given.
+        let a = unsafe {
+            derivative_args(
+                F,
+                unknowns,
+                nUnknowns,
+                knowns,
+                nKnowns,
+                seed,
+                nSeed,
+                sensitivity,
+                nSensitivity,
+                (nUnknowns, "nUnknowns"),
+                (nKnowns, "nKnowns"),
+            )?
+        };
+        if let Some(i) = a.seed.iter().position(|s| !s.is_finite()) {
+            return Err(Failure::error(format!(
+                "{F}: seed[{i}] = {} is not finite",
+                a.seed[i]
+            )));
+        }
+        let mut column = vec![0.0; a.unknowns.len()];
+        let mut result = vec![0.0; a.knowns.len()];
+        for (j, known) in a.knowns.iter().enumerate() {
+            inst.inner.directional_derivative(
+                a.unknowns,
+                std::slice::from_ref(known),
+                &[1.0],
+                &mut column,
+            )?;
+            result[j] = column.iter().zip(a.seed).map(|(c, s)| c * s).sum();
+        }
+        a.sensitivity.copy_from_slice(&result);
+        Ok(())
+    })
+}
+
+// ---------------------------------------------------------------------------------
+// Event mode (Model Exchange, and Co-Simulation with eventModeUsed)
+// ---------------------------------------------------------------------------------
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi3EvaluateDiscreteStates(instance: fmi3Instance) -> fmi3Status {
+    // Without clocks there is nothing to evaluate beyond fmi3UpdateDiscreteStates.
+    with_instance(
+        instance,
+        Function::EvaluateDiscreteStates,
+        "fmi3EvaluateDiscreteStates",
+        |_| Ok(()),
+    )
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi3UpdateDiscreteStates(
+    instance: fmi3Instance,
+    discreteStatesNeedUpdate: *mut fmi3Boolean,
+    terminateSimulation: *mut fmi3Boolean,
+    nominalsOfContinuousStatesChanged: *mut fmi3Boolean,
+    valuesOfContinuousStatesChanged: *mut fmi3Boolean,
+    nextEventTimeDefined: *mut fmi3Boolean,
+    nextEventTime: *mut fmi3Float64,
+) -> fmi3Status {
+    const F: &str = "fmi3UpdateDiscreteStates";
+    with_instance(instance, Function::UpdateDiscreteStates, F, |inst| {
+        let need_update = out_ptr(discreteStatesNeedUpdate, F, "discreteStatesNeedUpdate")?;
+        let terminate = out_ptr(terminateSimulation, F, "terminateSimulation")?;
+        let nominals = out_ptr(
+            nominalsOfContinuousStatesChanged,
+            F,
+            "nominalsOfContinuousStatesChanged",
+        )?;
+        let values = out_ptr(
+            valuesOfContinuousStatesChanged,
+            F,
+            "valuesOfContinuousStatesChanged",
+        )?;
+        let time_defined = out_ptr(nextEventTimeDefined, F, "nextEventTimeDefined")?;
+        let next_time = out_ptr(nextEventTime, F, "nextEventTime")?;
+        // Co-Simulation: the step already handled its events (and a_base set in event
+        // mode was applied when it was set); nothing is left to update.
+        let changed = match inst.inner.core.interface {
+            Interface::ModelExchange => {
+                inst.inner
+                    .new_discrete_states()?
+                    .values_of_continuous_states_changed
+            }
+            Interface::CoSimulation => false,
+        };
+        // One call settles the discrete state (the indicators' hysteresis: see
+        // model::indicators), and the model has no time events.
+        *need_update = false;
+        *terminate = false;
+        *nominals = false;
+        *values = changed;
+        *time_defined = false;
+        *next_time = 0.0;
+        Ok(())
+    })
+}
+
+// ---------------------------------------------------------------------------------
+// Model Exchange
+// ---------------------------------------------------------------------------------
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi3EnterContinuousTimeMode(instance: fmi3Instance) -> fmi3Status {
+    with_instance(
+        instance,
+        Function::EnterContinuousTimeMode,
+        "fmi3EnterContinuousTimeMode",
+        |inst| inst.inner.enter_continuous_time_mode(),
+    )
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi3CompletedIntegratorStep(
+    instance: fmi3Instance,
+    _noSetFMUStatePriorToCurrentPoint: fmi3Boolean,
+    enterEventMode: *mut fmi3Boolean,
+    terminateSimulation: *mut fmi3Boolean,
+) -> fmi3Status {
+    const F: &str = "fmi3CompletedIntegratorStep";
+    with_instance(instance, Function::CompletedIntegratorStep, F, |inst| {
+        let enter = out_ptr(enterEventMode, F, "enterEventMode")?;
+        let terminate = out_ptr(terminateSimulation, F, "terminateSimulation")?;
+        *enter = inst.inner.completed_integrator_step()?;
+        *terminate = false;
+        Ok(())
+    })
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi3SetTime(instance: fmi3Instance, time: fmi3Float64) -> fmi3Status {
+    with_instance(instance, Function::SetTime, "fmi3SetTime", |inst| {
+        inst.inner.set_time(time)
+    })
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi3SetContinuousStates(
+    instance: fmi3Instance,
+    continuousStates: *const fmi3Float64,
+    nContinuousStates: usize,
+) -> fmi3Status {
+    const F: &str = "fmi3SetContinuousStates";
+    with_instance(instance, Function::SetContinuousStates, F, |inst| {
+        // SAFETY: the host passes nContinuousStates values.
+        let x = unsafe { input_slice(continuousStates, nContinuousStates, F, "continuousStates[]")? };
+        inst.inner.set_continuous_states(x)
+    })
+}
+
+/// Body of the ME functions that fill one host vector.
+fn get_vector(
+    c: fmi3Instance,
+    function: Function,
+    name: &str,
+    what: &str,
+    ptr: *mut fmi3Float64,
+    n: usize,
+    get: impl FnOnce(&mut Instance, &mut [f64]) -> Outcome,
+) -> fmi3Status {
+    with_instance(c, function, name, |inst| {
+        // SAFETY: the host passes room for n values.
+        let out = unsafe { output_slice(ptr, n, name, what)? };
+        get(&mut inst.inner, out)
+    })
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi3GetContinuousStateDerivatives(
+    instance: fmi3Instance,
+    derivatives: *mut fmi3Float64,
+    nContinuousStates: usize,
+) -> fmi3Status {
+    get_vector(
+        instance,
+        Function::GetContinuousStateDerivatives,
+        "fmi3GetContinuousStateDerivatives",
+        "derivatives[]",
+        derivatives,
+        nContinuousStates,
+        Instance::get_derivatives,
+    )
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi3GetEventIndicators(
+    instance: fmi3Instance,
+    eventIndicators: *mut fmi3Float64,
+    nEventIndicators: usize,
+) -> fmi3Status {
+    get_vector(
+        instance,
+        Function::GetEventIndicators,
+        "fmi3GetEventIndicators",
+        "eventIndicators[]",
+        eventIndicators,
+        nEventIndicators,
+        Instance::get_event_indicators,
+    )
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi3GetContinuousStates(
+    instance: fmi3Instance,
+    continuousStates: *mut fmi3Float64,
+    nContinuousStates: usize,
+) -> fmi3Status {
+    get_vector(
+        instance,
+        Function::GetContinuousStates,
+        "fmi3GetContinuousStates",
+        "continuousStates[]",
+        continuousStates,
+        nContinuousStates,
+        Instance::get_continuous_states,
+    )
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi3GetNominalsOfContinuousStates(
+    instance: fmi3Instance,
+    nominals: *mut fmi3Float64,
+    nContinuousStates: usize,
+) -> fmi3Status {
+    get_vector(
+        instance,
+        Function::GetNominalsOfContinuousStates,
+        "fmi3GetNominalsOfContinuousStates",
+        "nominals[]",
+        nominals,
+        nContinuousStates,
+        Instance::get_nominals_of_continuous_states,
+    )
+}
+
+fn get_number(c: fmi3Instance, name: &str, out: *mut usize, n: usize) -> fmi3Status {
+    with_instance(c, Function::GetNumberOf, name, |_| {
+        *out_ptr(out, name, "the count")? = n;
+        Ok(())
+    })
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi3GetNumberOfEventIndicators(
+    instance: fmi3Instance,
+    nEventIndicators: *mut usize,
+) -> fmi3Status {
+    get_number(
+        instance,
+        "fmi3GetNumberOfEventIndicators",
+        nEventIndicators,
+        EVENT_INDICATORS,
+    )
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi3GetNumberOfContinuousStates(
+    instance: fmi3Instance,
+    nContinuousStates: *mut usize,
+) -> fmi3Status {
+    get_number(
+        instance,
+        "fmi3GetNumberOfContinuousStates",
+        nContinuousStates,
+        STATES.len(),
+    )
+}
+
+// ---------------------------------------------------------------------------------
+// Co-Simulation
+// ---------------------------------------------------------------------------------
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi3EnterStepMode(instance: fmi3Instance) -> fmi3Status {
+    const F: &str = "fmi3EnterStepMode";
+    with_instance(instance, Function::EnterStepMode, F, |inst| {
+        inst.co_simulation_only(F)?;
+        inst.inner.core.machine = MachineState::StepComplete;
+        Ok(())
+    })
+}
+
+/// Where one round of a step ended (see [`fmi3DoStep`]).
+#[derive(Default)]
+struct Round {
+    target: f64,
+    /// Stopped at an event before `target`.
+    at_event: bool,
+    events: usize,
+    reached: f64,
+    /// Copied out for the callback, which is called with no reference to the instance.
+    callback: fmi3IntermediateUpdateCallback,
+    environment: fmi3InstanceEnvironment,
+    early_return_allowed: bool,
+    event_mode_used: bool,
+    terminate: bool,
+}
+
+/// fmi3DoStep. The step runs in rounds that end at events (when the importer may
+/// return early or wants intermediate updates): after each, the `intermediateUpdate`
+/// callback (if any) hears of the event, outside any borrow of the instance; with
+/// early return allowed the step returns there (`earlyReturn`, `lastSuccessfulTime` =
+/// the event time), otherwise the next round goes on to the same target. The results
+/// are those of one uninterrupted step (`Simulation::advance_to_first_event`).
+///
+/// `eventHandlingNeeded` (only with eventModeUsed): the step located a friction event
+/// (a stop, sticking, a turn or a friction-law kink), so the importer learns of it;
+/// the FMU has handled it already, and fmi3UpdateDiscreteStates is a no-op.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi3DoStep(
+    instance: fmi3Instance,
+    currentCommunicationPoint: fmi3Float64,
+    communicationStepSize: fmi3Float64,
+    _noSetFMUStatePriorToCurrentPoint: fmi3Boolean,
+    eventHandlingNeeded: *mut fmi3Boolean,
+    terminateSimulation: *mut fmi3Boolean,
+    earlyReturn: *mut fmi3Boolean,
+    lastSuccessfulTime: *mut fmi3Float64,
+) -> fmi3Status {
+    const F: &str = "fmi3DoStep";
+    let mut round = Round::default();
+    let mut first = true;
+    // The output pointers were checked (non-NULL): they are written at the end.
+    let mut outputs_valid = false;
+    loop {
+        let status = with_instance(instance, Function::DoStep, F, |inst| {
+            if first {
+                for (p, what) in [
+                    (eventHandlingNeeded, "eventHandlingNeeded"),
+                    (terminateSimulation, "terminateSimulation"),
+                    (earlyReturn, "earlyReturn"),
+                ] {
+                    out_ptr(p, F, what)?;
+                }
+                out_ptr(lastSuccessfulTime, F, "lastSuccessfulTime")?;
+                outputs_valid = true;
+                round.reached = inst.inner.last_successful_time();
+                inst.co_simulation_only(F)?;
+                round.target = inst
+                    .inner
+                    .begin_step(currentCommunicationPoint, communicationStepSize)?;
+                round.callback = inst.intermediate_update;
+                round.environment = inst.environment;
+                round.early_return_allowed = inst.early_return_allowed;
+                round.event_mode_used = inst.event_mode_used;
+            }
+            let stop_at_events = round.early_return_allowed || round.callback.is_some();
+            let result = inst.inner.step_to(round.target, stop_at_events);
+            round.reached = inst.inner.last_successful_time();
+            round.terminate = inst.inner.core.terminate_requested;
+            let end = result?;
+            round.at_event = end.early;
+            round.events += end.events;
+            Ok(())
+        });
+        first = false;
+        let finished = status != OK || !round.at_event;
+        let mut early = false;
+        if !finished {
+            if let Some(callback) = round.callback {
+                let mut requested = false;
+                let mut requested_time = round.reached;
+                // SAFETY: `instance` is live (the call above succeeded on it) and no
+                // reference to it is held here; the flag is written through the raw
+                // pointer, so the callback may call back into the FMU (the table then
+                // allows only what Intermediate Update Mode allows).
+                unsafe { (*instance.cast::<Fmi3Instance>()).in_intermediate_update = true };
+                // SAFETY: the host's callback, called as fmi3FunctionTypes.h declares
+                // it, with pointers to two locals that outlive the call.
+                unsafe {
+                    callback(
+                        round.environment,
+                        round.reached,
+                        false,
+                        false,
+                        false,
+                        round.early_return_allowed,
+                        &mut requested,
+                        &mut requested_time,
+                    );
+                }
+                // SAFETY: as above.
+                unsafe { (*instance.cast::<Fmi3Instance>()).in_intermediate_update = false };
+            }
+            // Early return is allowed: return at the event (whether or not the
+            // callback asked for it: the event time is the earliest it could ask for).
+            early = round.early_return_allowed;
+        }
+        if finished || early {
+            if outputs_valid {
+                // SAFETY: checked non-NULL in the first round; the host's variables.
+                unsafe {
+                    *eventHandlingNeeded = round.event_mode_used && round.events > 0 && status == OK;
+                    *terminateSimulation = round.terminate && status != OK;
+                    *earlyReturn = early;
+                    *lastSuccessfulTime = round.reached;
+                }
+            }
+            return status;
+        }
+    }
+}

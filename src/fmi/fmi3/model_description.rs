@@ -1,0 +1,212 @@
+//! The FMI 3.0 `modelDescription.xml`, generated (at build time, by
+//! `examples/model_description.rs --fmi3`) from the same variable table as the FMI 2.0
+//! one: the same names, value references, units, ranges and dependencies, typed
+//! (`Float64`, `Int32`, `Boolean`), plus FMI 3.0's `time` and the event indicators as
+//! variables. The instantiation token is a hash of the text with the token left out,
+//! like the FMI 2.0 GUID.
+
+use super::{Extra, TIME_VALUE_REFERENCE};
+use crate::fmi::model_description::{
+    MODEL_IDENTIFIER, UNITS, UnitDefinition, escape, guid_of, log_categories, range_attributes,
+    unit_definitions,
+};
+use crate::fmi::variables::{
+    BaseType, Causality, STATES, VARIABLES, Var, derivative_dependencies, output_dependencies,
+    start_value,
+};
+use std::fmt::Write;
+
+/// The instantiation token of this interface (see the module comment). Computed once.
+pub fn instantiation_token() -> &'static str {
+    // A fixed-size buffer, not a String: see `model_description::guid`.
+    static TOKEN: std::sync::OnceLock<[u8; TOKEN_LEN]> = std::sync::OnceLock::new();
+    let bytes = TOKEN.get_or_init(|| {
+        let text = guid_of(&model_description_with_token(""));
+        let mut buffer = [0u8; TOKEN_LEN];
+        buffer.copy_from_slice(text.as_bytes());
+        buffer
+    });
+    std::str::from_utf8(bytes).expect("hex digits and punctuation")
+}
+
+/// Length of `{8-4-4-4-12}`.
+const TOKEN_LEN: usize = 38;
+
+/// The FMI 3.0 `modelDescription.xml`.
+pub fn model_description_xml() -> String {
+    model_description_with_token(instantiation_token())
+}
+
+fn value_reference(var: Var) -> u32 {
+    VARIABLES
+        .iter()
+        .find(|v| v.var == var)
+        .expect("in table")
+        .value_reference
+}
+
+fn references(vars: &[Var]) -> String {
+    let refs: Vec<String> = vars.iter().map(|&v| value_reference(v).to_string()).collect();
+    refs.join(" ")
+}
+
+/// The knowns every event indicator may depend on: those of the state derivatives
+/// (an indicator is a function of the state and the input, like the right-hand side).
+fn indicator_dependencies() -> Vec<Var> {
+    let mut deps: Vec<Var> = Vec::new();
+    for &(_, der) in &STATES {
+        for &d in derivative_dependencies(der).expect("a state derivative").0 {
+            if !deps.contains(&d) {
+                deps.push(d);
+            }
+        }
+    }
+    deps
+}
+
+fn model_description_with_token(token: &str) -> String {
+    let mut x = String::new();
+    let w = &mut x;
+    let _ = writeln!(w, r#"<?xml version="1.0" encoding="UTF-8"?>"#);
+    let _ = writeln!(
+        w,
+        r#"<fmiModelDescription fmiVersion="3.0" modelName="{MODEL_IDENTIFIER}" instantiationToken="{token}" description="Impact and vibration isolator with quasi-zero stiffness and displacement-dependent Coulomb friction; events (stops, stick-slip, friction kinks) located in time" author="QzsIsolator developers" version="{}" generationTool="qzs_isolator (Rust)" variableNamingConvention="flat">"#,
+        env!("CARGO_PKG_VERSION")
+    );
+    let common = r#"modelIdentifier="QzsIsolator" needsExecutionTool="false" canBeInstantiatedOnlyOncePerProcess="false" canGetAndSetFMUState="true" canSerializeFMUState="true" providesDirectionalDerivatives="true" providesAdjointDerivatives="true" providesPerElementDependencies="false""#;
+    let _ = writeln!(
+        w,
+        r#"  <ModelExchange {common} needsCompletedIntegratorStep="true"/>"#
+    );
+    let _ = writeln!(
+        w,
+        r#"  <CoSimulation {common} canHandleVariableCommunicationStepSize="true" maxOutputDerivativeOrder="0" hasEventMode="true" providesIntermediateUpdate="true" mightReturnEarlyFromDoStep="true" canReturnEarlyAfterIntermediateUpdate="true"/>"#
+    );
+    // `time` is in seconds, a unit the FMI 2.0 table does not need.
+    let second: UnitDefinition = ("s", [0, 0, 1, 0], None);
+    let mut units = UNITS.to_vec();
+    units.push(second);
+    w.push_str(&unit_definitions(&units));
+    w.push_str(&log_categories());
+    let _ = writeln!(
+        w,
+        r#"  <DefaultExperiment startTime="0" stopTime="2" tolerance="1e-8" stepSize="0.001"/>"#
+    );
+    let _ = writeln!(w, "  <ModelVariables>");
+    let _ = writeln!(
+        w,
+        r#"    <Float64 name="time" valueReference="{TIME_VALUE_REFERENCE}" causality="independent" variability="continuous" unit="s" description="Simulation time"/>"#
+    );
+    for v in &VARIABLES {
+        let (variability, initial) = match v.causality {
+            Causality::Parameter => ("fixed", Some("exact")),
+            Causality::Input => ("continuous", None),
+            Causality::Local => ("continuous", Some("calculated")),
+            Causality::Output => match v.base_type {
+                BaseType::Boolean | BaseType::Integer => ("discrete", Some("calculated")),
+                _ => ("continuous", Some("calculated")),
+            },
+        };
+        let element = match v.base_type {
+            BaseType::Real => "Float64",
+            BaseType::Integer => "Int32",
+            BaseType::Boolean => "Boolean",
+        };
+        let mut a = format!(
+            r#"name="{}" valueReference="{}" description="{}" causality="{}" variability="{variability}""#,
+            v.name,
+            v.value_reference,
+            escape(v.description),
+            v.causality.as_str()
+        );
+        if let Some(initial) = initial {
+            let _ = write!(a, r#" initial="{initial}""#);
+        }
+        if let Some(unit) = v.unit {
+            let _ = write!(a, r#" unit="{unit}""#);
+        }
+        if let Some(display) = v.display_unit {
+            let _ = write!(a, r#" displayUnit="{display}""#);
+        }
+        if v.base_type != BaseType::Boolean {
+            a.push_str(&range_attributes(v.var));
+        }
+        if let Some(start) = start_value(v.var) {
+            let _ = write!(a, r#" start="{start}""#);
+        }
+        if let Some(&(state, _)) = STATES.iter().find(|(_, der)| *der == v.var) {
+            let _ = write!(a, r#" derivative="{}""#, value_reference(state));
+        }
+        if STATES.iter().any(|&(state, _)| state == v.var) {
+            // Event mode may set a state (a stop snaps v to 0, at the located x).
+            a.push_str(r#" reinit="true""#);
+        }
+        let _ = writeln!(w, "    <{element} {a}/>");
+    }
+    for extra in Extra::all().skip(1) {
+        let _ = writeln!(
+            w,
+            r#"    <Float64 name="{}" valueReference="{}" causality="local" variability="continuous" initial="calculated" description="Model Exchange event indicator (positive while the discrete state is valid; see the documentation)"/>"#,
+            extra.name(),
+            extra.value_reference()
+        );
+    }
+    let _ = writeln!(w, "  </ModelVariables>");
+    let _ = writeln!(w, "  <ModelStructure>");
+    let outputs: Vec<_> = VARIABLES
+        .iter()
+        .filter(|v| v.causality == Causality::Output)
+        .collect();
+    for v in &outputs {
+        // As in FMI 2.0: after initialization an output depends directly on the input
+        // or on nothing the importer sets.
+        let (direct, _) = output_dependencies(v.var);
+        let deps = if direct {
+            references(&[Var::ABase])
+        } else {
+            String::new()
+        };
+        let _ = writeln!(
+            w,
+            r#"    <Output valueReference="{}" dependencies="{deps}"/>"#,
+            v.value_reference
+        );
+    }
+    for &(_, der) in &STATES {
+        let deps = derivative_dependencies(der).expect("a state derivative").0;
+        let _ = writeln!(
+            w,
+            r#"    <ContinuousStateDerivative valueReference="{}" dependencies="{}"/>"#,
+            value_reference(der),
+            references(deps)
+        );
+    }
+    for v in &outputs {
+        let _ = writeln!(
+            w,
+            r#"    <InitialUnknown valueReference="{}" dependencies="{}"/>"#,
+            v.value_reference,
+            references(output_dependencies(v.var).1)
+        );
+    }
+    for &(_, der) in &STATES {
+        let deps = derivative_dependencies(der).expect("a state derivative").1;
+        let _ = writeln!(
+            w,
+            r#"    <InitialUnknown valueReference="{}" dependencies="{}"/>"#,
+            value_reference(der),
+            references(deps)
+        );
+    }
+    let indicator_deps = references(&indicator_dependencies());
+    for extra in Extra::all().skip(1) {
+        let _ = writeln!(
+            w,
+            r#"    <EventIndicator valueReference="{}" dependencies="{indicator_deps}"/>"#,
+            extra.value_reference()
+        );
+    }
+    let _ = writeln!(w, "  </ModelStructure>");
+    let _ = writeln!(w, "</fmiModelDescription>");
+    x
+}
