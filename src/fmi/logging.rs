@@ -162,7 +162,8 @@ impl Logger {
                 message,
             ),
             Sink::Fmi3(callback, environment) => {
-                log_to_fmi3(callback, environment, status, category, message);
+                let message = super::fmi3::renamed(message, None);
+                log_to_fmi3(callback, environment, status, category, &message);
             }
         }
     }

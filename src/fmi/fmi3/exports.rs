@@ -9,7 +9,8 @@
 //! intermediate-update callback, the adjoint derivative.
 //!
 //! Messages: the instance's messages name the FMI 2.0 function they were written for
-//! (`fmi2DoStep: ...`); [`renamed`] puts the FMI 3.0 function called in its place.
+//! (`fmi2DoStep: ...`); [`renamed`] puts the FMI 3.0 function called in its place
+//! (failures here; everything else the logger of an FMI 3.0 instance renames).
 //!
 //! # Safety
 //! The contract of every `unsafe extern "C"` function here is the FMI 3.0 standard's:
@@ -23,7 +24,7 @@
 
 use super::model_description::instantiation_token;
 use super::state_machine::{Function, State};
-use super::Extra;
+use super::{Extra, renamed};
 use crate::fmi::exports::{
     c_str, deserialize_state, free_state, get_state, input_slice, output_slice, panic_text,
     serialize_state, serialized_size, set_debug_logging, set_state,
@@ -172,20 +173,6 @@ impl Fmi3Instance {
     }
 }
 
-/// `message` with a leading `fmi2<Name>:` (the instance's messages name the FMI 2.0
-/// function) replaced by `function`, the FMI 3.0 function actually called.
-pub fn renamed(message: &str, function: &str) -> String {
-    if let Some(rest) = message.strip_prefix("fmi2") {
-        let end = rest
-            .find(|c: char| !c.is_ascii_alphanumeric())
-            .unwrap_or(rest.len());
-        if rest[end..].starts_with(':') {
-            return format!("{function}{}", &rest[end..]);
-        }
-    }
-    message.to_owned()
-}
-
 /// As the FMI 2.0 `with_instance`: runs `body` on the instance behind `c` if
 /// `function` may be called now, logs any failure, moves to `error` on fmi3Error and
 /// to `fatal` on a panic. Everything after the NULL check runs inside `catch_unwind`.
@@ -253,7 +240,7 @@ fn checked_call(
             instance
                 .inner
                 .logger
-                .log(status, category, &renamed(&message, name));
+                .log(status, category, &renamed(&message, Some(name)));
             if status == Status::Error {
                 instance.inner.core.machine = MachineState::Error;
             }

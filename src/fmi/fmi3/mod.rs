@@ -20,6 +20,48 @@ pub mod state_machine;
 use super::variables::VARIABLES;
 use crate::model::indicators::EVENT_INDICATORS;
 
+/// The FMI 3.0 name of an FMI 2.0 function (the instance's messages name the FMI 2.0
+/// functions they were written for; an FMI 3.0 instance's logger renames them).
+pub fn fmi3_name(fmi2_name: &str) -> Option<String> {
+    let rest = fmi2_name.strip_prefix("fmi2")?;
+    let renamed = match rest {
+        "GetReal" => "GetFloat64",
+        "SetReal" => "SetFloat64",
+        "GetInteger" => "GetInt32",
+        "SetInteger" => "SetInt32",
+        "SetupExperiment" => "EnterInitializationMode",
+        "GetDerivatives" => "GetContinuousStateDerivatives",
+        "NewDiscreteStates" => "UpdateDiscreteStates",
+        "GetFMUstate" => "GetFMUState",
+        "SetFMUstate" => "SetFMUState",
+        "FreeFMUstate" => "FreeFMUState",
+        "SerializedFMUstateSize" => "SerializedFMUStateSize",
+        "SerializeFMUstate" => "SerializeFMUState",
+        "DeSerializeFMUstate" => "DeserializeFMUState",
+        "Instantiate" => "InstantiateCoSimulation",
+        other => other,
+    };
+    Some(format!("fmi3{renamed}"))
+}
+
+/// `message` with a leading `fmi2<Name>:` replaced by `function`, or (`None`) by the
+/// FMI 3.0 name of `fmi2<Name>`.
+pub fn renamed(message: &str, function: Option<&str>) -> String {
+    if let Some(rest) = message.strip_prefix("fmi2") {
+        let end = rest
+            .find(|c: char| !c.is_ascii_alphanumeric())
+            .unwrap_or(rest.len());
+        if rest[end..].starts_with(':') {
+            let name = match function {
+                Some(f) => f.to_owned(),
+                None => fmi3_name(&message[..4 + end]).expect("starts with fmi2"),
+            };
+            return format!("{name}{}", &rest[end..]);
+        }
+    }
+    message.to_owned()
+}
+
 /// Value reference of `time`, FMI 3.0's independent variable (FMI 2.0 has none). Away
 /// from the blocks of the variable table (parameters from 0 and 100, inputs from 200,
 /// outputs from 300, derivatives from 400), so that new variables there never meet it.

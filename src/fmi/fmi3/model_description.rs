@@ -64,6 +64,14 @@ fn indicator_dependencies() -> Vec<Var> {
     deps
 }
 
+/// The declared type of a Float64 with `unit` (and `display`, its display unit).
+fn type_name(unit: &str, display: Option<&str>) -> String {
+    match display {
+        None => format!("Float64.{unit}"),
+        Some(d) => format!("Float64.{unit}.{d}"),
+    }
+}
+
 fn model_description_with_token(token: &str) -> String {
     let mut x = String::new();
     let w = &mut x;
@@ -87,6 +95,29 @@ fn model_description_with_token(token: &str) -> String {
     let mut units = UNITS.to_vec();
     units.push(second);
     w.push_str(&unit_definitions(&units));
+    // Units and display units through declared types, one per (unit, display unit):
+    // FMI 3.0 allows them on the variable too, but rust-fmi's strict schema (0.8) reads
+    // them only here, and both forms mean the same.
+    let _ = writeln!(w, "  <TypeDefinitions>");
+    let mut declared: Vec<(&str, Option<&str>)> = vec![("s", None)];
+    for v in &VARIABLES {
+        if let Some(unit) = v.unit
+            && !declared.contains(&(unit, v.display_unit))
+        {
+            declared.push((unit, v.display_unit));
+        }
+    }
+    for &(unit, display) in &declared {
+        let display_attribute = display
+            .map(|d| format!(r#" displayUnit="{d}""#))
+            .unwrap_or_default();
+        let _ = writeln!(
+            w,
+            r#"    <Float64Type name="{}" unit="{unit}"{display_attribute}/>"#,
+            type_name(unit, display)
+        );
+    }
+    let _ = writeln!(w, "  </TypeDefinitions>");
     w.push_str(&log_categories());
     let _ = writeln!(
         w,
@@ -95,7 +126,8 @@ fn model_description_with_token(token: &str) -> String {
     let _ = writeln!(w, "  <ModelVariables>");
     let _ = writeln!(
         w,
-        r#"    <Float64 name="time" valueReference="{TIME_VALUE_REFERENCE}" causality="independent" variability="continuous" unit="s" description="Simulation time"/>"#
+        r#"    <Float64 name="time" valueReference="{TIME_VALUE_REFERENCE}" causality="independent" variability="continuous" declaredType="{}" description="Simulation time"/>"#,
+        type_name("s", None)
     );
     for v in &VARIABLES {
         let (variability, initial) = match v.causality {
@@ -123,10 +155,11 @@ fn model_description_with_token(token: &str) -> String {
             let _ = write!(a, r#" initial="{initial}""#);
         }
         if let Some(unit) = v.unit {
-            let _ = write!(a, r#" unit="{unit}""#);
-        }
-        if let Some(display) = v.display_unit {
-            let _ = write!(a, r#" displayUnit="{display}""#);
+            let _ = write!(
+                a,
+                r#" declaredType="{}""#,
+                type_name(unit, v.display_unit)
+            );
         }
         if v.base_type != BaseType::Boolean {
             a.push_str(&range_attributes(v.var));
