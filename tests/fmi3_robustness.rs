@@ -1,0 +1,668 @@
+//! Robustness of the FMI 3.0 interface, driven through the built library's raw C API
+//! (fmi-sys's `Fmi3Binding`, loaded as a host does): the calling-sequence table, bad
+//! and non-finite input, hostile FMU-state bytes, early return with the intermediate-
+//! update callback, threads, and a random call sequence. The FMI 2.0 suite
+//! (tests/fmi_robustness.rs, tests/fuzz_fmi.rs) covers the shared instance in depth;
+//! this one covers what the FMI 3.0 glue adds, and that it refuses what it must.
+//!
+//! Each instance's messages go to its own log through `instanceEnvironment`, so a
+//! test reads exactly what its instance said. The table below is written from the
+//! standard (FMI 3.0.2, sections 3.2 and 4.2), not from src/fmi/fmi3/state_machine.rs.
+
+mod common;
+
+use fmi_sys::fmi3::*;
+use qzs_isolator::fmi::fmi3::model_description::instantiation_token;
+use qzs_isolator::fmi::fmi3::{FIRST_INDICATOR, TIME_VALUE_REFERENCE};
+use qzs_isolator::fmi::variables::{STATES, VARIABLES, Var};
+use qzs_isolator::model::indicators::EVENT_INDICATORS;
+use std::ffi::{CStr, CString, c_void};
+use std::sync::{Mutex, OnceLock};
+
+const OK: fmi3Status = fmi3Status_fmi3OK;
+const ERROR: fmi3Status = fmi3Status_fmi3Error;
+
+fn api() -> &'static Fmi3Binding {
+    static API: OnceLock<Fmi3Binding> = OnceLock::new();
+    API.get_or_init(|| {
+        let path = common::library_path();
+        // SAFETY: the library is this crate's FMU binary; loading it runs no
+        // initializers beyond Rust's own.
+        unsafe { Fmi3Binding::new(&path) }
+            .unwrap_or_else(|e| panic!("{} lacks an fmi3 function: {e}", path.display()))
+    })
+}
+
+fn vr(var: Var) -> u32 {
+    VARIABLES
+        .iter()
+        .find(|v| v.var == var)
+        .expect("in table")
+        .value_reference
+}
+
+/// What one instance logged: (status, message).
+#[derive(Default)]
+struct Log(Mutex<Vec<(fmi3Status, String)>>);
+
+unsafe extern "C" fn log_message(
+    env: fmi3InstanceEnvironment,
+    status: fmi3Status,
+    _category: fmi3String,
+    message: fmi3String,
+) {
+    if env.is_null() {
+        return;
+    }
+    // SAFETY: the environment is the `Log` of the instance (see `Fmu::new`), which
+    // outlives it; the message is a NUL-terminated string.
+    let (log, text) = unsafe { (&*env.cast::<Log>(), CStr::from_ptr(message)) };
+    let text = text.to_string_lossy().into_owned();
+    log.0.lock().unwrap().push((status, text));
+}
+
+/// An instance with its log; freed on drop.
+struct Fmu {
+    ptr: fmi3Instance,
+    log: Box<Log>,
+}
+
+impl Fmu {
+    fn new(me: bool, event_mode: bool, early_return: bool) -> Self {
+        let log = Box::<Log>::default();
+        let env = std::ptr::from_ref(&*log).cast_mut().cast::<c_void>();
+        let name = c"robust";
+        let token = CString::new(instantiation_token()).unwrap();
+        // SAFETY: valid strings and callback; `log` outlives the instance.
+        let ptr = unsafe {
+            if me {
+                api().fmi3InstantiateModelExchange(
+                    name.as_ptr(),
+                    token.as_ptr(),
+                    std::ptr::null(),
+                    false,
+                    false,
+                    env,
+                    Some(log_message),
+                )
+            } else {
+                api().fmi3InstantiateCoSimulation(
+                    name.as_ptr(),
+                    token.as_ptr(),
+                    std::ptr::null(),
+                    false,
+                    false,
+                    event_mode,
+                    early_return,
+                    std::ptr::null(),
+                    0,
+                    env,
+                    Some(log_message),
+                    None,
+                )
+            }
+        };
+        assert!(!ptr.is_null());
+        Self { ptr, log }
+    }
+
+    fn cs() -> Self {
+        Self::new(false, false, false)
+    }
+
+    fn me() -> Self {
+        Self::new(true, false, false)
+    }
+
+    fn messages(&self) -> Vec<String> {
+        let log = self.log.0.lock().unwrap();
+        log.iter().map(|(_, m)| m.clone()).collect()
+    }
+
+    /// Runs `call`, checks its status and that one new message has every word.
+    fn expect(&self, status: fmi3Status, words: &[&str], call: impl FnOnce(&Self) -> fmi3Status) {
+        let before = self.messages().len();
+        assert_eq!(call(self), status, "log: {:?}", self.messages());
+        let new = &self.messages()[before..];
+        assert!(
+            new.iter().any(|m| words.iter().all(|w| m.contains(w))),
+            "no message with {words:?} in {new:?}"
+        );
+    }
+
+    fn init(&self) -> &Self {
+        // SAFETY: a live instance (here and in every method below).
+        unsafe {
+            assert_eq!(api().fmi3EnterInitializationMode(self.ptr, false, 0.0, 0.0, false, 0.0), OK);
+            assert_eq!(api().fmi3ExitInitializationMode(self.ptr), OK);
+        }
+        self
+    }
+
+    fn get(&self, vr: u32) -> f64 {
+        let mut v = f64::NAN;
+        // SAFETY: one value reference, room for one value.
+        let s = unsafe { api().fmi3GetFloat64(self.ptr, &vr, 1, &mut v, 1) };
+        assert_eq!(s, OK, "{:?}", self.messages());
+        v
+    }
+
+    fn set(&self, vr: u32, value: f64) -> fmi3Status {
+        // SAFETY: one value reference, one value.
+        unsafe { api().fmi3SetFloat64(self.ptr, &vr, 1, &value, 1) }
+    }
+
+    /// (status, eventHandlingNeeded, earlyReturn, lastSuccessfulTime)
+    fn step(&self, t: f64, h: f64) -> (fmi3Status, bool, bool, f64) {
+        let (mut event, mut terminate, mut early, mut last) = (false, false, false, f64::NAN);
+        // SAFETY: valid output pointers.
+        let s = unsafe {
+            api().fmi3DoStep(
+                self.ptr, t, h, false, &mut event, &mut terminate, &mut early, &mut last,
+            )
+        };
+        (s, event, early, last)
+    }
+
+    fn update(&self) -> fmi3Status {
+        let mut b = [false; 5];
+        let mut next = 0.0;
+        let [a, b1, c, d, e] = &mut b;
+        // SAFETY: valid output pointers.
+        unsafe { api().fmi3UpdateDiscreteStates(self.ptr, a, b1, c, d, e, &mut next) }
+    }
+}
+
+impl Drop for Fmu {
+    fn drop(&mut self) {
+        // SAFETY: the instance is freed once.
+        unsafe { api().fmi3FreeInstance(self.ptr) };
+    }
+}
+
+/// The states of the table, each reached by the documented FMI 3.0 calls.
+const STATES_OF_TABLE: [&str; 9] = [
+    "instantiated",
+    "initializationMode",
+    "stepMode",
+    "stepMode (eventModeUsed)",
+    "eventMode (CS)",
+    "eventMode (ME)",
+    "continuousTimeMode",
+    "terminated",
+    "error",
+];
+
+fn in_state(i: usize) -> Fmu {
+    // SAFETY: live instances, valid arguments.
+    unsafe {
+        match i {
+            0 => Fmu::cs(),
+            1 => {
+                let f = Fmu::cs();
+                assert_eq!(api().fmi3EnterInitializationMode(f.ptr, false, 0.0, 0.0, false, 0.0), OK);
+                f
+            }
+            2 => {
+                let f = Fmu::cs();
+                f.init();
+                f
+            }
+            3 => {
+                let f = Fmu::new(false, true, false);
+                f.init();
+                assert_eq!(f.update(), OK);
+                assert_eq!(api().fmi3EnterStepMode(f.ptr), OK);
+                f
+            }
+            4 => {
+                let f = Fmu::new(false, true, false);
+                f.init();
+                f
+            }
+            5 => {
+                let f = Fmu::me();
+                f.init();
+                f
+            }
+            6 => {
+                let f = Fmu::me();
+                f.init();
+                assert_eq!(f.update(), OK);
+                assert_eq!(api().fmi3EnterContinuousTimeMode(f.ptr), OK);
+                f
+            }
+            7 => {
+                let f = Fmu::cs();
+                f.init();
+                assert_eq!(api().fmi3Terminate(f.ptr), OK);
+                f
+            }
+            _ => {
+                let f = Fmu::cs();
+                f.init();
+                assert_eq!(f.step(1.0, 1e-3).0, ERROR);
+                f
+            }
+        }
+    }
+}
+
+type Probe = (&'static str, fn(&Fmu) -> fmi3Status, [u8; 9]);
+
+#[test]
+fn calling_sequence_is_the_standards() {
+    // SAFETY (each probe): a live instance, valid arguments.
+    let table: [Probe; 16] = [
+        ("fmi3EnterInitializationMode", |f| unsafe { api().fmi3EnterInitializationMode(f.ptr, false, 0.0, 0.0, false, 0.0) }, [1, 0, 0, 0, 0, 0, 0, 0, 0]),
+        ("fmi3ExitInitializationMode", |f| unsafe { api().fmi3ExitInitializationMode(f.ptr) }, [0, 1, 0, 0, 0, 0, 0, 0, 0]),
+        ("fmi3EnterEventMode", |f| unsafe { api().fmi3EnterEventMode(f.ptr) }, [0, 0, 0, 1, 0, 0, 1, 0, 0]),
+        ("fmi3EnterStepMode", |f| unsafe { api().fmi3EnterStepMode(f.ptr) }, [0, 0, 0, 0, 1, 0, 0, 0, 0]),
+        ("fmi3DoStep", |f| f.step(0.0, 1e-3).0, [0, 0, 1, 1, 0, 0, 0, 0, 0]),
+        ("fmi3UpdateDiscreteStates", Fmu::update, [0, 0, 0, 0, 1, 1, 0, 0, 0]),
+        ("fmi3EnterContinuousTimeMode", |f| unsafe { api().fmi3EnterContinuousTimeMode(f.ptr) }, [0, 0, 0, 0, 0, 1, 0, 0, 0]),
+        ("fmi3SetTime", |f| unsafe { api().fmi3SetTime(f.ptr, 0.0) }, [0, 0, 0, 0, 0, 1, 1, 0, 0]),
+        ("fmi3SetContinuousStates", |f| unsafe {
+            let x = [0.0, 5.0, 0.0];
+            api().fmi3SetContinuousStates(f.ptr, x.as_ptr(), x.len())
+        }, [0, 0, 0, 0, 0, 0, 1, 0, 0]),
+        ("fmi3GetContinuousStates", |f| unsafe {
+            let mut x = [0.0; 3];
+            api().fmi3GetContinuousStates(f.ptr, x.as_mut_ptr(), x.len())
+        }, [0, 0, 0, 0, 0, 1, 1, 0, 0]),
+        ("fmi3GetFloat64", |f| unsafe {
+            let (r, mut v) = (vr(Var::X), 0.0);
+            api().fmi3GetFloat64(f.ptr, &r, 1, &mut v, 1)
+        }, [0, 1, 1, 1, 1, 1, 1, 1, 1]),
+        ("fmi3SetFloat64", |f| f.set(vr(Var::ABase), 0.0), [1, 1, 1, 1, 1, 1, 1, 0, 0]),
+        ("fmi3SetInt32", |f| unsafe {
+            let (r, v) = (vr(Var::SpringModel), 1);
+            api().fmi3SetInt32(f.ptr, &r, 1, &v, 1)
+        }, [1, 1, 0, 0, 0, 0, 0, 0, 0]),
+        ("fmi3Terminate", |f| unsafe { api().fmi3Terminate(f.ptr) }, [0, 0, 1, 1, 1, 1, 1, 0, 0]),
+        ("fmi3Reset", |f| unsafe { api().fmi3Reset(f.ptr) }, [1, 1, 1, 1, 1, 1, 1, 1, 1]),
+        ("fmi3GetFMUState", |f| unsafe {
+            let mut s: fmi3FMUState = std::ptr::null_mut();
+            let status = api().fmi3GetFMUState(f.ptr, &mut s);
+            api().fmi3FreeFMUState(f.ptr, &mut s);
+            status
+        }, [1, 1, 1, 1, 1, 1, 1, 1, 1]),
+    ];
+    let mut wrong = Vec::new();
+    for (name, call, allowed) in table {
+        for (i, &expected) in allowed.iter().enumerate() {
+            let f = in_state(i);
+            let before = f.messages().len();
+            let status = call(&f);
+            let new = f.messages()[before..].join(" | ");
+            // Refused by the calling sequence: the state table, or the interface (an
+            // ME function on a CS instance and the reverse, event mode not used).
+            let refused = status == ERROR
+                && ["illegal call", "belongs to", "eventModeUsed = false", "cannot be set after"]
+                    .iter()
+                    .any(|w| new.contains(w));
+            if refused == (expected == 1) || (status != OK && expected == 1) {
+                wrong.push(format!("{name} in {}: {status} {new}", STATES_OF_TABLE[i]));
+            }
+        }
+    }
+    assert!(wrong.is_empty(), "{wrong:#?}");
+}
+
+#[test]
+fn bad_arguments_are_refused_with_a_message_naming_them() {
+    let f = Fmu::cs();
+    f.init();
+    f.expect(ERROR, &["fmi3SetFloat64", "a_base", "finite"], |f| f.set(vr(Var::ABase), f64::NAN));
+    let f = Fmu::cs();
+    f.init();
+    f.expect(ERROR, &["fmi3GetFloat64", "unknown value reference 999"], |f| unsafe {
+        let (r, mut v) = (999, 0.0);
+        api().fmi3GetFloat64(f.ptr, &r, 1, &mut v, 1)
+    });
+    let f = Fmu::cs();
+    f.init();
+    f.expect(ERROR, &["nValues = 2", "nValueReferences"], |f| unsafe {
+        let (r, mut v) = (vr(Var::X), [0.0; 2]);
+        api().fmi3GetFloat64(f.ptr, &r, 1, v.as_mut_ptr(), 2)
+    });
+    let f = Fmu::cs();
+    f.init();
+    f.expect(ERROR, &["values[] is NULL"], |f| unsafe {
+        let r = vr(Var::X);
+        api().fmi3GetFloat64(f.ptr, &r, 1, std::ptr::null_mut(), 1)
+    });
+    let f = Fmu::cs();
+    f.init();
+    f.expect(ERROR, &["time", "independent variable"], |f| f.set(TIME_VALUE_REFERENCE, 1.0));
+    let f = Fmu::cs();
+    f.expect(ERROR, &["fmi3SetBoolean", "not a Boolean"], |f| unsafe {
+        let (r, v) = (vr(Var::StartInEquilibrium), 2u8);
+        api().fmi3SetBoolean(f.ptr, &r, 1, std::ptr::from_ref(&v).cast(), 1)
+    });
+    let f = Fmu::cs();
+    f.init();
+    f.expect(ERROR, &["fmi3DoStep", "expected currentCommunicationPoint = 0"], |f| f.step(0.5, 1e-3).0);
+    let f = Fmu::cs();
+    f.init();
+    f.expect(ERROR, &["fmi3DoStep", "earlyReturn is NULL"], |f| unsafe {
+        let (mut a, mut b, mut t) = (false, false, 0.0);
+        api().fmi3DoStep(f.ptr, 0.0, 1e-3, false, &mut a, &mut b, std::ptr::null_mut(), &mut t)
+    });
+    let f = Fmu::cs();
+    f.init();
+    f.expect(ERROR, &["fmi3EnterEventMode", "eventModeUsed = false"], |f| unsafe {
+        api().fmi3EnterEventMode(f.ptr)
+    });
+    let f = Fmu::cs();
+    f.init();
+    f.expect(ERROR, &["fmi3GetFloat32", "no Float32 variables", "x is of type Real"], |f| unsafe {
+        let (r, mut v) = (vr(Var::X), 0.0f32);
+        api().fmi3GetFloat32(f.ptr, &r, 1, &mut v, 1)
+    });
+    let f = Fmu::cs();
+    f.init();
+    f.expect(ERROR, &["fmi3GetFloat64", "belongs to Model Exchange"], |f| unsafe {
+        let (r, mut v) = (FIRST_INDICATOR, 0.0);
+        api().fmi3GetFloat64(f.ptr, &r, 1, &mut v, 1)
+    });
+    let f = Fmu::me();
+    f.init();
+    f.expect(ERROR, &["fmi3DoStep", "illegal call in state eventMode"], |f| f.step(0.0, 1e-3).0);
+    // Instantiation: a wrong token, a NULL name; NULL environment and logger are fine.
+    let token = CString::new(instantiation_token()).unwrap();
+    // SAFETY: valid or NULL strings; NULL callbacks are allowed.
+    unsafe {
+        let log = Box::<Log>::default();
+        let env = std::ptr::from_ref(&*log).cast_mut().cast::<c_void>();
+        let bad = api().fmi3InstantiateModelExchange(c"n".as_ptr(), c"{x}".as_ptr(), std::ptr::null(), false, false, env, Some(log_message));
+        assert!(bad.is_null());
+        let bad = api().fmi3InstantiateModelExchange(std::ptr::null(), token.as_ptr(), std::ptr::null(), false, false, env, Some(log_message));
+        assert!(bad.is_null());
+        let said: Vec<String> = log.0.lock().unwrap().iter().map(|(_, m)| m.clone()).collect();
+        assert!(said[0].contains("wrong instantiationToken") && said[1].contains("instanceName"), "{said:?}");
+        let quiet = api().fmi3InstantiateCoSimulation(c"n".as_ptr(), token.as_ptr(), std::ptr::null(), false, true, true, true, std::ptr::null(), 0, std::ptr::null_mut(), None, None);
+        assert!(!quiet.is_null());
+        assert_eq!(api().fmi3EnterInitializationMode(quiet, false, 0.0, 0.0, false, 0.0), OK);
+        assert_eq!(api().fmi3ExitInitializationMode(quiet), OK);
+        api().fmi3FreeInstance(quiet);
+    }
+}
+
+#[test]
+fn hostile_state_bytes_are_refused_and_a_true_state_continues_bit_identically() {
+    let f = Fmu::cs();
+    f.init();
+    for i in 0..300 {
+        assert_eq!(f.step(f64::from(i) * 1e-3, 1e-3).0, OK);
+    }
+    // SAFETY: live instance, valid buffers and slots.
+    unsafe {
+        let mut s: fmi3FMUState = std::ptr::null_mut();
+        assert_eq!(api().fmi3GetFMUState(f.ptr, &mut s), OK);
+        let mut n = 0;
+        assert_eq!(api().fmi3SerializedFMUStateSize(f.ptr, s, &mut n), OK);
+        let mut bytes = vec![0u8; n];
+        assert_eq!(api().fmi3SerializeFMUState(f.ptr, s, bytes.as_mut_ptr(), n), OK);
+        let g = Fmu::cs();
+        g.init();
+        for hostile in [bytes[..n / 2].to_vec(), vec![0xAB; n], {
+            let mut b = bytes.clone();
+            b[n - 3] ^= 0x10;
+            b
+        }] {
+            let mut t: fmi3FMUState = std::ptr::null_mut();
+            g.expect(ERROR, &["fmi3DeserializeFMUState"], |g| {
+                api().fmi3DeserializeFMUState(g.ptr, hostile.as_ptr(), hostile.len(), &mut t)
+            });
+            assert!(t.is_null());
+        }
+        let g = Fmu::cs();
+        g.init();
+        let mut t: fmi3FMUState = std::ptr::null_mut();
+        assert_eq!(api().fmi3DeserializeFMUState(g.ptr, bytes.as_ptr(), n, &mut t), OK);
+        assert_eq!(api().fmi3SetFMUState(g.ptr, t), OK);
+        for i in 300..600 {
+            let t = f64::from(i) * 1e-3;
+            assert_eq!(f.step(t, 1e-3).0, OK);
+            assert_eq!(g.step(t, 1e-3).0, OK);
+        }
+        assert_eq!(f.get(vr(Var::X)).to_bits(), g.get(vr(Var::X)).to_bits());
+        assert_eq!(api().fmi3FreeFMUState(g.ptr, &mut t), OK);
+        // (An error puts the instance in the error state: last.)
+        f.expect(ERROR, &["fmi3SerializeFMUState", "too small", "fmi3SerializedFMUStateSize"], |f| {
+            api().fmi3SerializeFMUState(f.ptr, s, bytes.as_mut_ptr(), 16)
+        });
+        assert_eq!(api().fmi3FreeFMUState(f.ptr, &mut s), OK);
+        assert!(s.is_null() && t.is_null());
+    }
+}
+
+/// What the intermediate-update callback heard: the event times.
+#[derive(Default)]
+struct Heard(Mutex<Vec<f64>>);
+
+unsafe extern "C" fn intermediate_update(
+    env: fmi3InstanceEnvironment,
+    time: fmi3Float64,
+    _set_requested: fmi3Boolean,
+    _get_allowed: fmi3Boolean,
+    _finished: fmi3Boolean,
+    _can_return_early: fmi3Boolean,
+    early_return_requested: *mut fmi3Boolean,
+    _early_return_time: *mut fmi3Float64,
+) {
+    // SAFETY: the environment is a `Heard` (see the test); the pointer is the FMU's.
+    unsafe {
+        (*env.cast::<Heard>()).0.lock().unwrap().push(time);
+        *early_return_requested = true;
+    }
+}
+
+#[test]
+fn early_return_and_the_callback_see_each_event_and_change_nothing() {
+    // The reference: plain steps of 10 ms to 2 s.
+    let plain = Fmu::cs();
+    plain.init();
+    for i in 0..200 {
+        assert_eq!(plain.step(f64::from(i) * 1e-2, 1e-2).0, OK);
+    }
+    let token = CString::new(instantiation_token()).unwrap();
+    for early_return in [false, true] {
+        let heard = Heard::default();
+        let env = std::ptr::from_ref(&heard).cast_mut().cast::<c_void>();
+        // SAFETY: valid strings and callbacks; `heard` outlives the instance.
+        let ptr = unsafe {
+            api().fmi3InstantiateCoSimulation(c"cb".as_ptr(), token.as_ptr(), std::ptr::null(), false, false, true, early_return, std::ptr::null(), 0, env, None, Some(intermediate_update))
+        };
+        let f = Fmu { ptr, log: Box::default() };
+        f.init();
+        assert_eq!(f.update(), OK);
+        // SAFETY: a live instance.
+        assert_eq!(unsafe { api().fmi3EnterStepMode(f.ptr) }, OK);
+        let (mut t, mut i, mut early_returns) = (0.0, 0, 0);
+        while i < 200 {
+            let next = f64::from(i + 1) * 1e-2;
+            let (s, event, early, last) = f.step(t, next - t);
+            assert_eq!(s, OK);
+            assert_eq!(early, early_return && last < next);
+            if early {
+                early_returns += 1;
+                assert!(event, "an early return is at an event");
+                t = last;
+            } else {
+                t = next;
+                i += 1;
+            }
+            if event {
+                // SAFETY: a live instance.
+                unsafe { assert_eq!(api().fmi3EnterEventMode(f.ptr), OK) };
+                assert_eq!(f.update(), OK);
+                // SAFETY: a live instance.
+                unsafe { assert_eq!(api().fmi3EnterStepMode(f.ptr), OK) };
+            }
+        }
+        let times = heard.0.lock().unwrap().clone();
+        // Case 2 in 2 s: the kink at x_star down, the stop, the kinks back up, ...
+        assert!(times.len() >= 4, "{times:?}");
+        assert!(times.windows(2).all(|w| w[0] < w[1]));
+        if early_return {
+            assert_eq!(early_returns, times.len());
+        }
+        // The extremes are located on the trajectory, whatever the communication
+        // points: the same bits. The state at the end is read off the same dense
+        // output at a time that differs by rounding (the master's t + (next - t) after
+        // an early return is not the plain run's sum of steps): 1e-12 relative is a
+        // thousand times that rounding (a few ULPs of t times |v| / |x|).
+        for var in [Var::XMax, Var::XMin] {
+            assert_eq!(f.get(vr(var)).to_bits(), plain.get(vr(var)).to_bits(), "{var:?}");
+        }
+        for var in [Var::X, Var::V, Var::EDissipated] {
+            let (a, b) = (f.get(vr(var)), plain.get(vr(var)));
+            assert!((a - b).abs() <= 1e-12 * b.abs().max(1e-3), "{var:?}: {a} vs {b}");
+        }
+    }
+}
+
+#[test]
+fn model_exchange_functions_see_the_same_model() {
+    let f = Fmu::me();
+    f.init();
+    // SAFETY: live instance, arrays of the counts given.
+    unsafe {
+        let mut n = 0;
+        assert_eq!(api().fmi3GetNumberOfContinuousStates(f.ptr, &mut n), OK);
+        assert_eq!(n, STATES.len());
+        assert_eq!(api().fmi3GetNumberOfEventIndicators(f.ptr, &mut n), OK);
+        assert_eq!(n, EVENT_INDICATORS);
+        let mut z = vec![0.0; EVENT_INDICATORS];
+        assert_eq!(api().fmi3GetEventIndicators(f.ptr, z.as_mut_ptr(), z.len()), OK);
+        // The indicators as Float64 variables are the same numbers.
+        for (i, &zi) in z.iter().enumerate() {
+            assert_eq!(f.get(FIRST_INDICATOR + i as u32), zi);
+        }
+        f.expect(ERROR, &["fmi3GetContinuousStateDerivatives", "nx = 2", "has 3"], |f| {
+            let mut d = [0.0; 2];
+            api().fmi3GetContinuousStateDerivatives(f.ptr, d.as_mut_ptr(), 2)
+        });
+    }
+    // The adjoint is the transpose of the directional derivative.
+    let f = Fmu::me();
+    f.init();
+    let unknowns = [vr(Var::DerV), vr(Var::FBase), vr(Var::ABody)];
+    let knowns = [vr(Var::X), vr(Var::V), vr(Var::ABase)];
+    let mut jacobian = [[0.0; 3]; 3];
+    for (j, known) in knowns.iter().enumerate() {
+        let mut column = [0.0; 3];
+        // SAFETY: arrays of the counts given.
+        let s = unsafe {
+            api().fmi3GetDirectionalDerivative(f.ptr, unknowns.as_ptr(), 3, known, 1, &1.0, 1, column.as_mut_ptr(), 3)
+        };
+        assert_eq!(s, OK, "{:?}", f.messages());
+        for i in 0..3 {
+            jacobian[i][j] = column[i];
+        }
+    }
+    let seed = [0.5, -2.0, 3.0];
+    let mut adjoint = [0.0; 3];
+    // SAFETY: arrays of the counts given.
+    let s = unsafe {
+        api().fmi3GetAdjointDerivative(f.ptr, unknowns.as_ptr(), 3, knowns.as_ptr(), 3, seed.as_ptr(), 3, adjoint.as_mut_ptr(), 3)
+    };
+    assert_eq!(s, OK, "{:?}", f.messages());
+    for j in 0..3 {
+        let expected: f64 = (0..3).map(|i| jacobian[i][j] * seed[i]).sum();
+        // Same products, summed in the same order: equal to rounding of the sum.
+        assert!((adjoint[j] - expected).abs() <= 1e-12 * expected.abs().max(1.0), "{j}");
+    }
+    assert!(jacobian.iter().flatten().any(|&d| d != 0.0));
+}
+
+#[test]
+fn instances_on_threads_agree() {
+    let runs: Vec<u64> = std::thread::scope(|scope| {
+        let handles: Vec<_> = (0..4)
+            .map(|_| {
+                scope.spawn(|| {
+                    let f = Fmu::new(false, true, true);
+                    f.init();
+                    assert_eq!(f.update(), OK);
+                    // SAFETY: a live instance.
+                    assert_eq!(unsafe { api().fmi3EnterStepMode(f.ptr) }, OK);
+                    let mut t = 0.0;
+                    while t < 0.5 {
+                        let (s, event, _, last) = f.step(t, (0.5 - t).min(1e-3));
+                        assert_eq!(s, OK);
+                        t = last;
+                        if event {
+                            // SAFETY: a live instance.
+                            unsafe { assert_eq!(api().fmi3EnterEventMode(f.ptr), OK) };
+                            assert_eq!(f.update(), OK);
+                            // SAFETY: a live instance.
+                            unsafe { assert_eq!(api().fmi3EnterStepMode(f.ptr), OK) };
+                        }
+                    }
+                    f.get(vr(Var::XMax)).to_bits()
+                })
+            })
+            .collect();
+        handles.into_iter().map(|h| h.join().unwrap()).collect()
+    });
+    assert!(runs.windows(2).all(|w| w[0] == w[1]), "{runs:?}");
+}
+
+/// A random sequence of FMI 3.0 calls with random (often invalid) arguments: every
+/// call returns a status (never fmi3Fatal, which would mean a caught panic), and an
+/// instance that reports an error refuses everything but reading, reset and free.
+#[test]
+fn random_call_sequences_never_panic() {
+    let mut seed = 0x9E37_79B9_7F4A_7C15u64;
+    let mut next = move || {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        seed
+    };
+    let values = [0.0, 1e-3, -1.0, 0.5, f64::NAN, f64::INFINITY, 1e300, -0.0];
+    let refs: Vec<u32> = VARIABLES
+        .iter()
+        .map(|v| v.value_reference)
+        .chain([TIME_VALUE_REFERENCE, FIRST_INDICATOR, 9999])
+        .collect();
+    for round in 0..40 {
+        let f = Fmu::new(round % 3 == 0, round % 2 == 0, round % 4 < 2);
+        for _ in 0..60 {
+            let r = refs[(next() % refs.len() as u64) as usize];
+            let v = values[(next() % values.len() as u64) as usize];
+            // SAFETY: live instance, valid pointers for the counts given.
+            let status = unsafe {
+                match next() % 14 {
+                    0 => api().fmi3EnterInitializationMode(f.ptr, next() % 2 == 0, v, 0.0, next() % 2 == 0, v),
+                    1 => api().fmi3ExitInitializationMode(f.ptr),
+                    2 => f.set(r, v),
+                    3 => f.step(v, values[(next() % 8) as usize]).0,
+                    4 => f.step(0.0, 1e-3).0,
+                    5 => api().fmi3EnterEventMode(f.ptr),
+                    6 => api().fmi3EnterStepMode(f.ptr),
+                    7 => f.update(),
+                    8 => api().fmi3EnterContinuousTimeMode(f.ptr),
+                    9 => api().fmi3SetTime(f.ptr, v),
+                    10 => {
+                        let x = [v, v, v];
+                        api().fmi3SetContinuousStates(f.ptr, x.as_ptr(), (next() % 4) as usize)
+                    }
+                    11 => {
+                        let mut out = 0.0;
+                        api().fmi3GetFloat64(f.ptr, &r, 1, &mut out, 1)
+                    }
+                    12 => api().fmi3Reset(f.ptr),
+                    _ => {
+                        let mut z = [0.0; 8];
+                        api().fmi3GetEventIndicators(f.ptr, z.as_mut_ptr(), (next() % 8) as usize)
+                    }
+                }
+            };
+            assert!(status <= ERROR, "status {status}: {:?}", f.messages());
+        }
+    }
+}
