@@ -99,8 +99,7 @@ fn co_simulation(event_mode: bool, early_return: bool) -> (f64, f64, usize, usiz
         .unwrap_or_else(|e| panic!("instantiate_cs: {e:?}"));
     Common::enter_initialization_mode(&mut fmu, Some(1e-8), 0.0, Some(2.0))
         .expect("enter_initialization_mode");
-    Common::exit_initialization_mode(&mut fmu)
-        .expect("exit_initialization_mode");
+    Common::exit_initialization_mode(&mut fmu).expect("exit_initialization_mode");
     let mut flags = EventFlags::default();
     if event_mode {
         Common::update_discrete_states(&mut fmu, &mut flags).expect("update");
@@ -124,7 +123,10 @@ fn co_simulation(event_mode: bool, early_return: bool) -> (f64, f64, usize, usiz
         .unwrap_or_else(|e| panic!("do_step({t}): {e:?}"));
         assert!(!terminate);
         assert!(early_return || !early, "early return only when allowed");
-        assert!(event_mode || !handle, "eventHandlingNeeded only in event mode");
+        assert!(
+            event_mode || !handle,
+            "eventHandlingNeeded only in event mode"
+        );
         if early {
             early_returns += 1;
             assert!(t < reached && reached < next, "{t} < {reached} < {next}");
@@ -165,7 +167,10 @@ fn co_simulation_reproduces_case_2_alike_with_and_without_event_mode_and_early_r
     // Case 2 has several friction events in 2 s (the kinks at x_star and 0 on the
     // way down and back, the stops): every one was reported.
     assert!(events.3 >= 4, "{events:?}");
-    assert_eq!(early.2, early.3, "each early return is at an event: {early:?}");
+    assert_eq!(
+        early.2, early.3,
+        "each early return is at an event: {early:?}"
+    );
     assert!(early.2 >= 4, "{early:?}");
 }
 
@@ -184,8 +189,7 @@ fn model_exchange_with_forward_euler_converges_to_the_co_simulation_x_max() {
     );
     Common::enter_initialization_mode(&mut fmu, None, 0.0, Some(0.5))
         .expect("enter_initialization_mode");
-    Common::exit_initialization_mode(&mut fmu)
-        .expect("exit_initialization_mode");
+    Common::exit_initialization_mode(&mut fmu).expect("exit_initialization_mode");
     let mut flags = EventFlags::default();
     Common::update_discrete_states(&mut fmu, &mut flags).expect("update");
     ModelExchange::enter_continuous_time_mode(&mut fmu).expect("ctm");
@@ -209,7 +213,10 @@ fn model_exchange_with_forward_euler_converges_to_the_co_simulation_x_max() {
             .expect("completed_integrator_step");
         assert!(!terminate);
         fmu.get_event_indicators(&mut z).expect("indicators");
-        let crossed = z.iter().zip(&z_before).any(|(a, b)| (a > &0.0) != (b > &0.0));
+        let crossed = z
+            .iter()
+            .zip(&z_before)
+            .any(|(a, b)| (a > &0.0) != (b > &0.0));
         if enter || crossed {
             events += 1;
             Common::enter_event_mode(&mut fmu).expect("enter_event_mode");

@@ -133,7 +133,10 @@ impl Fmu {
     fn init(&self) -> &Self {
         // SAFETY: a live instance (here and in every method below).
         unsafe {
-            assert_eq!(api().fmi3EnterInitializationMode(self.ptr, false, 0.0, 0.0, false, 0.0), OK);
+            assert_eq!(
+                api().fmi3EnterInitializationMode(self.ptr, false, 0.0, 0.0, false, 0.0),
+                OK
+            );
             assert_eq!(api().fmi3ExitInitializationMode(self.ptr), OK);
         }
         self
@@ -158,7 +161,14 @@ impl Fmu {
         // SAFETY: valid output pointers.
         let s = unsafe {
             api().fmi3DoStep(
-                self.ptr, t, h, false, &mut event, &mut terminate, &mut early, &mut last,
+                self.ptr,
+                t,
+                h,
+                false,
+                &mut event,
+                &mut terminate,
+                &mut early,
+                &mut last,
             )
         };
         (s, event, early, last)
@@ -200,7 +210,10 @@ fn in_state(i: usize) -> Fmu {
             0 => Fmu::cs(),
             1 => {
                 let f = Fmu::cs();
-                assert_eq!(api().fmi3EnterInitializationMode(f.ptr, false, 0.0, 0.0, false, 0.0), OK);
+                assert_eq!(
+                    api().fmi3EnterInitializationMode(f.ptr, false, 0.0, 0.0, false, 0.0),
+                    OK
+                );
                 f
             }
             2 => {
@@ -254,39 +267,103 @@ type Probe = (&'static str, fn(&Fmu) -> fmi3Status, [u8; 9]);
 fn calling_sequence_is_the_standards() {
     // SAFETY (each probe): a live instance, valid arguments.
     let table: [Probe; 16] = [
-        ("fmi3EnterInitializationMode", |f| unsafe { api().fmi3EnterInitializationMode(f.ptr, false, 0.0, 0.0, false, 0.0) }, [1, 0, 0, 0, 0, 0, 0, 0, 0]),
-        ("fmi3ExitInitializationMode", |f| unsafe { api().fmi3ExitInitializationMode(f.ptr) }, [0, 1, 0, 0, 0, 0, 0, 0, 0]),
-        ("fmi3EnterEventMode", |f| unsafe { api().fmi3EnterEventMode(f.ptr) }, [0, 0, 0, 1, 0, 0, 1, 0, 0]),
-        ("fmi3EnterStepMode", |f| unsafe { api().fmi3EnterStepMode(f.ptr) }, [0, 0, 0, 0, 1, 0, 0, 0, 0]),
-        ("fmi3DoStep", |f| f.step(0.0, 1e-3).0, [0, 0, 1, 1, 0, 0, 0, 0, 0]),
-        ("fmi3UpdateDiscreteStates", Fmu::update, [0, 0, 0, 0, 1, 1, 0, 0, 0]),
-        ("fmi3EnterContinuousTimeMode", |f| unsafe { api().fmi3EnterContinuousTimeMode(f.ptr) }, [0, 0, 0, 0, 0, 1, 0, 0, 0]),
-        ("fmi3SetTime", |f| unsafe { api().fmi3SetTime(f.ptr, 0.0) }, [0, 0, 0, 0, 0, 1, 1, 0, 0]),
-        ("fmi3SetContinuousStates", |f| unsafe {
-            let x = [0.0, 5.0, 0.0];
-            api().fmi3SetContinuousStates(f.ptr, x.as_ptr(), x.len())
-        }, [0, 0, 0, 0, 0, 0, 1, 0, 0]),
-        ("fmi3GetContinuousStates", |f| unsafe {
-            let mut x = [0.0; 3];
-            api().fmi3GetContinuousStates(f.ptr, x.as_mut_ptr(), x.len())
-        }, [0, 0, 0, 0, 0, 1, 1, 0, 0]),
-        ("fmi3GetFloat64", |f| unsafe {
-            let (r, mut v) = (vr(Var::X), 0.0);
-            api().fmi3GetFloat64(f.ptr, &r, 1, &mut v, 1)
-        }, [0, 1, 1, 1, 1, 1, 1, 1, 1]),
-        ("fmi3SetFloat64", |f| f.set(vr(Var::ABase), 0.0), [1, 1, 1, 1, 1, 1, 1, 0, 0]),
-        ("fmi3SetInt32", |f| unsafe {
-            let (r, v) = (vr(Var::SpringModel), 1);
-            api().fmi3SetInt32(f.ptr, &r, 1, &v, 1)
-        }, [1, 1, 0, 0, 0, 0, 0, 0, 0]),
-        ("fmi3Terminate", |f| unsafe { api().fmi3Terminate(f.ptr) }, [0, 0, 1, 1, 1, 1, 1, 0, 0]),
-        ("fmi3Reset", |f| unsafe { api().fmi3Reset(f.ptr) }, [1, 1, 1, 1, 1, 1, 1, 1, 1]),
-        ("fmi3GetFMUState", |f| unsafe {
-            let mut s: fmi3FMUState = std::ptr::null_mut();
-            let status = api().fmi3GetFMUState(f.ptr, &mut s);
-            api().fmi3FreeFMUState(f.ptr, &mut s);
-            status
-        }, [1, 1, 1, 1, 1, 1, 1, 1, 1]),
+        (
+            "fmi3EnterInitializationMode",
+            |f| unsafe { api().fmi3EnterInitializationMode(f.ptr, false, 0.0, 0.0, false, 0.0) },
+            [1, 0, 0, 0, 0, 0, 0, 0, 0],
+        ),
+        (
+            "fmi3ExitInitializationMode",
+            |f| unsafe { api().fmi3ExitInitializationMode(f.ptr) },
+            [0, 1, 0, 0, 0, 0, 0, 0, 0],
+        ),
+        (
+            "fmi3EnterEventMode",
+            |f| unsafe { api().fmi3EnterEventMode(f.ptr) },
+            [0, 0, 0, 1, 0, 0, 1, 0, 0],
+        ),
+        (
+            "fmi3EnterStepMode",
+            |f| unsafe { api().fmi3EnterStepMode(f.ptr) },
+            [0, 0, 0, 0, 1, 0, 0, 0, 0],
+        ),
+        (
+            "fmi3DoStep",
+            |f| f.step(0.0, 1e-3).0,
+            [0, 0, 1, 1, 0, 0, 0, 0, 0],
+        ),
+        (
+            "fmi3UpdateDiscreteStates",
+            Fmu::update,
+            [0, 0, 0, 0, 1, 1, 0, 0, 0],
+        ),
+        (
+            "fmi3EnterContinuousTimeMode",
+            |f| unsafe { api().fmi3EnterContinuousTimeMode(f.ptr) },
+            [0, 0, 0, 0, 0, 1, 0, 0, 0],
+        ),
+        (
+            "fmi3SetTime",
+            |f| unsafe { api().fmi3SetTime(f.ptr, 0.0) },
+            [0, 0, 0, 0, 0, 1, 1, 0, 0],
+        ),
+        (
+            "fmi3SetContinuousStates",
+            |f| unsafe {
+                let x = [0.0, 5.0, 0.0];
+                api().fmi3SetContinuousStates(f.ptr, x.as_ptr(), x.len())
+            },
+            [0, 0, 0, 0, 0, 0, 1, 0, 0],
+        ),
+        (
+            "fmi3GetContinuousStates",
+            |f| unsafe {
+                let mut x = [0.0; 3];
+                api().fmi3GetContinuousStates(f.ptr, x.as_mut_ptr(), x.len())
+            },
+            [0, 0, 0, 0, 0, 1, 1, 0, 0],
+        ),
+        (
+            "fmi3GetFloat64",
+            |f| unsafe {
+                let (r, mut v) = (vr(Var::X), 0.0);
+                api().fmi3GetFloat64(f.ptr, &r, 1, &mut v, 1)
+            },
+            [0, 1, 1, 1, 1, 1, 1, 1, 1],
+        ),
+        (
+            "fmi3SetFloat64",
+            |f| f.set(vr(Var::ABase), 0.0),
+            [1, 1, 1, 1, 1, 1, 1, 0, 0],
+        ),
+        (
+            "fmi3SetInt32",
+            |f| unsafe {
+                let (r, v) = (vr(Var::SpringModel), 1);
+                api().fmi3SetInt32(f.ptr, &r, 1, &v, 1)
+            },
+            [1, 1, 0, 0, 0, 0, 0, 0, 0],
+        ),
+        (
+            "fmi3Terminate",
+            |f| unsafe { api().fmi3Terminate(f.ptr) },
+            [0, 0, 1, 1, 1, 1, 1, 0, 0],
+        ),
+        (
+            "fmi3Reset",
+            |f| unsafe { api().fmi3Reset(f.ptr) },
+            [1, 1, 1, 1, 1, 1, 1, 1, 1],
+        ),
+        (
+            "fmi3GetFMUState",
+            |f| unsafe {
+                let mut s: fmi3FMUState = std::ptr::null_mut();
+                let status = api().fmi3GetFMUState(f.ptr, &mut s);
+                api().fmi3FreeFMUState(f.ptr, &mut s);
+                status
+            },
+            [1, 1, 1, 1, 1, 1, 1, 1, 1],
+        ),
     ];
     let mut wrong = Vec::new();
     for (name, call, allowed) in table {
@@ -298,9 +375,14 @@ fn calling_sequence_is_the_standards() {
             // Refused by the calling sequence: the state table, or the interface (an
             // ME function on a CS instance and the reverse, event mode not used).
             let refused = status == ERROR
-                && ["illegal call", "belongs to", "eventModeUsed = false", "cannot be set after"]
-                    .iter()
-                    .any(|w| new.contains(w));
+                && [
+                    "illegal call",
+                    "belongs to",
+                    "eventModeUsed = false",
+                    "cannot be set after",
+                ]
+                .iter()
+                .any(|w| new.contains(w));
             if refused == (expected == 1) || (status != OK && expected == 1) {
                 wrong.push(format!("{name} in {}: {status} {new}", STATES_OF_TABLE[i]));
             }
@@ -313,13 +395,19 @@ fn calling_sequence_is_the_standards() {
 fn bad_arguments_are_refused_with_a_message_naming_them() {
     let f = Fmu::cs();
     f.init();
-    f.expect(ERROR, &["fmi3SetFloat64", "a_base", "finite"], |f| f.set(vr(Var::ABase), f64::NAN));
+    f.expect(ERROR, &["fmi3SetFloat64", "a_base", "finite"], |f| {
+        f.set(vr(Var::ABase), f64::NAN)
+    });
     let f = Fmu::cs();
     f.init();
-    f.expect(ERROR, &["fmi3GetFloat64", "unknown value reference 999"], |f| unsafe {
-        let (r, mut v) = (999, 0.0);
-        api().fmi3GetFloat64(f.ptr, &r, 1, &mut v, 1)
-    });
+    f.expect(
+        ERROR,
+        &["fmi3GetFloat64", "unknown value reference 999"],
+        |f| unsafe {
+            let (r, mut v) = (999, 0.0);
+            api().fmi3GetFloat64(f.ptr, &r, 1, &mut v, 1)
+        },
+    );
     let f = Fmu::cs();
     f.init();
     f.expect(ERROR, &["nValues = 2", "nValueReferences"], |f| unsafe {
@@ -334,7 +422,9 @@ fn bad_arguments_are_refused_with_a_message_naming_them() {
     });
     let f = Fmu::cs();
     f.init();
-    f.expect(ERROR, &["time", "independent variable"], |f| f.set(TIME_VALUE_REFERENCE, 1.0));
+    f.expect(ERROR, &["time", "independent variable"], |f| {
+        f.set(TIME_VALUE_REFERENCE, 1.0)
+    });
     let f = Fmu::cs();
     f.expect(ERROR, &["fmi3SetBoolean", "not a Boolean"], |f| unsafe {
         let (r, v) = (vr(Var::StartInEquilibrium), 2u8);
@@ -342,48 +432,120 @@ fn bad_arguments_are_refused_with_a_message_naming_them() {
     });
     let f = Fmu::cs();
     f.init();
-    f.expect(ERROR, &["fmi3DoStep", "expected currentCommunicationPoint = 0"], |f| f.step(0.5, 1e-3).0);
+    f.expect(
+        ERROR,
+        &["fmi3DoStep", "expected currentCommunicationPoint = 0"],
+        |f| f.step(0.5, 1e-3).0,
+    );
     let f = Fmu::cs();
     f.init();
     f.expect(ERROR, &["fmi3DoStep", "earlyReturn is NULL"], |f| unsafe {
         let (mut a, mut b, mut t) = (false, false, 0.0);
-        api().fmi3DoStep(f.ptr, 0.0, 1e-3, false, &mut a, &mut b, std::ptr::null_mut(), &mut t)
+        api().fmi3DoStep(
+            f.ptr,
+            0.0,
+            1e-3,
+            false,
+            &mut a,
+            &mut b,
+            std::ptr::null_mut(),
+            &mut t,
+        )
     });
     let f = Fmu::cs();
     f.init();
-    f.expect(ERROR, &["fmi3EnterEventMode", "eventModeUsed = false"], |f| unsafe {
-        api().fmi3EnterEventMode(f.ptr)
-    });
+    f.expect(
+        ERROR,
+        &["fmi3EnterEventMode", "eventModeUsed = false"],
+        |f| unsafe { api().fmi3EnterEventMode(f.ptr) },
+    );
     let f = Fmu::cs();
     f.init();
-    f.expect(ERROR, &["fmi3GetFloat32", "no Float32 variables", "x is of type Real"], |f| unsafe {
-        let (r, mut v) = (vr(Var::X), 0.0f32);
-        api().fmi3GetFloat32(f.ptr, &r, 1, &mut v, 1)
-    });
+    f.expect(
+        ERROR,
+        &[
+            "fmi3GetFloat32",
+            "no Float32 variables",
+            "x is of type Real",
+        ],
+        |f| unsafe {
+            let (r, mut v) = (vr(Var::X), 0.0f32);
+            api().fmi3GetFloat32(f.ptr, &r, 1, &mut v, 1)
+        },
+    );
     let f = Fmu::cs();
     f.init();
-    f.expect(ERROR, &["fmi3GetFloat64", "belongs to Model Exchange"], |f| unsafe {
-        let (r, mut v) = (FIRST_INDICATOR, 0.0);
-        api().fmi3GetFloat64(f.ptr, &r, 1, &mut v, 1)
-    });
+    f.expect(
+        ERROR,
+        &["fmi3GetFloat64", "belongs to Model Exchange"],
+        |f| unsafe {
+            let (r, mut v) = (FIRST_INDICATOR, 0.0);
+            api().fmi3GetFloat64(f.ptr, &r, 1, &mut v, 1)
+        },
+    );
     let f = Fmu::me();
     f.init();
-    f.expect(ERROR, &["fmi3DoStep", "illegal call in state eventMode"], |f| f.step(0.0, 1e-3).0);
+    f.expect(
+        ERROR,
+        &["fmi3DoStep", "illegal call in state eventMode"],
+        |f| f.step(0.0, 1e-3).0,
+    );
     // Instantiation: a wrong token, a NULL name; NULL environment and logger are fine.
     let token = CString::new(instantiation_token()).unwrap();
     // SAFETY: valid or NULL strings; NULL callbacks are allowed.
     unsafe {
         let log = Box::<Log>::default();
         let env = std::ptr::from_ref(&*log).cast_mut().cast::<c_void>();
-        let bad = api().fmi3InstantiateModelExchange(c"n".as_ptr(), c"{x}".as_ptr(), std::ptr::null(), false, false, env, Some(log_message));
+        let bad = api().fmi3InstantiateModelExchange(
+            c"n".as_ptr(),
+            c"{x}".as_ptr(),
+            std::ptr::null(),
+            false,
+            false,
+            env,
+            Some(log_message),
+        );
         assert!(bad.is_null());
-        let bad = api().fmi3InstantiateModelExchange(std::ptr::null(), token.as_ptr(), std::ptr::null(), false, false, env, Some(log_message));
+        let bad = api().fmi3InstantiateModelExchange(
+            std::ptr::null(),
+            token.as_ptr(),
+            std::ptr::null(),
+            false,
+            false,
+            env,
+            Some(log_message),
+        );
         assert!(bad.is_null());
-        let said: Vec<String> = log.0.lock().unwrap().iter().map(|(_, m)| m.clone()).collect();
-        assert!(said[0].contains("wrong instantiationToken") && said[1].contains("instanceName"), "{said:?}");
-        let quiet = api().fmi3InstantiateCoSimulation(c"n".as_ptr(), token.as_ptr(), std::ptr::null(), false, true, true, true, std::ptr::null(), 0, std::ptr::null_mut(), None, None);
+        let said: Vec<String> = log
+            .0
+            .lock()
+            .unwrap()
+            .iter()
+            .map(|(_, m)| m.clone())
+            .collect();
+        assert!(
+            said[0].contains("wrong instantiationToken") && said[1].contains("instanceName"),
+            "{said:?}"
+        );
+        let quiet = api().fmi3InstantiateCoSimulation(
+            c"n".as_ptr(),
+            token.as_ptr(),
+            std::ptr::null(),
+            false,
+            true,
+            true,
+            true,
+            std::ptr::null(),
+            0,
+            std::ptr::null_mut(),
+            None,
+            None,
+        );
         assert!(!quiet.is_null());
-        assert_eq!(api().fmi3EnterInitializationMode(quiet, false, 0.0, 0.0, false, 0.0), OK);
+        assert_eq!(
+            api().fmi3EnterInitializationMode(quiet, false, 0.0, 0.0, false, 0.0),
+            OK
+        );
         assert_eq!(api().fmi3ExitInitializationMode(quiet), OK);
         api().fmi3FreeInstance(quiet);
     }
@@ -403,7 +565,10 @@ fn hostile_state_bytes_are_refused_and_a_true_state_continues_bit_identically() 
         let mut n = 0;
         assert_eq!(api().fmi3SerializedFMUStateSize(f.ptr, s, &mut n), OK);
         let mut bytes = vec![0u8; n];
-        assert_eq!(api().fmi3SerializeFMUState(f.ptr, s, bytes.as_mut_ptr(), n), OK);
+        assert_eq!(
+            api().fmi3SerializeFMUState(f.ptr, s, bytes.as_mut_ptr(), n),
+            OK
+        );
         let g = Fmu::cs();
         g.init();
         for hostile in [bytes[..n / 2].to_vec(), vec![0xAB; n], {
@@ -420,7 +585,10 @@ fn hostile_state_bytes_are_refused_and_a_true_state_continues_bit_identically() 
         let g = Fmu::cs();
         g.init();
         let mut t: fmi3FMUState = std::ptr::null_mut();
-        assert_eq!(api().fmi3DeserializeFMUState(g.ptr, bytes.as_ptr(), n, &mut t), OK);
+        assert_eq!(
+            api().fmi3DeserializeFMUState(g.ptr, bytes.as_ptr(), n, &mut t),
+            OK
+        );
         assert_eq!(api().fmi3SetFMUState(g.ptr, t), OK);
         for i in 300..600 {
             let t = f64::from(i) * 1e-3;
@@ -430,9 +598,15 @@ fn hostile_state_bytes_are_refused_and_a_true_state_continues_bit_identically() 
         assert_eq!(f.get(vr(Var::X)).to_bits(), g.get(vr(Var::X)).to_bits());
         assert_eq!(api().fmi3FreeFMUState(g.ptr, &mut t), OK);
         // (An error puts the instance in the error state: last.)
-        f.expect(ERROR, &["fmi3SerializeFMUState", "too small", "fmi3SerializedFMUStateSize"], |f| {
-            api().fmi3SerializeFMUState(f.ptr, s, bytes.as_mut_ptr(), 16)
-        });
+        f.expect(
+            ERROR,
+            &[
+                "fmi3SerializeFMUState",
+                "too small",
+                "fmi3SerializedFMUStateSize",
+            ],
+            |f| api().fmi3SerializeFMUState(f.ptr, s, bytes.as_mut_ptr(), 16),
+        );
         assert_eq!(api().fmi3FreeFMUState(f.ptr, &mut s), OK);
         assert!(s.is_null() && t.is_null());
     }
@@ -473,9 +647,25 @@ fn early_return_and_the_callback_see_each_event_and_change_nothing() {
         let env = std::ptr::from_ref(&heard).cast_mut().cast::<c_void>();
         // SAFETY: valid strings and callbacks; `heard` outlives the instance.
         let ptr = unsafe {
-            api().fmi3InstantiateCoSimulation(c"cb".as_ptr(), token.as_ptr(), std::ptr::null(), false, false, true, early_return, std::ptr::null(), 0, env, None, Some(intermediate_update))
+            api().fmi3InstantiateCoSimulation(
+                c"cb".as_ptr(),
+                token.as_ptr(),
+                std::ptr::null(),
+                false,
+                false,
+                true,
+                early_return,
+                std::ptr::null(),
+                0,
+                env,
+                None,
+                Some(intermediate_update),
+            )
         };
-        let f = Fmu { ptr, log: Box::default() };
+        let f = Fmu {
+            ptr,
+            log: Box::default(),
+        };
         f.init();
         assert_eq!(f.update(), OK);
         // SAFETY: a live instance.
@@ -515,11 +705,18 @@ fn early_return_and_the_callback_see_each_event_and_change_nothing() {
         // an early return is not the plain run's sum of steps): 1e-12 relative is a
         // thousand times that rounding (a few ULPs of t times |v| / |x|).
         for var in [Var::XMax, Var::XMin] {
-            assert_eq!(f.get(vr(var)).to_bits(), plain.get(vr(var)).to_bits(), "{var:?}");
+            assert_eq!(
+                f.get(vr(var)).to_bits(),
+                plain.get(vr(var)).to_bits(),
+                "{var:?}"
+            );
         }
         for var in [Var::X, Var::V, Var::EDissipated] {
             let (a, b) = (f.get(vr(var)), plain.get(vr(var)));
-            assert!((a - b).abs() <= 1e-12 * b.abs().max(1e-3), "{var:?}: {a} vs {b}");
+            assert!(
+                (a - b).abs() <= 1e-12 * b.abs().max(1e-3),
+                "{var:?}: {a} vs {b}"
+            );
         }
     }
 }
@@ -536,15 +733,22 @@ fn model_exchange_functions_see_the_same_model() {
         assert_eq!(api().fmi3GetNumberOfEventIndicators(f.ptr, &mut n), OK);
         assert_eq!(n, EVENT_INDICATORS);
         let mut z = vec![0.0; EVENT_INDICATORS];
-        assert_eq!(api().fmi3GetEventIndicators(f.ptr, z.as_mut_ptr(), z.len()), OK);
+        assert_eq!(
+            api().fmi3GetEventIndicators(f.ptr, z.as_mut_ptr(), z.len()),
+            OK
+        );
         // The indicators as Float64 variables are the same numbers.
         for (i, &zi) in z.iter().enumerate() {
             assert_eq!(f.get(FIRST_INDICATOR + i as u32), zi);
         }
-        f.expect(ERROR, &["fmi3GetContinuousStateDerivatives", "nx = 2", "has 3"], |f| {
-            let mut d = [0.0; 2];
-            api().fmi3GetContinuousStateDerivatives(f.ptr, d.as_mut_ptr(), 2)
-        });
+        f.expect(
+            ERROR,
+            &["fmi3GetContinuousStateDerivatives", "nx = 2", "has 3"],
+            |f| {
+                let mut d = [0.0; 2];
+                api().fmi3GetContinuousStateDerivatives(f.ptr, d.as_mut_ptr(), 2)
+            },
+        );
     }
     // The adjoint is the transpose of the directional derivative.
     let f = Fmu::me();
@@ -556,7 +760,17 @@ fn model_exchange_functions_see_the_same_model() {
         let mut column = [0.0; 3];
         // SAFETY: arrays of the counts given.
         let s = unsafe {
-            api().fmi3GetDirectionalDerivative(f.ptr, unknowns.as_ptr(), 3, known, 1, &1.0, 1, column.as_mut_ptr(), 3)
+            api().fmi3GetDirectionalDerivative(
+                f.ptr,
+                unknowns.as_ptr(),
+                3,
+                known,
+                1,
+                &1.0,
+                1,
+                column.as_mut_ptr(),
+                3,
+            )
         };
         assert_eq!(s, OK, "{:?}", f.messages());
         for i in 0..3 {
@@ -567,13 +781,26 @@ fn model_exchange_functions_see_the_same_model() {
     let mut adjoint = [0.0; 3];
     // SAFETY: arrays of the counts given.
     let s = unsafe {
-        api().fmi3GetAdjointDerivative(f.ptr, unknowns.as_ptr(), 3, knowns.as_ptr(), 3, seed.as_ptr(), 3, adjoint.as_mut_ptr(), 3)
+        api().fmi3GetAdjointDerivative(
+            f.ptr,
+            unknowns.as_ptr(),
+            3,
+            knowns.as_ptr(),
+            3,
+            seed.as_ptr(),
+            3,
+            adjoint.as_mut_ptr(),
+            3,
+        )
     };
     assert_eq!(s, OK, "{:?}", f.messages());
     for j in 0..3 {
         let expected: f64 = (0..3).map(|i| jacobian[i][j] * seed[i]).sum();
         // Same products, summed in the same order: equal to rounding of the sum.
-        assert!((adjoint[j] - expected).abs() <= 1e-12 * expected.abs().max(1.0), "{j}");
+        assert!(
+            (adjoint[j] - expected).abs() <= 1e-12 * expected.abs().max(1.0),
+            "{j}"
+        );
     }
     assert!(jacobian.iter().flatten().any(|&d| d != 0.0));
 }
@@ -637,7 +864,14 @@ fn random_call_sequences_never_panic() {
             // SAFETY: live instance, valid pointers for the counts given.
             let status = unsafe {
                 match next() % 14 {
-                    0 => api().fmi3EnterInitializationMode(f.ptr, next() % 2 == 0, v, 0.0, next() % 2 == 0, v),
+                    0 => api().fmi3EnterInitializationMode(
+                        f.ptr,
+                        next() % 2 == 0,
+                        v,
+                        0.0,
+                        next() % 2 == 0,
+                        v,
+                    ),
                     1 => api().fmi3ExitInitializationMode(f.ptr),
                     2 => f.set(r, v),
                     3 => f.step(v, values[(next() % 8) as usize]).0,

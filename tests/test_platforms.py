@@ -2,7 +2,7 @@
 
 - What a loader needs: binaries/linux64/QzsIsolator.so references no glibc symbol
   version above GLIBC_2.17 and links only the C runtime; binaries/win64/QzsIsolator.dll
-  imports only system DLLs; both export exactly the fmi2 functions of
+  imports only system DLLs; both export exactly the fmi2 and fmi3 functions of
   src/fmi/exports.map (the one export list, see build.rs) and nothing else.
 - The DLL run: tests/win64/fmi_master.c, a C master that drives an FMU binary through
   the FMI 2.0 C API, compiled with mingw-w64 and run under wine on the DLL, and
@@ -100,12 +100,17 @@ def test_archive_holds_linux64_and_win64_and_no_test_shim(fmu_file):
     assert not any("bcryptprimitives" in n.lower() for n in names)
 
 
-def test_exports_map_lists_every_fmi2_function_of_the_source():
+def test_exports_map_lists_every_fmi2_and_fmi3_function_of_the_source():
     source = (ROOT / "src" / "fmi" / "exports.rs").read_text()
     defined = set(re.findall(
         r'#\[unsafe\(no_mangle\)\]\s*pub\s+(?:unsafe\s+)?extern\s+"C"\s+fn\s+(fmi2\w+)', source))
     assert len(defined) >= 34, sorted(defined)
-    assert exported_names_of_map() == defined
+    # FMI 3.0: all 75 functions of fmi3Functions.h; each export is in the compile-time
+    # signature check (some are made by a macro, so the list is read from there).
+    fmi3 = set(re.findall(r"^\s*(fmi3\w+): fmi3\w+TYPE,",
+                          (ROOT / "src" / "fmi" / "fmi3" / "exports.rs").read_text(), re.M))
+    assert len(fmi3) == 75, sorted(fmi3)
+    assert exported_names_of_map() == defined | fmi3
 
 
 def test_linux64_needs_no_glibc_version_above_2_17(binaries):

@@ -804,7 +804,9 @@ pub unsafe extern "C" fn fmi2FreeFMUstate(
 ) -> fmi2Status {
     const F: &str = "fmi2FreeFMUstate";
     // SAFETY: the host passes NULL or a slot holding NULL or a state from this FMU.
-    with_instance(c, Function::FmuState, F, |_| unsafe { free_state(FMUstate, F) })
+    with_instance(c, Function::FmuState, F, |_| unsafe {
+        free_state(FMUstate, F)
+    })
 }
 
 #[unsafe(no_mangle)]
@@ -830,7 +832,13 @@ pub unsafe extern "C" fn fmi2SerializeFMUstate(
     const F: &str = "fmi2SerializeFMUstate";
     // SAFETY: the host passes a state from this FMU and a buffer of `size` bytes.
     with_instance(c, Function::FmuState, F, |_| unsafe {
-        serialize_state(FMUstate, serializedState.cast(), size, F, "fmi2SerializedFMUstateSize")
+        serialize_state(
+            FMUstate,
+            serializedState.cast(),
+            size,
+            F,
+            "fmi2SerializedFMUstateSize",
+        )
     })
 }
 
@@ -856,7 +864,11 @@ pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
 /// # Safety
 /// `slot` must be NULL (refused) or valid for reads and writes, holding NULL or a state
 /// from this library.
-pub(super) unsafe fn get_state(inst: &Instance, slot: *mut fmi2FMUstate, function: &str) -> Outcome {
+pub(super) unsafe fn get_state(
+    inst: &Instance,
+    slot: *mut fmi2FMUstate,
+    function: &str,
+) -> Outcome {
     if slot.is_null() {
         return Err(Failure::error(format!("{function}: FMUstate is NULL")));
     }
@@ -868,7 +880,11 @@ pub(super) unsafe fn get_state(inst: &Instance, slot: *mut fmi2FMUstate, functio
 ///
 /// # Safety
 /// `state` must be NULL (refused) or a live state from this library.
-pub(super) unsafe fn set_state(inst: &mut Instance, state: fmi2FMUstate, function: &str) -> Outcome {
+pub(super) unsafe fn set_state(
+    inst: &mut Instance,
+    state: fmi2FMUstate,
+    function: &str,
+) -> Outcome {
     // SAFETY: by the caller's contract.
     let state = unsafe { state_ref(state, function)? };
     if state.core.interface != inst.core.interface {
@@ -909,7 +925,11 @@ pub(super) unsafe fn free_state(slot: *mut fmi2FMUstate, function: &str) -> Outc
 ///
 /// # Safety
 /// `state` as for [`set_state`]; `size` NULL (refused) or writable.
-pub(super) unsafe fn serialized_size(state: fmi2FMUstate, size: *mut usize, function: &str) -> Outcome {
+pub(super) unsafe fn serialized_size(
+    state: fmi2FMUstate,
+    size: *mut usize,
+    function: &str,
+) -> Outcome {
     // SAFETY: by the caller's contract.
     let state = unsafe { state_ref(state, function)? };
     if size.is_null() {
@@ -959,8 +979,8 @@ pub(super) unsafe fn deserialize_state(
 ) -> Outcome {
     // SAFETY: by the caller's contract.
     let bytes = unsafe { input_slice(bytes, size, function, "serializedState")? };
-    let core = fmu_state::deserialize(bytes)
-        .map_err(|e| Failure::error(format!("{function}: {e}")))?;
+    let core =
+        fmu_state::deserialize(bytes).map_err(|e| Failure::error(format!("{function}: {e}")))?;
     if slot.is_null() {
         return Err(Failure::error(format!("{function}: FMUstate is NULL")));
     }

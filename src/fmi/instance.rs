@@ -4,6 +4,7 @@
 
 use super::logging::{LogCategory, Logger};
 use super::state_machine::MachineState;
+use super::status::Status;
 use super::variables::{
     self, BaseType, Causality, STATES, Var, format_real, integer_output, integer_parameter, lookup,
     real_output, real_parameter, set_integer_parameter,
@@ -15,7 +16,6 @@ use crate::simulation::{
     DEFAULT_TOLERANCE, EventRecord, ModelExchange, Outputs, Simulation, SimulationError,
 };
 use crate::solver::StepError;
-use super::status::Status;
 
 /// What a failed call reports: its status and a message naming the problem.
 #[derive(Debug, Clone, PartialEq)]
@@ -169,8 +169,7 @@ impl Instance {
     /// Logs a message under a debug category.
     pub fn log_debug(&self, category: LogCategory, message: impl FnOnce() -> String) {
         if self.logger.is_enabled(category) {
-            self.logger
-                .log(Status::Ok, category, &message());
+            self.logger.log(Status::Ok, category, &message());
         }
     }
 
@@ -823,11 +822,8 @@ impl Instance {
             format_real(bound),
             p.spring_model as i32
         );
-        self.logger.log(
-            Status::Warning,
-            LogCategory::StatusWarning,
-            &message,
-        );
+        self.logger
+            .log(Status::Warning, LogCategory::StatusWarning, &message);
     }
 }
 
@@ -969,8 +965,7 @@ impl Instance {
                 mode_name(mode_before),
                 mode_name(mode)
             );
-            self.logger
-                .log(Status::Ok, LogCategory::Events, &message);
+            self.logger.log(Status::Ok, LogCategory::Events, &message);
         }
         Ok(EventInfo {
             values_of_continuous_states_changed: changed,

@@ -717,7 +717,10 @@ pub unsafe extern "C" fn fmi3GetBoolean(
         nValues,
         |inst, vrs, values| {
             let mut buffer = [0i32; BOOLEAN_CHUNK];
-            for (vrs, values) in vrs.chunks(BOOLEAN_CHUNK).zip(values.chunks_mut(BOOLEAN_CHUNK)) {
+            for (vrs, values) in vrs
+                .chunks(BOOLEAN_CHUNK)
+                .zip(values.chunks_mut(BOOLEAN_CHUNK))
+            {
                 let ints = &mut buffer[..vrs.len()];
                 inst.inner.get_boolean(vrs, ints)?;
                 for (b, &i) in values.iter_mut().zip(ints.iter()) {
@@ -1463,7 +1466,8 @@ pub unsafe extern "C" fn fmi3SetContinuousStates(
     const F: &str = "fmi3SetContinuousStates";
     with_instance(instance, Function::SetContinuousStates, F, |inst| {
         // SAFETY: the host passes nContinuousStates values.
-        let x = unsafe { input_slice(continuousStates, nContinuousStates, F, "continuousStates[]")? };
+        let x =
+            unsafe { input_slice(continuousStates, nContinuousStates, F, "continuousStates[]")? };
         inst.inner.set_continuous_states(x)
     })
 }
@@ -1710,7 +1714,8 @@ pub unsafe extern "C" fn fmi3DoStep(
             if outputs_valid {
                 // SAFETY: checked non-NULL in the first round; the host's variables.
                 unsafe {
-                    *eventHandlingNeeded = round.event_mode_used && round.events > 0 && status == OK;
+                    *eventHandlingNeeded =
+                        round.event_mode_used && round.events > 0 && status == OK;
                     *terminateSimulation = round.terminate && status != OK;
                     *earlyReturn = early;
                     *lastSuccessfulTime = round.reached;

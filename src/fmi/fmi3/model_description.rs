@@ -46,7 +46,10 @@ fn value_reference(var: Var) -> u32 {
 }
 
 fn references(vars: &[Var]) -> String {
-    let refs: Vec<String> = vars.iter().map(|&v| value_reference(v).to_string()).collect();
+    let refs: Vec<String> = vars
+        .iter()
+        .map(|&v| value_reference(v).to_string())
+        .collect();
     refs.join(" ")
 }
 
@@ -155,11 +158,7 @@ fn model_description_with_token(token: &str) -> String {
             let _ = write!(a, r#" initial="{initial}""#);
         }
         if let Some(unit) = v.unit {
-            let _ = write!(
-                a,
-                r#" declaredType="{}""#,
-                type_name(unit, v.display_unit)
-            );
+            let _ = write!(a, r#" declaredType="{}""#, type_name(unit, v.display_unit));
         }
         if v.base_type != BaseType::Boolean {
             a.push_str(&range_attributes(v.var));
