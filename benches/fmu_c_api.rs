@@ -4,7 +4,7 @@
 //!
 //! - the default experiment: instantiate, setup (tolerance 1e-8, 0..2 s), initialize,
 //!   2000 `fmi2DoStep` of 1 ms with `fmi2GetReal` of four outputs after each, terminate,
-//!   free: time per run;
+//!   free: time per run; and the same through the FMI 3.0 functions;
 //! - one `fmi2DoStep` at 10 us communication steps, debug logging off: the mean over
 //!   the whole 2 s impact (200 000 calls, events included), with and without reading
 //!   four outputs after each step.
@@ -25,6 +25,8 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::{Duration, Instant};
 
 use criterion::{Criterion, criterion_group, criterion_main};
+use qzs_isolator::fmi::fmi3::model_description::instantiation_token;
+use std::ffi::{CStr, CString};
 use fmi_api::{Api, Instance, OK, vr};
 
 /// Counts allocations (and reallocations) made by this process's Rust code.
@@ -86,6 +88,76 @@ fn bench_default_run(c: &mut Criterion) {
     c.bench_function(
         "fmu_c_api/default run 2 s, 1 ms steps, GetReal x4, tol 1e-8",
         |b| b.iter(|| default_run(&fmu, &vrs)),
+    );
+}
+
+/// The same default run through the FMI 3.0 functions of the same library
+/// (fmi3InstantiateCoSimulation, fmi3EnterInitializationMode, fmi3DoStep,
+/// fmi3GetFloat64), without event mode or early return; returns the last outputs.
+fn default_run_fmi3(fmu: &fmi_sys::fmi3::Fmi3Binding, token: &CStr, vrs: &[u32; 4]) -> [f64; 4] {
+    let mut values = [0.0; 4];
+    // SAFETY: the FMI 3.0 calling sequence on one live instance, with valid strings and
+    // pointers for the counts given; a NULL environment and logger are allowed.
+    unsafe {
+        let inst = fmu.fmi3InstantiateCoSimulation(
+            c"bench3".as_ptr(),
+            token.as_ptr(),
+            std::ptr::null(),
+            false,
+            false,
+            false,
+            false,
+            std::ptr::null(),
+            0,
+            std::ptr::null_mut(),
+            None,
+            None,
+        );
+        assert!(!inst.is_null());
+        assert_eq!(
+            fmu.fmi3EnterInitializationMode(inst, true, TOLERANCE, 0.0, true, STOP),
+            0
+        );
+        assert_eq!(fmu.fmi3ExitInitializationMode(inst), 0);
+        let (mut event, mut terminate, mut early, mut last) = (false, false, false, 0.0);
+        for i in 0..2000u32 {
+            let t = f64::from(i) * DEFAULT_STEP;
+            let s = fmu.fmi3DoStep(
+                inst,
+                t,
+                DEFAULT_STEP,
+                true,
+                &mut event,
+                &mut terminate,
+                &mut early,
+                &mut last,
+            );
+            assert_eq!(s, 0);
+            let s = fmu.fmi3GetFloat64(inst, vrs.as_ptr(), 4, values.as_mut_ptr(), 4);
+            assert_eq!(s, 0);
+            black_box(&values);
+        }
+        assert_eq!(fmu.fmi3Terminate(inst), 0);
+        fmu.fmi3FreeInstance(inst);
+    }
+    values
+}
+
+fn bench_default_run_fmi3(c: &mut Criterion) {
+    // SAFETY: the FMU's library (as Api::open_release loads it).
+    let fmu = unsafe { fmi_sys::fmi3::Fmi3Binding::new(fmi_api::release_library()) }
+        .expect("FMU library with the fmi3 functions");
+    let token = CString::new(instantiation_token()).expect("no NUL");
+    let vrs = outputs();
+    let fmi2 = Api::open_release().expect("FMU library");
+    assert_eq!(
+        default_run_fmi3(&fmu, &token, &vrs),
+        default_run(&fmi2, &vrs),
+        "FMI 3.0 and 2.0 give the same outputs"
+    );
+    c.bench_function(
+        "fmu_c_api/fmi3 default run 2 s, 1 ms steps, GetFloat64 x4, tol 1e-8",
+        |b| b.iter(|| default_run_fmi3(&fmu, &token, &vrs)),
     );
 }
 
@@ -222,6 +294,6 @@ fn config() -> Criterion {
 criterion_group! {
     name = benches;
     config = config();
-    targets = allocation_check, bench_default_run, bench_small_steps
+    targets = allocation_check, bench_default_run, bench_default_run_fmi3, bench_small_steps
 }
 criterion_main!(benches);

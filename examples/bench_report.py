@@ -23,6 +23,8 @@ CRITERION = bs.REPO_ROOT / "target" / "criterion"
 BENCHES = [
     ("fmu_c_api/default run 2 s, 1 ms steps, GetReal x4, tol 1e-8", "C API: default run",
      "instantiate, setup, init, 2000 fmi2DoStep of 1 ms + fmi2GetReal of 4 outputs each, terminate, free"),
+    ("fmu_c_api/fmi3 default run 2 s, 1 ms steps, GetFloat64 x4, tol 1e-8", "C API: FMI 3.0 default run",
+     "the same through fmi3InstantiateCoSimulation .. fmi3DoStep + fmi3GetFloat64 .. fmi3FreeInstance"),
     ("fmu_c_api/one fmi2DoStep at 10 us steps", "C API: fmi2DoStep at 10 us",
      "mean over a whole 2 s impact (200 000 calls, events included), logging off"),
     ("fmu_c_api/one fmi2DoStep + GetReal x4 at 10 us steps", "C API: fmi2DoStep + GetReal x4 at 10 us",

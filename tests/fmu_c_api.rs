@@ -18,6 +18,11 @@ fn every_mandatory_function_is_exported_and_nothing_else() {
         .filter_map(|l| l.split_whitespace().nth(2))
         .collect();
     exported.sort_unstable();
+    // The FMI 3.0 set shares the binary (tests/fmi3_robustness.rs drives it): all 75
+    // functions of fmi3Functions.h, and nothing else beside the FMI 2.0 ones.
+    let (fmi3, exported): (Vec<&str>, Vec<&str>) =
+        exported.into_iter().partition(|n| n.starts_with("fmi3"));
+    assert_eq!(fmi3.len(), 75, "{fmi3:?}");
     let mut expected = MANDATORY_FUNCTIONS.to_vec();
     expected.sort_unstable();
     assert_eq!(exported, expected);
