@@ -25,9 +25,9 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::{Duration, Instant};
 
 use criterion::{Criterion, criterion_group, criterion_main};
+use fmi_api::{Api, Instance, OK, vr};
 use qzs_isolator::fmi::fmi3::model_description::instantiation_token;
 use std::ffi::{CStr, CString};
-use fmi_api::{Api, Instance, OK, vr};
 
 /// Counts allocations (and reallocations) made by this process's Rust code.
 struct Counting;
