@@ -101,3 +101,60 @@ def test_event_mode_and_early_return_change_nothing_but_where_the_master_looks(f
     v_at = np.interp(off_grid, early["time"], early["v"])
     at_event = np.isclose(x_at, 0.35, atol=1e-9) | np.isclose(x_at, 0.0, atol=1e-9) | (v_at == 0.0)
     assert at_event.all(), list(zip(off_grid, x_at, v_at))
+
+
+# ---------------------------------------------------------------------------------
+# The x86_64-windows binary run under wine through the FMI 3.0 functions
+# ---------------------------------------------------------------------------------
+
+def test_x86_64_windows_runs_the_fmi3_functions_like_x86_64_linux(fmu3):
+    """tests/win64/fmi3_master.c (an FMI 3.0 C master) on the DLL under wine and on
+    the .so: the default run in the three modes, the same bits on both platforms and
+    in every mode, and the same refusals. The wine setup is tests/test_platforms.py's."""
+    import subprocess
+
+    import test_platforms as P
+
+    work = P.WORK / "fmi3"
+    work.mkdir(parents=True, exist_ok=True)
+    with zipfile.ZipFile(fmu3) as z:
+        so, dll = work / "QzsIsolator.so", work / "QzsIsolator.dll"
+        so.write_bytes(z.read("binaries/x86_64-linux/QzsIsolator.so"))
+        dll.write_bytes(z.read("binaries/x86_64-windows/QzsIsolator.dll"))
+    P.compile_masters()  # the wine shim (bcryptprimitives.dll) next to the masters
+    src = H.REPO_ROOT / "tests" / "win64" / "fmi3_master.c"
+    exe, native = P.WORK / "fmi3_master.exe", P.WORK / "fmi3_master"
+    flags = ["-O2", "-std=c11", "-Wall", "-Wextra", "-Werror"]
+    P.run([P.MINGW_GCC, *flags, "-o", str(exe), str(src)])
+    P.run(["gcc", *flags, "-o", str(native), str(src), "-ldl", "-lm"])
+    token = fmpy.read_model_description(fmu3).instantiationToken
+    env = P.wine_env()
+
+    def on(platform, command):
+        if platform == "windows":
+            cmd = [P.WINE, str(exe), P.windows_path(dll), token, command]
+            p = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=900,
+                               cwd=P.WORK)
+        else:
+            cmd = [str(native), str(so), token, command]
+            p = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+        assert p.returncode == 0, f"{cmd} -> {p.returncode}\n{p.stdout}\n{p.stderr}"
+        return p.stdout.replace("\r\n", "\n")
+
+    try:
+        runs = {(platform, mode): on(platform, mode)
+                for platform in ("linux", "windows") for mode in ("plain", "events", "early")}
+        checks = {platform: on(platform, "checks") for platform in ("linux", "windows")}
+    finally:
+        subprocess.run(["/usr/lib/wine/wineserver", "-k"], env=env, capture_output=True,
+                       check=False)
+    values = {k: P.parse_run(v) for k, v in runs.items()}
+    reference = values[("linux", "plain")]
+    assert abs(reference["x_max"] - CASE2_X_MAX) < CASE2_TOL
+    for key, v in values.items():
+        for name in ("t", "x_max", "x_min", "x", "E_dissipated"):
+            assert v[name] == reference[name], (key, name)
+    # Event mode reports the 7 events of case 2 in 2 s; early return stops at each.
+    assert values[("windows", "events")]["events"] == values[("linux", "events")]["events"]
+    assert int(values[("windows", "early")]["early_returns"]) >= 4
+    assert checks["windows"] == checks["linux"] and "FAIL" not in checks["linux"]
