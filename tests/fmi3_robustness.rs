@@ -310,7 +310,9 @@ fn calling_sequence_is_the_standards() {
         (
             "fmi3SetContinuousStates",
             |f| unsafe {
-                let x = [0.0, 5.0, 0.0];
+                // The state as it is, so the call is valid wherever it is legal.
+                let mut x = vec![0.0; STATES.len()];
+                api().fmi3GetContinuousStates(f.ptr, x.as_mut_ptr(), x.len());
                 api().fmi3SetContinuousStates(f.ptr, x.as_ptr(), x.len())
             },
             [0, 0, 0, 0, 0, 0, 1, 0, 0],
@@ -318,7 +320,7 @@ fn calling_sequence_is_the_standards() {
         (
             "fmi3GetContinuousStates",
             |f| unsafe {
-                let mut x = [0.0; 3];
+                let mut x = vec![0.0; STATES.len()];
                 api().fmi3GetContinuousStates(f.ptr, x.as_mut_ptr(), x.len())
             },
             [0, 0, 0, 0, 0, 1, 1, 0, 0],
@@ -741,9 +743,10 @@ fn model_exchange_functions_see_the_same_model() {
         for (i, &zi) in z.iter().enumerate() {
             assert_eq!(f.get(FIRST_INDICATOR + i as u32), zi);
         }
+        let has = format!("has {}", STATES.len());
         f.expect(
             ERROR,
-            &["fmi3GetContinuousStateDerivatives", "nx = 2", "has 3"],
+            &["fmi3GetContinuousStateDerivatives", "nx = 2", &has],
             |f| {
                 let mut d = [0.0; 2];
                 api().fmi3GetContinuousStateDerivatives(f.ptr, d.as_mut_ptr(), 2)

@@ -98,6 +98,17 @@ pub(super) fn range_attributes(var: Var) -> String {
     a
 }
 
+/// The inputs an output depends on directly after initialization: `ModelStructure`'s
+/// `Outputs` dependencies, in FMI 2.0 and in FMI 3.0. (After initialization the only
+/// known an output can depend on directly is the input.)
+pub(super) fn direct_inputs(var: Var) -> &'static [Var] {
+    if output_dependencies(var).0 {
+        &[Var::ABase]
+    } else {
+        &[]
+    }
+}
+
 /// The complete `modelDescription.xml`.
 pub fn model_description_xml() -> String {
     model_description_with_guid(guid())
@@ -182,13 +193,11 @@ fn model_description_with_guid(guid: &str) -> String {
         .collect();
     let _ = writeln!(w, "    <Outputs>");
     for v in &outputs {
-        // After initialization the only known an output can depend on directly is the input.
-        let (direct, _) = output_dependencies(v.var);
-        let deps = if direct {
-            index_of(Var::ABase).to_string()
-        } else {
-            String::new()
-        };
+        let deps: Vec<String> = direct_inputs(v.var)
+            .iter()
+            .map(|&d| index_of(d).to_string())
+            .collect();
+        let deps = deps.join(" ");
         let _ = writeln!(
             w,
             r#"      <Unknown index="{}" dependencies="{deps}"/>"#,

@@ -7,8 +7,8 @@
 
 use super::{Extra, TIME_VALUE_REFERENCE};
 use crate::fmi::model_description::{
-    MODEL_IDENTIFIER, UNITS, UnitDefinition, escape, guid_of, log_categories, range_attributes,
-    unit_definitions,
+    MODEL_IDENTIFIER, UNITS, UnitDefinition, direct_inputs, escape, guid_of, log_categories,
+    range_attributes, unit_definitions,
 };
 use crate::fmi::variables::{
     BaseType, Causality, STATES, VARIABLES, Var, derivative_dependencies, output_dependencies,
@@ -190,14 +190,7 @@ fn model_description_with_token(token: &str) -> String {
         .filter(|v| v.causality == Causality::Output)
         .collect();
     for v in &outputs {
-        // As in FMI 2.0: after initialization an output depends directly on the input
-        // or on nothing the importer sets.
-        let (direct, _) = output_dependencies(v.var);
-        let deps = if direct {
-            references(&[Var::ABase])
-        } else {
-            String::new()
-        };
+        let deps = references(direct_inputs(v.var));
         let _ = writeln!(
             w,
             r#"    <Output valueReference="{}" dependencies="{deps}"/>"#,
