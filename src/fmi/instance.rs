@@ -4,6 +4,7 @@
 
 use super::logging::{LogCategory, Logger};
 use super::state_machine::MachineState;
+use super::status::Status;
 use super::variables::{
     self, BaseType, Causality, STATES, Var, format_real, integer_output, integer_parameter, lookup,
     real_output, real_parameter, set_integer_parameter,
@@ -16,26 +17,25 @@ use crate::simulation::{
     SimulationError,
 };
 use crate::solver::StepError;
-use fmi_sys::fmi2;
 
 /// What a failed call reports: its status and a message naming the problem.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Failure {
-    pub status: fmi2::fmi2Status,
+    pub status: Status,
     pub message: String,
 }
 
 impl Failure {
     pub fn error(message: impl Into<String>) -> Self {
         Self {
-            status: fmi2::fmi2Status_fmi2Error,
+            status: Status::Error,
             message: message.into(),
         }
     }
 
     pub fn discard(message: impl Into<String>) -> Self {
         Self {
-            status: fmi2::fmi2Status_fmi2Discard,
+            status: Status::Discard,
             message: message.into(),
         }
     }
@@ -176,8 +176,7 @@ impl Instance {
     /// Logs a message under a debug category.
     pub fn log_debug(&self, category: LogCategory, message: impl FnOnce() -> String) {
         if self.logger.is_enabled(category) {
-            self.logger
-                .log(fmi2::fmi2Status_fmi2OK, category, &message());
+            self.logger.log(Status::Ok, category, &message());
         }
     }
 
@@ -542,7 +541,10 @@ impl Instance {
             }
             return Ok(());
         }
-        if self.core.machine != MachineState::StepComplete {
+        if matches!(
+            self.core.machine,
+            MachineState::Instantiated | MachineState::InitializationMode
+        ) {
             // Before or during initialization the simulation is (re)built on demand.
             self.core.simulation = None;
             return Ok(());
@@ -709,18 +711,20 @@ impl Instance {
 
     /// Advances from `current` by `step` to exactly `current + step`.
     pub fn do_step(&mut self, current: f64, step: f64) -> Outcome {
+        self.begin_step(current, step)
+            .and_then(|target| self.step_to(target, false))
+            .map(|_| ())
+    }
+
+    /// Checks a step from `current` by `step` and returns the time it ends at.
+    pub fn begin_step(&mut self, current: f64, step: f64) -> Outcome<f64> {
         if !(step.is_finite() && step > 0.0) {
             return Err(Failure::error(format!(
                 "fmi2DoStep: communicationStepSize = {step} must be positive and finite"
             )));
         }
         let stop_time = self.core.stop_time;
-        let logger_events = self.logger.is_enabled(LogCategory::Events);
-        if self.core.simulation.is_none() {
-            self.simulation("fmi2DoStep")?;
-        }
-        let sim = self.core.simulation.as_mut().expect("built above");
-        let now = sim.time();
+        let now = self.simulation("fmi2DoStep")?.time();
         if !current.is_finite() || (current - now).abs() > TIME_MATCH_TOLERANCE * now.abs().max(1.0)
         {
             return Err(Failure::error(format!(
@@ -738,17 +742,35 @@ impl Instance {
                 "fmi2DoStep: a step to t = {target} s goes past the stop time {stop} s"
             )));
         }
+        Ok(target)
+    }
+
+    /// The body of a step checked by [`Self::begin_step`]: advances to `target`, or with
+    /// `stop_at_event` to the first event before it (FMI 3.0's early return).
+    pub fn step_to(&mut self, target: f64, stop_at_event: bool) -> Outcome<StepEnd> {
+        let logger_events = self.logger.is_enabled(LogCategory::Events);
+        if self.core.simulation.is_none() {
+            self.simulation("fmi2DoStep")?;
+        }
+        let sim = self.core.simulation.as_mut().expect("built above");
         let logger = &self.logger;
-        let mut result = sim.advance_to(target, |e| {
+        let mut events = 0usize;
+        let mut on_event = |e: &EventRecord| {
+            events += 1;
             if logger_events {
                 log_event(logger, e);
             }
-        });
-        // The input derivatives were for this step: from here the inputs are held at
-        // the values their polynomials reached.
+        };
+        let mut result = if stop_at_event {
+            sim.advance_to_first_event(target, &mut on_event)
+        } else {
+            sim.advance_to(target, &mut on_event).map(|()| false)
+        };
+        // The input derivatives were for this step: once it is complete, the inputs are
+        // held at the values their polynomials reached.
         let interpolated = !(sim.inputs().a_base.is_held() && sim.inputs().f_ext.is_held());
-        if result.is_ok() && interpolated {
-            result = sim.hold_inputs().map(|_| ());
+        if interpolated && matches!(result, Ok(false)) {
+            result = sim.hold_inputs().map(|_| false);
         }
         // On an error the simulation is at the last consistent point it reached.
         let reached = sim.time();
@@ -759,11 +781,11 @@ impl Instance {
         // integrator itself never accepts a non-finite state.
         let c = &mut self.core;
         match result {
-            Ok(()) => {
-                c.last_successful_time = target;
+            Ok(early) => {
+                c.last_successful_time = reached;
                 c.terminate_requested = false;
                 self.warn_once_outside_the_valid_range("fmi2DoStep");
-                Ok(())
+                Ok(StepEnd { early, events })
             }
             // fmi2Discard: the step got as far as `reached`. Past a used-up step budget
             // a shorter communication step gets further (the budget is per call); past
@@ -790,6 +812,14 @@ impl Instance {
     pub fn last_successful_time(&self) -> f64 {
         self.core.last_successful_time
     }
+}
+
+/// How a step ended: at an event before its end (`early`, only when asked to stop
+/// there), and how many events it located.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct StepEnd {
+    pub early: bool,
+    pub events: usize,
 }
 
 /// The failure of a value reference that is unknown or not a Real.
@@ -839,7 +869,7 @@ fn log_event(logger: &Logger, e: &EventRecord) {
         mode_name(e.mode_before),
         mode_name(e.mode_after)
     );
-    logger.log(fmi2::fmi2Status_fmi2OK, LogCategory::Events, &message);
+    logger.log(Status::Ok, LogCategory::Events, &message);
 }
 
 impl Instance {
@@ -949,11 +979,8 @@ impl Instance {
             format_real(bound),
             p.spring_model as i32
         );
-        self.logger.log(
-            fmi2::fmi2Status_fmi2Warning,
-            LogCategory::StatusWarning,
-            &message,
-        );
+        self.logger
+            .log(Status::Warning, LogCategory::StatusWarning, &message);
     }
 }
 
@@ -1095,8 +1122,7 @@ impl Instance {
                 mode_name(mode_before),
                 mode_name(mode)
             );
-            self.logger
-                .log(fmi2::fmi2Status_fmi2OK, LogCategory::Events, &message);
+            self.logger.log(Status::Ok, LogCategory::Events, &message);
         }
         Ok(EventInfo {
             values_of_continuous_states_changed: changed,
