@@ -2,12 +2,17 @@
 //! located events, running extremes and the outputs of SPEC section 2.
 //!
 //! The integrator steps on its own grid, independent of the times the caller asks
-//! for: while the parameters and the base acceleration stay unchanged, a step may run
-//! past the requested time and the state there is taken from the dense output. Only
-//! when an input changes does the integrator restart, from the state at that time.
-//! The results therefore do not depend on how a co-simulation master slices time,
-//! and a master with small communication steps costs one dense-output evaluation per
-//! step instead of a restart.
+//! for: while the parameters and the inputs stay unchanged, a step may run past the
+//! requested time and the state there is taken from the dense output. Only when an
+//! input changes does the integrator restart, from the state at that time. The
+//! results therefore do not depend on how a co-simulation master slices time, and a
+//! master with small communication steps costs one dense-output evaluation per step
+//! instead of a restart.
+//!
+//! The inputs (`a_base`, `F_ext`) are held, or follow the Taylor polynomial a master
+//! gives with their derivatives ([`input`]); the model sees them as the drive
+//! acceleration of the coupling form ([`crate::model::coupling`]). The base's own
+//! motion comes from the frame that moves with the drive, integrated exactly.
 
 use crate::model::coupling::{self, Frame};
 use crate::model::dynamics::{self, DISSIPATED, Event, MAX_EVENTS, Mode, STATE_LEN, State, V, X};
@@ -1114,7 +1119,7 @@ pub mod column {
 
 /// Partial derivatives of a quantity with respect to the continuous states of Model
 /// Exchange `(x, v, E_dissipated, x_base, v_base)` and the inputs `(a_base, F_ext)`,
-/// in the order of [`column`].
+/// in the order of [`mod@column`].
 pub type Sensitivity = nalgebra::RowSVector<f64, { column::COUNT }>;
 
 /// Number of Model Exchange states: the body's `[x, v, E_dissipated]` and the base's
@@ -1147,7 +1152,7 @@ pub struct Sensitivities {
     pub derivatives: [Sensitivity; ME_STATE_LEN],
 }
 
-mod input;
+pub mod input;
 
 pub mod model_exchange;
 mod persist;
