@@ -1604,28 +1604,31 @@ pub unsafe extern "C" fn fmi3EnterStepMode(instance: fmi3Instance) -> fmi3Status
     })
 }
 
-/// Where one round of a step ended (see [`fmi3DoStep`]).
-#[derive(Default)]
-struct Round {
-    target: f64,
-    /// Stopped at an event before `target`.
-    at_event: bool,
-    events: usize,
-    reached: f64,
-    /// Copied out for the callback, which is called with no reference to the instance.
-    callback: fmi3IntermediateUpdateCallback,
-    environment: fmi3InstanceEnvironment,
-    early_return_allowed: bool,
-    event_mode_used: bool,
-    terminate: bool,
-}
+/// The intermediate-update callback to call after a round that stopped at an event:
+/// (callback, environment, event time, whether the step may return early there).
+type PendingUpdate = (
+    unsafe extern "C" fn(
+        fmi3InstanceEnvironment,
+        fmi3Float64,
+        fmi3Boolean,
+        fmi3Boolean,
+        fmi3Boolean,
+        fmi3Boolean,
+        *mut fmi3Boolean,
+        *mut fmi3Float64,
+    ),
+    fmi3InstanceEnvironment,
+    f64,
+    bool,
+);
 
-/// fmi3DoStep. The step runs in rounds that end at events (when the importer may
-/// return early or wants intermediate updates): after each, the `intermediateUpdate`
-/// callback (if any) hears of the event, outside any borrow of the instance; with
-/// early return allowed the step returns there (`earlyReturn`, `lastSuccessfulTime` =
-/// the event time), otherwise the next round goes on to the same target. The results
-/// are those of one uninterrupted step (`Simulation::advance_to_first_event`).
+/// fmi3DoStep. The step runs in rounds that end at events when the importer may
+/// return early or wants intermediate updates: after such a round the
+/// `intermediateUpdate` callback (if any) hears of the event, outside any borrow of the
+/// instance; with early return allowed the step returns there (`earlyReturn`,
+/// `lastSuccessfulTime` = the event time), otherwise the next round goes on to the
+/// same target. The results are those of one uninterrupted step
+/// (`Simulation::advance_to_first_event`). Without either, one round does it all.
 ///
 /// `eventHandlingNeeded` (only with eventModeUsed): the step located a friction event
 /// (a stop, sticking, a turn or a friction-law kink), so the importer learns of it;
@@ -1642,85 +1645,70 @@ pub unsafe extern "C" fn fmi3DoStep(
     lastSuccessfulTime: *mut fmi3Float64,
 ) -> fmi3Status {
     const F: &str = "fmi3DoStep";
-    let mut round = Round::default();
+    let mut target = f64::NAN;
+    let mut events = 0usize;
     let mut first = true;
-    // The output pointers were checked (non-NULL): they are written at the end.
-    let mut outputs_valid = false;
     loop {
+        let mut pending: Option<PendingUpdate> = None;
         let status = with_instance(instance, Function::DoStep, F, |inst| {
+            let handle = out_ptr(eventHandlingNeeded, F, "eventHandlingNeeded")?;
+            let terminate = out_ptr(terminateSimulation, F, "terminateSimulation")?;
+            let early = out_ptr(earlyReturn, F, "earlyReturn")?;
+            let last = out_ptr(lastSuccessfulTime, F, "lastSuccessfulTime")?;
             if first {
-                for (p, what) in [
-                    (eventHandlingNeeded, "eventHandlingNeeded"),
-                    (terminateSimulation, "terminateSimulation"),
-                    (earlyReturn, "earlyReturn"),
-                ] {
-                    out_ptr(p, F, what)?;
-                }
-                out_ptr(lastSuccessfulTime, F, "lastSuccessfulTime")?;
-                outputs_valid = true;
-                round.reached = inst.inner.last_successful_time();
                 inst.co_simulation_only(F)?;
-                round.target = inst
+                target = inst
                     .inner
                     .begin_step(currentCommunicationPoint, communicationStepSize)?;
-                round.callback = inst.intermediate_update;
-                round.environment = inst.environment;
-                round.early_return_allowed = inst.early_return_allowed;
-                round.event_mode_used = inst.event_mode_used;
             }
-            let stop_at_events = round.early_return_allowed || round.callback.is_some();
-            let result = inst.inner.step_to(round.target, stop_at_events);
-            round.reached = inst.inner.last_successful_time();
-            round.terminate = inst.inner.core.terminate_requested;
+            let stop_at_events = inst.early_return_allowed || inst.intermediate_update.is_some();
+            let result = inst.inner.step_to(target, stop_at_events);
+            // Written whatever the outcome (a discarded step tells how far it got).
+            *last = inst.inner.last_successful_time();
+            *terminate = result.is_err() && inst.inner.core.terminate_requested;
+            *early = false;
+            *handle = false;
             let end = result?;
-            round.at_event = end.early;
-            round.events += end.events;
+            events += end.events;
+            *handle = inst.event_mode_used && events > 0;
+            if end.early {
+                *early = inst.early_return_allowed;
+                if let Some(callback) = inst.intermediate_update {
+                    pending = Some((callback, inst.environment, *last, inst.early_return_allowed));
+                }
+            }
             Ok(())
         });
         first = false;
-        let finished = status != OK || !round.at_event;
-        let mut early = false;
-        if !finished {
-            if let Some(callback) = round.callback {
-                let mut requested = false;
-                let mut requested_time = round.reached;
-                // SAFETY: `instance` is live (the call above succeeded on it) and no
-                // reference to it is held here; the flag is written through the raw
-                // pointer, so the callback may call back into the FMU (the table then
-                // allows only what Intermediate Update Mode allows).
-                unsafe { (*instance.cast::<Fmi3Instance>()).in_intermediate_update = true };
-                // SAFETY: the host's callback, called as fmi3FunctionTypes.h declares
-                // it, with pointers to two locals that outlive the call.
-                unsafe {
-                    callback(
-                        round.environment,
-                        round.reached,
-                        false,
-                        false,
-                        false,
-                        round.early_return_allowed,
-                        &mut requested,
-                        &mut requested_time,
-                    );
-                }
-                // SAFETY: as above.
-                unsafe { (*instance.cast::<Fmi3Instance>()).in_intermediate_update = false };
-            }
-            // Early return is allowed: return at the event (whether or not the
-            // callback asked for it: the event time is the earliest it could ask for).
-            early = round.early_return_allowed;
+        let Some((callback, environment, time, may_return)) = pending else {
+            return status;
+        };
+        let mut requested = false;
+        let mut requested_time = time;
+        // SAFETY: `instance` is live (the call above succeeded on it) and no reference
+        // to it is held here; the flag is written through the raw pointer, so the
+        // callback may call back into the FMU (the table then allows only what
+        // Intermediate Update Mode allows).
+        unsafe { (*instance.cast::<Fmi3Instance>()).in_intermediate_update = true };
+        // SAFETY: the host's callback, called as fmi3FunctionTypes.h declares it, with
+        // pointers to two locals that outlive the call.
+        unsafe {
+            callback(
+                environment,
+                time,
+                false,
+                false,
+                false,
+                may_return,
+                &mut requested,
+                &mut requested_time,
+            );
         }
-        if finished || early {
-            if outputs_valid {
-                // SAFETY: checked non-NULL in the first round; the host's variables.
-                unsafe {
-                    *eventHandlingNeeded =
-                        round.event_mode_used && round.events > 0 && status == OK;
-                    *terminateSimulation = round.terminate && status != OK;
-                    *earlyReturn = early;
-                    *lastSuccessfulTime = round.reached;
-                }
-            }
+        // SAFETY: as above.
+        unsafe { (*instance.cast::<Fmi3Instance>()).in_intermediate_update = false };
+        // Early return is allowed: the step returns at the event (whether or not the
+        // callback asked: the event time is the earliest it could ask for).
+        if may_return {
             return status;
         }
     }
