@@ -12,21 +12,20 @@ use qzs_isolator::fmi::model_description::guid;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 use std::ffi::CString;
-use std::sync::atomic::{AtomicU64, Ordering};
 
 /// Counts the allocations made by the thread that switched counting on.
 struct Counting;
 
-static ALLOCATIONS: AtomicU64 = AtomicU64::new(0);
-
 thread_local! {
     /// Const-initialized and without destructor: reading it never allocates.
     static COUNTING: Cell<bool> = const { Cell::new(false) };
+    // Per thread too: the tests run in parallel, each counts only its own.
+    static ALLOCATIONS: Cell<u64> = const { Cell::new(0) };
 }
 
 fn note_allocation() {
     if COUNTING.try_with(Cell::get).unwrap_or(false) {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        let _ = ALLOCATIONS.try_with(|n| n.set(n.get() + 1));
     }
 }
 
@@ -58,11 +57,11 @@ static ALLOCATOR: Counting = Counting;
 
 /// The allocations `f` makes on this thread.
 fn allocations_in(f: impl FnOnce()) -> u64 {
-    let before = ALLOCATIONS.load(Ordering::Relaxed);
+    let before = ALLOCATIONS.get();
     COUNTING.set(true);
     f();
     COUNTING.set(false);
-    ALLOCATIONS.load(Ordering::Relaxed) - before
+    ALLOCATIONS.get() - before
 }
 
 const X: [u32; 10] = [300, 301, 302, 303, 304, 305, 306, 307, 308, 309];
@@ -148,4 +147,110 @@ fn do_step_and_a_whole_co_simulation_step_do_not_allocate() {
 
     // SAFETY: freed once.
     unsafe { fmi2FreeInstance(c) };
+}
+
+/// The same for the FMI 3.0 functions, with event mode and early return on: a master
+/// that returns early at each event, handles it in event mode and goes on. Apart from
+/// the one range warning (formatted, and renamed to the FMI 3.0 function, once per
+/// run), nothing allocates.
+#[test]
+fn fmi3_steps_with_event_mode_and_early_return_do_not_allocate() {
+    use fmi_sys::fmi3::fmi3Status_fmi3OK as OK3;
+    use qzs_isolator::fmi::fmi3::exports::*;
+    use qzs_isolator::fmi::fmi3::model_description::instantiation_token;
+    let token = CString::new(instantiation_token()).unwrap();
+    // SAFETY: valid strings; a NULL environment and logger and no callback are allowed.
+    let c = unsafe {
+        fmi3InstantiateCoSimulation(
+            c"no_allocation3".as_ptr(),
+            token.as_ptr(),
+            std::ptr::null(),
+            false,
+            false,
+            true,
+            true,
+            std::ptr::null(),
+            0,
+            std::ptr::null_mut(),
+            None,
+            None,
+        )
+    };
+    assert!(!c.is_null());
+    let mut flags = [false; 5];
+    let mut next_time = 0.0;
+    let mut update = || {
+        let [a, b, d, e, f] = &mut flags;
+        // SAFETY: a live instance and valid output pointers.
+        unsafe { fmi3UpdateDiscreteStates(c, a, b, d, e, f, &mut next_time) }
+    };
+    // SAFETY: a live instance.
+    unsafe {
+        assert_eq!(
+            fmi3EnterInitializationMode(c, true, 1e-8, 0.0, false, 0.0),
+            OK3
+        );
+        assert_eq!(fmi3ExitInitializationMode(c), OK3);
+        assert_eq!(update(), OK3);
+        assert_eq!(fmi3EnterStepMode(c), OK3);
+    }
+    let h = 1e-3;
+    let (mut t, mut i, mut events) = (0.0f64, 0u32, 0);
+    let mut outputs = [0.0; 10];
+    let mut stuck = false;
+    let mut co_simulate = |to: u32| {
+        allocations_in(|| {
+            while i < to {
+                let next = f64::from(i + 1) * h;
+                let a_base = 40.0 * (25.0 * t).sin();
+                let (mut handle, mut terminate, mut early, mut last) = (false, false, false, 0.0);
+                // SAFETY: a live instance, arrays and outputs of the sizes given.
+                unsafe {
+                    assert_eq!(fmi3SetFloat64(c, &A_BASE, 1, &a_base, 1), OK3);
+                    let s = fmi3DoStep(
+                        c,
+                        t,
+                        next - t,
+                        true,
+                        &mut handle,
+                        &mut terminate,
+                        &mut early,
+                        &mut last,
+                    );
+                    assert_eq!(s, OK3);
+                    assert_eq!(
+                        fmi3GetFloat64(c, X.as_ptr(), X.len(), outputs.as_mut_ptr(), 10),
+                        OK3
+                    );
+                    assert_eq!(fmi3GetBoolean(c, &STUCK, 1, &mut stuck, 1), OK3);
+                    if handle {
+                        events += 1;
+                        assert_eq!(fmi3EnterEventMode(c), OK3);
+                        assert_eq!(update(), OK3);
+                        assert_eq!(fmi3EnterStepMode(c), OK3);
+                    }
+                }
+                if early {
+                    t = last;
+                } else {
+                    t = next;
+                    i += 1;
+                }
+            }
+        })
+    };
+    // The first 1000 steps include the range warning: measured 8 (the FMI 2.0 path's
+    // 6, and the message renamed to the FMI 3.0 function); 10 leaves room for a
+    // longer message, not for a per-step allocation (1000 steps).
+    let first = co_simulate(1000);
+    assert!(first <= 10, "{first} allocations in the first 1000 steps");
+    let rest = co_simulate(3000);
+    assert_eq!(rest, 0, "allocations in 2000 steps after the warning");
+    assert!(
+        events > 0,
+        "the base excitation makes the body slide and stop"
+    );
+    assert!(outputs.iter().all(|v| v.is_finite()));
+    // SAFETY: freed once.
+    unsafe { fmi3FreeInstance(c) };
 }
