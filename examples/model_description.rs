@@ -7,7 +7,14 @@
 use qzs_isolator::fmi::model_description::{documentation_html, model_description_xml};
 
 fn main() {
-    if std::env::args().any(|a| a == "--fmi3") {
+    let fmi3 = std::env::args().any(|a| a == "--fmi3");
+    let html = std::env::args().any(|a| a == "--html");
+    if fmi3 && html {
+        print!(
+            "{}",
+            qzs_isolator::fmi::fmi3::model_description::documentation_html()
+        );
+    } else if fmi3 {
         print!(
             "{}",
             qzs_isolator::fmi::fmi3::model_description::model_description_xml()

@@ -158,3 +158,13 @@ def test_x86_64_windows_runs_the_fmi3_functions_like_x86_64_linux(fmu3):
     assert values[("windows", "events")]["events"] == values[("linux", "events")]["events"]
     assert int(values[("windows", "early")]["early_returns"]) >= 4
     assert checks["windows"] == checks["linux"] and "FAIL" not in checks["linux"]
+
+
+def test_documentation_names_the_fmi3_platforms_and_token(fmu3):
+    html = zipfile.ZipFile(fmu3).read("documentation/index.html").decode()
+    token = fmpy.read_model_description(fmu3).instantiationToken
+    assert "An FMI 3.0 model" in html and f"instantiationToken <code>{token}</code>" in html
+    for entry in ("binaries/x86_64-linux/QzsIsolator.so",
+                  "binaries/x86_64-windows/QzsIsolator.dll", "event_indicator_0"):
+        assert entry in html
+    assert "linux64" not in html and "win64" not in html and "fmi2" not in html

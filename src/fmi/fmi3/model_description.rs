@@ -235,3 +235,45 @@ fn model_description_with_token(token: &str) -> String {
     let _ = writeln!(w, "</fmiModelDescription>");
     x
 }
+
+/// `documentation/index.html` of the FMI 3.0 archive: the FMI 2.0 page (one text of
+/// the model, its equations and its variable table) with what differs named for FMI
+/// 3.0: the version, the instantiation token, the platform folders, the function that
+/// takes the tolerance, and FMI 3.0's extra variables.
+pub fn documentation_html() -> String {
+    let mut html = crate::fmi::model_description::documentation_html();
+    let token = instantiation_token();
+    let guid = crate::fmi::model_description::guid();
+    for (fmi2, fmi3) in [
+        ("An FMI 2.0 model", "An FMI 3.0 model".to_owned()),
+        (
+            &format!("GUID <code>{guid}</code>"),
+            format!("instantiationToken <code>{token}</code>"),
+        ),
+        ("binaries/linux64/", "binaries/x86_64-linux/".to_owned()),
+        ("binaries/win64/", "binaries/x86_64-windows/".to_owned()),
+        (
+            "binaries/darwin64/QzsIsolator.dylib</code>",
+            "binaries/x86_64-darwin/QzsIsolator.dylib</code> (aarch64-darwin on Apple silicon)"
+                .to_owned(),
+        ),
+        (
+            "<code>darwin64</code>",
+            "<code>x86_64-darwin</code>".to_owned(),
+        ),
+        (
+            "fmi2SetupExperiment",
+            "fmi3EnterInitializationMode".to_owned(),
+        ),
+    ] {
+        html = html.replace(fmi2, &fmi3);
+    }
+    let extras = format!(
+        "<h2>FMI 3.0</h2>\n<p>Besides the variables below: <code>time</code> (value reference \
+         {TIME_VALUE_REFERENCE}, the independent variable) and the Model Exchange event \
+         indicators <code>event_indicator_0</code> .. (value references from {}). \
+         Co-Simulation has event mode and early return at friction events.</p>\n<h2>Variables</h2>",
+        super::FIRST_INDICATOR
+    );
+    html.replacen("<h2>Variables</h2>", &extras, 1)
+}
