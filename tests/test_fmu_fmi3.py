@@ -95,7 +95,9 @@ def test_event_mode_and_early_return_change_nothing_but_where_the_master_looks(f
     grid = np.round(plain["time"] / 2e-3)
     assert np.allclose(plain["time"], grid * 2e-3)
     off_grid = early["time"][~np.isclose(early["time"] / 2e-3, np.round(early["time"] / 2e-3))]
-    assert len(off_grid) >= 4, off_grid  # stops and kinks of case 2 in 2 s
+    # Case 2's 7 events in 2 s (kinks and stops), each sampled twice by fmpy: after
+    # the step that returned early and after the event handling.
+    assert len(np.unique(off_grid)) == 7, off_grid
     # Each of them is an event of the trajectory: x_star crossings and stops.
     x_at = np.interp(off_grid, early["time"], early["x"])
     v_at = np.interp(off_grid, early["time"], early["v"])
