@@ -95,7 +95,9 @@ def test_event_mode_and_early_return_change_nothing_but_where_the_master_looks(f
     grid = np.round(plain["time"] / 2e-3)
     assert np.allclose(plain["time"], grid * 2e-3)
     off_grid = early["time"][~np.isclose(early["time"] / 2e-3, np.round(early["time"] / 2e-3))]
-    assert len(off_grid) >= 4, off_grid  # stops and kinks of case 2 in 2 s
+    # Case 2's 7 events in 2 s (kinks and stops), each sampled twice by fmpy: after
+    # the step that returned early and after the event handling.
+    assert len(np.unique(off_grid)) == 7, off_grid
     # Each of them is an event of the trajectory: x_star crossings and stops.
     x_at = np.interp(off_grid, early["time"], early["x"])
     v_at = np.interp(off_grid, early["time"], early["v"])
@@ -158,3 +160,13 @@ def test_x86_64_windows_runs_the_fmi3_functions_like_x86_64_linux(fmu3):
     assert values[("windows", "events")]["events"] == values[("linux", "events")]["events"]
     assert int(values[("windows", "early")]["early_returns"]) >= 4
     assert checks["windows"] == checks["linux"] and "FAIL" not in checks["linux"]
+
+
+def test_documentation_names_the_fmi3_platforms_and_token(fmu3):
+    html = zipfile.ZipFile(fmu3).read("documentation/index.html").decode()
+    token = fmpy.read_model_description(fmu3).instantiationToken
+    assert "An FMI 3.0 model" in html and f"instantiationToken <code>{token}</code>" in html
+    for entry in ("binaries/x86_64-linux/QzsIsolator.so",
+                  "binaries/x86_64-windows/QzsIsolator.dll", "event_indicator_0"):
+        assert entry in html
+    assert "linux64" not in html and "win64" not in html and "fmi2" not in html
