@@ -903,3 +903,44 @@ fn random_call_sequences_never_panic() {
         }
     }
 }
+
+#[test]
+fn output_derivatives_after_a_step_and_their_refusals() {
+    // fmi3GetOutputDerivatives (maxOutputDerivativeOrder 1) shares FMI 2.0's: the exact
+    // rates, here d/dt x = v and d/dt x_base = v_base on a 50 kg base mass.
+    let f = Fmu::cs();
+    assert_eq!(f.set(vr(Var::MBase), 50.0), OK);
+    f.init();
+    assert_eq!(f.set(vr(Var::FExt), -(142.85 + 50.0) * 9.82), OK);
+    assert_eq!(f.step(0.0, 0.05).0, OK);
+    let get = |vrs: &[u32], orders: &[i32]| {
+        let mut out = vec![f64::NAN; vrs.len()];
+        // SAFETY: arrays of the lengths passed.
+        let s = unsafe {
+            api().fmi3GetOutputDerivatives(
+                f.ptr,
+                vrs.as_ptr(),
+                vrs.len(),
+                orders.as_ptr(),
+                out.as_mut_ptr(),
+                out.len(),
+            )
+        };
+        (s, out)
+    };
+    let (s, d) = get(&[vr(Var::X), vr(Var::XBase)], &[1, 1]);
+    assert_eq!(s, OK, "{:?}", f.messages());
+    assert_eq!(d, vec![f.get(vr(Var::V)), f.get(vr(Var::VBase))]);
+    assert!(d[1] != 0.0, "the base moves");
+    f.expect(ERROR, &["fmi3GetOutputDerivatives", "order 2"], |_| {
+        get(&[vr(Var::X)], &[2]).0
+    });
+    let me = Fmu::me();
+    me.init();
+    me.expect(ERROR, &["fmi3GetOutputDerivatives"], |_| {
+        let mut out = 0.0;
+        let vrs = vr(Var::X);
+        // SAFETY: one value reference, one order, room for one value.
+        unsafe { api().fmi3GetOutputDerivatives(me.ptr, &vrs, 1, &1, &mut out, 1) }
+    });
+}

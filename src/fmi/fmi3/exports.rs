@@ -1107,17 +1107,29 @@ pub unsafe extern "C" fn fmi3SetShiftFraction(
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi3GetOutputDerivatives(
     instance: fmi3Instance,
-    _valueReferences: *const fmi3ValueReference,
-    _nValueReferences: usize,
-    _orders: *const fmi3Int32,
-    _values: *mut fmi3Float64,
-    _nValues: usize,
+    valueReferences: *const fmi3ValueReference,
+    nValueReferences: usize,
+    orders: *const fmi3Int32,
+    values: *mut fmi3Float64,
+    nValues: usize,
 ) -> fmi3Status {
-    unsupported(
-        instance,
-        "fmi3GetOutputDerivatives",
-        "maxOutputDerivativeOrder is 0",
-    )
+    const F: &str = "fmi3GetOutputDerivatives";
+    with_instance(instance, Function::GetOutputDerivatives, F, |inst| {
+        inst.co_simulation_only(F)?;
+        if nValues != nValueReferences {
+            return Err(Failure::error(format!(
+                "{F}: nValues = {nValues}, but {nValueReferences} value references were given"
+            )));
+        }
+        // SAFETY: the host passes nValueReferences elements in each array.
+        let vrs =
+            unsafe { input_slice(valueReferences, nValueReferences, F, "valueReferences[]")? };
+        // SAFETY: as above.
+        let orders = unsafe { input_slice(orders, nValueReferences, F, "orders[]")? };
+        // SAFETY: as above; the values are written, not read.
+        let values = unsafe { output_slice(values, nValues, F, "values[]")? };
+        inst.inner.get_real_output_derivatives(vrs, orders, values)
+    })
 }
 
 #[unsafe(no_mangle)]

@@ -91,7 +91,7 @@ fn model_description_with_token(token: &str) -> String {
     );
     let _ = writeln!(
         w,
-        r#"  <CoSimulation {common} canHandleVariableCommunicationStepSize="true" maxOutputDerivativeOrder="0" hasEventMode="true" providesIntermediateUpdate="true" mightReturnEarlyFromDoStep="true" canReturnEarlyAfterIntermediateUpdate="true"/>"#
+        r#"  <CoSimulation {common} canHandleVariableCommunicationStepSize="true" maxOutputDerivativeOrder="1" hasEventMode="true" providesIntermediateUpdate="true" mightReturnEarlyFromDoStep="true" canReturnEarlyAfterIntermediateUpdate="true"/>"#
     );
     // `time` is in seconds, a unit the FMI 2.0 table does not need.
     let second: UnitDefinition = ("s", [0, 0, 1, 0], None);

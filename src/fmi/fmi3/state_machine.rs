@@ -74,6 +74,8 @@ pub enum Function {
     GetNumberOf,
     EnterStepMode,
     DoStep,
+    /// fmi3GetOutputDerivatives (Co-Simulation): after a step.
+    GetOutputDerivatives,
 }
 
 use MachineState as S;
@@ -152,6 +154,7 @@ impl Function {
             }
             Self::GetNumberOf => LIVE,
             Self::DoStep => STEP.bit(),
+            Self::GetOutputDerivatives => mask(&[STEP, STEP_FAILED, TERMINATED, ERROR]),
         }
     }
 
