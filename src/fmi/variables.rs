@@ -807,6 +807,20 @@ pub fn derivative_dependencies(var: Var) -> Option<(&'static [Var], &'static [Va
     })
 }
 
+/// What each event indicator depends on (`model::indicators`, by number), for FMI
+/// 3.0's `ModelStructure/EventIndicator`: the stop on `v`, breakaway on `x` and the
+/// inputs (the force needed to hold the body at rest), the friction-law kinks on `x`,
+/// the jerk on `x`, `v` and the inputs (through `x''`).
+pub fn indicator_dependencies(indicator: usize) -> &'static [Var] {
+    use Var::*;
+    match indicator {
+        0 => &[V],
+        1 => &[X, ABase, FExt],
+        2 | 3 => &[X],
+        _ => &[X, V, ABase, FExt],
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -853,6 +867,72 @@ mod tests {
                     v.name
                 ),
                 Causality::Local => assert!(STATES.iter().any(|&(_, der)| der == v.var)),
+            }
+        }
+    }
+
+    #[test]
+    fn each_event_indicator_depends_on_what_it_declares_and_nothing_else() {
+        // Perturb each state and input of a sliding and a stuck body (force coupled, so
+        // that F_ext counts, and with a damper, so that the jerk sees v): an indicator
+        // that changes must declare the known; a declared known must change some
+        // indicator of that number in one of the two cases.
+        use crate::simulation::ModelExchange;
+        // Variable friction (the kinks count), b0 high enough to hold the body at rest
+        // on the ramp.
+        let p = Parameters {
+            m_base: 50.0,
+            c_v: 400.0,
+            b0: 20000.0,
+            ..Parameters::default()
+        };
+        let knowns = [
+            Var::X,
+            Var::V,
+            Var::EDissipated,
+            Var::XBase,
+            Var::VBase,
+            Var::FExt,
+        ];
+        let mut seen = [[false; 6]; crate::model::indicators::EVENT_INDICATORS];
+        for (y, f_ext) in [
+            ([0.3, 2.0, 5.0, 0.01, 0.2], -1800.0),
+            ([0.1, 0.0, 0.0, 0.0, 0.0], -1890.0),
+        ] {
+            let mut v_start = p;
+            v_start.v_start = y[1];
+            v_start.x_start = y[0];
+            let me = ModelExchange::new(v_start, 0.0, 0.0, f_ext).unwrap();
+            assert_eq!(me.mode() == crate::model::Mode::Stuck, y[1] == 0.0);
+            let z0 = me.event_indicators();
+            for (k, known) in knowns.iter().enumerate() {
+                let mut other = me;
+                if *known == Var::FExt {
+                    other.set_external_force(f_ext + 10.0).unwrap();
+                } else {
+                    let mut yy = y;
+                    yy[k] += 1e-3;
+                    other.set_state(yy).unwrap();
+                }
+                for (i, (a, b)) in z0.iter().zip(other.event_indicators()).enumerate() {
+                    if *a != b {
+                        seen[i][k] = true;
+                        assert!(
+                            indicator_dependencies(i).contains(known),
+                            "indicator {i} changes with {known:?}"
+                        );
+                    }
+                }
+            }
+        }
+        for (i, row) in seen.iter().enumerate() {
+            for (k, known) in knowns.iter().enumerate() {
+                if indicator_dependencies(i).contains(known) {
+                    assert!(
+                        row[k],
+                        "indicator {i} declares {known:?} but never changes with it"
+                    );
+                }
             }
         }
     }

@@ -11,8 +11,8 @@ use crate::fmi::model_description::{
     range_attributes, unit_definitions,
 };
 use crate::fmi::variables::{
-    BaseType, Causality, STATES, VARIABLES, Var, derivative_dependencies, output_dependencies,
-    start_value,
+    BaseType, Causality, STATES, VARIABLES, Var, derivative_dependencies, indicator_dependencies,
+    output_dependencies, start_value,
 };
 use std::fmt::Write;
 
@@ -55,18 +55,6 @@ fn references(vars: &[Var]) -> String {
 
 /// The knowns every event indicator may depend on: those of the state derivatives
 /// (an indicator is a function of the state and the input, like the right-hand side).
-fn indicator_dependencies() -> Vec<Var> {
-    let mut deps: Vec<Var> = Vec::new();
-    for &(_, der) in &STATES {
-        for &d in derivative_dependencies(der).expect("a state derivative").0 {
-            if !deps.contains(&d) {
-                deps.push(d);
-            }
-        }
-    }
-    deps
-}
-
 /// The declared type of a Float64 with `unit` (and `display`, its display unit).
 fn type_name(unit: &str, display: Option<&str>) -> String {
     match display {
@@ -223,12 +211,12 @@ fn model_description_with_token(token: &str) -> String {
             references(deps)
         );
     }
-    let indicator_deps = references(&indicator_dependencies());
-    for extra in Extra::all().skip(1) {
+    for (i, extra) in Extra::all().skip(1).enumerate() {
         let _ = writeln!(
             w,
-            r#"    <EventIndicator valueReference="{}" dependencies="{indicator_deps}"/>"#,
-            extra.value_reference()
+            r#"    <EventIndicator valueReference="{}" dependencies="{}"/>"#,
+            extra.value_reference(),
+            references(indicator_dependencies(i))
         );
     }
     let _ = writeln!(w, "  </ModelStructure>");
@@ -264,6 +252,16 @@ pub fn documentation_html() -> String {
         (
             "fmi2SetupExperiment",
             "fmi3EnterInitializationMode".to_owned(),
+        ),
+        // FMI 3.0 Co-Simulation has no input derivatives.
+        (
+            "The inputs are held constant over each communication step, unless the master gives
+their time derivatives (<code>fmi2SetRealInputDerivatives</code>, orders 1 and 2): then
+they follow their Taylor polynomial over the step, integrated exactly.
+<code>fmi2GetRealOutputDerivatives</code>",
+            "The inputs are held constant over each communication step.
+<code>fmi3GetOutputDerivatives</code>"
+                .to_owned(),
         ),
     ] {
         html = html.replace(fmi2, &fmi3);
