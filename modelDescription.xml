@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="QzsIsolator" guid="{d08cdd37-b305-1fe0-650a-17ad64c665e2}" description="Impact and vibration isolator with quasi-zero stiffness and displacement-dependent Coulomb friction; events (stops, stick-slip, friction kinks) located in time" author="QzsIsolator developers" version="0.1.0" generationTool="qzs_isolator (Rust)" variableNamingConvention="flat" numberOfEventIndicators="5">
+<fmiModelDescription fmiVersion="2.0" modelName="QzsIsolator" guid="{157d4649-a662-fe67-df77-fa90bb79891b}" description="Impact and vibration isolator with quasi-zero stiffness and displacement-dependent Coulomb friction; events (stops, stick-slip, friction kinks) located in time" author="QzsIsolator developers" version="0.1.0" generationTool="qzs_isolator (Rust)" variableNamingConvention="flat" numberOfEventIndicators="5">
   <ModelExchange modelIdentifier="QzsIsolator" needsExecutionTool="false" completedIntegratorStepNotNeeded="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"/>
   <CoSimulation modelIdentifier="QzsIsolator" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="true" maxOutputDerivativeOrder="1" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"/>
   <UnitDefinitions>
@@ -220,24 +220,24 @@
   </ModelVariables>
   <ModelStructure>
     <Outputs>
-      <Unknown index="26" dependencies=""/>
-      <Unknown index="27" dependencies=""/>
-      <Unknown index="28" dependencies="24 25"/>
-      <Unknown index="29" dependencies=""/>
-      <Unknown index="30" dependencies="24 25"/>
-      <Unknown index="31" dependencies="24 25"/>
-      <Unknown index="32" dependencies=""/>
-      <Unknown index="33" dependencies=""/>
-      <Unknown index="34" dependencies=""/>
-      <Unknown index="35" dependencies="24 25"/>
-      <Unknown index="36" dependencies="24 25"/>
-      <Unknown index="37" dependencies="24 25"/>
-      <Unknown index="38" dependencies="24 25"/>
-      <Unknown index="39" dependencies="24 25"/>
-      <Unknown index="40" dependencies="24 25"/>
-      <Unknown index="41" dependencies="24 25"/>
-      <Unknown index="42" dependencies=""/>
-      <Unknown index="43" dependencies=""/>
+      <Unknown index="26" dependencies="26"/>
+      <Unknown index="27" dependencies="27"/>
+      <Unknown index="28" dependencies="24 25 26 27"/>
+      <Unknown index="29" dependencies="26"/>
+      <Unknown index="30" dependencies="24 25 26 27"/>
+      <Unknown index="31" dependencies="24 25 26 27"/>
+      <Unknown index="32" dependencies="32"/>
+      <Unknown index="33" dependencies="26"/>
+      <Unknown index="34" dependencies="26"/>
+      <Unknown index="35" dependencies="24 25 26 27"/>
+      <Unknown index="36" dependencies="24 25 26 27"/>
+      <Unknown index="37" dependencies="24 25 26 27"/>
+      <Unknown index="38" dependencies="24 25 26 27"/>
+      <Unknown index="39" dependencies="24 25 26 27"/>
+      <Unknown index="40" dependencies="24 25 26 27"/>
+      <Unknown index="41" dependencies="24 25 26 27"/>
+      <Unknown index="42" dependencies="42"/>
+      <Unknown index="43" dependencies="43"/>
     </Outputs>
     <Derivatives>
       <Unknown index="44" dependencies="27"/>

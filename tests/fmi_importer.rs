@@ -259,8 +259,18 @@ fn importer_parses_the_model_description_and_sees_every_variable() {
     assert_eq!(indices(&ms.initial_unknowns.unknowns), initial);
     let input = |name: &str| VARIABLES.iter().position(|v| v.name == name).unwrap() as u32 + 1;
     let inputs = [input("a_base"), input("F_ext")];
+    let states: Vec<u32> = variables::STATES
+        .iter()
+        .map(|&(state, _)| VARIABLES.iter().position(|v| v.var == state).unwrap() as u32 + 1)
+        .collect();
+    // The knowns after initialization: the inputs and the continuous states.
     for u in &ms.outputs.unknowns {
-        assert!(u.dependencies.iter().all(|d| inputs.contains(d)), "{u:?}");
+        assert!(
+            u.dependencies
+                .iter()
+                .all(|d| inputs.contains(d) || states.contains(d)),
+            "{u:?}"
+        );
     }
 }
 

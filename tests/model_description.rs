@@ -1046,23 +1046,30 @@ fn model_structure_lists_every_output_with_its_dependencies() {
     let causality = |i: usize| vars[i - 1].causality.as_deref().unwrap_or("local");
     let index_by_name = |n: &str| vars.iter().position(|v| v.name == n).unwrap() + 1;
     let inputs = vec![index_by_name("a_base"), index_by_name("F_ext")];
+    let states: Vec<usize> = qzs_isolator::fmi::variables::STATES
+        .iter()
+        .map(|&(state, _)| index_of(state))
+        .collect();
     for u in &ms.outputs.as_ref().unwrap().unknowns {
         let deps = u.dependency_indices();
         assert!(u.dependencies_kind.is_none());
-        // After initialization only inputs are knowns an output can depend on directly.
+        // The knowns after initialization: the inputs and the continuous states.
         assert!(
-            deps.iter().all(|d| inputs.contains(d)),
+            deps.iter()
+                .all(|d| inputs.contains(d) || states.contains(d)),
             "Outputs {}: {deps:?}",
             u.index
         );
         let table = &VARIABLES[u.index - 1];
         let (direct, _) = output_dependencies(table.var);
-        assert_eq!(
-            deps,
-            if direct { inputs.clone() } else { vec![] },
-            "{}",
-            table.name
+        let mut expected: Vec<usize> = if direct { inputs.clone() } else { vec![] };
+        expected.extend(
+            qzs_isolator::fmi::variables::output_state_dependencies(table.var)
+                .iter()
+                .map(|&v| index_of(v)),
         );
+        expected.sort_unstable();
+        assert_eq!(deps, expected, "{}", table.name);
     }
     for u in &ms.initial_unknowns.as_ref().unwrap().unknowns {
         let deps = u.dependency_indices();
@@ -1095,7 +1102,7 @@ fn model_structure_lists_every_output_with_its_dependencies() {
         expected.sort_unstable();
         assert_eq!(deps, expected, "InitialUnknowns of {}", table.name);
     }
-    // Physics: the states and the spring force have no direct feedthrough from a_base;
+    // Physics: the states and the spring force have no direct feedthrough from the inputs;
     // x and v start from x_start and v_start.
     let outputs_of = |name: &str| {
         ms.outputs
@@ -1117,9 +1124,23 @@ fn model_structure_lists_every_output_with_its_dependencies() {
             .unwrap()
             .dependency_indices()
     };
-    for name in ["x", "v", "F_spring", "E_dissipated", "x_max", "x_min"] {
-        assert!(outputs_of(name).is_empty(), "{name}: no direct feedthrough");
+    for name in [
+        "x",
+        "v",
+        "F_spring",
+        "E_dissipated",
+        "x_max",
+        "x_min",
+        "x_base",
+        "v_base",
+    ] {
+        assert!(
+            outputs_of(name).iter().all(|d| !inputs.contains(d)),
+            "{name}: no direct feedthrough"
+        );
     }
+    assert_eq!(outputs_of("x"), vec![index_by_name("x")]);
+    assert_eq!(outputs_of("x_base"), vec![index_by_name("x_base")]);
     assert!(initial_of("x").contains(&index_by_name("x_start")));
     assert!(initial_of("v").contains(&index_by_name("v_start")));
     assert!(initial_of("F_spring").contains(&index_by_name("x_start")));

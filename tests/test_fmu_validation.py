@@ -150,22 +150,27 @@ def test_sliding_output(variables):
     assert (v.type, v.causality, v.variability) == ("Integer", "output", "discrete")
 
 
+STATES = {"x", "v", "E_dissipated", "x_base", "v_base"}
+
+
 def test_model_structure_lists_every_output(md, variables):
     listed = [u.variable.name for u in md.outputs]
     assert sorted(listed) == sorted(list(REAL_OUTPUTS) + ["stuck", "sliding"])
     for u in md.outputs:
         deps = u.dependencies
         assert deps is not None, f"{u.variable.name}: dependencies not given"
-        assert {d.name for d in deps} <= {"a_base", "F_ext"}, u.variable.name
+        # The knowns: the inputs and the continuous states (the standard's, in CS and ME).
+        assert {d.name for d in deps} <= {"a_base", "F_ext"} | STATES, u.variable.name
     deps = {u.variable.name: {d.name for d in u.dependencies} for u in md.outputs}
     # states and functions of the state only: no direct feedthrough of the inputs; the
     # base's motion is an integral of F_ext (what makes force coupling loop-free)
     for name in ("x", "v", "F_spring", "E_dissipated", "x_max", "x_min", "x_base", "v_base"):
-        assert deps[name] == set(), f"{name} should not depend on the inputs"
+        assert not deps[name] & {"a_base", "F_ext"}, f"{name} should not depend on the inputs"
+    assert deps["x"] == {"x"} and deps["x_base"] == {"x_base"}
     # while stuck, a_body = a_base (or g + F_ext/(m + m_base)) and the friction force
     # balances the inertial load
     for name in ("a_body", "F_friction", "F_base"):
-        assert deps[name] == {"a_base", "F_ext"}, f"{name} depends on the inputs (stick phase)"
+        assert deps[name] == {"a_base", "F_ext", "x", "v"}, f"{name}: {deps[name]}"
 
 
 def test_plain_simulate_fmu_is_the_paper_experiment(fmu_file):

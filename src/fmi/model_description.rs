@@ -5,7 +5,7 @@
 use super::logging::LogCategory;
 use super::variables::{
     BaseType, Causality, STATES, VARIABLES, Var, declared_range, derivative_dependencies,
-    format_real, output_dependencies, start_value,
+    format_real, output_dependencies, output_state_dependencies, start_value,
 };
 use crate::model::indicators::EVENT_INDICATORS;
 use std::fmt::Write;
@@ -98,15 +98,20 @@ pub(super) fn range_attributes(var: Var) -> String {
     a
 }
 
-/// The inputs an output depends on directly after initialization: `ModelStructure`'s
-/// `Outputs` dependencies, in FMI 2.0 and in FMI 3.0. (After initialization the only
-/// known an output can depend on directly is the input.)
-pub(super) fn direct_inputs(var: Var) -> &'static [Var] {
-    if output_dependencies(var).0 {
+/// The knowns an output depends on after initialization, in table order: the
+/// continuous states it is a function of and the inputs it depends on directly
+/// (`ModelStructure`'s `Outputs` dependencies, in FMI 2.0 and in FMI 3.0).
+pub(super) fn output_knowns(var: Var) -> Vec<Var> {
+    let direct: &[Var] = if output_dependencies(var).0 {
         &[Var::ABase, Var::FExt]
     } else {
         &[]
-    }
+    };
+    VARIABLES
+        .iter()
+        .map(|v| v.var)
+        .filter(|k| direct.contains(k) || output_state_dependencies(var).contains(k))
+        .collect()
 }
 
 /// The complete `modelDescription.xml`.
@@ -193,7 +198,7 @@ fn model_description_with_guid(guid: &str) -> String {
         .collect();
     let _ = writeln!(w, "    <Outputs>");
     for v in &outputs {
-        let deps: Vec<String> = direct_inputs(v.var)
+        let deps: Vec<String> = output_knowns(v.var)
             .iter()
             .map(|&d| index_of(d).to_string())
             .collect();

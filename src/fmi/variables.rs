@@ -788,6 +788,25 @@ pub fn output_dependencies(var: Var) -> (bool, &'static [Var]) {
     }
 }
 
+/// The continuous states an output depends on (the knowns besides the inputs, for
+/// `ModelStructure/Outputs`): the standard's knowns are the inputs, the continuous
+/// states and time, in Co-Simulation as in Model Exchange.
+pub fn output_state_dependencies(var: Var) -> &'static [Var] {
+    use Var::*;
+    match var {
+        // x_max and x_min follow x while they are reached.
+        X | XMax | XMin | FSpring => &[X],
+        V => &[V],
+        EDissipated => &[EDissipated],
+        XBase => &[XBase],
+        VBase => &[VBase],
+        // Through the forces (R(x), f(x), c_v v) and the mode.
+        ABody | FFriction | FBase | ABodyPeak | ABodyMax | ABodyMin | FBaseMax | FBaseMin
+        | Stuck | Sliding => &[X, V],
+        _ => &[],
+    }
+}
+
 /// What a state derivative depends on, for `ModelStructure/Derivatives` (states and
 /// the input) and for `InitialUnknowns` (parameters and the input).
 pub fn derivative_dependencies(var: Var) -> Option<(&'static [Var], &'static [Var])> {

@@ -7,7 +7,7 @@
 
 use super::{Extra, TIME_VALUE_REFERENCE};
 use crate::fmi::model_description::{
-    MODEL_IDENTIFIER, UNITS, UnitDefinition, direct_inputs, escape, guid_of, log_categories,
+    MODEL_IDENTIFIER, UNITS, UnitDefinition, escape, guid_of, log_categories, output_knowns,
     range_attributes, unit_definitions,
 };
 use crate::fmi::variables::{
@@ -53,8 +53,6 @@ fn references(vars: &[Var]) -> String {
     refs.join(" ")
 }
 
-/// The knowns every event indicator may depend on: those of the state derivatives
-/// (an indicator is a function of the state and the input, like the right-hand side).
 /// The declared type of a Float64 with `unit` (and `display`, its display unit).
 fn type_name(unit: &str, display: Option<&str>) -> String {
     match display {
@@ -178,7 +176,7 @@ fn model_description_with_token(token: &str) -> String {
         .filter(|v| v.causality == Causality::Output)
         .collect();
     for v in &outputs {
-        let deps = references(direct_inputs(v.var));
+        let deps = references(&output_knowns(v.var));
         let _ = writeln!(
             w,
             r#"    <Output valueReference="{}" dependencies="{deps}"/>"#,
