@@ -896,7 +896,14 @@ impl Simulation {
     /// Where the motion so far has left the range in which the restoring-force
     /// characteristic is valid, if it has: the `x` reached and the bound passed.
     pub fn outside_valid_range(&self) -> Option<(f64, f64)> {
-        self.present().outside_valid_range()
+        // From the stops and x alone: fmi2DoStep asks after every step, and the whole
+        // present point (its extremes, the base's frame) would cost more than the
+        // step inside the integrator's step does.
+        let x = self.state[X];
+        outside_valid_range(
+            &self.params,
+            (self.stop_x_min.min(x), self.stop_x_max.max(x)),
+        )
     }
 
     /// `dy/dt` at the present state in the present mode.
@@ -942,6 +949,19 @@ impl Simulation {
     }
 }
 
+/// The `x` reached outside the range where the restoring-force characteristic is
+/// valid, and the bound passed, for a motion that has covered `(x_min, x_max)`.
+fn outside_valid_range(p: &Parameters, (x_min, x_max): (f64, f64)) -> Option<(f64, f64)> {
+    let (lo, hi) = crate::model::spring::valid_displacements(p);
+    if x_min < lo {
+        Some((x_min, lo))
+    } else if x_max > hi {
+        Some((x_max, hi))
+    } else {
+        None
+    }
+}
+
 /// The present point of a run, co-simulation or Model Exchange: what its outputs and
 /// their sensitivities are computed from.
 pub(crate) struct Present<'a> {
@@ -971,15 +991,7 @@ impl Present<'_> {
 
     /// See [`Simulation::outside_valid_range`].
     pub fn outside_valid_range(&self) -> Option<(f64, f64)> {
-        let (x_min, x_max) = self.displacement_range();
-        let (lo, hi) = crate::model::spring::valid_displacements(self.params);
-        if x_min < lo {
-            Some((x_min, lo))
-        } else if x_max > hi {
-            Some((x_max, hi))
-        } else {
-            None
-        }
+        outside_valid_range(self.params, self.displacement_range())
     }
 
     fn forces(&self) -> dynamics::Forces {
