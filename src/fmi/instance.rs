@@ -326,6 +326,12 @@ impl Instance {
     /// Reads Reals. Parameters and the input are read as set; outputs need the
     /// simulation, which is built (and the parameters checked) only if one is asked for.
     pub fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> Outcome {
+        if self.core.interface == Interface::CoSimulation
+            && let Some(sim) = self.core.simulation.as_ref()
+            && let Some(outcome) = present_outputs(sim, vrs, values)
+        {
+            return outcome;
+        }
         let mut params = None;
         let mut outputs = None;
         let mut forces = None;
@@ -774,8 +780,6 @@ impl Instance {
         }
         // On an error the simulation is at the last consistent point it reached.
         let reached = sim.time();
-        let [x, v, _] = *sim.state();
-        let a_base = sim.base_acceleration();
         // The outputs are not computed here: fmi2GetReal/fmi2GetBoolean compute them
         // from the state when they are read, and refuse any that is not finite. The
         // integrator itself never accepts a non-finite state.
@@ -801,10 +805,16 @@ impl Instance {
                     "fmi2DoStep: {e}; the step ended early at t = {reached} s"
                 )))
             }
-            Err(e) => Err(Failure::error(format!(
-                "fmi2DoStep: {}",
-                explain(&e, [x, v], a_base)
-            ))),
+            Err(e) => {
+                // Read only here: a successful step needs none of it.
+                let sim = c.simulation.as_ref().expect("stepped above");
+                let [x, v, _] = *sim.state();
+                let a_base = sim.base_acceleration();
+                Err(Failure::error(format!(
+                    "fmi2DoStep: {}",
+                    explain(&e, [x, v], a_base)
+                )))
+            }
         }
     }
 
@@ -820,6 +830,41 @@ impl Instance {
 pub struct StepEnd {
     pub early: bool,
     pub events: usize,
+}
+
+/// [`Instance::get_real`] of outputs that are the state or the forces at the present
+/// point of a co-simulation, the reads a master makes after every fmi2DoStep, without
+/// the general loop's dispatch over every kind of variable (about half the cost of the
+/// call). `None` if any value reference is something else: the general loop then
+/// reads them all (reading has no side effects).
+#[inline(always)]
+fn present_outputs(sim: &Simulation, vrs: &[u32], values: &mut [f64]) -> Option<Outcome> {
+    let mut forces = None;
+    for (&vr, value) in vrs.iter().zip(values.iter_mut()) {
+        let v = lookup(vr)?;
+        if v.base_type != BaseType::Real || v.causality != Causality::Output {
+            return None;
+        }
+        *value = match v.var {
+            Var::X => sim.state()[X],
+            Var::V => sim.state()[V],
+            Var::EDissipated => sim.state()[DISSIPATED],
+            Var::ABody | Var::FSpring | Var::FFriction | Var::FBase => {
+                let (a_body, f) = *forces.get_or_insert_with(|| sim.present_forces());
+                match v.var {
+                    Var::ABody => a_body,
+                    Var::FSpring => f.spring,
+                    Var::FFriction => f.friction,
+                    _ => f.base,
+                }
+            }
+            _ => return None,
+        };
+        if !value.is_finite() {
+            return Some(Err(not_finite("fmi2GetReal", v.name, *value)));
+        }
+    }
+    Some(Ok(()))
 }
 
 /// The failure of a value reference that is unknown or not a Real.
