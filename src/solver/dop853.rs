@@ -50,13 +50,6 @@ pub struct Dop853<const N: usize> {
     coefficients: [[f64; N]; 7],
 }
 
-/// `x^(1/8)` as three square roots: the controller's exponent for an error of order
-/// 7, at a fraction of the cost of `powf` (and as accurate, to a few ulps).
-#[inline(always)]
-fn eighth_root(x: f64) -> f64 {
-    x.sqrt().sqrt().sqrt()
-}
-
 /// `h * sum_j A[S][j] k[j]` over the stages before stage `S`, as a sum with the
 /// tableau's zeros left out at compile time (`S` and `A` are constants, so the
 /// loops unroll and the zero tests fold away).
@@ -218,11 +211,10 @@ impl<const N: usize> Dop853<N> {
                 self.set_dense_output(&mut k, h, &y_new, rhs);
                 let mut factor = if first_step && !rejected {
                     // No error history yet: plain I control on the measured error.
-                    (SAFETY / eighth_root(err.max(1e-300))).clamp(MIN_FACTOR, MAX_FACTOR_FIRST_STEP)
+                    (SAFETY * err.max(1e-300).powf(-1.0 / 8.0))
+                        .clamp(MIN_FACTOR, MAX_FACTOR_FIRST_STEP)
                 } else {
-                    // err^-EXPONENT * err_old^BETA, as one exp of logarithms: two
-                    // `powf` cost about twice as much.
-                    (SAFETY * (BETA * self.err_old.ln() - EXPONENT * err.max(1e-10).ln()).exp())
+                    (SAFETY * err.max(1e-10).powf(-EXPONENT) * self.err_old.powf(BETA))
                         .clamp(MIN_FACTOR, MAX_FACTOR)
                 };
                 if self.h_acc > 0.0 {
@@ -231,7 +223,7 @@ impl<const N: usize> Dop853<N> {
                     // the step before it is rejected. Never larger than the PI step.
                     let predicted = SAFETY
                         * (h / self.h_acc)
-                        * eighth_root(self.err_acc / (err * err).max(f64::MIN_POSITIVE));
+                        * (self.err_acc / (err * err).max(f64::MIN_POSITIVE)).powf(1.0 / 8.0);
                     factor = factor.min(predicted.clamp(MIN_FACTOR, MAX_FACTOR));
                 }
                 if rejected {
