@@ -50,23 +50,34 @@ pub struct Dop853<const N: usize> {
     coefficients: [[f64; N]; 7],
 }
 
-/// `h * sum_j A[S][j] k[j]` over the stages before stage `S`, as a sum with the
-/// tableau's zeros left out at compile time (`S` and `A` are constants, so the
-/// loops unroll and the zero tests fold away).
+/// `sum_j w[j] k[j]` over the stages `j < len`, each term written out for the 16
+/// stage indices, so that the test `w[j] != 0.0` on a constant weight folds at
+/// compile time and the zeros of the tableau cost nothing. Left as a loop, the
+/// optimizer kept some of these sums rolled inside the large inlined step, with a
+/// runtime test per stage. The terms are added in the order of `j`, as a loop would.
+macro_rules! stage_sum {
+    ($w:expr, $k:expr, $len:expr; $($j:literal)*) => {{
+        let (w, k) = ($w, $k);
+        let mut sum = [0.0; N];
+        $(
+            if $j < $len && w[$j] != 0.0 {
+                for i in 0..N {
+                    sum[i] += w[$j] * k[$j][i];
+                }
+            }
+        )*
+        sum
+    }};
+}
+
+/// `h * sum_j A[S][j] k[j]` over the stages before stage `S`, with the tableau's
+/// zeros left out at compile time (`S` and `A` are constants).
 #[inline(always)]
 fn stage_increment<const S: usize, const N: usize>(
     h: f64,
     k: &[[f64; N]; STAGES_EXTENDED],
 ) -> [f64; N] {
-    let mut sum = [0.0; N];
-    for (j, kj) in k.iter().enumerate().take(S) {
-        let a = A[S][j];
-        if a != 0.0 {
-            for i in 0..N {
-                sum[i] += a * kj[i];
-            }
-        }
-    }
+    let mut sum = stage_sum!(&A[S], k, S; 0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15);
     for s in &mut sum {
         *s *= h;
     }
@@ -108,15 +119,7 @@ fn weighted_sum<const J: usize, const N: usize>(
     w: &[f64; J],
     k: &[[f64; N]; STAGES_EXTENDED],
 ) -> [f64; N] {
-    let mut sum = [0.0; N];
-    for (j, kj) in k.iter().enumerate().take(J) {
-        if w[j] != 0.0 {
-            for i in 0..N {
-                sum[i] += w[j] * kj[i];
-            }
-        }
-    }
-    sum
+    stage_sum!(w, k, J; 0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15)
 }
 
 impl<const N: usize> Dop853<N> {
