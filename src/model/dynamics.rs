@@ -118,7 +118,6 @@ impl Forces {
 /// in `mode`, with the friction level by the formula of `piece` (continued smoothly
 /// past the segment's kink events, see [`FrictionPiece`]). Every other function here
 /// that needs a force or an acceleration goes through this one.
-#[inline]
 pub fn segment_forces(
     p: &Parameters,
     mode: Mode,
