@@ -834,8 +834,9 @@ pub struct StepEnd {
 
 /// [`Instance::get_real`] of outputs that are the state or the forces at the present
 /// point of a co-simulation, the reads a master makes after every fmi2DoStep, without
-/// the general loop's dispatch over every kind of variable (about half the cost of the
-/// call). `None` if any value reference is something else: the general loop then
+/// the general loop's set-up for every kind of variable (measured: 25 of the 246
+/// instructions of `get_real` for x, v, a_body and F_base; the forces themselves cost
+/// more). `None` if any value reference is something else: the general loop then
 /// reads them all (reading has no side effects).
 #[inline(always)]
 fn present_outputs(sim: &Simulation, vrs: &[u32], values: &mut [f64]) -> Option<Outcome> {
