@@ -12,7 +12,7 @@ import time
 import qzs_harness as H
 
 SCENARIOS = ["paper_case2", "paper_case1", "energy_series", "half_sine_shock",
-             "qzs_vs_linear", "model_exchange"]
+             "qzs_vs_linear", "model_exchange", "coupling_demo", "input_interpolation"]
 
 
 def main():
