@@ -150,37 +150,36 @@ def start_state(p):
     return u, TwoMass(p).at_rest(p["x_start"], mount_force(p, 0.0, 0.0, 0.0))
 
 
-def monolithic(c=MOUNT_C, step=STEP, stop=STOP):
-    """The whole system as one ODE (ground, mount, base, body); samples every `step`."""
+def two_mass_samples(held, c=MOUNT_C, step=STEP, stop=STOP):
+    """The two-mass system with the mount and the ground, solved by scipy and sampled
+    every `step`: with `held`, the master's coupling (the mount force from x_base, v_base
+    at each point, held over the step); without, the whole system as one ODE."""
     p = parameters()
     model = TwoMass(p)
     u, direction = start_state(p)
     out = [u]
-    n = int(round(stop / step))
-    for i in range(n):
-        u, direction = model.advance(i * step, (i + 1) * step, u, direction,
-                                     lambda t, xb, vb: mount_force(p, t, xb, vb, c))
+    for i in range(int(round(stop / step))):
+        if held:
+            force = mount_force(p, i * step, u[0], u[1], c)
+            # A new held force decides stick or slip afresh.
+            if direction == 0 or u[3] == u[1]:
+                direction = model.at_rest(u[2] - u[0], force)
+            force_fn = lambda t, xb, vb, f=force: f  # noqa: E731
+        else:
+            force_fn = lambda t, xb, vb: mount_force(p, t, xb, vb, c)  # noqa: E731
+        u, direction = model.advance(i * step, (i + 1) * step, u, direction, force_fn)
         out.append(u)
     return np.array(out)
+
+
+def monolithic(c=MOUNT_C, step=STEP, stop=STOP):
+    """The whole system as one ODE (ground, mount, base, body): the physical answer."""
+    return two_mass_samples(False, c, step, stop)
 
 
 def held_force_exact(c=MOUNT_C, step=STEP, stop=STOP):
-    """The master's coupling (F_ext from x_base, v_base at each point, held over the
-    step) solved exactly by scipy instead of by the FMU."""
-    p = parameters()
-    model = TwoMass(p)
-    u, direction = start_state(p)
-    out = [u]
-    n = int(round(stop / step))
-    for i in range(n):
-        force = mount_force(p, i * step, u[0], u[1], c)
-        # A new held force decides stick or slip afresh.
-        if direction == 0 or u[3] == u[1]:
-            direction = model.at_rest(u[2] - u[0], force)
-        u, direction = model.advance(i * step, (i + 1) * step, u, direction,
-                                     lambda t, xb, vb, f=force: f)
-        out.append(u)
-    return np.array(out)
+    """The master's held-force coupling solved exactly by scipy instead of by the FMU."""
+    return two_mass_samples(True, c, step, stop)
 
 
 def relative_and_base(states):
@@ -194,14 +193,8 @@ def relative_and_base(states):
 def fmpy_master(c=MOUNT_C, step=STEP, stop=STOP, tolerance=1e-10):
     """Explicit co-simulation with fmpy's FMU2Slave: set F_ext, doStep, read x_base, v_base.
     Returns an array of (t, x, x_base)."""
-    from fmpy.fmi2 import FMU2Slave
-
-    unzipdir, md = H._extracted(H.require_fmu())
-    vr = {v.name: v.valueReference for v in md.modelVariables}
     p = parameters()
-    fmu = FMU2Slave(guid=md.guid, unzipDirectory=unzipdir,
-                    modelIdentifier=md.coSimulation.modelIdentifier, instanceName="coupling")
-    fmu.instantiate()
+    fmu, vr = H.co_simulation_instance("coupling")
     try:
         fmu.setupExperiment(tolerance=tolerance, startTime=0.0)
         fmu.enterInitializationMode()

@@ -57,13 +57,7 @@ def master(times, values, interpolate, tolerance=1e-10):
     """Explicit master over fmpy's FMU2Slave: at each point, set a_base to the table value
     and (with `interpolate`) its derivative to the slope of the segment ahead. Returns x at
     every point and x at the start."""
-    from fmpy.fmi2 import FMU2Slave
-
-    unzipdir, md = H._extracted(H.require_fmu())
-    vr = {v.name: v.valueReference for v in md.modelVariables}
-    fmu = FMU2Slave(guid=md.guid, unzipDirectory=unzipdir,
-                    modelIdentifier=md.coSimulation.modelIdentifier, instanceName="ramps")
-    fmu.instantiate()
+    fmu, vr = H.co_simulation_instance("ramps")
     try:
         fmu.setupExperiment(tolerance=tolerance, startTime=0.0)
         fmu.enterInitializationMode()

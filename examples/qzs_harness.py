@@ -133,6 +133,19 @@ def simulate(start_values=None, stop_time=2.0, output_interval=1e-4, input=None,
         output=list(output or OUTPUTS), relative_tolerance=relative_tolerance, **kwargs)
 
 
+def co_simulation_instance(instance_name):
+    """A new instantiated FMI 2.0 Co-Simulation instance of the FMU (fmpy's FMU2Slave),
+    for a master loop written by hand, and the value references by name. The caller
+    terminates and frees it (fmpy's freeInstance() also unloads the library)."""
+    from fmpy.fmi2 import FMU2Slave
+
+    unzipdir, md = _extracted(require_fmu())
+    fmu = FMU2Slave(guid=md.guid, unzipDirectory=unzipdir,
+                    modelIdentifier=md.coSimulation.modelIdentifier, instanceName=instance_name)
+    fmu.instantiate()
+    return fmu, {v.name: v.valueReference for v in md.modelVariables}
+
+
 def impact_velocity(energy, m=DEFAULTS["m"]):
     """v_start that gives the body the kinetic energy `energy` (J)."""
     return math.sqrt(2.0 * energy / m)

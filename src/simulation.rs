@@ -483,7 +483,7 @@ impl Simulation {
 
     /// The frame at the present time.
     fn frame_now(&self) -> Frame {
-        self.drive.carry(&self.frame, self.time)
+        self.drive.frame_at(&self.frame, self.time)
     }
 
     /// Ends the integrator's current step at the current time, before a restart: the
@@ -935,11 +935,13 @@ impl Simulation {
     /// The time derivatives of the states and inputs at the present point, in the
     /// columns of a [`Sensitivity`]: a sensitivity row times this is the output's
     /// rate of change along the motion (`fmi2GetRealOutputDerivatives`, order 1).
-    pub fn rates(&self) -> Sensitivity {
-        let present = self.present();
+    pub fn state_and_input_rates(&self) -> Sensitivity {
+        // One evaluation of the forces: the body's rates, and the base's from them.
         let dy = self.derivatives();
-        let (_, v_base) = present.base;
-        let a_base = present.base_acceleration();
+        let (_, v_base) = self
+            .frame_now()
+            .base(&self.params, self.state[X], self.state[V]);
+        let a_base = coupling::base_acceleration(&self.params, self.drive.at(self.time), dy[V]);
         let t = self.time - self.inputs.anchor;
         let input_rate = |s: &Signal| s.shifted(t).rates[0];
         Sensitivity::from_row_slice(&[
@@ -1001,15 +1003,6 @@ impl Present<'_> {
 
     fn forces(&self) -> dynamics::Forces {
         dynamics::segment_forces(self.params, self.mode, self.piece, self.a_drive, self.state)
-    }
-
-    /// The base's acceleration now, m/s2.
-    pub fn base_acceleration(&self) -> f64 {
-        coupling::base_acceleration(
-            self.params,
-            self.a_drive,
-            self.forces().relative_acceleration,
-        )
     }
 
     /// The outputs of SPEC section 2 at this point.

@@ -39,13 +39,7 @@ fn import() -> Fmi3Import {
         .unwrap_or_else(|e| panic!("rust-fmi 0.8 rejects {}: {e} ({e:?})", path.display()))
 }
 
-fn vr(var: Var) -> u32 {
-    VARIABLES
-        .iter()
-        .find(|v| v.var == var)
-        .expect("in table")
-        .value_reference
-}
+use qzs_isolator::fmi::variables::value_reference_of as vr;
 
 fn float64<I: Common>(fmu: &mut I, refs: &[u32]) -> Vec<f64> {
     let mut values = vec![f64::NAN; refs.len()];

@@ -33,13 +33,7 @@ fn api() -> &'static Fmi3Binding {
     })
 }
 
-fn vr(var: Var) -> u32 {
-    VARIABLES
-        .iter()
-        .find(|v| v.var == var)
-        .expect("in table")
-        .value_reference
-}
+use qzs_isolator::fmi::variables::value_reference_of as vr;
 
 /// What one instance logged: (status, message).
 #[derive(Default)]

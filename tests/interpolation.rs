@@ -138,7 +138,7 @@ fn output_derivatives_are_the_rates_of_the_outputs() {
     sim.advance_to(0.05, |_| {}).unwrap();
     sim.set_input_derivative(Input::BaseAcceleration, 1, 40.0)
         .unwrap();
-    let (s, rates) = (sim.sensitivities(), sim.rates());
+    let (s, rates) = (sim.sensitivities(), sim.state_and_input_rates());
     let dt = 1e-6;
     let (mut ahead, mut ahead2) = (sim, sim);
     ahead.advance_to(0.05 + dt, |_| {}).unwrap();

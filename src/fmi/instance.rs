@@ -62,8 +62,8 @@ pub struct InstanceCore {
     pub params: Parameters,
     pub a_base: f64,
     pub f_ext: f64,
-    /// Derivatives of `[a_base, F_ext]` (orders 1, 2) set before the first step; they
-    /// apply from the start. Later ones live in the simulation.
+    /// Derivatives (orders 1, 2) of each input, by [`Input::index`], set before the
+    /// first step; they apply from the start. Later ones live in the simulation.
     pub input_rates: [[f64; crate::simulation::MAX_INPUT_ORDER]; 2],
     pub tolerance: f64,
     pub start_time: f64,
@@ -230,10 +230,7 @@ impl Instance {
             let sim =
                 Simulation::with_inputs(c.params, c.start_time, c.tolerance, c.a_base, c.f_ext)
                     .and_then(|mut sim| {
-                        for (input, rates) in [Input::BaseAcceleration, Input::ExternalForce]
-                            .into_iter()
-                            .zip(c.input_rates)
-                        {
+                        for (input, rates) in Input::ALL.into_iter().zip(c.input_rates) {
                             for (order, rate) in (1..).zip(rates) {
                                 sim.set_input_derivative(input, order, rate)?;
                             }
@@ -463,7 +460,7 @@ impl Instance {
         match self.core.interface {
             Interface::ModelExchange => Ok(self.model(function)?.derivatives()),
             Interface::CoSimulation => {
-                let rates = self.simulation(function)?.rates();
+                let rates = self.simulation(function)?.state_and_input_rates();
                 Ok(std::array::from_fn(|i| rates[i]))
             }
         }
@@ -595,15 +592,15 @@ impl Instance {
         values: &[f64],
     ) -> Outcome {
         const F: &str = "fmi2SetRealInputDerivatives";
-        let mut inputs = Vec::with_capacity(0);
+        // All are checked first, so that a refused call changes nothing.
         for ((&vr, &order), &value) in vrs.iter().zip(orders).zip(values) {
             let v = Self::variable(F, vr, |t| t == BaseType::Real, "Real")?;
-            let input = variables::input_of(v.var).ok_or_else(|| {
-                Failure::error(format!(
+            if variables::input_of(v.var).is_none() {
+                return Err(Failure::error(format!(
                     "{F}: {} is not an input: only a_base and F_ext take derivatives",
                     v.name
-                ))
-            })?;
+                )));
+            }
             if !(1..=crate::simulation::MAX_INPUT_ORDER as i32).contains(&order) {
                 return Err(Failure::error(format!(
                     "{F}: order {order} for {} is refused: orders 1 to {} are interpolated",
@@ -617,12 +614,20 @@ impl Instance {
                     v.name
                 )));
             }
-            inputs.push(input);
         }
+        let checked = || {
+            vrs.iter()
+                .zip(orders)
+                .zip(values)
+                .map(|((&vr, &order), &value)| {
+                    let var = lookup(vr).expect("checked").var;
+                    (variables::input_of(var).expect("checked"), order, value)
+                })
+        };
         if self.core.machine != MachineState::StepComplete {
             // Before the first step: kept with the start values, applied from the start.
-            for ((input, &order), &value) in inputs.iter().zip(orders).zip(values) {
-                self.core.input_rates[*input as usize][order as usize - 1] = value;
+            for (input, order, value) in checked() {
+                self.core.input_rates[input.index()][order as usize - 1] = value;
             }
             self.core.simulation = None;
             return Ok(());
@@ -631,8 +636,8 @@ impl Instance {
         let before = *sim;
         let time = sim.time();
         let mut switch = None;
-        for ((input, &order), &value) in inputs.iter().zip(orders).zip(values) {
-            match sim.set_input_derivative(*input, i64::from(order), value) {
+        for (input, order, value) in checked() {
+            match sim.set_input_derivative(input, i64::from(order), value) {
                 Ok(s) => switch = switch.or(s),
                 Err(e) => {
                     *sim = before;
@@ -668,7 +673,7 @@ impl Instance {
             }
         }
         let sim = self.simulation(F)?;
-        let (sensitivities, rates) = (sim.sensitivities(), sim.rates());
+        let (sensitivities, rates) = (sim.sensitivities(), sim.state_and_input_rates());
         for (&vr, value) in vrs.iter().zip(values.iter_mut()) {
             let v = lookup(vr).expect("checked");
             let row = variables::real_sensitivity(&sensitivities, v.var).expect("a Real output");

@@ -169,6 +169,12 @@ impl Logger {
     }
 }
 
+/// `message` as a C string for a host logger. Interior NULs would cut it short:
+/// they become spaces.
+fn c_text(message: &str) -> CString {
+    CString::new(message.replace('\0', " ")).unwrap_or_default()
+}
+
 /// Calls a host logger directly (also used before an instance exists).
 pub(super) fn log_to(
     callback: fmi2::fmi2CallbackLogger,
@@ -181,8 +187,7 @@ pub(super) fn log_to(
     let Some(callback) = callback else {
         return;
     };
-    // Interior NULs would cut the message short; replace them.
-    let text = CString::new(message.replace('\0', " ")).unwrap_or_default();
+    let text = c_text(message);
     let name = instance_name.unwrap_or(c"?").as_ptr();
     // SAFETY: `callback` is the host's fmi2CallbackLogger; every pointer passed is a
     // valid NUL-terminated string that outlives the call, and "%s" consumes exactly
@@ -211,7 +216,7 @@ pub(super) fn log_to_fmi3(
     let Some(callback) = callback else {
         return;
     };
-    let text = CString::new(message.replace('\0', " ")).unwrap_or_default();
+    let text = c_text(message);
     // SAFETY: `callback` is the host's fmi3LogMessageCallback; both strings passed are
     // valid and NUL-terminated and outlive the call.
     unsafe {

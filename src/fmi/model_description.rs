@@ -16,20 +16,35 @@ pub const MODEL_IDENTIFIER: &str = "QzsIsolator";
 /// out, so that any change of the interface (a variable, a unit, a capability, the
 /// version) changes it, and nothing else does. Computed once per process.
 pub fn guid() -> &'static str {
-    // A fixed-size buffer, not a String: the library may be unloaded, and a heap
-    // block held by a static would then be leaked (valgrind-check counts it).
-    static GUID: std::sync::OnceLock<[u8; GUID_LEN]> = std::sync::OnceLock::new();
-    let bytes = GUID.get_or_init(|| {
-        let text = guid_of(&model_description_with_guid(""));
-        let mut buffer = [0u8; GUID_LEN];
-        buffer.copy_from_slice(text.as_bytes());
-        buffer
-    });
-    std::str::from_utf8(bytes).expect("hex digits and punctuation")
+    static GUID: Identifier = Identifier::new();
+    GUID.get_or_hash(|| model_description_with_guid(""))
 }
 
+/// A GUID-shaped hash of a model description, computed once per process and held in
+/// a fixed-size buffer, not a String: the library may be unloaded, and a heap block
+/// held by a static would then be leaked (valgrind-check counts it). The FMI 2.0 GUID
+/// and the FMI 3.0 instantiation token are both one.
+pub(crate) struct Identifier(std::sync::OnceLock<[u8; IDENTIFIER_LEN]>);
+
 /// Length of `{8-4-4-4-12}`.
-const GUID_LEN: usize = 38;
+const IDENTIFIER_LEN: usize = 38;
+
+impl Identifier {
+    pub(crate) const fn new() -> Self {
+        Self(std::sync::OnceLock::new())
+    }
+
+    /// The hash ([`guid_of`]) of the text `description` makes, the first time.
+    pub(crate) fn get_or_hash(&self, description: impl FnOnce() -> String) -> &str {
+        let bytes = self.0.get_or_init(|| {
+            let text = guid_of(&description());
+            let mut buffer = [0u8; IDENTIFIER_LEN];
+            buffer.copy_from_slice(text.as_bytes());
+            buffer
+        });
+        std::str::from_utf8(bytes).expect("hex digits and punctuation")
+    }
+}
 
 /// A GUID-shaped (8-4-4-4-12 hex) FNV-1a 128-bit hash of `text`.
 pub fn guid_of(text: &str) -> String {

@@ -522,6 +522,19 @@ pub const STATES: [(Var, Var); crate::simulation::ME_STATE_LEN] = [
     (Var::VBase, Var::DerVBase),
 ];
 
+/// The table row of a variable.
+pub fn row_of(var: Var) -> &'static Variable {
+    VARIABLES
+        .iter()
+        .find(|v| v.var == var)
+        .expect("every Var has a row")
+}
+
+/// The value reference of a variable.
+pub fn value_reference_of(var: Var) -> u32 {
+    row_of(var).value_reference
+}
+
 /// The table row of a value reference of the given base-type family, if any.
 pub fn lookup(value_reference: u32) -> Option<&'static Variable> {
     let index = *INDEX_BY_VALUE_REFERENCE.get(value_reference as usize)?;

@@ -61,6 +61,17 @@ pub enum Input {
 }
 
 impl Input {
+    /// Both inputs, in the order of [`Input::index`].
+    pub const ALL: [Self; 2] = [Self::BaseAcceleration, Self::ExternalForce];
+
+    /// The input's place in [`Input::ALL`] (and in arrays kept per input).
+    pub fn index(self) -> usize {
+        match self {
+            Self::BaseAcceleration => 0,
+            Self::ExternalForce => 1,
+        }
+    }
+
     pub fn name(self) -> &'static str {
         match self {
             Self::BaseAcceleration => "a_base",
@@ -167,7 +178,7 @@ impl Drive {
 
     /// The frame `frame` (at the anchor) moved on to `t` by integrating the drive
     /// exactly: `v += int a`, `x += int v`.
-    pub fn carry(&self, frame: &Frame, t: f64) -> Frame {
+    pub fn frame_at(&self, frame: &Frame, t: f64) -> Frame {
         let tau = t - self.anchor;
         let [a1, a2] = self.rates;
         let dv = tau * (self.value + tau * (a1 / 2.0 + tau * a2 / 6.0));
@@ -205,7 +216,7 @@ mod tests {
             value: 1.0,
             rates: [2.0, -3.0],
         };
-        let f = d.carry(&Frame { x: 0.5, v: 0.25 }, 12.0);
+        let f = d.frame_at(&Frame { x: 0.5, v: 0.25 }, 12.0);
         let tau: f64 = 2.0;
         let v = 0.25 + tau + tau * tau - tau.powi(3) / 2.0;
         let x = 0.5 + 0.25 * tau + tau * tau / 2.0 + tau.powi(3) / 3.0 - tau.powi(4) / 8.0;

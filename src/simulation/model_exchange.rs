@@ -274,6 +274,18 @@ impl ModelExchange {
 mod tests {
     use super::*;
 
+    /// One forward-Euler step of all states from `t`, as a simple importer takes it.
+    fn euler_step(me: &mut ModelExchange, t: &mut f64, h: f64) {
+        let dy = me.derivatives();
+        let mut y = me.state();
+        for i in 0..ME_STATE_LEN {
+            y[i] += h * dy[i];
+        }
+        *t += h;
+        me.set_time(*t).unwrap();
+        me.set_state(y).unwrap();
+    }
+
     /// Forward Euler with event handling as a simple importer does it (no root
     /// location): the paper's impact, to the first stop and back.
     #[test]
@@ -283,14 +295,7 @@ mod tests {
         let mut z = me.event_indicators();
         let mut t = 0.0;
         while t < 0.5 {
-            let dy = me.derivatives();
-            let mut y = me.state();
-            for i in 0..ME_STATE_LEN {
-                y[i] += h * dy[i];
-            }
-            t += h;
-            me.set_time(t).unwrap();
-            me.set_state(y).unwrap();
+            euler_step(&mut me, &mut t, h);
             let z_new = me.event_indicators();
             if z.iter().zip(&z_new).any(|(a, b)| (*a > 0.0) != (*b > 0.0)) {
                 me.enter_event_mode();
@@ -343,14 +348,7 @@ mod tests {
                     assert!(after.iter().all(|&v| v > 0.0), "t = {t}: {after:?}");
                 }
                 z = me.event_indicators();
-                let dy = me.derivatives();
-                let mut y = me.state();
-                for i in 0..ME_STATE_LEN {
-                    y[i] += h * dy[i];
-                }
-                t += h;
-                me.set_time(t).unwrap();
-                me.set_state(y).unwrap();
+                euler_step(&mut me, &mut t, h);
                 me.completed_step();
             }
             stuck_samples += usize::from(me.mode() == Mode::Stuck);

@@ -7,48 +7,30 @@
 
 use super::{Extra, TIME_VALUE_REFERENCE};
 use crate::fmi::model_description::{
-    MODEL_IDENTIFIER, UNITS, UnitDefinition, escape, guid_of, log_categories, output_knowns,
+    Identifier, MODEL_IDENTIFIER, UNITS, UnitDefinition, escape, log_categories, output_knowns,
     range_attributes, unit_definitions,
 };
 use crate::fmi::variables::{
     BaseType, Causality, STATES, VARIABLES, Var, derivative_dependencies, indicator_dependencies,
-    output_dependencies, start_value,
+    output_dependencies, start_value, value_reference_of,
 };
 use std::fmt::Write;
 
 /// The instantiation token of this interface (see the module comment). Computed once.
 pub fn instantiation_token() -> &'static str {
-    // A fixed-size buffer, not a String: see `model_description::guid`.
-    static TOKEN: std::sync::OnceLock<[u8; TOKEN_LEN]> = std::sync::OnceLock::new();
-    let bytes = TOKEN.get_or_init(|| {
-        let text = guid_of(&model_description_with_token(""));
-        let mut buffer = [0u8; TOKEN_LEN];
-        buffer.copy_from_slice(text.as_bytes());
-        buffer
-    });
-    std::str::from_utf8(bytes).expect("hex digits and punctuation")
+    static TOKEN: Identifier = Identifier::new();
+    TOKEN.get_or_hash(|| model_description_with_token(""))
 }
-
-/// Length of `{8-4-4-4-12}`.
-const TOKEN_LEN: usize = 38;
 
 /// The FMI 3.0 `modelDescription.xml`.
 pub fn model_description_xml() -> String {
     model_description_with_token(instantiation_token())
 }
 
-fn value_reference(var: Var) -> u32 {
-    VARIABLES
-        .iter()
-        .find(|v| v.var == var)
-        .expect("in table")
-        .value_reference
-}
-
 fn references(vars: &[Var]) -> String {
     let refs: Vec<String> = vars
         .iter()
-        .map(|&v| value_reference(v).to_string())
+        .map(|&v| value_reference_of(v).to_string())
         .collect();
     refs.join(" ")
 }
@@ -153,7 +135,7 @@ fn model_description_with_token(token: &str) -> String {
             let _ = write!(a, r#" start="{start}""#);
         }
         if let Some(&(state, _)) = STATES.iter().find(|(_, der)| *der == v.var) {
-            let _ = write!(a, r#" derivative="{}""#, value_reference(state));
+            let _ = write!(a, r#" derivative="{}""#, value_reference_of(state));
         }
         if STATES.iter().any(|&(state, _)| state == v.var) {
             // Event mode may set a state (a stop snaps v to 0, at the located x).
@@ -188,7 +170,7 @@ fn model_description_with_token(token: &str) -> String {
         let _ = writeln!(
             w,
             r#"    <ContinuousStateDerivative valueReference="{}" dependencies="{}"/>"#,
-            value_reference(der),
+            value_reference_of(der),
             references(deps)
         );
     }
@@ -205,7 +187,7 @@ fn model_description_with_token(token: &str) -> String {
         let _ = writeln!(
             w,
             r#"    <InitialUnknown valueReference="{}" dependencies="{}"/>"#,
-            value_reference(der),
+            value_reference_of(der),
             references(deps)
         );
     }
