@@ -517,6 +517,22 @@ impl Simulation {
         Ok(())
     }
 
+    /// Completes the dense output of `integrator`'s last step, which was taken in the
+    /// current mode, friction piece and drive (see [`Integrator::complete_dense_output`]),
+    /// keeping its counters: for saving a state, not for a run.
+    pub(crate) fn complete_dense_output_of(&self, integrator: &mut Integrator<STATE_LEN>) {
+        let (p, mode, piece, drive) = (self.params, self.mode, self.piece, self.drive);
+        let stats = integrator.stats();
+        let law = dynamics::Segment::new(&p, mode, piece);
+        if drive.is_constant() {
+            let a = drive.value;
+            integrator.complete_dense_output(&mut |_, y| law.derivatives(a, y));
+        } else {
+            integrator.complete_dense_output(&mut |t, y| law.derivatives(drive.at(t), y));
+        }
+        integrator.set_stats(stats);
+    }
+
     /// Advances to `t_target` (>= the current time), calling `on_event` for each event
     /// located on the way, in time order. On an error the simulation stays at the last
     /// consistent point reached (an event or the start of the call) and can be
@@ -629,7 +645,7 @@ impl Simulation {
             } else {
                 f64::INFINITY
             };
-            self.take_step(limit)?;
+            self.take_step(limit, t_target)?;
             steps += 1;
         }
     }
@@ -717,15 +733,18 @@ impl Simulation {
     /// One integrator step in the current mode. The step is cut back to the earliest
     /// zero of any event function inside it, and that event left pending; then the
     /// candidate extremes of `a_body` and `F_base` on the part kept are located.
-    fn take_step(&mut self, t_limit: f64) -> Result<(), SimulationError> {
+    /// One integrator step, ending no later than `t_limit`, with the events and the
+    /// candidate extremes inside it. `t_target` is the time the caller advances to:
+    /// if the step ends past it, its dense output is read there.
+    fn take_step(&mut self, t_limit: f64, t_target: f64) -> Result<(), SimulationError> {
         // A held input (the common case) makes the drive a constant, and the
         // right-hand side skips the polynomial.
         let drive = self.drive;
         if drive.is_constant() {
             let a = drive.value;
-            self.take_step_with(t_limit, move |_| a)
+            self.take_step_with(t_limit, t_target, move |_| a)
         } else {
-            self.take_step_with(t_limit, move |t| drive.at(t))
+            self.take_step_with(t_limit, t_target, move |t| drive.at(t))
         }
     }
 
@@ -733,9 +752,12 @@ impl Simulation {
     fn take_step_with(
         &mut self,
         t_limit: f64,
+        t_target: f64,
         a_drive: impl Fn(f64) -> f64 + Copy,
     ) -> Result<(), SimulationError> {
         let (p, mode, piece) = (self.params, self.mode, self.piece);
+        let law = dynamics::Segment::new(&p, mode, piece);
+        let mut rhs = |t: f64, y: &State| law.derivatives(a_drive(t), y);
         let (events, count) = dynamics::active_events(&p, mode);
         let start = *self.integrator.state();
         let a_start = a_drive(self.integrator.time());
@@ -755,16 +777,49 @@ impl Simulation {
                 (false, _) => g.signum(),
             };
         }
-        self.integrator.step_until(
-            &mut |t, y| dynamics::segment_derivatives(&p, mode, piece, a_drive(t), y),
-            t_limit,
-        )?;
+        self.integrator.step_until(&mut rhs, t_limit)?;
+        // Without a damper the jerk is -(R'(x) + sign(v) f'(x)) v / m. When the
+        // stiffness has one sign for every x (tanh, linear) and the friction slope of
+        // this segment does not oppose it, the jerk keeps one sign while v does (up to
+        // the stop that ends the segment): a_body is monotone on the step, its
+        // extremes are at the step's ends, and there is nothing to locate inside.
+        let monotone = p.c_v == 0.0
+            && spring::stiffness_sign(&p).is_some_and(|sign| {
+                sign * mode.direction() * friction::piece_friction_slope(&p, piece) >= 0.0
+            });
+        // The samples of the step, and the event functions' signs on them, say whether
+        // anything inside the step is to be located. DOP853's dense output costs 3 more
+        // evaluations; it is completed for a step where something is (an event function
+        // or the jerk changes sign between samples) or where the caller reads the state
+        // inside the step, and the samples are then taken again on it. While it is
+        // pending, the middle sample is the cubic Hermite interpolant's, which only
+        // decides this.
+        if self.integrator.time() > t_target {
+            self.integrator.complete_dense_output(&mut rhs);
+        }
+        let mut samples = StepSamples::of_last_step(&self.integrator, start);
+        if self.integrator.dense_pending() {
+            let event_inside = sides.iter().zip(&events[..count]).any(|(&side, &event)| {
+                side != 0.0
+                    && samples.y[1..=samples.kept].iter().any(|y| {
+                        side * dynamics::event_function(&p, mode, event, a_start, y) <= 0.0
+                    })
+            });
+            let integrator = &self.integrator;
+            let jerk = |theta: f64, y: &State| {
+                dynamics::segment_jerk(&p, mode, piece, a_drive(integrator.time_at(theta)), y)
+            };
+            let extreme_inside = !monotone && samples.has_sign_change(self.step_end_jerk, jerk);
+            if event_inside || extreme_inside {
+                self.integrator.complete_dense_output(&mut rhs);
+                samples = StepSamples::of_last_step(&self.integrator, start);
+            }
+        }
         // The earliest zero of every event function on the part of the step kept so
         // far: each search is limited to what the ones before it left, so the last cut
         // is the earliest event. Scanning brackets inside the step (not just its ends)
         // sees a kink the body crosses and recrosses before the step ends. (The events
         // of a sliding body do not depend on the drive.)
-        let mut samples = StepSamples::of_last_step(&self.integrator, start);
         let mut earliest = None;
         for (&side, &event) in sides.iter().zip(&events[..count]) {
             if side == 0.0 {
@@ -796,18 +851,9 @@ impl Simulation {
         *candidates = StepCandidates::default();
         let point = |t: f64, y: &State| {
             let a = a_drive(t);
-            let f = dynamics::segment_forces(&p, mode, piece, a, y);
+            let f = law.forces(a, y);
             (f.body_acceleration(&p, a), f.base)
         };
-        // Without a damper the jerk is -(R'(x) + sign(v) f'(x)) v / m. When the
-        // stiffness has one sign for every x (tanh, linear) and the friction slope of
-        // this segment does not oppose it, the jerk keeps one sign while v does (up to
-        // the stop that ends the segment): a_body is monotone on the step, its
-        // extremes are at the step's ends, and there is nothing to locate inside.
-        let monotone = p.c_v == 0.0
-            && spring::stiffness_sign(&p).is_some_and(|sign| {
-                sign * mode.direction() * friction::piece_friction_slope(&p, piece) >= 0.0
-            });
         self.step_end_jerk = if monotone {
             None
         } else {

@@ -686,6 +686,52 @@ fn results_do_not_depend_on_the_communication_step() {
     }
 }
 
+/// DOP853 completes a step's dense output (3 more right-hand-side evaluations) only
+/// where something is read inside the step: an event, an extreme of a_body, a
+/// communication point. A run with no communication points inside its steps skips the
+/// rest, and must end exactly where a finely sliced run ends.
+#[test]
+fn unread_dense_outputs_are_skipped_without_changing_any_result() {
+    for (name, p) in [
+        ("default (tanh)", Parameters::default()),
+        (
+            "geometric",
+            Parameters {
+                spring_model: SpringModel::Geometric,
+                ..Parameters::default()
+            },
+        ),
+        (
+            "tanh with a damper",
+            Parameters {
+                c_v: 300.0,
+                ..Parameters::default()
+            },
+        ),
+    ] {
+        let mut one_call = Simulation::new(p, 0.0, DEFAULT_TOLERANCE).unwrap();
+        one_call.advance_to(2.0, |_| {}).unwrap();
+        let mut sliced = Simulation::new(p, 0.0, DEFAULT_TOLERANCE).unwrap();
+        for i in 1..=2000 {
+            sliced.advance_to(f64::from(i) / 1000.0, |_| {}).unwrap();
+        }
+        let (a, b) = (one_call.solver_stats(), sliced.solver_stats());
+        println!("{name}: one call {a:?}, 1 ms slices {b:?}");
+        // The same steps, events and results to the last bit.
+        assert_eq!(one_call.outputs(), sliced.outputs(), "{name}");
+        assert_eq!(one_call.event_count, sliced.event_count, "{name}");
+        assert_eq!(
+            (a.accepted_steps, a.rejected_steps),
+            (b.accepted_steps, b.rejected_steps),
+            "{name}"
+        );
+        // Fewer evaluations, by 3 per skipped dense output. Measured (default): 627
+        // against 729, 34 of 45 steps skipped.
+        assert!(a.rhs_evaluations < b.rhs_evaluations, "{name}: {a:?} {b:?}");
+        assert_eq!((b.rhs_evaluations - a.rhs_evaluations) % 3, 0, "{name}");
+    }
+}
+
 #[test]
 fn restarting_at_each_communication_point_agrees_to_the_tolerance() {
     let p = Parameters::default();

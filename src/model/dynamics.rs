@@ -14,7 +14,7 @@ use super::friction::{
     FrictionPiece, KinkSite, friction_level, friction_piece, piece_friction_level,
     piece_friction_slope,
 };
-use super::parameters::Parameters;
+use super::parameters::{FrictionModel, Parameters};
 use super::spring::{restoring_force, restoring_stiffness, spring_potential};
 use nalgebra::RowVector3;
 
@@ -117,7 +117,8 @@ impl Forces {
 /// The equation of motion, stated once: the forces and the acceleration at state `y`
 /// in `mode`, with the friction level by the formula of `piece` (continued smoothly
 /// past the segment's kink events, see [`FrictionPiece`]). Every other function here
-/// that needs a force or an acceleration goes through this one.
+/// that needs a force or an acceleration goes through this one (or through
+/// [`Segment`], which it is).
 pub fn segment_forces(
     p: &Parameters,
     mode: Mode,
@@ -125,19 +126,92 @@ pub fn segment_forces(
     a_drive: f64,
     y: &State,
 ) -> Forces {
-    let (x, v) = (y[X], y[V]);
-    let spring = restoring_force(p, x);
-    let applied = p.m * (p.g - a_drive) - spring - p.c_v * v;
-    let friction = match mode {
-        // Static friction balances the applied force exactly (v = 0 when stuck).
-        Mode::Stuck => applied,
-        sliding => sliding.direction() * piece_friction_level(p, piece, x),
-    };
-    Forces {
-        spring,
-        friction,
-        base: spring + friction + p.c_v * v,
-        relative_acceleration: (applied - friction) / moving_mass(p),
+    Segment::new(p, mode, piece).forces(a_drive, y)
+}
+
+/// The equation of motion of one segment between events: a mode and a friction
+/// piece, with what stays the same along the segment resolved once (the friction
+/// formula, its direction, the moving mass), for the integrator, which evaluates it
+/// hundreds of times per segment. The same arithmetic as evaluating from the
+/// parameters each time, to the last bit.
+#[derive(Debug, Clone, Copy)]
+pub struct Segment<'a> {
+    p: &'a Parameters,
+    /// Static friction balances the applied force (v = 0 when stuck).
+    stuck: bool,
+    /// `sign(v)` of the sliding mode.
+    direction: f64,
+    friction: PieceLevel,
+    moving_mass: f64,
+}
+
+/// The friction level along one piece of the law, as [`piece_friction_level`] has it.
+#[derive(Debug, Clone, Copy)]
+enum PieceLevel {
+    Constant(f64),
+    /// `half_b0 * x / x_star` (paper eq. 9's ramp).
+    Ramp {
+        half_b0: f64,
+        x_star: f64,
+    },
+}
+
+impl<'a> Segment<'a> {
+    pub fn new(p: &'a Parameters, mode: Mode, piece: FrictionPiece) -> Self {
+        let friction = match (p.friction_model, piece) {
+            (FrictionModel::Variable, FrictionPiece::Ramp) => PieceLevel::Ramp {
+                half_b0: 0.5 * p.b0,
+                x_star: p.x_star,
+            },
+            // Constant on every other piece: the level there is the same at each x.
+            _ => PieceLevel::Constant(piece_friction_level(p, piece, p.x_star)),
+        };
+        Self {
+            p,
+            stuck: mode == Mode::Stuck,
+            direction: mode.direction(),
+            friction,
+            moving_mass: moving_mass(p),
+        }
+    }
+
+    /// The forces and the acceleration at `y`, with drive acceleration `a_drive`.
+    #[inline]
+    pub fn forces(&self, a_drive: f64, y: &State) -> Forces {
+        let p = self.p;
+        let (x, v) = (y[X], y[V]);
+        let spring = restoring_force(p, x);
+        let applied = p.m * (p.g - a_drive) - spring - p.c_v * v;
+        let friction = if self.stuck {
+            applied
+        } else {
+            self.direction
+                * match self.friction {
+                    PieceLevel::Constant(level) => level,
+                    PieceLevel::Ramp { half_b0, x_star } => half_b0 * x / x_star,
+                }
+        };
+        Forces {
+            spring,
+            friction,
+            base: spring + friction + p.c_v * v,
+            relative_acceleration: (applied - friction) / self.moving_mass,
+        }
+    }
+
+    /// Right-hand side `dy/dt` (see [`segment_derivatives`]).
+    #[inline]
+    pub fn derivatives(&self, a_drive: f64, y: &State) -> State {
+        if self.stuck {
+            return [0.0; STATE_LEN];
+        }
+        let v = y[V];
+        let f = self.forces(a_drive, y);
+        [
+            v,
+            f.relative_acceleration,
+            (f.friction + self.p.c_v * v) * v,
+        ]
     }
 }
 
@@ -166,14 +240,7 @@ pub fn segment_derivatives(
     a_drive: f64,
     y: &State,
 ) -> State {
-    match mode {
-        Mode::Stuck => [0.0; STATE_LEN],
-        _ => {
-            let v = y[V];
-            let f = segment_forces(p, mode, piece, a_drive, y);
-            [v, f.relative_acceleration, (f.friction + p.c_v * v) * v]
-        }
-    }
+    Segment::new(p, mode, piece).derivatives(a_drive, y)
 }
 
 /// Time derivative of the body's absolute acceleration along the motion (its jerk),

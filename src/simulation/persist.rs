@@ -139,7 +139,15 @@ impl Simulation {
         w.f64s(&[self.frame.x, self.frame.v]);
         w.u64(code_of(&MODES, &self.mode));
         w.u64(code_of(&FrictionPiece::ALL, &self.piece));
-        self.integrator.encode(w);
+        // The integrator is saved with its dense output complete (the format keeps no
+        // stages). A step whose dense output is still pending ends at the current time
+        // and is never read again; completing it on a copy, with the counters as they
+        // were, changes nothing the run would have done.
+        let mut integrator = self.integrator;
+        if integrator.dense_pending() {
+            self.complete_dense_output_of(&mut integrator);
+        }
+        integrator.encode(w);
         w.f64(self.time);
         w.f64s(&self.state);
         match self.pending {

@@ -36,7 +36,7 @@ const MAX_FACTOR_FIRST_STEP: f64 = 1e4;
 const MAX_ATTEMPTS: u32 = 100;
 
 /// Adaptive DOP853 stepper for `N` components, with dense output over its last step.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy)]
 pub struct Dop853<const N: usize> {
     /// Tolerances, current point, last step, counters (shared with DOPRI5).
     pub base: StepperBase<N>,
@@ -48,6 +48,11 @@ pub struct Dop853<const N: usize> {
     err_acc: f64,
     /// The 7 coefficients of the interpolant over the last step.
     coefficients: [[f64; N]; 7],
+    /// The stages of the last accepted step, kept while its 7th-order dense output is
+    /// still to be completed (`dense_pending`): the 3 extra stages it needs cost 3
+    /// right-hand-side evaluations, spent only for a step whose dense output is read.
+    stages: [[f64; N]; STAGES + 1],
+    dense_pending: bool,
 }
 
 /// `sum_j w[j] k[j]` over the stages `j < len`, each term written out for the 16
@@ -55,6 +60,21 @@ pub struct Dop853<const N: usize> {
 /// compile time and the zeros of the tableau cost nothing. Left as a loop, the
 /// optimizer kept some of these sums rolled inside the large inlined step, with a
 /// runtime test per stage. The terms are added in the order of `j`, as a loop would.
+/// Equal when they step and interpolate alike: the kept stages count only while the
+/// dense output is pending (a decoded stepper, whose dense output is complete, has
+/// none).
+impl<const N: usize> PartialEq for Dop853<N> {
+    fn eq(&self, other: &Self) -> bool {
+        self.base == other.base
+            && self.err_old == other.err_old
+            && self.h_acc == other.h_acc
+            && self.err_acc == other.err_acc
+            && self.coefficients == other.coefficients
+            && self.dense_pending == other.dense_pending
+            && (!self.dense_pending || self.stages == other.stages)
+    }
+}
+
 macro_rules! stage_sum {
     ($w:expr, $k:expr, $len:expr; $($j:literal)*) => {{
         let (w, k) = ($w, $k);
@@ -130,6 +150,8 @@ impl<const N: usize> Dop853<N> {
             h_acc: 0.0,
             err_acc: 1e-2,
             coefficients: [[0.0; N]; 7],
+            stages: [[0.0; N]; STAGES + 1],
+            dense_pending: false,
         }
     }
 
@@ -151,6 +173,7 @@ impl<const N: usize> Dop853<N> {
         rhs: &mut impl FnMut(f64, &[f64; N]) -> [f64; N],
     ) -> Result<(), StepError> {
         self.coefficients = [[0.0; N]; 7];
+        self.dense_pending = false;
         self.err_old = ERR_OLD_START;
         self.h_acc = 0.0;
         self.base.restart(t, y, rhs)
@@ -159,6 +182,7 @@ impl<const N: usize> Dop853<N> {
     /// Moves the current point back to `t` inside the last step (see `Dopri5::truncate`).
     pub fn truncate(&mut self, t: f64) {
         debug_assert!(t >= self.base.t_old && t <= self.base.t);
+        debug_assert!(!self.dense_pending, "truncate reads the dense output");
         self.base.y = self.dense(t);
         self.base.t = t;
         self.base.cap_step_after_cut();
@@ -211,7 +235,7 @@ impl<const N: usize> Dop853<N> {
             self.base.stats.rhs_evaluations = self.base.stats.rhs_evaluations.saturating_add(12);
             let err = self.error_norm(&k, h, &y_new);
             if err.is_finite() && err <= 1.0 {
-                self.set_dense_output(&mut k, h, &y_new, rhs);
+                self.start_dense_output(&k, h, &y_new);
                 let mut factor = if first_step && !rejected {
                     // No error history yet: plain I control on the measured error.
                     (SAFETY * err.max(1e-300).powf(-1.0 / 8.0))
@@ -269,20 +293,12 @@ impl<const N: usize> Dop853<N> {
 
     /// The 3 extra stages and the 7 coefficients of the interpolant over the step
     /// from the current point to `y_new`.
-    fn set_dense_output(
-        &mut self,
-        k: &mut [[f64; N]; STAGES_EXTENDED],
-        h: f64,
-        y_new: &[f64; N],
-        rhs: &mut impl FnMut(f64, &[f64; N]) -> [f64; N],
-    ) {
-        let (t, y) = (self.base.t, self.base.y);
-        stage::<13, N>(t, &y, h, k, rhs);
-        stage::<14, N>(t, &y, h, k, rhs);
-        stage::<15, N>(t, &y, h, k, rhs);
-        self.base.stats.rhs_evaluations = self.base.stats.rhs_evaluations.saturating_add(3);
-        let f_old = k[0];
-        let f_new = k[STAGES];
+    /// The part of the dense output that needs no more evaluations: the cubic Hermite
+    /// interpolant of the step's ends (the first 3 coefficients of the nested form).
+    /// The 7th-order terms follow in [`Dop853::complete_dense_output`].
+    fn start_dense_output(&mut self, k: &[[f64; N]; STAGES_EXTENDED], h: f64, y_new: &[f64; N]) {
+        let y = &self.base.y;
+        let (f_old, f_new) = (k[0], k[STAGES]);
         let mut c = [[0.0; N]; 7];
         for i in 0..N {
             let delta = y_new[i] - y[i];
@@ -290,21 +306,45 @@ impl<const N: usize> Dop853<N> {
             c[1][i] = h * f_old[i] - delta;
             c[2][i] = 2.0 * delta - h * (f_new[i] + f_old[i]);
         }
-        let rows = [
-            weighted_sum(&D[0], k),
-            weighted_sum(&D[1], k),
-            weighted_sum(&D[2], k),
-            weighted_sum(&D[3], k),
-        ];
-        for (r, row) in rows.iter().enumerate() {
-            for i in 0..N {
-                c[3 + r][i] = h * row[i];
-            }
-        }
         self.coefficients = c;
+        self.stages.copy_from_slice(&k[..=STAGES]);
+        self.dense_pending = true;
     }
 
-    /// Solution at `t` in the last step (7th order).
+    /// Whether the last step's dense output still lacks its 7th-order terms.
+    pub fn dense_pending(&self) -> bool {
+        self.dense_pending
+    }
+
+    /// Completes the dense output of the last step (3 extra stages and the remaining
+    /// 4 coefficients), if it is pending. `rhs` must be the right-hand side the step
+    /// was taken with. The step's start, length and stages are those of the step
+    /// itself, so a truncation or restart in between changes nothing.
+    pub fn complete_dense_output(&mut self, rhs: &mut impl FnMut(f64, &[f64; N]) -> [f64; N]) {
+        if !self.dense_pending {
+            return;
+        }
+        let (t, y, h) = (self.base.t_old, self.base.y_old, self.base.h_dense);
+        let mut k = [[0.0; N]; STAGES_EXTENDED];
+        k[..=STAGES].copy_from_slice(&self.stages);
+        stage::<13, N>(t, &y, h, &mut k, rhs);
+        stage::<14, N>(t, &y, h, &mut k, rhs);
+        stage::<15, N>(t, &y, h, &mut k, rhs);
+        self.base.stats.rhs_evaluations = self.base.stats.rhs_evaluations.saturating_add(3);
+        let rows = [
+            weighted_sum(&D[0], &k),
+            weighted_sum(&D[1], &k),
+            weighted_sum(&D[2], &k),
+            weighted_sum(&D[3], &k),
+        ];
+        for (c, row) in self.coefficients[3..].iter_mut().zip(&rows) {
+            for (ci, ri) in c.iter_mut().zip(row) {
+                *ci = h * ri;
+            }
+        }
+        self.dense_pending = false;
+    }
+
     pub fn dense(&self, t: f64) -> [f64; N] {
         self.base
             .theta_of(t)
@@ -314,6 +354,17 @@ impl<const N: usize> Dop853<N> {
     /// Dense output at the fraction `theta` of the last step: the nested form
     /// `c0 + (1-x)(c1 + x(c2 + (1-x)(c3 + ...)))` times `x`, plus the start point.
     pub fn dense_theta(&self, theta: f64) -> [f64; N] {
+        debug_assert!(
+            !self.dense_pending,
+            "the dense output is read before complete_dense_output"
+        );
+        self.interpolant(theta)
+    }
+
+    /// The interpolant as it stands: the 7th-order dense output once complete, the
+    /// cubic Hermite interpolant of the step's ends while it is pending (then the
+    /// higher coefficients are 0). For screening a step, not for its results.
+    pub fn interpolant(&self, theta: f64) -> [f64; N] {
         let mut y = [0.0; N];
         for (index, c) in self.coefficients.iter().rev().enumerate() {
             let weight = if index % 2 == 0 { theta } else { 1.0 - theta };
@@ -331,7 +382,13 @@ impl<const N: usize> Dop853<N> {
         self.base.time_at(theta)
     }
 
+    /// Writes the stepper with its dense output, which must be complete (a state
+    /// is saved with the dense output it is read from; the stages are not saved).
     pub fn encode(&self, w: &mut crate::persist::WordWriter) {
+        debug_assert!(
+            !self.dense_pending,
+            "encode needs the complete dense output"
+        );
         self.base.encode(w);
         w.f64(self.err_old);
         w.f64(self.h_acc);
@@ -361,6 +418,8 @@ impl<const N: usize> Dop853<N> {
             h_acc,
             err_acc,
             coefficients,
+            stages: [[0.0; N]; STAGES + 1],
+            dense_pending: false,
         })
     }
 }
@@ -381,6 +440,7 @@ mod tests {
         let mut worst: f64 = 0.0;
         while s.time() < 10.0 {
             s.step_until(&mut rhs, 10.0).unwrap();
+            s.complete_dense_output(&mut rhs);
             for q in 0..=8 {
                 let theta = f64::from(q) / 8.0;
                 let t = s.time_at(theta);
@@ -402,6 +462,7 @@ mod tests {
         let mut s = Dop853::new(1e-8, [1e-10]);
         s.restart(0.0, [1.0], &mut rhs).unwrap();
         s.step_until(&mut rhs, f64::INFINITY).unwrap();
+        s.complete_dense_output(&mut rhs);
         let start = s.dense_theta(0.0)[0];
         assert!((start - 1.0).abs() < 1e-15);
         let end = s.dense_theta(1.0)[0];
@@ -431,6 +492,7 @@ mod tests {
         let mut s = Dop853::new(1e-9, [1e-12]);
         s.restart(0.0, [1.0], &mut rhs).unwrap();
         s.step_until(&mut rhs, 5.0).unwrap();
+        s.complete_dense_output(&mut rhs);
         let mut w = crate::persist::WordWriter::default();
         s.encode(&mut w);
         let back = Dop853::<1>::decode(&mut crate::persist::WordReader::new(&w.words)).unwrap();

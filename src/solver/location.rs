@@ -43,13 +43,16 @@ pub struct StepSamples<const N: usize> {
 }
 
 impl<const N: usize> StepSamples<N> {
-    /// Samples of the step the integrator has just taken from `start`.
+    /// Samples of the step the integrator has just taken from `start`, on its
+    /// interpolant as it stands ([`Integrator::interpolant`]): on the dense output
+    /// once it is complete; while it is pending, on the cubic Hermite interpolant of
+    /// the step's ends, enough to see whether the step needs its dense output at all.
     pub fn of_last_step(integrator: &Integrator<N>, start: [f64; N]) -> Self {
         let mut theta = [0.0; SAMPLES];
         let mut y = [start; SAMPLES];
         for i in 1..SAMPLE_INTERVALS {
             theta[i] = i as f64 / SAMPLE_INTERVALS as f64;
-            y[i] = integrator.dense_theta(theta[i]);
+            y[i] = integrator.interpolant(theta[i]);
         }
         theta[SAMPLE_INTERVALS] = 1.0;
         y[SAMPLE_INTERVALS] = *integrator.state();
@@ -101,6 +104,20 @@ impl<const N: usize> StepSamples<N> {
             g_a = g_b;
         }
         None
+    }
+
+    /// Whether `d(theta, y)` changes sign between two samples of the kept part, as
+    /// [`StepSamples::for_each_sign_change`] sees it (without locating anything).
+    pub fn has_sign_change(&self, d_start: Option<f64>, d: impl Fn(f64, &[f64; N]) -> f64) -> bool {
+        let mut d_a = d_start.unwrap_or_else(|| d(self.theta[0], &self.y[0]));
+        for i in 1..=self.kept {
+            let d_b = d(self.theta[i], &self.y[i]);
+            if (d_a > 0.0 && d_b <= 0.0) || (d_a < 0.0 && d_b >= 0.0) {
+                return true;
+            }
+            d_a = d_b;
+        }
+        false
     }
 
     /// Calls `found(theta, y)` at each zero of `d(theta, y)` on the kept part, in time order,
@@ -160,6 +177,7 @@ mod tests {
             Integrator::Dop853(s) => s.base.h = 2.5,
         }
         integrator.step_until(&mut rhs, 2.5).unwrap();
+        integrator.complete_dense_output(&mut rhs);
         assert_eq!(integrator.time(), 2.5);
         integrator
     }

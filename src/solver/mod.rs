@@ -57,6 +57,11 @@ impl<const N: usize> Integrator<N> {
         delegate!(self, s => s.base.stats)
     }
 
+    /// Sets the counters (for a copy that must count what the original did).
+    pub fn set_stats(&mut self, stats: SolverStats) {
+        delegate!(self, s => s.base.stats = stats)
+    }
+
     pub fn time(&self) -> f64 {
         delegate!(self, s => s.time())
     }
@@ -84,6 +89,31 @@ impl<const N: usize> Integrator<N> {
         t_limit: f64,
     ) -> Result<(), StepError> {
         delegate!(self, s => s.step_until(rhs, t_limit))
+    }
+
+    /// Completes the dense output of the last step where it is computed only on
+    /// demand (DOP853's extra stages; DOPRI5's needs no more evaluations). `rhs`
+    /// must be the right-hand side of that step. Call it before reading the dense
+    /// output inside the step ([`Integrator::dense`], [`Integrator::dense_theta`]).
+    pub fn complete_dense_output(&mut self, rhs: &mut impl FnMut(f64, &[f64; N]) -> [f64; N]) {
+        if let Self::Dop853(s) = self {
+            s.complete_dense_output(rhs);
+        }
+    }
+
+    /// Whether [`Integrator::complete_dense_output`] has work left to do.
+    pub fn dense_pending(&self) -> bool {
+        matches!(self, Self::Dop853(s) if s.dense_pending())
+    }
+
+    /// The interpolant of the last step as it stands, complete or not (while
+    /// DOP853's is pending: the cubic Hermite interpolant of the step's ends). For
+    /// deciding whether a step needs its dense output at all.
+    pub fn interpolant(&self, theta: f64) -> [f64; N] {
+        match self {
+            Self::Dopri5(s) => s.dense_theta(theta),
+            Self::Dop853(s) => s.interpolant(theta),
+        }
     }
 
     pub fn dense(&self, t: f64) -> [f64; N] {
