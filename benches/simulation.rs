@@ -15,7 +15,7 @@ use std::hint::black_box;
 use std::time::{Duration, Instant};
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use qzs_isolator::model::dynamics::{self, Mode, STATE_LEN};
+use qzs_isolator::model::dynamics::{self, Mode, STATE_LEN, V, X};
 use qzs_isolator::model::{FrictionPiece, Parameters};
 use qzs_isolator::simulation::{DEFAULT_TOLERANCE, Simulation};
 use qzs_isolator::solver::{Dopri5, SolverStats};
@@ -106,6 +106,28 @@ fn bench_rhs(c: &mut Criterion) {
     });
 }
 
+/// The RHS as a Runge-Kutta stage sees it: the next point depends on this
+/// acceleration, so the evaluations cannot overlap. Its latency (against the
+/// throughput above) bounds how fast a step's sequential stages can go.
+fn bench_rhs_chained(c: &mut Criterion) {
+    let p = Parameters::default();
+    let mut y = [0.2, 4.5, 300.0];
+    c.bench_function("one RHS evaluation, chained (latency)", |b| {
+        b.iter(|| {
+            let d = dynamics::segment_derivatives(
+                black_box(&p),
+                Mode::SlidingDown,
+                FrictionPiece::Ramp,
+                0.0,
+                &y,
+            );
+            // Stage-like update: x from the acceleration (a multiply and an add).
+            y[X] = 0.2 + 1e-9 * d[V];
+            d
+        })
+    });
+}
+
 fn stats_json(name: &str, s: SolverStats, events: u64, duration: f64) -> String {
     format!(
         "\"{name}\": {{\"accepted_steps\": {}, \"rejected_steps\": {}, \"rhs_evaluations\": {}, \"events\": {events}, \"simulated_s\": {duration}, \"rhs_per_simulated_s\": {}, \"accepted_steps_per_simulated_s\": {}}}",
@@ -191,6 +213,6 @@ criterion_group! {
     name = benches;
     config = config();
     targets = solver_stats, bench_default_run, bench_solver_only, bench_small_advance,
-        bench_solver_step, bench_rhs
+        bench_solver_step, bench_rhs, bench_rhs_chained
 }
 criterion_main!(benches);

@@ -40,6 +40,8 @@ BENCHES = [
     ("one Dopri5 step on the isolator right-hand side", "Rust: one DOPRI5 step",
      "6 RHS evaluations, error control, dense-output coefficients"),
     ("one RHS evaluation (tanh spring, friction ramp)", "Rust: one RHS evaluation", "R(x) (one exp), f(x)"),
+    ("one RHS evaluation, chained (latency)", "Rust: one RHS evaluation, chained",
+     "the same, each evaluation's x from the last one's acceleration (as stages are): its latency"),
 ]
 
 
