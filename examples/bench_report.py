@@ -353,10 +353,16 @@ def main():
             for bid, name, what in BENCHES]
     w(bs.markdown_table(["benchmark", "time", "95 % interval", "what"], rows))
     if one:
-        w(f"\nSolver counters of the default run (tolerance 1e-8, the same whatever the communication "
-          f"step: the integrator steps on its own grid): {one['accepted_steps']} accepted + "
-          f"{one['rejected_steps']} rejected steps, {one['rhs_evaluations']} RHS evaluations "
-          f"(**{one['rhs_per_simulated_s']:.0f} per simulated second**), {one['events']} events.")
+        loop = stats.get("default_1ms_loop", {})
+        loop_txt = (f"; the 1 ms loop {loop['rhs_evaluations']}, as it reads the dense output inside "
+                    f"nearly every step" if loop else "")
+        w(f"\nSolver counters of the default run (tolerance 1e-8; the steps are the same whatever the "
+          f"communication step: the integrator steps on its own grid): {one['accepted_steps']} accepted + "
+          f"{one['rejected_steps']} rejected steps, {one['events']} events, {one['rhs_evaluations']} RHS "
+          f"evaluations in one advance_to(2.0) (**{one['rhs_per_simulated_s']:.0f} per simulated "
+          f"second**){loop_txt}. DOP853's 7th-order dense output costs 3 evaluations per step and is "
+          f"completed only for a step whose inside is read (a communication point, an event, an "
+          f"extreme of a_body); the results are the same to the last bit.")
         if t_solver:
             w(f" Time per accepted step, events and restarts included: **{fmt_time(t_solver / one['accepted_steps'])}** "
               f"(solver-only run / accepted steps); per RHS evaluation, all overhead included: "
@@ -452,23 +458,43 @@ def main():
           f"{fmt_time(t_solver)} for {one.get('rhs_evaluations', '?')} RHS evaluations, so even a free C "
           f"API would give at most {s / (t_solver * 1e-9):,.0f}x; the C-API run spends "
           f"{fmt_time((t_capi - t_solver) / 2000)} per communication step beyond the solver.")
+        # The issue's own floor for the C-API run (35-40 us, from its profile) against this
+        # scipy time: the largest ratio any FMU at that floor could show.
+        w(f" At the C-API floor the issue itself estimates (35-40 us), the ratio would be "
+          f"{s / 40e-6:,.0f}x-{s / 35e-6:,.0f}x against this scipy time: 1000x would need the scipy script "
+          "to take 35-40 ms (the issue's own 90-330x at about 130 us puts it at 12-43 ms, so it varies "
+          "that much with the machine's load), and the 1000x and 55 us goals cannot both be met "
+          "against this run's figure.")
+        lat = ns("one RHS evaluation, chained (latency)")
+        thr = ns("one RHS evaluation (tanh spring, friction ramp)")
         if cg and {"c_api", "rust_solver"} <= cg.keys():
             per_step = (cg["c_api"] - cg["rust_solver"]) / 2000
-            w(f" In instructions: {cg['rust_solver']:,.0f} for the solver (about "
-              f"{cg['rust_solver'] / max(one.get('rhs_evaluations', 1), 1):.0f} per RHS evaluation, "
-              "of which the RHS itself, R(x) through one `exp` and the friction law, is about 135; the "
-              "rest is the unrolled stage and error arithmetic, the dense output, the event and "
-              "extremum sampling and the bookkeeping of events and restarts), and "
-              f"{per_step:,.0f} per communication step (the FMI wrappers' checks, the dense output at "
-              "the target, and one evaluation of the forces, with its `exp`, for a_body and F_base; "
-              "x and v are read from the state). The times in this report come from a shared, busy "
-              "machine: instructions per nanosecond vary between runs by up to 2x.")
+            n_rhs = max(one.get("rhs_evaluations", 1), 1)
+            w(f" In instructions: {cg['rust_solver']:,.0f} for the solver, {cg['rust_solver'] / n_rhs:.0f} per "
+              "RHS evaluation with everything around it (the evaluation itself, R(x) through one libm "
+              "`exp` of about 55 instructions and the friction law, is about 100 of them; the rest is "
+              "DOP853's stage and error arithmetic, the step-size controller's three `pow`, the event "
+              "and extremum sampling and the restarts at events), and "
+              f"{per_step:,.0f} per communication step beyond the solver (the FMI wrappers' checks, the "
+              "dense output at the target, one evaluation of the forces with its `exp` for a_body and "
+              "F_base).")
+            w(f" The solver-only run executes {cg['rust_solver'] / t_solver:.1f} instructions per ns "
+              "(the core issues about 4 per cycle at 2.6 GHz at best)")
+            if lat and thr:
+                w(f", while its dependent chain is shorter: a chained RHS evaluation takes "
+                  f"{fmt_time(lat)} against {fmt_time(thr)} when evaluations overlap, and as x'' depends "
+                  f"on x alone (no damper) the stages alternate between two chains, about "
+                  f"{fmt_time(lat * n_rhs / 2)} for the run")
+            w(". So it is bound by the number of instructions, not by latency: 15 us means about "
+              f"{15e3 * cg['rust_solver'] / t_solver / 1e3:,.0f}k instructions at this rate, "
+              f"{100 * (1 - 15e3 / t_solver):.0f} % fewer than today. With bit-identical results "
+              "(every accuracy table unchanged) what is left is a few per cent each (the controller's "
+              "`pow`, the error norm, the samples); a faster `exp` or controller changes the last bits "
+              "of every result, and a method with fewer stages per step (Runge-Kutta-Nystrom for "
+              "x'' = f(x), where the damper is off) would be a new integrator.")
         w(f" Against the goals: the solver-only run is {t_solver / 15e3:.1f}x the 15 us goal and the "
           f"C-API run {t_capi / 55e3:.1f}x the 55 us goal (criterion) or {nat * 1e6 / 55:.1f}x (native "
-          "loop median). Below this, the per-step work of the FMI layer (checks in the exported "
-          "wrappers, `fmi2GetReal`'s lookup per value reference) and the solver's stage arithmetic "
-          "(about 1100 instructions per DOP853 step attempt for 3 components, not vectorised) are what "
-          "is left; the RHS evaluations themselves are about 100k instructions of the solver's total.")
+          "loop median).")
         if perf.exists() and not smoke:
             w(" `perf record` of the native loop (self time, top symbols):\n\n```\n" + perf.read_text().rstrip()
               + "\n```\n")
