@@ -6,8 +6,8 @@ use super::logging::{LogCategory, Logger};
 use super::state_machine::MachineState;
 use super::status::Status;
 use super::variables::{
-    self, BaseType, Causality, STATES, Var, format_real, integer_output, integer_parameter, lookup,
-    real_output, real_parameter, set_integer_parameter,
+    self, BaseType, Causality, PresentSlot, STATES, Var, format_real, integer_output,
+    integer_parameter, lookup, real_output, real_parameter, set_integer_parameter,
 };
 use crate::model::dynamics::{DISSIPATED, V, X};
 use crate::model::indicators::EVENT_INDICATORS;
@@ -322,13 +322,20 @@ impl Instance {
 
     /// Reads Reals. Parameters and the input are read as set; outputs need the
     /// simulation, which is built (and the parameters checked) only if one is asked for.
+    #[inline]
     pub fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> Outcome {
         if self.core.interface == Interface::CoSimulation
             && let Some(sim) = self.core.simulation.as_ref()
-            && let Some(outcome) = present_outputs(sim, vrs, values)
+            && present_outputs(sim, vrs, values)
         {
-            return outcome;
+            return Ok(());
         }
+        self.get_real_in_general(vrs, values)
+    }
+
+    /// [`Self::get_real`] of any value references, with every check and message.
+    #[inline(never)]
+    fn get_real_in_general(&mut self, vrs: &[u32], values: &mut [f64]) -> Outcome {
         let mut params = None;
         let mut outputs = None;
         let mut forces = None;
@@ -838,39 +845,35 @@ pub struct StepEnd {
 }
 
 /// [`Instance::get_real`] of outputs that are the state or the forces at the present
-/// point of a co-simulation, the reads a master makes after every fmi2DoStep, without
-/// the general loop's set-up for every kind of variable (measured: 25 of the 246
-/// instructions of `get_real` for x, v, a_body and F_base; the forces themselves cost
-/// more). `None` if any value reference is something else: the general loop then
-/// reads them all (reading has no side effects).
+/// point of a co-simulation, the reads a master makes after every fmi2DoStep: a table
+/// load and a match per value, the forces computed once and only if one is asked for.
+/// `false` if any value reference is something else, or a value is not finite: the
+/// general path then reads them all, and makes the error (reading has no side effects).
 #[inline(always)]
-fn present_outputs(sim: &Simulation, vrs: &[u32], values: &mut [f64]) -> Option<Outcome> {
+fn present_outputs(sim: &Simulation, vrs: &[u32], values: &mut [f64]) -> bool {
+    let state = sim.state();
     let mut forces = None;
     for (&vr, value) in vrs.iter().zip(values.iter_mut()) {
-        let v = lookup(vr)?;
-        if v.base_type != BaseType::Real || v.causality != Causality::Output {
-            return None;
-        }
-        *value = match v.var {
-            Var::X => sim.state()[X],
-            Var::V => sim.state()[V],
-            Var::EDissipated => sim.state()[DISSIPATED],
-            Var::ABody | Var::FSpring | Var::FFriction | Var::FBase => {
+        *value = match variables::present_slot(vr) {
+            PresentSlot::X => state[X],
+            PresentSlot::V => state[V],
+            PresentSlot::EDissipated => state[DISSIPATED],
+            PresentSlot::None => return false,
+            force => {
                 let (a_body, f) = *forces.get_or_insert_with(|| sim.present_forces());
-                match v.var {
-                    Var::ABody => a_body,
-                    Var::FSpring => f.spring,
-                    Var::FFriction => f.friction,
+                match force {
+                    PresentSlot::ABody => a_body,
+                    PresentSlot::FSpring => f.spring,
+                    PresentSlot::FFriction => f.friction,
                     _ => f.base,
                 }
             }
-            _ => return None,
         };
         if !value.is_finite() {
-            return Some(Err(not_finite("fmi2GetReal", v.name, *value)));
+            return false;
         }
     }
-    Some(Ok(()))
+    true
 }
 
 /// The failure of a value reference that is unknown or not a Real.

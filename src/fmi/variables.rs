@@ -556,6 +556,54 @@ const INDEX_BY_VALUE_REFERENCE: [u8; MAX_VALUE_REFERENCE + 1] = {
     index
 };
 
+/// What the fast path of fmi2GetReal reads for a value reference: a Real output
+/// that is the present state or one of the present forces ([`PresentSlot::None`]:
+/// anything else, read by the general path).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[repr(u8)]
+pub enum PresentSlot {
+    None,
+    X,
+    V,
+    EDissipated,
+    ABody,
+    FSpring,
+    FFriction,
+    FBase,
+}
+
+/// The [`PresentSlot`] of a value reference.
+#[inline(always)]
+pub fn present_slot(value_reference: u32) -> PresentSlot {
+    match PRESENT_SLOT_BY_VALUE_REFERENCE.get(value_reference as usize) {
+        Some(&slot) => slot,
+        None => PresentSlot::None,
+    }
+}
+
+/// [`PresentSlot`] of each value reference, built at compile time from the table.
+const PRESENT_SLOT_BY_VALUE_REFERENCE: [PresentSlot; MAX_VALUE_REFERENCE + 1] = {
+    let mut slots = [PresentSlot::None; MAX_VALUE_REFERENCE + 1];
+    let mut i = 0;
+    while i < VARIABLES.len() {
+        let v = &VARIABLES[i];
+        if matches!(v.base_type, BaseType::Real) && matches!(v.causality, Causality::Output) {
+            slots[v.value_reference as usize] = match v.var {
+                Var::X => PresentSlot::X,
+                Var::V => PresentSlot::V,
+                Var::EDissipated => PresentSlot::EDissipated,
+                Var::ABody => PresentSlot::ABody,
+                Var::FSpring => PresentSlot::FSpring,
+                Var::FFriction => PresentSlot::FFriction,
+                Var::FBase => PresentSlot::FBase,
+                _ => PresentSlot::None,
+            };
+        }
+        i += 1;
+    }
+    slots
+};
+
 /// Where the value of a Real parameter lives in [`Parameters`].
 pub fn real_parameter(p: &mut Parameters, var: Var) -> Option<&mut f64> {
     Some(match var {
