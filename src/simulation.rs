@@ -556,6 +556,21 @@ impl Simulation {
             .map(|_| ())
     }
 
+    /// [`Simulation::advance_to`] (and [`Simulation::advance_to_first_event`]) in the
+    /// common case of a target inside the integrator's current step, with the body
+    /// moving: the state there from the dense output, no step and no event to take.
+    /// `false`, with nothing changed, in every other case.
+    #[inline]
+    pub fn advance_within_step(&mut self, t_target: f64) -> bool {
+        if self.mode == Mode::Stuck || !(self.time <= t_target && t_target < self.integrator.time())
+        {
+            return false;
+        }
+        self.state = self.integrator.dense(t_target);
+        self.time = t_target;
+        true
+    }
+
     /// `Ok(true)`: stopped at an event before `t_target` (only with `stop_at_event`).
     fn advance(
         &mut self,
@@ -564,6 +579,10 @@ impl Simulation {
         stop_at_event: bool,
         mut on_event: impl FnMut(&EventRecord),
     ) -> Result<bool, SimulationError> {
+        // (A target inside the step is finite and not in the past.)
+        if stepping == Stepping::OwnGrid && self.advance_within_step(t_target) {
+            return Ok(false);
+        }
         finite("target time", t_target)?;
         if t_target < self.time {
             return Err(SimulationError::TimeBackwards {

@@ -223,9 +223,19 @@ impl Instance {
 
     /// The simulation, built from the values set so far if it does not exist yet
     /// (initialization mode): this is where parameters are validated.
+    #[inline]
     fn simulation(&mut self, function: &str) -> Outcome<&mut Simulation> {
+        if self.core.simulation.is_none() {
+            self.build_simulation(function)?;
+        }
+        Ok(self.core.simulation.as_mut().expect("just built"))
+    }
+
+    /// Builds the simulation [`Self::simulation`] returns.
+    #[inline(never)]
+    fn build_simulation(&mut self, function: &str) -> Outcome {
         let c = &mut self.core;
-        if c.simulation.is_none() {
+        {
             let p = &c.params;
             let sim =
                 Simulation::with_inputs(c.params, c.start_time, c.tolerance, c.a_base, c.f_ext)
@@ -244,7 +254,7 @@ impl Instance {
             check_outputs(&sim, function)?;
             c.simulation = Some(sim);
         }
-        Ok(c.simulation.as_mut().expect("just built"))
+        Ok(())
     }
 
     /// The Model Exchange model, built from the values set so far if it does not
@@ -737,17 +747,13 @@ impl Instance {
     /// Checks a step from `current` by `step` and returns the time it ends at.
     pub fn begin_step(&mut self, current: f64, step: f64) -> Outcome<f64> {
         if !(step.is_finite() && step > 0.0) {
-            return Err(Failure::error(format!(
-                "fmi2DoStep: communicationStepSize = {step} must be positive and finite"
-            )));
+            return Err(step_size_refused(step));
         }
         let stop_time = self.core.stop_time;
         let now = self.simulation("fmi2DoStep")?.time();
         if !current.is_finite() || (current - now).abs() > TIME_MATCH_TOLERANCE * now.abs().max(1.0)
         {
-            return Err(Failure::error(format!(
-                "fmi2DoStep: expected currentCommunicationPoint = {now} but was {current}"
-            )));
+            return Err(communication_point_refused(now, current));
         }
         // The master's time may differ from ours within the slack above; the step
         // runs from our own time, so that rounding in the master's clock cannot make
@@ -756,16 +762,37 @@ impl Instance {
         if let Some(stop) = stop_time
             && target > stop + TIME_MATCH_TOLERANCE * stop.abs().max(1.0)
         {
-            return Err(Failure::error(format!(
-                "fmi2DoStep: a step to t = {target} s goes past the stop time {stop} s"
-            )));
+            return Err(past_the_stop_time(target, stop));
         }
         Ok(target)
     }
 
     /// The body of a step checked by [`Self::begin_step`]: advances to `target`, or with
     /// `stop_at_event` to the first event before it (FMI 3.0's early return).
+    #[inline]
     pub fn step_to(&mut self, target: f64, stop_at_event: bool) -> Outcome<StepEnd> {
+        // The common case: the target is inside the integrator's current step, with
+        // the inputs held (nothing to hold after the step); the dense output alone,
+        // as the general path below would do it.
+        if let Some(sim) = self.core.simulation.as_mut()
+            && sim.inputs().a_base.is_held()
+            && sim.inputs().f_ext.is_held()
+            && sim.advance_within_step(target)
+        {
+            self.core.last_successful_time = target;
+            self.core.terminate_requested = false;
+            self.warn_once_outside_the_valid_range("fmi2DoStep");
+            return Ok(StepEnd {
+                early: false,
+                events: 0,
+            });
+        }
+        self.step_to_in_general(target, stop_at_event)
+    }
+
+    /// [`Self::step_to`] of any step: integrator steps, events, interpolated inputs.
+    #[inline(never)]
+    fn step_to_in_general(&mut self, target: f64, stop_at_event: bool) -> Outcome<StepEnd> {
         let logger_events = self.logger.is_enabled(LogCategory::Events);
         if self.core.simulation.is_none() {
             self.simulation("fmi2DoStep")?;
@@ -874,6 +901,30 @@ fn present_outputs(sim: &Simulation, vrs: &[u32], values: &mut [f64]) -> bool {
         }
     }
     true
+}
+
+#[cold]
+#[inline(never)]
+fn step_size_refused(step: f64) -> Failure {
+    Failure::error(format!(
+        "fmi2DoStep: communicationStepSize = {step} must be positive and finite"
+    ))
+}
+
+#[cold]
+#[inline(never)]
+fn communication_point_refused(now: f64, current: f64) -> Failure {
+    Failure::error(format!(
+        "fmi2DoStep: expected currentCommunicationPoint = {now} but was {current}"
+    ))
+}
+
+#[cold]
+#[inline(never)]
+fn past_the_stop_time(target: f64, stop: f64) -> Failure {
+    Failure::error(format!(
+        "fmi2DoStep: a step to t = {target} s goes past the stop time {stop} s"
+    ))
 }
 
 /// The failure of a value reference that is unknown or not a Real.
@@ -1003,10 +1054,16 @@ impl Instance {
     /// the fit's extrapolation), so it still returns fmi2OK: the paper's own rebound
     /// reaches x = -0.11 m, past the tanh fit's range, and a master should not treat
     /// the default experiment as degraded.
+    #[inline]
     fn warn_once_outside_the_valid_range(&mut self, function: &str) {
-        if self.core.range_warned {
-            return;
+        if !self.core.range_warned {
+            self.warn_if_outside_the_valid_range(function);
         }
+    }
+
+    /// [`Self::warn_once_outside_the_valid_range`] before the warning was given.
+    #[inline(never)]
+    fn warn_if_outside_the_valid_range(&mut self, function: &str) {
         let outside = match self.core.interface {
             Interface::CoSimulation => self
                 .core
