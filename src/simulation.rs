@@ -919,6 +919,7 @@ impl Simulation {
 
     /// Where the motion so far has left the range in which the restoring-force
     /// characteristic is valid, if it has: the `x` reached and the bound passed.
+    #[inline]
     pub fn outside_valid_range(&self) -> Option<(f64, f64)> {
         // From the stops and x alone: fmi2DoStep asks after every step, and the whole
         // present point (its extremes, the base's frame) would cost more than the

@@ -131,6 +131,9 @@ fn with_instance(
 }
 
 /// The calling-sequence check, the call and its logging (see [`with_instance`]).
+/// Everything but the checks and the call is out of line: the hot path of a
+/// successful call is a table test, a flag test and the body.
+#[inline(always)]
 fn checked_call(
     instance: &mut Instance,
     function: Function,
@@ -139,31 +142,53 @@ fn checked_call(
 ) -> fmi2Status {
     let state = instance.core.machine;
     if !function.is_allowed_in(state) {
-        instance.logger.log(
-            Status::Error,
-            LogCategory::StatusError,
-            &format!("{name}: illegal call in state {}", state.name()),
-        );
-        if state != MachineState::Fatal {
-            instance.core.machine = MachineState::Error;
-        }
-        return ERROR;
+        return illegal_call(instance, name, state);
     }
-    instance.log_debug(LogCategory::Calls, || name.to_owned());
+    if instance.logger.is_enabled(LogCategory::Calls) {
+        log_call(instance, name);
+    }
     match body(instance) {
         Ok(()) => OK,
-        Err(Failure { status, message }) => {
-            let category = match status {
-                Status::Warning | Status::Discard => LogCategory::StatusWarning,
-                _ => LogCategory::StatusError,
-            };
-            instance.logger.log(status, category, &message);
-            if status == Status::Error {
-                instance.core.machine = MachineState::Error;
-            }
-            status.fmi2()
-        }
+        Err(failure) => report_failure(instance, failure),
     }
+}
+
+/// [`checked_call`] of a function the calling sequence does not allow now.
+#[cold]
+#[inline(never)]
+fn illegal_call(instance: &mut Instance, name: &str, state: MachineState) -> fmi2Status {
+    instance.logger.log(
+        Status::Error,
+        LogCategory::StatusError,
+        &format!("{name}: illegal call in state {}", state.name()),
+    );
+    if state != MachineState::Fatal {
+        instance.core.machine = MachineState::Error;
+    }
+    ERROR
+}
+
+/// The `logCategory` "logCalls" message of a call.
+#[cold]
+#[inline(never)]
+fn log_call(instance: &Instance, name: &str) {
+    instance.log_debug(LogCategory::Calls, || name.to_owned());
+}
+
+/// Logs a failed call and moves to `error` on fmi2Error.
+#[cold]
+#[inline(never)]
+fn report_failure(instance: &mut Instance, failure: Failure) -> fmi2Status {
+    let Failure { status, message } = failure;
+    let category = match status {
+        Status::Warning | Status::Discard => LogCategory::StatusWarning,
+        _ => LogCategory::StatusError,
+    };
+    instance.logger.log(status, category, &message);
+    if status == Status::Error {
+        instance.core.machine = MachineState::Error;
+    }
+    status.fmi2()
 }
 
 /// A host array as a slice: empty for `n == 0` whatever the pointer, an error for a
@@ -171,6 +196,7 @@ fn checked_call(
 ///
 /// # Safety
 /// A non-NULL `ptr` must point to `n` valid, initialized elements.
+#[inline(always)]
 pub(super) unsafe fn input_slice<'a, T>(
     ptr: *const T,
     n: usize,
@@ -186,27 +212,33 @@ pub(super) unsafe fn input_slice<'a, T>(
 
 /// Whether `(ptr, n)` is a non-empty host array; an error for a NULL pointer with
 /// `n > 0` or a length no array can have.
+#[inline(always)]
 fn is_host_array<T>(ptr: *const T, n: usize, function: &str, what: &str) -> Outcome<bool> {
     if n == 0 {
         return Ok(false);
     }
-    if ptr.is_null() {
-        return Err(Failure::error(format!(
-            "{function}: {what} is NULL but n = {n}"
-        )));
-    }
-    if n > isize::MAX as usize / std::mem::size_of::<T>().max(1) {
-        return Err(Failure::error(format!(
-            "{function}: n = {n} is not a valid array length"
-        )));
+    if ptr.is_null() || n > isize::MAX as usize / std::mem::size_of::<T>().max(1) {
+        return Err(not_a_host_array(ptr.is_null(), n, function, what));
     }
     Ok(true)
+}
+
+/// The failure of [`is_host_array`].
+#[cold]
+#[inline(never)]
+fn not_a_host_array(null: bool, n: usize, function: &str, what: &str) -> Failure {
+    if null {
+        Failure::error(format!("{function}: {what} is NULL but n = {n}"))
+    } else {
+        Failure::error(format!("{function}: n = {n} is not a valid array length"))
+    }
 }
 
 /// As [`input_slice`], for an array the function writes.
 ///
 /// # Safety
 /// A non-NULL `ptr` must point to `n` writable elements not aliased elsewhere.
+#[inline(always)]
 pub(super) unsafe fn output_slice<'a, T>(
     ptr: *mut T,
     n: usize,

@@ -745,6 +745,7 @@ impl Instance {
     }
 
     /// Checks a step from `current` by `step` and returns the time it ends at.
+    #[inline]
     pub fn begin_step(&mut self, current: f64, step: f64) -> Outcome<f64> {
         if !(step.is_finite() && step > 0.0) {
             return Err(step_size_refused(step));
@@ -1056,14 +1057,9 @@ impl Instance {
     /// the default experiment as degraded.
     #[inline]
     fn warn_once_outside_the_valid_range(&mut self, function: &str) {
-        if !self.core.range_warned {
-            self.warn_if_outside_the_valid_range(function);
+        if self.core.range_warned {
+            return;
         }
-    }
-
-    /// [`Self::warn_once_outside_the_valid_range`] before the warning was given.
-    #[inline(never)]
-    fn warn_if_outside_the_valid_range(&mut self, function: &str) {
         let outside = match self.core.interface {
             Interface::CoSimulation => self
                 .core
@@ -1076,9 +1072,15 @@ impl Instance {
                 .as_ref()
                 .and_then(|m| m.outside_valid_range()),
         };
-        let Some((x, bound)) = outside else {
-            return;
-        };
+        if let Some((x, bound)) = outside {
+            self.warn_outside_the_valid_range(function, x, bound);
+        }
+    }
+
+    /// The warning of [`Self::warn_once_outside_the_valid_range`].
+    #[cold]
+    #[inline(never)]
+    fn warn_outside_the_valid_range(&mut self, function: &str, x: f64, bound: f64) {
         self.core.range_warned = true;
         let p = self.current_parameters();
         let message = format!(
