@@ -739,56 +739,66 @@ impl Instance {
 
     /// Advances from `current` by `step` to exactly `current + step`.
     pub fn do_step(&mut self, current: f64, step: f64) -> Outcome {
+        // The common case, checked as begin_step checks it and done as step_to does it.
+        if let Some(sim) = self.core.simulation.as_ref()
+            && let Ok(target) = step_end(sim.time(), current, step, self.core.stop_time)
+            && self.step_within_the_integrator_step(target)
+        {
+            return Ok(());
+        }
+        self.do_step_in_general(current, step)
+    }
+
+    /// [`Self::do_step`] of any step, and of any refusal.
+    #[inline(never)]
+    fn do_step_in_general(&mut self, current: f64, step: f64) -> Outcome {
         self.begin_step(current, step)
             .and_then(|target| self.step_to(target, false))
             .map(|_| ())
     }
 
     /// Checks a step from `current` by `step` and returns the time it ends at.
-    #[inline]
     pub fn begin_step(&mut self, current: f64, step: f64) -> Outcome<f64> {
-        if !(step.is_finite() && step > 0.0) {
+        // Refused before the simulation is built (which has its own refusals).
+        if !step_size_is_valid(step) {
             return Err(step_size_refused(step));
         }
         let stop_time = self.core.stop_time;
         let now = self.simulation("fmi2DoStep")?.time();
-        if !current.is_finite() || (current - now).abs() > TIME_MATCH_TOLERANCE * now.abs().max(1.0)
-        {
-            return Err(communication_point_refused(now, current));
-        }
-        // The master's time may differ from ours within the slack above; the step
-        // runs from our own time, so that rounding in the master's clock cannot make
-        // the FMU step backwards or drift.
-        let target = now + step;
-        if let Some(stop) = stop_time
-            && target > stop + TIME_MATCH_TOLERANCE * stop.abs().max(1.0)
-        {
-            return Err(past_the_stop_time(target, stop));
-        }
-        Ok(target)
+        step_end(now, current, step, stop_time).map_err(|refusal| refusal.failure())
     }
 
     /// The body of a step checked by [`Self::begin_step`]: advances to `target`, or with
     /// `stop_at_event` to the first event before it (FMI 3.0's early return).
-    #[inline]
     pub fn step_to(&mut self, target: f64, stop_at_event: bool) -> Outcome<StepEnd> {
-        // The common case: the target is inside the integrator's current step, with
-        // the inputs held (nothing to hold after the step); the dense output alone,
-        // as the general path below would do it.
-        if let Some(sim) = self.core.simulation.as_mut()
-            && sim.inputs().a_base.is_held()
-            && sim.inputs().f_ext.is_held()
-            && sim.advance_within_step(target)
-        {
-            self.core.last_successful_time = target;
-            self.core.terminate_requested = false;
-            self.warn_once_outside_the_valid_range("fmi2DoStep");
+        if self.step_within_the_integrator_step(target) {
             return Ok(StepEnd {
                 early: false,
                 events: 0,
             });
         }
         self.step_to_in_general(target, stop_at_event)
+    }
+
+    /// [`Self::step_to`] in the common case: the target is inside the integrator's
+    /// current step, with the inputs held (nothing to hold after the step); the dense
+    /// output alone, as the general path would do it. `false`, with nothing changed,
+    /// in any other case.
+    #[inline(always)]
+    fn step_within_the_integrator_step(&mut self, target: f64) -> bool {
+        let Some(sim) = self.core.simulation.as_mut() else {
+            return false;
+        };
+        if !(sim.inputs().a_base.is_held()
+            && sim.inputs().f_ext.is_held()
+            && sim.advance_within_step(target))
+        {
+            return false;
+        }
+        self.core.last_successful_time = target;
+        self.core.terminate_requested = false;
+        self.warn_once_outside_the_valid_range("fmi2DoStep");
+        true
     }
 
     /// [`Self::step_to`] of any step: integrator steps, events, interpolated inputs.
@@ -904,6 +914,43 @@ fn present_outputs(sim: &Simulation, vrs: &[u32], values: &mut [f64]) -> bool {
     true
 }
 
+/// `x.is_finite()` in one comparison (NaN fails it), where `is_finite` compiles to
+/// integer masks.
+#[inline(always)]
+fn is_finite(x: f64) -> bool {
+    x.abs() < f64::INFINITY
+}
+
+/// Positive and finite (two comparisons; NaN fails both).
+#[inline(always)]
+fn step_size_is_valid(step: f64) -> bool {
+    step > 0.0 && step < f64::INFINITY
+}
+
+/// Why [`step_end`] refuses a step.
+#[derive(Debug, Clone, Copy)]
+enum StepRefusal {
+    StepSize { step: f64 },
+    CommunicationPoint { now: f64, current: f64 },
+    PastTheStopTime { target: f64, stop: f64 },
+}
+
+impl StepRefusal {
+    #[cold]
+    #[inline(never)]
+    fn failure(self) -> Failure {
+        match self {
+            Self::StepSize { step } => step_size_refused(step),
+            Self::CommunicationPoint { now, current } => Failure::error(format!(
+                "fmi2DoStep: expected currentCommunicationPoint = {now} but was {current}"
+            )),
+            Self::PastTheStopTime { target, stop } => Failure::error(format!(
+                "fmi2DoStep: a step to t = {target} s goes past the stop time {stop} s"
+            )),
+        }
+    }
+}
+
 #[cold]
 #[inline(never)]
 fn step_size_refused(step: f64) -> Failure {
@@ -912,20 +959,26 @@ fn step_size_refused(step: f64) -> Failure {
     ))
 }
 
-#[cold]
-#[inline(never)]
-fn communication_point_refused(now: f64, current: f64) -> Failure {
-    Failure::error(format!(
-        "fmi2DoStep: expected currentCommunicationPoint = {now} but was {current}"
-    ))
-}
-
-#[cold]
-#[inline(never)]
-fn past_the_stop_time(target: f64, stop: f64) -> Failure {
-    Failure::error(format!(
-        "fmi2DoStep: a step to t = {target} s goes past the stop time {stop} s"
-    ))
+/// The time a step from `current` by `step` ends at, for an FMU at time `now` with
+/// the stop time `stop_time`, or why the step is refused.
+#[inline(always)]
+fn step_end(now: f64, current: f64, step: f64, stop_time: Option<f64>) -> Result<f64, StepRefusal> {
+    if !step_size_is_valid(step) {
+        return Err(StepRefusal::StepSize { step });
+    }
+    if !is_finite(current) || (current - now).abs() > TIME_MATCH_TOLERANCE * now.abs().max(1.0) {
+        return Err(StepRefusal::CommunicationPoint { now, current });
+    }
+    // The master's time may differ from ours within the slack above; the step runs
+    // from our own time, so that rounding in the master's clock cannot make the FMU
+    // step backwards or drift.
+    let target = now + step;
+    if let Some(stop) = stop_time
+        && target > stop + TIME_MATCH_TOLERANCE * stop.abs().max(1.0)
+    {
+        return Err(StepRefusal::PastTheStopTime { target, stop });
+    }
+    Ok(target)
 }
 
 /// The failure of a value reference that is unknown or not a Real.
@@ -1055,7 +1108,7 @@ impl Instance {
     /// the fit's extrapolation), so it still returns fmi2OK: the paper's own rebound
     /// reaches x = -0.11 m, past the tanh fit's range, and a master should not treat
     /// the default experiment as degraded.
-    #[inline]
+    #[inline(always)]
     fn warn_once_outside_the_valid_range(&mut self, function: &str) {
         if self.core.range_warned {
             return;
