@@ -385,6 +385,16 @@ impl Simulation {
         self.input(Input::BaseAcceleration)
     }
 
+    /// Whether both inputs are held (no derivatives set): `is_held` of each, by one
+    /// test of the bits of all their rates (`+0.0` and `-0.0` are both zero).
+    #[inline]
+    pub fn inputs_are_held(&self) -> bool {
+        let bits = (self.inputs.a_base.rates.iter())
+            .chain(&self.inputs.f_ext.rates)
+            .fold(0u64, |bits, r| bits | r.to_bits());
+        bits << 1 == 0
+    }
+
     /// The inputs as set, with their derivatives, anchored where they last changed.
     pub fn inputs(&self) -> &Inputs {
         &self.inputs

@@ -739,9 +739,9 @@ impl Instance {
 
     /// Advances from `current` by `step` to exactly `current + step`.
     pub fn do_step(&mut self, current: f64, step: f64) -> Outcome {
-        // The common case, checked as begin_step checks it and done as step_to does it.
+        // The common case: a step begin_step accepts, done as step_to does it.
         if let Some(sim) = self.core.simulation.as_ref()
-            && let Ok(target) = step_end(sim.time(), current, step, self.core.stop_time)
+            && let Some(target) = usual_step_end(sim.time(), current, step, self.core.stop_time)
             && self.step_within_the_integrator_step(target)
         {
             return Ok(());
@@ -789,10 +789,7 @@ impl Instance {
         let Some(sim) = self.core.simulation.as_mut() else {
             return false;
         };
-        if !(sim.inputs().a_base.is_held()
-            && sim.inputs().f_ext.is_held()
-            && sim.advance_within_step(target))
-        {
+        if !(sim.inputs_are_held() && sim.advance_within_step(target)) {
             return false;
         }
         self.core.last_successful_time = target;
@@ -889,25 +886,36 @@ pub struct StepEnd {
 /// general path then reads them all, and makes the error (reading has no side effects).
 #[inline(always)]
 fn present_outputs(sim: &Simulation, vrs: &[u32], values: &mut [f64]) -> bool {
-    let state = sim.state();
-    let mut forces = None;
-    for (&vr, value) in vrs.iter().zip(values.iter_mut()) {
-        *value = match variables::present_slot(vr) {
-            PresentSlot::X => state[X],
-            PresentSlot::V => state[V],
-            PresentSlot::EDissipated => state[DISSIPATED],
+    // First which values are asked for, then the forces if one of them needs them
+    // (outside the loop: nothing to keep around the call), then the values.
+    let mut forces_needed = false;
+    for &vr in vrs {
+        match variables::present_slot(vr) {
             PresentSlot::None => return false,
-            force => {
-                let (a_body, f) = *forces.get_or_insert_with(|| sim.present_forces());
-                match force {
-                    PresentSlot::ABody => a_body,
-                    PresentSlot::FSpring => f.spring,
-                    PresentSlot::FFriction => f.friction,
-                    _ => f.base,
-                }
-            }
-        };
-        if !value.is_finite() {
+            slot => forces_needed |= slot >= PresentSlot::ABody,
+        }
+    }
+    let state = sim.state();
+    let mut present = [
+        0.0,
+        state[X],
+        state[V],
+        state[DISSIPATED],
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+    ];
+    if forces_needed {
+        let (a_body, f) = sim.present_forces();
+        present[PresentSlot::ABody as usize] = a_body;
+        present[PresentSlot::FSpring as usize] = f.spring;
+        present[PresentSlot::FFriction as usize] = f.friction;
+        present[PresentSlot::FBase as usize] = f.base;
+    }
+    for (&vr, value) in vrs.iter().zip(values.iter_mut()) {
+        *value = present[variables::present_slot(vr) as usize];
+        if !is_finite(*value) {
             return false;
         }
     }
@@ -957,6 +965,22 @@ fn step_size_refused(step: f64) -> Failure {
     Failure::error(format!(
         "fmi2DoStep: communicationStepSize = {step} must be positive and finite"
     ))
+}
+
+/// [`step_end`] of a step that ends inside the integrator's current step, the
+/// usual one, by fewer comparisons: `step > 0` and the communication point's
+/// match (which a non-finite `current` fails; the FMU's time is finite) here, the
+/// step's finiteness by [`Instance::step_within_the_integrator_step`], whose end is
+/// finite. (`is_finite` and a range test of `step` compile to some 30 integer
+/// instructions.) `None` for a step `step_end` refuses, and for some it accepts,
+/// which the general path then takes.
+#[inline(always)]
+fn usual_step_end(now: f64, current: f64, step: f64, stop_time: Option<f64>) -> Option<f64> {
+    let target = now + step;
+    let accepted = step > 0.0
+        && (current - now).abs() <= TIME_MATCH_TOLERANCE * now.abs().max(1.0)
+        && stop_time.is_none_or(|stop| target <= stop + TIME_MATCH_TOLERANCE * stop.abs().max(1.0));
+    accepted.then_some(target)
 }
 
 /// The time a step from `current` by `step` ends at, for an FMU at time `now` with

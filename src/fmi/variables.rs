@@ -558,8 +558,8 @@ const INDEX_BY_VALUE_REFERENCE: [u8; MAX_VALUE_REFERENCE + 1] = {
 
 /// What the fast path of fmi2GetReal reads for a value reference: a Real output
 /// that is the present state or one of the present forces ([`PresentSlot::None`]:
-/// anything else, read by the general path).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+/// anything else, read by the general path). In this order: the forces last.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
 #[repr(u8)]
 pub enum PresentSlot {
     None,
