@@ -738,6 +738,7 @@ impl Instance {
     }
 
     /// Advances from `current` by `step` to exactly `current + step`.
+    #[inline(always)]
     pub fn do_step(&mut self, current: f64, step: f64) -> Outcome {
         // The common case: a step begin_step accepts, done as step_to does it.
         if let Some(sim) = self.core.simulation.as_ref()
