@@ -1335,3 +1335,69 @@ impl Instance {
         Ok(false)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    //! The fast paths of fmi2DoStep and fmi2GetReal against the general ones they
+    //! stand in for: the same results, bit for bit.
+    use super::*;
+    use crate::fmi::variables::value_reference_of;
+
+    fn initialized() -> Instance {
+        let logger = Logger::new(None, std::ptr::null_mut(), c"fast_paths".into(), false);
+        let mut inst = Instance::new(logger, Interface::CoSimulation);
+        inst.setup_experiment(Some(1e-8), 0.0, Some(2.0)).unwrap();
+        inst.enter_initialization_mode().unwrap();
+        inst.exit_initialization_mode().unwrap();
+        inst
+    }
+
+    #[test]
+    fn the_usual_step_and_read_agree_with_the_general_paths() {
+        let (mut fast, mut general) = (initialized(), initialized());
+        let outputs = [
+            Var::X,
+            Var::V,
+            Var::ABody,
+            Var::FBase,
+            Var::FSpring,
+            Var::FFriction,
+        ]
+        .map(value_reference_of);
+        let mut fast_steps = 0;
+        for i in 0..2000 {
+            let t = f64::from(i) * 1e-3;
+            if fast.core.simulation.as_ref().is_some_and(|sim| {
+                let mut probe = *sim;
+                probe.advance_within_step(sim.time() + 1e-3)
+            }) {
+                fast_steps += 1;
+            }
+            fast.do_step(t, 1e-3).unwrap();
+            general.do_step_in_general(t, 1e-3).unwrap();
+            assert_eq!(fast.core, general.core, "after the step at t = {t}");
+            let (mut a, mut b) = ([0.0; 6], [0.0; 6]);
+            fast.get_real(&outputs, &mut a).unwrap();
+            general.get_real_in_general(&outputs, &mut b).unwrap();
+            assert_eq!(a.map(f64::to_bits), b.map(f64::to_bits), "at t = {t}");
+        }
+        assert!(
+            fast_steps > 1900,
+            "{fast_steps} of 2000 steps took the fast path"
+        );
+    }
+
+    #[test]
+    fn a_read_the_fast_path_does_not_serve_falls_back_to_the_general_one() {
+        let mut inst = initialized();
+        inst.do_step(0.0, 1e-3).unwrap();
+        let vrs = [Var::X, Var::XMax, Var::ABody].map(value_reference_of);
+        let mut values = [0.0; 3];
+        inst.get_real(&vrs, &mut values).unwrap();
+        let o = inst.core.simulation.as_ref().unwrap().outputs();
+        assert_eq!(values, [o.x, o.x_max, o.a_body]);
+        let unknown = [value_reference_of(Var::X), 9999];
+        let failure = inst.get_real(&unknown, &mut values[..2]).unwrap_err();
+        assert_eq!(failure.message, "fmi2GetReal: unknown value reference 9999");
+    }
+}
