@@ -1388,6 +1388,20 @@ mod tests {
     }
 
     #[test]
+    fn inputs_are_held_is_is_held_of_both_inputs() {
+        let mut inst = initialized();
+        let sim = inst.core.simulation.as_mut().unwrap();
+        let held = |s: &Simulation| s.inputs().a_base.is_held() && s.inputs().f_ext.is_held();
+        assert!(sim.inputs_are_held() && held(sim));
+        for (input, order) in [(Input::BaseAcceleration, 1), (Input::ExternalForce, 2)] {
+            sim.set_input_derivative(input, order, -1.0).unwrap();
+            assert!(!sim.inputs_are_held() && !held(sim));
+            sim.hold_inputs().unwrap();
+            assert!(sim.inputs_are_held() && held(sim));
+        }
+    }
+
+    #[test]
     fn a_read_the_fast_path_does_not_serve_falls_back_to_the_general_one() {
         let mut inst = initialized();
         inst.do_step(0.0, 1e-3).unwrap();
