@@ -916,24 +916,17 @@ fn present_outputs(sim: &Simulation, vrs: &[u32], values: &mut [f64]) -> bool {
     }
     for (&vr, value) in vrs.iter().zip(values.iter_mut()) {
         *value = present[variables::present_slot(vr) as usize];
-        if !is_finite(*value) {
+        if !value.is_finite() {
             return false;
         }
     }
     true
 }
 
-/// `x.is_finite()` in one comparison (NaN fails it), where `is_finite` compiles to
-/// integer masks.
-#[inline(always)]
-fn is_finite(x: f64) -> bool {
-    x.abs() < f64::INFINITY
-}
-
-/// Positive and finite (two comparisons; NaN fails both).
+/// A communication step size fmi2DoStep accepts: positive and finite.
 #[inline(always)]
 fn step_size_is_valid(step: f64) -> bool {
-    step > 0.0 && step < f64::INFINITY
+    step.is_finite() && step > 0.0
 }
 
 /// Why [`step_end`] refuses a step.
@@ -991,7 +984,7 @@ fn step_end(now: f64, current: f64, step: f64, stop_time: Option<f64>) -> Result
     if !step_size_is_valid(step) {
         return Err(StepRefusal::StepSize { step });
     }
-    if !is_finite(current) || (current - now).abs() > TIME_MATCH_TOLERANCE * now.abs().max(1.0) {
+    if !current.is_finite() || (current - now).abs() > TIME_MATCH_TOLERANCE * now.abs().max(1.0) {
         return Err(StepRefusal::CommunicationPoint { now, current });
     }
     // The master's time may differ from ours within the slack above; the step runs
@@ -1374,7 +1367,8 @@ mod tests {
                 fast_steps += 1;
             }
             fast.do_step(t, 1e-3).unwrap();
-            general.do_step_in_general(t, 1e-3).unwrap();
+            let target = general.begin_step(t, 1e-3).unwrap();
+            general.step_to_in_general(target, false).unwrap();
             assert_eq!(fast.core, general.core, "after the step at t = {t}");
             let (mut a, mut b) = ([0.0; 6], [0.0; 6]);
             fast.get_real(&outputs, &mut a).unwrap();
