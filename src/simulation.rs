@@ -385,6 +385,16 @@ impl Simulation {
         self.input(Input::BaseAcceleration)
     }
 
+    /// Whether both inputs are held (no derivatives set): `is_held` of each, by one
+    /// test of the bits of all their rates (`+0.0` and `-0.0` are both zero).
+    #[inline]
+    pub fn inputs_are_held(&self) -> bool {
+        let bits = (self.inputs.a_base.rates.iter())
+            .chain(&self.inputs.f_ext.rates)
+            .fold(0u64, |bits, r| bits | r.to_bits());
+        bits << 1 == 0
+    }
+
     /// The inputs as set, with their derivatives, anchored where they last changed.
     pub fn inputs(&self) -> &Inputs {
         &self.inputs
@@ -572,6 +582,21 @@ impl Simulation {
             .map(|_| ())
     }
 
+    /// [`Simulation::advance_to`] (and [`Simulation::advance_to_first_event`]) in the
+    /// common case of a target inside the integrator's current step, with the body
+    /// moving: the state there from the dense output, no step and no event to take.
+    /// `false`, with nothing changed, in every other case.
+    #[inline]
+    pub fn advance_within_step(&mut self, t_target: f64) -> bool {
+        if self.mode == Mode::Stuck || !(self.time <= t_target && t_target < self.integrator.time())
+        {
+            return false;
+        }
+        self.state = self.integrator.dense(t_target);
+        self.time = t_target;
+        true
+    }
+
     /// `Ok(true)`: stopped at an event before `t_target` (only with `stop_at_event`).
     fn advance(
         &mut self,
@@ -580,6 +605,10 @@ impl Simulation {
         stop_at_event: bool,
         mut on_event: impl FnMut(&EventRecord),
     ) -> Result<bool, SimulationError> {
+        // (A target inside the step is finite and not in the past.)
+        if stepping == Stepping::OwnGrid && self.advance_within_step(t_target) {
+            return Ok(false);
+        }
         finite("target time", t_target)?;
         if t_target < self.time {
             return Err(SimulationError::TimeBackwards {
@@ -946,6 +975,7 @@ impl Simulation {
 
     /// Where the motion so far has left the range in which the restoring-force
     /// characteristic is valid, if it has: the `x` reached and the bound passed.
+    #[inline]
     pub fn outside_valid_range(&self) -> Option<(f64, f64)> {
         // From the stops and x alone: fmi2DoStep asks after every step, and the whole
         // present point (its extremes, the base's frame) would cost more than the

@@ -6,8 +6,8 @@ use super::logging::{LogCategory, Logger};
 use super::state_machine::MachineState;
 use super::status::Status;
 use super::variables::{
-    self, BaseType, Causality, STATES, Var, format_real, integer_output, integer_parameter, lookup,
-    real_output, real_parameter, set_integer_parameter,
+    self, BaseType, Causality, PresentSlot, STATES, Var, format_real, integer_output,
+    integer_parameter, lookup, real_output, real_parameter, set_integer_parameter,
 };
 use crate::model::dynamics::{DISSIPATED, V, X};
 use crate::model::indicators::EVENT_INDICATORS;
@@ -223,9 +223,19 @@ impl Instance {
 
     /// The simulation, built from the values set so far if it does not exist yet
     /// (initialization mode): this is where parameters are validated.
+    #[inline]
     fn simulation(&mut self, function: &str) -> Outcome<&mut Simulation> {
+        if self.core.simulation.is_none() {
+            self.build_simulation(function)?;
+        }
+        Ok(self.core.simulation.as_mut().expect("just built"))
+    }
+
+    /// Builds the simulation [`Self::simulation`] returns.
+    #[inline(never)]
+    fn build_simulation(&mut self, function: &str) -> Outcome {
         let c = &mut self.core;
-        if c.simulation.is_none() {
+        {
             let p = &c.params;
             let sim =
                 Simulation::with_inputs(c.params, c.start_time, c.tolerance, c.a_base, c.f_ext)
@@ -244,7 +254,7 @@ impl Instance {
             check_outputs(&sim, function)?;
             c.simulation = Some(sim);
         }
-        Ok(c.simulation.as_mut().expect("just built"))
+        Ok(())
     }
 
     /// The Model Exchange model, built from the values set so far if it does not
@@ -322,13 +332,20 @@ impl Instance {
 
     /// Reads Reals. Parameters and the input are read as set; outputs need the
     /// simulation, which is built (and the parameters checked) only if one is asked for.
+    #[inline]
     pub fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> Outcome {
         if self.core.interface == Interface::CoSimulation
             && let Some(sim) = self.core.simulation.as_ref()
-            && let Some(outcome) = present_outputs(sim, vrs, values)
+            && present_outputs(sim, vrs, values)
         {
-            return outcome;
+            return Ok(());
         }
+        self.get_real_in_general(vrs, values)
+    }
+
+    /// [`Self::get_real`] of any value references, with every check and message.
+    #[inline(never)]
+    fn get_real_in_general(&mut self, vrs: &[u32], values: &mut [f64]) -> Outcome {
         let mut params = None;
         let mut outputs = None;
         let mut forces = None;
@@ -721,7 +738,21 @@ impl Instance {
     }
 
     /// Advances from `current` by `step` to exactly `current + step`.
+    #[inline(always)]
     pub fn do_step(&mut self, current: f64, step: f64) -> Outcome {
+        // The common case: a step begin_step accepts, done as step_to does it.
+        if let Some(sim) = self.core.simulation.as_ref()
+            && let Some(target) = usual_step_end(sim.time(), current, step, self.core.stop_time)
+            && self.step_within_the_integrator_step(target)
+        {
+            return Ok(());
+        }
+        self.do_step_in_general(current, step)
+    }
+
+    /// [`Self::do_step`] of any step, and of any refusal.
+    #[inline(never)]
+    fn do_step_in_general(&mut self, current: f64, step: f64) -> Outcome {
         self.begin_step(current, step)
             .and_then(|target| self.step_to(target, false))
             .map(|_| ())
@@ -729,36 +760,48 @@ impl Instance {
 
     /// Checks a step from `current` by `step` and returns the time it ends at.
     pub fn begin_step(&mut self, current: f64, step: f64) -> Outcome<f64> {
-        if !(step.is_finite() && step > 0.0) {
-            return Err(Failure::error(format!(
-                "fmi2DoStep: communicationStepSize = {step} must be positive and finite"
-            )));
+        // Refused before the simulation is built (which has its own refusals).
+        if !step_size_is_valid(step) {
+            return Err(step_size_refused(step));
         }
         let stop_time = self.core.stop_time;
         let now = self.simulation("fmi2DoStep")?.time();
-        if !current.is_finite() || (current - now).abs() > TIME_MATCH_TOLERANCE * now.abs().max(1.0)
-        {
-            return Err(Failure::error(format!(
-                "fmi2DoStep: expected currentCommunicationPoint = {now} but was {current}"
-            )));
-        }
-        // The master's time may differ from ours within the slack above; the step
-        // runs from our own time, so that rounding in the master's clock cannot make
-        // the FMU step backwards or drift.
-        let target = now + step;
-        if let Some(stop) = stop_time
-            && target > stop + TIME_MATCH_TOLERANCE * stop.abs().max(1.0)
-        {
-            return Err(Failure::error(format!(
-                "fmi2DoStep: a step to t = {target} s goes past the stop time {stop} s"
-            )));
-        }
-        Ok(target)
+        step_end(now, current, step, stop_time).map_err(|refusal| refusal.failure())
     }
 
     /// The body of a step checked by [`Self::begin_step`]: advances to `target`, or with
     /// `stop_at_event` to the first event before it (FMI 3.0's early return).
     pub fn step_to(&mut self, target: f64, stop_at_event: bool) -> Outcome<StepEnd> {
+        if self.step_within_the_integrator_step(target) {
+            return Ok(StepEnd {
+                early: false,
+                events: 0,
+            });
+        }
+        self.step_to_in_general(target, stop_at_event)
+    }
+
+    /// [`Self::step_to`] in the common case: the target is inside the integrator's
+    /// current step, with the inputs held (nothing to hold after the step); the dense
+    /// output alone, as the general path would do it. `false`, with nothing changed,
+    /// in any other case.
+    #[inline(always)]
+    fn step_within_the_integrator_step(&mut self, target: f64) -> bool {
+        let Some(sim) = self.core.simulation.as_mut() else {
+            return false;
+        };
+        if !(sim.inputs_are_held() && sim.advance_within_step(target)) {
+            return false;
+        }
+        self.core.last_successful_time = target;
+        self.core.terminate_requested = false;
+        self.warn_once_outside_the_valid_range("fmi2DoStep");
+        true
+    }
+
+    /// [`Self::step_to`] of any step: integrator steps, events, interpolated inputs.
+    #[inline(never)]
+    fn step_to_in_general(&mut self, target: f64, stop_at_event: bool) -> Outcome<StepEnd> {
         let logger_events = self.logger.is_enabled(LogCategory::Events);
         if self.core.simulation.is_none() {
             self.simulation("fmi2DoStep")?;
@@ -838,39 +881,122 @@ pub struct StepEnd {
 }
 
 /// [`Instance::get_real`] of outputs that are the state or the forces at the present
-/// point of a co-simulation, the reads a master makes after every fmi2DoStep, without
-/// the general loop's set-up for every kind of variable (measured: 25 of the 246
-/// instructions of `get_real` for x, v, a_body and F_base; the forces themselves cost
-/// more). `None` if any value reference is something else: the general loop then
-/// reads them all (reading has no side effects).
+/// point of a co-simulation, the reads a master makes after every fmi2DoStep: a table
+/// load and a match per value, the forces computed once and only if one is asked for.
+/// `false` if any value reference is something else, or a value is not finite: the
+/// general path then reads them all, and makes the error (reading has no side effects).
 #[inline(always)]
-fn present_outputs(sim: &Simulation, vrs: &[u32], values: &mut [f64]) -> Option<Outcome> {
-    let mut forces = None;
-    for (&vr, value) in vrs.iter().zip(values.iter_mut()) {
-        let v = lookup(vr)?;
-        if v.base_type != BaseType::Real || v.causality != Causality::Output {
-            return None;
-        }
-        *value = match v.var {
-            Var::X => sim.state()[X],
-            Var::V => sim.state()[V],
-            Var::EDissipated => sim.state()[DISSIPATED],
-            Var::ABody | Var::FSpring | Var::FFriction | Var::FBase => {
-                let (a_body, f) = *forces.get_or_insert_with(|| sim.present_forces());
-                match v.var {
-                    Var::ABody => a_body,
-                    Var::FSpring => f.spring,
-                    Var::FFriction => f.friction,
-                    _ => f.base,
-                }
-            }
-            _ => return None,
-        };
-        if !value.is_finite() {
-            return Some(Err(not_finite("fmi2GetReal", v.name, *value)));
+fn present_outputs(sim: &Simulation, vrs: &[u32], values: &mut [f64]) -> bool {
+    // First which values are asked for, then the forces if one of them needs them
+    // (outside the loop: nothing to keep around the call), then the values.
+    let mut forces_needed = false;
+    for &vr in vrs {
+        match variables::present_slot(vr) {
+            PresentSlot::None => return false,
+            slot => forces_needed |= slot >= PresentSlot::ABody,
         }
     }
-    Some(Ok(()))
+    let state = sim.state();
+    let mut present = [
+        0.0,
+        state[X],
+        state[V],
+        state[DISSIPATED],
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+    ];
+    if forces_needed {
+        let (a_body, f) = sim.present_forces();
+        present[PresentSlot::ABody as usize] = a_body;
+        present[PresentSlot::FSpring as usize] = f.spring;
+        present[PresentSlot::FFriction as usize] = f.friction;
+        present[PresentSlot::FBase as usize] = f.base;
+    }
+    for (&vr, value) in vrs.iter().zip(values.iter_mut()) {
+        *value = present[variables::present_slot(vr) as usize];
+        if !value.is_finite() {
+            return false;
+        }
+    }
+    true
+}
+
+/// A communication step size fmi2DoStep accepts: positive and finite.
+#[inline(always)]
+fn step_size_is_valid(step: f64) -> bool {
+    step.is_finite() && step > 0.0
+}
+
+/// Why [`step_end`] refuses a step.
+#[derive(Debug, Clone, Copy)]
+enum StepRefusal {
+    StepSize { step: f64 },
+    CommunicationPoint { now: f64, current: f64 },
+    PastTheStopTime { target: f64, stop: f64 },
+}
+
+impl StepRefusal {
+    #[cold]
+    #[inline(never)]
+    fn failure(self) -> Failure {
+        match self {
+            Self::StepSize { step } => step_size_refused(step),
+            Self::CommunicationPoint { now, current } => Failure::error(format!(
+                "fmi2DoStep: expected currentCommunicationPoint = {now} but was {current}"
+            )),
+            Self::PastTheStopTime { target, stop } => Failure::error(format!(
+                "fmi2DoStep: a step to t = {target} s goes past the stop time {stop} s"
+            )),
+        }
+    }
+}
+
+#[cold]
+#[inline(never)]
+fn step_size_refused(step: f64) -> Failure {
+    Failure::error(format!(
+        "fmi2DoStep: communicationStepSize = {step} must be positive and finite"
+    ))
+}
+
+/// [`step_end`] of a step that ends inside the integrator's current step, the
+/// usual one, by fewer comparisons: `step > 0` and the communication point's
+/// match (which a non-finite `current` fails; the FMU's time is finite) here, the
+/// step's finiteness by [`Instance::step_within_the_integrator_step`], whose end is
+/// finite. (`is_finite` and a range test of `step` compile to some 30 integer
+/// instructions.) `None` for a step `step_end` refuses, and for some it accepts,
+/// which the general path then takes.
+#[inline(always)]
+fn usual_step_end(now: f64, current: f64, step: f64, stop_time: Option<f64>) -> Option<f64> {
+    let target = now + step;
+    let accepted = step > 0.0
+        && (current - now).abs() <= TIME_MATCH_TOLERANCE * now.abs().max(1.0)
+        && stop_time.is_none_or(|stop| target <= stop + TIME_MATCH_TOLERANCE * stop.abs().max(1.0));
+    accepted.then_some(target)
+}
+
+/// The time a step from `current` by `step` ends at, for an FMU at time `now` with
+/// the stop time `stop_time`, or why the step is refused.
+#[inline(always)]
+fn step_end(now: f64, current: f64, step: f64, stop_time: Option<f64>) -> Result<f64, StepRefusal> {
+    if !step_size_is_valid(step) {
+        return Err(StepRefusal::StepSize { step });
+    }
+    if !current.is_finite() || (current - now).abs() > TIME_MATCH_TOLERANCE * now.abs().max(1.0) {
+        return Err(StepRefusal::CommunicationPoint { now, current });
+    }
+    // The master's time may differ from ours within the slack above; the step runs
+    // from our own time, so that rounding in the master's clock cannot make the FMU
+    // step backwards or drift.
+    let target = now + step;
+    if let Some(stop) = stop_time
+        && target > stop + TIME_MATCH_TOLERANCE * stop.abs().max(1.0)
+    {
+        return Err(StepRefusal::PastTheStopTime { target, stop });
+    }
+    Ok(target)
 }
 
 /// The failure of a value reference that is unknown or not a Real.
@@ -1000,6 +1126,7 @@ impl Instance {
     /// the fit's extrapolation), so it still returns fmi2OK: the paper's own rebound
     /// reaches x = -0.11 m, past the tanh fit's range, and a master should not treat
     /// the default experiment as degraded.
+    #[inline(always)]
     fn warn_once_outside_the_valid_range(&mut self, function: &str) {
         if self.core.range_warned {
             return;
@@ -1016,9 +1143,15 @@ impl Instance {
                 .as_ref()
                 .and_then(|m| m.outside_valid_range()),
         };
-        let Some((x, bound)) = outside else {
-            return;
-        };
+        if let Some((x, bound)) = outside {
+            self.warn_outside_the_valid_range(function, x, bound);
+        }
+    }
+
+    /// The warning of [`Self::warn_once_outside_the_valid_range`].
+    #[cold]
+    #[inline(never)]
+    fn warn_outside_the_valid_range(&mut self, function: &str, x: f64, bound: f64) {
         self.core.range_warned = true;
         let p = self.current_parameters();
         let message = format!(
@@ -1193,5 +1326,86 @@ impl Instance {
         self.model("fmi2CompletedIntegratorStep")?.completed_step();
         self.warn_once_outside_the_valid_range("fmi2CompletedIntegratorStep");
         Ok(false)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    //! The fast paths of fmi2DoStep and fmi2GetReal against the general ones they
+    //! stand in for: the same results, bit for bit.
+    use super::*;
+    use crate::fmi::variables::value_reference_of;
+
+    fn initialized() -> Instance {
+        let logger = Logger::new(None, std::ptr::null_mut(), c"fast_paths".into(), false);
+        let mut inst = Instance::new(logger, Interface::CoSimulation);
+        inst.setup_experiment(Some(1e-8), 0.0, Some(2.0)).unwrap();
+        inst.enter_initialization_mode().unwrap();
+        inst.exit_initialization_mode().unwrap();
+        inst
+    }
+
+    #[test]
+    fn the_usual_step_and_read_agree_with_the_general_paths() {
+        let (mut fast, mut general) = (initialized(), initialized());
+        let outputs = [
+            Var::X,
+            Var::V,
+            Var::ABody,
+            Var::FBase,
+            Var::FSpring,
+            Var::FFriction,
+        ]
+        .map(value_reference_of);
+        let mut fast_steps = 0;
+        for i in 0..2000 {
+            let t = f64::from(i) * 1e-3;
+            if fast.core.simulation.as_ref().is_some_and(|sim| {
+                let mut probe = *sim;
+                probe.advance_within_step(sim.time() + 1e-3)
+            }) {
+                fast_steps += 1;
+            }
+            fast.do_step(t, 1e-3).unwrap();
+            let target = general.begin_step(t, 1e-3).unwrap();
+            general.step_to_in_general(target, false).unwrap();
+            assert_eq!(fast.core, general.core, "after the step at t = {t}");
+            let (mut a, mut b) = ([0.0; 6], [0.0; 6]);
+            fast.get_real(&outputs, &mut a).unwrap();
+            general.get_real_in_general(&outputs, &mut b).unwrap();
+            assert_eq!(a.map(f64::to_bits), b.map(f64::to_bits), "at t = {t}");
+        }
+        assert!(
+            fast_steps > 1900,
+            "{fast_steps} of 2000 steps took the fast path"
+        );
+    }
+
+    #[test]
+    fn inputs_are_held_is_is_held_of_both_inputs() {
+        let mut inst = initialized();
+        let sim = inst.core.simulation.as_mut().unwrap();
+        let held = |s: &Simulation| s.inputs().a_base.is_held() && s.inputs().f_ext.is_held();
+        assert!(sim.inputs_are_held() && held(sim));
+        for (input, order) in [(Input::BaseAcceleration, 1), (Input::ExternalForce, 2)] {
+            sim.set_input_derivative(input, order, -1.0).unwrap();
+            assert!(!sim.inputs_are_held() && !held(sim));
+            sim.hold_inputs().unwrap();
+            assert!(sim.inputs_are_held() && held(sim));
+        }
+    }
+
+    #[test]
+    fn a_read_the_fast_path_does_not_serve_falls_back_to_the_general_one() {
+        let mut inst = initialized();
+        inst.do_step(0.0, 1e-3).unwrap();
+        let vrs = [Var::X, Var::XMax, Var::ABody].map(value_reference_of);
+        let mut values = [0.0; 3];
+        inst.get_real(&vrs, &mut values).unwrap();
+        let o = inst.core.simulation.as_ref().unwrap().outputs();
+        assert_eq!(values, [o.x, o.x_max, o.a_body]);
+        let unknown = [value_reference_of(Var::X), 9999];
+        let failure = inst.get_real(&unknown, &mut values[..2]).unwrap_err();
+        assert_eq!(failure.message, "fmi2GetReal: unknown value reference 9999");
     }
 }
