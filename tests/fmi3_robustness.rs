@@ -938,3 +938,28 @@ fn output_derivatives_after_a_step_and_their_refusals() {
         unsafe { api().fmi3GetOutputDerivatives(me.ptr, &vrs, 1, &1, &mut out, 1) }
     });
 }
+
+#[test]
+fn the_range_warning_names_the_fmi3_function_once_per_run() {
+    // The default impact's rebound passes x = -x0, below which the tanh fit is
+    // extrapolated: one warning, formatted on the stack with FMI 3.0's function name.
+    let fmu = Fmu::cs();
+    fmu.init();
+    let h = 1e-3;
+    for i in 0..2000 {
+        let (s, _, early, _) = fmu.step(f64::from(i) * h, h);
+        assert_eq!(s, OK, "{:?}", fmu.messages());
+        assert!(!early, "early return was not asked for");
+    }
+    let warnings: Vec<String> = fmu
+        .messages()
+        .into_iter()
+        .filter(|m| m.contains("restoring-force characteristic"))
+        .collect();
+    assert_eq!(warnings.len(), 1, "{warnings:?}");
+    assert!(
+        warnings[0].starts_with("fmi3DoStep: x reached -0.04")
+            && warnings[0].contains("beyond -0.045 m"),
+        "{warnings:?}"
+    );
+}

@@ -130,12 +130,13 @@ fn do_step_and_a_whole_co_simulation_step_do_not_allocate() {
         })
     };
     // The rebound passes x = -x0 in the first 1000, below which the tanh fit is
-    // extrapolated: the FMU logs that warning once per run, and formatting and
-    // passing the message allocates (6 allocations measured). Nothing else may.
+    // extrapolated: the FMU logs that warning once per run, formatted on the stack
+    // (the host's logger, fmi-sys's, copies it with C's malloc, which this Rust
+    // allocator does not see). Nothing allocates.
     let during_co_simulation = co_simulate(1000, 2000);
-    assert!(
-        during_co_simulation <= 8,
-        "{during_co_simulation} allocations in 1000 co-simulation steps"
+    assert_eq!(
+        during_co_simulation, 0,
+        "allocations in 1000 co-simulation steps, the range warning included"
     );
     // After it, 1000 more co-simulation steps allocate nothing at all.
     let after_the_warning = co_simulate(2000, 3000);
@@ -239,11 +240,13 @@ fn fmi3_steps_with_event_mode_and_early_return_do_not_allocate() {
             }
         })
     };
-    // The first 1000 steps include the range warning: measured 8 (the FMI 2.0 path's
-    // 6, and the message renamed to the FMI 3.0 function); 10 leaves room for a
-    // longer message, not for a per-step allocation (1000 steps).
+    // The first 1000 steps include the range warning, formatted and renamed to the
+    // FMI 3.0 function on the stack: no allocation either.
     let first = co_simulate(1000);
-    assert!(first <= 10, "{first} allocations in the first 1000 steps");
+    assert_eq!(
+        first, 0,
+        "allocations in the first 1000 steps, the range warning included"
+    );
     let rest = co_simulate(3000);
     assert_eq!(rest, 0, "allocations in 2000 steps after the warning");
     assert!(

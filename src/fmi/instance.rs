@@ -6,7 +6,7 @@ use super::logging::{LogCategory, Logger};
 use super::state_machine::MachineState;
 use super::status::Status;
 use super::variables::{
-    self, BaseType, Causality, PresentSlot, STATES, Var, format_real, integer_output,
+    self, BaseType, Causality, PresentSlot, RealText, STATES, Var, format_real, integer_output,
     integer_parameter, lookup, real_output, real_parameter, set_integer_parameter,
 };
 use crate::model::dynamics::{DISSIPATED, V, X};
@@ -1154,17 +1154,21 @@ impl Instance {
     fn warn_outside_the_valid_range(&mut self, function: &str, x: f64, bound: f64) {
         self.core.range_warned = true;
         let p = self.current_parameters();
-        let message = format!(
-            "{function}: x reached {} m, beyond {} m, where the restoring-force \
-             characteristic (spring_model {}) is no longer valid: the tanh fit holds for \
-             x + x0 >= 0 and heads toward -(h + a) below it, much stiffer than the springs' \
-             geometry; the results go on with the fit's extrapolation",
-            format_real(x),
-            format_real(bound),
-            p.spring_model as i32
+        // Formatted without allocating (Logger::log_args): it is logged from inside a
+        // step, which allocates nothing.
+        self.logger.log_args(
+            Status::Warning,
+            LogCategory::StatusWarning,
+            format_args!(
+                "{function}: x reached {} m, beyond {} m, where the restoring-force \
+                 characteristic (spring_model {}) is no longer valid: the tanh fit holds for \
+                 x + x0 >= 0 and heads toward -(h + a) below it, much stiffer than the \
+                 springs' geometry; the results go on with the fit's extrapolation",
+                RealText(x),
+                RealText(bound),
+                p.spring_model as i32
+            ),
         );
-        self.logger
-            .log(Status::Warning, LogCategory::StatusWarning, &message);
     }
 }
 

@@ -169,6 +169,94 @@ impl Logger {
     }
 }
 
+impl Logger {
+    /// As [`Logger::log`], for a message given as format arguments: it is formatted
+    /// into a buffer on the stack (for an FMI 3.0 host with its leading function name
+    /// renamed, as [`super::fmi3::renamed`] does), so logging it allocates nothing in
+    /// the FMU: for the warnings a step can raise (the host's logger may still
+    /// allocate). A message too long for the buffer goes through [`Logger::log`].
+    pub fn log_args(&self, status: Status, category: LogCategory, args: std::fmt::Arguments) {
+        use std::fmt::Write;
+        if !self.is_enabled(category) {
+            return;
+        }
+        let mut text = StackText::<1024>::new();
+        if text.write_fmt(args).is_err() {
+            self.log(status, category, &args.to_string());
+            return;
+        }
+        match self.sink {
+            Sink::Fmi2(callback, environment) => call_fmi2(
+                callback,
+                environment,
+                Some(&self.instance_name),
+                status,
+                category,
+                text.as_c_str(),
+            ),
+            Sink::Fmi3(callback, environment) => {
+                let fmi2_text = text.as_str();
+                let mut renamed = StackText::<1024>::new();
+                let text = match super::fmi3::fmi2_function_prefix(fmi2_text) {
+                    Some((rest_of_name, tail))
+                        if write!(
+                            renamed,
+                            "fmi3{}{tail}",
+                            super::fmi3::fmi3_name_after_prefix(rest_of_name)
+                        )
+                        .is_ok() =>
+                    {
+                        &renamed
+                    }
+                    _ => &text,
+                };
+                call_fmi3(callback, environment, status, category, text.as_c_str());
+            }
+        }
+    }
+}
+
+/// A NUL-terminated message of at most `N - 1` bytes in a fixed buffer; interior NULs
+/// become spaces (as in [`c_text`]). Writing more than fits is an error, and the
+/// text is then not to be used.
+struct StackText<const N: usize> {
+    bytes: [u8; N],
+    len: usize,
+}
+
+impl<const N: usize> StackText<N> {
+    fn new() -> Self {
+        Self {
+            bytes: [0; N],
+            len: 0,
+        }
+    }
+
+    fn as_c_str(&self) -> &CStr {
+        CStr::from_bytes_until_nul(&self.bytes[..=self.len]).unwrap_or(c"")
+    }
+
+    fn as_str(&self) -> &str {
+        // Only whole `str`s are ever written (NULs replaced by spaces, both ASCII).
+        std::str::from_utf8(&self.bytes[..self.len]).unwrap_or("")
+    }
+}
+
+impl<const N: usize> std::fmt::Write for StackText<N> {
+    fn write_str(&mut self, s: &str) -> std::fmt::Result {
+        // Room for the terminating NUL, which the zeroed buffer already holds.
+        let end = self.len + s.len();
+        if end >= N {
+            return Err(std::fmt::Error);
+        }
+        for (dst, &b) in self.bytes[self.len..end].iter_mut().zip(s.as_bytes()) {
+            *dst = if b == 0 { b' ' } else { b };
+        }
+        self.len = end;
+        Ok(())
+    }
+}
+
 /// `message` as a C string for a host logger. Interior NULs would cut it short:
 /// they become spaces.
 fn c_text(message: &str) -> CString {
@@ -184,10 +272,31 @@ pub(super) fn log_to(
     category: LogCategory,
     message: &str,
 ) {
+    if callback.is_none() {
+        return;
+    }
+    call_fmi2(
+        callback,
+        environment,
+        instance_name,
+        status,
+        category,
+        &c_text(message),
+    );
+}
+
+/// The call into an FMI 2.0 host logger with a message ready as a C string.
+fn call_fmi2(
+    callback: fmi2::fmi2CallbackLogger,
+    environment: fmi2::fmi2ComponentEnvironment,
+    instance_name: Option<&CStr>,
+    status: Status,
+    category: LogCategory,
+    text: &CStr,
+) {
     let Some(callback) = callback else {
         return;
     };
-    let text = c_text(message);
     let name = instance_name.unwrap_or(c"?").as_ptr();
     // SAFETY: `callback` is the host's fmi2CallbackLogger; every pointer passed is a
     // valid NUL-terminated string that outlives the call, and "%s" consumes exactly
@@ -213,10 +322,23 @@ pub(super) fn log_to_fmi3(
     category: LogCategory,
     message: &str,
 ) {
+    if callback.is_none() {
+        return;
+    }
+    call_fmi3(callback, environment, status, category, &c_text(message));
+}
+
+/// The call into an FMI 3.0 host logger with a message ready as a C string.
+fn call_fmi3(
+    callback: fmi3::fmi3LogMessageCallback,
+    environment: fmi3::fmi3InstanceEnvironment,
+    status: Status,
+    category: LogCategory,
+    text: &CStr,
+) {
     let Some(callback) = callback else {
         return;
     };
-    let text = c_text(message);
     // SAFETY: `callback` is the host's fmi3LogMessageCallback; both strings passed are
     // valid and NUL-terminated and outlive the call.
     unsafe {

@@ -776,8 +776,24 @@ pub fn start_value(var: Var) -> Option<String> {
 
 /// A Real as the XML writes it: the shortest text that reads back to the same bits.
 pub fn format_real(v: f64) -> String {
-    let s = format!("{v:?}");
-    s.strip_suffix(".0").map(str::to_owned).unwrap_or(s)
+    RealText(v).to_string()
+}
+
+/// A Real as [`format_real`] writes it, for formatting without a `String` (Rust's
+/// shortest round-trip form, an integral value without its `.0`).
+#[derive(Debug, Clone, Copy)]
+pub struct RealText(pub f64);
+
+impl std::fmt::Display for RealText {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let v = self.0;
+        if v.is_finite() && v == v.trunc() && v.abs() < 1e16 {
+            // What `{:?}` writes for these is the integer and ".0".
+            write!(f, "{v:.0}")
+        } else {
+            write!(f, "{v:?}")
+        }
+    }
 }
 
 /// Number of variables that are not outputs: the parameters and the input.
@@ -904,6 +920,43 @@ pub fn indicator_dependencies(indicator: usize) -> &'static [Var] {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn real_text_writes_what_debug_writes_without_an_integral_dot_zero() {
+        let debug_form = |v: f64| {
+            let s = format!("{v:?}");
+            s.strip_suffix(".0").map(str::to_owned).unwrap_or(s)
+        };
+        let mut values = vec![
+            0.0,
+            -0.0,
+            1.0,
+            -3.0,
+            0.5,
+            -0.11,
+            1e-7,
+            1e15,
+            9_999_999_999_999_998.0,
+            1e16,
+            1.5e16,
+            1e17,
+            1e300,
+            -1e-300,
+            f64::MAX,
+            f64::MIN_POSITIVE,
+            5e-324,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+            0.699_922_097_855_268_2,
+        ];
+        values.extend(
+            (0..2000).map(|i| f64::from(i).powf(5.3) * if i % 2 == 0 { 1.0 } else { -1.0 }),
+        );
+        for v in values {
+            assert_eq!(RealText(v).to_string(), debug_form(v), "{v:e}");
+        }
+    }
 
     #[test]
     fn lookup_finds_every_variable_and_nothing_else() {

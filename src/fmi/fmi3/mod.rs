@@ -24,7 +24,12 @@ use crate::model::indicators::EVENT_INDICATORS;
 /// functions they were written for; an FMI 3.0 instance's logger renames them).
 pub fn fmi3_name(fmi2_name: &str) -> Option<String> {
     let rest = fmi2_name.strip_prefix("fmi2")?;
-    let renamed = match rest {
+    Some(format!("fmi3{}", fmi3_name_after_prefix(rest)))
+}
+
+/// [`fmi3_name`] after its `fmi3` prefix, from the FMI 2.0 name after its `fmi2`.
+pub fn fmi3_name_after_prefix(rest: &str) -> &str {
+    match rest {
         "GetReal" => "GetFloat64",
         "SetReal" => "SetFloat64",
         "GetInteger" => "GetInt32",
@@ -40,26 +45,29 @@ pub fn fmi3_name(fmi2_name: &str) -> Option<String> {
         "DeSerializeFMUstate" => "DeserializeFMUState",
         "Instantiate" => "InstantiateCoSimulation",
         other => other,
-    };
-    Some(format!("fmi3{renamed}"))
+    }
 }
 
 /// `message` with a leading `fmi2<Name>:` replaced by `function`, or (`None`) by the
 /// FMI 3.0 name of `fmi2<Name>`.
 pub fn renamed(message: &str, function: Option<&str>) -> String {
-    if let Some(rest) = message.strip_prefix("fmi2") {
-        let end = rest
-            .find(|c: char| !c.is_ascii_alphanumeric())
-            .unwrap_or(rest.len());
-        if rest[end..].starts_with(':') {
-            let name = match function {
-                Some(f) => f.to_owned(),
-                None => fmi3_name(&message[..4 + end]).expect("starts with fmi2"),
-            };
-            return format!("{name}{}", &rest[end..]);
+    match (fmi2_function_prefix(message), function) {
+        (Some((_, tail)), Some(f)) => format!("{f}{tail}"),
+        (Some((rest_of_name, tail)), None) => {
+            format!("fmi3{}{tail}", fmi3_name_after_prefix(rest_of_name))
         }
+        (None, _) => message.to_owned(),
     }
-    message.to_owned()
+}
+
+/// A message's leading `fmi2<Name>:` split as `<Name>` and the rest from the colon
+/// on, if it starts with one.
+pub fn fmi2_function_prefix(message: &str) -> Option<(&str, &str)> {
+    let rest = message.strip_prefix("fmi2")?;
+    let end = rest
+        .find(|c: char| !c.is_ascii_alphanumeric())
+        .unwrap_or(rest.len());
+    rest[end..].starts_with(':').then(|| rest.split_at(end))
 }
 
 /// Value reference of `time`, FMI 3.0's independent variable (FMI 2.0 has none). Away
