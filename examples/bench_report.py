@@ -313,8 +313,9 @@ def main():
     alloc_ok = alloc is not None and alloc["allocations"] == 0
     vg_ok = valgrind is None or valgrind.get("extra_allocs_per_step", 1) == 0
     if t_step10 is not None:
-        vg = (f"; valgrind on the release .so (no host logger): {valgrind['allocs_small']} allocations for "
-              f"{valgrind['steps_small']} calls, {valgrind['allocs_large']} for {valgrind['steps_large']}"
+        vg = (f"; valgrind on the release .so: {valgrind['allocs_small']} allocations for "
+              f"{valgrind['steps_small']} calls, {valgrind['allocs_large']} for {valgrind['steps_large']} "
+              "(both past the run's one warning, whose copy the host's logger mallocs)"
               if valgrind else "")
         rows.append(["< 200 ns per fmi2DoStep at 10 us steps, no allocation in fmi2DoStep",
                      f"{fmt_time(t_step10)}; allocations in {alloc['do_step_calls'] if alloc else '?'} calls "

@@ -8,8 +8,7 @@
 //! - `--runs N`: timed runs (default: as many as fit in 1 s, at least 20);
 //! - `--csv PATH`: writes t, x, v, a_body, F_base, x_max, x_min of one run;
 //! - `--steps-10us N`: instead, one instance makes N `fmi2DoStep` calls of 10 us and
-//!   nothing else, without a host logger (for counting the allocations of the library
-//!   under valgrind);
+//!   nothing else (for counting the allocations of the library under valgrind);
 //! - `--count N [--api c|rust-loop|rust-solver]`: instead, N untimed runs of the C-API
 //!   loop above, or of the same experiment through the Rust API (`rust-loop`:
 //!   `Simulation::advance_to` every 1 ms and `outputs()`; `rust-solver`: one
@@ -88,13 +87,7 @@ fn main() {
 
     if let Some(n) = arg_value(&args, "--steps-10us") {
         let n: u32 = n.parse().expect("--steps-10us N");
-        // No host logger: fmi-sys's copies each message with malloc, which valgrind
-        // would count as the library's (the FMU formats its messages on the stack).
-        let callbacks = fmi_sys::fmi2::fmi2CallbackFunctions {
-            logger: None,
-            ..fmi_api::callbacks()
-        };
-        let mut inst = Instance::with_callbacks(&fmu, "steps-10us", callbacks);
+        let mut inst = Instance::new(&fmu, "steps-10us");
         inst.setup(1e-8, 0.0, None);
         inst.initialize();
         for i in 0..n {

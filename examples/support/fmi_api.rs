@@ -179,14 +179,9 @@ unsafe impl Send for Instance<'_> {}
 impl<'a> Instance<'a> {
     /// `fmi2Instantiate` of a Co-Simulation instance with debug logging off.
     pub fn new(api: &'a Api, name: &str) -> Self {
-        Self::with_callbacks(api, name, callbacks())
-    }
-
-    /// As [`Instance::new`], with the host's callbacks given (for instance without a
-    /// logger, so that the host's own work on a message is not counted as the FMU's).
-    pub fn with_callbacks(api: &'a Api, name: &str, callbacks: fmi2CallbackFunctions) -> Self {
         let name = CString::new(name).expect("no NUL in the name");
         let guid = CString::new(qzs_isolator::fmi::model_description::guid()).expect("GUID");
+        let callbacks = callbacks();
         let resources: &CStr = c"file:///tmp";
         // SAFETY: valid NUL-terminated strings and callbacks for the duration of the
         // call; the FMU copies what it keeps.
