@@ -459,13 +459,13 @@ def main():
           f"{fmt_time(t_solver)} for {one.get('rhs_evaluations', '?')} RHS evaluations, so even a free C "
           f"API would give at most {s / (t_solver * 1e-9):,.0f}x; the C-API run spends "
           f"{fmt_time((t_capi - t_solver) / 2000)} per communication step beyond the solver.")
-        # The issue's own floor for the C-API run (35-40 us, from its profile) against this
-        # scipy time: the largest ratio any FMU at that floor could show.
-        w(f" At the C-API floor the issue itself estimates (35-40 us), the ratio would be "
-          f"{s / 40e-6:,.0f}x-{s / 35e-6:,.0f}x against this scipy time: 1000x would need the scipy script "
-          "to take 35-40 ms (the issue's own 90-330x at about 130 us puts it at 12-43 ms, so it varies "
-          "that much with the machine's load), and the 1000x and 55 us goals cannot both be met "
-          "against this run's figure.")
+        # The floor estimated for the C-API run (35-40 us, from an instruction profile)
+        # against this scipy time: the largest ratio any FMU at that floor could show.
+        w(f" At the floor estimated for the C-API run from an instruction profile (35-40 us), the "
+          f"ratio would be {s / 40e-6:,.0f}x-{s / 35e-6:,.0f}x against this scipy time: 1000x would need "
+          "the scipy script to take 35-40 ms (earlier runs measured 90-330x at about 130 us, so 12-43 "
+          "ms: it varies that much with the machine's load), and the 1000x and 55 us goals cannot "
+          "both be met against this run's figure.")
         lat = ns("one RHS evaluation, chained (latency)")
         thr = ns("one RHS evaluation (tanh spring, friction ramp)")
         if cg and {"c_api", "rust_solver"} <= cg.keys():
@@ -479,20 +479,21 @@ def main():
               f"{per_step:,.0f} per communication step beyond the solver (the FMI wrappers' checks, the "
               "dense output at the target, one evaluation of the forces with its `exp` for a_body and "
               "F_base).")
-            w(f" The solver-only run executes {cg['rust_solver'] / t_solver:.1f} instructions per ns "
-              "(the core issues about 4 per cycle at 2.6 GHz at best)")
+            w(f" The solver-only run executes {cg['rust_solver'] / t_solver:.1f} instructions per ns, "
+              "yet it is bound by its chain of dependent work more than by their number: skipping the "
+              "dense outputs nobody reads (about 100 RHS evaluations and a fifth of its instructions) "
+              "made it only a few per cent faster, as those stages ran beside the critical path. That "
+              "path is each step's 12 stages one after another (each stage point needs the last "
+              "stage's acceleration")
             if lat and thr:
-                w(f", while its dependent chain is shorter: a chained RHS evaluation takes "
-                  f"{fmt_time(lat)} against {fmt_time(thr)} when evaluations overlap, and as x'' depends "
-                  f"on x alone (no damper) the stages alternate between two chains, about "
-                  f"{fmt_time(lat * n_rhs / 2)} for the run")
-            w(". So it is bound by the number of instructions, not by latency: 15 us means about "
-              f"{15e3 * cg['rust_solver'] / t_solver / 1e3:,.0f}k instructions at this rate, "
-              f"{100 * (1 - 15e3 / t_solver):.0f} % fewer than today. With bit-identical results "
-              "(every accuracy table unchanged) what is left is a few per cent each (the controller's "
-              "`pow`, the error norm, the samples); a faster `exp` or controller changes the last bits "
-              "of every result, and a method with fewer stages per step (Runge-Kutta-Nystrom for "
-              "x'' = f(x), where the damper is off) would be a new integrator.")
+                w(f"; a chained RHS evaluation takes {fmt_time(lat)} against {fmt_time(thr)} when "
+                  "evaluations overlap")
+            w("), then the error estimate and the controller's `pow`, which the next step's size, "
+              "and so all its stages, wait for. 15 us would need that path about halved: with the "
+              "results kept bit-identical (so every accuracy table unchanged) there is no such cut "
+              "left; a faster `exp` or controller changes the last bits of every result, and a method "
+              "with fewer stages per step (Runge-Kutta-Nystrom for x'' = f(x), where the damper is "
+              "off) would be a new integrator.")
         w(f" Against the goals: the solver-only run is {t_solver / 15e3:.1f}x the 15 us goal and the "
           f"C-API run {t_capi / 55e3:.1f}x the 55 us goal (criterion) or {nat * 1e6 / 55:.1f}x (native "
           "loop median).")
