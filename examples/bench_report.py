@@ -486,8 +486,10 @@ def main():
               "path is each step's 12 stages one after another (each stage point needs the last "
               "stage's acceleration")
             if lat and thr:
+                attempts = one.get("accepted_steps", 0) + one.get("rejected_steps", 0)
                 w(f"; a chained RHS evaluation takes {fmt_time(lat)} against {fmt_time(thr)} when "
-                  "evaluations overlap")
+                  f"evaluations overlap, and {attempts} step attempts of 12 such stages are "
+                  f"{fmt_time(12 * attempts * lat)} of the run")
             w("), then the error estimate and the controller's `pow`, which the next step's size, "
               "and so all its stages, wait for. 15 us would need that path about halved: with the "
               "results kept bit-identical (so every accuracy table unchanged) there is no such cut "
