@@ -740,14 +740,25 @@ impl Instance {
     /// Advances from `current` by `step` to exactly `current + step`.
     #[inline(always)]
     pub fn do_step(&mut self, current: f64, step: f64) -> Outcome {
-        // The common case: a step begin_step accepts, done as step_to does it.
-        if let Some(sim) = self.core.simulation.as_ref()
-            && let Some(target) = usual_step_end(sim.time(), current, step, self.core.stop_time)
-            && self.step_within_the_integrator_step(target)
-        {
+        if self.usual_step(current, step) {
             return Ok(());
         }
         self.do_step_in_general(current, step)
+    }
+
+    /// The common case of a step (fmi2DoStep's and fmi3DoStep's): one begin_step
+    /// accepts, ending inside the integrator's step with the inputs held, done as
+    /// step_to does it, without events. `false`, with nothing changed, otherwise: the
+    /// caller then takes the general path, which also answers every refusal.
+    #[inline(always)]
+    pub fn usual_step(&mut self, current: f64, step: f64) -> bool {
+        if let Some(sim) = self.core.simulation.as_ref()
+            && let Some(target) = usual_step_end(sim.time(), current, step, self.core.stop_time)
+        {
+            self.step_within_the_integrator_step(target)
+        } else {
+            false
+        }
     }
 
     /// [`Self::do_step`] of any step, and of any refusal.

@@ -1669,6 +1669,18 @@ pub unsafe extern "C" fn fmi3DoStep(
             let last = out_ptr(lastSuccessfulTime, F, "lastSuccessfulTime")?;
             if first {
                 inst.co_simulation_only(F)?;
+                // The usual step: inside the integrator's step, no event (fmi2DoStep's
+                // fast path); anything else is checked and taken below.
+                if inst
+                    .inner
+                    .usual_step(currentCommunicationPoint, communicationStepSize)
+                {
+                    *last = inst.inner.last_successful_time();
+                    *terminate = false;
+                    *early = false;
+                    *handle = false;
+                    return Ok(());
+                }
                 target = inst
                     .inner
                     .begin_step(currentCommunicationPoint, communicationStepSize)?;
