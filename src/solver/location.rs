@@ -206,6 +206,29 @@ mod tests {
     }
 
     #[test]
+    fn a_pending_dense_output_still_shows_the_zero_pair_on_its_middle_sample() {
+        // The same step before its dense output is completed: the middle sample is
+        // the cubic Hermite interpolant's, exact for this quadratic, and the pair of
+        // zeros of 0.3 - y0 shows there (ends positive, middle negative), which is
+        // what makes the simulation complete the dense output and locate it.
+        let mut rhs = |t: f64, _: &[f64; 2]| [1.0 - t, -1.0];
+        let mut integrator = Integrator::for_tolerance(1e-8, [1e-8; 2]);
+        integrator.restart(0.0, [0.0, 1.0], &mut rhs).unwrap();
+        if let Integrator::Dop853(s) = &mut integrator {
+            s.base.h = 2.5;
+        }
+        integrator.step_until(&mut rhs, 2.5).unwrap();
+        assert!(integrator.dense_pending());
+        let samples = StepSamples::of_last_step(&integrator, [0.0, 1.0]);
+        let g = |y: &[f64; 2]| 0.3 - y[0];
+        assert!(g(&samples.y[0]) > 0.0 && g(&samples.y[SAMPLE_INTERVALS]) > 0.0);
+        assert!(g(&samples.y[1]) <= 0.0, "middle sample {:?}", samples.y[1]);
+        integrator.complete_dense_output(&mut rhs);
+        assert!(!integrator.dense_pending());
+        assert_eq!(integrator.interpolant(0.5), integrator.dense_theta(0.5));
+    }
+
+    #[test]
     fn the_extreme_of_a_smooth_quantity_is_located_at_its_derivative_zero() {
         let integrator = one_long_step();
         let samples = StepSamples::of_last_step(&integrator, [0.0, 1.0]);
