@@ -149,70 +149,61 @@ impl Logger {
     /// Sends `message` to the host's logger if `category` is enabled. The message is
     /// passed as the argument of a `"%s"` format, never as the format itself.
     pub fn log(&self, status: Status, category: LogCategory, message: &str) {
+        self.log_args(status, category, format_args!("{message}"));
+    }
+
+    /// [`Logger::log`] of a message given as format arguments. It is formatted into a
+    /// buffer on the stack (for an FMI 3.0 host with its leading function name
+    /// renamed, [`super::fmi3::write_renamed`]), so that a message logged inside a
+    /// step allocates nothing in the FMU (the host's logger may still allocate).
+    pub fn log_args(&self, status: Status, category: LogCategory, args: std::fmt::Arguments) {
         if !self.is_enabled(category) {
             return;
         }
         match self.sink {
-            Sink::Fmi2(callback, environment) => log_to(
-                callback,
-                environment,
-                Some(&self.instance_name),
-                status,
-                category,
-                message,
+            Sink::Fmi2(callback, environment) => with_c_text(
+                |out| out.write_fmt(args),
+                |text| {
+                    call_fmi2(
+                        callback,
+                        environment,
+                        Some(&self.instance_name),
+                        status,
+                        category,
+                        text,
+                    )
+                },
             ),
-            Sink::Fmi3(callback, environment) => {
-                let message = super::fmi3::renamed(message, None);
-                log_to_fmi3(callback, environment, status, category, &message);
-            }
+            Sink::Fmi3(callback, environment) => with_c_text(
+                |out| out.write_fmt(args),
+                |fmi2_text| {
+                    with_c_text(
+                        |out| {
+                            super::fmi3::write_renamed(out, fmi2_text.to_str().unwrap_or(""), None)
+                        },
+                        |text| call_fmi3(callback, environment, status, category, text),
+                    )
+                },
+            ),
         }
     }
 }
 
-impl Logger {
-    /// As [`Logger::log`], for a message given as format arguments: it is formatted
-    /// into a buffer on the stack (for an FMI 3.0 host with its leading function name
-    /// renamed, as [`super::fmi3::renamed`] does), so logging it allocates nothing in
-    /// the FMU: for the warnings a step can raise (the host's logger may still
-    /// allocate). A message too long for the buffer goes through [`Logger::log`].
-    pub fn log_args(&self, status: Status, category: LogCategory, args: std::fmt::Arguments) {
-        use std::fmt::Write;
-        if !self.is_enabled(category) {
-            return;
-        }
-        let mut text = StackText::<1024>::new();
-        if text.write_fmt(args).is_err() {
-            self.log(status, category, &args.to_string());
-            return;
-        }
-        match self.sink {
-            Sink::Fmi2(callback, environment) => call_fmi2(
-                callback,
-                environment,
-                Some(&self.instance_name),
-                status,
-                category,
-                text.as_c_str(),
-            ),
-            Sink::Fmi3(callback, environment) => {
-                let fmi2_text = text.as_str();
-                let mut renamed = StackText::<1024>::new();
-                let text = match super::fmi3::fmi2_function_prefix(fmi2_text) {
-                    Some((rest_of_name, tail))
-                        if write!(
-                            renamed,
-                            "fmi3{}{tail}",
-                            super::fmi3::fmi3_name_after_prefix(rest_of_name)
-                        )
-                        .is_ok() =>
-                    {
-                        &renamed
-                    }
-                    _ => &text,
-                };
-                call_fmi3(callback, environment, status, category, text.as_c_str());
-            }
-        }
+/// Calls `send` with what `write` writes, as a C string: from a buffer on the stack,
+/// or from the heap if it is too long for it (messages are short; a long one is not
+/// cut).
+fn with_c_text(
+    write: impl Fn(&mut dyn std::fmt::Write) -> std::fmt::Result,
+    send: impl FnOnce(&CStr),
+) {
+    let mut text = StackText::<1024>::new();
+    if write(&mut text).is_ok() {
+        send(text.as_c_str());
+    } else {
+        let mut heap = String::new();
+        // Writing to a String cannot fail.
+        let _ = write(&mut heap);
+        send(&c_text(&heap));
     }
 }
 
@@ -234,11 +225,6 @@ impl<const N: usize> StackText<N> {
 
     fn as_c_str(&self) -> &CStr {
         CStr::from_bytes_until_nul(&self.bytes[..=self.len]).unwrap_or(c"")
-    }
-
-    fn as_str(&self) -> &str {
-        // Only whole `str`s are ever written (NULs replaced by spaces, both ASCII).
-        std::str::from_utf8(&self.bytes[..self.len]).unwrap_or("")
     }
 }
 
@@ -347,6 +333,36 @@ fn call_fmi3(
             status.fmi3(),
             category.c_name().as_ptr(),
             text.as_ptr(),
+        );
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sent(message: &str) -> String {
+        let mut got = String::new();
+        with_c_text(
+            |out| out.write_str(message),
+            |text| got = text.to_str().expect("UTF-8").to_owned(),
+        );
+        got
+    }
+
+    #[test]
+    fn a_message_reaches_the_host_whole_from_the_stack_or_the_heap() {
+        assert_eq!(sent("fmi2DoStep: short"), "fmi2DoStep: short");
+        // 1023 bytes fit the stack buffer with its NUL; 1024 and more go to the heap.
+        for len in [1023, 1024, 5000] {
+            let long = "x".repeat(len);
+            assert_eq!(sent(&long), long, "{len} bytes");
+        }
+        // Interior NULs would cut a C string short: they become spaces either way.
+        assert_eq!(sent("a\0b"), "a b");
+        assert_eq!(
+            sent(&format!("{}\0", "y".repeat(2000))),
+            format!("{} ", "y".repeat(2000))
         );
     }
 }
