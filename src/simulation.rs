@@ -534,12 +534,11 @@ impl Simulation {
         let (p, mode, piece, drive) = (self.params, self.mode, self.piece, self.drive);
         let stats = integrator.stats();
         let law = dynamics::Segment::new(&p, mode, piece);
-        if drive.is_constant() {
-            let a = drive.value;
-            integrator.complete_dense_output(&mut |_, y| law.derivatives(a, y));
-        } else {
-            integrator.complete_dense_output(&mut |t, y| law.derivatives(drive.at(t), y));
-        }
+        // The drive as take_step evaluates it (a held one by its value).
+        let held = drive.is_constant();
+        integrator.complete_dense_output(&mut |t, y| {
+            law.derivatives(if held { drive.value } else { drive.at(t) }, y)
+        });
         integrator.set_stats(stats);
     }
 
@@ -830,8 +829,8 @@ impl Simulation {
         if self.integrator.dense_pending() {
             let event_inside = sides.iter().zip(&events[..count]).any(|(&side, &event)| {
                 side != 0.0
-                    && samples.y[1..=samples.kept].iter().any(|y| {
-                        side * dynamics::event_function(&p, mode, event, a_start, y) <= 0.0
+                    && samples.reaches_zero(|y| {
+                        side * dynamics::event_function(&p, mode, event, a_start, y)
                     })
             });
             let integrator = &self.integrator;

@@ -106,13 +106,20 @@ impl<const N: usize> StepSamples<N> {
         None
     }
 
-    /// Whether `d(theta, y)` changes sign between two samples of the kept part, as
-    /// [`StepSamples::for_each_sign_change`] sees it (without locating anything).
+    /// Whether `g` reaches zero (`<= 0`) at a sample of the kept part after its start:
+    /// whether [`StepSamples::cut_at_earliest_zero`] would find a zero (without
+    /// locating it).
+    pub fn reaches_zero(&self, g: impl Fn(&[f64; N]) -> f64) -> bool {
+        self.y[1..=self.kept].iter().any(|y| g(y) <= 0.0)
+    }
+
+    /// Whether `d(theta, y)` changes sign between two samples of the kept part: whether
+    /// [`StepSamples::for_each_sign_change`] would find a zero (without locating it).
     pub fn has_sign_change(&self, d_start: Option<f64>, d: impl Fn(f64, &[f64; N]) -> f64) -> bool {
         let mut d_a = d_start.unwrap_or_else(|| d(self.theta[0], &self.y[0]));
         for i in 1..=self.kept {
             let d_b = d(self.theta[i], &self.y[i]);
-            if (d_a > 0.0 && d_b <= 0.0) || (d_a < 0.0 && d_b >= 0.0) {
+            if changes_sign(d_a, d_b) {
                 return true;
             }
             d_a = d_b;
@@ -136,7 +143,7 @@ impl<const N: usize> StepSamples<N> {
         let mut d_a = d_start.unwrap_or_else(|| d(self.theta[0], &self.y[0]));
         for i in 1..=self.kept {
             let d_b = d(self.theta[i], &self.y[i]);
-            if (d_a > 0.0 && d_b <= 0.0) || (d_a < 0.0 && d_b >= 0.0) {
+            if changes_sign(d_a, d_b) {
                 // Orient the bracket so the root finder sees `> 0` then `<= 0`.
                 let sign = d_a.signum();
                 let theta = first_crossing(
@@ -158,6 +165,11 @@ impl<const N: usize> StepSamples<N> {
         }
         d_a
     }
+}
+
+/// A sign change from `a` to `b` (a zero at `b` counts, one at `a` was counted before).
+fn changes_sign(a: f64, b: f64) -> bool {
+    (a > 0.0 && b <= 0.0) || (a < 0.0 && b >= 0.0)
 }
 
 #[cfg(test)]
