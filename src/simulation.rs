@@ -20,10 +20,36 @@ use crate::model::{FrictionPiece, ParameterError, Parameters, friction, friction
 use crate::solver::location::{SAMPLE_INTERVALS, StepSamples};
 use crate::solver::roots::first_crossing;
 use crate::solver::{Integrator, SolverStats, StepError};
+pub use extremes::RunningExtremes;
 pub use input::{Drive, Input, Inputs, MAX_INPUT_ORDER, Signal};
 
 /// Relative tolerance used when the caller gives none (SPEC: DefaultExperiment).
 pub const DEFAULT_TOLERANCE: f64 = 1e-8;
+
+/// The smallest relative tolerance the integrator is run at: double precision cannot
+/// meet a smaller one (each step rounds at ~1e-16, and below ~100 ulp the steps
+/// multiply without gaining a digit: the paper's run takes 277 steps at 1e-14, 1662 at
+/// 1e-15 and 17059 at 1e-16 for the same 13 digits of x_max; 1e-20 uses up the step
+/// budget 9 us into the run). Smaller ones are refused.
+pub const MIN_TOLERANCE: f64 = 1e-14;
+
+/// The largest relative tolerance the integrator is run at; a larger one is clamped to
+/// it (see [`tolerance_to_use`]). Measured on the paper's run against tolerance 1e-12:
+/// at 1e-3 x_min is 1.3e-4 m and a_body_peak 0.2 % off; at 1e-2 they are 2.8e-3 m and
+/// 4.6 %, at 0.1 2.9e-3 m and 4.6 %, and at 0.5 x_max is 0.27 m (38 %) too deep. The
+/// step count hardly changes above 1e-3 (25 accepted steps at 1e-3, 20 at 1e-2), so a
+/// looser tolerance buys nothing but error.
+pub const MAX_TOLERANCE: f64 = 1e-3;
+
+/// The relative tolerance the integrator runs at for a `requested` one: refused if it
+/// is not finite or below [`MIN_TOLERANCE`], clamped to [`MAX_TOLERANCE`] above it.
+pub fn tolerance_to_use(requested: f64) -> Result<f64, SimulationError> {
+    if requested.is_finite() && requested >= MIN_TOLERANCE {
+        Ok(requested.min(MAX_TOLERANCE))
+    } else {
+        Err(SimulationError::InvalidTolerance(requested))
+    }
+}
 
 /// Absolute tolerance of each state component per unit of relative tolerance: the
 /// magnitude below which a component is controlled absolutely (1 mm, 1 cm/s, 1 mJ).
@@ -42,7 +68,8 @@ pub const DEFAULT_MAX_STEPS_PER_ADVANCE: u64 = 100_000;
 #[derive(Debug, Clone, PartialEq)]
 pub enum SimulationError {
     InvalidParameter(ParameterError),
-    /// The relative tolerance must be finite and in `(0, 1)`.
+    /// The relative tolerance must be finite and within
+    /// `[MIN_TOLERANCE, MAX_TOLERANCE]` (see [`tolerance_to_use`]).
     InvalidTolerance(f64),
     /// An input, an input's derivative or a target time was NaN or infinite.
     NonFiniteInput {
@@ -71,6 +98,11 @@ pub enum SimulationError {
         t: f64,
         steps: u64,
     },
+    /// The solution left the range of finite numbers at `t` (the state there would
+    /// not be finite); the simulation stays at the last point that was.
+    LeftFiniteRange {
+        t: f64,
+    },
 }
 
 impl std::fmt::Display for SimulationError {
@@ -80,7 +112,9 @@ impl std::fmt::Display for SimulationError {
             Self::InvalidTolerance(t) => {
                 write!(
                     f,
-                    "tolerance {t} is out of range: 0 < tolerance < 1 is required"
+                    "tolerance = {t} is out of range: the relative tolerance must be at least \
+                     {MIN_TOLERANCE:e}, the smallest double precision can meet, and at most \
+                     {MAX_TOLERANCE:e}, beyond which the results lose their accuracy"
                 )
             }
             Self::NonFiniteInput { name, value } => {
@@ -101,6 +135,10 @@ impl std::fmt::Display for SimulationError {
             Self::InputOrder { order } => write!(
                 f,
                 "input derivative of order {order} is refused: orders 1 to {MAX_INPUT_ORDER} are interpolated"
+            ),
+            Self::LeftFiniteRange { t } => write!(
+                f,
+                "the solution leaves the range of finite numbers at t = {t} s"
             ),
             Self::TooManySteps { t, steps } => write!(
                 f,
@@ -164,35 +202,6 @@ pub struct Outputs {
     pub sliding: i32,
 }
 
-/// Signed extremes of the body's absolute acceleration and of the base force over a
-/// stretch of the trajectory.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Extremes {
-    pub a_body_max: f64,
-    pub a_body_min: f64,
-    pub f_base_max: f64,
-    pub f_base_min: f64,
-}
-
-impl Extremes {
-    /// The extremes of a single point.
-    pub fn at(a_body: f64, f_base: f64) -> Self {
-        Self {
-            a_body_max: a_body,
-            a_body_min: a_body,
-            f_base_max: f_base,
-            f_base_min: f_base,
-        }
-    }
-
-    pub fn include(&mut self, a_body: f64, f_base: f64) {
-        self.a_body_max = self.a_body_max.max(a_body);
-        self.a_body_min = self.a_body_min.min(a_body);
-        self.f_base_max = self.f_base_max.max(f_base);
-        self.f_base_min = self.f_base_min.min(f_base);
-    }
-}
-
 /// Most candidate extremes one step can hold: one per sample bracket, plus the end.
 const MAX_STEP_CANDIDATES: usize = SAMPLE_INTERVALS + 1;
 
@@ -251,6 +260,12 @@ pub struct Simulation {
     inputs: Inputs,
     /// The drive acceleration they make ([`Inputs::drive`]), anchored with them.
     drive: Drive,
+    /// Inputs set since the simulation last moved (anchored now) that differ from
+    /// those it integrates with. They take effect when it moves on
+    /// ([`Simulation::settle_inputs`]); until then the outputs show the point they
+    /// make, but nothing is recorded: a value replaced before the next step leaves no
+    /// trace, and an input set back to the value it had changes nothing at all.
+    new_inputs: Option<Inputs>,
     /// The frame that moves with the drive, at the drive's anchor (the base is at
     /// `frame - rho * (x, v)`, [`coupling::Frame`]).
     frame: Frame,
@@ -264,12 +279,9 @@ pub struct Simulation {
     state: State,
     /// Event located at the end of the integrator's current step, not yet reached.
     pending: Option<Event>,
-    /// Extremes of `x` at the stops located so far (and at the start).
-    stop_x_max: f64,
-    stop_x_min: f64,
-    /// Extremes of `a_body` and `F_base` over the trajectory up to the start of the
-    /// integrator's current step (events and restarts included, both limits).
-    extremes: Extremes,
+    /// Running extremes over the trajectory up to the start of the integrator's
+    /// current step (events and restarts included, both limits).
+    extremes: RunningExtremes,
     /// Candidate extremes inside the integrator's current step.
     candidates: StepCandidates,
     /// The jerk at the end of the integrator's current step, which is where the next
@@ -318,7 +330,7 @@ impl Simulation {
             .map_err(SimulationError::InvalidParameter)?;
         finite("a_base", a_base)?;
         finite("F_ext", f_ext)?;
-        if !(tolerance.is_finite() && tolerance > 0.0 && tolerance < 1.0) {
+        if tolerance_to_use(tolerance) != Ok(tolerance) {
             return Err(SimulationError::InvalidTolerance(tolerance));
         }
         finite("startTime", start_time)?;
@@ -338,6 +350,7 @@ impl Simulation {
             params,
             inputs,
             drive,
+            new_inputs: None,
             frame: Frame::at_start(&params, state[X], state[V]),
             mode: Mode::of_motion(&params, state[X], state[V], drive.value),
             piece: FrictionPiece::Saturated,
@@ -345,9 +358,7 @@ impl Simulation {
             time: start_time,
             state,
             pending: None,
-            stop_x_max: state[X],
-            stop_x_min: state[X],
-            extremes: Extremes::at(0.0, 0.0),
+            extremes: RunningExtremes::start(state[X], 0.0, 0.0),
             candidates: StepCandidates::default(),
             step_end_jerk: None,
             event_count: 0,
@@ -355,7 +366,7 @@ impl Simulation {
         };
         sim.restart_here(None)?;
         let (a_body, f_base) = sim.acceleration_and_base_force();
-        sim.extremes = Extremes::at(a_body, f_base);
+        sim.extremes = RunningExtremes::start(state[X], a_body, f_base);
         Ok(sim)
     }
 
@@ -371,13 +382,15 @@ impl Simulation {
         &self.state
     }
 
+    /// The friction mode now (the one the inputs just set call for, if any).
     pub fn mode(&self) -> Mode {
-        self.mode
+        self.shown().mode
     }
 
     /// The present value of `input` (on its polynomial, when interpolated).
     pub fn input(&self, input: Input) -> f64 {
-        self.inputs.signal(input).at(self.time - self.inputs.anchor)
+        let inputs = self.inputs();
+        inputs.signal(input).at(self.time - inputs.anchor)
     }
 
     /// The present value of `a_base`.
@@ -389,15 +402,16 @@ impl Simulation {
     /// test of the bits of all their rates (`+0.0` and `-0.0` are both zero).
     #[inline]
     pub fn inputs_are_held(&self) -> bool {
-        let bits = (self.inputs.a_base.rates.iter())
-            .chain(&self.inputs.f_ext.rates)
+        let inputs = self.inputs();
+        let bits = (inputs.a_base.rates.iter())
+            .chain(&inputs.f_ext.rates)
             .fold(0u64, |bits, r| bits | r.to_bits());
         bits << 1 == 0
     }
 
     /// The inputs as set, with their derivatives, anchored where they last changed.
     pub fn inputs(&self) -> &Inputs {
-        &self.inputs
+        self.new_inputs.as_ref().unwrap_or(&self.inputs)
     }
 
     pub fn tolerance(&self) -> f64 {
@@ -453,37 +467,79 @@ impl Simulation {
         })
     }
 
-    /// Applies `change` to the inputs anchored now. Nothing happens if the inputs
-    /// stay the same functions of time; the integrator restarts only if the drive
-    /// changes (the input the coupling form does not read is only stored).
+    /// Applies `change` to the inputs as set, anchored now. They take effect when
+    /// the simulation moves on ([`Simulation::settle_inputs`]); if they are the same
+    /// functions of time as those it integrates with, nothing is pending at all.
+    /// Returns the mode switch the inputs as set now call for, if there is one.
     fn change_inputs(
         &mut self,
         change: impl FnOnce(&mut Inputs),
     ) -> Result<Option<(Mode, Mode)>, SimulationError> {
-        let now = self.inputs.reanchored(self.time);
-        let mut inputs = now;
+        let integrated = self.inputs.reanchored(self.time);
+        let mut inputs = self.new_inputs.unwrap_or(integrated);
         change(&mut inputs);
-        if inputs == now {
-            return Ok(None);
-        }
-        let drive = inputs.drive(&self.params);
-        let drive_changed = drive != self.drive_anchored_now();
+        let mode_before = self.mode();
+        self.new_inputs = (inputs != integrated).then_some(inputs);
+        let mode_after = self.mode();
+        Ok((mode_after != mode_before).then_some((mode_before, mode_after)))
+    }
+
+    /// Makes the inputs set since the simulation last moved take effect, as it moves
+    /// on from here ([`Simulation::advance_to`] does this first). If they change the
+    /// drive, the left limit here (the inputs and mode so far) joins the running
+    /// extremes, the integrator restarts in the mode the new drive calls for (which
+    /// may break a stuck body away, or stick a body at rest), and the right limit
+    /// joins them too: the trajectory goes on from it. On an error nothing changes.
+    pub fn settle_inputs(&mut self) -> Result<(), SimulationError> {
+        let Some(inputs) = self.new_inputs else {
+            return Ok(());
+        };
         let before = *self;
-        let mode_before = self.mode;
-        if drive_changed {
-            self.close_step();
-        }
-        self.frame = self.frame_now();
-        self.inputs = inputs;
-        self.drive = drive;
-        if drive_changed {
+        if self.adopt_inputs(inputs) {
             if let Err(e) = self.restart_here(None) {
                 *self = before;
                 return Err(e);
             }
             self.note_extremes_here();
         }
-        Ok((self.mode != mode_before).then_some((mode_before, self.mode)))
+        Ok(())
+    }
+
+    /// Takes `inputs` (anchored now) as those integrated with from now on, the
+    /// step's reached part and the left limit noted first if the drive changes;
+    /// `true` if it does (the caller then decides the mode and restarts).
+    fn adopt_inputs(&mut self, inputs: Inputs) -> bool {
+        self.new_inputs = None;
+        let drive = inputs.drive(&self.params);
+        let drive_changed = drive != self.drive_anchored_now();
+        if drive_changed {
+            self.close_step();
+        }
+        self.frame = self.frame_now();
+        self.inputs = inputs;
+        self.drive = drive;
+        drive_changed
+    }
+
+    /// The simulation as its outputs show it now: itself, or, with inputs set since
+    /// it last moved, a copy with them applied to the present point as
+    /// [`Simulation::settle_inputs`] would (the mode they call for), without
+    /// restarting the integrator and without recording the new point.
+    #[inline]
+    fn shown(&self) -> std::borrow::Cow<'_, Self> {
+        match self.new_inputs {
+            None => std::borrow::Cow::Borrowed(self),
+            Some(inputs) => std::borrow::Cow::Owned(self.with_inputs_applied(inputs)),
+        }
+    }
+
+    #[cold]
+    fn with_inputs_applied(&self, inputs: Inputs) -> Self {
+        let mut shown = *self;
+        if shown.adopt_inputs(inputs) {
+            shown.decide_mode(None);
+        }
+        shown
     }
 
     /// The present drive polynomial, anchored at the present time.
@@ -502,7 +558,7 @@ impl Simulation {
     /// lived, is dropped.
     fn close_step(&mut self) {
         for &(_, a_body, f_base) in self.candidates.up_to(self.time) {
-            self.extremes.include(a_body, f_base);
+            self.extremes.note(a_body, f_base);
         }
         self.candidates = StepCandidates::default();
         self.note_extremes_here();
@@ -514,17 +570,23 @@ impl Simulation {
         self.pending = None;
         self.candidates = StepCandidates::default();
         self.step_end_jerk = None;
-        let a_drive = self.drive.at(self.time);
-        self.mode = mode.unwrap_or_else(|| {
-            Mode::of_motion(&self.params, self.state[X], self.state[V], a_drive)
-        });
-        self.piece = friction_piece(&self.params, self.state[X], self.mode.direction());
+        self.decide_mode(mode);
         let (p, mode, piece, drive) = (self.params, self.mode, self.piece, self.drive);
         self.integrator
             .restart(self.time, self.state, &mut |t, y| {
                 dynamics::segment_derivatives(&p, mode, piece, drive.at(t), y)
             })?;
         Ok(())
+    }
+
+    /// Sets the friction mode to `mode`, or to the one the present state and drive
+    /// call for, and the friction law's piece that goes with it.
+    fn decide_mode(&mut self, mode: Option<Mode>) {
+        let a_drive = self.drive.at(self.time);
+        self.mode = mode.unwrap_or_else(|| {
+            Mode::of_motion(&self.params, self.state[X], self.state[V], a_drive)
+        });
+        self.piece = friction_piece(&self.params, self.state[X], self.mode.direction());
     }
 
     /// Completes the dense output of `integrator`'s last step, which was taken in the
@@ -587,11 +649,18 @@ impl Simulation {
     /// `false`, with nothing changed, in every other case.
     #[inline]
     pub fn advance_within_step(&mut self, t_target: f64) -> bool {
-        if self.mode == Mode::Stuck || !(self.time <= t_target && t_target < self.integrator.time())
+        if self.mode == Mode::Stuck
+            || self.new_inputs.is_some()
+            || !(self.time <= t_target && t_target < self.integrator.time())
         {
             return false;
         }
-        self.state = self.integrator.dense(t_target);
+        let state = self.integrator.dense(t_target);
+        if !state.iter().all(|v| v.is_finite()) {
+            // advance makes the error.
+            return false;
+        }
+        self.state = state;
         self.time = t_target;
         true
     }
@@ -615,6 +684,7 @@ impl Simulation {
                 target: t_target,
             });
         }
+        self.settle_inputs()?;
         let restart_at_target = stepping == Stepping::RestartAtEachRequest;
         let mut steps = 0u64;
         loop {
@@ -633,7 +703,11 @@ impl Simulation {
             }
             let segment_end = self.integrator.time();
             if t_target < segment_end {
-                self.state = self.integrator.dense(t_target);
+                let state = self.integrator.dense(t_target);
+                if !state.iter().all(|v| v.is_finite()) {
+                    return Err(SimulationError::LeftFiniteRange { t: t_target });
+                }
+                self.state = state;
                 self.time = t_target;
                 if restart_at_target {
                     self.close_step();
@@ -643,7 +717,7 @@ impl Simulation {
             }
             // The simulation reaches the end of the current step.
             for &(_, a_body, f_base) in self.candidates.up_to(f64::INFINITY) {
-                self.extremes.include(a_body, f_base);
+                self.extremes.note(a_body, f_base);
             }
             self.candidates = StepCandidates::default();
             if let Some(event) = self.pending.take() {
@@ -912,8 +986,7 @@ impl Simulation {
         let y = dynamics::snap_to_event(&p, event, *self.integrator.state());
         let mode_before = self.mode;
         if event == Event::Stop {
-            self.stop_x_max = self.stop_x_max.max(y[X]);
-            self.stop_x_min = self.stop_x_min.min(y[X]);
+            self.extremes.note_stop(y[X]);
         }
         self.time = self.integrator.time();
         self.state = y;
@@ -940,12 +1013,15 @@ impl Simulation {
 
     fn note_extremes_here(&mut self) {
         let (a_body, f_base) = self.acceleration_and_base_force();
-        self.extremes.include(a_body, f_base);
+        self.extremes.note(a_body, f_base);
     }
 
     /// `a_body` and the forces at the current time: the outputs that need the model's
     /// forces, as [`Simulation::outputs`] has them, without the running extremes.
     pub fn present_forces(&self) -> (f64, dynamics::Forces) {
+        if self.new_inputs.is_some() {
+            return self.shown().present_forces();
+        }
         let a_drive = self.drive.at(self.time);
         let f = dynamics::forces(&self.params, self.mode, &self.state, a_drive);
         (f.body_acceleration(&self.params, a_drive), f)
@@ -957,7 +1033,7 @@ impl Simulation {
     fn present(&self) -> Present<'_> {
         let mut extremes = self.extremes;
         for &(_, a, f) in self.candidates.up_to(self.time) {
-            extremes.include(a, f);
+            extremes.note(a, f);
         }
         let frame = self.frame_now();
         Present {
@@ -967,7 +1043,6 @@ impl Simulation {
             a_drive: self.drive.at(self.time),
             state: &self.state,
             base: frame.base(&self.params, self.state[X], self.state[V]),
-            stops: (self.stop_x_min, self.stop_x_max),
             extremes,
         }
     }
@@ -979,15 +1054,17 @@ impl Simulation {
         // From the stops and x alone: fmi2DoStep asks after every step, and the whole
         // present point (its extremes, the base's frame) would cost more than the
         // step inside the integrator's step does.
-        let x = self.state[X];
         outside_valid_range(
             &self.params,
-            (self.stop_x_min.min(x), self.stop_x_max.max(x)),
+            self.extremes.displacement_range(self.state[X]),
         )
     }
 
     /// `dy/dt` at the present state in the present mode.
     pub fn derivatives(&self) -> State {
+        if self.new_inputs.is_some() {
+            return self.shown().derivatives();
+        }
         dynamics::derivatives(
             &self.params,
             self.mode,
@@ -998,19 +1075,22 @@ impl Simulation {
 
     /// The outputs of SPEC section 2 at the current time.
     pub fn outputs(&self) -> Outputs {
-        self.present().outputs()
+        self.shown().present().outputs()
     }
 
     /// The partial derivatives of the outputs at the present point (see
     /// [`Sensitivities`]); in co-simulation the inputs are the only knowns.
     pub fn sensitivities(&self) -> Sensitivities {
-        self.present().sensitivities()
+        self.shown().present().sensitivities()
     }
 
     /// The time derivatives of the states and inputs at the present point, in the
     /// columns of a [`Sensitivity`]: a sensitivity row times this is the output's
     /// rate of change along the motion (`fmi2GetRealOutputDerivatives`, order 1).
     pub fn state_and_input_rates(&self) -> Sensitivity {
+        if self.new_inputs.is_some() {
+            return self.shown().state_and_input_rates();
+        }
         // One evaluation of the forces: the body's rates, and the base's from them.
         let dy = self.derivatives();
         let (_, v_base) = self
@@ -1056,19 +1136,16 @@ pub(crate) struct Present<'a> {
     pub state: &'a State,
     /// The base's position and velocity now.
     pub base: (f64, f64),
-    /// `(x_min, x_max)` at the stops so far.
-    pub stops: (f64, f64),
-    /// Running extremes of `a_body` and `F_base` before the present point, which
-    /// joins them in [`Present::outputs`].
-    pub extremes: Extremes,
+    /// Running extremes before the present point, which is shown with them in
+    /// [`Present::outputs`].
+    pub extremes: RunningExtremes,
 }
 
 impl Present<'_> {
     /// `x_min` and `x_max` up to now: between stops x moves monotonically, so they
     /// are the stops' extremes and the present x.
     pub fn displacement_range(&self) -> (f64, f64) {
-        let x = self.state[X];
-        (self.stops.0.min(x), self.stops.1.max(x))
+        self.extremes.displacement_range(self.state[X])
     }
 
     /// See [`Simulation::outside_valid_range`].
@@ -1084,8 +1161,7 @@ impl Present<'_> {
     pub fn outputs(&self) -> Outputs {
         let forces = self.forces();
         let a_body = forces.body_acceleration(self.params, self.a_drive);
-        let mut extremes = self.extremes;
-        extremes.include(a_body, forces.base);
+        let extremes = self.extremes.with_present(a_body, forces.base);
         let (x_min, x_max) = self.displacement_range();
         Outputs {
             x: self.state[X],
@@ -1097,7 +1173,7 @@ impl Present<'_> {
             e_dissipated: self.state[DISSIPATED],
             x_max,
             x_min,
-            a_body_peak: extremes.a_body_max.abs().max(extremes.a_body_min.abs()),
+            a_body_peak: extremes.a_body_peak(),
             a_body_max: extremes.a_body_max,
             a_body_min: extremes.a_body_min,
             f_base_max: extremes.f_base_max,
@@ -1127,7 +1203,6 @@ impl Present<'_> {
     pub fn sensitivities(&self) -> Sensitivities {
         let (p, mode, piece, a_drive, y) =
             (self.params, self.mode, self.piece, self.a_drive, self.state);
-        let (stop_x_min, stop_x_max) = self.stops;
         let extremes = self.extremes;
         let f = self.forces();
         let g = dynamics::segment_force_gradients(p, mode, piece, y);
@@ -1154,7 +1229,7 @@ impl Present<'_> {
             s
         };
         let d_x = unit(column::X);
-        let peak_before = extremes.a_body_max.abs().max(extremes.a_body_min.abs());
+        let peak_before = extremes.a_body_peak();
         let rows = dynamics::segment_derivative_gradients(p, mode, piece, a_drive, y);
         Sensitivities {
             x: d_x,
@@ -1164,8 +1239,8 @@ impl Present<'_> {
             f_friction: self.lift(&g.friction),
             f_base: d_f_base,
             e_dissipated: unit(column::E_DISSIPATED),
-            x_max: where_extreme(y[X], stop_x_max, true, d_x),
-            x_min: where_extreme(y[X], stop_x_min, false, d_x),
+            x_max: where_extreme(y[X], extremes.stop_x_max, true, d_x),
+            x_min: where_extreme(y[X], extremes.stop_x_min, false, d_x),
             a_body_peak: where_extreme(a_body.abs(), peak_before, true, d_a_body * a_body.signum()),
             a_body_max: where_extreme(a_body, extremes.a_body_max, true, d_a_body),
             a_body_min: where_extreme(a_body, extremes.a_body_min, false, d_a_body),
@@ -1232,6 +1307,7 @@ pub struct Sensitivities {
     pub derivatives: [Sensitivity; ME_STATE_LEN],
 }
 
+mod extremes;
 pub mod input;
 
 pub mod model_exchange;

@@ -26,8 +26,9 @@ const MAGIC: &[u8; 8] = b"QZSISOST";
 /// or Model Exchange) first, and the Model Exchange model last. Version 5: the
 /// steppers' step-size controller memory (predictive, and DOP853's PI) and whether the
 /// last step was shortened to a time limit. Version 6: `start_in_equilibrium` with the
-/// parameters, and whether the range warning was given.
-const VERSION: u32 = 7;
+/// parameters, and whether the range warning was given. Version 8: the
+/// co-simulation's inputs set since it last moved (applied when it moves on).
+const VERSION: u32 = 8;
 const HEADER_LEN: usize = 24;
 
 /// FNV-1a, 64 bit: a few lines, and enough to catch corruption (not tampering).

@@ -13,8 +13,8 @@ use crate::model::dynamics::{DISSIPATED, V, X};
 use crate::model::indicators::EVENT_INDICATORS;
 use crate::model::{Mode, Parameters};
 use crate::simulation::{
-    DEFAULT_TOLERANCE, EventRecord, Input, ME_STATE_LEN, ModelExchange, Outputs, Simulation,
-    SimulationError,
+    DEFAULT_TOLERANCE, EventRecord, Input, MAX_TOLERANCE, ME_STATE_LEN, ModelExchange, Outputs,
+    Simulation, SimulationError, tolerance_to_use,
 };
 use crate::solver::StepError;
 
@@ -186,13 +186,11 @@ impl Instance {
         start_time: f64,
         stop_time: Option<f64>,
     ) -> Outcome {
-        if let Some(t) = tolerance
-            && !(t.is_finite() && t > 0.0 && t < 1.0)
-        {
-            return Err(Failure::error(format!(
-                "fmi2SetupExperiment: tolerance = {t} is out of range: 0 < tolerance < 1 is required"
-            )));
-        }
+        let used = match tolerance {
+            None => DEFAULT_TOLERANCE,
+            Some(t) => tolerance_to_use(t)
+                .map_err(|e| Failure::error(format!("fmi2SetupExperiment: {e}")))?,
+        };
         if !start_time.is_finite() {
             return Err(Failure::error(format!(
                 "fmi2SetupExperiment: startTime = {start_time} must be finite"
@@ -206,11 +204,22 @@ impl Instance {
             )));
         }
         let c = &mut self.core;
-        c.tolerance = tolerance.unwrap_or(DEFAULT_TOLERANCE);
+        c.tolerance = used;
         c.start_time = start_time;
         c.stop_time = stop_time;
         c.last_successful_time = start_time;
-        Ok(())
+        match tolerance {
+            // Taken, with a warning: the run goes on at the tolerance that is used.
+            Some(t) if t != used => Err(Failure {
+                status: Status::Warning,
+                message: format!(
+                    "fmi2SetupExperiment: tolerance = {t} is looser than {MAX_TOLERANCE:e}, \
+                     beyond which the results lose their accuracy (the paper's peak \
+                     acceleration is 4.6 % off at 1e-2); the integrator runs at {used:e}"
+                ),
+            }),
+            _ => Ok(()),
+        }
     }
 
     pub fn enter_initialization_mode(&mut self) -> Outcome {
@@ -850,18 +859,24 @@ impl Instance {
                 self.warn_once_outside_the_valid_range("fmi2DoStep");
                 Ok(StepEnd { early, events })
             }
-            // fmi2Discard: the step got as far as `reached`. Past a used-up step budget
-            // a shorter communication step gets further (the budget is per call); past
-            // a step size at the resolution of t nothing does, so the slave asks to end.
+            // fmi2Discard: the step got as far as `reached`, and the state there is the
+            // last good one. Past a used-up step budget a shorter communication step
+            // gets further (the budget is per call); past a step size at the resolution
+            // of t, or where the solution or the model's forces leave the finite
+            // numbers, nothing does, so the slave asks to end.
             Err(
                 e @ (SimulationError::TooManySteps { .. }
-                | SimulationError::Solver(StepError::StepSizeTooSmall { .. })),
+                | SimulationError::LeftFiniteRange { .. }
+                | SimulationError::Solver(_)),
             ) => {
                 c.last_successful_time = reached;
                 c.machine = MachineState::StepFailed;
                 c.terminate_requested = !matches!(e, SimulationError::TooManySteps { .. });
+                let sim = c.simulation.as_ref().expect("stepped above");
+                let [x, v, _] = *sim.state();
+                let text = explain(&e, [x, v], sim.base_acceleration());
                 Err(Failure::discard(format!(
-                    "fmi2DoStep: {e}; the step ended early at t = {reached} s"
+                    "fmi2DoStep: {text}; the step ended early at t = {reached} s"
                 )))
             }
             Err(e) => {
@@ -1288,7 +1303,7 @@ impl Instance {
 
     pub fn enter_event_mode(&mut self) -> Outcome {
         self.model_exchange_only("fmi2EnterEventMode")?;
-        self.model("fmi2EnterEventMode")?.enter_event_mode();
+        self.model("fmi2EnterEventMode")?;
         self.core.machine = MachineState::EventMode;
         Ok(())
     }
@@ -1330,6 +1345,8 @@ impl Instance {
 
     pub fn enter_continuous_time_mode(&mut self) -> Outcome {
         self.model_exchange_only("fmi2EnterContinuousTimeMode")?;
+        self.model("fmi2EnterContinuousTimeMode")?
+            .enter_continuous_time_mode();
         self.core.machine = MachineState::ContinuousTimeMode;
         Ok(())
     }

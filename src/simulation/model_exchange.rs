@@ -5,12 +5,20 @@
 //! of the physics: derivatives, indicators and updates are `model::dynamics` and
 //! `model::indicators`.
 //!
-//! Running extremes are recorded only at points the importer has accepted: at every
-//! event (both sides) and at `completed_step`. Between those, `x` is monotone between
-//! stops, and the extremes of `a_body` and `F_base` inside a step are events of their
-//! own (indicator 4, the jerk's sign change), so they are exact too.
+//! Running extremes follow the rule of [`super::RunningExtremes`]: a point counts
+//! once the importer has integrated through it, that is at `completed_step` (which
+//! is also the left limit of an event the importer located there) and where
+//! continuous time resumes after an event update (`enter_continuous_time_mode`, the
+//! right limit, in the discrete state the update decided). Never at event mode's
+//! entry or inside the update: an input the importer has just set there, with the
+//! discrete state of before, is a point the motion never passes (a stuck body whose
+//! new input breaks it away). Between accepted points `x` is monotone between stops,
+//! and the extremes of `a_body` and `F_base` inside a step are events of their own
+//! (indicator 4, the jerk's sign change), so they are exact too.
 
-use super::{Extremes, ME_STATE_LEN, Outputs, Present, Sensitivities, SimulationError, finite};
+use super::{
+    ME_STATE_LEN, Outputs, Present, RunningExtremes, Sensitivities, SimulationError, finite,
+};
 use crate::model::coupling;
 use crate::model::dynamics::{self, STATE_LEN, State, V, X};
 use crate::model::indicators::{self, DiscreteState, EVENT_INDICATORS, Update};
@@ -38,9 +46,7 @@ pub struct ModelExchange {
     /// `(x_base, v_base)`.
     base: (f64, f64),
     discrete: DiscreteState,
-    stop_x_max: f64,
-    stop_x_min: f64,
-    extremes: Extremes,
+    extremes: RunningExtremes,
     /// Events with a switch (stop, breakaway, kink, extreme) since the start.
     pub event_count: u64,
 }
@@ -74,13 +80,11 @@ impl ModelExchange {
             state,
             base: (0.0, 0.0),
             discrete,
-            stop_x_max: state[X],
-            stop_x_min: state[X],
-            extremes: Extremes::at(0.0, 0.0),
+            extremes: RunningExtremes::start(state[X], 0.0, 0.0),
             event_count: 0,
         };
         let (a_body, f_base) = me.acceleration_and_base_force();
-        me.extremes = Extremes::at(a_body, f_base);
+        me.extremes = RunningExtremes::start(state[X], a_body, f_base);
         Ok(me)
     }
 
@@ -158,34 +162,31 @@ impl ModelExchange {
         indicators::event_indicators(&self.params, &self.discrete, self.a_drive(), &self.state)
     }
 
-    /// fmi2EnterEventMode: the point where the importer stopped is part of the
-    /// trajectory (the left limit of whatever switches now).
-    pub fn enter_event_mode(&mut self) {
-        self.note_extremes_here();
-    }
-
     /// fmi2NewDiscreteStates: the event update. Returns what changed and whether the
     /// continuous state did (a stop sets `v` to exactly 0).
     pub fn new_discrete_states(&mut self) -> (Update, bool) {
         let before = self.state;
-        self.note_extremes_here();
         let a_drive = self.a_drive();
         let u = indicators::update(&self.params, &mut self.discrete, a_drive, &mut self.state);
         if u.stopped {
-            self.stop_x_max = self.stop_x_max.max(self.state[X]);
-            self.stop_x_min = self.stop_x_min.min(self.state[X]);
+            self.extremes.note_stop(self.state[X]);
         }
         if u.stopped || u.mode_changed || u.piece_changed || u.extremum {
             self.event_count = self.event_count.saturating_add(1);
         }
-        // The right limit: a stop or breakaway can make the acceleration jump.
-        self.note_extremes_here();
         let changed = self.state[V].to_bits() != before[V].to_bits();
         (u, changed)
     }
 
     /// fmi2CompletedIntegratorStep: the importer accepted the current state.
     pub fn completed_step(&mut self) {
+        self.note_extremes_here();
+    }
+
+    /// fmi2EnterContinuousTimeMode: the importer integrates on from here, the right
+    /// limit of the event just handled (a stop or breakaway can make the
+    /// acceleration jump), with the inputs and discrete state as they are now.
+    pub fn enter_continuous_time_mode(&mut self) {
         self.note_extremes_here();
     }
 
@@ -198,7 +199,7 @@ impl ModelExchange {
 
     fn note_extremes_here(&mut self) {
         let (a_body, f_base) = self.acceleration_and_base_force();
-        self.extremes.include(a_body, f_base);
+        self.extremes.note(a_body, f_base);
     }
 
     /// The present (possibly trial) point, with the extremes of the accepted points.
@@ -210,7 +211,6 @@ impl ModelExchange {
             a_drive: self.a_drive(),
             state: &self.state,
             base: self.base,
-            stops: (self.stop_x_min, self.stop_x_max),
             extremes: self.extremes,
         }
     }
@@ -237,7 +237,6 @@ impl ModelExchange {
         w.f64s(&self.state);
         w.f64s(&[self.base.0, self.base.1]);
         super::persist::encode_discrete(&self.discrete, w);
-        w.f64s(&[self.stop_x_max, self.stop_x_min]);
         super::persist::encode_extremes(&self.extremes, w);
         w.u64(self.event_count);
     }
@@ -250,8 +249,6 @@ impl ModelExchange {
         let state = r.finite_array("continuous state")?;
         let base = (r.finite("x_base")?, r.finite("v_base")?);
         let discrete = super::persist::decode_discrete(r)?;
-        let stop_x_max = r.finite("x_max")?;
-        let stop_x_min = r.finite("x_min")?;
         let extremes = super::persist::decode_extremes(r)?;
         let event_count = r.u64()?;
         Ok(Self {
@@ -262,8 +259,6 @@ impl ModelExchange {
             state,
             base,
             discrete,
-            stop_x_max,
-            stop_x_min,
             extremes,
             event_count,
         })
@@ -297,11 +292,11 @@ mod tests {
         while t < 0.5 {
             euler_step(&mut me, &mut t, h);
             let z_new = me.event_indicators();
+            // As FMI's importers: every accepted step first, then the event there.
+            me.completed_step();
             if z.iter().zip(&z_new).any(|(a, b)| (*a > 0.0) != (*b > 0.0)) {
-                me.enter_event_mode();
                 me.new_discrete_states();
-            } else {
-                me.completed_step();
+                me.enter_continuous_time_mode();
             }
             z = me.event_indicators();
         }
@@ -341,8 +336,8 @@ mod tests {
             for _ in 0..100 {
                 let z_now = me.event_indicators();
                 if z.iter().zip(&z_now).any(|(a, b)| (*a > 0.0) != (*b > 0.0)) {
-                    me.enter_event_mode();
                     let (u, _) = me.new_discrete_states();
+                    me.enter_continuous_time_mode();
                     events += usize::from(u != Update::default());
                     let after = me.event_indicators();
                     assert!(after.iter().all(|&v| v > 0.0), "t = {t}: {after:?}");

@@ -1,8 +1,8 @@
 //! Writing and reading a whole [`Simulation`] as words (for FMU state serialization).
 
 use super::{
-    DEFAULT_MAX_STEPS_PER_ADVANCE, Extremes, Inputs, MAX_STEP_CANDIDATES, Signal, Simulation,
-    StepCandidates,
+    DEFAULT_MAX_STEPS_PER_ADVANCE, Inputs, MAX_STEP_CANDIDATES, RunningExtremes, Signal,
+    Simulation, StepCandidates,
 };
 use crate::model::coupling::Frame;
 use crate::model::dynamics::{Event, Mode};
@@ -99,12 +99,16 @@ pub(crate) fn decode_inputs(r: &mut WordReader) -> Result<Inputs, DecodeError> {
     })
 }
 
-pub(crate) fn encode_extremes(e: &Extremes, w: &mut WordWriter) {
+/// Writes the running extremes: `x` at the stops, then those of `a_body` and `F_base`.
+pub(crate) fn encode_extremes(e: &RunningExtremes, w: &mut WordWriter) {
+    w.f64s(&[e.stop_x_max, e.stop_x_min]);
     w.f64s(&[e.a_body_max, e.a_body_min, e.f_base_max, e.f_base_min]);
 }
 
-pub(crate) fn decode_extremes(r: &mut WordReader) -> Result<Extremes, DecodeError> {
-    Ok(Extremes {
+pub(crate) fn decode_extremes(r: &mut WordReader) -> Result<RunningExtremes, DecodeError> {
+    Ok(RunningExtremes {
+        stop_x_max: r.finite("x_max")?,
+        stop_x_min: r.finite("x_min")?,
         a_body_max: r.finite("a_body_max")?,
         a_body_min: r.finite("a_body_min")?,
         f_base_max: r.finite("F_base_max")?,
@@ -154,7 +158,6 @@ impl Simulation {
             None => w.u64(0),
             Some(e) => w.u64(1 + code_of(&EVENTS, &e)),
         }
-        w.f64s(&[self.stop_x_max, self.stop_x_min]);
         encode_extremes(&self.extremes, w);
         w.u64(self.candidates.len as u64);
         for &(time, a_body, f_base) in &self.candidates.points[..self.candidates.len] {
@@ -169,6 +172,13 @@ impl Simulation {
         }
         w.u64(self.event_count);
         w.u64(self.max_steps_per_advance);
+        match &self.new_inputs {
+            None => w.u64(0),
+            Some(inputs) => {
+                w.u64(1);
+                encode_inputs(inputs, w);
+            }
+        }
     }
 
     /// Reads a simulation written by [`Simulation::encode`], checking every value.
@@ -188,8 +198,6 @@ impl Simulation {
             0 => None,
             code => Some(EVENTS[code as usize - 1]),
         };
-        let stop_x_max = r.finite("x_max")?;
-        let stop_x_min = r.finite("x_min")?;
         let extremes = decode_extremes(r)?;
         let mut candidates = StepCandidates::default();
         let len = r.index(
@@ -222,10 +230,15 @@ impl Simulation {
                  {DEFAULT_MAX_STEPS_PER_ADVANCE} is required"
             )));
         }
+        let new_inputs = match r.index(2, "new-inputs flag")? {
+            0 => None,
+            _ => Some(decode_inputs(r)?),
+        };
         Ok(Self {
             params,
             inputs,
             drive: inputs.drive(&params),
+            new_inputs,
             frame,
             mode,
             piece,
@@ -233,8 +246,6 @@ impl Simulation {
             time,
             state,
             pending,
-            stop_x_max,
-            stop_x_min,
             extremes,
             candidates,
             step_end_jerk,

@@ -233,7 +233,13 @@ impl<const N: usize> Dop853<N> {
             let mut k = [[0.0; N]; STAGES_EXTENDED];
             let y_new = self.stages(h, &mut k, rhs);
             self.base.stats.rhs_evaluations = self.base.stats.rhs_evaluations.saturating_add(12);
-            let err = self.error_norm(&k, h, &y_new);
+            let err = if y_new.iter().all(|v| v.is_finite()) {
+                self.error_norm(&k, h, &y_new)
+            } else {
+                // A step that leaves the finite range is rejected like one that
+                // misses the tolerance (the norm alone would scale it to 0).
+                f64::NAN
+            };
             if err.is_finite() && err <= 1.0 {
                 self.start_dense_output(&k, h, &y_new);
                 let mut factor = if first_step && !rejected {

@@ -271,7 +271,13 @@ impl<const N: usize> Dopri5<N> {
                     e[i] += h * E[j] * kj[i];
                 }
             }
-            let err = self.error_norm(&e, &y, &y_new);
+            let err = if y_new.iter().all(|v| v.is_finite()) {
+                self.error_norm(&e, &y, &y_new)
+            } else {
+                // A step that leaves the finite range is rejected like one that
+                // misses the tolerance (the norm alone would scale it to 0).
+                f64::NAN
+            };
             if err.is_finite() && err <= 1.0 {
                 // PI controller (HNW I, II.4, eq. 4.13 and the DOPRI5 code).
                 let err_clamped = err.max(1e-10);

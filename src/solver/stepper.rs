@@ -93,12 +93,32 @@ impl<const N: usize> StepperBase<N> {
                 rhs,
             );
         }
-        let h = self.h.min(self.max_step);
+        let h = self.h.min(self.max_step).min(self.round_off_limit());
         if self.t + h >= t_limit {
             (t_limit - self.t, true)
         } else {
             (h, false)
         }
+    }
+
+    /// The longest step whose rounding errors stay below 1 % of the tolerance: a
+    /// step's sum and its dense output carry terms of size `h f`, rounded to
+    /// `EPSILON h |f|`, which must stay small against the error scale
+    /// `atol + rtol |y|`. Without it a solution the method integrates exactly (a
+    /// constant force: the error estimate is 0) grows the step without bound, until
+    /// the dense output is all rounding (seen: steps of 1e15 s, `x` frozen while `v`
+    /// moved, then NaN). It never binds on a normal run: there it is tens of seconds
+    /// against steps of milliseconds.
+    fn round_off_limit(&self) -> f64 {
+        let mut limit = f64::INFINITY;
+        for i in 0..N {
+            let scale = self.atol[i] + self.rtol * self.y[i].abs();
+            let rate = self.f[i].abs();
+            if rate > 0.0 {
+                limit = limit.min(0.01 * scale / (f64::EPSILON * rate));
+            }
+        }
+        limit
     }
 
     /// An error when `h` is below the resolution of `t`: the tolerance cannot be met.

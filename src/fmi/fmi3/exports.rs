@@ -536,12 +536,17 @@ pub unsafe extern "C" fn fmi3EnterInitializationMode(
         Function::EnterInitializationMode,
         "fmi3EnterInitializationMode",
         |inst| {
-            inst.inner.setup_experiment(
+            let setup = inst.inner.setup_experiment(
                 toleranceDefined.then_some(tolerance),
                 startTime,
                 stopTimeDefined.then_some(stopTime),
-            )?;
-            inst.inner.enter_initialization_mode()
+            );
+            // A warning (a clamped tolerance) still enters initialization mode.
+            if setup.as_ref().is_err_and(|f| f.status != Status::Warning) {
+                return setup;
+            }
+            inst.inner.enter_initialization_mode()?;
+            setup
         },
     )
 }
