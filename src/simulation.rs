@@ -57,7 +57,8 @@ const ABSOLUTE_SCALE: State = [1e-3, 1e-2, 1e-3];
 
 /// Internal steps one call of [`Simulation::advance_to`] may take before it gives up,
 /// so that no input can make a call run unbounded: about 65 ms of CPU in a release
-/// build (1 s unoptimized) on the stiff model of the robustness tests. The paper's
+/// build (1 s unoptimized) on the stiff spring of the robustness tests, 570 ms on a
+/// stiff damper (every step locates extremes of a_body there). The paper's
 /// whole 2 s impact takes 40 steps, so only absurd input (a stiffness far beyond the
 /// model's range, a step of years) reaches it; a shorter communication step then gets
 /// further, since the budget is per call.
@@ -470,7 +471,8 @@ impl Simulation {
     /// Applies `change` to the inputs as set, anchored now. They take effect when
     /// the simulation moves on ([`Simulation::settle_inputs`]); if they are the same
     /// functions of time as those it integrates with, nothing is pending at all.
-    /// Returns the mode switch the inputs as set now call for, if there is one.
+    /// Returns the mode switch the inputs as set now call for, if there is one. Inputs
+    /// at which the model's forces are not finite are refused and change nothing.
     fn change_inputs(
         &mut self,
         change: impl FnOnce(&mut Inputs),
@@ -479,7 +481,19 @@ impl Simulation {
         let mut inputs = self.new_inputs.unwrap_or(integrated);
         change(&mut inputs);
         let mode_before = self.mode();
-        self.new_inputs = (inputs != integrated).then_some(inputs);
+        if inputs == integrated {
+            self.new_inputs = None;
+        } else {
+            // Refused at once where the model is not defined (its forces overflow),
+            // as the restart that applies them would be.
+            let shown = self.with_inputs_applied(inputs);
+            if !shown.derivatives().iter().all(|v| v.is_finite()) {
+                return Err(SimulationError::Solver(StepError::NonFiniteDerivative {
+                    t: self.time,
+                }));
+            }
+            self.new_inputs = Some(inputs);
+        }
         let mode_after = self.mode();
         Ok((mode_after != mode_before).then_some((mode_before, mode_after)))
     }

@@ -30,9 +30,11 @@ use std::time::{Duration, Instant};
 
 /// Bound on the CPU time of one call (see `common::within`): normal calls take
 /// microseconds; a step that uses up its whole budget of 100 000 internal steps takes
-/// about 1 s in a debug build and 65 ms in a release build (the stiff model of
-/// `fmi_robustness`). 4x the debug figure.
-const CALL_LIMIT: Duration = Duration::from_secs(4);
+/// 65 ms in a release build on the stiff spring of `fmi_robustness` and 570 ms on a
+/// stiff damper (`c_v` = 1e10, a state's word set so here: every step then locates
+/// its extremes, 16 evaluations instead of 12), 4.8 s in a debug build on a loaded
+/// machine. Twice that: a hang runs for ever.
+const CALL_LIMIT: Duration = Duration::from_secs(10);
 
 /// xorshift64* (Vigna, "An experimental exploration of Marsaglia's xorshift
 /// generators, scrambled", 2016): small, fast and good enough to pick test cases.

@@ -129,27 +129,33 @@ def test_schemas(ssp_dir):
 
 def test_system_structure(ssp_dir):
     """One component, the FMU, with the FMU's outputs as connectors (names and types
-    from its model description) and the three sets bound on it; each variant SSD binds
-    its own set first, SystemStructure.ssd the defaults (PaperCase2)."""
+    from its model description), bound to exactly one set: each variant SSD to its own,
+    SystemStructure.ssd to the defaults (PaperCase2). SPEC 2.1: SSP 1.0 section 5.3.3
+    gives a later binding priority (OMSimulator applies the last, libcosim the first),
+    so a second binding would make the package ambiguous. Each SSD's system has its own
+    name (OMSimulator's variant API refuses repeated ones)."""
     md = H.model_description()
     outputs = {v.name: v.type for v in md.modelVariables if v.causality == "output"}
-    for ssd_name, first in [("SystemStructure.ssd", "PaperCase2"),
-                            ("PaperCase1.ssd", "PaperCase1"),
-                            ("LinearReference.ssd", "LinearReference")]:
+    names = set()
+    for ssd_name, own in [("SystemStructure.ssd", "PaperCase2"),
+                          ("PaperCase1.ssd", "PaperCase1"),
+                          ("LinearReference.ssd", "LinearReference")]:
         root = etree.parse(str(ssp_dir / ssd_name)).getroot()
+        names.add(root.get("name"))
+        assert root.find(f"{NS_SSD}System").get("name") == root.get("name")
         (comp,) = root.iter(f"{NS_SSD}Component")
         assert comp.get("name") == COMPONENT and comp.get("source") == "resources/QzsIsolator.fmu"
         conns = {c.get("name"): (c.get("kind"), etree.QName(c[0]).localname)
                  for c in comp.iter(f"{NS_SSD}Connector")}
         assert conns == {n: ("output", "Integer" if t == "Enumeration" else t)
                          for n, t in outputs.items()}
-        sources = [b.get("source") for b in comp.iter(f"{NS_SSD}ParameterBinding")]
-        assert sources[0] == f"resources/{first}.ssv"
-        assert sorted(sources) == sorted(f"resources/{s}.ssv" for s in SETS)
+        sources = [b.get("source") for b in root.iter(f"{NS_SSD}ParameterBinding")]
+        assert sources == [f"resources/{own}.ssv"], ssd_name
         # The layout both importers accept: no system connectors, no connections.
         system = root.find(f"{NS_SSD}System")
         assert system.find(f"{NS_SSD}Connectors") is None
         assert system.find(f"{NS_SSD}Connections") is None
+    assert names == {"QzsIsolator", "QzsIsolator_PaperCase1", "QzsIsolator_LinearReference"}
 
 
 @pytest.mark.parametrize("name", SETS)
@@ -180,32 +186,30 @@ def test_linear_reference_has_the_same_static_deflection(ssp_dir):
 
 # --- fmpy.ssp -----------------------------------------------------------------------
 
-def fmpy_parameter_set(ssp_file, name):
-    """The bound set `name` as fmpy.ssp.simulate_ssp takes it: simulate_ssp applies no
+def fmpy_parameter_set(ssp_file, ssp_dir, name):
+    """The set `name` as fmpy.ssp.simulate_ssp takes it: simulate_ssp applies no
     binding of the SSD itself, only its parameter_set argument, with names prefixed by
-    the component's."""
+    the component's. The values are the package's own resources/<name>.ssv."""
     from fmpy.ssp.ssd import Parameter, ParameterSet, read_ssd
 
     ssd = read_ssd(str(ssp_file))  # validates against the schemas
     (comp,) = ssd.system.elements
-    (values,) = [b.parameterValues[0] for b in comp.parameterBindings
-                 if b.parameterValues[0].name == name]
     params = []
-    for p in values.parameters:
+    for pname, (ssv_type, text) in read_set(ssp_dir, name).items():
         # fmpy sets a Boolean as `value != 0.0`, so it needs a number, not "false".
-        value = float(p.value in ("true", "1")) if p.type == "Boolean" else p.value
-        params.append(Parameter(name=f"{comp.name}.{p.name}", type=p.type, value=value))
+        value = float(text in ("true", "1")) if ssv_type == "Boolean" else text
+        params.append(Parameter(name=f"{comp.name}.{pname}", type=ssv_type, value=value))
     return ParameterSet(name=name, parameters=params)
 
 
 @pytest.mark.parametrize("name", SETS)
-def test_fmpy_ssp_matches_direct(ssp_file, name):
+def test_fmpy_ssp_matches_direct(ssp_file, ssp_dir, name):
     from fmpy.ssp.simulation import simulate_ssp
 
     # simulate_ssp advances time by adding step_size: 2**-10 s lands on 2 s exactly
     # (1e-3 s would take a 2001st step to 2.001 s).
     res = simulate_ssp(str(ssp_file), stop_time=STOP, step_size=2.0 ** -10,
-                       parameter_set=fmpy_parameter_set(ssp_file, name))
+                       parameter_set=fmpy_parameter_set(ssp_file, ssp_dir, name))
     assert len(res) == 2048
     got = {k: float(res[f"{COMPONENT}.{k}"][-1]) for k in COMPARED}
     assert_same(got, direct(name), f"fmpy.ssp {name}")
@@ -271,8 +275,8 @@ def test_libcosim_case1_by_slave_api(cosim, fmu_file, parameters):
 @pytest.mark.parametrize("ssd", ["QzsIsolator.ssp", "SystemStructure.ssd",
                                  "PaperCase1.ssd", "LinearReference.ssd"])
 def test_libcosim_ssp_matches_direct(cosim, ssp_file, ssp_dir, ssd):
-    """libcosim's SSP loader applies the first binding of the component: the archive
-    and SystemStructure.ssd run PaperCase2 (the defaults), each variant SSD its own set."""
+    """libcosim's SSP loader applies the component's binding: the archive and
+    SystemStructure.ssd run PaperCase2 (the defaults), each variant SSD its own set."""
     E, _, _ = cosim
     name = {"PaperCase1.ssd": "PaperCase1", "LinearReference.ssd": "LinearReference"}.get(
         ssd, "PaperCase2")
