@@ -93,3 +93,22 @@ def test_square_wave_excitation_with_stick_slip(fmu_file, version, case):
     assert cs["x_max"] > 1e-4 and cs["x_min"] < cs["x_max"] - 1e-4, cs
     for k in EXTREMES:
         assert me[k] == pytest.approx(cs[k], rel=1e-6, abs=1e-9), (k, me, cs)
+
+
+@pytest.mark.parametrize("version", ["fmi2", "fmi3"])
+def test_tolerances_are_clamped_or_refused_in_both_versions(fmu_file, version):
+    """fmi2SetupExperiment and fmi3EnterInitializationMode take the same tolerances: a
+    looser one than 1e-3 runs at 1e-3 (with a warning: the results are those of 1e-3 to
+    the bit), one below 1e-14 is refused (fmpy raises on the error status)."""
+    fmu = archives(fmu_file)[version]
+    out = ["x_max", "x_min", "a_body_peak"]
+
+    def run(tol):
+        res = fmpy.simulate_fmu(fmu, stop_time=2.0, output_interval=1e-2, output=out,
+                                relative_tolerance=tol)
+        return [float(res[k][-1]) for k in out]
+
+    assert run(0.5) == run(1e-3)
+    assert run(1e-3)[0] == pytest.approx(0.6999221, abs=1e-4)
+    with pytest.raises(Exception):
+        run(1e-20)
