@@ -110,7 +110,11 @@ fn a_probed_input_set_back_leaves_no_trace_bit_for_bit() {
     let e = reals(&f, &[vr::A_BODY_MAX, vr::A_BODY_MIN, vr::F_BASE_MIN]);
     let m_g = 142.85 * 9.82;
     assert_eq!(e[..2], [0.0, 0.0], "{e:?}");
-    assert!((e[2] - m_g).abs() < 1e-9 * m_g, "F_base_min {} vs m g {m_g}", e[2]);
+    assert!(
+        (e[2] - m_g).abs() < 1e-9 * m_g,
+        "F_base_min {} vs m g {m_g}",
+        e[2]
+    );
 }
 
 /// An input that is set and kept acts from the time it was set: the stuck body
@@ -126,14 +130,22 @@ fn an_input_that_is_kept_acts_from_when_it_was_set() {
     assert_eq!(f.set_real(vr::A_BASE, 60.0), OK);
     let shown = reals(&f, &[vr::A_BODY, vr::F_BASE]);
     let (s, stuck) = f.get_boolean(vr::STUCK);
-    assert_eq!((s, stuck), (OK, false), "the new input breaks the body away");
+    assert_eq!(
+        (s, stuck),
+        (OK, false),
+        "the new input breaks the body away"
+    );
     assert_eq!(f.do_step(0.05, 1e-3), OK);
     // The right limit at 0.05 s is on the trajectory now: the extremes hold it.
     let e = reals(&f, &[vr::A_BODY_MAX, vr::F_BASE_MIN]);
     assert!(e[0] >= shown[0] && e[1] <= shown[1], "{e:?} vs {shown:?}");
     // Sliding up under a_base = 60: a_body = g - (R - f)/m with R(0) ~ m g and
     // f = b0/2, i.e. about b0/(2 m) = 11.78 m/s2, whatever the base does.
-    assert!((shown[0] - 0.5 * 3366.69 / 142.85).abs() < 0.5, "a_body {}", shown[0]);
+    assert!(
+        (shown[0] - 0.5 * 3366.69 / 142.85).abs() < 0.5,
+        "a_body {}",
+        shown[0]
+    );
 }
 
 // ---------------------------------------------------------------------------------
@@ -171,31 +183,56 @@ fn model_exchange_run(
     event_update(&f);
     // SAFETY (each call below): a live ME instance, arrays of the model's sizes.
     let api = f.api;
-    assert_eq!(unsafe { (api.enter_continuous_time_mode.unwrap())(f.c) }, OK);
+    assert_eq!(
+        unsafe { (api.enter_continuous_time_mode.unwrap())(f.c) },
+        OK
+    );
     let mut x = [0.0; 5];
     let mut dx = [0.0; 5];
     let mut t = 0.0;
     let mut jumped = false;
     let mut z = [0.0; 5];
-    assert_eq!(unsafe { (api.get_event_indicators.unwrap())(f.c, z.as_mut_ptr(), 5) }, OK);
+    assert_eq!(
+        unsafe { (api.get_event_indicators.unwrap())(f.c, z.as_mut_ptr(), 5) },
+        OK
+    );
     let mut z_before = z;
     while t < t_end - 0.5 * h {
-        let step = if !jumped && t + h > t_jump { t_jump - t } else { h };
-        assert_eq!(unsafe { (api.get_continuous_states.unwrap())(f.c, x.as_mut_ptr(), 5) }, OK);
-        assert_eq!(unsafe { (api.get_derivatives.unwrap())(f.c, dx.as_mut_ptr(), 5) }, OK);
+        let step = if !jumped && t + h > t_jump {
+            t_jump - t
+        } else {
+            h
+        };
+        assert_eq!(
+            unsafe { (api.get_continuous_states.unwrap())(f.c, x.as_mut_ptr(), 5) },
+            OK
+        );
+        assert_eq!(
+            unsafe { (api.get_derivatives.unwrap())(f.c, dx.as_mut_ptr(), 5) },
+            OK
+        );
         for (xi, di) in x.iter_mut().zip(dx) {
             *xi += step * di;
         }
         t = if step == h { t + h } else { t_jump };
         assert_eq!(unsafe { (api.set_time.unwrap())(f.c, t) }, OK);
-        assert_eq!(unsafe { (api.set_continuous_states.unwrap())(f.c, x.as_ptr(), 5) }, OK);
+        assert_eq!(
+            unsafe { (api.set_continuous_states.unwrap())(f.c, x.as_ptr(), 5) },
+            OK
+        );
         let (mut enter, mut terminate) = (0, 0);
         assert_eq!(
             unsafe { (api.completed_integrator_step.unwrap())(f.c, 1, &mut enter, &mut terminate) },
             OK
         );
-        assert_eq!(unsafe { (api.get_event_indicators.unwrap())(f.c, z.as_mut_ptr(), 5) }, OK);
-        let state_event = z.iter().zip(&z_before).any(|(a, b)| (*a > 0.0) != (*b > 0.0));
+        assert_eq!(
+            unsafe { (api.get_event_indicators.unwrap())(f.c, z.as_mut_ptr(), 5) },
+            OK
+        );
+        let state_event = z
+            .iter()
+            .zip(&z_before)
+            .any(|(a, b)| (*a > 0.0) != (*b > 0.0));
         let time_event = !jumped && t == t_jump;
         if state_event || time_event {
             assert_eq!(unsafe { (api.enter_event_mode.unwrap())(f.c) }, OK);
@@ -204,8 +241,14 @@ fn model_exchange_run(
                 assert_eq!(f.set_real(input, after), OK);
             }
             event_update(&f);
-            assert_eq!(unsafe { (api.enter_continuous_time_mode.unwrap())(f.c) }, OK);
-            assert_eq!(unsafe { (api.get_event_indicators.unwrap())(f.c, z.as_mut_ptr(), 5) }, OK);
+            assert_eq!(
+                unsafe { (api.enter_continuous_time_mode.unwrap())(f.c) },
+                OK
+            );
+            assert_eq!(
+                unsafe { (api.get_event_indicators.unwrap())(f.c, z.as_mut_ptr(), 5) },
+                OK
+            );
         }
         z_before = z;
     }
@@ -304,18 +347,33 @@ fn a_uniformly_accelerated_body_far_outside_the_range_moves_on_its_parabola() {
     let accel = g - 1000.0 + (h + a) / m;
     for x_start in [-2.0, -3.5] {
         let f = Instance::quiet(&format!("edge_parabola_{x_start}"));
-        assert_eq!(f.set_reals(&[vr::X_START, vr::V_START], &[x_start, -5.0]), OK);
+        assert_eq!(
+            f.set_reals(&[vr::X_START, vr::V_START], &[x_start, -5.0]),
+            OK
+        );
         assert_eq!(f.set_real(vr::A_BASE, 1000.0), OK);
         f.initialize();
         let mut x_before = x_start;
         for i in 1..=1000 {
-            let a_base = if i % 7 == 0 { 1000.0 * (1.0 - 2e-16) } else { 1000.0 };
+            let a_base = if i % 7 == 0 {
+                1000.0 * (1.0 - 2e-16)
+            } else {
+                1000.0
+            };
             assert_eq!(f.set_real(vr::A_BASE, a_base), OK);
-            assert_eq!(f.do_step(f64::from(i - 1) * 1e-4, 1e-4), OK, "{:?}", f.messages());
+            assert_eq!(
+                f.do_step(f64::from(i - 1) * 1e-4, 1e-4),
+                OK,
+                "{:?}",
+                f.messages()
+            );
             let t = f64::from(i) * 1e-4;
             let x = f.real(vr::X);
             let exact = x_start - 5.0 * t + 0.5 * accel * t * t;
-            assert!(x < x_before, "x_start {x_start}, step {i}: x {x} did not move");
+            assert!(
+                x < x_before,
+                "x_start {x_start}, step {i}: x {x} did not move"
+            );
             // 1e-6 m: the saturated fit's own variation (1e-9 of h + a over 0.1 s)
             // and the integrator's tolerance; measured 1e-10.
             assert!((x - exact).abs() < 1e-6, "step {i}: x {x} vs {exact}");
@@ -364,10 +422,18 @@ fn loose_tolerances_are_clamped_with_a_warning_and_impossible_ones_refused() {
     let x_max_at = |name: &str, tol: f64, expected| {
         let f = Instance::new(name);
         let mark = f.mark();
-        assert_eq!(f.setup(Some(tol), 0.0, Some(2.0)), expected, "{:?}", f.messages());
+        assert_eq!(
+            f.setup(Some(tol), 0.0, Some(2.0)),
+            expected,
+            "{:?}",
+            f.messages()
+        );
         if expected == WARNING {
             assert!(
-                f.logged_since(mark, &["fmi2SetupExperiment", &format!("tolerance = {tol}"), "1e-3"]),
+                f.logged_since(
+                    mark,
+                    &["fmi2SetupExperiment", &format!("tolerance = {tol}"), "1e-3"]
+                ),
                 "{:?}",
                 f.messages_since(mark)
             );
@@ -380,17 +446,19 @@ fn loose_tolerances_are_clamped_with_a_warning_and_impossible_ones_refused() {
     let at_limit = x_max_at("edge_tol_limit", 1e-3, OK);
     for tol in [0.5, 1e-2, 0.999, 5.0] {
         let x_max = x_max_at(&format!("edge_tol_{tol}"), tol, WARNING);
-        assert_eq!(x_max.to_bits(), at_limit.to_bits(), "tol {tol}: runs at 1e-3");
+        assert_eq!(
+            x_max.to_bits(),
+            at_limit.to_bits(),
+            "tol {tol}: runs at 1e-3"
+        );
     }
     // The paper's x_max 0.6999221 m (tolerance 1e-12); at 1e-3, 3e-6 m off (measured).
     assert!((at_limit - 0.699_922_1).abs() < 1e-4, "x_max {at_limit}");
     for tol in [1e-20, 1e-15, 0.0, -1e-8, f64::NAN, f64::INFINITY] {
         let f = Instance::new(&format!("edge_tol_refused_{tol}"));
-        f.expect(
-            ERROR,
-            &["fmi2SetupExperiment", "tolerance", "1e-14"],
-            |f| f.setup(Some(tol), 0.0, None),
-        );
+        f.expect(ERROR, &["fmi2SetupExperiment", "tolerance", "1e-14"], |f| {
+            f.setup(Some(tol), 0.0, None)
+        });
     }
     // The smallest tolerance taken runs the paper's case.
     let f = Instance::new("edge_tol_min");
