@@ -276,6 +276,10 @@ fn co_simulation_run(
     reals(&f, &EXTREMES)
 }
 
+/// A case of an input jump: name, parameter setup, the input and its values
+/// before and after.
+type JumpCase = (&'static str, fn(&Instance), u32, (f64, f64));
+
 /// The case: the stuck body, `a_base` 0 -> 15 m/s2 at t = 0.1 s, to 0.105 s.
 /// CS: a_body_max 11.863 and F_base_min -291.8 N, between the jump's right limit
 /// and 0.105 s (the body breaks away and slides up). Before the fix ME gave 15.000
@@ -283,7 +287,7 @@ fn co_simulation_run(
 /// never passes. The body moves only after the jump, so up to it Euler is exact.
 #[test]
 fn model_exchange_extremes_at_an_input_jump_are_co_simulations() {
-    let cases: [(&str, fn(&Instance), u32, (f64, f64)); 4] = [
+    let cases: [JumpCase; 4] = [
         ("stuck_a_base_up", stuck_body, vr::A_BASE, (0.0, 15.0)),
         ("stuck_a_base_down", stuck_body, vr::A_BASE, (0.0, -15.0)),
         // Force coupling: a 50 kg base on its support (F_ext = weight of both, + up
@@ -405,7 +409,7 @@ fn a_solution_that_leaves_the_finite_range_is_discarded_with_the_last_good_state
         // The master learns how far it got.
         let (s, reached) = f.last_successful_time();
         assert_eq!(s, OK);
-        assert!(reached >= 0.0 && reached < 1e3, "{reached}");
+        assert!((0.0..1e3).contains(&reached), "{reached}");
     }
 }
 
