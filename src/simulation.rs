@@ -986,6 +986,19 @@ impl Simulation {
         )
     }
 
+    /// The Model Exchange event indicators ([`crate::model::indicators`]) at the
+    /// present point, relative to this run's own discrete state: its friction mode,
+    /// the piece of the friction law it is in, and the sign the jerk takes from here.
+    /// The co-simulation has handled every switch up to now, so each indicator is the
+    /// (positive) distance to the next switch of its kind, as Model Exchange shows it
+    /// right after an event update at this point.
+    pub fn event_indicators(&self) -> [f64; crate::model::indicators::EVENT_INDICATORS] {
+        use crate::model::indicators::{DiscreteState, event_indicators};
+        let a_drive = self.drive.at(self.time);
+        let discrete = DiscreteState::with_mode(&self.params, self.mode, a_drive, &self.state);
+        event_indicators(&self.params, &discrete, a_drive, &self.state)
+    }
+
     /// `dy/dt` at the present state in the present mode.
     pub fn derivatives(&self) -> State {
         dynamics::derivatives(

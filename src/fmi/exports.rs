@@ -16,18 +16,15 @@
 #![allow(clippy::missing_safety_doc)] // one contract for all exports: see above
 
 use super::fmu_state;
+use super::glue::{self, c_str, input_slice, output_slice, panic_text};
 use super::instance::{Failure, Instance, InstanceCore, Interface, Outcome};
 use super::logging::{LogCategory, Logger, log_to};
 use super::model_description::guid;
 use super::state_machine::{Function, MachineState};
 use super::status::Status;
 use fmi_sys::fmi2::*;
-use std::ffi::{CStr, CString, c_char};
+use std::ffi::c_char;
 use std::panic::{AssertUnwindSafe, catch_unwind};
-
-const OK: fmi2Status = fmi2Status_fmi2OK;
-const ERROR: fmi2Status = fmi2Status_fmi2Error;
-const FATAL: fmi2Status = fmi2Status_fmi2Fatal;
 
 /// The signature of every export, checked at compile time against fmi-sys's
 /// `fmi2<Name>TYPE` (bindgen of the standard's fmi2FunctionTypes.h).
@@ -83,182 +80,16 @@ check_signatures!(
     fmi2GetNominalsOfContinuousStates: fmi2GetNominalsOfContinuousStatesTYPE,
 );
 
-/// Text of a panic payload, for the fatal-error message.
-pub(super) fn panic_text(payload: &(dyn std::any::Any + Send)) -> String {
-    payload
-        .downcast_ref::<&str>()
-        .map(|s| (*s).to_owned())
-        .or_else(|| payload.downcast_ref::<String>().cloned())
-        .unwrap_or_else(|| "unknown panic".to_owned())
-}
-
-/// Runs `body` on the instance behind `c` if `function` may be called now, logging
-/// any failure under the status categories and moving the calling-sequence state
-/// to `error` (on fmi2Error) or `fatal` (on a panic), as the standard prescribes.
-/// Everything after the NULL check, the state check and the logging included, runs
-/// inside `catch_unwind`.
+/// The gate of every FMI 2.0 function with an instance ([`glue::with_instance`]),
+/// its status as an `fmi2Status`.
+#[inline(always)]
 fn with_instance(
     c: fmi2Component,
     function: Function,
     name: &str,
     body: impl FnOnce(&mut Instance) -> Outcome,
 ) -> fmi2Status {
-    if c.is_null() {
-        return ERROR;
-    }
-    // SAFETY: a non-NULL fmi2Component is, by the FMI contract, a pointer this library
-    // returned from fmi2Instantiate and has not freed; the host calls one instance from
-    // one thread at a time, so this is the only reference to it.
-    let instance = unsafe { &mut *c.cast::<Instance>() };
-    match catch_unwind(AssertUnwindSafe(|| {
-        checked_call(instance, function, name, body)
-    })) {
-        Ok(status) => status,
-        Err(payload) => {
-            // Unwinding left the instance's memory intact, but its content may be
-            // half-updated: from here on the table allows fmi2FreeInstance only.
-            instance.core.machine = MachineState::Fatal;
-            let _ = catch_unwind(AssertUnwindSafe(|| {
-                instance.logger.log(
-                    Status::Fatal,
-                    LogCategory::StatusFatal,
-                    &format!("{name}: internal error: {}", panic_text(&*payload)),
-                );
-            }));
-            FATAL
-        }
-    }
-}
-
-/// The calling-sequence check, the call and its logging (see [`with_instance`]).
-/// Everything but the checks and the call is out of line: the hot path of a
-/// successful call is a table test, a flag test and the body.
-#[inline(always)]
-fn checked_call(
-    instance: &mut Instance,
-    function: Function,
-    name: &str,
-    body: impl FnOnce(&mut Instance) -> Outcome,
-) -> fmi2Status {
-    let state = instance.core.machine;
-    if !function.is_allowed_in(state) {
-        return illegal_call(instance, name, state);
-    }
-    if instance.logger.is_enabled(LogCategory::Calls) {
-        log_call(instance, name);
-    }
-    match body(instance) {
-        Ok(()) => OK,
-        Err(failure) => report_failure(instance, failure),
-    }
-}
-
-/// [`checked_call`] of a function the calling sequence does not allow now.
-#[cold]
-#[inline(never)]
-fn illegal_call(instance: &mut Instance, name: &str, state: MachineState) -> fmi2Status {
-    instance.logger.log(
-        Status::Error,
-        LogCategory::StatusError,
-        &format!("{name}: illegal call in state {}", state.name()),
-    );
-    if state != MachineState::Fatal {
-        instance.core.machine = MachineState::Error;
-    }
-    ERROR
-}
-
-/// The `logCategory` "logCalls" message of a call.
-#[cold]
-#[inline(never)]
-fn log_call(instance: &Instance, name: &str) {
-    instance.log_debug(LogCategory::Calls, || name.to_owned());
-}
-
-/// Logs a failed call and moves to `error` on fmi2Error.
-#[cold]
-#[inline(never)]
-fn report_failure(instance: &mut Instance, failure: Failure) -> fmi2Status {
-    let Failure { status, message } = failure;
-    let category = match status {
-        Status::Warning | Status::Discard => LogCategory::StatusWarning,
-        _ => LogCategory::StatusError,
-    };
-    instance.logger.log(status, category, &message);
-    if status == Status::Error {
-        instance.core.machine = MachineState::Error;
-    }
-    status.fmi2()
-}
-
-/// A host array as a slice: empty for `n == 0` whatever the pointer, an error for a
-/// NULL pointer with `n > 0`.
-///
-/// # Safety
-/// A non-NULL `ptr` must point to `n` valid, initialized elements.
-#[inline(always)]
-pub(super) unsafe fn input_slice<'a, T>(
-    ptr: *const T,
-    n: usize,
-    function: &str,
-    what: &str,
-) -> Outcome<&'a [T]> {
-    if !is_host_array(ptr, n, function, what)? {
-        return Ok(&[]);
-    }
-    // SAFETY: non-NULL and, by the caller's contract, valid for n elements.
-    Ok(unsafe { std::slice::from_raw_parts(ptr, n) })
-}
-
-/// Whether `(ptr, n)` is a non-empty host array; an error for a NULL pointer with
-/// `n > 0` or a length no array can have.
-#[inline(always)]
-fn is_host_array<T>(ptr: *const T, n: usize, function: &str, what: &str) -> Outcome<bool> {
-    if n == 0 {
-        return Ok(false);
-    }
-    if ptr.is_null() || n > isize::MAX as usize / std::mem::size_of::<T>().max(1) {
-        return Err(not_a_host_array(ptr.is_null(), n, function, what));
-    }
-    Ok(true)
-}
-
-/// The failure of [`is_host_array`].
-#[cold]
-#[inline(never)]
-fn not_a_host_array(null: bool, n: usize, function: &str, what: &str) -> Failure {
-    if null {
-        Failure::error(format!("{function}: {what} is NULL but n = {n}"))
-    } else {
-        Failure::error(format!("{function}: n = {n} is not a valid array length"))
-    }
-}
-
-/// As [`input_slice`], for an array the function writes.
-///
-/// # Safety
-/// A non-NULL `ptr` must point to `n` writable elements not aliased elsewhere.
-#[inline(always)]
-pub(super) unsafe fn output_slice<'a, T>(
-    ptr: *mut T,
-    n: usize,
-    function: &str,
-    what: &str,
-) -> Outcome<&'a mut [T]> {
-    if !is_host_array(ptr.cast_const(), n, function, what)? {
-        return Ok(&mut []);
-    }
-    // SAFETY: non-NULL and, by the caller's contract, valid and exclusive for n elements.
-    Ok(unsafe { std::slice::from_raw_parts_mut(ptr, n) })
-}
-
-/// A host C string, or `None` for NULL.
-///
-/// # Safety
-/// A non-NULL `s` must be a NUL-terminated string.
-pub(super) unsafe fn c_str<'a>(s: *const c_char) -> Option<&'a CStr> {
-    // SAFETY: non-NULL strings are NUL-terminated by the caller's contract.
-    (!s.is_null()).then(|| unsafe { CStr::from_ptr(s) })
+    glue::with_instance::<Instance>(c, function, name, body).fmi2()
 }
 
 // ---------------------------------------------------------------------------------
@@ -318,6 +149,7 @@ fn instantiate(
     functions: *const fmi2CallbackFunctions,
     logging_on: bool,
 ) -> Option<Box<Instance>> {
+    const F: &str = "fmi2Instantiate";
     if functions.is_null() {
         return None; // no logger to say why
     }
@@ -326,84 +158,56 @@ fn instantiate(
     let callbacks = unsafe { *functions };
     let logger = callbacks.logger?;
     let environment = callbacks.componentEnvironment;
-    let fail = |name: Option<&CStr>, message: &str| {
-        log_to(
-            Some(logger),
-            environment,
-            name,
-            Status::Error,
-            LogCategory::StatusError,
-            message,
-        );
-        None
-    };
-    // SAFETY: non-NULL strings from the host are NUL-terminated.
-    let name = match unsafe { c_str(instance_name) } {
-        Some(n) if !n.is_empty() => n,
-        _ => {
-            return fail(None, "fmi2Instantiate: instanceName is NULL or empty");
-        }
-    };
     #[allow(non_upper_case_globals)] // bindgen's names for the fmi2Type values
     let interface = match fmu_type {
-        fmi2Type_fmi2CoSimulation => Interface::CoSimulation,
-        fmi2Type_fmi2ModelExchange => Interface::ModelExchange,
-        _ => {
-            return fail(
-                Some(name),
-                &format!(
-                    "fmi2Instantiate: fmuType = {fmu_type} is not an interface of this FMU: fmi2ModelExchange = 0 or fmi2CoSimulation = 1"
-                ),
-            );
-        }
+        fmi2Type_fmi2CoSimulation => Ok(Interface::CoSimulation),
+        fmi2Type_fmi2ModelExchange => Ok(Interface::ModelExchange),
+        _ => Err(format!(
+            "fmuType = {fmu_type} is not an interface of this FMU: fmi2ModelExchange = 0 or fmi2CoSimulation = 1"
+        )),
     };
-    // SAFETY: as above.
-    match unsafe { c_str(fmu_guid) }.map(CStr::to_bytes) {
-        Some(g) if g == guid().as_bytes() => {}
-        Some([]) => {
-            return fail(
-                Some(name),
-                &format!("fmi2Instantiate: fmuGUID is empty; this FMU is {}", guid()),
+    let expected = guid();
+    let instance = glue::instantiate(
+        glue::Instantiation {
+            function: F,
+            instance_name,
+            token: fmu_guid,
+            token_argument: "fmuGUID",
+            token_name: "GUID",
+            expected_token: &expected,
+            interface,
+            logging_on,
+            event_mode_used: false,
+        },
+        |name| Logger::new(Some(logger), environment, name, logging_on),
+        |name, message| {
+            log_to(
+                Some(logger),
+                environment,
+                name,
+                Status::Error,
+                LogCategory::StatusError,
+                message,
             );
-        }
-        Some(g) => {
-            return fail(
-                Some(name),
-                &format!(
-                    "fmi2Instantiate: wrong GUID {:?}; this FMU is {}",
-                    String::from_utf8_lossy(g),
-                    guid()
-                ),
-            );
-        }
-        None => {
-            return fail(
-                Some(name),
-                &format!("fmi2Instantiate: fmuGUID is NULL; this FMU is {}", guid()),
-            );
-        }
-    }
-    let instance = Box::new(Instance::new(
-        Logger::new(Some(logger), environment, CString::from(name), logging_on),
-        interface,
-    ));
+        },
+    )?;
     // The FMU has no resources; the location is only checked and reported.
-    // SAFETY: as above.
+    // SAFETY: non-NULL strings from the host are NUL-terminated.
     if let Some(location) = unsafe { c_str(resource_location) } {
         let text = location.to_string_lossy();
         match resource_path(&text) {
             Some(path) => instance.log_debug(LogCategory::Calls, || {
-                format!("fmi2Instantiate: resources at {path}")
+                format!("{F}: resources at {path}")
             }),
             None if text.is_empty() => {}
             None => instance.logger.log(
                 Status::Warning,
                 LogCategory::StatusWarning,
-                &format!("fmi2Instantiate: fmuResourceLocation {text:?} is not a file URI; ignored (this FMU needs no resources)"),
+                &format!("{F}: fmuResourceLocation {text:?} is not a file URI; ignored (this FMU needs no resources)"),
             ),
         }
     }
-    Some(instance)
+    Some(Box::new(instance))
 }
 
 #[unsafe(no_mangle)]
@@ -457,31 +261,14 @@ fn report_instantiate_panic(
         name,
         Status::Fatal,
         LogCategory::StatusFatal,
-        &format!("fmi2Instantiate: internal error: {}", panic_text(payload)),
+        &format!("internal error: {}", panic_text(payload)),
     );
 }
 
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi2FreeInstance(c: fmi2Component) {
-    if c.is_null() {
-        return;
-    }
-    let _ = catch_unwind(|| {
-        // SAFETY: as in `with_instance`.
-        let instance = unsafe { &*c.cast::<Instance>() };
-        let state = instance.core.machine;
-        if !Function::FreeInstance.is_allowed_in(state) {
-            instance.logger.log(
-                Status::Error,
-                LogCategory::StatusError,
-                &format!("fmi2FreeInstance: illegal call in state {}", state.name()),
-            );
-            return;
-        }
-        // SAFETY: `c` came from fmi2Instantiate (Box::into_raw) and the host frees it
-        // once; after this call the host must not use it.
-        drop(unsafe { Box::from_raw(c.cast::<Instance>()) });
-    });
+    // SAFETY: `c` is NULL or an instance from fmi2Instantiate, freed once.
+    unsafe { glue::free_instance::<Instance>(c, "fmi2FreeInstance") }
 }
 
 // ---------------------------------------------------------------------------------
@@ -501,16 +288,9 @@ pub unsafe extern "C" fn fmi2SetDebugLogging(
         "fmi2SetDebugLogging",
         |inst| {
             // SAFETY: the host passes nCategories valid string pointers.
-            let names = unsafe {
-                input_slice(
-                    categories,
-                    nCategories,
-                    "fmi2SetDebugLogging",
-                    "categories[]",
-                )?
-            };
+            let names = unsafe { input_slice(categories, nCategories, "categories[]")? };
             // SAFETY: each entry is NULL or a NUL-terminated string.
-            unsafe { set_debug_logging(inst, loggingOn != 0, names, "fmi2SetDebugLogging") }
+            unsafe { set_debug_logging(inst, loggingOn != 0, names) }
         },
     )
 }
@@ -524,7 +304,6 @@ pub(super) unsafe fn set_debug_logging(
     inst: &mut Instance,
     on: bool,
     names: &[*const c_char],
-    function: &str,
 ) -> Outcome {
     if names.is_empty() {
         inst.logger.set_all(on);
@@ -545,7 +324,7 @@ pub(super) unsafe fn set_debug_logging(
         Err(Failure {
             status: Status::Warning,
             message: format!(
-                "{function}: unknown log categories {unknown:?}; known are logEvents, logCalls, logStatusWarning, logStatusError, logStatusFatal"
+                "unknown log categories {unknown:?}; known are logEvents, logCalls, logStatusWarning, logStatusError, logStatusFatal"
             ),
         })
     }
@@ -562,7 +341,7 @@ pub unsafe extern "C" fn fmi2SetupExperiment(
 ) -> fmi2Status {
     with_instance(
         c,
-        Function::SetupExperiment,
+        Function::EnterInitializationMode,
         "fmi2SetupExperiment",
         |inst| {
             inst.setup_experiment(
@@ -615,9 +394,9 @@ fn get_values<T>(
 ) -> fmi2Status {
     with_instance(c, Function::Get, name, |inst| {
         // SAFETY: the host passes nvr value references and room for nvr values.
-        let vrs = unsafe { input_slice(vr, nvr, name, "vr[]")? };
+        let vrs = unsafe { input_slice(vr, nvr, "vr[]")? };
         // SAFETY: as above.
-        let values = unsafe { output_slice(value, nvr, name, "value[]")? };
+        let values = unsafe { output_slice(value, nvr, "value[]")? };
         get(inst, vrs, values)
     })
 }
@@ -634,9 +413,9 @@ fn set_values<T>(
 ) -> fmi2Status {
     with_instance(c, function, name, |inst| {
         // SAFETY: the host passes nvr value references and nvr values.
-        let vrs = unsafe { input_slice(vr, nvr, name, "vr[]")? };
+        let vrs = unsafe { input_slice(vr, nvr, "vr[]")? };
         // SAFETY: as above.
-        let values = unsafe { input_slice(value, nvr, name, "value[]")? };
+        let values = unsafe { input_slice(value, nvr, "value[]")? };
         set(inst, vrs, values)
     })
 }
@@ -679,7 +458,7 @@ pub unsafe extern "C" fn fmi2GetString(
     value: *mut fmi2String,
 ) -> fmi2Status {
     get_values(c, "fmi2GetString", vr, nvr, value, |inst, vrs, _| {
-        inst.get_or_set_string("fmi2GetString", vrs)
+        inst.get_or_set_string(vrs)
     })
 }
 
@@ -710,7 +489,7 @@ pub unsafe extern "C" fn fmi2SetInteger(
 ) -> fmi2Status {
     set_values(
         c,
-        Function::SetIntegerBooleanString,
+        Function::SetDiscrete,
         "fmi2SetInteger",
         vr,
         nvr,
@@ -728,7 +507,7 @@ pub unsafe extern "C" fn fmi2SetBoolean(
 ) -> fmi2Status {
     set_values(
         c,
-        Function::SetIntegerBooleanString,
+        Function::SetDiscrete,
         "fmi2SetBoolean",
         vr,
         nvr,
@@ -746,12 +525,12 @@ pub unsafe extern "C" fn fmi2SetString(
 ) -> fmi2Status {
     set_values(
         c,
-        Function::SetIntegerBooleanString,
+        Function::SetDiscrete,
         "fmi2SetString",
         vr,
         nvr,
         value,
-        |inst, vrs, _| inst.get_or_set_string("fmi2SetString", vrs),
+        |inst, vrs, _| inst.get_or_set_string(vrs),
     )
 }
 
@@ -774,15 +553,15 @@ const STATE_TAG: u64 = 0x515A_5349_534F_5354; // "QZSISOST"
 /// # Safety
 /// A non-NULL `state` must be NULL or come from this library's fmi2GetFMUstate or
 /// fmi2DeSerializeFMUstate and not have been freed.
-unsafe fn state_ref<'a>(state: fmi2FMUstate, function: &str) -> Outcome<&'a mut StateBox> {
+unsafe fn state_ref<'a>(state: fmi2FMUstate) -> Outcome<&'a mut StateBox> {
     if state.is_null() {
-        return Err(Failure::error(format!("{function}: FMUstate is NULL")));
+        return Err(Failure::error(format!("FMUstate is NULL")));
     }
     // SAFETY: by the caller's contract the pointer is a live StateBox.
     let b = unsafe { &mut *state.cast::<StateBox>() };
     if b.tag != STATE_TAG {
         return Err(Failure::error(format!(
-            "{function}: FMUstate is not a state of this FMU (or was freed)"
+            "FMUstate is not a state of this FMU (or was freed)"
         )));
     }
     Ok(b)
@@ -792,7 +571,7 @@ unsafe fn state_ref<'a>(state: fmi2FMUstate, function: &str) -> Outcome<&'a mut 
 ///
 /// # Safety
 /// `target` must be valid for reads and writes; `*target` NULL or a live state.
-unsafe fn store_state(target: *mut fmi2FMUstate, core: InstanceCore, function: &str) -> Outcome {
+unsafe fn store_state(target: *mut fmi2FMUstate, core: InstanceCore) -> Outcome {
     // SAFETY: the caller guarantees `target` is valid.
     let slot = unsafe { &mut *target };
     if slot.is_null() {
@@ -803,7 +582,7 @@ unsafe fn store_state(target: *mut fmi2FMUstate, core: InstanceCore, function: &
         .cast();
     } else {
         // SAFETY: a non-NULL entry is a state from this library (FMI: overwrite it).
-        unsafe { state_ref(*slot, function)? }.core = core;
+        unsafe { state_ref(*slot)? }.core = core;
     }
     Ok(())
 }
@@ -816,7 +595,7 @@ pub unsafe extern "C" fn fmi2GetFMUstate(
     const F: &str = "fmi2GetFMUstate";
     // SAFETY: the host passes a valid slot (or NULL, refused).
     with_instance(c, Function::FmuState, F, |inst| unsafe {
-        get_state(inst, FMUstate, F)
+        get_state(inst, FMUstate)
     })
 }
 
@@ -825,7 +604,7 @@ pub unsafe extern "C" fn fmi2SetFMUstate(c: fmi2Component, FMUstate: fmi2FMUstat
     const F: &str = "fmi2SetFMUstate";
     // SAFETY: the host passes a state from this FMU.
     with_instance(c, Function::FmuState, F, |inst| unsafe {
-        set_state(inst, FMUstate, F)
+        set_state(inst, FMUstate)
     })
 }
 
@@ -837,7 +616,7 @@ pub unsafe extern "C" fn fmi2FreeFMUstate(
     const F: &str = "fmi2FreeFMUstate";
     // SAFETY: the host passes NULL or a slot holding NULL or a state from this FMU.
     with_instance(c, Function::FmuState, F, |_| unsafe {
-        free_state(FMUstate, F)
+        free_state(FMUstate)
     })
 }
 
@@ -850,7 +629,7 @@ pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
     const F: &str = "fmi2SerializedFMUstateSize";
     // SAFETY: the host passes a state from this FMU and a writable size.
     with_instance(c, Function::FmuState, F, |_| unsafe {
-        serialized_size(FMUstate, size, F)
+        serialized_size(FMUstate, size)
     })
 }
 
@@ -868,7 +647,6 @@ pub unsafe extern "C" fn fmi2SerializeFMUstate(
             FMUstate,
             serializedState.cast(),
             size,
-            F,
             "fmi2SerializedFMUstateSize",
         )
     })
@@ -884,46 +662,49 @@ pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
     const F: &str = "fmi2DeSerializeFMUstate";
     // SAFETY: the host passes `size` readable bytes and a valid slot.
     with_instance(c, Function::FmuState, F, |_| unsafe {
-        deserialize_state(serializedState.cast(), size, FMUstate, F)
+        deserialize_state(serializedState.cast(), size, FMUstate)
     })
 }
 
 // The bodies of the FMU-state functions, shared with the FMI 3.0 glue (its
-// `fmi3FMUState` is the same opaque pointer). `function` names the caller in messages.
+// `fmi3FMUState` is the same opaque pointer). The gate names the caller in messages.
 
 /// Copies the instance's core into `*slot` (a new state, or the one already there).
 ///
 /// # Safety
 /// `slot` must be NULL (refused) or valid for reads and writes, holding NULL or a state
 /// from this library.
-pub(super) unsafe fn get_state(
-    inst: &Instance,
-    slot: *mut fmi2FMUstate,
-    function: &str,
-) -> Outcome {
+pub(super) unsafe fn get_state(inst: &Instance, slot: *mut fmi2FMUstate) -> Outcome {
     if slot.is_null() {
-        return Err(Failure::error(format!("{function}: FMUstate is NULL")));
+        return Err(Failure::error(format!("FMUstate is NULL")));
     }
     // SAFETY: checked non-NULL; valid by the caller's contract.
-    unsafe { store_state(slot, inst.core, function) }
+    unsafe { store_state(slot, inst.core) }
 }
 
 /// Restores the instance from a state of the same interface.
 ///
 /// # Safety
 /// `state` must be NULL (refused) or a live state from this library.
-pub(super) unsafe fn set_state(
-    inst: &mut Instance,
-    state: fmi2FMUstate,
-    function: &str,
-) -> Outcome {
+pub(super) unsafe fn set_state(inst: &mut Instance, state: fmi2FMUstate) -> Outcome {
     // SAFETY: by the caller's contract.
-    let state = unsafe { state_ref(state, function)? };
+    let state = unsafe { state_ref(state)? };
     if state.core.interface != inst.core.interface {
         return Err(Failure::error(format!(
-            "{function}: the state is of a {:?} instance, this one is {:?}",
-            state.core.interface, inst.core.interface
+            "the state is of a {} instance, this one is {}",
+            state.core.interface.name(),
+            inst.core.interface.name()
         )));
+    }
+    // FMI 3.0 Co-Simulation's event mode is reachable only with eventModeUsed.
+    if !inst.event_mode_used
+        && state.core.interface == Interface::CoSimulation
+        && state.core.machine == MachineState::EventMode
+    {
+        return Err(Failure::error(
+            "the state is in event mode, but this instance was instantiated with \
+             eventModeUsed = false",
+        ));
     }
     inst.core = state.core;
     Ok(())
@@ -934,7 +715,7 @@ pub(super) unsafe fn set_state(
 /// # Safety
 /// `slot` must be NULL or valid for reads and writes, holding NULL or a live state from
 /// this library.
-pub(super) unsafe fn free_state(slot: *mut fmi2FMUstate, function: &str) -> Outcome {
+pub(super) unsafe fn free_state(slot: *mut fmi2FMUstate) -> Outcome {
     if slot.is_null() {
         return Ok(());
     }
@@ -944,7 +725,7 @@ pub(super) unsafe fn free_state(slot: *mut fmi2FMUstate, function: &str) -> Outc
         return Ok(());
     }
     // SAFETY: a non-NULL entry is a state from this library.
-    let state = unsafe { state_ref(*slot, function)? };
+    let state = unsafe { state_ref(*slot)? };
     state.tag = 0;
     // SAFETY: it was made by Box::into_raw in store_state and is freed once: the
     // slot is cleared and the tag wiped.
@@ -957,15 +738,11 @@ pub(super) unsafe fn free_state(slot: *mut fmi2FMUstate, function: &str) -> Outc
 ///
 /// # Safety
 /// `state` as for [`set_state`]; `size` NULL (refused) or writable.
-pub(super) unsafe fn serialized_size(
-    state: fmi2FMUstate,
-    size: *mut usize,
-    function: &str,
-) -> Outcome {
+pub(super) unsafe fn serialized_size(state: fmi2FMUstate, size: *mut usize) -> Outcome {
     // SAFETY: by the caller's contract.
-    let state = unsafe { state_ref(state, function)? };
+    let state = unsafe { state_ref(state)? };
     if size.is_null() {
-        return Err(Failure::error(format!("{function}: size is NULL")));
+        return Err(Failure::error(format!("size is NULL")));
     }
     // SAFETY: checked non-NULL.
     unsafe { *size = fmu_state::serialize(&state.core).len() };
@@ -980,20 +757,19 @@ pub(super) unsafe fn serialize_state(
     state: fmi2FMUstate,
     buffer: *mut u8,
     size: usize,
-    function: &str,
     size_function: &str,
 ) -> Outcome {
     // SAFETY: by the caller's contract.
-    let state = unsafe { state_ref(state, function)? };
+    let state = unsafe { state_ref(state)? };
     let bytes = fmu_state::serialize(&state.core);
     if size < bytes.len() {
         return Err(Failure::error(format!(
-            "{function}: size = {size} is too small: the state needs {} bytes (see {size_function})",
+            "size = {size} is too small: the state needs {} bytes (see {size_function})",
             bytes.len()
         )));
     }
     // SAFETY: the host passes a buffer of `size` >= bytes.len() bytes.
-    let out = unsafe { output_slice(buffer, bytes.len(), function, "serializedState")? };
+    let out = unsafe { output_slice(buffer, bytes.len(), "serializedState")? };
     out.copy_from_slice(&bytes);
     Ok(())
 }
@@ -1007,17 +783,15 @@ pub(super) unsafe fn deserialize_state(
     bytes: *const u8,
     size: usize,
     slot: *mut fmi2FMUstate,
-    function: &str,
 ) -> Outcome {
     // SAFETY: by the caller's contract.
-    let bytes = unsafe { input_slice(bytes, size, function, "serializedState")? };
-    let core =
-        fmu_state::deserialize(bytes).map_err(|e| Failure::error(format!("{function}: {e}")))?;
+    let bytes = unsafe { input_slice(bytes, size, "serializedState")? };
+    let core = fmu_state::deserialize(bytes).map_err(|e| Failure::error(format!("{e}")))?;
     if slot.is_null() {
-        return Err(Failure::error(format!("{function}: FMUstate is NULL")));
+        return Err(Failure::error(format!("FMUstate is NULL")));
     }
     // SAFETY: checked non-NULL; valid by the caller's contract.
-    unsafe { store_state(slot, core, function) }
+    unsafe { store_state(slot, core) }
 }
 
 #[unsafe(no_mangle)]
@@ -1031,15 +805,15 @@ pub unsafe extern "C" fn fmi2GetDirectionalDerivative(
     dvUnknown: *mut fmi2Real,
 ) -> fmi2Status {
     const NAME: &str = "fmi2GetDirectionalDerivative";
-    with_instance(c, Function::GetDirectionalDerivative, NAME, |inst| {
+    with_instance(c, Function::Derivatives, NAME, |inst| {
         // SAFETY: the host passes nUnknown and nKnown elements in each array.
-        let unknowns = unsafe { input_slice(vUnknown_ref, nUnknown, NAME, "vUnknown_ref[]")? };
+        let unknowns = unsafe { input_slice(vUnknown_ref, nUnknown, "vUnknown_ref[]")? };
         // SAFETY: as above.
-        let knowns = unsafe { input_slice(vKnown_ref, nKnown, NAME, "vKnown_ref[]")? };
+        let knowns = unsafe { input_slice(vKnown_ref, nKnown, "vKnown_ref[]")? };
         // SAFETY: as above.
-        let dv_known = unsafe { input_slice(dvKnown, nKnown, NAME, "dvKnown[]")? };
+        let dv_known = unsafe { input_slice(dvKnown, nKnown, "dvKnown[]")? };
         // SAFETY: as above.
-        let dv_unknown = unsafe { output_slice(dvUnknown, nUnknown, NAME, "dvUnknown[]")? };
+        let dv_unknown = unsafe { output_slice(dvUnknown, nUnknown, "dvUnknown[]")? };
         inst.directional_derivative(unknowns, knowns, dv_known, dv_unknown)
     })
 }
@@ -1059,11 +833,11 @@ pub unsafe extern "C" fn fmi2SetRealInputDerivatives(
     const NAME: &str = "fmi2SetRealInputDerivatives";
     with_instance(c, Function::SetRealInputDerivatives, NAME, |inst| {
         // SAFETY: the host passes nvr elements in each array.
-        let vrs = unsafe { input_slice(vr, nvr, NAME, "vr[]")? };
+        let vrs = unsafe { input_slice(vr, nvr, "vr[]")? };
         // SAFETY: as above.
-        let orders = unsafe { input_slice(order, nvr, NAME, "order[]")? };
+        let orders = unsafe { input_slice(order, nvr, "order[]")? };
         // SAFETY: as above.
-        let values = unsafe { input_slice(value, nvr, NAME, "value[]")? };
+        let values = unsafe { input_slice(value, nvr, "value[]")? };
         inst.set_real_input_derivatives(vrs, orders, values)
     })
 }
@@ -1077,13 +851,13 @@ pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(
     value: *mut fmi2Real,
 ) -> fmi2Status {
     const NAME: &str = "fmi2GetRealOutputDerivatives";
-    with_instance(c, Function::GetRealOutputDerivatives, NAME, |inst| {
+    with_instance(c, Function::GetOutputDerivatives, NAME, |inst| {
         // SAFETY: the host passes nvr elements in each array.
-        let vrs = unsafe { input_slice(vr, nvr, NAME, "vr[]")? };
+        let vrs = unsafe { input_slice(vr, nvr, "vr[]")? };
         // SAFETY: as above.
-        let orders = unsafe { input_slice(order, nvr, NAME, "order[]")? };
+        let orders = unsafe { input_slice(order, nvr, "order[]")? };
         // SAFETY: as above; the values are written, not read.
-        let values = unsafe { output_slice(value, nvr, NAME, "value[]")? };
+        let values = unsafe { output_slice(value, nvr, "value[]")? };
         inst.get_real_output_derivatives(vrs, orders, values)
     })
 }
@@ -1096,7 +870,11 @@ pub unsafe extern "C" fn fmi2DoStep(
     _noSetFMUStatePriorToCurrentPoint: fmi2Boolean,
 ) -> fmi2Status {
     with_instance(c, Function::DoStep, "fmi2DoStep", |inst| {
-        inst.do_step(currentCommunicationPoint, communicationStepSize)
+        inst.do_step(
+            "fmi2DoStep",
+            currentCommunicationPoint,
+            communicationStepSize,
+        )
     })
 }
 
@@ -1116,7 +894,7 @@ fn get_status<T>(
 ) -> fmi2Status {
     with_instance(c, Function::GetStatus, name, |inst| {
         if value.is_null() {
-            return Err(Failure::error(format!("{name}: value is NULL")));
+            return Err(Failure::error("value is NULL"));
         }
         let v = answer(inst)?;
         // SAFETY: checked non-NULL; the host passes room for one value.
@@ -1125,9 +903,9 @@ fn get_status<T>(
     })
 }
 
-fn not_available<T>(name: &str, s: fmi2StatusKind) -> Outcome<T> {
+fn not_available<T>(s: fmi2StatusKind) -> Outcome<T> {
     Err(Failure::discard(format!(
-        "{name}: status kind {s} is not available (fmi2DoStep never returns fmi2Pending)"
+        "status kind {s} is not available (fmi2DoStep never returns fmi2Pending)"
     )))
 }
 
@@ -1137,9 +915,7 @@ pub unsafe extern "C" fn fmi2GetStatus(
     s: fmi2StatusKind,
     value: *mut fmi2Status,
 ) -> fmi2Status {
-    get_status(c, "fmi2GetStatus", value, |_| {
-        not_available("fmi2GetStatus", s)
-    })
+    get_status(c, "fmi2GetStatus", value, |_| not_available(s))
 }
 
 #[unsafe(no_mangle)]
@@ -1152,7 +928,7 @@ pub unsafe extern "C" fn fmi2GetRealStatus(
         if s == fmi2StatusKind_fmi2LastSuccessfulTime {
             Ok(inst.last_successful_time())
         } else {
-            not_available("fmi2GetRealStatus", s)
+            not_available(s)
         }
     })
 }
@@ -1163,9 +939,7 @@ pub unsafe extern "C" fn fmi2GetIntegerStatus(
     s: fmi2StatusKind,
     value: *mut fmi2Integer,
 ) -> fmi2Status {
-    get_status(c, "fmi2GetIntegerStatus", value, |_| {
-        not_available("fmi2GetIntegerStatus", s)
-    })
+    get_status(c, "fmi2GetIntegerStatus", value, |_| not_available(s))
 }
 
 #[unsafe(no_mangle)]
@@ -1179,7 +953,7 @@ pub unsafe extern "C" fn fmi2GetBooleanStatus(
             // True after a failed step that no shorter step gets past.
             Ok(fmi2Boolean::from(inst.core.terminate_requested))
         } else {
-            not_available("fmi2GetBooleanStatus", s)
+            not_available(s)
         }
     })
 }
@@ -1190,9 +964,7 @@ pub unsafe extern "C" fn fmi2GetStringStatus(
     s: fmi2StatusKind,
     value: *mut fmi2String,
 ) -> fmi2Status {
-    get_status(c, "fmi2GetStringStatus", value, |_| {
-        not_available("fmi2GetStringStatus", s)
-    })
+    get_status(c, "fmi2GetStringStatus", value, |_| not_available(s))
 }
 
 // ---------------------------------------------------------------------------------
@@ -1201,9 +973,12 @@ pub unsafe extern "C" fn fmi2GetStringStatus(
 
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi2EnterEventMode(c: fmi2Component) -> fmi2Status {
-    with_instance(c, Function::EnterEventMode, "fmi2EnterEventMode", |inst| {
-        inst.enter_event_mode()
-    })
+    with_instance(
+        c,
+        Function::Fmi2EnterEventMode,
+        "fmi2EnterEventMode",
+        |inst| inst.enter_event_mode(),
+    )
 }
 
 #[unsafe(no_mangle)]
@@ -1214,7 +989,7 @@ pub unsafe extern "C" fn fmi2NewDiscreteStates(
     const NAME: &str = "fmi2NewDiscreteStates";
     with_instance(c, Function::NewDiscreteStates, NAME, |inst| {
         if fmi2eventInfo.is_null() {
-            return Err(Failure::error(format!("{NAME}: eventInfo is NULL")));
+            return Err(Failure::error(format!("eventInfo is NULL")));
         }
         let info = inst.new_discrete_states()?;
         // SAFETY: checked non-NULL; the host passes a writable fmi2EventInfo.
@@ -1253,10 +1028,10 @@ pub unsafe extern "C" fn fmi2CompletedIntegratorStep(
     with_instance(c, Function::CompletedIntegratorStep, NAME, |inst| {
         if enterEventMode.is_null() || terminateSimulation.is_null() {
             return Err(Failure::error(format!(
-                "{NAME}: enterEventMode or terminateSimulation is NULL"
+                "enterEventMode or terminateSimulation is NULL"
             )));
         }
-        let enter = inst.completed_integrator_step()?;
+        let enter = inst.completed_integrator_step(NAME)?;
         // SAFETY: both checked non-NULL; the host passes writable booleans.
         unsafe {
             *enterEventMode = fmi2Boolean::from(enter);
@@ -1282,25 +1057,22 @@ pub unsafe extern "C" fn fmi2SetContinuousStates(
     const NAME: &str = "fmi2SetContinuousStates";
     with_instance(c, Function::SetContinuousStates, NAME, |inst| {
         // SAFETY: the host passes nx states.
-        let x = unsafe { input_slice(x, nx, NAME, "x[]")? };
+        let x = unsafe { input_slice(x, nx, "x[]")? };
         inst.set_continuous_states(x)
     })
 }
 
-/// Body of the functions that fill a host array of `n` Reals.
+/// The functions that fill a host array of `n` Reals: [`glue::get_vector`].
 fn get_vector(
     c: fmi2Component,
     function: Function,
-    name: &'static str,
+    name: &str,
+    what: &str,
     ptr: *mut fmi2Real,
     n: usize,
     get: impl FnOnce(&mut Instance, &mut [f64]) -> Outcome,
 ) -> fmi2Status {
-    with_instance(c, function, name, |inst| {
-        // SAFETY: the host passes n writable elements.
-        let out = unsafe { output_slice(ptr, n, name, "array")? };
-        get(inst, out)
-    })
+    glue::get_vector::<Instance>(c, function, name, what, ptr, n, get).fmi2()
 }
 
 #[unsafe(no_mangle)]
@@ -1313,6 +1085,7 @@ pub unsafe extern "C" fn fmi2GetDerivatives(
         c,
         Function::GetDerivatives,
         "fmi2GetDerivatives",
+        "derivatives[]",
         derivatives,
         nx,
         Instance::get_derivatives,
@@ -1329,6 +1102,7 @@ pub unsafe extern "C" fn fmi2GetEventIndicators(
         c,
         Function::GetEventIndicators,
         "fmi2GetEventIndicators",
+        "eventIndicators[]",
         eventIndicators,
         ni,
         Instance::get_event_indicators,
@@ -1345,6 +1119,7 @@ pub unsafe extern "C" fn fmi2GetContinuousStates(
         c,
         Function::GetEventIndicators,
         "fmi2GetContinuousStates",
+        "x[]",
         x,
         nx,
         Instance::get_continuous_states,
@@ -1361,6 +1136,7 @@ pub unsafe extern "C" fn fmi2GetNominalsOfContinuousStates(
         c,
         Function::GetNominalsOfContinuousStates,
         "fmi2GetNominalsOfContinuousStates",
+        "x_nominal[]",
         x_nominal,
         nx,
         Instance::get_nominals_of_continuous_states,
@@ -1372,7 +1148,13 @@ mod tests {
     //! The panic guard every export goes through. No argument a host can pass makes
     //! the FMU panic, so these tests panic on purpose inside `with_instance`.
     use super::*;
+    use crate::fmi::state_machine::MachineState;
+    use std::ffi::{CStr, CString};
     use std::sync::{Mutex, OnceLock};
+
+    const OK: fmi2Status = fmi2Status_fmi2OK;
+    const ERROR: fmi2Status = fmi2Status_fmi2Error;
+    const FATAL: fmi2Status = fmi2Status_fmi2Fatal;
 
     /// Messages that reach fmi-sys's logger (it forwards them to the `log` crate).
     static LOG: Mutex<Vec<(String, String)>> = Mutex::new(Vec::new());
@@ -1436,9 +1218,12 @@ mod tests {
     #[test]
     fn a_panic_becomes_fatal_with_a_message_and_then_only_free_is_allowed() {
         let c = instantiate(c"panic_in_a_call");
-        let status = with_instance(c, Function::SetupExperiment, "fmi2SetupExperiment", |_| {
-            panic!("injected failure")
-        });
+        let status = with_instance(
+            c,
+            Function::EnterInitializationMode,
+            "fmi2SetupExperiment",
+            |_| panic!("injected failure"),
+        );
         assert_eq!(status, FATAL);
         assert_eq!(machine(c), MachineState::Fatal);
         assert!(logged(

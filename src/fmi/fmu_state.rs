@@ -88,24 +88,19 @@ fn decode_core(r: &mut WordReader) -> Result<InstanceCore, DecodeError> {
         r.index(MachineState::ALL.len() as u64, "calling-sequence state")? as u8,
     )
     .expect("index checked");
-    let model_exchange_state = matches!(
-        machine,
-        MachineState::EventMode | MachineState::ContinuousTimeMode
-    );
-    let co_simulation_state = matches!(
-        machine,
-        MachineState::StepComplete | MachineState::StepFailed | MachineState::StepCanceled
-    );
-    if (interface == Interface::CoSimulation && model_exchange_state)
-        || (interface == Interface::ModelExchange && co_simulation_state)
-    {
+    // Only states the interface reaches (FMI 3.0 Co-Simulation's event mode
+    // included), and none inside a step or the intermediate-update callback:
+    // fmi2GetFMUstate and fmi3GetFMUState are not allowed there.
+    if !interface.reaches(machine) {
         return Err(DecodeError(format!(
             "calling-sequence state {} does not belong to the state's interface",
             machine.name()
         )));
     }
-    // fmi2GetFMUstate is not allowed in these states, so no state holds them.
-    if matches!(machine, MachineState::StepInProgress | MachineState::Fatal) {
+    if matches!(
+        machine,
+        MachineState::StepInProgress | MachineState::Fatal | MachineState::IntermediateUpdate
+    ) {
         return Err(DecodeError(format!(
             "calling-sequence state {} cannot be stored in an FMU state",
             machine.name()

@@ -3,6 +3,7 @@
 //! arguments are checked and converted in `exports` before they get here.
 
 use super::logging::{LogCategory, Logger};
+pub use super::state_machine::Interface;
 use super::state_machine::MachineState;
 use super::status::Status;
 use super::variables::{
@@ -45,13 +46,6 @@ pub type Outcome<T = ()> = Result<T, Failure>;
 
 /// Relative mismatch allowed between `currentCommunicationPoint` and the FMU's time.
 const TIME_MATCH_TOLERANCE: f64 = 1e-9;
-
-/// Which FMI 2.0 interface an instance was instantiated for.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Interface {
-    CoSimulation,
-    ModelExchange,
-}
 
 /// Everything an FMU state holds: the instance without its logger. Plain data.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -113,6 +107,10 @@ impl Default for InstanceCore {
 pub struct Instance {
     pub logger: Logger,
     pub core: InstanceCore,
+    /// FMI 3.0 Co-Simulation instantiated with `eventModeUsed`: initialization ends
+    /// in event mode, and fmi3EnterEventMode is allowed from step mode. Fixed for
+    /// the instance (not part of an FMU state); false for FMI 2.0 and Model Exchange.
+    pub event_mode_used: bool,
 }
 
 fn name_of(vr: u32) -> String {
@@ -149,13 +147,13 @@ fn non_finite_output(o: &Outputs) -> Option<(&'static str, f64)> {
 
 /// Refuses a simulation whose outputs are not all finite: NaN never leaves the FMU as
 /// a valid result.
-fn check_outputs(sim: &Simulation, function: &str) -> Outcome {
+fn check_outputs(sim: &Simulation) -> Outcome {
     match non_finite_output(&sim.outputs()) {
         None => Ok(()),
         Some((name, value)) => {
             let [x, v, _] = *sim.state();
             Err(Failure::error(format!(
-                "{function}: at t = {} s (x = {} m, v = {} m/s) the model is outside the \
+                "at t = {} s (x = {} m, v = {} m/s) the model is outside the \
                  range where it is defined: {name} = {value}",
                 format_real(sim.time()),
                 format_real(x),
@@ -166,11 +164,25 @@ fn check_outputs(sim: &Simulation, function: &str) -> Outcome {
 }
 
 impl Instance {
-    pub fn new(logger: Logger, interface: Interface) -> Self {
+    pub fn new(logger: Logger, interface: Interface, event_mode_used: bool) -> Self {
         Self {
             logger,
             core: InstanceCore::new(interface),
+            event_mode_used: event_mode_used && interface == Interface::CoSimulation,
         }
+    }
+
+    /// The gate's transition after a call that returned an error (a panic: `fatal`).
+    /// `fatal` is final.
+    pub fn enter_error(&mut self) {
+        if self.core.machine != MachineState::Fatal {
+            self.core.machine = MachineState::Error;
+        }
+    }
+
+    /// The gate's transition after a panic inside a call.
+    pub fn enter_fatal(&mut self) {
+        self.core.machine = MachineState::Fatal;
     }
 
     /// Logs a message under a debug category.
@@ -190,19 +202,19 @@ impl Instance {
             && !(t.is_finite() && t > 0.0 && t < 1.0)
         {
             return Err(Failure::error(format!(
-                "fmi2SetupExperiment: tolerance = {t} is out of range: 0 < tolerance < 1 is required"
+                "tolerance = {t} is out of range: 0 < tolerance < 1 is required"
             )));
         }
         if !start_time.is_finite() {
             return Err(Failure::error(format!(
-                "fmi2SetupExperiment: startTime = {start_time} must be finite"
+                "startTime = {start_time} must be finite"
             )));
         }
         if let Some(stop) = stop_time
             && !(stop.is_finite() && stop >= start_time)
         {
             return Err(Failure::error(format!(
-                "fmi2SetupExperiment: stopTime = {stop} must be finite and not before startTime = {start_time}"
+                "stopTime = {stop} must be finite and not before startTime = {start_time}"
             )));
         }
         let c = &mut self.core;
@@ -224,16 +236,19 @@ impl Instance {
     /// The simulation, built from the values set so far if it does not exist yet
     /// (initialization mode): this is where parameters are validated.
     #[inline]
-    fn simulation(&mut self, function: &str) -> Outcome<&mut Simulation> {
+    fn simulation(&mut self) -> Outcome<&mut Simulation> {
         if self.core.simulation.is_none() {
-            self.build_simulation(function)?;
+            self.build_simulation()?;
         }
         Ok(self.core.simulation.as_mut().expect("just built"))
     }
 
     /// Builds the simulation [`Self::simulation`] returns.
     #[inline(never)]
-    fn build_simulation(&mut self, function: &str) -> Outcome {
+    fn build_simulation(&mut self) -> Outcome {
+        // The calling-sequence table gives no Co-Simulation function to a Model
+        // Exchange instance, so none gets here.
+        debug_assert_eq!(self.core.interface, Interface::CoSimulation);
         let c = &mut self.core;
         {
             let p = &c.params;
@@ -249,9 +264,9 @@ impl Instance {
                     })
                     .map_err(|e| {
                         let text = explain(&e, [p.x_start, p.v_start], c.a_base);
-                        Failure::error(format!("{function}: {text}"))
+                        Failure::error(format!("{text}"))
                     })?;
-            check_outputs(&sim, function)?;
+            check_outputs(&sim)?;
             c.simulation = Some(sim);
         }
         Ok(())
@@ -259,14 +274,14 @@ impl Instance {
 
     /// The Model Exchange model, built from the values set so far if it does not
     /// exist yet (initialization mode): this is where parameters are validated.
-    pub fn model(&mut self, function: &str) -> Outcome<&mut ModelExchange> {
+    pub fn model(&mut self) -> Outcome<&mut ModelExchange> {
         let c = &mut self.core;
         if c.model_exchange.is_none() {
             let p = &c.params;
             let me =
                 ModelExchange::new(c.params, c.start_time, c.a_base, c.f_ext).map_err(|e| {
                     let text = explain(&e, [p.x_start, p.v_start], c.a_base);
-                    Failure::error(format!("{function}: {text}"))
+                    Failure::error(format!("{text}"))
                 })?;
             c.model_exchange = Some(me);
         }
@@ -274,24 +289,30 @@ impl Instance {
     }
 
     /// The outputs now, from whichever interface the instance runs.
-    pub fn outputs(&mut self, function: &str) -> Outcome<Outputs> {
+    pub fn outputs(&mut self) -> Outcome<Outputs> {
         match self.core.interface {
-            Interface::CoSimulation => Ok(self.simulation(function)?.outputs()),
-            Interface::ModelExchange => Ok(self.model(function)?.outputs()),
+            Interface::CoSimulation => Ok(self.simulation()?.outputs()),
+            Interface::ModelExchange => Ok(self.model()?.outputs()),
         }
     }
 
+    /// Ends initialization in step mode (Co-Simulation; FMI 3.0 with eventModeUsed:
+    /// in event mode) or event mode (Model Exchange).
     pub fn exit_initialization_mode(&mut self) -> Outcome {
         match self.core.interface {
             Interface::CoSimulation => {
-                self.simulation("fmi2ExitInitializationMode")?;
-                self.core.machine = MachineState::StepComplete;
+                self.simulation()?;
+                self.core.machine = if self.event_mode_used {
+                    MachineState::EventMode
+                } else {
+                    MachineState::StepComplete
+                };
             }
             Interface::ModelExchange => {
-                let me = self.model("fmi2ExitInitializationMode")?;
+                let me = self.model()?;
                 if let Some((name, value)) = non_finite_output(&me.outputs()) {
                     return Err(Failure::error(format!(
-                        "fmi2ExitInitializationMode: the model is outside the range where it \
+                        "the model is outside the range where it \
                          is defined at the start: {name} = {value}"
                     )));
                 }
@@ -314,16 +335,15 @@ impl Instance {
 
     /// The value reference's table row, checked against the type the call expects.
     fn variable(
-        function: &str,
         vr: u32,
         expected: fn(BaseType) -> bool,
         type_name: &str,
     ) -> Outcome<&'static variables::Variable> {
-        let v = lookup(vr)
-            .ok_or_else(|| Failure::error(format!("{function}: unknown value reference {vr}")))?;
+        let v =
+            lookup(vr).ok_or_else(|| Failure::error(format!("unknown value reference {vr}")))?;
         if !expected(v.base_type) {
             return Err(Failure::error(format!(
-                "{function}: variable {} (value reference {vr}) is not of type {type_name}",
+                "variable {} (value reference {vr}) is not of type {type_name}",
                 v.name
             )));
         }
@@ -353,7 +373,7 @@ impl Instance {
             // The check as `Self::variable` makes it, with its message built out of line.
             let v = match lookup(vr) {
                 Some(v) if v.base_type == BaseType::Real => v,
-                _ => return Err(not_a_real("fmi2GetReal", vr)),
+                _ => return Err(not_a_real(vr)),
             };
             *value = match v.causality {
                 Causality::Parameter => {
@@ -400,7 +420,7 @@ impl Instance {
                         _ => {
                             let o = match outputs {
                                 Some(o) => o,
-                                None => *outputs.insert(self.outputs("fmi2GetReal")?),
+                                None => *outputs.insert(self.outputs()?),
                             };
                             real_output(&o, v.var).expect("Real output")
                         }
@@ -411,11 +431,11 @@ impl Instance {
                         .iter()
                         .position(|&(_, der)| der == v.var)
                         .expect("the locals are the state derivatives");
-                    self.state_derivatives("fmi2GetReal")?[index]
+                    self.state_derivatives()?[index]
                 }
             };
             if !value.is_finite() {
-                return Err(not_finite("fmi2GetReal", v.name, *value));
+                return Err(not_finite(v.name, *value));
             }
         }
         Ok(())
@@ -431,10 +451,10 @@ impl Instance {
     pub fn get_integer(&mut self, vrs: &[u32], values: &mut [i32]) -> Outcome {
         let params = self.current_parameters();
         for (&vr, value) in vrs.iter().zip(values.iter_mut()) {
-            let v = Self::variable("fmi2GetInteger", vr, |t| t == BaseType::Integer, "Integer")?;
+            let v = Self::variable(vr, |t| t == BaseType::Integer, "Integer")?;
             *value = match v.causality {
                 Causality::Output => {
-                    let o = self.outputs("fmi2GetInteger")?;
+                    let o = self.outputs()?;
                     integer_output(&o, v.var).expect("Integer output")
                 }
                 _ => integer_parameter(&params, v.var).expect("Integer parameter"),
@@ -445,7 +465,7 @@ impl Instance {
 
     pub fn get_boolean(&mut self, vrs: &[u32], values: &mut [i32]) -> Outcome {
         for (&vr, value) in vrs.iter().zip(values.iter_mut()) {
-            let v = Self::variable("fmi2GetBoolean", vr, |t| t == BaseType::Boolean, "Boolean")?;
+            let v = Self::variable(vr, |t| t == BaseType::Boolean, "Boolean")?;
             *value = i32::from(match v.causality {
                 Causality::Parameter => {
                     variables::boolean_parameter(&self.current_parameters(), v.var)
@@ -453,7 +473,7 @@ impl Instance {
                 }
                 _ => {
                     debug_assert_eq!(v.var, Var::Stuck);
-                    self.outputs("fmi2GetBoolean")?.stuck
+                    self.outputs()?.stuck
                 }
             });
         }
@@ -461,11 +481,11 @@ impl Instance {
     }
 
     /// There are no String variables: any value reference is unknown.
-    pub fn get_or_set_string(&mut self, function: &str, vrs: &[u32]) -> Outcome {
+    pub fn get_or_set_string(&mut self, vrs: &[u32]) -> Outcome {
         match vrs.first() {
             None => Ok(()),
             Some(&vr) => Err(Failure::error(format!(
-                "{function}: there are no String variables; {} (value reference {vr}) is not one",
+                "there are no String variables; {} (value reference {vr}) is not one",
                 name_of(vr)
             ))),
         }
@@ -473,25 +493,25 @@ impl Instance {
 
     /// `dy/dt` of `[x, v, E_dissipated, x_base, v_base]` now: Model Exchange's
     /// derivatives, or in Co-Simulation those of the present state in the present mode.
-    fn state_derivatives(&mut self, function: &str) -> Outcome<[f64; ME_STATE_LEN]> {
+    fn state_derivatives(&mut self) -> Outcome<[f64; ME_STATE_LEN]> {
         match self.core.interface {
-            Interface::ModelExchange => Ok(self.model(function)?.derivatives()),
+            Interface::ModelExchange => Ok(self.model()?.derivatives()),
             Interface::CoSimulation => {
-                let rates = self.simulation(function)?.state_and_input_rates();
+                let rates = self.simulation()?.state_and_input_rates();
                 Ok(std::array::from_fn(|i| rates[i]))
             }
         }
     }
 
     /// Checks that `v` may be set now.
-    fn check_settable(&self, function: &str, v: &variables::Variable) -> Outcome {
+    fn check_settable(&self, v: &variables::Variable) -> Outcome {
         match v.causality {
             Causality::Output => Err(Failure::error(format!(
-                "{function}: variable {} is an output and cannot be set",
+                "variable {} is an output and cannot be set",
                 v.name
             ))),
             Causality::Local => Err(Failure::error(format!(
-                "{function}: variable {} is calculated by the model and cannot be set",
+                "variable {} is calculated by the model and cannot be set",
                 v.name
             ))),
             Causality::Parameter
@@ -501,7 +521,7 @@ impl Instance {
                 ) =>
             {
                 Err(Failure::error(format!(
-                    "{function}: variable {} is a fixed parameter and cannot be set after initialization",
+                    "variable {} is a fixed parameter and cannot be set after initialization",
                     v.name
                 )))
             }
@@ -512,11 +532,11 @@ impl Instance {
     /// Sets Real values: all are checked first, so a refused call changes nothing.
     pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Outcome {
         for (&vr, &value) in vrs.iter().zip(values) {
-            let v = Self::variable("fmi2SetReal", vr, |t| t == BaseType::Real, "Real")?;
-            self.check_settable("fmi2SetReal", v)?;
+            let v = Self::variable(vr, |t| t == BaseType::Real, "Real")?;
+            self.check_settable(v)?;
             if !value.is_finite() {
                 return Err(Failure::error(format!(
-                    "fmi2SetReal: {} = {value} is refused: values must be finite",
+                    "{} = {value} is refused: values must be finite",
                     v.name
                 )));
             }
@@ -557,7 +577,7 @@ impl Instance {
                     Input::BaseAcceleration => me.set_base_acceleration(value),
                     Input::ExternalForce => me.set_external_force(value),
                 }
-                .map_err(|e| Failure::error(format!("fmi2SetReal: {e}")))?;
+                .map_err(|e| Failure::error(format!("{e}")))?;
             }
             return Ok(());
         }
@@ -569,16 +589,13 @@ impl Instance {
             self.core.simulation = None;
             return Ok(());
         }
-        let sim = self.simulation("fmi2SetReal")?;
+        let sim = self.simulation()?;
         let time = sim.time();
         let switch = sim.set_input(input, value).map_err(|e| {
             // The simulation is unchanged: report the state it is in.
             let [x, v, _] = *sim.state();
             let text = explain(&e, [x, v], sim.base_acceleration());
-            Failure::error(format!(
-                "fmi2SetReal: {} = {value} is refused: {text}",
-                input.name()
-            ))
+            Failure::error(format!("{} = {value} is refused: {text}", input.name()))
         })?;
         self.log_switch(time, switch, || format!("{} = {value}", input.name()));
         Ok(())
@@ -608,26 +625,25 @@ impl Instance {
         orders: &[i32],
         values: &[f64],
     ) -> Outcome {
-        const F: &str = "fmi2SetRealInputDerivatives";
         // All are checked first, so that a refused call changes nothing.
         for ((&vr, &order), &value) in vrs.iter().zip(orders).zip(values) {
-            let v = Self::variable(F, vr, |t| t == BaseType::Real, "Real")?;
+            let v = Self::variable(vr, |t| t == BaseType::Real, "Real")?;
             if variables::input_of(v.var).is_none() {
                 return Err(Failure::error(format!(
-                    "{F}: {} is not an input: only a_base and F_ext take derivatives",
+                    "{} is not an input: only a_base and F_ext take derivatives",
                     v.name
                 )));
             }
             if !(1..=crate::simulation::MAX_INPUT_ORDER as i32).contains(&order) {
                 return Err(Failure::error(format!(
-                    "{F}: order {order} for {} is refused: orders 1 to {} are interpolated",
+                    "order {order} for {} is refused: orders 1 to {} are interpolated",
                     v.name,
                     crate::simulation::MAX_INPUT_ORDER
                 )));
             }
             if !value.is_finite() {
                 return Err(Failure::error(format!(
-                    "{F}: the derivative of order {order} of {} = {value} is refused: it must be finite",
+                    "the derivative of order {order} of {} = {value} is refused: it must be finite",
                     v.name
                 )));
             }
@@ -649,7 +665,7 @@ impl Instance {
             self.core.simulation = None;
             return Ok(());
         }
-        let sim = self.simulation(F)?;
+        let sim = self.simulation()?;
         let before = *sim;
         let time = sim.time();
         let mut switch = None;
@@ -658,7 +674,7 @@ impl Instance {
                 Ok(s) => switch = switch.or(s),
                 Err(e) => {
                     *sim = before;
-                    return Err(Failure::error(format!("{F}: {e}; nothing was changed")));
+                    return Err(Failure::error(format!("{e}; nothing was changed")));
                 }
             }
         }
@@ -676,27 +692,26 @@ impl Instance {
         orders: &[i32],
         values: &mut [f64],
     ) -> Outcome {
-        const F: &str = "fmi2GetRealOutputDerivatives";
         for (&vr, &order) in vrs.iter().zip(orders) {
-            let v = Self::variable(F, vr, |t| t == BaseType::Real, "Real")?;
+            let v = Self::variable(vr, |t| t == BaseType::Real, "Real")?;
             if v.causality != Causality::Output {
-                return Err(Failure::error(format!("{F}: {} is not an output", v.name)));
+                return Err(Failure::error(format!("{} is not an output", v.name)));
             }
             if order != 1 {
                 return Err(Failure::error(format!(
-                    "{F}: order {order} for {} is refused: maxOutputDerivativeOrder is 1",
+                    "order {order} for {} is refused: maxOutputDerivativeOrder is 1",
                     v.name
                 )));
             }
         }
-        let sim = self.simulation(F)?;
+        let sim = self.simulation()?;
         let (sensitivities, rates) = (sim.sensitivities(), sim.state_and_input_rates());
         for (&vr, value) in vrs.iter().zip(values.iter_mut()) {
             let v = lookup(vr).expect("checked");
             let row = variables::real_sensitivity(&sensitivities, v.var).expect("a Real output");
             *value = row.dot(&rates);
             if !value.is_finite() {
-                return Err(not_finite(F, v.name, *value));
+                return Err(not_finite(v.name, *value));
             }
         }
         Ok(())
@@ -705,11 +720,11 @@ impl Instance {
     pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Outcome {
         let mut params = self.core.params;
         for (&vr, &value) in vrs.iter().zip(values) {
-            let v = Self::variable("fmi2SetInteger", vr, |t| t == BaseType::Integer, "Integer")?;
-            self.check_settable("fmi2SetInteger", v)?;
+            let v = Self::variable(vr, |t| t == BaseType::Integer, "Integer")?;
+            self.check_settable(v)?;
             set_integer_parameter(&mut params, v.var, value).map_err(|allowed| {
                 Failure::error(format!(
-                    "fmi2SetInteger: {} = {value} is out of range: {allowed} is required",
+                    "{} = {value} is out of range: {allowed} is required",
                     v.name
                 ))
             })?;
@@ -724,8 +739,8 @@ impl Instance {
 
     pub fn set_boolean(&mut self, vrs: &[u32], values: &[i32]) -> Outcome {
         for &vr in vrs {
-            let v = Self::variable("fmi2SetBoolean", vr, |t| t == BaseType::Boolean, "Boolean")?;
-            self.check_settable("fmi2SetBoolean", v)?;
+            let v = Self::variable(vr, |t| t == BaseType::Boolean, "Boolean")?;
+            self.check_settable(v)?;
         }
         for (&vr, &value) in vrs.iter().zip(values) {
             let v = lookup(vr).expect("checked");
@@ -739,11 +754,11 @@ impl Instance {
 
     /// Advances from `current` by `step` to exactly `current + step`.
     #[inline(always)]
-    pub fn do_step(&mut self, current: f64, step: f64) -> Outcome {
-        if self.usual_step(current, step) {
+    pub fn do_step(&mut self, function: &str, current: f64, step: f64) -> Outcome {
+        if self.usual_step(function, current, step) {
             return Ok(());
         }
-        self.do_step_in_general(current, step)
+        self.do_step_in_general(function, current, step)
     }
 
     /// The common case of a step (fmi2DoStep's and fmi3DoStep's): one begin_step
@@ -751,11 +766,11 @@ impl Instance {
     /// step_to does it, without events. `false`, with nothing changed, otherwise: the
     /// caller then takes the general path, which also answers every refusal.
     #[inline(always)]
-    pub fn usual_step(&mut self, current: f64, step: f64) -> bool {
+    pub fn usual_step(&mut self, function: &str, current: f64, step: f64) -> bool {
         if let Some(sim) = self.core.simulation.as_ref()
             && let Some(target) = usual_step_end(sim.time(), current, step, self.core.stop_time)
         {
-            self.step_within_the_integrator_step(target)
+            self.step_within_the_integrator_step(function, target)
         } else {
             false
         }
@@ -763,9 +778,9 @@ impl Instance {
 
     /// [`Self::do_step`] of any step, and of any refusal.
     #[inline(never)]
-    fn do_step_in_general(&mut self, current: f64, step: f64) -> Outcome {
+    fn do_step_in_general(&mut self, function: &str, current: f64, step: f64) -> Outcome {
         self.begin_step(current, step)
-            .and_then(|target| self.step_to(target, false))
+            .and_then(|target| self.step_to(function, target, false))
             .map(|_| ())
     }
 
@@ -776,20 +791,25 @@ impl Instance {
             return Err(step_size_refused(step));
         }
         let stop_time = self.core.stop_time;
-        let now = self.simulation("fmi2DoStep")?.time();
+        let now = self.simulation()?.time();
         step_end(now, current, step, stop_time).map_err(|refusal| refusal.failure())
     }
 
     /// The body of a step checked by [`Self::begin_step`]: advances to `target`, or with
     /// `stop_at_event` to the first event before it (FMI 3.0's early return).
-    pub fn step_to(&mut self, target: f64, stop_at_event: bool) -> Outcome<StepEnd> {
-        if self.step_within_the_integrator_step(target) {
+    pub fn step_to(
+        &mut self,
+        function: &str,
+        target: f64,
+        stop_at_event: bool,
+    ) -> Outcome<StepEnd> {
+        if self.step_within_the_integrator_step(function, target) {
             return Ok(StepEnd {
                 early: false,
                 events: 0,
             });
         }
-        self.step_to_in_general(target, stop_at_event)
+        self.step_to_in_general(function, target, stop_at_event)
     }
 
     /// [`Self::step_to`] in the common case: the target is inside the integrator's
@@ -797,7 +817,7 @@ impl Instance {
     /// output alone, as the general path would do it. `false`, with nothing changed,
     /// in any other case.
     #[inline(always)]
-    fn step_within_the_integrator_step(&mut self, target: f64) -> bool {
+    fn step_within_the_integrator_step(&mut self, function: &str, target: f64) -> bool {
         let Some(sim) = self.core.simulation.as_mut() else {
             return false;
         };
@@ -806,16 +826,21 @@ impl Instance {
         }
         self.core.last_successful_time = target;
         self.core.terminate_requested = false;
-        self.warn_once_outside_the_valid_range("fmi2DoStep");
+        self.warn_once_outside_the_valid_range(function);
         true
     }
 
     /// [`Self::step_to`] of any step: integrator steps, events, interpolated inputs.
     #[inline(never)]
-    fn step_to_in_general(&mut self, target: f64, stop_at_event: bool) -> Outcome<StepEnd> {
+    fn step_to_in_general(
+        &mut self,
+        function: &str,
+        target: f64,
+        stop_at_event: bool,
+    ) -> Outcome<StepEnd> {
         let logger_events = self.logger.is_enabled(LogCategory::Events);
         if self.core.simulation.is_none() {
-            self.simulation("fmi2DoStep")?;
+            self.simulation()?;
         }
         let sim = self.core.simulation.as_mut().expect("built above");
         let logger = &self.logger;
@@ -847,7 +872,7 @@ impl Instance {
             Ok(early) => {
                 c.last_successful_time = reached;
                 c.terminate_requested = false;
-                self.warn_once_outside_the_valid_range("fmi2DoStep");
+                self.warn_once_outside_the_valid_range(function);
                 Ok(StepEnd { early, events })
             }
             // fmi2Discard: the step got as far as `reached`. Past a used-up step budget
@@ -861,7 +886,7 @@ impl Instance {
                 c.machine = MachineState::StepFailed;
                 c.terminate_requested = !matches!(e, SimulationError::TooManySteps { .. });
                 Err(Failure::discard(format!(
-                    "fmi2DoStep: {e}; the step ended early at t = {reached} s"
+                    "{e}; the step ended early at t = {reached} s"
                 )))
             }
             Err(e) => {
@@ -869,10 +894,7 @@ impl Instance {
                 let sim = c.simulation.as_ref().expect("stepped above");
                 let [x, v, _] = *sim.state();
                 let a_base = sim.base_acceleration();
-                Err(Failure::error(format!(
-                    "fmi2DoStep: {}",
-                    explain(&e, [x, v], a_base)
-                )))
+                Err(Failure::error(explain(&e, [x, v], a_base)))
             }
         }
     }
@@ -955,10 +977,10 @@ impl StepRefusal {
         match self {
             Self::StepSize { step } => step_size_refused(step),
             Self::CommunicationPoint { now, current } => Failure::error(format!(
-                "fmi2DoStep: expected currentCommunicationPoint = {now} but was {current}"
+                "expected currentCommunicationPoint = {now} but was {current}"
             )),
             Self::PastTheStopTime { target, stop } => Failure::error(format!(
-                "fmi2DoStep: a step to t = {target} s goes past the stop time {stop} s"
+                "a step to t = {target} s goes past the stop time {stop} s"
             )),
         }
     }
@@ -968,7 +990,7 @@ impl StepRefusal {
 #[inline(never)]
 fn step_size_refused(step: f64) -> Failure {
     Failure::error(format!(
-        "fmi2DoStep: communicationStepSize = {step} must be positive and finite"
+        "communicationStepSize = {step} must be positive and finite"
     ))
 }
 
@@ -1013,8 +1035,8 @@ fn step_end(now: f64, current: f64, step: f64, stop_time: Option<f64>) -> Result
 /// The failure of a value reference that is unknown or not a Real.
 #[cold]
 #[inline(never)]
-fn not_a_real(function: &str, vr: u32) -> Failure {
-    match Instance::variable(function, vr, |t| t == BaseType::Real, "Real") {
+fn not_a_real(vr: u32) -> Failure {
+    match Instance::variable(vr, |t| t == BaseType::Real, "Real") {
         Err(failure) => failure,
         Ok(_) => unreachable!("value reference {vr} is a Real"),
     }
@@ -1022,9 +1044,9 @@ fn not_a_real(function: &str, vr: u32) -> Failure {
 
 #[cold]
 #[inline(never)]
-fn not_finite(function: &str, name: &str, value: f64) -> Failure {
+fn not_finite(name: &str, value: f64) -> Failure {
     Failure::error(format!(
-        "{function}: {name} = {value} is not finite: the model is outside the range \
+        "{name} = {value} is not finite: the model is outside the range \
          where it is defined"
     ))
 }
@@ -1072,11 +1094,10 @@ impl Instance {
         dv_known: &[f64],
         dv_unknown: &mut [f64],
     ) -> Outcome {
-        const F: &str = "fmi2GetDirectionalDerivative";
         let mut columns = [0usize; crate::simulation::column::COUNT];
         let mut seed = crate::simulation::Sensitivity::zeros();
         for (i, &vr) in knowns.iter().enumerate() {
-            let v = Self::variable(F, vr, |t| t == BaseType::Real, "Real")?;
+            let v = Self::variable(vr, |t| t == BaseType::Real, "Real")?;
             let column = variables::known_column(v.var)
                 .filter(|_| {
                     variables::input_of(v.var).is_some()
@@ -1084,7 +1105,7 @@ impl Instance {
                 })
                 .ok_or_else(|| {
                     Failure::error(format!(
-                        "{F}: {} is not a known: the knowns are a_base and F_ext{}",
+                        "{} is not a known: the knowns are a_base and F_ext{}",
                         v.name,
                         if self.core.interface == Interface::ModelExchange {
                             " and the continuous states x, v, E_dissipated, x_base, v_base"
@@ -1095,32 +1116,32 @@ impl Instance {
                 })?;
             if !dv_known[i].is_finite() {
                 return Err(Failure::error(format!(
-                    "{F}: dvKnown[{i}] = {} is not finite",
+                    "dvKnown[{i}] = {} is not finite",
                     dv_known[i]
                 )));
             }
             columns[column] += 1;
             if columns[column] > 1 {
-                return Err(Failure::error(format!("{F}: {} is listed twice", v.name)));
+                return Err(Failure::error(format!("{} is listed twice", v.name)));
             }
             seed[column] = dv_known[i];
         }
         let sensitivities = match self.core.interface {
-            Interface::CoSimulation => self.simulation(F)?.sensitivities(),
-            Interface::ModelExchange => self.model(F)?.sensitivities(),
+            Interface::CoSimulation => self.simulation()?.sensitivities(),
+            Interface::ModelExchange => self.model()?.sensitivities(),
         };
         for (&vr, out) in unknowns.iter().zip(dv_unknown.iter_mut()) {
-            let v = Self::variable(F, vr, |t| t == BaseType::Real, "Real")?;
+            let v = Self::variable(vr, |t| t == BaseType::Real, "Real")?;
             let row = variables::real_sensitivity(&sensitivities, v.var).ok_or_else(|| {
                 Failure::error(format!(
-                    "{F}: {} is not an unknown: the unknowns are Real outputs and state derivatives",
+                    "{} is not an unknown: the unknowns are Real outputs and state derivatives",
                     v.name
                 ))
             })?;
             let value = row.dot(&seed);
             if !value.is_finite() {
                 return Err(Failure::error(format!(
-                    "{F}: the derivative of {} is not finite here",
+                    "the derivative of {} is not finite here",
                     v.name
                 )));
             }
@@ -1191,72 +1212,51 @@ pub struct EventInfo {
 
 /// Model Exchange.
 impl Instance {
-    /// Refuses a Model Exchange function on a Co-Simulation instance (where the state
-    /// table alone would allow it: in initialization mode, terminated or error).
-    fn model_exchange_only(&self, function: &str) -> Outcome {
-        match self.core.interface {
-            Interface::ModelExchange => Ok(()),
-            Interface::CoSimulation => Err(Failure::error(format!(
-                "{function}: this instance was instantiated for Co-Simulation; the function \
-                 belongs to Model Exchange"
-            ))),
-        }
-    }
-
     /// Checks that the host's array has the length the model's vector has.
-    fn check_length(function: &str, what: &str, got: usize, expected: usize) -> Outcome {
+    fn check_length(what: &str, got: usize, expected: usize) -> Outcome {
         if got == expected {
             Ok(())
         } else {
             Err(Failure::error(format!(
-                "{function}: {what} = {got}, but this model has {expected}"
+                "{what} = {got}, but this model has {expected}"
             )))
         }
     }
 
     pub fn set_time(&mut self, t: f64) -> Outcome {
-        self.model_exchange_only("fmi2SetTime")?;
-        self.model("fmi2SetTime")?
+        self.model()?
             .set_time(t)
-            .map_err(|e| Failure::error(format!("fmi2SetTime: {e}")))
+            .map_err(|e| Failure::error(format!("{e}")))
     }
 
     pub fn set_continuous_states(&mut self, x: &[f64]) -> Outcome {
-        const F: &str = "fmi2SetContinuousStates";
-        self.model_exchange_only(F)?;
-        Self::check_length(F, "nx", x.len(), STATES.len())?;
+        Self::check_length("nx", x.len(), STATES.len())?;
         let y = std::array::from_fn(|i| x[i]);
-        self.model(F)?
+        self.model()?
             .set_state(y)
-            .map_err(|e| Failure::error(format!("{F}: {e}; the state is kept")))
+            .map_err(|e| Failure::error(format!("{e}; the state is kept")))
     }
 
     pub fn get_continuous_states(&mut self, x: &mut [f64]) -> Outcome {
-        const F: &str = "fmi2GetContinuousStates";
-        self.model_exchange_only(F)?;
-        Self::check_length(F, "nx", x.len(), STATES.len())?;
-        x.copy_from_slice(&self.model(F)?.state());
+        Self::check_length("nx", x.len(), STATES.len())?;
+        x.copy_from_slice(&self.model()?.state());
         Ok(())
     }
 
     pub fn get_nominals_of_continuous_states(&mut self, x: &mut [f64]) -> Outcome {
-        const F: &str = "fmi2GetNominalsOfContinuousStates";
-        self.model_exchange_only(F)?;
-        Self::check_length(F, "nx", x.len(), STATES.len())?;
+        Self::check_length("nx", x.len(), STATES.len())?;
         x.copy_from_slice(&crate::simulation::model_exchange::NOMINALS);
         Ok(())
     }
 
     pub fn get_derivatives(&mut self, dx: &mut [f64]) -> Outcome {
-        const F: &str = "fmi2GetDerivatives";
-        self.model_exchange_only(F)?;
-        Self::check_length(F, "nx", dx.len(), STATES.len())?;
-        let me = self.model(F)?;
+        Self::check_length("nx", dx.len(), STATES.len())?;
+        let me = self.model()?;
         let d = me.derivatives();
         if let Some(i) = d.iter().position(|v| !v.is_finite()) {
             let [x, v, ..] = me.state();
             return Err(Failure::error(format!(
-                "{F}: der({}) = {} at x = {} m, v = {} m/s: the model is not defined there",
+                "der({}) = {} at x = {} m, v = {} m/s: the model is not defined there",
                 variables::VARIABLES
                     .iter()
                     .find(|var| var.var == STATES[i].0)
@@ -1271,33 +1271,79 @@ impl Instance {
     }
 
     pub fn get_event_indicators(&mut self, z: &mut [f64]) -> Outcome {
-        const F: &str = "fmi2GetEventIndicators";
-        self.model_exchange_only(F)?;
-        Self::check_length(F, "ni", z.len(), EVENT_INDICATORS)?;
-        let me = self.model(F)?;
-        let values = me.event_indicators();
-        if let Some(i) = values.iter().position(|v| !v.is_finite()) {
-            return Err(Failure::error(format!(
-                "{F}: indicator {i} = {} is not finite: the model is not defined at this state",
-                values[i]
-            )));
-        }
-        z.copy_from_slice(&values);
+        Self::check_length("ni", z.len(), EVENT_INDICATORS)?;
+        z.copy_from_slice(&self.event_indicator_values()?);
         Ok(())
     }
 
+    /// The event indicators as FMI 3.0's Float64 variables `event_indicator_0..4`
+    /// show them, in either interface: Model Exchange's, relative to the discrete
+    /// state the importer's event updates froze; in Co-Simulation those of the run's
+    /// own discrete state (`Simulation::event_indicators`: the FMU has handled every
+    /// event up to now, so each is the distance to the next switch of its kind).
+    pub fn event_indicator_values(&mut self) -> Outcome<[f64; EVENT_INDICATORS]> {
+        let values = match self.core.interface {
+            Interface::ModelExchange => self.model()?.event_indicators(),
+            Interface::CoSimulation => self.simulation()?.event_indicators(),
+        };
+        if let Some(i) = values.iter().position(|v| !v.is_finite()) {
+            return Err(Failure::error(format!(
+                "indicator {i} = {} is not finite: the model is not defined at this state",
+                values[i]
+            )));
+        }
+        Ok(values)
+    }
+
+    /// fmi2EnterEventMode, fmi3EnterEventMode: Model Exchange notes the point the
+    /// importer stopped at; FMI 3.0 Co-Simulation needs eventModeUsed (an
+    /// instantiation option, not a calling-sequence state).
     pub fn enter_event_mode(&mut self) -> Outcome {
-        self.model_exchange_only("fmi2EnterEventMode")?;
-        self.model("fmi2EnterEventMode")?.enter_event_mode();
+        match self.core.interface {
+            Interface::ModelExchange => self.model()?.enter_event_mode(),
+            Interface::CoSimulation if self.event_mode_used => {}
+            Interface::CoSimulation => {
+                return Err(Failure::error(
+                    "the instance was instantiated with eventModeUsed = false",
+                ));
+            }
+        }
         self.core.machine = MachineState::EventMode;
         Ok(())
     }
 
+    /// fmi3EnterStepMode: from Co-Simulation's event mode back to step mode.
+    pub fn enter_step_mode(&mut self) -> Outcome {
+        self.core.machine = MachineState::StepComplete;
+        Ok(())
+    }
+
+    /// FMI 3.0 Co-Simulation: the FMU is about to call the importer's
+    /// intermediate-update callback from inside fmi3DoStep.
+    pub fn begin_intermediate_update(&mut self) {
+        self.core.machine = MachineState::IntermediateUpdate;
+    }
+
+    /// The callback returned: back in step mode, unless a call inside it was an error
+    /// (then the state it left stays). Whether the step may go on.
+    pub fn end_intermediate_update(&mut self) -> bool {
+        if self.core.machine == MachineState::IntermediateUpdate {
+            self.core.machine = MachineState::StepComplete;
+        }
+        self.core.machine == MachineState::StepComplete
+    }
+
+    /// fmi2NewDiscreteStates, fmi3UpdateDiscreteStates. In FMI 3.0 Co-Simulation's
+    /// event mode there is nothing to update: the step handled its events, and an
+    /// input set in event mode was applied when it was set.
     pub fn new_discrete_states(&mut self) -> Outcome<EventInfo> {
-        const F: &str = "fmi2NewDiscreteStates";
-        self.model_exchange_only(F)?;
+        if self.core.interface == Interface::CoSimulation {
+            return Ok(EventInfo {
+                values_of_continuous_states_changed: false,
+            });
+        }
         let logging = self.logger.is_enabled(LogCategory::Events);
-        let me = self.model(F)?;
+        let me = self.model()?;
         let mode_before = me.mode();
         let (update, changed) = me.new_discrete_states();
         let (t, [x, v, ..], mode) = (me.time(), me.state(), me.mode());
@@ -1329,17 +1375,15 @@ impl Instance {
     }
 
     pub fn enter_continuous_time_mode(&mut self) -> Outcome {
-        self.model_exchange_only("fmi2EnterContinuousTimeMode")?;
         self.core.machine = MachineState::ContinuousTimeMode;
         Ok(())
     }
 
     /// Returns `enterEventMode`: never, the model has no step events (its events are
     /// all state events, seen by the indicators).
-    pub fn completed_integrator_step(&mut self) -> Outcome<bool> {
-        self.model_exchange_only("fmi2CompletedIntegratorStep")?;
-        self.model("fmi2CompletedIntegratorStep")?.completed_step();
-        self.warn_once_outside_the_valid_range("fmi2CompletedIntegratorStep");
+    pub fn completed_integrator_step(&mut self, function: &str) -> Outcome<bool> {
+        self.model()?.completed_step();
+        self.warn_once_outside_the_valid_range(function);
         Ok(false)
     }
 }
@@ -1353,7 +1397,7 @@ mod tests {
 
     fn initialized() -> Instance {
         let logger = Logger::new(None, std::ptr::null_mut(), c"fast_paths".into(), false);
-        let mut inst = Instance::new(logger, Interface::CoSimulation);
+        let mut inst = Instance::new(logger, Interface::CoSimulation, false);
         inst.setup_experiment(Some(1e-8), 0.0, Some(2.0)).unwrap();
         inst.enter_initialization_mode().unwrap();
         inst.exit_initialization_mode().unwrap();
@@ -1381,9 +1425,11 @@ mod tests {
             }) {
                 fast_steps += 1;
             }
-            fast.do_step(t, 1e-3).unwrap();
+            fast.do_step("fmi2DoStep", t, 1e-3).unwrap();
             let target = general.begin_step(t, 1e-3).unwrap();
-            general.step_to_in_general(target, false).unwrap();
+            general
+                .step_to_in_general("fmi2DoStep", target, false)
+                .unwrap();
             assert_eq!(fast.core, general.core, "after the step at t = {t}");
             let (mut a, mut b) = ([0.0; 6], [0.0; 6]);
             fast.get_real(&outputs, &mut a).unwrap();
@@ -1413,7 +1459,7 @@ mod tests {
     #[test]
     fn a_read_the_fast_path_does_not_serve_falls_back_to_the_general_one() {
         let mut inst = initialized();
-        inst.do_step(0.0, 1e-3).unwrap();
+        inst.do_step("fmi2DoStep", 0.0, 1e-3).unwrap();
         let vrs = [Var::X, Var::XMax, Var::ABody].map(value_reference_of);
         let mut values = [0.0; 3];
         inst.get_real(&vrs, &mut values).unwrap();
@@ -1421,6 +1467,7 @@ mod tests {
         assert_eq!(values, [o.x, o.x_max, o.a_body]);
         let unknown = [value_reference_of(Var::X), 9999];
         let failure = inst.get_real(&unknown, &mut values[..2]).unwrap_err();
-        assert_eq!(failure.message, "fmi2GetReal: unknown value reference 9999");
+        // The gate puts the function called in front of it.
+        assert_eq!(failure.message, "unknown value reference 9999");
     }
 }

@@ -153,9 +153,9 @@ impl Logger {
     }
 
     /// [`Logger::log`] of a message given as format arguments. It is formatted into a
-    /// buffer on the stack (for an FMI 3.0 host with its leading function name
-    /// renamed, [`super::fmi3::write_renamed`]), so that a message logged inside a
-    /// step allocates nothing in the FMU (the host's logger may still allocate).
+    /// buffer on the stack, so that a message logged inside a step allocates nothing
+    /// in the FMU (the host's logger may still allocate). Messages name the function
+    /// called as its caller passed it: nothing here rewrites them.
     pub fn log_args(&self, status: Status, category: LogCategory, args: std::fmt::Arguments) {
         if !self.is_enabled(category) {
             return;
@@ -176,14 +176,7 @@ impl Logger {
             ),
             Sink::Fmi3(callback, environment) => with_c_text(
                 |out| out.write_fmt(args),
-                |fmi2_text| {
-                    with_c_text(
-                        |out| {
-                            super::fmi3::write_renamed(out, fmi2_text.to_str().unwrap_or(""), None)
-                        },
-                        |text| call_fmi3(callback, environment, status, category, text),
-                    )
-                },
+                |text| call_fmi3(callback, environment, status, category, text),
             ),
         }
     }

@@ -15,6 +15,7 @@
 pub mod exports;
 pub mod fmi3;
 pub mod fmu_state;
+pub mod glue;
 pub mod instance;
 pub mod logging;
 pub mod model_description;

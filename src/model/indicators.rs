@@ -67,7 +67,9 @@ impl DiscreteState {
         Self::with_mode(p, mode, a_base, y)
     }
 
-    fn with_mode(p: &Parameters, mode: Mode, a_base: f64, y: &State) -> Self {
+    /// The discrete state of a body at `y` in `mode` (the piece it is in or moving
+    /// into, the sign its jerk is taking).
+    pub fn with_mode(p: &Parameters, mode: Mode, a_base: f64, y: &State) -> Self {
         let piece = friction_piece(p, y[X], mode.direction());
         Self {
             mode,

@@ -22,26 +22,24 @@
 #![allow(clippy::missing_safety_doc)] // one contract for all exports: see above
 #![allow(clippy::too_many_arguments)] // the signatures are the standard's
 
+use super::Extra;
 use super::model_description::instantiation_token;
-use super::state_machine::{Function, State};
-use super::{Extra, renamed};
 use crate::fmi::exports::{
-    c_str, deserialize_state, free_state, get_state, input_slice, output_slice, panic_text,
-    serialize_state, serialized_size, set_debug_logging, set_state,
+    deserialize_state, free_state, get_state, serialize_state, serialized_size, set_debug_logging,
+    set_state,
 };
+use crate::fmi::glue::{self, Host, c_str, input_slice, output_slice, panic_text};
 use crate::fmi::instance::{Failure, Instance, Interface, Outcome};
 use crate::fmi::logging::{LogCategory, Logger, log_to_fmi3};
-use crate::fmi::state_machine::MachineState;
+use crate::fmi::state_machine::{Function, Version};
 use crate::fmi::status::Status;
 use crate::fmi::variables::{STATES, lookup};
 use crate::model::indicators::EVENT_INDICATORS;
 use fmi_sys::fmi3::*;
-use std::ffi::{CStr, CString, c_char};
+use std::ffi::c_char;
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
-const OK: fmi3Status = fmi3Status_fmi3OK;
 const ERROR: fmi3Status = fmi3Status_fmi3Error;
-const FATAL: fmi3Status = fmi3Status_fmi3Fatal;
 
 /// The signature of every export, checked at compile time against fmi-sys's
 /// `fmi3<Name>TYPE` (bindgen of the standard's fmi3FunctionTypes.h).
@@ -128,39 +126,33 @@ check_signatures!(
     fmi3ActivateModelPartition: fmi3ActivateModelPartitionTYPE,
 );
 
-/// An FMI 3.0 instance: the shared [`Instance`] and what FMI 3.0 adds to it at
-/// instantiation (Co-Simulation's event mode, early return and intermediate update).
-/// An FMU state copies only the shared core: these are fixed for the instance.
+/// An FMI 3.0 instance: the shared [`Instance`] and what FMI 3.0 Co-Simulation adds
+/// to it at instantiation (early return and the intermediate-update callback; event
+/// mode is the instance's own). An FMU state copies only the shared core: these are
+/// fixed for the instance.
 #[derive(Debug)]
 pub struct Fmi3Instance {
     pub inner: Instance,
-    event_mode_used: bool,
     early_return_allowed: bool,
     intermediate_update: fmi3IntermediateUpdateCallback,
     environment: fmi3InstanceEnvironment,
-    /// Inside the importer's `intermediateUpdate` callback (Intermediate Update Mode).
-    in_intermediate_update: bool,
+}
+
+impl Host for Fmi3Instance {
+    const VERSION: Version = Version::Fmi3;
+
+    #[inline(always)]
+    fn instance(&self) -> &Instance {
+        &self.inner
+    }
+
+    #[inline(always)]
+    fn instance_mut(&mut self) -> &mut Instance {
+        &mut self.inner
+    }
 }
 
 impl Fmi3Instance {
-    fn state(&self) -> State {
-        if self.in_intermediate_update {
-            State::IntermediateUpdate
-        } else {
-            State::Machine(self.inner.core.machine)
-        }
-    }
-
-    fn co_simulation_only(&self, function: &str) -> Outcome {
-        match self.inner.core.interface {
-            Interface::CoSimulation => Ok(()),
-            Interface::ModelExchange => Err(Failure::error(format!(
-                "{function}: this instance was instantiated for Model Exchange; the function \
-                 belongs to Co-Simulation"
-            ))),
-        }
-    }
-
     /// The value of `time`: the simulation's (or model's) time, the start time before
     /// either exists.
     fn time(&self) -> f64 {
@@ -173,100 +165,33 @@ impl Fmi3Instance {
     }
 }
 
-/// As the FMI 2.0 `with_instance`: runs `body` on the instance behind `c` if
-/// `function` may be called now, logs any failure, moves to `error` on fmi3Error and
-/// to `fatal` on a panic. Everything after the NULL check runs inside `catch_unwind`.
+/// The gate of every FMI 3.0 function with an instance ([`glue::with_instance`]),
+/// its status as an `fmi3Status`.
+#[inline(always)]
 fn with_instance(
     c: fmi3Instance,
     function: Function,
     name: &str,
     body: impl FnOnce(&mut Fmi3Instance) -> Outcome,
 ) -> fmi3Status {
-    if c.is_null() {
-        return ERROR;
-    }
-    // SAFETY: a non-NULL fmi3Instance is, by the FMI contract, a pointer this library
-    // returned from fmi3Instantiate* and has not freed; the host calls one instance
-    // from one thread at a time, and no other reference to it is live (the
-    // intermediate-update callback is called only between two `with_instance` calls).
-    let instance = unsafe { &mut *c.cast::<Fmi3Instance>() };
-    match catch_unwind(AssertUnwindSafe(|| {
-        checked_call(instance, function, name, body)
-    })) {
-        Ok(status) => status,
-        Err(payload) => {
-            instance.inner.core.machine = MachineState::Fatal;
-            instance.in_intermediate_update = false;
-            let _ = catch_unwind(AssertUnwindSafe(|| {
-                instance.inner.logger.log(
-                    Status::Fatal,
-                    LogCategory::StatusFatal,
-                    &format!("{name}: internal error: {}", panic_text(&*payload)),
-                );
-            }));
-            FATAL
-        }
-    }
+    glue::with_instance::<Fmi3Instance>(c, function, name, body).fmi3()
 }
 
-fn checked_call(
-    instance: &mut Fmi3Instance,
-    function: Function,
-    name: &str,
-    body: impl FnOnce(&mut Fmi3Instance) -> Outcome,
-) -> fmi3Status {
-    let state = instance.state();
-    if !function.is_allowed_in(state) {
-        instance.inner.logger.log(
-            Status::Error,
-            LogCategory::StatusError,
-            &format!("{name}: illegal call in state {}", state.name()),
-        );
-        if state != State::Machine(MachineState::Fatal) {
-            instance.inner.core.machine = MachineState::Error;
-        }
-        return ERROR;
-    }
-    instance
-        .inner
-        .log_debug(LogCategory::Calls, || name.to_owned());
-    match body(instance) {
-        Ok(()) => OK,
-        Err(Failure { status, message }) => {
-            let category = match status {
-                Status::Warning | Status::Discard => LogCategory::StatusWarning,
-                _ => LogCategory::StatusError,
-            };
-            instance
-                .inner
-                .logger
-                .log(status, category, &renamed(&message, Some(name)));
-            if status == Status::Error {
-                instance.inner.core.machine = MachineState::Error;
-            }
-            status.fmi3()
-        }
-    }
-}
-
-/// A non-NULL output pointer, or an error naming it.
-fn out_ptr<'a, T>(p: *mut T, function: &str, what: &str) -> Outcome<&'a mut T> {
-    if p.is_null() {
-        return Err(Failure::error(format!("{function}: {what} is NULL")));
-    }
-    // SAFETY: non-NULL; by the FMI contract an output argument points to writable
-    // memory of its type that nothing else refers to during the call.
-    Ok(unsafe { &mut *p })
+/// A non-NULL output pointer, or an error naming it ([`glue::out_ptr`]).
+fn out_ptr<'a, T>(p: *mut T, what: &str) -> Outcome<&'a mut T> {
+    // SAFETY: by the FMI contract an output argument is NULL (refused) or points to
+    // writable memory of its type that nothing else refers to during the call.
+    unsafe { glue::out_ptr(p, what) }
 }
 
 /// FMI 3.0 passes the number of values besides the number of value references
 /// (arrays may have several values per reference); this FMU has scalars only.
-fn check_counts(function: &str, n_value_references: usize, n_values: usize) -> Outcome {
+fn check_counts(n_value_references: usize, n_values: usize) -> Outcome {
     if n_values == n_value_references {
         Ok(())
     } else {
         Err(Failure::error(format!(
-            "{function}: nValues = {n_values}, but the {n_value_references} value references \
+            "nValues = {n_values}, but the {n_value_references} value references \
              are all scalars: nValues must equal nValueReferences"
         )))
     }
@@ -300,63 +225,52 @@ fn instantiate(
     interface: Interface,
     cs: CoSimulationOptions,
 ) -> Option<Box<Fmi3Instance>> {
-    let fail = |message: String| {
-        log_to_fmi3(
-            log_message,
-            environment,
-            Status::Error,
-            LogCategory::StatusError,
-            &message,
-        );
-        None
-    };
-    // SAFETY: non-NULL strings from the host are NUL-terminated.
-    let name = match unsafe { c_str(instance_name) } {
-        Some(n) if !n.is_empty() => n,
-        _ => return fail(format!("{function}: instanceName is NULL or empty")),
+    let checked = if cs.required_intermediate_variables > 0 {
+        Err(format!(
+            "nRequiredIntermediateVariables = {}, but no variable of this FMU is declared \
+             intermediateUpdate=\"true\"",
+            cs.required_intermediate_variables
+        ))
+    } else {
+        Ok(interface)
     };
     let expected = instantiation_token();
-    // SAFETY: as above.
-    match unsafe { c_str(token) }.map(CStr::to_bytes) {
-        Some(t) if t == expected.as_bytes() => {}
-        Some(t) => {
-            return fail(format!(
-                "{function}: wrong instantiationToken {:?}; this FMU is {expected}",
-                String::from_utf8_lossy(t)
-            ));
-        }
-        None => {
-            return fail(format!(
-                "{function}: instantiationToken is NULL; this FMU is {expected}"
-            ));
-        }
-    }
-    if cs.required_intermediate_variables > 0 {
-        return fail(format!(
-            "{function}: nRequiredIntermediateVariables = {}, but no variable of this FMU \
-             is declared intermediateUpdate=\"true\"",
-            cs.required_intermediate_variables
-        ));
-    }
-    let instance = Box::new(Fmi3Instance {
-        inner: Instance::new(
-            Logger::new_fmi3(log_message, environment, CString::from(name), logging_on),
-            interface,
-        ),
-        event_mode_used: cs.event_mode_used,
-        early_return_allowed: cs.early_return_allowed,
-        intermediate_update: cs.intermediate_update,
-        environment,
-        in_intermediate_update: false,
-    });
+    let inner = glue::instantiate(
+        glue::Instantiation {
+            function,
+            instance_name,
+            token,
+            token_argument: "instantiationToken",
+            token_name: "instantiationToken",
+            expected_token: &expected,
+            interface: checked,
+            logging_on,
+            event_mode_used: cs.event_mode_used,
+        },
+        |name| Logger::new_fmi3(log_message, environment, name, logging_on),
+        |_, message| {
+            log_to_fmi3(
+                log_message,
+                environment,
+                Status::Error,
+                LogCategory::StatusError,
+                message,
+            );
+        },
+    )?;
     // The FMU has no resources; the path is only reported.
-    // SAFETY: as above.
+    // SAFETY: non-NULL strings from the host are NUL-terminated.
     if let Some(path) = unsafe { c_str(resource_path) } {
-        instance.inner.log_debug(LogCategory::Calls, || {
+        inner.log_debug(LogCategory::Calls, || {
             format!("{function}: resources at {}", path.to_string_lossy())
         });
     }
-    Some(instance)
+    Some(Box::new(Fmi3Instance {
+        inner,
+        early_return_allowed: cs.early_return_allowed,
+        intermediate_update: cs.intermediate_update,
+        environment,
+    }))
 }
 
 /// Boxes a made instance for the host; NULL when instantiation failed or panicked.
@@ -481,25 +395,8 @@ pub unsafe extern "C" fn fmi3InstantiateScheduledExecution(
 
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi3FreeInstance(instance: fmi3Instance) {
-    if instance.is_null() {
-        return;
-    }
-    let _ = catch_unwind(|| {
-        // SAFETY: as in `with_instance`.
-        let inst = unsafe { &*instance.cast::<Fmi3Instance>() };
-        let state = inst.state();
-        if !Function::FreeInstance.is_allowed_in(state) {
-            inst.inner.logger.log(
-                Status::Error,
-                LogCategory::StatusError,
-                &format!("fmi3FreeInstance: illegal call in state {}", state.name()),
-            );
-            return;
-        }
-        // SAFETY: `instance` came from fmi3Instantiate* (Box::into_raw) and the host
-        // frees it once; after this call the host must not use it.
-        drop(unsafe { Box::from_raw(instance.cast::<Fmi3Instance>()) });
-    });
+    // SAFETY: `instance` is NULL or an instance from fmi3Instantiate*, freed once.
+    unsafe { glue::free_instance::<Fmi3Instance>(instance, "fmi3FreeInstance") }
 }
 
 // ---------------------------------------------------------------------------------
@@ -516,9 +413,9 @@ pub unsafe extern "C" fn fmi3SetDebugLogging(
     const F: &str = "fmi3SetDebugLogging";
     with_instance(instance, Function::SetDebugLogging, F, |inst| {
         // SAFETY: the host passes nCategories string pointers.
-        let names = unsafe { input_slice(categories, nCategories, F, "categories[]")? };
+        let names = unsafe { input_slice(categories, nCategories, "categories[]")? };
         // SAFETY: each entry is NULL or a NUL-terminated string.
-        unsafe { set_debug_logging(&mut inst.inner, loggingOn, names, F) }
+        unsafe { set_debug_logging(&mut inst.inner, loggingOn, names) }
     })
 }
 
@@ -552,32 +449,21 @@ pub unsafe extern "C" fn fmi3ExitInitializationMode(instance: fmi3Instance) -> f
         instance,
         Function::ExitInitializationMode,
         "fmi3ExitInitializationMode",
-        |inst| {
-            inst.inner.exit_initialization_mode()?;
-            // Co-Simulation with event mode: initialization ends in event mode too.
-            if inst.inner.core.interface == Interface::CoSimulation && inst.event_mode_used {
-                inst.inner.core.machine = MachineState::EventMode;
-            }
-            Ok(())
-        },
+        // Co-Simulation with eventModeUsed ends it in event mode (the instance knows).
+        |inst| inst.inner.exit_initialization_mode(),
     )
 }
 
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi3EnterEventMode(instance: fmi3Instance) -> fmi3Status {
-    const F: &str = "fmi3EnterEventMode";
-    with_instance(instance, Function::EnterEventMode, F, |inst| {
-        match inst.inner.core.interface {
-            Interface::ModelExchange => inst.inner.enter_event_mode(),
-            Interface::CoSimulation if inst.event_mode_used => {
-                inst.inner.core.machine = MachineState::EventMode;
-                Ok(())
-            }
-            Interface::CoSimulation => Err(Failure::error(format!(
-                "{F}: the instance was instantiated with eventModeUsed = false"
-            ))),
-        }
-    })
+    // Model Exchange from continuous-time mode; Co-Simulation from step mode, with
+    // eventModeUsed (the instance refuses it otherwise).
+    with_instance(
+        instance,
+        Function::Fmi3EnterEventMode,
+        "fmi3EnterEventMode",
+        |inst| inst.inner.enter_event_mode(),
+    )
 }
 
 #[unsafe(no_mangle)]
@@ -608,12 +494,12 @@ fn get_values<T>(
     nvalues: usize,
     get: impl FnOnce(&mut Fmi3Instance, &[u32], &mut [T]) -> Outcome,
 ) -> fmi3Status {
-    with_instance(c, Function::Get, name, |inst| {
-        check_counts(name, nvr, nvalues)?;
+    with_instance(c, Function::Fmi3Get, name, |inst| {
+        check_counts(nvr, nvalues)?;
         // SAFETY: the host passes nvr value references and room for nvr values.
-        let vrs = unsafe { input_slice(vr, nvr, name, "valueReferences[]")? };
+        let vrs = unsafe { input_slice(vr, nvr, "valueReferences[]")? };
         // SAFETY: as above.
-        let values = unsafe { output_slice(value, nvr, name, "values[]")? };
+        let values = unsafe { output_slice(value, nvr, "values[]")? };
         get(inst, vrs, values)
     })
 }
@@ -630,17 +516,18 @@ fn set_values<T>(
     set: impl FnOnce(&mut Fmi3Instance, &[u32], &[T]) -> Outcome,
 ) -> fmi3Status {
     with_instance(c, function, name, |inst| {
-        check_counts(name, nvr, nvalues)?;
+        check_counts(nvr, nvalues)?;
         // SAFETY: the host passes nvr value references and nvr values.
-        let vrs = unsafe { input_slice(vr, nvr, name, "valueReferences[]")? };
+        let vrs = unsafe { input_slice(vr, nvr, "valueReferences[]")? };
         // SAFETY: as above.
-        let values = unsafe { input_slice(value, nvr, name, "values[]")? };
+        let values = unsafe { input_slice(value, nvr, "values[]")? };
         set(inst, vrs, values)
     })
 }
 
 /// fmi3GetFloat64: the table's Reals through the instance (one call, so outputs are
-/// computed once), and FMI 3.0's `time` and event indicators.
+/// computed once), and FMI 3.0's `time` and event indicators (which a Co-Simulation
+/// instance shows too: `Instance::event_indicator_values`).
 fn get_float64(inst: &mut Fmi3Instance, vrs: &[u32], values: &mut [f64]) -> Outcome {
     if vrs.iter().all(|&vr| Extra::of(vr).is_none()) {
         return inst.inner.get_real(vrs, values);
@@ -649,11 +536,9 @@ fn get_float64(inst: &mut Fmi3Instance, vrs: &[u32], values: &mut [f64]) -> Outc
         match Extra::of(vr) {
             None => inst.inner.get_real(&[vr], std::slice::from_mut(value))?,
             Some(Extra::Time) => *value = inst.time(),
-            Some(Extra::Indicator(i)) => {
-                let mut z = [0.0; EVENT_INDICATORS];
-                inst.inner.get_event_indicators(&mut z)?;
-                *value = z[i];
-            }
+            // In either interface (FMI 3.0.2 section 4.2.1: in Step Mode
+            // fmi3Get{VariableType} returns values for all variables).
+            Some(Extra::Indicator(i)) => *value = inst.inner.event_indicator_values()?[i],
         }
     }
     Ok(())
@@ -743,7 +628,7 @@ pub unsafe extern "C" fn fmi3SetFloat64(
     const F: &str = "fmi3SetFloat64";
     set_values(
         instance,
-        Function::SetFloat64,
+        Function::SetReal,
         F,
         valueReferences,
         nValueReferences,
@@ -752,7 +637,7 @@ pub unsafe extern "C" fn fmi3SetFloat64(
         |inst, vrs, values| {
             if let Some(extra) = vrs.iter().find_map(|&vr| Extra::of(vr)) {
                 return Err(Failure::error(format!(
-                    "{F}: variable {} cannot be set: {}",
+                    "variable {} cannot be set: {}",
                     extra.name(),
                     match extra {
                         Extra::Time => "it is the independent variable",
@@ -808,7 +693,7 @@ pub unsafe extern "C" fn fmi3SetBoolean(
             for (&vr, &b) in vrs.iter().zip(bytes) {
                 if b > 1 {
                     return Err(Failure::error(format!(
-                        "{F}: value {b} for value reference {vr} is not a Boolean (0 or 1)"
+                        "value {b} for value reference {vr} is not a Boolean (0 or 1)"
                     )));
                 }
                 ints.push(i32::from(b));
@@ -828,7 +713,7 @@ fn no_variables_of(
 ) -> fmi3Status {
     with_instance(c, Function::Unsupported, name, |_| {
         // SAFETY: the host passes nvr value references.
-        let vrs = unsafe { input_slice(vr, nvr, name, "valueReferences[]")? };
+        let vrs = unsafe { input_slice(vr, nvr, "valueReferences[]")? };
         match vrs.first() {
             None => Ok(()),
             Some(&vr) => {
@@ -838,7 +723,7 @@ fn no_variables_of(
                     (None, None) => "it is unknown".to_owned(),
                 };
                 Err(Failure::error(format!(
-                    "{name}: this FMU has no {type_name} variables; value reference {vr}: {what}"
+                    "this FMU has no {type_name} variables; value reference {vr}: {what}"
                 )))
             }
         }
@@ -849,7 +734,7 @@ fn no_variables_of(
 /// declare), with the reason.
 fn unsupported(c: fmi3Instance, name: &str, why: &str) -> fmi3Status {
     with_instance(c, Function::Unsupported, name, |_| {
-        Err(Failure::error(format!("{name}: {why}")))
+        Err(Failure::error(format!("{why}")))
     })
 }
 
@@ -1115,19 +1000,17 @@ pub unsafe extern "C" fn fmi3GetOutputDerivatives(
 ) -> fmi3Status {
     const F: &str = "fmi3GetOutputDerivatives";
     with_instance(instance, Function::GetOutputDerivatives, F, |inst| {
-        inst.co_simulation_only(F)?;
         if nValues != nValueReferences {
             return Err(Failure::error(format!(
-                "{F}: nValues = {nValues}, but {nValueReferences} value references were given"
+                "nValues = {nValues}, but {nValueReferences} value references were given"
             )));
         }
         // SAFETY: the host passes nValueReferences elements in each array.
-        let vrs =
-            unsafe { input_slice(valueReferences, nValueReferences, F, "valueReferences[]")? };
+        let vrs = unsafe { input_slice(valueReferences, nValueReferences, "valueReferences[]")? };
         // SAFETY: as above.
-        let orders = unsafe { input_slice(orders, nValueReferences, F, "orders[]")? };
+        let orders = unsafe { input_slice(orders, nValueReferences, "orders[]")? };
         // SAFETY: as above; the values are written, not read.
-        let values = unsafe { output_slice(values, nValues, F, "values[]")? };
+        let values = unsafe { output_slice(values, nValues, "values[]")? };
         inst.inner.get_real_output_derivatives(vrs, orders, values)
     })
 }
@@ -1157,7 +1040,7 @@ pub unsafe extern "C" fn fmi3GetFMUState(
     const F: &str = "fmi3GetFMUState";
     // SAFETY: the host passes a valid slot (or NULL, refused).
     with_instance(instance, Function::FmuState, F, |inst| unsafe {
-        get_state(&inst.inner, FMUState, F)
+        get_state(&inst.inner, FMUState)
     })
 }
 
@@ -1169,7 +1052,7 @@ pub unsafe extern "C" fn fmi3SetFMUState(
     const F: &str = "fmi3SetFMUState";
     // SAFETY: the host passes a state from this FMU.
     with_instance(instance, Function::FmuState, F, |inst| unsafe {
-        set_state(&mut inst.inner, FMUState, F)
+        set_state(&mut inst.inner, FMUState)
     })
 }
 
@@ -1181,7 +1064,7 @@ pub unsafe extern "C" fn fmi3FreeFMUState(
     const F: &str = "fmi3FreeFMUState";
     // SAFETY: the host passes NULL or a slot holding NULL or a state from this FMU.
     with_instance(instance, Function::FmuState, F, |_| unsafe {
-        free_state(FMUState, F)
+        free_state(FMUState)
     })
 }
 
@@ -1194,7 +1077,7 @@ pub unsafe extern "C" fn fmi3SerializedFMUStateSize(
     const F: &str = "fmi3SerializedFMUStateSize";
     // SAFETY: the host passes a state from this FMU and a writable size.
     with_instance(instance, Function::FmuState, F, |_| unsafe {
-        serialized_size(FMUState, size, F)
+        serialized_size(FMUState, size)
     })
 }
 
@@ -1212,7 +1095,6 @@ pub unsafe extern "C" fn fmi3SerializeFMUState(
             FMUState,
             serializedState,
             size,
-            F,
             "fmi3SerializedFMUStateSize",
         )
     })
@@ -1228,7 +1110,7 @@ pub unsafe extern "C" fn fmi3DeserializeFMUState(
     const F: &str = "fmi3DeserializeFMUState";
     // SAFETY: the host passes `size` readable bytes and a valid slot.
     with_instance(instance, Function::FmuState, F, |_| unsafe {
-        deserialize_state(serializedState, size, FMUState, F)
+        deserialize_state(serializedState, size, FMUState)
     })
 }
 
@@ -1249,7 +1131,6 @@ struct DerivativeArgs<'a> {
 /// # Safety
 /// The pointers must be valid for their counts (FMI contract).
 unsafe fn derivative_args<'a>(
-    name: &str,
     unknowns: *const fmi3ValueReference,
     n_unknowns: usize,
     knowns: *const fmi3ValueReference,
@@ -1263,7 +1144,7 @@ unsafe fn derivative_args<'a>(
 ) -> Outcome<DerivativeArgs<'a>> {
     if n_seed != seed_len || n_sensitivity != sensitivity_len {
         return Err(Failure::error(format!(
-            "{name}: nSeed = {n_seed} and nSensitivity = {n_sensitivity}, but this FMU's \
+            "nSeed = {n_seed} and nSensitivity = {n_sensitivity}, but this FMU's \
              variables are scalars: nSeed must be {seed_of} = {seed_len} and nSensitivity \
              {sensitivity_of} = {sensitivity_len}"
         )));
@@ -1271,10 +1152,10 @@ unsafe fn derivative_args<'a>(
     // SAFETY: valid for their counts by the caller's contract.
     unsafe {
         Ok(DerivativeArgs {
-            unknowns: input_slice(unknowns, n_unknowns, name, "unknowns[]")?,
-            knowns: input_slice(knowns, n_knowns, name, "knowns[]")?,
-            seed: input_slice(seed, n_seed, name, "seed[]")?,
-            sensitivity: output_slice(sensitivity, n_sensitivity, name, "sensitivity[]")?,
+            unknowns: input_slice(unknowns, n_unknowns, "unknowns[]")?,
+            knowns: input_slice(knowns, n_knowns, "knowns[]")?,
+            seed: input_slice(seed, n_seed, "seed[]")?,
+            sensitivity: output_slice(sensitivity, n_sensitivity, "sensitivity[]")?,
         })
     }
 }
@@ -1296,7 +1177,6 @@ pub unsafe extern "C" fn fmi3GetDirectionalDerivative(
         // SAFETY: the host passes arrays of the counts given.
         let a = unsafe {
             derivative_args(
-                F,
                 unknowns,
                 nUnknowns,
                 knowns,
@@ -1333,7 +1213,6 @@ pub unsafe extern "C" fn fmi3GetAdjointDerivative(
         // SAFETY: the host passes arrays of the counts given.
         let a = unsafe {
             derivative_args(
-                F,
                 unknowns,
                 nUnknowns,
                 knowns,
@@ -1348,7 +1227,7 @@ pub unsafe extern "C" fn fmi3GetAdjointDerivative(
         };
         if let Some(i) = a.seed.iter().position(|s| !s.is_finite()) {
             return Err(Failure::error(format!(
-                "{F}: seed[{i}] = {} is not finite",
+                "seed[{i}] = {} is not finite",
                 a.seed[i]
             )));
         }
@@ -1377,7 +1256,7 @@ pub unsafe extern "C" fn fmi3EvaluateDiscreteStates(instance: fmi3Instance) -> f
     // Without clocks there is nothing to evaluate beyond fmi3UpdateDiscreteStates.
     with_instance(
         instance,
-        Function::EvaluateDiscreteStates,
+        Function::UpdateDiscreteStates,
         "fmi3EvaluateDiscreteStates",
         |_| Ok(()),
     )
@@ -1395,30 +1274,22 @@ pub unsafe extern "C" fn fmi3UpdateDiscreteStates(
 ) -> fmi3Status {
     const F: &str = "fmi3UpdateDiscreteStates";
     with_instance(instance, Function::UpdateDiscreteStates, F, |inst| {
-        let need_update = out_ptr(discreteStatesNeedUpdate, F, "discreteStatesNeedUpdate")?;
-        let terminate = out_ptr(terminateSimulation, F, "terminateSimulation")?;
+        let need_update = out_ptr(discreteStatesNeedUpdate, "discreteStatesNeedUpdate")?;
+        let terminate = out_ptr(terminateSimulation, "terminateSimulation")?;
         let nominals = out_ptr(
             nominalsOfContinuousStatesChanged,
-            F,
             "nominalsOfContinuousStatesChanged",
         )?;
         let values = out_ptr(
             valuesOfContinuousStatesChanged,
-            F,
             "valuesOfContinuousStatesChanged",
         )?;
-        let time_defined = out_ptr(nextEventTimeDefined, F, "nextEventTimeDefined")?;
-        let next_time = out_ptr(nextEventTime, F, "nextEventTime")?;
-        // Co-Simulation: the step already handled its events (and a_base set in event
-        // mode was applied when it was set); nothing is left to update.
-        let changed = match inst.inner.core.interface {
-            Interface::ModelExchange => {
-                inst.inner
-                    .new_discrete_states()?
-                    .values_of_continuous_states_changed
-            }
-            Interface::CoSimulation => false,
-        };
+        let time_defined = out_ptr(nextEventTimeDefined, "nextEventTimeDefined")?;
+        let next_time = out_ptr(nextEventTime, "nextEventTime")?;
+        let changed = inst
+            .inner
+            .new_discrete_states()?
+            .values_of_continuous_states_changed;
         // One call settles the discrete state (the indicators' hysteresis: see
         // model::indicators), and the model has no time events.
         *need_update = false;
@@ -1454,9 +1325,9 @@ pub unsafe extern "C" fn fmi3CompletedIntegratorStep(
 ) -> fmi3Status {
     const F: &str = "fmi3CompletedIntegratorStep";
     with_instance(instance, Function::CompletedIntegratorStep, F, |inst| {
-        let enter = out_ptr(enterEventMode, F, "enterEventMode")?;
-        let terminate = out_ptr(terminateSimulation, F, "terminateSimulation")?;
-        *enter = inst.inner.completed_integrator_step()?;
+        let enter = out_ptr(enterEventMode, "enterEventMode")?;
+        let terminate = out_ptr(terminateSimulation, "terminateSimulation")?;
+        *enter = inst.inner.completed_integrator_step(F)?;
         *terminate = false;
         Ok(())
     })
@@ -1478,8 +1349,7 @@ pub unsafe extern "C" fn fmi3SetContinuousStates(
     const F: &str = "fmi3SetContinuousStates";
     with_instance(instance, Function::SetContinuousStates, F, |inst| {
         // SAFETY: the host passes nContinuousStates values.
-        let x =
-            unsafe { input_slice(continuousStates, nContinuousStates, F, "continuousStates[]")? };
+        let x = unsafe { input_slice(continuousStates, nContinuousStates, "continuousStates[]")? };
         inst.inner.set_continuous_states(x)
     })
 }
@@ -1496,7 +1366,7 @@ fn get_vector(
 ) -> fmi3Status {
     with_instance(c, function, name, |inst| {
         // SAFETY: the host passes room for n values.
-        let out = unsafe { output_slice(ptr, n, name, what)? };
+        let out = unsafe { output_slice(ptr, n, what)? };
         get(&mut inst.inner, out)
     })
 }
@@ -1509,7 +1379,7 @@ pub unsafe extern "C" fn fmi3GetContinuousStateDerivatives(
 ) -> fmi3Status {
     get_vector(
         instance,
-        Function::GetContinuousStateDerivatives,
+        Function::GetDerivatives,
         "fmi3GetContinuousStateDerivatives",
         "derivatives[]",
         derivatives,
@@ -1543,7 +1413,7 @@ pub unsafe extern "C" fn fmi3GetContinuousStates(
 ) -> fmi3Status {
     get_vector(
         instance,
-        Function::GetContinuousStates,
+        Function::GetEventIndicators,
         "fmi3GetContinuousStates",
         "continuousStates[]",
         continuousStates,
@@ -1571,7 +1441,7 @@ pub unsafe extern "C" fn fmi3GetNominalsOfContinuousStates(
 
 fn get_number(c: fmi3Instance, name: &str, out: *mut usize, n: usize) -> fmi3Status {
     with_instance(c, Function::GetNumberOf, name, |_| {
-        *out_ptr(out, name, "the count")? = n;
+        *out_ptr(out, "the count")? = n;
         Ok(())
     })
 }
@@ -1608,12 +1478,12 @@ pub unsafe extern "C" fn fmi3GetNumberOfContinuousStates(
 
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi3EnterStepMode(instance: fmi3Instance) -> fmi3Status {
-    const F: &str = "fmi3EnterStepMode";
-    with_instance(instance, Function::EnterStepMode, F, |inst| {
-        inst.co_simulation_only(F)?;
-        inst.inner.core.machine = MachineState::StepComplete;
-        Ok(())
-    })
+    with_instance(
+        instance,
+        Function::EnterStepMode,
+        "fmi3EnterStepMode",
+        |inst| inst.inner.enter_step_mode(),
+    )
 }
 
 /// The intermediate-update callback to call after a round that stopped at an event:
@@ -1642,9 +1512,22 @@ type PendingUpdate = (
 /// same target. The results are those of one uninterrupted step
 /// (`Simulation::advance_to_first_event`). Without either, one round does it all.
 ///
-/// `eventHandlingNeeded` (only with eventModeUsed): the step located a friction event
-/// (a stop, sticking, a turn or a friction-law kink), so the importer learns of it;
-/// the FMU has handled it already, and fmi3UpdateDiscreteStates is a no-op.
+/// The callback is called with `intermediateStepFinished = true` (the FMU's
+/// integration up to the event time is accepted: the point is on the trajectory and
+/// will not be revised), `intermediateVariableSetRequested = false` and
+/// `intermediateVariableGetAllowed = false`: no variable of this FMU is declared
+/// `intermediateUpdate="true"` (and instantiation refuses required intermediate
+/// variables), so inside the callback the table refuses fmi3Get{Type} and
+/// fmi3Set{Type} (FMI 3.0.2 section 4.2.5, Intermediate Update Mode).
+///
+/// `eventHandlingNeeded` is always false: FMI 3.0.2 section 4.2.1 sets it for "an
+/// event ... encountered by the FMU" for which "the importer has to enter Event
+/// Mode". Every event of this model (a stop, sticking, a turn, breakaway, a
+/// friction-law kink, an extreme of `a_body`) is located and handled by the FMU's
+/// own integrator inside the step; there is nothing left for fmi3UpdateDiscreteStates
+/// to do (no clocks, no discrete variables, no time events), so the importer need not
+/// enter Event Mode. The Reference FMUs set it only for events they leave unhandled
+/// when eventModeUsed is true (src/cosimulation.c, fmi3DoStep in fmi3Functions.c).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi3DoStep(
     instance: fmi3Instance,
@@ -1658,27 +1541,25 @@ pub unsafe extern "C" fn fmi3DoStep(
 ) -> fmi3Status {
     const F: &str = "fmi3DoStep";
     let mut target = f64::NAN;
-    let mut events = 0usize;
     let mut first = true;
     loop {
         let mut pending: Option<PendingUpdate> = None;
         let status = with_instance(instance, Function::DoStep, F, |inst| {
-            let handle = out_ptr(eventHandlingNeeded, F, "eventHandlingNeeded")?;
-            let terminate = out_ptr(terminateSimulation, F, "terminateSimulation")?;
-            let early = out_ptr(earlyReturn, F, "earlyReturn")?;
-            let last = out_ptr(lastSuccessfulTime, F, "lastSuccessfulTime")?;
+            let handle = out_ptr(eventHandlingNeeded, "eventHandlingNeeded")?;
+            let terminate = out_ptr(terminateSimulation, "terminateSimulation")?;
+            let early = out_ptr(earlyReturn, "earlyReturn")?;
+            let last = out_ptr(lastSuccessfulTime, "lastSuccessfulTime")?;
+            *handle = false;
             if first {
-                inst.co_simulation_only(F)?;
                 // The usual step: inside the integrator's step, no event (fmi2DoStep's
                 // fast path); anything else is checked and taken below.
                 if inst
                     .inner
-                    .usual_step(currentCommunicationPoint, communicationStepSize)
+                    .usual_step(F, currentCommunicationPoint, communicationStepSize)
                 {
                     *last = inst.inner.last_successful_time();
                     *terminate = false;
                     *early = false;
-                    *handle = false;
                     return Ok(());
                 }
                 target = inst
@@ -1686,15 +1567,12 @@ pub unsafe extern "C" fn fmi3DoStep(
                     .begin_step(currentCommunicationPoint, communicationStepSize)?;
             }
             let stop_at_events = inst.early_return_allowed || inst.intermediate_update.is_some();
-            let result = inst.inner.step_to(target, stop_at_events);
+            let result = inst.inner.step_to(F, target, stop_at_events);
             // Written whatever the outcome (a discarded step tells how far it got).
             *last = inst.inner.last_successful_time();
             *terminate = result.is_err() && inst.inner.core.terminate_requested;
             *early = false;
-            *handle = false;
             let end = result?;
-            events += end.events;
-            *handle = inst.event_mode_used && events > 0;
             if end.early {
                 *early = inst.early_return_allowed;
                 if let Some(callback) = inst.intermediate_update {
@@ -1710,26 +1588,39 @@ pub unsafe extern "C" fn fmi3DoStep(
         let mut requested = false;
         let mut requested_time = time;
         // SAFETY: `instance` is live (the call above succeeded on it) and no reference
-        // to it is held here; the flag is written through the raw pointer, so the
+        // to it is held here; the state is set through the raw pointer, so the
         // callback may call back into the FMU (the table then allows only what
         // Intermediate Update Mode allows).
-        unsafe { (*instance.cast::<Fmi3Instance>()).in_intermediate_update = true };
+        unsafe {
+            (*instance.cast::<Fmi3Instance>())
+                .inner
+                .begin_intermediate_update()
+        };
         // SAFETY: the host's callback, called as fmi3FunctionTypes.h declares it, with
         // pointers to two locals that outlive the call.
         unsafe {
             callback(
                 environment,
                 time,
-                false,
-                false,
-                false,
+                false, // intermediateVariableSetRequested
+                false, // intermediateVariableGetAllowed
+                true,  // intermediateStepFinished
                 may_return,
                 &mut requested,
                 &mut requested_time,
             );
         }
         // SAFETY: as above.
-        unsafe { (*instance.cast::<Fmi3Instance>()).in_intermediate_update = false };
+        let resumed = unsafe {
+            (*instance.cast::<Fmi3Instance>())
+                .inner
+                .end_intermediate_update()
+        };
+        // A call inside the callback was an error: the instance is in `error`, and the
+        // step goes no further (the error was logged when it was made).
+        if !resumed {
+            return ERROR;
+        }
         // Early return is allowed: the step returns at the event (whether or not the
         // callback asked: the event time is the earliest it could ask for).
         if may_return {

@@ -5,73 +5,20 @@
 //! - `model_description`: the FMI 3.0 `modelDescription.xml`, generated from
 //!   [`super::variables::VARIABLES`], [`super::variables::STATES`] and
 //!   [`EVENT_INDICATORS`] (typed variables, `time`, the event indicators as variables);
-//! - `state_machine`: FMI 3.0's calling-sequence table (Step Mode, Co-Simulation event
-//!   mode, intermediate update);
 //! - `exports`: the `fmi3*` C functions: argument checks and the mapping onto
-//!   [`super::instance::Instance`], whose methods do the work for both versions.
+//!   [`super::instance::Instance`], whose methods do the work for both versions,
+//!   through the gate of [`super::glue`] and the one calling-sequence table of
+//!   [`super::state_machine`] (which knows FMI 3.0's Step Mode, Co-Simulation event
+//!   mode and Intermediate Update Mode).
 //!
 //! The same binary exports both symbol sets (`src/fmi/exports.map`); the FMI 3.0
 //! archive holds it under its own platform names (README, "FMI 3.0").
 
 pub mod exports;
 pub mod model_description;
-pub mod state_machine;
 
 use super::variables::VARIABLES;
 use crate::model::indicators::EVENT_INDICATORS;
-
-/// The FMI 3.0 name of an FMI 2.0 function, both without their `fmi2`/`fmi3` prefix
-/// (the instance's messages name the FMI 2.0 functions they were written for; an
-/// FMI 3.0 instance's logger renames them).
-fn fmi3_name_after_prefix(rest: &str) -> &str {
-    match rest {
-        "GetReal" => "GetFloat64",
-        "SetReal" => "SetFloat64",
-        "GetInteger" => "GetInt32",
-        "SetInteger" => "SetInt32",
-        "SetupExperiment" => "EnterInitializationMode",
-        "GetDerivatives" => "GetContinuousStateDerivatives",
-        "NewDiscreteStates" => "UpdateDiscreteStates",
-        "GetFMUstate" => "GetFMUState",
-        "SetFMUstate" => "SetFMUState",
-        "FreeFMUstate" => "FreeFMUState",
-        "SerializedFMUstateSize" => "SerializedFMUStateSize",
-        "SerializeFMUstate" => "SerializeFMUState",
-        "DeSerializeFMUstate" => "DeserializeFMUState",
-        "Instantiate" => "InstantiateCoSimulation",
-        other => other,
-    }
-}
-
-/// `message` with a leading `fmi2<Name>:` replaced by `function`, or (`None`) by the
-/// FMI 3.0 name of `fmi2<Name>`.
-pub fn renamed(message: &str, function: Option<&str>) -> String {
-    let mut out = String::with_capacity(message.len() + 8);
-    // Writing to a String cannot fail.
-    let _ = write_renamed(&mut out, message, function);
-    out
-}
-
-/// [`renamed`], written to `out` (a buffer on the stack, for a message logged
-/// inside a step).
-pub fn write_renamed(
-    out: &mut (impl std::fmt::Write + ?Sized),
-    message: &str,
-    function: Option<&str>,
-) -> std::fmt::Result {
-    let Some(rest) = message.strip_prefix("fmi2") else {
-        return out.write_str(message);
-    };
-    let end = rest
-        .find(|c: char| !c.is_ascii_alphanumeric())
-        .unwrap_or(rest.len());
-    let (name, tail) = rest.split_at(end);
-    match function {
-        _ if !tail.starts_with(':') => out.write_str(message),
-        Some(f) => write!(out, "{f}{tail}"),
-        None => write!(out, "fmi3{}{tail}", fmi3_name_after_prefix(name)),
-    }
-}
 
 /// Value reference of `time`, FMI 3.0's independent variable (FMI 2.0 has none). Away
 /// from the blocks of the variable table (parameters from 0 and 100, inputs from 200,
@@ -130,31 +77,3 @@ const _: () = {
         i += 1;
     }
 };
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn a_leading_fmi2_function_name_is_renamed_and_nothing_else() {
-        let r = |m: &str| renamed(m, None);
-        assert_eq!(
-            r("fmi2GetReal: vr 7 is not a Real"),
-            "fmi3GetFloat64: vr 7 is not a Real"
-        );
-        assert_eq!(
-            r("fmi2DoStep: x reached -0.05 m"),
-            "fmi3DoStep: x reached -0.05 m"
-        );
-        assert_eq!(r("fmi2: bare prefix"), "fmi3: bare prefix");
-        // No colon after the name, or no prefix: unchanged.
-        assert_eq!(r("fmi2GetReal failed"), "fmi2GetReal failed");
-        assert_eq!(r("stop (v = 0) at t = 0.1"), "stop (v = 0) at t = 0.1");
-        // The function actually called, when given, replaces the FMI 2.0 name.
-        assert_eq!(
-            renamed("fmi2SetReal: value[] is NULL", Some("fmi3SetFloat64")),
-            "fmi3SetFloat64: value[] is NULL"
-        );
-        assert_eq!(renamed("no prefix", Some("fmi3DoStep")), "no prefix");
-    }
-}
