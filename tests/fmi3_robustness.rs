@@ -321,11 +321,13 @@ fn calling_sequence_is_the_standards() {
         ),
         (
             "fmi3GetFloat64",
+            // FMI 3.0.2 section 2.3.2: in Instantiated fmi3Get{VariableType} "returns
+            // the current start values".
             |f| unsafe {
                 let (r, mut v) = (vr(Var::X), 0.0);
                 api().fmi3GetFloat64(f.ptr, &r, 1, &mut v, 1)
             },
-            [0, 1, 1, 1, 1, 1, 1, 1, 1],
+            [1, 1, 1, 1, 1, 1, 1, 1, 1],
         ),
         (
             "fmi3SetFloat64",
@@ -469,21 +471,14 @@ fn bad_arguments_are_refused_with_a_message_naming_them() {
             api().fmi3GetFloat32(f.ptr, &r, 1, &mut v, 1)
         },
     );
-    let f = Fmu::cs();
-    f.init();
-    f.expect(
-        ERROR,
-        &["fmi3GetFloat64", "belongs to Model Exchange"],
-        |f| unsafe {
-            let (r, mut v) = (FIRST_INDICATOR, 0.0);
-            api().fmi3GetFloat64(f.ptr, &r, 1, &mut v, 1)
-        },
-    );
     let f = Fmu::me();
     f.init();
     f.expect(
         ERROR,
-        &["fmi3DoStep", "illegal call in state eventMode"],
+        &[
+            "fmi3DoStep",
+            "instantiated for Model Exchange; the function belongs to Co-Simulation",
+        ],
         |f| f.step(0.0, 1e-3).0,
     );
     // Instantiation: a wrong token, a NULL name; NULL environment and logger are fine.
@@ -672,15 +667,19 @@ fn early_return_and_the_callback_see_each_event_and_change_nothing() {
             let (s, event, early, last) = f.step(t, next - t);
             assert_eq!(s, OK);
             assert_eq!(early, early_return && last < next);
+            // Every event is the FMU's own, handled inside the step: none needs the
+            // importer's event mode (FMI 3.0.2 section 4.2.1, eventHandlingNeeded).
+            assert!(!event, "eventHandlingNeeded at t = {last}");
             if early {
                 early_returns += 1;
-                assert!(event, "an early return is at an event");
                 t = last;
             } else {
                 t = next;
                 i += 1;
             }
-            if event {
+            // The importer may still enter event mode of its own accord (to set an
+            // input at an event elsewhere): a no-op round trip.
+            if early {
                 // SAFETY: a live instance.
                 unsafe { assert_eq!(api().fmi3EnterEventMode(f.ptr), OK) };
                 assert_eq!(f.update(), OK);
@@ -962,4 +961,369 @@ fn the_range_warning_names_the_fmi3_function_once_per_run() {
             && warnings[0].contains("beyond -0.045 m"),
         "{warnings:?}"
     );
+}
+
+// ---------------------------------------------------------------------------------
+// Issue 18: the interface-aware calling sequence, Co-Simulation event mode in FMU
+// states, every variable readable, and the Co-Simulation flags of FMI 3.0.2 section
+// 4.2. Each test failed on the main branch before the fix (see the commit message).
+// ---------------------------------------------------------------------------------
+
+/// Serializes the instance's current state (get, size, serialize, free).
+fn serialized(f: &Fmu) -> Vec<u8> {
+    // SAFETY: a live instance; arrays of the sizes given.
+    unsafe {
+        let mut s: fmi3FMUState = std::ptr::null_mut();
+        assert_eq!(
+            api().fmi3GetFMUState(f.ptr, &mut s),
+            OK,
+            "{:?}",
+            f.messages()
+        );
+        let mut n = 0;
+        assert_eq!(api().fmi3SerializedFMUStateSize(f.ptr, s, &mut n), OK);
+        let mut bytes = vec![0u8; n];
+        assert_eq!(
+            api().fmi3SerializeFMUState(f.ptr, s, bytes.as_mut_ptr(), n),
+            OK
+        );
+        assert_eq!(api().fmi3FreeFMUState(f.ptr, &mut s), OK);
+        bytes
+    }
+}
+
+/// Deserializes `bytes` on `g` and sets it there; the status of the set.
+fn restore(g: &Fmu, bytes: &[u8]) -> fmi3Status {
+    // SAFETY: a live instance; `bytes` as serialized by this FMU.
+    unsafe {
+        let mut t: fmi3FMUState = std::ptr::null_mut();
+        let d = api().fmi3DeserializeFMUState(g.ptr, bytes.as_ptr(), bytes.len(), &mut t);
+        assert_eq!(d, OK, "{:?}", g.messages());
+        let status = api().fmi3SetFMUState(g.ptr, t);
+        assert_eq!(api().fmi3FreeFMUState(g.ptr, &mut t), OK);
+        status
+    }
+}
+
+/// Defect 3: a Co-Simulation state saved in event mode (eventModeUsed, right after
+/// fmi3ExitInitializationMode) serializes, deserializes, and the restored instance
+/// continues bit for bit as the original.
+#[test]
+fn a_co_simulation_state_saved_in_event_mode_round_trips_and_continues_identically() {
+    let f = Fmu::new(false, true, false);
+    f.init();
+    let bytes = serialized(&f);
+    let g = Fmu::new(false, true, false);
+    g.init();
+    assert_eq!(restore(&g, &bytes), OK, "{:?}", g.messages());
+    // Both leave event mode and run 0.5 s of the default experiment (its impact).
+    for h in [&f, &g] {
+        assert_eq!(h.update(), OK);
+        // SAFETY: a live instance.
+        assert_eq!(unsafe { api().fmi3EnterStepMode(h.ptr) }, OK);
+    }
+    for i in 0..500 {
+        let t = f64::from(i) * 1e-3;
+        assert_eq!(f.step(t, 1e-3).0, OK);
+        assert_eq!(g.step(t, 1e-3).0, OK);
+    }
+    for var in [Var::X, Var::V, Var::XMax, Var::ABodyMax, Var::FBaseMin] {
+        assert_eq!(
+            f.get(vr(var)).to_bits(),
+            g.get(vr(var)).to_bits(),
+            "{var:?}"
+        );
+    }
+    // An instance without eventModeUsed can never be in event mode: refused, with a
+    // message naming the option.
+    let plain = Fmu::cs();
+    plain.init();
+    plain.expect(
+        ERROR,
+        &["fmi3SetFMUState", "event mode", "eventModeUsed = false"],
+        |p| restore(p, &bytes),
+    );
+}
+
+/// Reads every Float64 variable of the FMI 3.0 model description (the table's Reals,
+/// `time`, the event indicators), as the Reference FMUs' fmusim does after
+/// initialization; panics on any status but OK.
+fn read_every_float64(f: &Fmu) -> Vec<f64> {
+    VARIABLES
+        .iter()
+        .filter(|v| v.base_type == qzs_isolator::fmi::variables::BaseType::Real)
+        .map(|v| v.value_reference)
+        .chain([TIME_VALUE_REFERENCE])
+        .chain((0..EVENT_INDICATORS as u32).map(|i| FIRST_INDICATOR + i))
+        .map(|r| f.get(r))
+        .collect()
+}
+
+/// Defect 4: the declared locals event_indicator_0..4 are readable on a
+/// Co-Simulation instance (FMI 3.0.2 section 4.2.1: in Step Mode fmi3Get{VariableType}
+/// returns values for all variables), and reading them leaves the instance running.
+/// What they show there: the indicators of the co-simulation's own discrete state,
+/// which has handled every switch up to the communication point, so each is the
+/// (positive) distance to the next switch of its kind; at the start they are Model
+/// Exchange's numbers (the same start state, the same discrete state).
+#[test]
+fn every_declared_variable_is_readable_on_a_co_simulation_instance() {
+    let cs = Fmu::cs();
+    cs.init();
+    let me = Fmu::me();
+    me.init();
+    let first = FIRST_INDICATOR;
+    for i in 0..EVENT_INDICATORS as u32 {
+        assert_eq!(
+            cs.get(first + i).to_bits(),
+            me.get(first + i).to_bits(),
+            "indicator {i} at the start"
+        );
+    }
+    // The default run at 1 ms, every variable read after each step (fmusim's loop).
+    for step in 0..2000 {
+        let t = f64::from(step) * 1e-3;
+        assert_eq!(cs.step(t, 1e-3).0, OK, "{:?}", cs.messages());
+        let values = read_every_float64(&cs);
+        assert!(values.iter().all(|v| v.is_finite()), "t = {t}: {values:?}");
+        let z = &values[values.len() - EVENT_INDICATORS..];
+        assert!(z.iter().all(|&z| z > 0.0), "t = {t}: indicators {z:?}");
+    }
+    // Int32 and Boolean too, once, and the instance still steps.
+    for v in VARIABLES {
+        // SAFETY: a live instance, one value reference and room for one value.
+        let status = unsafe {
+            match v.base_type {
+                qzs_isolator::fmi::variables::BaseType::Integer => {
+                    let mut x = 0i32;
+                    api().fmi3GetInt32(cs.ptr, &v.value_reference, 1, &mut x, 1)
+                }
+                qzs_isolator::fmi::variables::BaseType::Boolean => {
+                    let mut x = false;
+                    api().fmi3GetBoolean(cs.ptr, &v.value_reference, 1, &mut x, 1)
+                }
+                qzs_isolator::fmi::variables::BaseType::Real => OK,
+            }
+        };
+        assert_eq!(status, OK, "{}: {:?}", v.name, cs.messages());
+    }
+    // SAFETY: a live instance.
+    assert_eq!(unsafe { api().fmi3Terminate(cs.ptr) }, OK);
+    read_every_float64(&cs);
+}
+
+/// FMI 3.0.2 section 4.2.1: eventHandlingNeeded is for an event "the importer has to"
+/// handle in Event Mode. This FMU locates and handles all its events (stops, sticking,
+/// breakaway, kinks, extremes) inside the step, so with eventModeUsed it never asks,
+/// over the default run with its stops and kinks (tests above: at least 4 events).
+#[test]
+fn event_handling_is_never_needed_as_the_fmu_handles_its_events_inside_the_step() {
+    for early_return in [false, true] {
+        let f = Fmu::new(false, true, early_return);
+        f.init();
+        assert_eq!(f.update(), OK);
+        // SAFETY: a live instance.
+        assert_eq!(unsafe { api().fmi3EnterStepMode(f.ptr) }, OK);
+        let (mut t, mut early_returns) = (0.0f64, 0);
+        while t < 2.0 - 1e-9 {
+            // The next point of the 10 ms grid (after an early return, off it).
+            let next = ((t / 1e-2 + 1e-6).floor() + 1.0) * 1e-2;
+            let (s, event, early, last) = f.step(t, next - t);
+            assert_eq!(s, OK);
+            assert!(!event, "eventHandlingNeeded at t = {last}");
+            early_returns += usize::from(early);
+            t = last;
+        }
+        // With early return the step still returns at the FMU's events (the reason
+        // "the FMU's request for a communication point": section 4.2.1, earlyReturn).
+        assert_eq!(early_returns > 0, early_return);
+    }
+}
+
+/// What the callback saw, and what a read from inside it returned.
+#[derive(Default)]
+struct Callback {
+    instance: Mutex<Option<usize>>,
+    /// (time, intermediateVariableSetRequested, intermediateVariableGetAllowed,
+    /// intermediateStepFinished, the status of an fmi3GetFloat64 made inside)
+    calls: Mutex<Vec<(f64, bool, bool, bool, Option<fmi3Status>)>>,
+    read_inside: bool,
+}
+
+unsafe extern "C" fn recording_update(
+    env: fmi3InstanceEnvironment,
+    time: fmi3Float64,
+    set_requested: fmi3Boolean,
+    get_allowed: fmi3Boolean,
+    finished: fmi3Boolean,
+    _can_return_early: fmi3Boolean,
+    early_return_requested: *mut fmi3Boolean,
+    _early_return_time: *mut fmi3Float64,
+) {
+    // SAFETY: the environment is a `Callback` (see the tests); the pointer is the FMU's.
+    let cb = unsafe { &*env.cast::<Callback>() };
+    let mut status = None;
+    if cb.read_inside
+        && let Some(ptr) = *cb.instance.lock().unwrap()
+    {
+        let (r, mut v) = (vr(Var::X), 0.0);
+        // SAFETY: the live instance that is calling back (FMI allows calls into it
+        // from the callback; the calling-sequence table decides which).
+        status = Some(unsafe { api().fmi3GetFloat64(ptr as fmi3Instance, &r, 1, &mut v, 1) });
+    }
+    cb.calls
+        .lock()
+        .unwrap()
+        .push((time, set_requested, get_allowed, finished, status));
+    // SAFETY: the FMU's pointer to its local.
+    unsafe { *early_return_requested = false };
+}
+
+/// A Co-Simulation instance with `cb` as the environment of `recording_update`.
+fn with_callback(cb: &Callback) -> Fmu {
+    let token = CString::new(instantiation_token()).unwrap();
+    let env = std::ptr::from_ref(cb).cast_mut().cast::<c_void>();
+    // SAFETY: valid strings and callbacks; `cb` outlives the instance.
+    let ptr = unsafe {
+        api().fmi3InstantiateCoSimulation(
+            c"cb".as_ptr(),
+            token.as_ptr(),
+            std::ptr::null(),
+            false,
+            false,
+            false,
+            false,
+            std::ptr::null(),
+            0,
+            env,
+            None,
+            Some(recording_update),
+        )
+    };
+    assert!(!ptr.is_null());
+    *cb.instance.lock().unwrap() = Some(ptr as usize);
+    Fmu {
+        ptr,
+        log: Box::default(),
+    }
+}
+
+/// FMI 3.0.2 section 4.2.5: the callback follows an accepted step of the FMU's
+/// integrator (its point is on the trajectory): intermediateStepFinished = true;
+/// no variable is intermediateUpdate="true", so neither get nor set is offered.
+#[test]
+fn the_intermediate_update_follows_accepted_steps_and_offers_no_variables() {
+    let cb = Callback::default();
+    let f = with_callback(&cb);
+    f.init();
+    for i in 0..200 {
+        assert_eq!(f.step(f64::from(i) * 1e-2, 1e-2).0, OK);
+    }
+    let calls = cb.calls.lock().unwrap().clone();
+    assert!(calls.len() >= 4, "{calls:?}");
+    for &(time, set_requested, get_allowed, finished, _) in &calls {
+        assert!(finished, "intermediateStepFinished at t = {time}");
+        assert!(!set_requested && !get_allowed, "at t = {time}");
+    }
+}
+
+/// intermediateVariableGetAllowed = false is kept: a read inside the callback is an
+/// illegal call (Intermediate Update Mode allows fmi3Get{VariableType} only for
+/// intermediate variables, and only if allowed), and the step it interrupted then
+/// fails with fmi3Error instead of going on.
+#[test]
+fn a_variable_read_inside_the_intermediate_update_is_refused() {
+    let cb = Callback {
+        read_inside: true,
+        ..Callback::default()
+    };
+    let f = with_callback(&cb);
+    f.init();
+    let mut status = OK;
+    for i in 0..200 {
+        status = f.step(f64::from(i) * 1e-2, 1e-2).0;
+        if status != OK {
+            break;
+        }
+    }
+    assert_eq!(status, ERROR);
+    let calls = cb.calls.lock().unwrap().clone();
+    assert_eq!(calls.len(), 1, "{calls:?}");
+    assert_eq!(calls[0].4, Some(ERROR));
+    // In error now: only reading, FMU state, reset and free remain.
+    assert_eq!(f.step(calls[0].0, 1e-2).0, ERROR);
+}
+
+/// Defect 5, FMI 3.0: the functions of one interface are refused on an instance of
+/// the other in every state where the table would otherwise look at them, with a
+/// message naming the interface; the instance is then in error.
+#[test]
+fn functions_of_the_other_interface_are_refused_naming_it() {
+    type Call = fn(&Fmu) -> fmi3Status;
+    // SAFETY (each call): a live instance, valid arguments.
+    let co_simulation_only: [(&str, Call); 3] = [
+        ("fmi3DoStep", |f| f.step(0.0, 1e-3).0),
+        ("fmi3EnterStepMode", |f| unsafe {
+            api().fmi3EnterStepMode(f.ptr)
+        }),
+        ("fmi3GetOutputDerivatives", |f| unsafe {
+            let (r, o, mut v) = (vr(Var::X), 1, 0.0);
+            api().fmi3GetOutputDerivatives(f.ptr, &r, 1, &o, &mut v, 1)
+        }),
+    ];
+    let model_exchange_only: [(&str, Call); 6] = [
+        ("fmi3GetEventIndicators", |f| unsafe {
+            let mut z = [0.0; EVENT_INDICATORS];
+            api().fmi3GetEventIndicators(f.ptr, z.as_mut_ptr(), z.len())
+        }),
+        ("fmi3GetContinuousStates", |f| unsafe {
+            let mut x = vec![0.0; STATES.len()];
+            api().fmi3GetContinuousStates(f.ptr, x.as_mut_ptr(), x.len())
+        }),
+        ("fmi3GetNumberOfEventIndicators", |f| unsafe {
+            let mut n = 0;
+            api().fmi3GetNumberOfEventIndicators(f.ptr, &mut n)
+        }),
+        ("fmi3SetTime", |f| unsafe { api().fmi3SetTime(f.ptr, 0.0) }),
+        ("fmi3EnterContinuousTimeMode", |f| unsafe {
+            api().fmi3EnterContinuousTimeMode(f.ptr)
+        }),
+        ("fmi3GetContinuousStateDerivatives", |f| unsafe {
+            let mut x = vec![0.0; STATES.len()];
+            api().fmi3GetContinuousStateDerivatives(f.ptr, x.as_mut_ptr(), x.len())
+        }),
+    ];
+    let cases = co_simulation_only
+        .iter()
+        .map(|c| (c, Fmu::me as fn() -> Fmu, "Model Exchange", "Co-Simulation"))
+        .chain(
+            model_exchange_only
+                .iter()
+                .map(|c| (c, Fmu::cs as fn() -> Fmu, "Co-Simulation", "Model Exchange")),
+        );
+    for ((name, call), make, this, other) in cases {
+        // Initialization mode and after it (event mode of ME, step mode of CS).
+        for initialized in [false, true] {
+            let f = make();
+            // SAFETY: a live instance.
+            unsafe {
+                assert_eq!(
+                    api().fmi3EnterInitializationMode(f.ptr, false, 0.0, 0.0, false, 0.0),
+                    OK
+                );
+                if initialized {
+                    assert_eq!(api().fmi3ExitInitializationMode(f.ptr), OK);
+                }
+            }
+            let message = format!(
+                "{name}: this instance was instantiated for {this}; the function belongs to {other}"
+            );
+            f.expect(ERROR, &[&message], call);
+            f.expect(
+                ERROR,
+                &["fmi3SetFloat64: illegal call in state error"],
+                |f| f.set(vr(Var::ABase), 0.0),
+            );
+        }
+    }
 }
