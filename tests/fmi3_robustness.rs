@@ -1303,7 +1303,7 @@ fn functions_of_the_other_interface_are_refused_naming_it() {
         );
     for ((name, call), make, this, other) in cases {
         // Initialization mode and after it (event mode of ME, step mode of CS).
-        for initialized in [false, true] {
+        for initialized in [true, false] {
             let f = make();
             // SAFETY: a live instance.
             unsafe {

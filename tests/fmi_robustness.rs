@@ -1486,15 +1486,36 @@ fn truncated_corrupted_or_foreign_bytes_are_refused() {
     let sum = fnv1a(&forged[24..]);
     forged[16..24].copy_from_slice(&sum.to_le_bytes());
     refused(&forged, &["calling-sequence state has the invalid code 42"]);
-    // A Co-Simulation state that claims Model Exchange's event mode.
-    let mut forged = bytes.clone();
-    forged[32..40].copy_from_slice(&9u64.to_le_bytes());
-    let sum = fnv1a(&forged[24..]);
-    forged[16..24].copy_from_slice(&sum.to_le_bytes());
+    let forge_state = |code: u64| {
+        let mut forged = bytes.clone();
+        forged[32..40].copy_from_slice(&code.to_le_bytes()); // calling-sequence state
+        let sum = fnv1a(&forged[24..]);
+        forged[16..24].copy_from_slice(&sum.to_le_bytes());
+        forged
+    };
+    // A Co-Simulation state that claims Model Exchange's continuous-time mode, or
+    // the state inside FMI 3.0's intermediate-update callback.
     refused(
-        &forged,
-        &["calling-sequence state eventMode does not belong"],
+        &forge_state(10),
+        &["calling-sequence state continuousTimeMode does not belong"],
     );
+    refused(
+        &forge_state(11),
+        &["state intermediateUpdateMode cannot be stored"],
+    );
+    // Event mode is a Co-Simulation state (FMI 3.0, eventModeUsed): it reads, but an
+    // FMI 2.0 instance, which has no event mode, refuses to be set to it.
+    let (s, mut event_mode) = fmu.deserialize(&forge_state(9));
+    assert_eq!(s, OK);
+    fmu.expect(
+        ERROR,
+        &[
+            "fmi2SetFMUstate: the state is in event mode",
+            "eventModeUsed = false",
+        ],
+        |f| f.set_state(&event_mode),
+    );
+    assert_eq!(fmu.free_state(&mut event_mode), OK);
     // A NULL buffer with a size.
     // SAFETY: NULL is what is tested.
     fmu.expect(ERROR, &["serializedState is NULL"], |f| unsafe {

@@ -137,6 +137,8 @@ impl Rng {
 #[derive(Default)]
 struct Tally {
     calls: u64,
+    /// Calls of the other interface's functions, each checked to be refused.
+    refused_for_interface: u64,
     statuses: BTreeMap<&'static str, u64>,
     findings: Vec<String>,
     slowest: (Duration, String),
@@ -168,6 +170,11 @@ struct Session<'a> {
     warnings_logged: bool,
     /// A call returned fmi2Error since the last recovery.
     errored: bool,
+    /// The instance is a Model Exchange one.
+    model_exchange: bool,
+    /// While set, every call is of a function of this other interface: it must be
+    /// refused (fmi2Error) with a message naming the interface it belongs to.
+    other_interface: Option<&'static str>,
 }
 
 impl<'a> Session<'a> {
@@ -190,7 +197,15 @@ impl<'a> Session<'a> {
             errors_logged: true,
             warnings_logged: true,
             errored: false,
+            model_exchange: false,
+            other_interface: None,
         }
+    }
+
+    /// The same session for a Model Exchange instance.
+    fn model_exchange(mut self) -> Self {
+        self.model_exchange = true;
+        self
     }
 }
 
@@ -217,6 +232,17 @@ impl Session<'_> {
             WARNING | DISCARD => self.warnings_logged,
             _ => self.errors_logged,
         };
+        if let Some(owner) = self.other_interface {
+            self.tally.refused_for_interface += 1;
+            let named = format!("the function belongs to {owner}");
+            let said = self.fmu.logged_since(mark, &[&named]);
+            if status != ERROR || (self.errors_logged && !said) {
+                self.find(format!(
+                    "{what}: a function of {owner} answered {} (refusal logged: {said})",
+                    status_name(status)
+                ));
+            }
+        }
         if !matches!(status, OK | WARNING | DISCARD | ERROR) {
             self.find(format!("{what}: status {status} ({})", status_name(status)));
         } else if must_log && silent {
@@ -226,6 +252,17 @@ impl Session<'_> {
             ));
         }
         status
+    }
+
+    /// Runs `calls` as calls of functions of `owner`, an interface this instance is
+    /// not, if it is not: each must be refused (see [`Session::call`]).
+    fn of_interface(&mut self, owner: &'static str, calls: impl FnOnce(&mut Self)) {
+        let model_exchange_function = owner == "Model Exchange";
+        if self.model_exchange != model_exchange_function {
+            self.other_interface = Some(owner);
+        }
+        calls(self);
+        self.other_interface = None;
     }
 
     /// Records a problem, and prints it at once (a later hang or crash would hide it).
@@ -292,6 +329,12 @@ impl Session<'_> {
         }
         match self.rng.below(32) {
             24..=31 => self.model_exchange_call(),
+            15..=18 if self.model_exchange => self.of_interface("Co-Simulation", |s| {
+                let (current, h) = (s.rng.real(), s.rng.step_size());
+                s.call(&format!("do_step({current:e}, {h:e})"), |f| {
+                    f.do_step(current, h)
+                });
+            }),
             0 => {
                 let tol = if self.rng.chance(0.7) {
                     10f64.powf(-3.0 - 9.0 * self.rng.unit())
@@ -370,8 +413,10 @@ impl Session<'_> {
             21 => {
                 let kind = self.rng.pick(&[0, 1, 2, 3, 4, u32::MAX, 1000]);
                 let which = self.rng.below(5);
-                self.call(&format!("get_status[{which}]({kind})"), |f| {
-                    status_call(f, which, kind)
+                self.of_interface("Co-Simulation", |s| {
+                    s.call(&format!("get_status[{which}]({kind})"), |f| {
+                        status_call(f, which, kind)
+                    });
                 });
             }
             22 => {
@@ -415,9 +460,18 @@ impl Session<'_> {
             }
             _ => {
                 let which = self.rng.below(4);
-                self.call(&format!("unsupported[{which}]"), |f| {
-                    unsupported_call(f, which)
-                });
+                let call = |s: &mut Self| {
+                    s.call(&format!("unsupported[{which}]"), |f| {
+                        unsupported_call(f, which)
+                    });
+                };
+                // The directional derivative is both interfaces'; the rest
+                // Co-Simulation's.
+                if which == 1 {
+                    call(self);
+                } else {
+                    self.of_interface("Co-Simulation", call);
+                }
             }
         }
     }
@@ -425,11 +479,20 @@ impl Session<'_> {
     /// One Model Exchange call, mostly a step of a forward-Euler importer; on a
     /// Co-Simulation instance every one of them must be refused.
     fn model_exchange_call(&mut self) {
+        match self.rng.below(10) {
+            // The directional derivative: both interfaces'.
+            6 => self.model_exchange_call_of(6),
+            which => self.of_interface("Model Exchange", |s| s.model_exchange_call_of(which)),
+        }
+    }
+
+    /// [`Session::model_exchange_call`] number `which`.
+    fn model_exchange_call_of(&mut self, which: usize) {
         const NX: usize = 5;
         const NZ: usize = 5;
         // SAFETY (every raw call below): a live instance and arrays of the lengths
         // passed.
-        match self.rng.below(10) {
+        match which {
             0 => {
                 self.call("enter_event_mode", |f| unsafe {
                     (f.api.enter_event_mode.unwrap())(f.c)
@@ -886,8 +949,9 @@ fn report(test: &str, iterations: usize, tally: &Tally, started: Instant) {
     let mut text = String::new();
     let _ = write!(
         text,
-        "{test}: {iterations} iterations, {} calls in {:.1?} (seed {}), statuses {:?}, slowest call {:.1?} ({}), {} findings",
+        "{test}: {iterations} iterations, {} calls ({} of the other interface, refused) in {:.1?} (seed {}), statuses {:?}, slowest call {:.1?} ({}), {} findings",
         tally.calls,
+        tally.refused_for_interface,
         started.elapsed(),
         seed(),
         tally.statuses,
@@ -930,6 +994,10 @@ fn random_call_sequences() {
         }
         session.finish();
     }
+    assert!(
+        tally.refused_for_interface > 0,
+        "no Model Exchange call was made"
+    );
     report("random_call_sequences", n, &tally, started);
 }
 
@@ -945,7 +1013,7 @@ fn random_model_exchange_call_sequences() {
         let fmu = Instance::model_exchange(&format!("fuzz_me_{i}"), rng.chance(0.3))
             .expect("instantiate");
         let calls = 20 + rng.below(120);
-        let mut session = Session::new(fmu, &mut rng, &mut tally, label, trace);
+        let mut session = Session::new(fmu, &mut rng, &mut tally, label, trace).model_exchange();
         if session.rng.chance(0.8) {
             session.initialize_model_exchange();
         }
@@ -959,6 +1027,10 @@ fn random_model_exchange_call_sequences() {
         }
         session.finish();
     }
+    assert!(
+        tally.refused_for_interface > 0,
+        "no Co-Simulation call was made"
+    );
     report("random_model_exchange_call_sequences", n, &tally, started);
 }
 

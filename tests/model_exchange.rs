@@ -303,9 +303,86 @@ fn model_exchange_functions_are_refused_on_a_co_simulation_instance() {
     f.initialize();
     f.expect(
         ERROR,
-        &["fmi2EnterEventMode: illegal call in state stepComplete"],
+        &["fmi2EnterEventMode: this instance was instantiated for Co-Simulation; the function belongs to Model Exchange"],
         enter_event_mode,
     );
+}
+
+/// Defect 5 (issue 18): the Co-Simulation functions on a Model Exchange instance
+/// are refused with a message naming the interface, in initialization mode, event
+/// mode and continuous-time mode (on the main branch fmi2GetRealOutputDerivatives,
+/// fmi2SetRealInputDerivatives and fmi2GetRealStatus answered fmi2OK, and the first
+/// left a Co-Simulation run inside the instance that its FMU states then refused).
+#[test]
+fn co_simulation_functions_are_refused_on_a_model_exchange_instance() {
+    type Call = fn(&Instance) -> fmi2Status;
+    // SAFETY (each call): a live instance, valid arguments.
+    let calls: [(&str, Call); 9] = [
+        ("fmi2GetRealOutputDerivatives", |f| unsafe {
+            let (r, o, mut v) = (vr::X, 1, 0.0);
+            (f.api.get_real_output_derivatives.unwrap())(f.c, &r, 1, &o, &mut v)
+        }),
+        ("fmi2SetRealInputDerivatives", |f| unsafe {
+            let (r, o, v) = (vr::A_BASE, 1, 1.0);
+            (f.api.set_real_input_derivatives.unwrap())(f.c, &r, 1, &o, &v)
+        }),
+        ("fmi2GetRealStatus", |f| f.last_successful_time().0),
+        ("fmi2GetStatus", |f| {
+            f.status(fmi2StatusKind_fmi2DoStepStatus).0
+        }),
+        ("fmi2GetIntegerStatus", |f| unsafe {
+            let mut v = 0;
+            (f.api.get_integer_status.unwrap())(f.c, fmi2StatusKind_fmi2DoStepStatus, &mut v)
+        }),
+        ("fmi2GetBooleanStatus", |f| {
+            f.boolean_status(fmi2StatusKind_fmi2Terminated).0
+        }),
+        ("fmi2GetStringStatus", |f| unsafe {
+            let mut v = std::ptr::null();
+            (f.api.get_string_status.unwrap())(f.c, fmi2StatusKind_fmi2PendingStatus, &mut v)
+        }),
+        ("fmi2DoStep", |f| f.do_step(0.0, 1e-3)),
+        ("fmi2CancelStep", Instance::cancel_step),
+    ];
+    let states: [(&str, fn(&Instance)); 3] = [
+        ("eventMode", Instance::initialize),
+        ("continuousTimeMode", |f| {
+            f.initialize();
+            assert_eq!(new_discrete_states(f).0, OK);
+            assert_eq!(enter_continuous_time_mode(f), OK);
+        }),
+        ("initializationMode", |f| {
+            assert_eq!(f.setup(Some(1e-8), 0.0, None), OK);
+            assert_eq!(f.enter_init(), OK);
+        }),
+    ];
+    for (function, call) in calls {
+        for (state, enter) in states {
+            let f = model_exchange(&format!("cs_on_me_{function}_{state}"));
+            enter(&f);
+            let message = format!(
+                "{function}: this instance was instantiated for Model Exchange; the function \
+                 belongs to Co-Simulation"
+            );
+            f.expect(ERROR, &[&message], call);
+        }
+    }
+    // The instance refused fmi2GetRealOutputDerivatives and holds no Co-Simulation
+    // run: its FMU state serializes and reads back, and it goes on after a reset.
+    let f = model_exchange("cs_on_me_state");
+    f.initialize();
+    assert_eq!(calls[0].1(&f), ERROR);
+    let (s, mut state) = f.get_state();
+    assert_eq!(s, OK);
+    let (s, bytes) = f.serialize(&state);
+    assert_eq!(s, OK);
+    let (s, mut copy) = f.deserialize(&bytes);
+    assert_eq!(s, OK, "{:?}", f.messages());
+    assert_eq!(f.free_state(&mut copy), OK);
+    assert_eq!(f.free_state(&mut state), OK);
+    assert_eq!(f.reset(), OK);
+    f.initialize();
+    assert_eq!(enter_event_mode(&f), OK);
 }
 
 // ---------------------------------------------------------------------------------
@@ -425,9 +502,11 @@ fn fmu_states_round_trip_in_model_exchange_and_are_refused_across_interfaces() {
     cs.initialize();
     let (s, mut foreign) = cs.deserialize(&bytes);
     assert_eq!(s, OK);
-    cs.expect(ERROR, &["fmi2SetFMUstate", "ModelExchange instance"], |c| {
-        c.set_state(&foreign)
-    });
+    cs.expect(
+        ERROR,
+        &["fmi2SetFMUstate", "a Model Exchange instance"],
+        |c| c.set_state(&foreign),
+    );
     for (owner, state) in [(&f, &mut saved), (&f, &mut restored)] {
         assert_eq!(owner.free_state(state), OK);
     }
