@@ -852,14 +852,24 @@ fn random_call_sequences_never_panic() {
         .map(|v| v.value_reference)
         .chain([TIME_VALUE_REFERENCE, FIRST_INDICATOR, 9999])
         .collect();
+    // Which interface each operation below belongs to (None: both).
+    let owner = |op: u64| match op {
+        3 | 4 | 6 | 14 => Some("Co-Simulation"),
+        8..=10 | 13 | 15 | 16 => Some("Model Exchange"),
+        _ => None,
+    };
+    let mut refusals_checked = 0;
     for round in 0..40 {
-        let f = Fmu::new(round % 3 == 0, round % 2 == 0, round % 4 < 2);
+        let me = round % 3 == 0;
+        let f = Fmu::new(me, round % 2 == 0, round % 4 < 2);
         for _ in 0..60 {
             let r = refs[(next() % refs.len() as u64) as usize];
             let v = values[(next() % values.len() as u64) as usize];
+            let op = next() % 17;
+            let before = f.messages().len();
             // SAFETY: live instance, valid pointers for the counts given.
             let status = unsafe {
-                match next() % 14 {
+                match op {
                     0 => api().fmi3EnterInitializationMode(
                         f.ptr,
                         next() % 2 == 0,
@@ -886,15 +896,51 @@ fn random_call_sequences_never_panic() {
                         api().fmi3GetFloat64(f.ptr, &r, 1, &mut out, 1)
                     }
                     12 => api().fmi3Reset(f.ptr),
-                    _ => {
+                    13 => {
                         let mut z = [0.0; 8];
                         api().fmi3GetEventIndicators(f.ptr, z.as_mut_ptr(), (next() % 8) as usize)
+                    }
+                    14 => {
+                        let (o, mut out) = (1, 0.0);
+                        api().fmi3GetOutputDerivatives(f.ptr, &r, 1, &o, &mut out, 1)
+                    }
+                    15 => {
+                        let mut n = 0;
+                        api().fmi3GetNumberOfContinuousStates(f.ptr, &mut n)
+                    }
+                    _ => {
+                        let mut dx = [0.0; 8];
+                        let n = (next() % 8) as usize;
+                        api().fmi3GetContinuousStateDerivatives(f.ptr, dx.as_mut_ptr(), n)
                     }
                 }
             };
             assert!(status <= ERROR, "status {status}: {:?}", f.messages());
+            // A function of the other interface: refused, naming the interface.
+            let other = if me {
+                "Co-Simulation"
+            } else {
+                "Model Exchange"
+            };
+            if owner(op) == Some(other) {
+                refusals_checked += 1;
+                let said = f.messages()[before..]
+                    .iter()
+                    .any(|m| m.contains(&format!("the function belongs to {other}")));
+                assert!(
+                    status == ERROR && said,
+                    "operation {op} on a {} instance: {status} {:?}",
+                    if me {
+                        "Model Exchange"
+                    } else {
+                        "Co-Simulation"
+                    },
+                    &f.messages()[before..]
+                );
+            }
         }
     }
+    assert!(refusals_checked > 100, "{refusals_checked}");
 }
 
 #[test]
