@@ -159,12 +159,10 @@ fn co_simulation_reproduces_case_2_alike_with_and_without_event_mode_and_early_r
         assert_eq!((run.0, run.1), (plain.0, plain.1), "{run:?} vs {plain:?}");
     }
     // Case 2 has several friction events in 2 s (the kinks at x_star and 0 on the
-    // way down and back, the stops): every one was reported.
-    assert!(events.3 >= 4, "{events:?}");
-    assert_eq!(
-        early.2, early.3,
-        "each early return is at an event: {early:?}"
-    );
+    // way down and back, the stops). The FMU handles each inside the step, so none
+    // needs the importer's event mode (FMI 3.0.2 section 4.2.1, eventHandlingNeeded);
+    // with early return the step still returns at each.
+    assert_eq!((events.3, early.3), (0, 0), "{events:?} {early:?}");
     assert!(early.2 >= 4, "{early:?}");
 }
 

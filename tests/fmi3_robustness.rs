@@ -1186,13 +1186,16 @@ fn event_handling_is_never_needed_as_the_fmu_handles_its_events_inside_the_step(
     }
 }
 
+/// One call of the callback: (time, intermediateVariableSetRequested,
+/// intermediateVariableGetAllowed, intermediateStepFinished, the status of an
+/// fmi3GetFloat64 made inside).
+type Heard3 = (f64, bool, bool, bool, Option<fmi3Status>);
+
 /// What the callback saw, and what a read from inside it returned.
 #[derive(Default)]
 struct Callback {
     instance: Mutex<Option<usize>>,
-    /// (time, intermediateVariableSetRequested, intermediateVariableGetAllowed,
-    /// intermediateStepFinished, the status of an fmi3GetFloat64 made inside)
-    calls: Mutex<Vec<(f64, bool, bool, bool, Option<fmi3Status>)>>,
+    calls: Mutex<Vec<Heard3>>,
     read_inside: bool,
 }
 

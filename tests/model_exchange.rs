@@ -344,7 +344,8 @@ fn co_simulation_functions_are_refused_on_a_model_exchange_instance() {
         ("fmi2DoStep", |f| f.do_step(0.0, 1e-3)),
         ("fmi2CancelStep", Instance::cancel_step),
     ];
-    let states: [(&str, fn(&Instance)); 3] = [
+    type Enter = fn(&Instance);
+    let states: [(&str, Enter); 3] = [
         ("eventMode", Instance::initialize),
         ("continuousTimeMode", |f| {
             f.initialize();

@@ -156,8 +156,9 @@ def test_x86_64_windows_runs_the_fmi3_functions_like_x86_64_linux(fmu3):
     for key, v in values.items():
         for name in ("t", "x_max", "x_min", "x", "E_dissipated"):
             assert v[name] == reference[name], (key, name)
-    # Event mode reports the 7 events of case 2 in 2 s; early return stops at each.
-    assert values[("windows", "events")]["events"] == values[("linux", "events")]["events"]
+    # The FMU handles the events of case 2 inside the step: event mode is never asked
+    # for (eventHandlingNeeded false, FMI 3.0.2 section 4.2.1); early return stops at each.
+    assert values[("windows", "events")]["events"] == values[("linux", "events")]["events"] == "0"
     assert int(values[("windows", "early")]["early_returns"]) >= 4
     assert checks["windows"] == checks["linux"] and "FAIL" not in checks["linux"]
 

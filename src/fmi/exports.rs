@@ -174,7 +174,7 @@ fn instantiate(
             token: fmu_guid,
             token_argument: "fmuGUID",
             token_name: "GUID",
-            expected_token: &expected,
+            expected_token: expected,
             interface,
             logging_on,
             event_mode_used: false,
@@ -555,14 +555,14 @@ const STATE_TAG: u64 = 0x515A_5349_534F_5354; // "QZSISOST"
 /// fmi2DeSerializeFMUstate and not have been freed.
 unsafe fn state_ref<'a>(state: fmi2FMUstate) -> Outcome<&'a mut StateBox> {
     if state.is_null() {
-        return Err(Failure::error(format!("FMUstate is NULL")));
+        return Err(Failure::error("FMUstate is NULL"));
     }
     // SAFETY: by the caller's contract the pointer is a live StateBox.
     let b = unsafe { &mut *state.cast::<StateBox>() };
     if b.tag != STATE_TAG {
-        return Err(Failure::error(format!(
-            "FMUstate is not a state of this FMU (or was freed)"
-        )));
+        return Err(Failure::error(
+            "FMUstate is not a state of this FMU (or was freed)",
+        ));
     }
     Ok(b)
 }
@@ -676,7 +676,7 @@ pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
 /// from this library.
 pub(super) unsafe fn get_state(inst: &Instance, slot: *mut fmi2FMUstate) -> Outcome {
     if slot.is_null() {
-        return Err(Failure::error(format!("FMUstate is NULL")));
+        return Err(Failure::error("FMUstate is NULL"));
     }
     // SAFETY: checked non-NULL; valid by the caller's contract.
     unsafe { store_state(slot, inst.core) }
@@ -742,7 +742,7 @@ pub(super) unsafe fn serialized_size(state: fmi2FMUstate, size: *mut usize) -> O
     // SAFETY: by the caller's contract.
     let state = unsafe { state_ref(state)? };
     if size.is_null() {
-        return Err(Failure::error(format!("size is NULL")));
+        return Err(Failure::error("size is NULL"));
     }
     // SAFETY: checked non-NULL.
     unsafe { *size = fmu_state::serialize(&state.core).len() };
@@ -788,7 +788,7 @@ pub(super) unsafe fn deserialize_state(
     let bytes = unsafe { input_slice(bytes, size, "serializedState")? };
     let core = fmu_state::deserialize(bytes).map_err(|e| Failure::error(format!("{e}")))?;
     if slot.is_null() {
-        return Err(Failure::error(format!("FMUstate is NULL")));
+        return Err(Failure::error("FMUstate is NULL"));
     }
     // SAFETY: checked non-NULL; valid by the caller's contract.
     unsafe { store_state(slot, core) }
@@ -989,7 +989,7 @@ pub unsafe extern "C" fn fmi2NewDiscreteStates(
     const NAME: &str = "fmi2NewDiscreteStates";
     with_instance(c, Function::NewDiscreteStates, NAME, |inst| {
         if fmi2eventInfo.is_null() {
-            return Err(Failure::error(format!("eventInfo is NULL")));
+            return Err(Failure::error("eventInfo is NULL"));
         }
         let info = inst.new_discrete_states()?;
         // SAFETY: checked non-NULL; the host passes a writable fmi2EventInfo.
@@ -1027,9 +1027,9 @@ pub unsafe extern "C" fn fmi2CompletedIntegratorStep(
     const NAME: &str = "fmi2CompletedIntegratorStep";
     with_instance(c, Function::CompletedIntegratorStep, NAME, |inst| {
         if enterEventMode.is_null() || terminateSimulation.is_null() {
-            return Err(Failure::error(format!(
-                "enterEventMode or terminateSimulation is NULL"
-            )));
+            return Err(Failure::error(
+                "enterEventMode or terminateSimulation is NULL",
+            ));
         }
         let enter = inst.completed_integrator_step(NAME)?;
         // SAFETY: both checked non-NULL; the host passes writable booleans.
@@ -1072,7 +1072,8 @@ fn get_vector(
     n: usize,
     get: impl FnOnce(&mut Instance, &mut [f64]) -> Outcome,
 ) -> fmi2Status {
-    glue::get_vector::<Instance>(c, function, name, what, ptr, n, get).fmi2()
+    // SAFETY: `c` and `ptr` come from the host under the FMI contract of the export.
+    unsafe { glue::get_vector::<Instance>(c, function, name, what, ptr, n, get) }.fmi2()
 }
 
 #[unsafe(no_mangle)]

@@ -275,7 +275,11 @@ pub unsafe fn c_str<'a>(s: *const c_char) -> Option<&'a CStr> {
 
 /// The body of every function that fills one host vector of `n` Reals (the Model
 /// Exchange vectors of both versions): the array named `what`, then `get`.
-pub fn get_vector<H: Host>(
+///
+/// # Safety
+/// `c` as for [`with_instance`]; a non-NULL `ptr` must point to `n` writable Reals
+/// not aliased elsewhere (the FMI contract of these functions).
+pub unsafe fn get_vector<H: Host>(
     c: *mut c_void,
     function: Function,
     name: &str,
@@ -285,7 +289,7 @@ pub fn get_vector<H: Host>(
     get: impl FnOnce(&mut Instance, &mut [f64]) -> Outcome,
 ) -> Status {
     with_instance(c, function, name, |host: &mut H| {
-        // SAFETY: the host passes n writable elements.
+        // SAFETY: by the caller's contract, n writable elements.
         let out = unsafe { output_slice(ptr, n, what)? };
         get(host.instance_mut(), out)
     })

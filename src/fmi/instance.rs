@@ -264,7 +264,7 @@ impl Instance {
                     })
                     .map_err(|e| {
                         let text = explain(&e, [p.x_start, p.v_start], c.a_base);
-                        Failure::error(format!("{text}"))
+                        Failure::error(text)
                     })?;
             check_outputs(&sim)?;
             c.simulation = Some(sim);
@@ -281,7 +281,7 @@ impl Instance {
             let me =
                 ModelExchange::new(c.params, c.start_time, c.a_base, c.f_ext).map_err(|e| {
                     let text = explain(&e, [p.x_start, p.v_start], c.a_base);
-                    Failure::error(format!("{text}"))
+                    Failure::error(text)
                 })?;
             c.model_exchange = Some(me);
         }

@@ -242,7 +242,7 @@ fn instantiate(
             token,
             token_argument: "instantiationToken",
             token_name: "instantiationToken",
-            expected_token: &expected,
+            expected_token: expected,
             interface: checked,
             logging_on,
             event_mode_used: cs.event_mode_used,
@@ -733,9 +733,7 @@ fn no_variables_of(
 /// The failure of a function this FMU does not support (a capability it does not
 /// declare), with the reason.
 fn unsupported(c: fmi3Instance, name: &str, why: &str) -> fmi3Status {
-    with_instance(c, Function::Unsupported, name, |_| {
-        Err(Failure::error(format!("{why}")))
-    })
+    with_instance(c, Function::Unsupported, name, |_| Err(Failure::error(why)))
 }
 
 /// Get and set functions of the types without variables here.
@@ -1354,7 +1352,7 @@ pub unsafe extern "C" fn fmi3SetContinuousStates(
     })
 }
 
-/// Body of the ME functions that fill one host vector.
+/// The Model Exchange functions that fill one host vector: [`glue::get_vector`].
 fn get_vector(
     c: fmi3Instance,
     function: Function,
@@ -1364,11 +1362,8 @@ fn get_vector(
     n: usize,
     get: impl FnOnce(&mut Instance, &mut [f64]) -> Outcome,
 ) -> fmi3Status {
-    with_instance(c, function, name, |inst| {
-        // SAFETY: the host passes room for n values.
-        let out = unsafe { output_slice(ptr, n, what)? };
-        get(&mut inst.inner, out)
-    })
+    // SAFETY: `c` and `ptr` come from the host under the FMI contract of the export.
+    unsafe { glue::get_vector::<Fmi3Instance>(c, function, name, what, ptr, n, get) }.fmi3()
 }
 
 #[unsafe(no_mangle)]
