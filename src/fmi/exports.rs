@@ -2,9 +2,10 @@
 //! `#[no_mangle]`.
 //!
 //! Each function checks its raw arguments, turns them into Rust types (slices,
-//! `&str`, `&mut Instance`) or an error status, checks the calling sequence against
-//! the table in `state_machine`, and runs the body inside `catch_unwind`, so no panic
-//! crosses the C boundary (it becomes `fmi2Fatal`). The bodies are in `instance`.
+//! `&str`, `&mut Instance`) or an error status, and runs its body through the gate
+//! shared with FMI 3.0 (`glue::with_instance`: the calling-sequence table of
+//! `state_machine` for the instance's interface and state, `catch_unwind`, so no panic
+//! crosses the C boundary: it becomes `fmi2Fatal`). The bodies are in `instance`.
 //!
 //! # Safety
 //! The contract of every `unsafe extern "C"` function here is the FMI 2.0 standard's:

@@ -1,16 +1,16 @@
 //! The FMI 3.0 C API, Co-Simulation and Model Exchange: every function of
 //! `fmi3Functions.h`, `#[no_mangle]`, exported next to the FMI 2.0 set.
 //!
-//! Each function checks its raw arguments as the FMI 2.0 glue does (the same slice
-//! and string helpers), checks the calling sequence against FMI 3.0's table, and calls
-//! the [`Instance`] methods the FMI 2.0 functions call, inside `catch_unwind`. What is
-//! new in FMI 3.0 lives here: typed get/set (Float64, Int32, Boolean), `time` and the
-//! event indicators as variables, Co-Simulation event mode, early return and the
-//! intermediate-update callback, the adjoint derivative.
+//! Each function checks its raw arguments with the shared helpers of
+//! [`crate::fmi::glue`], goes through the same gate as the FMI 2.0 functions (the one
+//! calling-sequence table of both versions, `crate::fmi::state_machine`), and calls
+//! the [`Instance`] methods the FMI 2.0 functions call. What is new in FMI 3.0 lives
+//! here: typed get/set (Float64, Int32, Boolean), `time` and the event indicators as
+//! variables, early return and the intermediate-update callback, the adjoint
+//! derivative. Co-Simulation event mode is the instance's (`eventModeUsed`).
 //!
-//! Messages: the instance's messages name the FMI 2.0 function they were written for
-//! (`fmi2DoStep: ...`); [`renamed`] puts the FMI 3.0 function called in its place
-//! (failures here; everything else the logger of an FMI 3.0 instance renames).
+//! Messages: the gate puts the FMI 3.0 function called (each export passes its name)
+//! in front of every failure; nothing is renamed afterwards.
 //!
 //! # Safety
 //! The contract of every `unsafe extern "C"` function here is the FMI 3.0 standard's:
