@@ -253,6 +253,26 @@ mod tests {
         assert_eq!(deserialize(&bytes).unwrap(), core);
     }
 
+    /// FMI 3.0 Co-Simulation with eventModeUsed is in event mode right after
+    /// initialization: such a state reads back (issue 18, defect 3); the states
+    /// inside a step or the intermediate-update callback, and Model Exchange's
+    /// continuous-time mode, never belong to a Co-Simulation state.
+    #[test]
+    fn co_simulation_event_mode_reads_back_and_foreign_states_do_not() {
+        let mut core = running_core();
+        core.machine = MachineState::EventMode;
+        assert_eq!(deserialize(&serialize(&core)).unwrap(), core);
+        for (machine, says) in [
+            (MachineState::ContinuousTimeMode, "does not belong"),
+            (MachineState::IntermediateUpdate, "cannot be stored"),
+            (MachineState::StepInProgress, "cannot be stored"),
+        ] {
+            core.machine = machine;
+            let e = deserialize(&serialize(&core)).unwrap_err();
+            assert!(e.0.contains(says), "{machine:?}: {e:?}");
+        }
+    }
+
     #[test]
     fn a_last_successful_time_off_the_simulation_is_refused() {
         let mut core = running_core();

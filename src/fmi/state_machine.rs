@@ -520,6 +520,44 @@ mod tests {
             F::Terminate,
             &[S::StepComplete, S::StepFailed, S::EventMode],
         ),
+        (F::Reset, CS_SETTLED),
+        (F::FmuState, CS_SETTLED),
+        (
+            F::Derivatives,
+            &[
+                S::InitializationMode,
+                S::StepComplete,
+                S::StepFailed,
+                S::StepCanceled,
+                S::Terminated,
+                S::Error,
+                S::EventMode,
+            ],
+        ),
+        (
+            F::SetDiscrete,
+            &[
+                S::Instantiated,
+                S::InitializationMode,
+                S::StepComplete,
+                S::EventMode,
+            ],
+        ),
+        (
+            F::Unsupported,
+            &[
+                S::Instantiated,
+                S::InitializationMode,
+                S::StepComplete,
+                S::StepInProgress,
+                S::StepFailed,
+                S::StepCanceled,
+                S::Terminated,
+                S::Error,
+                S::EventMode,
+                S::IntermediateUpdate,
+            ],
+        ),
         (
             F::Get,
             &[
@@ -595,6 +633,29 @@ mod tests {
         (F::GetNumberOf, &[]),
     ];
 
+    /// Where a Co-Simulation instance may be reset, freed or its FMU state handled:
+    /// everywhere but inside a step, inside the callback, and `fatal`.
+    const CS_SETTLED: &[MachineState] = &[
+        S::Instantiated,
+        S::InitializationMode,
+        S::StepComplete,
+        S::StepFailed,
+        S::StepCanceled,
+        S::Terminated,
+        S::Error,
+        S::EventMode,
+    ];
+
+    /// The same for Model Exchange: every state but `fatal`.
+    const ME_SETTLED: &[MachineState] = &[
+        S::Instantiated,
+        S::InitializationMode,
+        S::Terminated,
+        S::Error,
+        S::EventMode,
+        S::ContinuousTimeMode,
+    ];
+
     /// Model Exchange, FMI 2.0.4 section 3.2.3 and FMI 3.0.2 sections 2.3 and 3.2.
     const MODEL_EXCHANGE: Rows = &[
         (
@@ -611,6 +672,44 @@ mod tests {
         (F::EnterInitializationMode, &[S::Instantiated]),
         (F::ExitInitializationMode, &[S::InitializationMode]),
         (F::Terminate, &[S::EventMode, S::ContinuousTimeMode]),
+        (
+            F::FreeInstance,
+            &[
+                S::Instantiated,
+                S::InitializationMode,
+                S::Terminated,
+                S::Error,
+                S::Fatal,
+                S::EventMode,
+                S::ContinuousTimeMode,
+            ],
+        ),
+        (F::Reset, ME_SETTLED),
+        (F::FmuState, ME_SETTLED),
+        (F::Unsupported, ME_SETTLED),
+        // FMI 3.0.2 section 3.2: the counts from instantiation on.
+        (F::GetNumberOf, ME_SETTLED),
+        (
+            F::Derivatives,
+            &[
+                S::InitializationMode,
+                S::Terminated,
+                S::Error,
+                S::EventMode,
+                S::ContinuousTimeMode,
+            ],
+        ),
+        (
+            F::Fmi3Get,
+            &[
+                S::Instantiated,
+                S::InitializationMode,
+                S::Terminated,
+                S::Error,
+                S::EventMode,
+                S::ContinuousTimeMode,
+            ],
+        ),
         (
             F::Get,
             &[
