@@ -4,7 +4,8 @@
 //! - Linux: the version script itself;
 //! - Windows (mingw): a module-definition file written from its global names (GNU ld
 //!   for PE ignores version scripts);
-//! - macOS: an exported-symbols list of the same names (ld64 has no version scripts).
+//! - macOS: an exported-symbols list of the same names (ld64 has no version scripts),
+//!   cross-linked on Linux by scripts/linkers/darwin-ld64 or natively on a Mac.
 
 use std::path::PathBuf;
 use std::{env, fs};
@@ -62,6 +63,10 @@ fn main() {
                 "cargo:rustc-cdylib-link-arg=-Wl,-exported_symbols_list,{}",
                 list.display()
             );
+            // The dylib's own name (LC_ID_DYLIB), which a loader records: by default the
+            // absolute path of target/.../deps/libqzs_isolator.dylib on the builder,
+            // which is neither where an importer puts it nor the same on two builders.
+            println!("cargo:rustc-cdylib-link-arg=-Wl,-install_name,@rpath/QzsIsolator.dylib");
         }
         _ => println!("cargo:rustc-cdylib-link-arg=-Wl,--version-script={MAP}"),
     }
