@@ -62,8 +62,13 @@ def test_fmpy_validates_the_fmi3_archive_and_sees_the_fmi2_interface(fmu3, fmu_f
 
 
 def test_the_binaries_are_the_fmi2_archives(fmu3, fmu_file):
+    # (x86_64-darwin is the x86_64 slice of FMI 2.0's universal darwin64: see
+    # tests/test_platforms.py.)
     pairs = {"binaries/linux64/QzsIsolator.so": "binaries/x86_64-linux/QzsIsolator.so",
-             "binaries/win64/QzsIsolator.dll": "binaries/x86_64-windows/QzsIsolator.dll"}
+             "binaries/win64/QzsIsolator.dll": "binaries/x86_64-windows/QzsIsolator.dll",
+             "binaries/aarch64-linux/QzsIsolator.so": "binaries/aarch64-linux/QzsIsolator.so",
+             "binaries/aarch64-darwin/QzsIsolator.dylib":
+                 "binaries/aarch64-darwin/QzsIsolator.dylib"}
     with zipfile.ZipFile(fmu_file) as z2, zipfile.ZipFile(fmu3) as z3:
         for name2, name3 in pairs.items():
             assert z2.read(name2) == z3.read(name3), name3
@@ -167,6 +172,10 @@ def test_documentation_names_the_fmi3_platforms_and_token(fmu3):
     token = fmpy.read_model_description(fmu3).instantiationToken
     assert "An FMI 3.0 model" in html and f"instantiationToken <code>{token}</code>" in html
     for entry in ("binaries/x86_64-linux/QzsIsolator.so",
-                  "binaries/x86_64-windows/QzsIsolator.dll", "event_indicator_0"):
+                  "binaries/x86_64-windows/QzsIsolator.dll",
+                  "binaries/aarch64-linux/QzsIsolator.so",
+                  "binaries/x86_64-darwin/QzsIsolator.dylib",
+                  "binaries/aarch64-darwin/QzsIsolator.dylib", "event_indicator_0"):
         assert entry in html
     assert "linux64" not in html and "win64" not in html and "fmi2" not in html
+    assert "darwin64" not in html and "universal" not in html

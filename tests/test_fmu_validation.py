@@ -56,9 +56,11 @@ def test_validate_fmu_reports_no_problems(fmu_file):
     assert validate_fmu(fmu_file) == []
 
 
-def test_fmpy_lists_both_platforms(fmu_file):
-    # SPEC 2.1: linux64 and win64 (darwin64 is not built: see the README).
-    assert sorted(fmpy.supported_platforms(fmu_file)) == ["linux64", "win64"]
+def test_fmpy_lists_the_platforms_it_knows(fmu_file):
+    # SPEC 2.1 and issue 20: fmpy (0.3.32) names the x86_64 Linux and Windows folders
+    # and darwin for any Mac folder; it has no name for aarch64-linux (whose fmpy user
+    # takes the FMI 3.0 archive: see the README).
+    assert sorted(fmpy.supported_platforms(fmu_file)) == ["darwin64", "linux64", "win64"]
 
 
 def test_archive_layout(fmu_file):

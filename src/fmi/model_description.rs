@@ -374,12 +374,15 @@ acceleration.</li>
 <ul>
 <li><code>binaries/linux64/QzsIsolator.so</code>: x86_64 Linux with glibc 2.17 or newer;
 links only the C runtime.</li>
+<li><code>binaries/aarch64-linux/QzsIsolator.so</code>: arm64 Linux with glibc 2.17 or
+newer; links only the C runtime.</li>
 <li><code>binaries/win64/QzsIsolator.dll</code>: x86_64 Windows 10 or newer; needs only
 system DLLs.</li>
-<li><code>darwin64</code> is not included: macOS binaries need Apple's SDK. A Mac user
-builds <code>binaries/darwin64/QzsIsolator.dylib</code> natively with the project's
-<code>./build-fmu</code> and adds it to the archive.</li>
+<li><code>binaries/darwin64/QzsIsolator.dylib</code>: macOS, one universal file for x86_64
+(macOS 10.12 or newer) and arm64 (macOS 11 or newer); needs only libSystem.</li>
+<li><code>binaries/aarch64-darwin/QzsIsolator.dylib</code>: its arm64 part alone.</li>
 </ul>
+<p>All are built on Linux (the macOS ones cross-linked, and not yet loaded on a Mac).</p>
 <h2>Simulation</h2>
 <p>Adaptive Dormand-Prince integration with dense output: DOP853 (8th order) at
 tolerances of 1e-8 and tighter, DOPRI5 (5th order) above. The tolerance of

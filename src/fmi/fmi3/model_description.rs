@@ -221,13 +221,15 @@ pub fn documentation_html() -> String {
         ("binaries/linux64/", "binaries/x86_64-linux/".to_owned()),
         ("binaries/win64/", "binaries/x86_64-windows/".to_owned()),
         (
-            "binaries/darwin64/QzsIsolator.dylib</code>",
-            "binaries/x86_64-darwin/QzsIsolator.dylib</code> (aarch64-darwin on Apple silicon)"
+            "binaries/darwin64/QzsIsolator.dylib</code>: macOS, one universal file for x86_64
+(macOS 10.12 or newer) and arm64 (macOS 11 or newer); needs only libSystem.",
+            "binaries/x86_64-darwin/QzsIsolator.dylib</code>: x86_64 macOS 10.12 or newer; needs
+only libSystem."
                 .to_owned(),
         ),
         (
-            "<code>darwin64</code>",
-            "<code>x86_64-darwin</code>".to_owned(),
+            "its arm64 part alone.",
+            "arm64 macOS 11 or newer; needs only libSystem.".to_owned(),
         ),
         (
             "fmi2SetupExperiment",
