@@ -151,9 +151,10 @@ fn do_step_and_a_whole_co_simulation_step_do_not_allocate() {
 }
 
 /// The same for the FMI 3.0 functions, with event mode and early return on: a master
-/// that returns early at each event, handles it in event mode and goes on. Apart from
-/// the one range warning (formatted, and renamed to the FMI 3.0 function, once per
-/// run), nothing allocates.
+/// that returns early at each event, passes through event mode there (of its own
+/// accord: the FMU, which handles its events inside the step, never asks) and goes
+/// on. Apart from the one range warning (formatted with the FMI 3.0 function's name,
+/// once per run), nothing allocates.
 #[test]
 fn fmi3_steps_with_event_mode_and_early_return_do_not_allocate() {
     use fmi_sys::fmi3::fmi3Status_fmi3OK as OK3;
@@ -224,7 +225,8 @@ fn fmi3_steps_with_event_mode_and_early_return_do_not_allocate() {
                         OK3
                     );
                     assert_eq!(fmi3GetBoolean(c, &STUCK, 1, &mut stuck, 1), OK3);
-                    if handle {
+                    assert!(!handle, "eventHandlingNeeded at t = {last}");
+                    if early {
                         events += 1;
                         assert_eq!(fmi3EnterEventMode(c), OK3);
                         assert_eq!(update(), OK3);
@@ -240,8 +242,8 @@ fn fmi3_steps_with_event_mode_and_early_return_do_not_allocate() {
             }
         })
     };
-    // The first 1000 steps include the range warning, formatted and renamed to the
-    // FMI 3.0 function on the stack: no allocation either.
+    // The first 1000 steps include the range warning, formatted with the FMI 3.0
+    // function's name on the stack: no allocation either.
     let first = co_simulate(1000);
     assert_eq!(
         first, 0,
@@ -251,7 +253,7 @@ fn fmi3_steps_with_event_mode_and_early_return_do_not_allocate() {
     assert_eq!(rest, 0, "allocations in 2000 steps after the warning");
     assert!(
         events > 0,
-        "the base excitation makes the body slide and stop"
+        "the base excitation makes the body slide and stop (early returns there)"
     );
     assert!(outputs.iter().all(|v| v.is_finite()));
     // SAFETY: freed once.
