@@ -9,17 +9,6 @@ mod common;
 
 use common::{DISCARD, ERROR, Instance, OK, WARNING, vr};
 
-/// The running extremes, in this order.
-const EXTREMES: [u32; 7] = [
-    vr::X_MAX,
-    vr::X_MIN,
-    vr::A_BODY_PEAK,
-    vr::A_BODY_MAX,
-    vr::A_BODY_MIN,
-    vr::F_BASE_MAX,
-    vr::F_BASE_MIN,
-];
-
 /// Every Real output, the extremes included.
 const ALL_OUTPUTS: [u32; 18] = [
     vr::X,
@@ -41,6 +30,10 @@ const ALL_OUTPUTS: [u32; 18] = [
     vr::A_BASE,
     vr::F_EXT,
 ];
+
+/// The running extremes: x_max, x_min, a_body_peak, a_body_max, a_body_min,
+/// F_base_max, F_base_min.
+const EXTREMES: &[u32] = ALL_OUTPUTS.split_at(7).1.split_at(7).0;
 
 fn reals(f: &Instance, vrs: &[u32]) -> Vec<f64> {
     let (s, v) = f.get_reals(vrs);
@@ -252,7 +245,7 @@ fn model_exchange_run(
         }
         z_before = z;
     }
-    reals(&f, &EXTREMES)
+    reals(&f, EXTREMES)
 }
 
 /// The same in Co-Simulation, with 1 ms communication steps.
@@ -273,7 +266,7 @@ fn co_simulation_run(
     assert_eq!(f.set_real(input, after), OK);
     let n_end = (t_end / 1e-3).round() as usize;
     assert_eq!(f.run(t_jump, 1e-3, n_end - n_jump).0, OK);
-    reals(&f, &EXTREMES)
+    reals(&f, EXTREMES)
 }
 
 /// A case of an input jump: name, parameter setup, the input and its values
