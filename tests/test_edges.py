@@ -82,7 +82,9 @@ CASES = {
 def test_square_wave_excitation_with_stick_slip(fmu_file, version, case):
     """The issue's judgement: ME (CVode) and CS agree on every running extreme to 1e-6
     relative. CS runs at tolerance 1e-10, ME with CVode at rtol 1e-10; measured
-    agreement ~1e-9 relative."""
+    (FMI 2.0): 7e-9 relative for the a_base case, 5e-8 for the force port (whose
+    rebound passes x = -0.045 m, the tanh fit's valid bound, by 0.7 mm: the model is
+    the same in both interfaces there, so they still agree)."""
     fmu = archives(fmu_file)[version]
     start, (name, amplitude, offset) = CASES[case]
     signal = square_wave(name, amplitude, offset, 0.2, 1.0)
