@@ -493,11 +493,14 @@ def test_aarch64_linux_runs_the_fmi3_functions_like_linux64(aarch64_masters, com
 
 
 def test_panic_probe_is_built_with_the_fmus_release_profile():
-    """The probe stands for the FMU only if it is compiled the same way."""
-    fmu = tomllib.loads((ROOT / "Cargo.toml").read_text())["profile"]["release"]
-    probe = tomllib.loads((PANIC_PROBE / "Cargo.toml").read_text())["profile"]["release"]
-    assert probe == fmu
-    assert fmu["panic"] == "unwind"
+    """The probe stands for the FMU only if it is compiled the same way: as a member of
+    the FMU's workspace it has the workspace's profile, and it must have none of its
+    own (cargo would ignore it, with a warning)."""
+    fmu = tomllib.loads((ROOT / "Cargo.toml").read_text())
+    probe = tomllib.loads((PANIC_PROBE / "Cargo.toml").read_text())
+    assert "tests/panic-probe" in fmu["workspace"]["members"]
+    assert "profile" not in probe and "workspace" not in probe
+    assert fmu["profile"]["release"]["panic"] == "unwind"
 
 
 def test_aarch64_linux_catches_a_panic_at_the_c_boundary():
@@ -505,11 +508,12 @@ def test_aarch64_linux_catches_a_panic_at_the_c_boundary():
     test-only probe (tests/panic-probe) panics on purpose below an `extern "C"`
     function that catches it, as the FMU's exports do (src/fmi/exports.rs, whose own
     tests prove that catch on the host). Built by scripts/cargo-platform like the FMU
-    (the same std, flags, linker and profile, in the FMU's build folder) and run under
+    (the same std, flags, linker and profile, in the FMU's build folder: only the
+    probe itself is compiled, in seconds) and run under
     qemu: each panic is caught with its message, and every frame's destructor runs.
     A binary without working unwinding aborts instead."""
     built = subprocess.run([str(ROOT / "scripts" / "cargo-platform"), "aarch64-linux",
-                            "--manifest-path", str(PANIC_PROBE / "Cargo.toml")],
+                            "--package", "panic_probe"],
                            capture_output=True, text=True, timeout=1800)
     assert built.returncode == 0, built.stderr[-4000:]
     lib = (ROOT / "target" / "cross" / "aarch64-linux" / "aarch64-unknown-linux-gnu" / "release"
