@@ -528,7 +528,7 @@ def test_aarch64_linux_catches_a_panic_at_the_c_boundary():
     assert "caught 3 of 3" in p.stdout
     # std's panic hook ran too (its message on stderr), with the remapped source path.
     assert p.stderr.count("injected panic at depth 0, value 0.5") == 3, p.stderr
-    assert "panicked at ./tests/panic-probe/src/lib.rs" in p.stderr, p.stderr
+    assert "panicked at tests/panic-probe/src/lib.rs" in p.stderr, p.stderr
 
 
 # ---------------------------------------------------------------------------------
