@@ -595,8 +595,8 @@ def test_darwin_binary_has_a_valid_ad_hoc_signature_over_every_page(binaries, pl
 
 def test_the_signature_check_catches_a_changed_byte(binaries):
     data = bytearray(binaries["aarch64-darwin"].read_bytes())
-    data[0x4000 + 100] ^= 0x01  # in the code, past the headers
-    assert macho.check_signature(bytes(data)).startswith("page 1 hash mismatch")
+    data[0x4000 + 100] ^= 0x01  # in the code, past the headers: page 4 of 4 KiB
+    assert macho.check_signature(bytes(data)) == "page 4 hash mismatch"
 
 
 @DARWIN
