@@ -15,8 +15,12 @@
 //! motion comes from the frame that moves with the drive, integrated exactly.
 
 use crate::model::coupling::{self, Frame};
-use crate::model::dynamics::{self, DISSIPATED, Event, MAX_EVENTS, Mode, STATE_LEN, State, V, X};
-use crate::model::{FrictionPiece, ParameterError, Parameters, friction, friction_piece, spring};
+use crate::model::dynamics::{
+    self, DISSIPATED, Event, MAX_EVENTS, Mode, Piece, STATE_LEN, State, V, X, piece_at,
+};
+use crate::model::end_stops::{self, Contact};
+use crate::model::indicators::is_in_valid_range;
+use crate::model::{FrictionPiece, ParameterError, Parameters, friction, spring};
 use crate::solver::location::{SAMPLE_INTERVALS, StepSamples};
 use crate::solver::roots::first_crossing;
 use crate::solver::{Integrator, SolverStats, StepError};
@@ -201,6 +205,21 @@ pub struct Outputs {
     pub stuck: bool,
     /// `+1` sliding down, `-1` sliding up, `0` stuck.
     pub sliding: i32,
+    /// Contacts with an end stop since the start.
+    pub stop_contacts: i32,
+    /// The smallest distance left to either stroke limit since the start, m
+    /// ([`end_stops::stroke_margin`]).
+    pub stroke_margin: f64,
+    /// The motion has stayed inside the valid range of the restoring force.
+    pub in_valid_range: bool,
+    /// When it first left that range, s (-1: never).
+    pub t_left_valid_range: f64,
+    /// When the body last came to rest held by friction, s (-1: never).
+    pub t_last_stick: f64,
+    /// Half the last swing of `x` between two stops, m (0 before the second stop).
+    pub residual_amplitude: f64,
+    /// `x` minus the static equilibrium with the base at rest, m.
+    pub x_offset: f64,
 }
 
 /// Most candidate extremes one step can hold: one per sample bracket, plus the end.
@@ -216,6 +235,9 @@ struct StepCandidates {
     len: usize,
     /// `(time, a_body, F_base)`, in time order.
     points: [(f64, f64, f64); MAX_STEP_CANDIDATES],
+    /// Where the step leaves the valid range of the restoring force, if it does (and
+    /// the motion had not left it before), located on the dense output.
+    left_valid_range: Option<f64>,
 }
 
 impl Default for StepCandidates {
@@ -223,6 +245,7 @@ impl Default for StepCandidates {
         Self {
             len: 0,
             points: [(0.0, 0.0, 0.0); MAX_STEP_CANDIDATES],
+            left_valid_range: None,
         }
     }
 }
@@ -240,6 +263,18 @@ impl StepCandidates {
         self.points[..self.len]
             .iter()
             .take_while(move |(time, _, _)| *time <= t)
+    }
+
+    /// Notes into `extremes` what the step has reached by time `t`.
+    fn note_up_to(&self, t: f64, extremes: &mut RunningExtremes) {
+        for &(_, a_body, f_base) in self.up_to(t) {
+            extremes.note(a_body, f_base);
+        }
+        if let Some(t_left) = self.left_valid_range
+            && t_left <= t
+        {
+            extremes.note_outside_valid_range(t_left);
+        }
     }
 }
 
@@ -272,8 +307,12 @@ pub struct Simulation {
     frame: Frame,
     /// Friction mode of the current segment (between events).
     mode: Mode,
-    /// Piece of the friction law the current segment integrates with.
-    piece: FrictionPiece,
+    /// Piece of the right-hand side (friction law, end stop) the current segment
+    /// integrates with.
+    piece: Piece,
+    /// The static equilibrium with the base at rest (`R(x) = m g` nearest to 0; 0 if
+    /// there is none within the search range): what `x_offset` is measured from.
+    x_rest: f64,
     integrator: Integrator<STATE_LEN>,
     /// Current time and the state there.
     time: f64,
@@ -354,7 +393,8 @@ impl Simulation {
             new_inputs: None,
             frame: Frame::at_start(&params, state[X], state[V]),
             mode: Mode::of_motion(&params, state[X], state[V], drive.value),
-            piece: FrictionPiece::Saturated,
+            piece: Piece::free(FrictionPiece::Saturated),
+            x_rest: resting_position(&params),
             integrator: Integrator::for_tolerance(tolerance, atol),
             time: start_time,
             state,
@@ -368,6 +408,7 @@ impl Simulation {
         sim.restart_here(None)?;
         let (a_body, f_base) = sim.acceleration_and_base_force();
         sim.extremes = RunningExtremes::start(state[X], a_body, f_base);
+        sim.note_records_at_start();
         Ok(sim)
     }
 
@@ -571,9 +612,7 @@ impl Simulation {
     /// input and mode so far) join the running extremes; the rest of the step, never
     /// lived, is dropped.
     fn close_step(&mut self) {
-        for &(_, a_body, f_base) in self.candidates.up_to(self.time) {
-            self.extremes.note(a_body, f_base);
-        }
+        self.candidates.note_up_to(self.time, &mut self.extremes);
         self.candidates = StepCandidates::default();
         self.note_extremes_here();
     }
@@ -600,7 +639,18 @@ impl Simulation {
         self.mode = mode.unwrap_or_else(|| {
             Mode::of_motion(&self.params, self.state[X], self.state[V], a_drive)
         });
-        self.piece = friction_piece(&self.params, self.state[X], self.mode.direction());
+        self.piece = piece_at(&self.params, self.state[X], self.mode.direction());
+    }
+
+    /// The records a run starts with: a body that starts at rest and held has stuck
+    /// now, and one that starts outside the valid range has left it now.
+    fn note_records_at_start(&mut self) {
+        if self.mode == Mode::Stuck {
+            self.extremes.note_stick(self.time);
+        }
+        if !is_in_valid_range(&self.params, self.state[X]) {
+            self.extremes.note_outside_valid_range(self.time);
+        }
     }
 
     /// Completes the dense output of `integrator`'s last step, which was taken in the
@@ -730,9 +780,8 @@ impl Simulation {
                 return Ok(false);
             }
             // The simulation reaches the end of the current step.
-            for &(_, a_body, f_base) in self.candidates.up_to(f64::INFINITY) {
-                self.extremes.note(a_body, f_base);
-            }
+            self.candidates
+                .note_up_to(f64::INFINITY, &mut self.extremes);
             self.candidates = StepCandidates::default();
             if let Some(event) = self.pending.take() {
                 let record = self.apply_event(event)?;
@@ -806,8 +855,10 @@ impl Simulation {
     fn breakaway_before(&self, t_target: f64) -> Option<(f64, Mode)> {
         let p = &self.params;
         let x = self.state[X];
+        // The spring's and an end stop's push at rest.
+        let contact = end_stops::contact_at(p, x, 0.0);
         let (spring, level) = (
-            spring::restoring_force(p, x),
+            spring::restoring_force(p, x) + end_stops::stop_force(p, contact, x, 0.0),
             friction::friction_level(p, x),
         );
         // Breakaway down below `a_low`, up above `a_high`.
@@ -888,7 +939,7 @@ impl Simulation {
         for (side, &event) in sides.iter_mut().zip(&events[..count]) {
             let g = dynamics::event_function(&p, mode, event, a_start, &start);
             *side = match (g == 0.0, event) {
-                (true, Event::FrictionKink(_)) => 0.0,
+                (true, Event::FrictionKink(_) | Event::StrokeLimit(_)) => 0.0,
                 (true, _) => dynamics::event_side_when_zero(mode, event),
                 (false, _) => g.signum(),
             };
@@ -899,9 +950,14 @@ impl Simulation {
         // this segment does not oppose it, the jerk keeps one sign while v does (up to
         // the stop that ends the segment): a_body is monotone on the step, its
         // extremes are at the step's ends, and there is nothing to locate inside.
+        // In contact with a stop, its spring adds to the stiffness (and must not oppose
+        // it either) and its damper is a damper.
+        let (k_stop, c_stop) = end_stops::stop_force_gradient(&p, piece.contact);
         let monotone = p.c_v == 0.0
+            && c_stop == 0.0
             && spring::stiffness_sign(&p).is_some_and(|sign| {
-                sign * mode.direction() * friction::piece_friction_slope(&p, piece) >= 0.0
+                sign * mode.direction() * friction::piece_friction_slope(&p, piece.friction) >= 0.0
+                    && sign * k_stop >= 0.0
             });
         // The samples of the step, and the event functions' signs on them, say whether
         // anything inside the step is to be located. DOP853's dense output costs 3 more
@@ -959,6 +1015,7 @@ impl Simulation {
             samples.set_end_state(*self.integrator.state());
             self.pending = Some(event);
         }
+        let left_valid_range = self.locate_exit_from_valid_range(&start, &mut rhs);
         // Extremes of a_body (and so of F_base = m (g - a_body)) inside the kept part:
         // where the jerk changes sign, located on the dense output; and the end of the
         // step in the mode of the step (the left limit at an event).
@@ -990,7 +1047,48 @@ impl Simulation {
         // The end last: it is the latest point, and the buffer keeps room for it.
         candidates.len = candidates.len.min(MAX_STEP_CANDIDATES - 1);
         candidates.push(integrator.time(), a_body, f_base);
+        candidates.left_valid_range = left_valid_range;
         Ok(())
+    }
+
+    /// Where the integrator's step (as kept, from `start`) leaves the range in which
+    /// the restoring force is valid, if the motion had not left it before: the
+    /// crossing of the bound, located on the dense output. No event and no restart
+    /// (the equations stay the same), so the trajectory's bits do not change. A
+    /// sliding segment moves `x` monotonically, so a step that starts inside and ends
+    /// outside crosses the bound once.
+    fn locate_exit_from_valid_range(
+        &mut self,
+        start: &State,
+        rhs: &mut impl FnMut(f64, &State) -> State,
+    ) -> Option<f64> {
+        let p = &self.params;
+        let end = self.integrator.state()[X];
+        if self.extremes.t_left_valid_range.is_some()
+            || is_in_valid_range(p, end)
+            || !is_in_valid_range(p, start[X])
+        {
+            return None;
+        }
+        let (lo, hi) = spring::valid_displacements(p);
+        let bound = if end < lo { lo } else { hi };
+        // Positive inside, non-positive once past the bound.
+        let side = if end < lo { 1.0 } else { -1.0 };
+        if self.integrator.dense_pending() {
+            self.integrator.complete_dense_output(rhs);
+        }
+        let integrator = &self.integrator;
+        let (t0, t1) = (integrator.time_at(0.0), integrator.time());
+        let g_start = (side * (start[X] - bound)).max(f64::MIN_POSITIVE);
+        let g_end = side * (end - bound);
+        Some(first_crossing(
+            |t| side * (integrator.dense(t)[X] - bound),
+            t0,
+            g_start,
+            t1,
+            g_end,
+            1e-15 * t1.abs().max(1.0),
+        ))
     }
 
     /// Applies the pending event at the end of the integrator's step: records the stop,
@@ -999,6 +1097,7 @@ impl Simulation {
         let p = self.params;
         let y = dynamics::snap_to_event(&p, event, *self.integrator.state());
         let mode_before = self.mode;
+        let contact_before = self.piece.contact;
         if event == Event::Stop {
             self.extremes.note_stop(y[X]);
         }
@@ -1008,6 +1107,12 @@ impl Simulation {
         self.event_count = self.event_count.saturating_add(1);
         // A stop decides stick or turn back; a kink keeps the mode.
         self.restart_here(None)?;
+        if self.mode == Mode::Stuck && mode_before != Mode::Stuck {
+            self.extremes.note_stick(self.time);
+        }
+        if contact_before == Contact::Free && self.piece.contact != Contact::Free {
+            self.extremes.note_contact();
+        }
         // The right limit: a stop can make the acceleration jump.
         self.note_extremes_here();
         Ok(EventRecord {
@@ -1046,14 +1151,13 @@ impl Simulation {
     /// candidates of the step reached so far).
     fn present(&self) -> Present<'_> {
         let mut extremes = self.extremes;
-        for &(_, a, f) in self.candidates.up_to(self.time) {
-            extremes.note(a, f);
-        }
+        self.candidates.note_up_to(self.time, &mut extremes);
         let frame = self.frame_now();
         Present {
             params: &self.params,
             mode: self.mode,
-            piece: friction_piece(&self.params, self.state[X], self.mode.direction()),
+            piece: piece_at(&self.params, self.state[X], self.mode.direction()),
+            x_rest: self.x_rest,
             a_drive: self.drive.at(self.time),
             state: &self.state,
             base: frame.base(&self.params, self.state[X], self.state[V]),
@@ -1138,6 +1242,13 @@ impl Simulation {
     }
 }
 
+/// The static equilibrium of the body with the base at rest, `R(x) = m g` nearest to
+/// 0, m (0 where the spring carries the weight nowhere within the search range):
+/// where the body would settle without friction, which `x_offset` is measured from.
+pub fn resting_position(p: &Parameters) -> f64 {
+    spring::static_equilibrium(p, p.m * p.g).unwrap_or(0.0)
+}
+
 /// The `x` reached outside the range where the restoring-force characteristic is
 /// valid, and the bound passed, for a motion that has covered `(x_min, x_max)`.
 fn outside_valid_range(p: &Parameters, (x_min, x_max): (f64, f64)) -> Option<(f64, f64)> {
@@ -1156,8 +1267,10 @@ fn outside_valid_range(p: &Parameters, (x_min, x_max): (f64, f64)) -> Option<(f6
 pub(crate) struct Present<'a> {
     pub params: &'a Parameters,
     pub mode: Mode,
-    /// The friction law's piece the present segment uses.
-    pub piece: FrictionPiece,
+    /// The piece of the right-hand side the present segment uses.
+    pub piece: Piece,
+    /// What `x_offset` is measured from ([`resting_position`]).
+    pub x_rest: f64,
     /// The drive acceleration now ([`coupling`]).
     pub a_drive: f64,
     pub state: &'a State,
@@ -1209,6 +1322,13 @@ impl Present<'_> {
             v_base: self.base.1,
             stuck: self.mode == Mode::Stuck,
             sliding: self.mode.direction() as i32,
+            stop_contacts: i32::try_from(self.extremes.stop_contacts).unwrap_or(i32::MAX),
+            stroke_margin: end_stops::stroke_margin(self.params, (x_min, x_max)),
+            in_valid_range: self.extremes.t_left_valid_range.is_none(),
+            t_left_valid_range: self.extremes.t_left_valid_range.unwrap_or(-1.0),
+            t_last_stick: self.extremes.t_last_stick.unwrap_or(-1.0),
+            residual_amplitude: self.extremes.residual_amplitude(),
+            x_offset: self.state[X] - self.x_rest,
         }
     }
 
@@ -1275,6 +1395,17 @@ impl Present<'_> {
             f_base_min: where_extreme(f.base, extremes.f_base_min, false, d_f_base),
             x_base: unit(column::X_BASE),
             v_base: unit(column::V_BASE),
+            // The nearer limit's side, where the present x is that side's extreme.
+            stroke_margin: {
+                let (x_min, x_max) = self.displacement_range();
+                let below = p.x_stroke_max - x_max;
+                let above = x_min - p.x_stroke_min;
+                if below <= above {
+                    where_extreme(y[X], extremes.stop_x_max, true, -d_x)
+                } else {
+                    where_extreme(y[X], extremes.stop_x_min, false, d_x)
+                }
+            },
             derivatives: [
                 self.lift(&rows[0]),
                 self.lift(&rows[1]),
@@ -1330,6 +1461,7 @@ pub struct Sensitivities {
     pub f_base_min: Sensitivity,
     pub x_base: Sensitivity,
     pub v_base: Sensitivity,
+    pub stroke_margin: Sensitivity,
     /// Of `d[x, v, E_dissipated, x_base, v_base]/dt`.
     pub derivatives: [Sensitivity; ME_STATE_LEN],
 }

@@ -286,10 +286,11 @@ fn output_derivatives(
 fn the_fmu_takes_the_base_mass_the_force_and_input_derivatives() {
     let f = Instance::new("coupling_c_api");
     f.set_real(vr::M_BASE, M_BASE);
-    f.initialize();
-    // The weight carried by the mounts: the 2000 J impact, the base recoiling.
+    // The weight carried by the mounts: the 2000 J impact, the base recoiling. With a
+    // base mass F_ext is set before initialization ends (it would be refused).
     let carried = -(142.85 + M_BASE) * 9.82;
     assert_eq!(f.set_real(vr::F_EXT, carried), OK);
+    f.initialize();
     let (_, n) = f.run(0.0, 1e-3, 100);
     assert_eq!(n, 100);
     let (x_base, v_base) = (f.real(vr::X_BASE), f.real(vr::V_BASE));

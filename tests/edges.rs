@@ -184,9 +184,9 @@ fn model_exchange_run(
     let mut dx = [0.0; 5];
     let mut t = 0.0;
     let mut jumped = false;
-    let mut z = [0.0; 5];
+    let mut z = [0.0; qzs_isolator::model::indicators::EVENT_INDICATORS];
     assert_eq!(
-        unsafe { (api.get_event_indicators.unwrap())(f.c, z.as_mut_ptr(), 5) },
+        unsafe { (api.get_event_indicators.unwrap())(f.c, z.as_mut_ptr(), z.len()) },
         OK
     );
     let mut z_before = z;
@@ -219,7 +219,7 @@ fn model_exchange_run(
             OK
         );
         assert_eq!(
-            unsafe { (api.get_event_indicators.unwrap())(f.c, z.as_mut_ptr(), 5) },
+            unsafe { (api.get_event_indicators.unwrap())(f.c, z.as_mut_ptr(), z.len()) },
             OK
         );
         let state_event = z
@@ -239,7 +239,7 @@ fn model_exchange_run(
                 OK
             );
             assert_eq!(
-                unsafe { (api.get_event_indicators.unwrap())(f.c, z.as_mut_ptr(), 5) },
+                unsafe { (api.get_event_indicators.unwrap())(f.c, z.as_mut_ptr(), z.len()) },
                 OK
             );
         }

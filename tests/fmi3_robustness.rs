@@ -949,8 +949,9 @@ fn output_derivatives_after_a_step_and_their_refusals() {
     // rates, here d/dt x = v and d/dt x_base = v_base on a 50 kg base mass.
     let f = Fmu::cs();
     assert_eq!(f.set(vr(Var::MBase), 50.0), OK);
-    f.init();
+    // A base mass needs F_ext before initialization ends.
     assert_eq!(f.set(vr(Var::FExt), -(142.85 + 50.0) * 9.82), OK);
+    f.init();
     assert_eq!(f.step(0.0, 0.05).0, OK);
     let get = |vrs: &[u32], orders: &[i32]| {
         let mut out = vec![f64::NAN; vrs.len()];

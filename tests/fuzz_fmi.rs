@@ -106,7 +106,7 @@ impl Rng {
     /// A value reference: mostly real ones, sometimes neighbours and strangers.
     fn vr(&mut self) -> u32 {
         match self.below(10) {
-            0 => self.pick(&[20, 99, 103, 199, 202, 299, 318, 405, u32::MAX, 1 << 31]),
+            0 => self.pick(&[24, 99, 104, 199, 202, 299, 325, 405, u32::MAX, 1 << 31]),
             1 => self.next() as u32,
             2 | 3 => self.pick(&[
                 vr::SPRING_MODEL,
@@ -491,7 +491,7 @@ impl Session<'_> {
     /// [`Session::model_exchange_call`] number `which`.
     fn model_exchange_call_of(&mut self, which: usize) {
         const NX: usize = 5;
-        const NZ: usize = 5;
+        const NZ: usize = qzs_isolator::model::indicators::EVENT_INDICATORS;
         // SAFETY (every raw call below): a live instance and arrays of the lengths
         // passed.
         match which {
@@ -622,10 +622,10 @@ impl Session<'_> {
         if info.newDiscreteStatesNeeded != 0 || info.terminateSimulation != 0 {
             self.find("new_discrete_states asks for another iteration".into());
         }
-        let mut z = [0.0; 5];
+        let mut z = [0.0; qzs_isolator::model::indicators::EVENT_INDICATORS];
         // SAFETY: as above.
         let status = self.call("indicators after the update", |f| unsafe {
-            (f.api.get_event_indicators.unwrap())(f.c, z.as_mut_ptr(), 5)
+            (f.api.get_event_indicators.unwrap())(f.c, z.as_mut_ptr(), z.len())
         });
         if status == OK && z.iter().any(|&v| v <= 0.0) {
             self.find(format!(

@@ -335,6 +335,12 @@ fn spec_table() -> Vec<(
         ("x_start", p, Real, Some("m"), R(0.0)),
         ("v_start", p, Real, Some("m/s"), R(5.291634914655725)),
         ("m_base", p, Real, Some("kg"), R(0.0)),
+        ("end_stops", p, Boolean, None, Start::Boolean(false)),
+        ("x_stroke_max", p, Real, Some("m"), R(0.8)),
+        ("x_stroke_min", p, Real, Some("m"), R(-0.3)),
+        // SPEC: "documented" (src/model/parameters.rs says why these values).
+        ("k_stop", p, Real, Some("N/m"), R(1e7)),
+        ("c_stop", p, Real, Some("N.s/m"), R(2e4)),
         ("a_base", "input", Real, Some("m/s2"), R(0.0)),
         ("F_ext", "input", Real, Some("N"), R(0.0)),
         ("x", "output", Real, Some("m"), N),
@@ -355,6 +361,14 @@ fn spec_table() -> Vec<(
         ("sliding", "output", Integer, None, N),
         ("x_base", "output", Real, Some("m"), N),
         ("v_base", "output", Real, Some("m/s"), N),
+        ("stop_contacts", "output", Integer, None, N),
+        ("stroke_margin", "output", Real, Some("m"), N),
+        ("in_valid_range", "output", Boolean, None, N),
+        ("t_left_valid_range", "output", Real, Some("s"), N),
+        // The residual motion the issue asks for (SPEC leaves its names open).
+        ("t_last_stick", "output", Real, Some("s"), N),
+        ("residual_amplitude", "output", Real, Some("m"), N),
+        ("x_offset", "output", Real, Some("m"), N),
         ("der(x)", "local", Real, Some("m/s"), N),
         ("der(v)", "local", Real, Some("m/s2"), N),
         ("der(E_dissipated)", "local", Real, Some("W"), N),
@@ -373,6 +387,7 @@ fn expected_units() -> Vec<UnitRow> {
         ("m", [0, 1, 0, 0], None),
         ("m/s", [0, 1, -1, 0], None),
         ("m/s2", [0, 1, -2, 0], None),
+        ("s", [0, 0, 1, 0], None),
         ("N", [1, 1, -2, 0], None),
         ("N/m", [1, 0, -2, 0], None),
         ("N.s/m", [1, 0, -1, 0], None),
@@ -419,6 +434,10 @@ fn default_reals() -> BTreeMap<&'static str, f64> {
         ("x_start", p.x_start),
         ("v_start", p.v_start),
         ("m_base", p.m_base),
+        ("x_stroke_max", p.x_stroke_max),
+        ("x_stroke_min", p.x_stroke_min),
+        ("k_stop", p.k_stop),
+        ("c_stop", p.c_stop),
     ])
 }
 
@@ -587,8 +606,9 @@ fn root_element_is_fmi_2_without_xsi_namespace() {
     assert!(md.generation_tool.as_deref().is_some_and(|a| !a.is_empty()));
     assert_eq!(md.version.as_deref(), Some(env!("CARGO_PKG_VERSION")));
     assert_eq!(md.variable_naming_convention.as_deref(), Some("flat"));
-    // Model Exchange's indicators: stop, breakaway, the two kinks, the jerk's sign.
-    assert_eq!(md.number_of_event_indicators, Some(5));
+    // Model Exchange's indicators: stop, breakaway, the two kinks, the jerk's sign,
+    // the two stroke limits, the valid range.
+    assert_eq!(md.number_of_event_indicators, Some(8));
     let me = md
         .model_exchange
         .as_ref()
@@ -904,7 +924,7 @@ fn start_values_are_exactly_the_defaults() {
         } else if matches!(n, "a_base" | "F_ext") {
             let text = v.real.as_ref().and_then(|r| r.start.as_deref()).expect(n);
             assert_eq!(parse_f64(text, n).to_bits(), 0f64.to_bits(), "{n}: start");
-        } else if n == "start_in_equilibrium" {
+        } else if matches!(n, "start_in_equilibrium" | "end_stops") {
             let text = v.boolean.as_ref().and_then(|b| b.start.as_deref());
             assert_eq!(text, Some("false"), "{n}: start");
             seen += 1;
@@ -917,7 +937,7 @@ fn start_values_are_exactly_the_defaults() {
     }
     assert_eq!(
         seen,
-        reals.len() + enumerations.len() + 1,
+        reals.len() + enumerations.len() + 2,
         "every parameter has a start"
     );
 }
@@ -986,7 +1006,7 @@ fn model_structure_lists_every_output_with_its_dependencies() {
         .filter(|(_, v)| v.causality.as_deref() == Some("output"))
         .map(|(i, _)| i + 1)
         .collect();
-    assert_eq!(outputs.len(), 18);
+    assert_eq!(outputs.len(), 25);
     let ms = &md.model_structure;
     // Model Exchange: the derivatives of x, v, E_dissipated, x_base, v_base with their
     // true dependencies.

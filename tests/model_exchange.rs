@@ -15,7 +15,7 @@ const DER_E: u32 = 402;
 const DER_X_BASE: u32 = 403;
 const DER_V_BASE: u32 = 404;
 const NX: usize = 5;
-const NZ: usize = 5;
+const NZ: usize = qzs_isolator::model::indicators::EVENT_INDICATORS;
 
 /// A Model Exchange instance.
 fn model_exchange(name: &str) -> Instance {
@@ -523,7 +523,11 @@ fn directional_derivatives_match_central_differences_of_the_derivatives() {
     // (plus 1e-7 absolute for the zeros).
     for (m_base, input) in [(0.0, vr::A_BASE), (50.0, vr::F_EXT)] {
         let f = model_exchange("me_jacobian");
-        into_continuous_time(&f, |f| assert_eq!(f.set_real(vr::M_BASE, m_base), OK));
+        into_continuous_time(&f, |f| {
+            assert_eq!(f.set_real(vr::M_BASE, m_base), OK);
+            // A base mass needs F_ext before initialization ends.
+            assert_eq!(f.set_real(vr::F_EXT, -1800.0), OK);
+        });
         let y0 = [0.2, 3.0, 10.0, 0.01, -0.5];
         let u0 = if m_base > 0.0 { -1800.0 } else { 0.0 };
         assert_eq!(set_states(&f, &y0), OK);

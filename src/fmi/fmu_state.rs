@@ -27,8 +27,11 @@ const MAGIC: &[u8; 8] = b"QZSISOST";
 /// steppers' step-size controller memory (predictive, and DOP853's PI) and whether the
 /// last step was shortened to a time limit. Version 6: `start_in_equilibrium` with the
 /// parameters, and whether the range warning was given. Version 8: the
-/// co-simulation's inputs set since it last moved (applied when it moves on).
-const VERSION: u32 = 8;
+/// co-simulation's inputs set since it last moved (applied when it moves on). Version
+/// 9: the end stops' parameters, the run's records (stop contacts, the exit from the
+/// valid range, the last stick, the last two stops), the end stop in the piece of the
+/// right-hand side, and whether the host has set `F_ext`.
+const VERSION: u32 = 9;
 const HEADER_LEN: usize = 24;
 
 /// FNV-1a, 64 bit: a few lines, and enough to catch corruption (not tampering).
@@ -64,6 +67,7 @@ fn encode_core(core: &InstanceCore, w: &mut WordWriter) {
     w.f64(core.last_successful_time);
     w.bool(core.terminate_requested);
     w.bool(core.range_warned);
+    w.bool(core.f_ext_set);
     match &core.simulation {
         None => w.u64(0),
         Some(sim) => {
@@ -128,6 +132,7 @@ fn decode_core(r: &mut WordReader) -> Result<InstanceCore, DecodeError> {
     let last_successful_time = r.finite("last successful time")?;
     let terminate_requested = r.bool()?;
     let range_warned = r.bool()?;
+    let f_ext_set = r.bool()?;
     let simulation = match r.bool()? {
         false => None,
         true => Some(Simulation::decode(r)?),
@@ -169,6 +174,7 @@ fn decode_core(r: &mut WordReader) -> Result<InstanceCore, DecodeError> {
         last_successful_time,
         terminate_requested,
         range_warned,
+        f_ext_set,
     })
 }
 

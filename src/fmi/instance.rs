@@ -73,6 +73,9 @@ pub struct InstanceCore {
     /// The motion has left the range where the restoring-force characteristic is
     /// valid, and the warning about it was given (once per run).
     pub range_warned: bool,
+    /// The host has set `F_ext` (or a derivative of it) since instantiation or reset:
+    /// with a base mass (`m_base > 0`) initialization needs it ([`force_port_check`]).
+    pub f_ext_set: bool,
 }
 
 impl InstanceCore {
@@ -92,6 +95,7 @@ impl InstanceCore {
             last_successful_time: 0.0,
             terminate_requested: false,
             range_warned: false,
+            f_ext_set: false,
         }
     }
 }
@@ -307,6 +311,7 @@ impl Instance {
     /// Ends initialization in step mode (Co-Simulation; FMI 3.0 with eventModeUsed:
     /// in event mode) or event mode (Model Exchange).
     pub fn exit_initialization_mode(&mut self) -> Outcome {
+        force_port_check(&self.core)?;
         match self.core.interface {
             Interface::CoSimulation => {
                 self.simulation()?;
@@ -480,8 +485,8 @@ impl Instance {
                         .expect("Boolean parameter")
                 }
                 _ => {
-                    debug_assert_eq!(v.var, Var::Stuck);
-                    self.outputs()?.stuck
+                    let o = self.outputs()?;
+                    variables::boolean_output(&o, v.var).expect("Boolean output")
                 }
             });
         }
@@ -569,7 +574,10 @@ impl Instance {
     fn set_input(&mut self, input: Input, value: f64) -> Outcome {
         match input {
             Input::BaseAcceleration => self.core.a_base = value,
-            Input::ExternalForce => self.core.f_ext = value,
+            Input::ExternalForce => {
+                self.core.f_ext = value;
+                self.core.f_ext_set = true;
+            }
         }
         if self.core.interface == Interface::ModelExchange {
             if matches!(
@@ -665,6 +673,9 @@ impl Instance {
                     (variables::input_of(var).expect("checked"), order, value)
                 })
         };
+        if checked().any(|(input, _, _)| input == Input::ExternalForce) {
+            self.core.f_ext_set = true;
+        }
         if self.core.machine != MachineState::StepComplete {
             // Before the first step: kept with the start values, applied from the start.
             for (input, order, value) in checked() {
@@ -752,8 +763,8 @@ impl Instance {
         }
         for (&vr, &value) in vrs.iter().zip(values) {
             let v = lookup(vr).expect("checked");
-            debug_assert_eq!(v.var, Var::StartInEquilibrium);
-            self.core.params.start_in_equilibrium = value != 0;
+            *variables::boolean_parameter_mut(&mut self.core.params, v.var)
+                .expect("a Boolean parameter") = value != 0;
             self.core.simulation = None;
             self.core.model_exchange = None;
         }
@@ -1065,6 +1076,26 @@ fn not_finite(name: &str, value: f64) -> Failure {
     ))
 }
 
+/// A base mass (`m_base > 0`) is driven by `F_ext` alone, so initialization refuses to
+/// guess it: a master that never sets `F_ext` would otherwise get a base in free fall
+/// (its start value 0 means no support at all), and with `start_in_equilibrium` a
+/// body that starts unloaded, 0.045 m up, with a peak acceleration from t = 0. The
+/// message says which value holds the base at rest.
+pub fn force_port_check(core: &InstanceCore) -> Outcome {
+    let p = &core.params;
+    if p.m_base > 0.0 && !core.f_ext_set {
+        return Err(Failure::error(format!(
+            "m_base = {} kg makes the base a free mass driven by the input F_ext, which was \
+             never set: set F_ext before ending initialization (F_ext = -(m + m_base) g = {} N \
+             holds the system at rest on its support; F_ext = 0 lets the base fall freely), \
+             or set m_base = 0 for a base whose motion the input a_base prescribes",
+            RealText(p.m_base),
+            RealText(-(p.m + p.m_base) * p.g),
+        )));
+    }
+    Ok(())
+}
+
 fn mode_name(mode: Mode) -> &'static str {
     match mode {
         Mode::SlidingDown => "sliding down",
@@ -1084,6 +1115,12 @@ fn log_event(logger: &Logger, e: &EventRecord) {
             "crossing x = x_star (friction ramp end)"
         }
         Event::Breakaway => "breakaway (the input exceeds static friction)",
+        Event::StrokeLimit(crate::model::end_stops::Limit::Compression) => {
+            "crossing x = x_stroke_max (compression end stop)"
+        }
+        Event::StrokeLimit(crate::model::end_stops::Limit::Rebound) => {
+            "crossing x = x_stroke_min (rebound end stop)"
+        }
     };
     let message = format!(
         "t = {:.12} s: {what} at x = {:.9} m, v = {:.9} m/s; mode {} -> {}",

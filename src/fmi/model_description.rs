@@ -69,10 +69,11 @@ pub fn guid_of(text: &str) -> String {
 /// A unit: name, SI base-unit exponents (kg, m, s, rad), and a display unit with its factor.
 pub(super) type UnitDefinition = (&'static str, [i32; 4], Option<(&'static str, f64)>);
 
-pub(super) const UNITS: [UnitDefinition; 12] = [
+pub(super) const UNITS: [UnitDefinition; 13] = [
     ("1", [0, 0, 0, 0], None),
     ("kg", [1, 0, 0, 0], None),
     ("m", [0, 1, 0, 0], None),
+    ("s", [0, 0, 1, 0], None),
     ("m/s", [0, 1, -1, 0], None),
     ("m/s2", [0, 1, -2, 0], None),
     ("1/m", [0, -1, 0, 0], None),

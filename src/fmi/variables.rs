@@ -4,8 +4,8 @@
 //! proves the committed file is current and agrees with the table).
 //!
 //! Value references are stable: they are part of the FMU's interface. Parameters are
-//! 0-19 (Real), 100-101 (Integer) and 102 (Boolean), the inputs are 200-201, outputs are
-//! 300-317, the state derivatives 400-404.
+//! 0-23 (Real), 100-101 (Integer) and 102-103 (Boolean), the inputs are 200-201, outputs
+//! are 300-324, the state derivatives 400-404.
 
 use crate::model::{FrictionModel, Parameters, SpringModel};
 use crate::simulation::{Outputs, Sensitivities, Sensitivity, column};
@@ -64,9 +64,14 @@ pub enum Var {
     XStart,
     VStart,
     MBase,
+    XStrokeMax,
+    XStrokeMin,
+    KStop,
+    CStop,
     SpringModel,
     FrictionModel,
     StartInEquilibrium,
+    EndStops,
     ABase,
     FExt,
     X,
@@ -87,6 +92,13 @@ pub enum Var {
     Sliding,
     XBase,
     VBase,
+    StopContacts,
+    StrokeMargin,
+    InValidRange,
+    TLeftValidRange,
+    TLastStick,
+    ResidualAmplitude,
+    XOffset,
     DerX,
     DerV,
     DerEDissipated,
@@ -130,7 +142,7 @@ const fn real(
 use Causality::{Input, Output, Parameter};
 
 /// The variable table, in the order of `ModelVariables`.
-pub const VARIABLES: [Variable; 48] = [
+pub const VARIABLES: [Variable; 60] = [
     real(Var::M, "m", 0, Parameter, Some("kg"), "Protected mass"),
     real(
         Var::G,
@@ -274,7 +286,39 @@ pub const VARIABLES: [Variable; 48] = [
         19,
         Parameter,
         Some("kg"),
-        "Base mass: 0 for a base whose motion is prescribed by a_base; > 0 for a base mass the FMU carries, driven by F_ext (force coupling: no output depends directly on F_ext through the base's motion)",
+        "Base mass: 0 for a base whose motion is prescribed by a_base; > 0 for a base mass the FMU carries, driven by F_ext, which must then be set before initialization ends (force coupling: no output depends directly on F_ext through the base's motion)",
+    ),
+    real(
+        Var::XStrokeMax,
+        "x_stroke_max",
+        20,
+        Parameter,
+        Some("m"),
+        "Compression stroke limit: with end_stops the body presses into the lower end stop beyond it",
+    ),
+    real(
+        Var::XStrokeMin,
+        "x_stroke_min",
+        21,
+        Parameter,
+        Some("m"),
+        "Rebound stroke limit: with end_stops the body presses into the upper end stop beyond it (x_stroke_min < x_stroke_max)",
+    ),
+    real(
+        Var::KStop,
+        "k_stop",
+        22,
+        Parameter,
+        Some("N/m"),
+        "End stop contact stiffness (Kelvin-Voigt spring on the penetration past the limit)",
+    ),
+    real(
+        Var::CStop,
+        "c_stop",
+        23,
+        Parameter,
+        Some("N.s/m"),
+        "End stop contact damping (Kelvin-Voigt damper, acting while past the limit; 0: elastic stop)",
     ),
     Variable {
         var: Var::SpringModel,
@@ -306,13 +350,23 @@ pub const VARIABLES: [Variable; 48] = [
         display_unit: None,
         description: "true: start at the static equilibrium R(x) = m (g - a_base(0)) nearest to x = 0; x_start is then ignored",
     },
+    Variable {
+        var: Var::EndStops,
+        name: "end_stops",
+        value_reference: 103,
+        base_type: BaseType::Boolean,
+        causality: Parameter,
+        unit: None,
+        display_unit: None,
+        description: "true: hard end stops at x_stroke_max (compression) and x_stroke_min (rebound), with the contact law k_stop, c_stop; false (default): the stroke is unlimited",
+    },
     real(
         Var::ABase,
         "a_base",
         200,
         Input,
         Some("m/s2"),
-        "Absolute acceleration of the base (+ down); read when m_base = 0",
+        "Acceleration of the base in the inertial frame, + down (at rest 0, free fall +g; a shock that pushes the base up into the body is negative); read when m_base = 0",
     ),
     real(
         Var::FExt,
@@ -368,7 +422,7 @@ pub const VARIABLES: [Variable; 48] = [
         305,
         Output,
         Some("N"),
-        "Total force the isolator passes to the base, R + friction + damper (+ down)",
+        "Total force the isolator passes to the base, R + friction + damper + end stop contact (+ down)",
     ),
     real(
         Var::EDissipated,
@@ -376,7 +430,7 @@ pub const VARIABLES: [Variable; 48] = [
         306,
         Output,
         Some("J"),
-        "Work done by friction and damper since the start",
+        "Work done by friction and the dampers (c_v, and c_stop in contact with an end stop) since the start",
     ),
     real(
         Var::XMax,
@@ -469,6 +523,66 @@ pub const VARIABLES: [Variable; 48] = [
         Output,
         Some("m/s"),
         "Absolute velocity of the base (+ down; 0 at the start)",
+    ),
+    Variable {
+        var: Var::StopContacts,
+        name: "stop_contacts",
+        value_reference: 318,
+        base_type: BaseType::Integer,
+        causality: Output,
+        unit: None,
+        display_unit: None,
+        description: "Number of contacts with an end stop since the start (bottoming or topping out; with end_stops)",
+    },
+    real(
+        Var::StrokeMargin,
+        "stroke_margin",
+        319,
+        Output,
+        Some("m"),
+        "Smallest distance left to either stroke limit since the start, min(x_stroke_max - x_max, x_min - x_stroke_min); negative: a limit was passed (by the penetration with end_stops, by the overshoot without)",
+    ),
+    Variable {
+        var: Var::InValidRange,
+        name: "in_valid_range",
+        value_reference: 320,
+        base_type: BaseType::Boolean,
+        causality: Output,
+        unit: None,
+        display_unit: None,
+        description: "The motion has stayed inside the valid range of the restoring-force characteristic since the start (tanh fit: x >= -x0; the geometric and linear models everywhere)",
+    },
+    real(
+        Var::TLeftValidRange,
+        "t_left_valid_range",
+        321,
+        Output,
+        Some("s"),
+        "First time the motion left the valid range of the restoring-force characteristic (located on the solution); -1 if it never has",
+    ),
+    real(
+        Var::TLastStick,
+        "t_last_stick",
+        322,
+        Output,
+        Some("s"),
+        "Last time the body came to rest held by static friction; -1 if it never has (with the body stuck at the end: the time of the final stick)",
+    ),
+    real(
+        Var::ResidualAmplitude,
+        "residual_amplitude",
+        323,
+        Output,
+        Some("m"),
+        "Half the last swing of x: half the distance between its last two turning points (0 before the second)",
+    ),
+    real(
+        Var::XOffset,
+        "x_offset",
+        324,
+        Output,
+        Some("m"),
+        "x minus the static equilibrium of the body with the base at rest (R(x) = m g nearest to 0): the residual deflection",
     ),
     real(
         Var::DerX,
@@ -627,13 +741,39 @@ pub fn real_parameter(p: &mut Parameters, var: Var) -> Option<&mut f64> {
         Var::XStart => &mut p.x_start,
         Var::VStart => &mut p.v_start,
         Var::MBase => &mut p.m_base,
+        Var::XStrokeMax => &mut p.x_stroke_max,
+        Var::XStrokeMin => &mut p.x_stroke_min,
+        Var::KStop => &mut p.k_stop,
+        Var::CStop => &mut p.c_stop,
         _ => return None,
     })
 }
 
 /// Value of a Boolean parameter.
 pub fn boolean_parameter(p: &Parameters, var: Var) -> Option<bool> {
-    (var == Var::StartInEquilibrium).then_some(p.start_in_equilibrium)
+    match var {
+        Var::StartInEquilibrium => Some(p.start_in_equilibrium),
+        Var::EndStops => Some(p.end_stops),
+        _ => None,
+    }
+}
+
+/// Where the value of a Boolean parameter lives in [`Parameters`].
+pub fn boolean_parameter_mut(p: &mut Parameters, var: Var) -> Option<&mut bool> {
+    match var {
+        Var::StartInEquilibrium => Some(&mut p.start_in_equilibrium),
+        Var::EndStops => Some(&mut p.end_stops),
+        _ => None,
+    }
+}
+
+/// Value of a Boolean output.
+pub fn boolean_output(o: &Outputs, var: Var) -> Option<bool> {
+    match var {
+        Var::Stuck => Some(o.stuck),
+        Var::InValidRange => Some(o.in_valid_range),
+        _ => None,
+    }
 }
 
 /// Value of an Integer parameter (a model choice).
@@ -680,6 +820,7 @@ pub fn declared_range(var: Var) -> (Option<f64>, Option<f64>) {
 pub fn integer_output(o: &Outputs, var: Var) -> Option<i32> {
     match var {
         Var::Sliding => Some(o.sliding),
+        Var::StopContacts => Some(o.stop_contacts),
         _ => None,
     }
 }
@@ -703,6 +844,10 @@ pub fn real_sensitivity(s: &Sensitivities, var: Var) -> Option<Sensitivity> {
         Var::FBaseMin => s.f_base_min,
         Var::XBase => s.x_base,
         Var::VBase => s.v_base,
+        Var::StrokeMargin => s.stroke_margin,
+        Var::XOffset => s.x,
+        // Records of the run: they change only at the instant they are made.
+        Var::TLeftValidRange | Var::TLastStick | Var::ResidualAmplitude => Sensitivity::zeros(),
         Var::DerX => s.derivatives[0],
         Var::DerV => s.derivatives[1],
         Var::DerEDissipated => s.derivatives[2],
@@ -755,6 +900,11 @@ pub fn real_output(o: &Outputs, var: Var) -> Option<f64> {
         Var::FBaseMin => o.f_base_min,
         Var::XBase => o.x_base,
         Var::VBase => o.v_base,
+        Var::StrokeMargin => o.stroke_margin,
+        Var::TLeftValidRange => o.t_left_valid_range,
+        Var::TLastStick => o.t_last_stick,
+        Var::ResidualAmplitude => o.residual_amplitude,
+        Var::XOffset => o.x_offset,
         _ => return None,
     })
 }
@@ -855,8 +1005,38 @@ pub fn output_dependencies(var: Var) -> (bool, &'static [Var]) {
         ABase,
         FExt,
     ];
+    // The start position and the limits.
+    const START_MARGIN: &[Var] = &[
+        M,
+        G,
+        H,
+        K,
+        D,
+        A,
+        X0,
+        L1,
+        L2,
+        C1,
+        C2,
+        Alpha1,
+        Alpha2,
+        CLin,
+        XStart,
+        MBase,
+        XStrokeMax,
+        XStrokeMin,
+        SpringModel,
+        StartInEquilibrium,
+        ABase,
+        FExt,
+    ];
     match var {
-        X | XMax | XMin | FSpring => (false, START_POSITION),
+        X | XMax | XMin | FSpring | XOffset | InValidRange | TLeftValidRange => {
+            (false, START_POSITION)
+        }
+        StrokeMargin => (false, START_MARGIN),
+        StopContacts | ResidualAmplitude => (false, &[]),
+        TLastStick => (true, &KNOWNS),
         V => (false, &[VStart]),
         EDissipated | XBase | VBase => (false, &[]),
         ABody | FFriction | FBase | ABodyPeak | ABodyMax | ABodyMin | FBaseMax | FBaseMin
@@ -871,8 +1051,8 @@ pub fn output_dependencies(var: Var) -> (bool, &'static [Var]) {
 pub fn output_state_dependencies(var: Var) -> &'static [Var] {
     use Var::*;
     match var {
-        // x_max and x_min follow x while they are reached.
-        X | XMax | XMin | FSpring => &[X],
+        // x_max and x_min follow x while they are reached, and the margin with them.
+        X | XMax | XMin | FSpring | XOffset | StrokeMargin => &[X],
         V => &[V],
         EDissipated => &[EDissipated],
         XBase => &[XBase],
@@ -912,7 +1092,7 @@ pub fn indicator_dependencies(indicator: usize) -> &'static [Var] {
     match indicator {
         0 => &[V],
         1 => &[X, ABase, FExt],
-        2 | 3 => &[X],
+        2 | 3 | 5..=7 => &[X],
         _ => &[X, V, ABase, FExt],
     }
 }
@@ -1013,10 +1193,12 @@ mod tests {
         use crate::simulation::ModelExchange;
         // Variable friction (the kinks count), b0 high enough to hold the body at rest
         // on the ramp.
+        // End stops on, so that their indicators depend on x.
         let p = Parameters {
             m_base: 50.0,
             c_v: 400.0,
             b0: 20000.0,
+            end_stops: true,
             ..Parameters::default()
         };
         let knowns = [

@@ -10,6 +10,9 @@
 //! integrate each mode separately and restart at the switch.
 
 use super::coupling::{base_acceleration, moving_mass};
+use super::end_stops::{
+    Contact, Limit, contact_at, stop_force, stop_force_gradient, stop_potential,
+};
 use super::friction::{
     FrictionPiece, KinkSite, friction_level, friction_piece, piece_friction_level,
     piece_friction_slope,
@@ -78,18 +81,45 @@ impl Mode {
 
 /// Every force on the body in the base's frame except friction, N, + down: gravity,
 /// the inertial force of the base's acceleration (`a_drive`: the body is at rest on
-/// the base), the spring and the damper. It is
+/// the base), the spring, an end stop it presses into and the damper. It is
 /// the friction force static friction would have to supply, so it is read off the
 /// equation of motion in the stuck mode.
 pub fn applied_force(p: &Parameters, x: f64, v: f64, a_drive: f64) -> f64 {
-    segment_forces(
-        p,
-        Mode::Stuck,
-        FrictionPiece::Saturated,
-        a_drive,
-        &[x, v, 0.0],
-    )
-    .friction
+    let piece = Piece {
+        friction: FrictionPiece::Saturated,
+        contact: contact_at(p, x, 0.0),
+    };
+    segment_forces(p, Mode::Stuck, piece, a_drive, &[x, v, 0.0]).friction
+}
+
+/// One smooth piece of the right-hand side: the friction law's piece and the end stop
+/// the body presses into. Each segment between events integrates with one piece,
+/// continued smoothly past the kink or limit it is heading for, so that a step across
+/// it stays smooth; the crossing is located as an event and the next segment takes
+/// the next piece.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Piece {
+    pub friction: FrictionPiece,
+    pub contact: Contact,
+}
+
+impl Piece {
+    /// `friction`'s piece, with no end stop in contact.
+    pub const fn free(friction: FrictionPiece) -> Self {
+        Self {
+            friction,
+            contact: Contact::Free,
+        }
+    }
+}
+
+/// The piece in force at `x` for a body moving in `direction` (`+1` down, `-1` up,
+/// `0` at rest): exactly on a kink or a limit, the one the body is moving into.
+pub fn piece_at(p: &Parameters, x: f64, direction: f64) -> Piece {
+    Piece {
+        friction: friction_piece(p, x, direction),
+        contact: contact_at(p, x, direction),
+    }
 }
 
 /// All forces at one state, each computed once.
@@ -97,10 +127,12 @@ pub fn applied_force(p: &Parameters, x: f64, v: f64, a_drive: f64) -> f64 {
 pub struct Forces {
     /// `R(x)`, N, + up.
     pub spring: f64,
+    /// The end stop's contact force, N, + up (0 out of contact).
+    pub stop: f64,
     /// Friction on the body, N, + up: `sign(v)*f(x)` sliding, whatever balances the
     /// applied forces when stuck.
     pub friction: f64,
-    /// Passed to the base: spring + friction + damper, N, + down.
+    /// Passed to the base: spring + end stop + friction + damper, N, + down.
     pub base: f64,
     /// Relative acceleration `x''`, m/s2.
     pub relative_acceleration: f64,
@@ -119,13 +151,7 @@ impl Forces {
 /// past the segment's kink events, see [`FrictionPiece`]). Every other function here
 /// that needs a force or an acceleration goes through this one (or through
 /// [`Segment`], which it is).
-pub fn segment_forces(
-    p: &Parameters,
-    mode: Mode,
-    piece: FrictionPiece,
-    a_drive: f64,
-    y: &State,
-) -> Forces {
+pub fn segment_forces(p: &Parameters, mode: Mode, piece: Piece, a_drive: f64, y: &State) -> Forces {
     Segment::new(p, mode, piece).forces(a_drive, y)
 }
 
@@ -142,6 +168,7 @@ pub struct Segment<'a> {
     /// `sign(v)` of the sliding mode.
     direction: f64,
     friction: PieceLevel,
+    contact: Contact,
     moving_mass: f64,
 }
 
@@ -157,20 +184,21 @@ enum PieceLevel {
 }
 
 impl<'a> Segment<'a> {
-    pub fn new(p: &'a Parameters, mode: Mode, piece: FrictionPiece) -> Self {
-        let friction = match (p.friction_model, piece) {
+    pub fn new(p: &'a Parameters, mode: Mode, piece: Piece) -> Self {
+        let friction = match (p.friction_model, piece.friction) {
             (FrictionModel::Variable, FrictionPiece::Ramp) => PieceLevel::Ramp {
                 half_b0: 0.5 * p.b0,
                 x_star: p.x_star,
             },
             // Constant on every other piece: the level there is the same at each x.
-            _ => PieceLevel::Constant(piece_friction_level(p, piece, p.x_star)),
+            _ => PieceLevel::Constant(piece_friction_level(p, piece.friction, p.x_star)),
         };
         Self {
             p,
             stuck: mode == Mode::Stuck,
             direction: mode.direction(),
             friction,
+            contact: piece.contact,
             moving_mass: moving_mass(p),
         }
     }
@@ -181,7 +209,8 @@ impl<'a> Segment<'a> {
         let p = self.p;
         let (x, v) = (y[X], y[V]);
         let spring = restoring_force(p, x);
-        let applied = p.m * (p.g - a_drive) - spring - p.c_v * v;
+        let stop = stop_force(p, self.contact, x, v);
+        let applied = p.m * (p.g - a_drive) - spring - stop - p.c_v * v;
         let friction = if self.stuck {
             applied
         } else {
@@ -193,8 +222,9 @@ impl<'a> Segment<'a> {
         };
         Forces {
             spring,
+            stop,
             friction,
-            base: spring + friction + p.c_v * v,
+            base: spring + stop + friction + p.c_v * v,
             relative_acceleration: (applied - friction) / self.moving_mass,
         }
     }
@@ -210,33 +240,44 @@ impl<'a> Segment<'a> {
         [
             v,
             f.relative_acceleration,
-            (f.friction + self.p.c_v * v) * v,
+            (f.friction + self.p.c_v * v + self.stop_damping(v)) * v,
         ]
+    }
+
+    /// The force of the stop's damper at velocity `v` (0 out of contact): its share
+    /// of the dissipated power.
+    #[inline]
+    fn stop_damping(&self, v: f64) -> f64 {
+        match self.contact {
+            Contact::Free => 0.0,
+            _ => self.p.c_stop * v,
+        }
     }
 }
 
 /// The forces and the acceleration at state `y` in `mode`, with the friction law's
 /// piece at `y` (the piece the body moves into when exactly on a kink).
 pub fn forces(p: &Parameters, mode: Mode, y: &State, a_drive: f64) -> Forces {
-    let piece = friction_piece(p, y[X], mode.direction());
+    let piece = piece_at(p, y[X], mode.direction());
     segment_forces(p, mode, piece, a_drive, y)
 }
 
 /// Right-hand side `dy/dt` in a given mode. The sign of friction comes from the mode,
 /// not from `v`, so each mode's right-hand side stays smooth up to and past its events.
 pub fn derivatives(p: &Parameters, mode: Mode, a_drive: f64, y: &State) -> State {
-    let piece = friction_piece(p, y[X], mode.direction());
+    let piece = piece_at(p, y[X], mode.direction());
     segment_derivatives(p, mode, piece, a_drive, y)
 }
 
 /// Right-hand side of one segment between events: friction by the formula of
 /// `piece`, continued smoothly past the segment's kink events (see
-/// [`FrictionPiece`]). Inside the piece's range it equals [`derivatives`]. The
-/// dissipated power is the work rate of friction and damper, `F_friction*v + c_v*v^2`.
+/// [`Piece`]). Inside the piece's range it equals [`derivatives`]. The dissipated
+/// power is the work rate of friction and the dampers, `F_friction*v + c_v*v^2` (and
+/// `c_stop*v^2` in contact with a stop).
 pub fn segment_derivatives(
     p: &Parameters,
     mode: Mode,
-    piece: FrictionPiece,
+    piece: Piece,
     a_drive: f64,
     y: &State,
 ) -> State {
@@ -245,27 +286,25 @@ pub fn segment_derivatives(
 
 /// Time derivative of the body's absolute acceleration along the motion (its jerk),
 /// m/s3. The body's own Newton law is `m a_body = m g - F_base` in every coupling
-/// form and for any input, so `m a_body' = -F_base' = -(R'(x) + sign(v) f'(x)) v -
-/// c_v x''`: the input's rate enters only through `x''`. Zero while stuck (then
+/// form and for any input, so `m a_body' = -F_base' = -(R'(x) + k_s + sign(v) f'(x)) v
+/// - (c_v + c_s) x''` (`k_s`, `c_s`: the stop's, in contact): the input's rate enters
+/// only through `x''`. Zero while stuck (then
 /// `a_body = a_drive`, whose extremes the caller takes from the input). Its sign
 /// changes bracket the extremes of `a_body` and of `F_base` inside a step.
-pub fn segment_jerk(
-    p: &Parameters,
-    mode: Mode,
-    piece: FrictionPiece,
-    a_drive: f64,
-    y: &State,
-) -> f64 {
+pub fn segment_jerk(p: &Parameters, mode: Mode, piece: Piece, a_drive: f64, y: &State) -> f64 {
     match mode {
         Mode::Stuck => 0.0,
         sliding => {
             let (x, v) = (y[X], y[V]);
-            let stiffness =
-                restoring_stiffness(p, x) + sliding.direction() * piece_friction_slope(p, piece);
-            let damping = if p.c_v == 0.0 {
+            let (k_stop, c_stop) = stop_force_gradient(p, piece.contact);
+            let stiffness = restoring_stiffness(p, x)
+                + k_stop
+                + sliding.direction() * piece_friction_slope(p, piece.friction);
+            let c = p.c_v + c_stop;
+            let damping = if c == 0.0 {
                 0.0
             } else {
-                p.c_v * segment_forces(p, mode, piece, a_drive, y).relative_acceleration
+                c * segment_forces(p, mode, piece, a_drive, y).relative_acceleration
             };
             -(stiffness * v + damping) / p.m
         }
@@ -294,26 +333,28 @@ pub struct ForceGradients {
 pub fn segment_force_gradients(
     p: &Parameters,
     mode: Mode,
-    piece: FrictionPiece,
+    piece: Piece,
     y: &State,
 ) -> ForceGradients {
     let stiffness = restoring_stiffness(p, y[X]);
     let spring = Gradient::new(stiffness, 0.0, 0.0);
+    let (k_stop, c_stop) = stop_force_gradient(p, piece.contact);
+    let stop = Gradient::new(k_stop, c_stop, 0.0);
     match mode {
         Mode::Stuck => ForceGradients {
             spring,
-            // applied = m (g - a_drive) - R(x) - c_v v
-            friction: Gradient::new(-stiffness, -p.c_v, -p.m),
+            // applied = m (g - a_drive) - R(x) - F_stop(x, v) - c_v v
+            friction: Gradient::new(-stiffness - k_stop, -p.c_v - c_stop, -p.m),
             base: Gradient::new(0.0, 0.0, -p.m),
             relative_acceleration: Gradient::zeros(),
         },
         sliding => {
             let friction = Gradient::new(
-                sliding.direction() * piece_friction_slope(p, piece),
+                sliding.direction() * piece_friction_slope(p, piece.friction),
                 0.0,
                 0.0,
             );
-            let base = spring + friction + Gradient::new(0.0, p.c_v, 0.0);
+            let base = spring + stop + friction + Gradient::new(0.0, p.c_v, 0.0);
             ForceGradients {
                 spring,
                 friction,
@@ -330,7 +371,7 @@ pub fn segment_force_gradients(
 pub fn segment_derivative_gradients(
     p: &Parameters,
     mode: Mode,
-    piece: FrictionPiece,
+    piece: Piece,
     a_drive: f64,
     y: &State,
 ) -> [Gradient; STATE_LEN] {
@@ -340,17 +381,19 @@ pub fn segment_derivative_gradients(
             let v = y[V];
             let f = segment_forces(p, mode, piece, a_drive, y);
             let g = segment_force_gradients(p, mode, piece, y);
-            // d/dt E = (F_friction + c_v v) v
-            let power = g.friction * v + Gradient::new(0.0, f.friction + 2.0 * p.c_v * v, 0.0);
+            // d/dt E = (F_friction + (c_v + c_stop) v) v
+            let c = p.c_v + stop_force_gradient(p, piece.contact).1;
+            let power = g.friction * v + Gradient::new(0.0, f.friction + 2.0 * c * v, 0.0);
             [Gradient::new(0.0, 1.0, 0.0), g.relative_acceleration, power]
         }
     }
 }
 
-/// Kinetic plus potential (spring and gravity) energy, J, with the base at rest.
-/// With `a_drive = 0` its decrease equals the dissipated work.
+/// Kinetic plus potential (spring, end stop and gravity) energy, J, with the base at
+/// rest. With `a_drive = 0` its decrease equals the dissipated work.
 pub fn mechanical_energy(p: &Parameters, x: f64, v: f64) -> f64 {
-    0.5 * p.m * v * v + spring_potential(p, x) - p.m * p.g * x
+    0.5 * p.m * v * v + spring_potential(p, x) + stop_potential(p, contact_at(p, x, 0.0), x)
+        - p.m * p.g * x
 }
 
 /// A point where the right-hand side of the current mode stops being valid or smooth.
@@ -364,10 +407,13 @@ pub enum Event {
     /// level. The state of a stuck body does not change, only the drive does, so the
     /// simulation locates this on the drive's polynomial, not on a step.
     Breakaway,
+    /// The body reaches a stroke limit: it starts or ends pressing into an end stop.
+    StrokeLimit(Limit),
 }
 
-/// Upper bound on the number of event functions of any mode.
-pub const MAX_EVENTS: usize = 3;
+/// Upper bound on the number of event functions of any mode: the stop, two kinks of
+/// the friction law and two stroke limits.
+pub const MAX_EVENTS: usize = 5;
 
 /// The events that can end a sliding segment of `mode`, located on the integrator's
 /// steps, in a fixed order. A stuck body has none here: its state is constant, so
@@ -384,29 +430,36 @@ pub fn active_events(p: &Parameters, mode: Mode) -> ([Event; MAX_EVENTS], usize)
         events[count] = Event::FrictionKink(site);
         count += 1;
     }
+    for &limit in super::end_stops::stroke_limits(p) {
+        events[count] = Event::StrokeLimit(limit);
+        count += 1;
+    }
     (events, count)
 }
 
 /// Event function: positive on the side the segment started on, zero at the event.
-/// `Stop`: the velocity along the sliding direction; `FrictionKink`: `x` minus the
-/// kink; `Breakaway`: the friction level minus the force needed to hold the body at
-/// drive acceleration `a_drive` (which only this one reads).
+/// `Stop`: the velocity along the sliding direction; `FrictionKink` and
+/// `StrokeLimit`: `x` minus the kink or limit; `Breakaway`: the friction level minus
+/// the force needed to hold the body at drive acceleration `a_drive` (which only this
+/// one reads).
 #[inline]
 pub fn event_function(p: &Parameters, mode: Mode, event: Event, a_drive: f64, y: &State) -> f64 {
     match event {
         Event::Stop => mode.direction() * y[V],
         Event::FrictionKink(site) => y[X] - site.position(p),
+        Event::StrokeLimit(limit) => y[X] - limit.position(p),
         Event::Breakaway => friction_level(p, y[X]) - applied_force(p, y[X], 0.0, a_drive).abs(),
     }
 }
 
 /// The side (`+1` or `-1`) an event function moves into when it starts a segment at
 /// exactly zero, as it does right after its own event: `Stop` starts at `v = 0` and
-/// the body moves along the new direction; a kink is left along the direction too.
+/// the body moves along the new direction; a kink or a limit is left along the
+/// direction too.
 pub fn event_side_when_zero(mode: Mode, event: Event) -> f64 {
     match event {
         Event::Stop | Event::Breakaway => 1.0,
-        Event::FrictionKink(_) => mode.direction(),
+        Event::FrictionKink(_) | Event::StrokeLimit(_) => mode.direction(),
     }
 }
 
@@ -416,6 +469,7 @@ pub fn snap_to_event(p: &Parameters, event: Event, mut y: State) -> State {
     match event {
         Event::Stop => y[V] = 0.0,
         Event::FrictionKink(site) => y[X] = site.position(p),
+        Event::StrokeLimit(limit) => y[X] = limit.position(p),
         Event::Breakaway => {}
     }
     y
@@ -502,7 +556,7 @@ mod tests {
         for mode in [Mode::SlidingDown, Mode::SlidingUp] {
             for x in [-0.05, 0.1, 0.5] {
                 let v = 2.0 * mode.direction();
-                let piece = friction_piece(&p, x, mode.direction());
+                let piece = piece_at(&p, x, mode.direction());
                 let acceleration =
                     |y: &State| segment_forces(&p, mode, piece, 0.3, y).relative_acceleration;
                 let y = [x, v, 0.0];
@@ -519,7 +573,13 @@ mod tests {
             }
         }
         assert_eq!(
-            segment_jerk(&p, Mode::Stuck, FrictionPiece::Ramp, 0.0, &[0.1, 0.0, 0.0]),
+            segment_jerk(
+                &p,
+                Mode::Stuck,
+                Piece::free(FrictionPiece::Ramp),
+                0.0,
+                &[0.1, 0.0, 0.0]
+            ),
             0.0
         );
     }

@@ -15,9 +15,14 @@
 //! | 2 | `sigma (x - 0) + POSITION_MARGIN` (m) | variable friction | the body is past the kink at `x = 0` by the margin (`sigma` = +1 on the ramp side, -1 below) |
 //! | 3 | `sigma (x - x_star) + POSITION_MARGIN` (m) | variable friction | the same for the kink at `x_star` (`sigma` = +1 beyond it) |
 //! | 4 | `sigma j / JERK_SCALE + JERK_MARGIN` | sliding | the jerk `j` has changed sign: an extreme of `a_body` and `F_base` (`sigma` = the jerk's sign so far) |
+//! | 5 | `sigma (x - x_stroke_max) + POSITION_MARGIN` (m) | end stops | the body is past the compression limit by the margin (`sigma` = +1 in contact) |
+//! | 6 | `sigma (x - x_stroke_min) + POSITION_MARGIN` (m) | end stops | the same for the rebound limit (`sigma` = +1 in contact) |
+//! | 7 | distance inside the valid range `+ POSITION_MARGIN` (m) | in the valid range so far, with a bounded one | the motion leaves the range where the restoring-force characteristic is valid |
 //!
 //! An indicator that does not apply in the current state (the stop while stuck, the
-//! kinks with constant friction) is the constant 1.
+//! kinks with constant friction, the limits without end stops, the valid range once
+//! left) is the constant 1. Leaving the valid range changes no equation: its event
+//! only records when (the outputs `in_valid_range`, `t_left_valid_range`).
 //!
 //! **No chattering.** A switch needs its own indicator past its margin, and after
 //! every switch every indicator is at least its margin away from zero: a stop leaves
@@ -29,12 +34,14 @@
 //! friction elements (forward, stuck, backward; a start phase until `v` leaves 0),
 //! with the thresholds as margins.
 
-use super::dynamics::{self, Mode, STATE_LEN, State, V, X, segment_jerk};
-use super::friction::{FrictionPiece, KinkSite, friction_kinks, friction_level, friction_piece};
+use super::dynamics::{self, Mode, Piece, STATE_LEN, State, V, X, piece_at, segment_jerk};
+use super::end_stops::{Limit, stroke_limits};
+use super::friction::{FrictionPiece, KinkSite, friction_kinks, friction_level};
 use super::parameters::Parameters;
+use super::spring::valid_displacements;
 
 /// Number of event indicators (fixed: indicators that do not apply are constant).
-pub const EVENT_INDICATORS: usize = 5;
+pub const EVENT_INDICATORS: usize = 8;
 
 /// Hysteresis of the stop, m/s.
 pub const VELOCITY_MARGIN: f64 = 1e-9;
@@ -48,15 +55,25 @@ pub const JERK_SCALE: f64 = 1e3;
 /// Hysteresis of the jerk's sign change, in units of `JERK_SCALE`.
 pub const JERK_MARGIN: f64 = 1e-9;
 
-/// What the indicators are relative to: the friction mode, the friction law's piece
-/// and the sign the jerk had so far. Frozen in continuous time, changed only by
-/// [`update`].
+/// What the indicators are relative to: the friction mode, the piece of the
+/// right-hand side (friction law and end stop), the sign the jerk had so far, and
+/// whether the motion is still in the valid range. Frozen in continuous time, changed
+/// only by [`update`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DiscreteState {
     pub mode: Mode,
-    pub piece: FrictionPiece,
+    pub piece: Piece,
     /// `+1` or `-1`.
     pub jerk_sign: f64,
+    /// The motion has not left the range where the restoring-force characteristic is
+    /// valid ([`valid_displacements`]).
+    pub in_valid_range: bool,
+}
+
+/// Whether `x` lies in the range where the restoring-force characteristic is valid.
+pub fn is_in_valid_range(p: &Parameters, x: f64) -> bool {
+    let (lo, hi) = valid_displacements(p);
+    lo <= x && x <= hi
 }
 
 impl DiscreteState {
@@ -70,18 +87,19 @@ impl DiscreteState {
     /// The discrete state of a body at `y` in `mode` (the piece it is in or moving
     /// into, the sign its jerk is taking).
     pub fn with_mode(p: &Parameters, mode: Mode, a_base: f64, y: &State) -> Self {
-        let piece = friction_piece(p, y[X], mode.direction());
+        let piece = piece_at(p, y[X], mode.direction());
         Self {
             mode,
             piece,
             jerk_sign: jerk_sign(p, mode, piece, a_base, y),
+            in_valid_range: is_in_valid_range(p, y[X]),
         }
     }
 }
 
 /// The sign the jerk takes from `y` on: its own sign, or where it is exactly zero (at
 /// the start of a slide, `j ~ v = 0`) the sign it has a moment later along the motion.
-fn jerk_sign(p: &Parameters, mode: Mode, piece: FrictionPiece, a_base: f64, y: &State) -> f64 {
+fn jerk_sign(p: &Parameters, mode: Mode, piece: Piece, a_base: f64, y: &State) -> f64 {
     let j = segment_jerk(p, mode, piece, a_base, y);
     if j != 0.0 {
         return j.signum();
@@ -118,11 +136,28 @@ pub fn event_indicators(
     }
     for &site in friction_kinks(p) {
         let (index, beyond) = match site {
-            KinkSite::RampStart => (2, d.piece != FrictionPiece::Zero),
-            KinkSite::RampEnd => (3, d.piece == FrictionPiece::Saturated),
+            KinkSite::RampStart => (2, d.piece.friction != FrictionPiece::Zero),
+            KinkSite::RampEnd => (3, d.piece.friction == FrictionPiece::Saturated),
         };
         let sigma = if beyond { 1.0 } else { -1.0 };
         z[index] = sigma * (x - site.position(p)) + POSITION_MARGIN;
+    }
+    for &limit in stroke_limits(p) {
+        let (index, sigma) = match limit {
+            Limit::Compression => (5, 1.0),
+            Limit::Rebound => (6, -1.0),
+        };
+        // sigma (x - limit) is the penetration; positive in contact.
+        let inside = if d.piece.contact == limit.contact() {
+            1.0
+        } else {
+            -1.0
+        };
+        z[index] = inside * sigma * (x - limit.position(p)) + POSITION_MARGIN;
+    }
+    let (lo, hi) = valid_displacements(p);
+    if d.in_valid_range && (lo.is_finite() || hi.is_finite()) {
+        z[7] = (x - lo).min(hi - x) + POSITION_MARGIN;
     }
     z
 }
@@ -138,6 +173,8 @@ pub struct Update {
     pub piece_changed: bool,
     /// The jerk changed sign: `a_body` and `F_base` have an extreme here.
     pub extremum: bool,
+    /// The motion left the valid range of the restoring-force characteristic.
+    pub left_valid_range: bool,
 }
 
 /// The event update: decides the new discrete state from the state it is handed, with
@@ -158,7 +195,7 @@ pub fn update(p: &Parameters, d: &mut DiscreteState, a_base: f64, y: &mut State)
             } else {
                 // A stuck body does not move, but an importer may set its state: keep
                 // the kink indicators relative to where it is.
-                d.piece = friction_piece(p, y[X], 0.0);
+                d.piece = piece_at(p, y[X], 0.0);
             }
         }
         sliding => {
@@ -167,7 +204,7 @@ pub fn update(p: &Parameters, d: &mut DiscreteState, a_base: f64, y: &mut State)
                 y[V] = 0.0;
                 *d = DiscreteState::with_mode(p, Mode::at_rest(p, y[X], a_base), a_base, y);
             } else {
-                let piece = friction_piece(p, y[X], sliding.direction());
+                let piece = piece_at(p, y[X], sliding.direction());
                 if piece != d.piece {
                     *d = DiscreteState::with_mode(p, sliding, a_base, y);
                 } else if d.jerk_sign * segment_jerk(p, d.mode, d.piece, a_base, y) < 0.0 {
@@ -177,8 +214,14 @@ pub fn update(p: &Parameters, d: &mut DiscreteState, a_base: f64, y: &mut State)
             }
         }
     }
+    if before.in_valid_range && !is_in_valid_range(p, y[X]) {
+        d.in_valid_range = false;
+    } else {
+        d.in_valid_range = before.in_valid_range;
+    }
     u.mode_changed = d.mode != before.mode;
     u.piece_changed = d.piece != before.piece;
+    u.left_valid_range = before.in_valid_range && !d.in_valid_range;
     u
 }
 
@@ -193,7 +236,10 @@ mod tests {
         // Sliding down on the ramp at 2 m/s.
         let mut y = [0.2, 2.0, 0.0];
         let mut d = DiscreteState::of(&p, 0.0, &y);
-        assert_eq!((d.mode, d.piece), (Mode::SlidingDown, FrictionPiece::Ramp));
+        assert_eq!(
+            (d.mode, d.piece.friction),
+            (Mode::SlidingDown, FrictionPiece::Ramp)
+        );
         assert!(event_indicators(&p, &d, 0.0, &y).iter().all(|&z| z > 0.0));
         // Past x_star by 1 um: indicator 3 negative; the update moves to the
         // saturated piece and every indicator is positive again.
@@ -201,7 +247,7 @@ mod tests {
         assert!(event_indicators(&p, &d, 0.0, &y)[3] < 0.0);
         let u = update(&p, &mut d, 0.0, &mut y);
         assert!(u.piece_changed && !u.mode_changed);
-        assert_eq!(d.piece, FrictionPiece::Saturated);
+        assert_eq!(d.piece.friction, FrictionPiece::Saturated);
         assert!(event_indicators(&p, &d, 0.0, &y).iter().all(|&z| z > 0.0));
         // A stop with the velocity just reversed: v is set to 0 exactly; at 0.7 m
         // the spring's push beats the friction, so the body turns back.

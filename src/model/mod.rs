@@ -3,6 +3,7 @@
 
 pub mod coupling;
 pub mod dynamics;
+pub mod end_stops;
 pub mod friction;
 pub mod indicators;
 pub mod parameters;

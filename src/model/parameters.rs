@@ -96,6 +96,16 @@ pub struct Parameters {
     /// for a base mass the FMU carries, driven by the external force `F_ext` (SPEC
     /// 2.3, [`super::coupling`]).
     pub m_base: f64,
+    /// Hard end stops at the stroke limits ([`super::end_stops`]).
+    pub end_stops: bool,
+    /// Compression limit, m: with end stops the body bottoms out past it.
+    pub x_stroke_max: f64,
+    /// Rebound limit, m: with end stops the body tops out past it.
+    pub x_stroke_min: f64,
+    /// Contact stiffness of each stop, N/m.
+    pub k_stop: f64,
+    /// Contact damping of each stop, N.s/m.
+    pub c_stop: f64,
 }
 
 /// Mass of the paper's experiment, kg.
@@ -131,6 +141,14 @@ impl Default for Parameters {
             // sqrt(2 * 2000 J / 142.85 kg)
             v_start: 5.291634914655725,
             m_base: 0.0,
+            end_stops: false,
+            // The paper's experiment stays within 0.8 m; -0.3 m leaves the rebound free.
+            x_stroke_max: 0.8,
+            x_stroke_min: -0.3,
+            // A stiff elastomer stop: with 142.85 kg a contact period 2 pi sqrt(m/k) of
+            // 23.7 ms, damping ratio c / (2 sqrt(k m)) = 0.26, restitution 0.42.
+            k_stop: 1e7,
+            c_stop: 2e4,
         }
     }
 }
@@ -162,7 +180,7 @@ impl Parameters {
     }
 
     /// The Real parameters' values, in the order of [`RANGES`].
-    fn real_values(&self) -> [f64; 20] {
+    fn real_values(&self) -> [f64; 24] {
         [
             self.m,
             self.g,
@@ -184,6 +202,10 @@ impl Parameters {
             self.x_start,
             self.v_start,
             self.m_base,
+            self.x_stroke_max,
+            self.x_stroke_min,
+            self.k_stop,
+            self.c_stop,
         ]
     }
 
@@ -200,6 +222,13 @@ impl Parameters {
                     allowed,
                 });
             }
+        }
+        if self.x_stroke_min >= self.x_stroke_max {
+            return Err(ParameterError {
+                name: "x_stroke_min",
+                value: self.x_stroke_min,
+                allowed: "x_stroke_min < x_stroke_max",
+            });
         }
         Ok(())
     }
@@ -262,7 +291,7 @@ impl Range {
 
 /// The admissible range of every Real parameter, in field order, with the text an
 /// error message gives. The single source of `validate` and of the XML's min/max.
-pub const RANGES: [(&str, Range, &str); 20] = [
+pub const RANGES: [(&str, Range, &str); 24] = [
     ("m", Range::POSITIVE, "m > 0 (finite)"),
     ("g", Range::FINITE, "a finite g"),
     ("h", Range::FINITE, "a finite h"),
@@ -287,6 +316,10 @@ pub const RANGES: [(&str, Range, &str); 20] = [
         Range::NON_NEGATIVE,
         "m_base >= 0 (finite; 0: prescribed base motion)",
     ),
+    ("x_stroke_max", Range::FINITE, "a finite x_stroke_max"),
+    ("x_stroke_min", Range::FINITE, "a finite x_stroke_min"),
+    ("k_stop", Range::NON_NEGATIVE, "k_stop >= 0 (finite)"),
+    ("c_stop", Range::NON_NEGATIVE, "c_stop >= 0 (finite)"),
 ];
 
 /// The range of the Real parameter `name`, if it is one.

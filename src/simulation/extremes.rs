@@ -20,8 +20,13 @@
 //! (kept here) and the present `x`; `a_body` and `F_base` take theirs where the jerk
 //! vanishes, which each interface locates on its own (a candidate of a step in CS,
 //! an event indicator in ME).
+//!
+//! The same rule keeps the run's records of SPEC 2.2 that are not extremes: the
+//! contacts with an end stop (`stop_contacts`), the first time the motion left the
+//! valid range of the restoring force (`t_left_valid_range`), the last time the body
+//! stuck (`t_last_stick`) and the last swing between two stops (`residual_amplitude`).
 
-/// The running extremes up to (not including) the present point.
+/// The running extremes and records up to (not including) the present point.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RunningExtremes {
     /// `x` at the stops so far, and at the start.
@@ -31,6 +36,14 @@ pub struct RunningExtremes {
     pub a_body_min: f64,
     pub f_base_max: f64,
     pub f_base_min: f64,
+    /// Contacts with an end stop begun so far.
+    pub stop_contacts: u32,
+    /// When the motion first left the valid range of the restoring force.
+    pub t_left_valid_range: Option<f64>,
+    /// When the body last came to rest held by friction.
+    pub t_last_stick: Option<f64>,
+    /// `x` at the last two stops, the latest last.
+    pub last_stops: [Option<f64>; 2],
 }
 
 impl RunningExtremes {
@@ -43,6 +56,45 @@ impl RunningExtremes {
             a_body_min: a_body,
             f_base_max: f_base,
             f_base_min: f_base,
+            stop_contacts: 0,
+            t_left_valid_range: None,
+            t_last_stick: None,
+            last_stops: [None; 2],
+        }
+    }
+
+    /// The same extremes of the start point, with the records kept.
+    pub fn restart(&self, x: f64, a_body: f64, f_base: f64) -> Self {
+        Self {
+            stop_contacts: self.stop_contacts,
+            t_left_valid_range: self.t_left_valid_range,
+            t_last_stick: self.t_last_stick,
+            last_stops: self.last_stops,
+            ..Self::start(x, a_body, f_base)
+        }
+    }
+
+    /// The start of a contact with an end stop.
+    pub fn note_contact(&mut self) {
+        self.stop_contacts = self.stop_contacts.saturating_add(1);
+    }
+
+    /// The motion is outside the valid range at `t` (only the first time counts).
+    pub fn note_outside_valid_range(&mut self, t: f64) {
+        self.t_left_valid_range.get_or_insert(t);
+    }
+
+    /// The body came to rest held by friction at `t`.
+    pub fn note_stick(&mut self, t: f64) {
+        self.t_last_stick = Some(t);
+    }
+
+    /// Half the last swing of `x`: half the distance between the last two stops (0
+    /// before the second).
+    pub fn residual_amplitude(&self) -> f64 {
+        match self.last_stops {
+            [Some(a), Some(b)] => 0.5 * (b - a).abs(),
+            _ => 0.0,
         }
     }
 
@@ -58,6 +110,7 @@ impl RunningExtremes {
     pub fn note_stop(&mut self, x: f64) {
         self.stop_x_max = self.stop_x_max.max(x);
         self.stop_x_min = self.stop_x_min.min(x);
+        self.last_stops = [self.last_stops[1], Some(x)];
     }
 
     /// `(x_min, x_max)` up to a present `x`.
@@ -98,5 +151,26 @@ mod tests {
         let shown = e.with_present(-9.0, 1.0);
         assert_eq!((shown.a_body_min, shown.a_body_peak()), (-9.0, 9.0));
         assert_eq!(e.a_body_min, -4.0, "showing a point does not note it");
+        // The last swing: from 0.7 down to -0.2.
+        assert!((e.residual_amplitude() - 0.45).abs() < 1e-15);
+    }
+
+    #[test]
+    fn records_keep_the_first_exit_and_the_last_stick() {
+        let mut e = RunningExtremes::start(0.0, 0.0, 0.0);
+        assert_eq!(e.residual_amplitude(), 0.0);
+        e.note_stop(0.5);
+        assert_eq!(e.residual_amplitude(), 0.0, "one stop is no swing yet");
+        e.note_outside_valid_range(1.5);
+        e.note_outside_valid_range(2.5);
+        e.note_stick(1.0);
+        e.note_stick(3.0);
+        e.note_contact();
+        let r = e.restart(0.1, 1.0, 2.0);
+        assert_eq!(
+            (r.t_left_valid_range, r.t_last_stick, r.stop_contacts),
+            (Some(1.5), Some(3.0), 1)
+        );
+        assert_eq!(r.stop_x_max, 0.1);
     }
 }

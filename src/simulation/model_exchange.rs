@@ -21,6 +21,7 @@ use super::{
 };
 use crate::model::coupling;
 use crate::model::dynamics::{self, STATE_LEN, State, V, X};
+use crate::model::end_stops::Contact;
 use crate::model::indicators::{self, DiscreteState, EVENT_INDICATORS, Update};
 use crate::model::{Mode, Parameters};
 
@@ -47,6 +48,8 @@ pub struct ModelExchange {
     base: (f64, f64),
     discrete: DiscreteState,
     extremes: RunningExtremes,
+    /// What `x_offset` is measured from ([`super::resting_position`]).
+    x_rest: f64,
     /// Events with a switch (stop, breakaway, kink, extreme) since the start.
     pub event_count: u64,
 }
@@ -81,10 +84,15 @@ impl ModelExchange {
             base: (0.0, 0.0),
             discrete,
             extremes: RunningExtremes::start(state[X], 0.0, 0.0),
+            x_rest: super::resting_position(&params),
             event_count: 0,
         };
         let (a_body, f_base) = me.acceleration_and_base_force();
         me.extremes = RunningExtremes::start(state[X], a_body, f_base);
+        if me.discrete.mode == Mode::Stuck {
+            me.extremes.note_stick(start_time);
+        }
+        me.note_validity_here();
         Ok(me)
     }
 
@@ -167,9 +175,20 @@ impl ModelExchange {
     pub fn new_discrete_states(&mut self) -> (Update, bool) {
         let before = self.state;
         let a_drive = self.a_drive();
+        let contact_before = self.discrete.piece.contact;
         let u = indicators::update(&self.params, &mut self.discrete, a_drive, &mut self.state);
         if u.stopped {
             self.extremes.note_stop(self.state[X]);
+        }
+        // The records of the switches the update made (the discrete state decided).
+        if u.mode_changed && self.discrete.mode == Mode::Stuck {
+            self.extremes.note_stick(self.time);
+        }
+        if contact_before == Contact::Free && self.discrete.piece.contact != Contact::Free {
+            self.extremes.note_contact();
+        }
+        if u.left_valid_range {
+            self.extremes.note_outside_valid_range(self.time);
         }
         if u.stopped || u.mode_changed || u.piece_changed || u.extremum {
             self.event_count = self.event_count.saturating_add(1);
@@ -181,6 +200,15 @@ impl ModelExchange {
     /// fmi2CompletedIntegratorStep: the importer accepted the current state.
     pub fn completed_step(&mut self) {
         self.note_extremes_here();
+        self.note_validity_here();
+    }
+
+    /// An accepted point outside the valid range records the exit, for importers that
+    /// do not locate indicator 7 (with it, the event update records it first).
+    fn note_validity_here(&mut self) {
+        if !indicators::is_in_valid_range(&self.params, self.state[X]) {
+            self.extremes.note_outside_valid_range(self.time);
+        }
     }
 
     /// fmi2EnterContinuousTimeMode: the importer integrates on from here, the right
@@ -188,6 +216,7 @@ impl ModelExchange {
     /// acceleration jump), with the inputs and discrete state as they are now.
     pub fn enter_continuous_time_mode(&mut self) {
         self.note_extremes_here();
+        self.note_validity_here();
     }
 
     fn acceleration_and_base_force(&self) -> (f64, f64) {
@@ -208,6 +237,7 @@ impl ModelExchange {
             params: &self.params,
             mode: self.discrete.mode,
             piece: self.discrete.piece,
+            x_rest: self.x_rest,
             a_drive: self.a_drive(),
             state: &self.state,
             base: self.base,
@@ -260,6 +290,7 @@ impl ModelExchange {
             base,
             discrete,
             extremes,
+            x_rest: super::resting_position(&params),
             event_count,
         })
     }

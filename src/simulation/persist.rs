@@ -5,19 +5,53 @@ use super::{
     Simulation, StepCandidates,
 };
 use crate::model::coupling::Frame;
-use crate::model::dynamics::{Event, Mode};
+use crate::model::dynamics::{Event, Mode, Piece};
+use crate::model::end_stops::{Contact, Limit};
 use crate::model::indicators::DiscreteState;
 use crate::model::{FrictionModel, FrictionPiece, KinkSite, Parameters, SpringModel};
 use crate::persist::{DecodeError, WordReader, WordWriter};
 use crate::solver::Integrator;
 
 const MODES: [Mode; 3] = [Mode::SlidingDown, Mode::SlidingUp, Mode::Stuck];
-const EVENTS: [Event; 4] = [
+const EVENTS: [Event; 6] = [
     Event::Stop,
     Event::FrictionKink(KinkSite::RampStart),
     Event::FrictionKink(KinkSite::RampEnd),
     Event::Breakaway,
+    Event::StrokeLimit(Limit::Compression),
+    Event::StrokeLimit(Limit::Rebound),
 ];
+
+/// Writes a piece of the right-hand side: friction piece, then contact.
+fn encode_piece(piece: &Piece, w: &mut WordWriter) {
+    w.u64(code_of(&FrictionPiece::ALL, &piece.friction));
+    w.u64(code_of(&Contact::ALL, &piece.contact));
+}
+
+fn decode_piece(r: &mut WordReader) -> Result<Piece, DecodeError> {
+    Ok(Piece {
+        friction: FrictionPiece::ALL[r.index(3, "friction piece")? as usize],
+        contact: Contact::ALL[r.index(3, "end stop contact")? as usize],
+    })
+}
+
+/// Writes an optional time: a flag, then the time if there is one.
+fn encode_time(t: Option<f64>, w: &mut WordWriter) {
+    match t {
+        None => w.u64(0),
+        Some(t) => {
+            w.u64(1);
+            w.f64(t);
+        }
+    }
+}
+
+fn decode_time(r: &mut WordReader, name: &str) -> Result<Option<f64>, DecodeError> {
+    Ok(match r.index(2, name)? {
+        0 => None,
+        _ => Some(r.finite(name)?),
+    })
+}
 
 fn code_of<T: PartialEq>(table: &[T], value: &T) -> u64 {
     table.iter().position(|t| t == value).expect("in table") as u64
@@ -28,9 +62,11 @@ pub fn encode_parameters(p: &Parameters, w: &mut WordWriter) {
     w.f64s(&[p.m, p.g, p.h, p.k, p.d, p.a, p.x0, p.l1, p.l2, p.c1, p.c2]);
     w.f64s(&[p.alpha1, p.alpha2, p.c_lin, p.b0, p.x_star, p.c_v]);
     w.f64s(&[p.x_start, p.v_start, p.m_base]);
+    w.f64s(&[p.x_stroke_max, p.x_stroke_min, p.k_stop, p.c_stop]);
     w.u64(p.spring_model as u64);
     w.u64(p.friction_model as u64);
     w.bool(p.start_in_equilibrium);
+    w.bool(p.end_stops);
 }
 
 /// Reads parameters and checks them with [`Parameters::validate`].
@@ -57,6 +93,10 @@ pub fn decode_parameters(r: &mut WordReader) -> Result<Parameters, DecodeError> 
         &mut p.x_start,
         &mut p.v_start,
         &mut p.m_base,
+        &mut p.x_stroke_max,
+        &mut p.x_stroke_min,
+        &mut p.k_stop,
+        &mut p.c_stop,
     ] {
         *field = r.f64()?;
     }
@@ -71,6 +111,7 @@ pub fn decode_parameters(r: &mut WordReader) -> Result<Parameters, DecodeError> 
         .and_then(FrictionModel::from_index)
         .ok_or_else(|| DecodeError(format!("friction_model code {friction} is invalid")))?;
     p.start_in_equilibrium = r.bool()?;
+    p.end_stops = r.bool()?;
     p.validate().map_err(|e| DecodeError(e.to_string()))?;
     Ok(p)
 }
@@ -99,10 +140,18 @@ pub(crate) fn decode_inputs(r: &mut WordReader) -> Result<Inputs, DecodeError> {
     })
 }
 
-/// Writes the running extremes: `x` at the stops, then those of `a_body` and `F_base`.
+/// Writes the running extremes: `x` at the stops, then those of `a_body` and `F_base`,
+/// then the records (contacts, the exit from the valid range, the last stick, the
+/// last two stops).
 pub(crate) fn encode_extremes(e: &RunningExtremes, w: &mut WordWriter) {
     w.f64s(&[e.stop_x_max, e.stop_x_min]);
     w.f64s(&[e.a_body_max, e.a_body_min, e.f_base_max, e.f_base_min]);
+    w.u64(u64::from(e.stop_contacts));
+    encode_time(e.t_left_valid_range, w);
+    encode_time(e.t_last_stick, w);
+    for x in e.last_stops {
+        encode_time(x, w);
+    }
 }
 
 pub(crate) fn decode_extremes(r: &mut WordReader) -> Result<RunningExtremes, DecodeError> {
@@ -113,24 +162,34 @@ pub(crate) fn decode_extremes(r: &mut WordReader) -> Result<RunningExtremes, Dec
         a_body_min: r.finite("a_body_min")?,
         f_base_max: r.finite("F_base_max")?,
         f_base_min: r.finite("F_base_min")?,
+        stop_contacts: r.index(u64::from(u32::MAX) + 1, "stop_contacts")? as u32,
+        t_left_valid_range: decode_time(r, "t_left_valid_range")?,
+        t_last_stick: decode_time(r, "t_last_stick")?,
+        last_stops: [
+            decode_time(r, "x at a stop")?,
+            decode_time(r, "x at a stop")?,
+        ],
     })
 }
 
-/// Writes a Model Exchange discrete state: mode, piece, jerk sign.
+/// Writes a Model Exchange discrete state: mode, piece, jerk sign, validity.
 pub(crate) fn encode_discrete(d: &DiscreteState, w: &mut WordWriter) {
     w.u64(code_of(&MODES, &d.mode));
-    w.u64(code_of(&FrictionPiece::ALL, &d.piece));
+    encode_piece(&d.piece, w);
     w.bool(d.jerk_sign > 0.0);
+    w.bool(d.in_valid_range);
 }
 
 pub(crate) fn decode_discrete(r: &mut WordReader) -> Result<DiscreteState, DecodeError> {
     let mode = MODES[r.index(3, "friction mode")? as usize];
-    let piece = FrictionPiece::ALL[r.index(3, "friction piece")? as usize];
+    let piece = decode_piece(r)?;
     let jerk_sign = if r.bool()? { 1.0 } else { -1.0 };
+    let in_valid_range = r.bool()?;
     Ok(DiscreteState {
         mode,
         piece,
         jerk_sign,
+        in_valid_range,
     })
 }
 
@@ -142,7 +201,7 @@ impl Simulation {
         encode_inputs(&self.inputs, w);
         w.f64s(&[self.frame.x, self.frame.v]);
         w.u64(code_of(&MODES, &self.mode));
-        w.u64(code_of(&FrictionPiece::ALL, &self.piece));
+        encode_piece(&self.piece, w);
         // The integrator is saved with its dense output complete (the format keeps no
         // stages). A step whose dense output is still pending ends at the current time
         // and is never read again; completing it on a copy, with the counters as they
@@ -163,6 +222,7 @@ impl Simulation {
         for &(time, a_body, f_base) in &self.candidates.points[..self.candidates.len] {
             w.f64s(&[time, a_body, f_base]);
         }
+        encode_time(self.candidates.left_valid_range, w);
         match self.step_end_jerk {
             None => w.u64(0),
             Some(j) => {
@@ -190,7 +250,7 @@ impl Simulation {
             v: r.finite("frame velocity")?,
         };
         let mode = MODES[r.index(3, "friction mode")? as usize];
-        let piece = FrictionPiece::ALL[r.index(3, "friction piece")? as usize];
+        let piece = decode_piece(r)?;
         let integrator = Integrator::decode(r)?;
         let time = r.finite("time")?;
         let state = r.finite_array("state")?;
@@ -216,6 +276,7 @@ impl Simulation {
             let f_base = r.finite("F_base at a candidate extreme")?;
             candidates.push(time, a_body, f_base);
         }
+        candidates.left_valid_range = decode_time(r, "exit from the valid range")?;
         let step_end_jerk = match r.index(2, "jerk flag")? {
             0 => None,
             _ => Some(r.finite("jerk at the step end")?),
@@ -242,6 +303,7 @@ impl Simulation {
             frame,
             mode,
             piece,
+            x_rest: super::resting_position(&params),
             integrator,
             time,
             state,

@@ -51,8 +51,14 @@ pub mod vr {
     pub const X_START: u32 = 17;
     pub const V_START: u32 = 18;
     pub const M_BASE: u32 = 19;
+    pub const X_STROKE_MAX: u32 = 20;
+    pub const X_STROKE_MIN: u32 = 21;
+    pub const K_STOP: u32 = 22;
+    pub const C_STOP: u32 = 23;
     pub const SPRING_MODEL: u32 = 100;
     pub const FRICTION_MODEL: u32 = 101;
+    pub const START_IN_EQUILIBRIUM: u32 = 102;
+    pub const END_STOPS: u32 = 103;
     pub const A_BASE: u32 = 200;
     pub const F_EXT: u32 = 201;
     pub const X: u32 = 300;
@@ -73,14 +79,43 @@ pub mod vr {
     pub const SLIDING: u32 = 315;
     pub const X_BASE: u32 = 316;
     pub const V_BASE: u32 = 317;
+    pub const STOP_CONTACTS: u32 = 318;
+    pub const STROKE_MARGIN: u32 = 319;
+    pub const IN_VALID_RANGE: u32 = 320;
+    pub const T_LEFT_VALID_RANGE: u32 = 321;
+    pub const T_LAST_STICK: u32 = 322;
+    pub const RESIDUAL_AMPLITUDE: u32 = 323;
+    pub const X_OFFSET: u32 = 324;
 
-    /// The Real parameters, 0..=19.
-    pub const REAL_PARAMETERS: [u32; 20] = [
-        M, G, H, K, D, A, X0, L1, L2, C1, C2, ALPHA1, ALPHA2, C_LIN, B0, X_STAR, C_V, X_START,
-        V_START, M_BASE,
+    /// The Real parameters, 0..=23.
+    pub const REAL_PARAMETERS: [u32; 24] = [
+        M,
+        G,
+        H,
+        K,
+        D,
+        A,
+        X0,
+        L1,
+        L2,
+        C1,
+        C2,
+        ALPHA1,
+        ALPHA2,
+        C_LIN,
+        B0,
+        X_STAR,
+        C_V,
+        X_START,
+        V_START,
+        M_BASE,
+        X_STROKE_MAX,
+        X_STROKE_MIN,
+        K_STOP,
+        C_STOP,
     ];
     /// The Real outputs.
-    pub const REAL_OUTPUTS: [u32; 12] = [
+    pub const REAL_OUTPUTS: [u32; 17] = [
         X,
         V,
         A_BODY,
@@ -93,6 +128,11 @@ pub mod vr {
         A_BODY_PEAK,
         X_BASE,
         V_BASE,
+        STROKE_MARGIN,
+        T_LEFT_VALID_RANGE,
+        T_LAST_STICK,
+        RESIDUAL_AMPLITUDE,
+        X_OFFSET,
     ];
 }
 
