@@ -3,13 +3,21 @@
 A scenario table (CSV or Parquet; pandas) has one row per scenario. Its columns are
 FMU variable names (parameters, or the input a_base, held constant), plus optional
 ``scenario`` (an id, kept as it is), ``stop_time`` (s, default: the model's
-DefaultExperiment) and ``tolerance`` (default: the DefaultExperiment's, or the
-``tolerance`` argument). An empty cell leaves that variable at its start value. The
-result has one row per scenario, in the table's order: the scenario's columns, then
-the outputs the FMU has of ``RESULT_OUTPUTS`` (the running extremes x_max, x_min,
-a_body_peak and, when the model description has them, F_base_max, F_base_min,
-a_body_max, a_body_min; E_dissipated; the final state x, v, stuck), then ``status``
-("ok" or "error") and ``error`` (the failure and the FMU's log messages; empty when ok).
+DefaultExperiment), ``tolerance`` (default: the DefaultExperiment's, or the
+``tolerance`` argument) and a half-sine base shock ``pulse_peak`` (m/s2, the signed peak
+of a_base, SPEC sign: + down, so a negative peak pushes the base up into the body) with
+``pulse_duration`` (s): a_base(t) = pulse_peak * sin(pi t / pulse_duration) for
+0 <= t <= pulse_duration, 0 afterwards (see ``FmuRunner.run``). An empty cell leaves that
+variable at its start value. The result has one row per scenario, in the table's
+order: the scenario's columns, then the outputs the FMU has of ``RESULT_OUTPUTS`` (the
+running extremes x_max, x_min, a_body_peak and, when the model description has them,
+F_base_max, F_base_min, a_body_max, a_body_min; E_dissipated; the final state x, v,
+stuck; the validity and end-state outputs of SPEC 2.2, in_valid_range,
+t_left_valid_range, stroke_margin, stop_contacts, x_offset, t_last_stick,
+residual_amplitude, all read at the stop time), then ``status`` ("ok" or "error") and
+``error`` (the failure and the FMU's log messages; empty when ok). An FMU built before
+those outputs existed simply lacks them: ``Plan.missing`` names them, and
+``with_missing_columns`` adds them as empty (NA) columns, never as computed values.
 
 How a scenario runs: each worker thread extracts the FMU once and instantiates one
 FMU2Slave once; every scenario then is fmi2Reset (except the first), fmi2Set* of its
@@ -47,10 +55,29 @@ import numpy as np
 REPO_ROOT = Path(__file__).resolve().parent.parent
 DEFAULT_FMU = REPO_ROOT / "target" / "fmu" / "QzsIsolator.fmu"
 
-# Wanted outputs, in the result's column order; those the FMU lacks are left out.
+# Wanted outputs, in the result's column order; those the FMU lacks are left out (and
+# listed in Plan.missing). The last seven are the validity and end-state outputs of
+# SPEC 2.2 (issue 19); an FMU built before them does not declare them.
 RESULT_OUTPUTS = ["x_max", "x_min", "a_body_peak", "F_base_max", "F_base_min", "a_body_max",
-                  "a_body_min", "E_dissipated", "x", "v", "stuck"]
-RESERVED = ("scenario", "stop_time", "tolerance")
+                  "a_body_min", "E_dissipated", "x", "v", "stuck",
+                  "in_valid_range", "t_left_valid_range", "stroke_margin", "stop_contacts",
+                  "x_offset", "t_last_stick", "residual_amplitude"]
+VALIDITY_OUTPUTS = ("in_valid_range", "t_left_valid_range", "stroke_margin", "stop_contacts",
+                    "x_offset", "t_last_stick", "residual_amplitude")
+# The half-sine base shock of a scenario (FmuRunner.run): peak of a_base (m/s2, signed)
+# and duration (s).
+PULSE_COLUMNS = ("pulse_peak", "pulse_duration")
+RESERVED = ("scenario", "stop_time", "tolerance") + PULSE_COLUMNS
+# Communication steps over a half-sine pulse. Over each step the FMU follows the
+# quadratic Taylor polynomial of the sine at the step's start (value, first and second
+# derivative: fmi2SetRealInputDerivatives orders 1 and 2); its error is at most
+# |peak| (pi/n)^3 / 6, 2e-5 |peak| for n = 64, and its effect on the motion is far
+# smaller (the errors of the two halves of the pulse nearly cancel): on an undamped
+# linear isolator x_max is off by 7e-8 relative at n = 64 (1.2e-6 at 32, 4.5e-9 at 128;
+# tests/test_sweep_dask.py compares it with the closed-form solution). Each step
+# restarts the integrator, so n costs time: a 64-step pulse run takes several times an
+# impact run.
+PULSE_STEPS = 64
 SETTABLE = ("parameter", "input")
 
 
@@ -106,6 +133,17 @@ class Plan:
     booleans: tuple  # (name, vr) of the Boolean outputs read back
     default_stop_time: float
     default_tolerance: float | None
+    integers: tuple = ()  # (name, vr) of the Integer outputs read back (stop_contacts)
+    missing: tuple = ()   # names of RESULT_OUTPUTS the FMU does not declare
+    starts: dict = None   # parameter name -> start value from the model description
+
+    def output_names(self):
+        """The outputs read back, in the result's column order."""
+        return [n for n, _ in self.reals] + [n for n, _ in self.booleans] + [n for n, _ in self.integers]
+
+    def has(self, name):
+        """True if the FMU declares the variable `name` (any causality)."""
+        return name in (self.starts or {}) or name in self.settable or name in self.output_names()
 
 
 def make_plan(md, outputs=None) -> Plan:
@@ -115,19 +153,38 @@ def make_plan(md, outputs=None) -> Plan:
         if v.causality in SETTABLE:
             kind = {"Enumeration": "Integer"}.get(v.type, v.type)
             settable[v.name] = (v.valueReference, kind)
-    reals, booleans = [], []
+    reals, booleans, integers, missing = [], [], [], []
     for name in (outputs or RESULT_OUTPUTS):
         v = variables.get(name)
         if v is None:
             if outputs:
                 raise ValueError(f"the FMU has no variable {name!r}")
+            missing.append(name)
             continue
-        (reals if v.type == "Real" else booleans if v.type == "Boolean" else []).append(
+        kind = {"Enumeration": "Integer"}.get(v.type, v.type)
+        {"Real": reals, "Boolean": booleans, "Integer": integers}.get(kind, []).append(
             (name, v.valueReference))
     de = md.defaultExperiment
     stop = float(de.stopTime) if de is not None and de.stopTime is not None else 2.0
     tol = float(de.tolerance) if de is not None and de.tolerance is not None else None
-    return Plan(settable, tuple(reals), tuple(booleans), stop, tol)
+    starts = {}
+    for v in md.modelVariables:
+        if v.start is not None:
+            starts[v.name] = _typed_start(v.type, v.start)
+        else:
+            starts.setdefault(v.name, None)
+    return Plan(settable, tuple(reals), tuple(booleans), stop, tol, tuple(integers), tuple(missing),
+                starts)
+
+
+def _typed_start(kind, text):
+    if kind == "Boolean":
+        return str(text).strip().lower() in ("true", "1")
+    if kind in ("Integer", "Enumeration"):
+        return int(text)
+    if kind == "Real":
+        return float(text)
+    return text
 
 
 def check_columns(columns, plan: Plan):
@@ -140,8 +197,21 @@ def check_columns(columns, plan: Plan):
 
 
 def result_columns(scenario_columns, plan: Plan):
-    return list(scenario_columns) + [n for n, _ in plan.reals] + [n for n, _ in plan.booleans] + [
-        "status", "error"]
+    return list(scenario_columns) + plan.output_names() + ["status", "error"]
+
+
+def with_missing_columns(df, plan: Plan):
+    """The result table with a column for every RESULT_OUTPUTS name, in that order:
+    those the FMU does not declare (plan.missing) are empty (NA), so that a table from an
+    older FMU says "not available" instead of dropping the column or inventing a value."""
+    import pandas as pd
+
+    df = df.copy()
+    for name in plan.missing:
+        df[name] = pd.array([pd.NA] * len(df), dtype="boolean" if name in ("stuck", "in_valid_range")
+                            else "Int64" if name == "stop_contacts" else "Float64")
+    first = [c for c in df.columns if c not in RESULT_OUTPUTS and c not in ("status", "error")]
+    return df[first + [c for c in RESULT_OUTPUTS if c in df.columns] + ["status", "error"]]
 
 
 def _is_missing(value):
@@ -216,13 +286,16 @@ class FmuRunner:
         self.reinstantiations += 1
 
     def run(self, scenario: dict, tolerance=None, stop_time=None, steps=1):
-        """Runs one scenario (a dict of column -> value); returns the result row."""
+        """Runs one scenario (a dict of column -> value); returns the result row.
+
+        A half-sine pulse (pulse_peak, pulse_duration) is stepped in PULSE_STEPS
+        communication steps, each with the value and the first two time derivatives of
+        the sine at its start (the FMU follows that Taylor polynomial over the step);
+        then a_base is set to 0 and the rest of the run is `steps` step(s), as without
+        a pulse. A table that sets a_base in the same row is refused (error row)."""
         plan = self.plan
         row = dict(scenario)
-        for name, _ in plan.reals:
-            row[name] = math.nan
-        for name, _ in plan.booleans:
-            row[name] = None
+        self._clear_outputs(row)
         self.messages.clear()
         try:
             if not self.fresh:
@@ -234,6 +307,13 @@ class FmuRunner:
             tol = scenario.get("tolerance")
             tol = float(tol) if not _is_missing(tol) else (
                 tolerance if tolerance is not None else plan.default_tolerance)
+            peak, duration = (scenario.get(c) for c in PULSE_COLUMNS)
+            pulse = not _is_missing(peak) and not _is_missing(duration) and float(duration) > 0.0
+            if not _is_missing(peak) and (_is_missing(duration) or float(duration) <= 0.0):
+                raise ValueError(f"pulse_peak = {peak} needs a pulse_duration > 0 s")
+            if pulse and not _is_missing(scenario.get("a_base")):
+                raise ValueError("a_base and a pulse (pulse_peak, pulse_duration) in one scenario: "
+                                 "the pulse is the a_base signal; leave a_base empty")
             for name, value in scenario.items():
                 if name in RESERVED or _is_missing(value):
                     continue
@@ -249,8 +329,14 @@ class FmuRunner:
             self.fmu.setupExperiment(tolerance=tol, startTime=0.0, stopTime=t_stop)
             self.fmu.enterInitializationMode()
             self.fmu.exitInitializationMode()
+            t_rest = 0.0  # where the steps after the pulse (or the whole run) start
+            if pulse:
+                t_rest = self._step_pulse(float(peak), float(duration), t_stop)
             for i in range(steps):
-                t0, t1 = t_stop * i / steps, t_stop * (i + 1) / steps
+                if t_rest >= t_stop:
+                    break
+                t0 = t_rest + (t_stop - t_rest) * i / steps
+                t1 = t_rest + (t_stop - t_rest) * (i + 1) / steps
                 self.fmu.doStep(currentCommunicationPoint=t0, communicationStepSize=t1 - t0)
             if plan.reals:
                 values = self.fmu.getReal([vr for _, vr in plan.reals])
@@ -258,18 +344,45 @@ class FmuRunner:
             if plan.booleans:
                 values = self.fmu.getBoolean([vr for _, vr in plan.booleans])
                 row.update({name: bool(v) for (name, _), v in zip(plan.booleans, values)})
+            if plan.integers:
+                values = self.fmu.getInteger([vr for _, vr in plan.integers])
+                row.update({name: int(v) for (name, _), v in zip(plan.integers, values)})
             row["status"], row["error"] = "ok", ""
         except Exception as e:  # noqa: BLE001 - the scenario's failure, not the sweep's
             log = "; ".join(m for s, _, m in self.messages if s >= 1)
             row["status"] = "error"
             row["error"] = f"{e}" + (f" [FMU log: {log}]" if log else "")
-            for name, _ in plan.reals:
-                row[name] = math.nan
-            for name, _ in plan.booleans:
-                row[name] = None
+            self._clear_outputs(row)
             self._recover()
             self.fresh = True
         return row
+
+    def _clear_outputs(self, row):
+        for name, _ in self.plan.reals:
+            row[name] = math.nan
+        for name, _ in self.plan.booleans + self.plan.integers:
+            row[name] = None
+
+    def _step_pulse(self, peak, duration, t_stop):
+        """Steps a_base(t) = peak sin(pi t / duration) over [0, min(duration, t_stop)];
+        returns the time reached. After the pulse a_base is 0, held."""
+        if "a_base" not in self.plan.settable:
+            raise ValueError("the FMU has no input a_base for a pulse")
+        vr = self.plan.settable["a_base"][0]
+        omega = math.pi / duration
+        t_end = min(duration, t_stop)
+        n = max(1, math.ceil(PULSE_STEPS * t_end / duration))
+        for i in range(n):
+            t0 = duration * i / PULSE_STEPS
+            t1 = min(duration * (i + 1) / PULSE_STEPS, t_end)
+            self.fmu.setReal([vr], [peak * math.sin(omega * t0)])
+            self.fmu.setRealInputDerivatives([vr, vr], [1, 2], [peak * omega * math.cos(omega * t0),
+                                                                -peak * omega * omega * math.sin(omega * t0)])
+            self.fmu.doStep(currentCommunicationPoint=t0, communicationStepSize=t1 - t0)
+        # The pulse is over: a_base 0 from here, held (its derivatives zero).
+        self.fmu.setReal([vr], [0.0])
+        self.fmu.setRealInputDerivatives([vr, vr], [1, 2], [0.0, 0.0])
+        return t_end
 
 
 # ---------------------------------------------------------------------------
@@ -334,6 +447,8 @@ def _frame(rows, scenarios, plan):
     df = pd.DataFrame(rows, columns=result_columns(scenarios.columns, plan))
     for name, _ in plan.booleans:
         df[name] = df[name].astype("boolean")
+    for name, _ in plan.integers:
+        df[name] = df[name].astype("Int64")
     return df
 
 

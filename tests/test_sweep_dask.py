@@ -81,7 +81,7 @@ def test_sweep_on_local_cluster_reproduces_a_direct_fmpy_loop(fmu_copy, client):
     assert list(res["scenario"]) == list(table["scenario"])
     assert (res["status"] == "ok").all(), res["error"].tolist()
     plan = qs.plan_for(fmu_copy)
-    outputs = [n for n, _ in plan.reals] + [n for n, _ in plan.booleans]
+    outputs = plan.output_names()
     for name in ["x_max", "x_min", "a_body_peak", "E_dissipated", "x", "v", "stuck"]:
         assert name in outputs
     direct = direct_fmpy_loop(fmu_copy, table, outputs)
