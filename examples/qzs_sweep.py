@@ -100,7 +100,8 @@ def read_table(path):
     else:
         df = pd.read_csv(path)
     if "status" in df.columns and "error" in df.columns:  # a result table
-        df["error"] = df["error"].fillna("").astype(str)
+        # An all-empty error column reads back as float NaN: back to empty strings.
+        df["error"] = df["error"].astype(object).where(df["error"].notna(), "").astype(str)
     for col in df.columns:  # True/False columns (stuck), empty where a scenario failed
         if df[col].dtype == object:
             values = set(df[col].dropna().unique())

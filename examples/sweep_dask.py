@@ -42,7 +42,7 @@ of `--mass` kg best against a set of impact cases, within a stroke limit?
   lengths * lambda = (E'/m')/(E/m), for the largest impact energy of the cases), so that
   x = 0 stays the static equilibrium and the paper's share of dissipated energy is kept.
   b0 and x_star are swept around the scaled values (defaults: 0.5..2 times b0 and
-  0.25..1.75 times x_star, 7 values each), the other parameters stay scaled.
+  0.1..1.9 times x_star, 7 values each), the other parameters stay scaled.
 - The impact cases: `--energy` (J; the body hits at x = 0 with v = sqrt(2 E / m)),
   `--drop-height` (m; v = sqrt(2 g H), E = m g H), or `--shock` (half-sine base
   acceleration, body at rest in the static equilibrium). For a shock the scaling energy
@@ -438,7 +438,7 @@ class Question:
         b0, xs, cv = self.base["b0"], self.base["x_star"], self.base["c_v"]
         self.grid = {
             "b0": parse_grid(args.b0 or (0.5 * b0, 2.0 * b0, 7), "--b0", "N"),
-            "x_star": parse_grid(args.x_star or (0.25 * xs, 1.75 * xs, 7), "--x-star", "m"),
+            "x_star": parse_grid(args.x_star or (0.1 * xs, 1.9 * xs, 7), "--x-star", "m"),
             "c_v": parse_grid(args.c_v or (cv, cv, 1), "--c-v", "N.s/m"),
         }
         if (self.grid["b0"] < 0).any() or (self.grid["x_star"] <= 0).any() or (self.grid["c_v"] < 0).any():
@@ -682,7 +682,7 @@ def report_text(q, res, designs, best, edges, wall, stats, fmu):
     n_feasible = int(designs["feasible"].sum())
     lines = ["# Design study (examples/sweep_dask.py design)\n",
              question_text(q) + "\n",
-             f"{len(res)} runs ({len(designs)} designs x {len(q.cases)} cases) in {wall:.1f} s with the "
+             f"{len(res)} runs ({len(designs)} designs x {len(q.cases)} case{'s' if len(q.cases) > 1 else ''}) in {wall:.1f} s with the "
              f"cluster's start ({len(res) / stats['wall_s']:,.0f} runs/s on {stats['threads']} worker threads). "
              f"FMU: `{fmu}`. Validity: {res['valid_source'].iloc[0]}.\n"]
     note = missing_note(q.plan)
@@ -774,6 +774,9 @@ def plot_design(q, designs, best, path):
             used.update(reasons)
             ax.add_patch(Rectangle((be[j], xe[i]), be[j + 1] - be[j], xe[i + 1] - xe[i], facecolor="lightgrey",
                                    edgecolor="dimgrey", hatch=hatch, lw=0.0))
+    # The designs actually run (the cells are only their neighbourhoods).
+    gb, gx = np.meshgrid(b0s, xss)
+    ax.plot(gb.ravel(), gx.ravel(), ".", color="black", ms=2.5)
     handles = [Patch(facecolor="lightgrey", edgecolor="dimgrey", hatch=HATCHES.get(r, "++"), label=f"infeasible: {r}")
                for r in sorted(used)]
     if best is not None:
@@ -984,7 +987,7 @@ def build_parser():
                         "(default: 0.5 to 2 times the scaled design's b0, 7 values)")
     p.add_argument("--x-star", nargs=3, type=float, default=None, metavar=("MIN", "MAX", "N"),
                    help="end of the friction ramp x_star swept, m: N values from MIN to MAX "
-                        "(default: 0.25 to 1.75 times the scaled design's x_star, 7 values)")
+                        "(default: 0.1 to 1.9 times the scaled design's x_star, 7 values)")
     p.add_argument("--c-v", nargs=3, type=float, default=None, metavar=("MIN", "MAX", "N"),
                    help="viscous damping c_v swept, N.s/m: N values from MIN to MAX; the plot shows the "
                         "optimum's c_v (default: not swept, c_v = 0 as in the paper)")
