@@ -170,6 +170,31 @@ def test_an_optimum_on_the_boundary_of_a_swept_range_is_marked(fmu_copy, plan, t
     assert best["objective"] == feasible["objective"].min()
 
 
+def test_with_end_stops_a_row_with_a_stop_contact_is_infeasible(fmu_copy, plan, tmp_path):
+    """--end-stops puts the lower stop at the stroke limit: a design whose stroke reaches
+    it bottoms out. The contact count must be positive exactly where the body passed a
+    stroke limit (x_max > x_stroke_max or x_min < x_stroke_min, read from the same rows),
+    and those rows are infeasible."""
+    require_new_outputs(plan)
+    assert plan.has("end_stops")
+    limit = 0.22  # m: between the strokes of the softest and the stiffest design below
+    status, out = design(fmu_copy, tmp_path, "--mass", str(MASS), "--drop-height", "0.5", "--end-stops",
+                         "--stroke-limit", str(limit), "--b0", "800", "2400", "5", "--x-star", "0.05", "0.05", "1")
+    table = out["table"]
+    assert (table["status"] == "ok").all(), table["error"].tolist()
+    assert (table["end_stops"].astype(bool)).all() and (table["x_stroke_max"] == limit).all()
+    passed = (table["x_max"] > table["x_stroke_max"]) | (table["x_min"] < table["x_stroke_min"])
+    assert passed.any() and not passed.all(), "the sweep must hold designs with and without contact"
+    # No row grazes a limit (1e-9 m: far above the event location's error).
+    assert ((table["x_max"] - limit).abs() > 1e-9).all()
+    contact = table["stop_contacts"] > 0
+    assert (contact == passed).all()
+    assert ((table["stroke_margin"] < 0) == passed).all()
+    assert (table["infeasible_reason"].str.contains("end stop contact") == contact).all()
+    assert not table.loc[contact, "feasible"].any()
+    assert status == 0
+
+
 def test_grid_edges_names_the_parameter_and_the_side():
     grid = dict(b0=np.array([1.0, 2.0, 3.0]), x_star=np.array([0.1, 0.2]), c_v=np.array([0.0]))
     assert sd.grid_edges(dict(b0=2.0, x_star=0.15, c_v=0.0), grid) == []  # inner; c_v not swept
