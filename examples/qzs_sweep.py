@@ -40,12 +40,14 @@ import atexit
 import ctypes
 import hashlib
 import io
+import itertools
 import math
 import os
 import shutil
 import tempfile
 import threading
 import time
+import weakref
 import zipfile
 from dataclasses import dataclass
 from pathlib import Path
@@ -223,6 +225,55 @@ def _is_missing(value):
 # One worker's FMU instance
 # ---------------------------------------------------------------------------
 
+# fmpy formats the FMU's printf-style log messages in a small C proxy
+# (fmpy.logging.addLoggerProxy), which keeps ONE Python logger per process in a C global:
+# each call replaces it, for every instance already made. A logger per runner therefore
+# sent one runner's messages to another's list, and once that runner was freed, the next
+# message of any FMU in the process (fmpy.simulate_fmu's too) called freed memory: a
+# segmentation fault. So the proxy's logger is one dispatcher that lives as long as the
+# process: it routes a message by the instance's componentEnvironment (a runner's id) to
+# that runner's list, and anything else to fmpy's own printLogMessage, as if the proxy
+# had not been touched. It is installed again before each scenario, so that code which
+# replaced the proxy's logger in between (simulate_fmu(logger=...)) cannot redirect it.
+_LOG_SINKS = {}  # componentEnvironment id -> a runner's message list
+_LOG_IDS = itertools.count(1)
+_LOG_STATE = {}  # "dispatcher": the C callback, "install": the struct handed to the proxy
+
+
+def _dispatch_log(env, name, status, category, message):
+    sink = _LOG_SINKS.get(env or 0)
+    if sink is None:
+        from fmpy.fmi2 import printLogMessage
+        printLogMessage(env, name, status, category, message)
+        return
+    sink.append((int(status), (category or b"").decode("utf-8", "replace"),
+                 (message or b"").decode("utf-8", "replace")))
+
+
+def _log_dispatcher():
+    """The process's one C logger callback (made once, never freed)."""
+    if "dispatcher" not in _LOG_STATE:
+        from fmpy.fmi2 import fmi2CallbackLoggerTYPE
+        _LOG_STATE["dispatcher"] = fmi2CallbackLoggerTYPE(_dispatch_log)
+    return _LOG_STATE["dispatcher"]
+
+
+def _install_log_dispatcher(callbacks=None):
+    """Makes the dispatcher fmpy's proxied logger. With `callbacks`, their logger (the
+    dispatcher) is swapped for the proxy, as fmpy does; without, a private struct is used."""
+    try:
+        from fmpy.logging import addLoggerProxy
+    except Exception:  # noqa: BLE001 - no proxy: the raw format string ("%s") is logged
+        return
+    if callbacks is None:
+        from fmpy.fmi2 import fmi2CallbackFunctions
+        callbacks = _LOG_STATE.get("install")
+        if callbacks is None:
+            callbacks = _LOG_STATE["install"] = fmi2CallbackFunctions()
+        callbacks.logger = _log_dispatcher()
+    addLoggerProxy(ctypes.byref(callbacks))
+
+
 class FmuRunner:
     """One FMU instance, extracted and instantiated once, reused across scenarios."""
 
@@ -250,23 +301,21 @@ class FmuRunner:
         self.reinstantiations = 0
 
     def _make_callbacks(self):
-        from fmpy.fmi2 import (fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
-                               fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
+        """The FMI callbacks of this runner's instance. The logger is the process-wide
+        dispatcher behind fmpy's formatting proxy (see _install_log_dispatcher); this
+        runner's messages reach self.messages through its componentEnvironment id."""
+        from fmpy.fmi2 import fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE, fmi2CallbackFunctions
         from fmpy import calloc, free
 
-        def logger(_env, _name, status, category, message):
-            self.messages.append((int(status), (category or b"").decode("utf-8", "replace"),
-                                  (message or b"").decode("utf-8", "replace")))
-
+        log_id = next(_LOG_IDS)
+        _LOG_SINKS[log_id] = self.messages
+        weakref.finalize(self, _LOG_SINKS.pop, log_id, None)
         cb = fmi2CallbackFunctions()
-        cb.logger = fmi2CallbackLoggerTYPE(logger)
+        cb.logger = _log_dispatcher()
         cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
         cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-        try:  # fmpy's C proxy formats printf-style messages (as simulate_fmu does)
-            from fmpy.logging import addLoggerProxy
-            addLoggerProxy(ctypes.byref(cb))
-        except Exception:  # noqa: BLE001 - without it the raw format string is logged
-            pass
+        cb.componentEnvironment = log_id
+        _install_log_dispatcher(cb)
         return cb
 
     def _instantiate(self):
@@ -298,6 +347,7 @@ class FmuRunner:
         row = dict(scenario)
         self._clear_outputs(row)
         self.messages.clear()
+        _install_log_dispatcher()  # in case other code replaced fmpy's one logger since
         try:
             if not self.fresh:
                 self.fmu.reset()

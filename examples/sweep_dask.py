@@ -23,7 +23,8 @@ t_last_stick, residual_amplitude; all values at the stop time), status and error
 output the FMU does not declare (an FMU built before SPEC 2.2's issue-19 variables) is
 an empty column, and the tool names it: it is never computed or guessed.
 
-`--plot` writes OUT's name with .png (or `--plot-file`): without a value, a summary of
+`--plot` writes OUT's name with .png (or `--plot-file`): without a value (or with
+`summary`; a bare --plot goes after SCENARIOS OUT), a summary of
 x_max, x_min, a_body_peak and the residual deflection x_offset (x at the end when the
 FMU has no x_offset) against the first scenario column that varies (else the row
 number); with `X:Y[,X:Y...]`, one panel of column Y against column X each (`row` is the
@@ -408,6 +409,13 @@ def impact_cases(args):
     return cases, reference_energy
 
 
+# Parameters the study sets from its own options (per design or per case).
+OWN_OPTIONS = dict(b0="--b0", x_star="--x-star", c_v="--c-v", m="--mass", g="--g", v_start="the impact option",
+                   x_start="the impact option", start_in_equilibrium="the impact option",
+                   a_base="--shock", end_stops="--end-stops", x_stroke_max="--stroke-limit",
+                   x_stroke_min="--rebound-limit")
+
+
 def parse_set(items, plan):
     out = {}
     for item in items or []:
@@ -416,6 +424,8 @@ def parse_set(items, plan):
         name, text = (s.strip() for s in item.split("=", 1))
         if name not in plan.settable:
             raise UsageError(f"--set {name}: not a parameter of the FMU")
+        if name in OWN_OPTIONS:
+            raise UsageError(f"--set {name}: the study sets {name} itself; use {OWN_OPTIONS[name]}")
         kind = plan.settable[name][1]
         if kind == "Boolean":
             out[name] = text.lower() in ("1", "true", "yes")
@@ -937,9 +947,10 @@ def build_parser():
     p.add_argument("--stop-time", type=float, default=None, metavar="S",
                    help="stop time of a row without its own stop_time, s (default: the FMU's DefaultExperiment, 2 s)")
     p.add_argument("--plot", nargs="?", const="summary", default=None, metavar="X:Y[,X:Y...]",
-                   help="also write a plot: without a value a summary (x_max, x_min, a_body_peak, x_offset against "
-                        "the first varying scenario column); with X:Y pairs one panel of column Y against "
-                        "column X each ('row' = row number). Rows out of the valid range are red crosses "
+                   help="also write a plot: without a value (or 'summary') a summary (x_max, x_min, a_body_peak, "
+                        "x_offset against the first varying scenario column); with X:Y pairs one panel of column "
+                        "Y against column X each ('row' = row number). Rows out of the valid range are red "
+                        "crosses. Put a bare --plot after SCENARIOS OUT, or it takes SCENARIOS as its value "
                         "(default: no plot)")
     p.add_argument("--plot-file", default=None, metavar="PATH",
                    help="where --plot writes the PNG (default: OUT with the suffix .png)")
@@ -993,7 +1004,9 @@ def build_parser():
                         "optimum's c_v (default: not swept, c_v = 0 as in the paper)")
     p.add_argument("--set", action="append", default=None, metavar="NAME=VALUE",
                    help="hold another FMU parameter at VALUE in every run, over the scaled design, e.g. "
-                        "--set spring_model=3 --set k_stop=5e6; repeatable (default: none)")
+                        "--set friction_model=1 --set k_stop=5e6; repeatable; not for what the options above "
+                        "set (b0, x_star, c_v, m, g, v_start, x_start, start_in_equilibrium, a_base, end_stops, "
+                        "x_stroke_max, x_stroke_min) (default: none)")
     p.add_argument("--stop-time", type=float, default=None, metavar="S",
                    help="length of every run, s; the end state (x, stuck, x_offset, residual_amplitude, ...) "
                         "is read there (default: the FMU's DefaultExperiment 2 s times sqrt(lambda), the "

@@ -132,3 +132,27 @@ def test_table_round_trip(fmu_copy, tmp_path, suffix):
     again = qs.read_table(out)
     pd.testing.assert_frame_equal(again, res, check_dtype=False)
     assert again["x_max"][0] == res["x_max"][0]  # 17 significant digits: exact
+
+
+def test_runner_log_messages_stay_their_own_and_outlive_no_runner(fmu_copy, capfd):
+    """fmpy's formatting proxy keeps one logger per process. Each runner's messages must
+    reach that runner only, and a runner freed before another FMU of the process logs
+    must not leave that FMU calling freed memory (it crashed fmpy.simulate_fmu with a
+    segmentation fault after a sweep in the same process)."""
+    import gc
+
+    import fmpy
+
+    first, second = qs.FmuRunner(fmu_copy), qs.FmuRunner(fmu_copy)
+    # The paper's run rebounds below -x0: the FMU warns (SPEC 1, tanh fit out of range).
+    assert first.run({}, tolerance=TOL)["status"] == "ok"
+    assert any("no longer valid" in m for _, _, m in first.messages), first.messages
+    assert second.messages == []
+    assert second.run(dict(m=-1.0))["status"] == "error"
+    assert not any("no longer valid" in m for _, _, m in second.messages)
+    del first, second
+    gc.collect()
+    capfd.readouterr()
+    r = fmpy.simulate_fmu(str(fmu_copy), stop_time=2.0, output=["x_min"])  # logs the same warning
+    assert r["x_min"][-1] < -0.045
+    assert "no longer valid" in capfd.readouterr().out  # fmpy's own logger printed it
