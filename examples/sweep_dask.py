@@ -66,7 +66,8 @@ of `--mass` kg best against a set of impact cases, within a stroke limit?
   (and valid_source: the FMU's flag or the fallback), feasible, infeasible_reason and
   objective; sweep_design_study.md, the question, the optimum, each design's worst case
   and the full table; sweep_design_study.png, the worst-case objective over
-  (b0, x_star) with infeasible designs grey and hatched by reason, the optimum starred
+  (b0, x_star) with infeasible designs grey and hatched by reason (a design failing
+  several constraints carries all their hatches), the optimum starred
   (at the optimum's c_v when c_v is swept).
 - The best feasible design is printed; when it lies on the boundary of a swept range
   it is marked "on the grid edge" with the parameter and the side (widen that range:
