@@ -247,7 +247,7 @@ def test_missing_outputs_are_empty_columns_never_values():
     assert list(full.columns[-2:]) == ["status", "error"]
     valid, source = sd.validity(full, plan)
     assert source.startswith("fallback x_min >= -x0")
-    assert valid[0] is False or valid[0] == False  # noqa: E712 - x_min -0.02 < -x0 -0.01
+    assert valid[0] == False  # noqa: E712 - x_min -0.02 < -x0 = -0.01
     assert valid[1] == True  # noqa: E712
     assert pd.isna(valid[2])  # a failed run is neither
 
