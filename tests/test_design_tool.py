@@ -156,7 +156,6 @@ def test_rows_that_leave_the_valid_range_are_marked_exactly(fmu_copy, plan, tmp_
 def test_an_optimum_on_the_boundary_of_a_swept_range_is_marked(fmu_copy, plan, tmp_path):
     """Least stroke: more friction always shortens the stroke, so the optimum lies at
     the largest b0 swept, and the report must say so."""
-    require_new_outputs(plan)
     status, out = design(fmu_copy, tmp_path, "--mass", str(MASS), "--drop-height", "0.3", "0.5", "2",
                          "--objective", "stroke", "--b0", "1200", "2400", "4", "--x-star", "0.05", "0.15", "3")
     assert status == 0
