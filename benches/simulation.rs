@@ -15,6 +15,7 @@ use std::hint::black_box;
 use std::time::{Duration, Instant};
 
 use criterion::{Criterion, criterion_group, criterion_main};
+use qzs_isolator::model::dynamics::Piece;
 use qzs_isolator::model::dynamics::{self, Mode, STATE_LEN, V, X};
 use qzs_isolator::model::{FrictionPiece, Parameters};
 use qzs_isolator::simulation::{DEFAULT_TOLERANCE, Simulation};
@@ -98,7 +99,7 @@ fn bench_rhs(c: &mut Criterion) {
             dynamics::segment_derivatives(
                 black_box(&p),
                 Mode::SlidingDown,
-                FrictionPiece::Ramp,
+                Piece::free(FrictionPiece::Ramp),
                 0.0,
                 black_box(&y),
             )
@@ -117,7 +118,7 @@ fn bench_rhs_chained(c: &mut Criterion) {
             let d = dynamics::segment_derivatives(
                 black_box(&p),
                 Mode::SlidingDown,
-                FrictionPiece::Ramp,
+                Piece::free(FrictionPiece::Ramp),
                 0.0,
                 &y,
             );
