@@ -31,7 +31,8 @@ def test_both_interfaces_are_declared_and_valid(fmu_file):
     md = fmpy.read_model_description(fmu_file)
     assert md.modelExchange is not None and md.coSimulation is not None
     assert md.modelExchange.modelIdentifier == md.coSimulation.modelIdentifier == "QzsIsolator"
-    assert md.numberOfEventIndicators == 5
+    # stop, breakaway, two friction kinks, the jerk, two stroke limits, the valid range
+    assert md.numberOfEventIndicators == 8
     assert [d.variable.name for d in md.derivatives] == [
         "der(x)", "der(v)", "der(E_dissipated)", "der(x_base)", "der(v_base)"]
     assert md.modelExchange.providesDirectionalDerivative

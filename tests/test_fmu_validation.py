@@ -24,6 +24,9 @@ PARAMETERS = {
     "c_lin": ("N/m", 31173.0), "b0": ("N", 3366.69), "x_star": ("m", 0.35),
     "c_v": ("N.s/m", 0.0), "x_start": ("m", 0.0), "v_start": ("m/s", 5.291634914655725),
     "m_base": ("kg", 0.0),
+    # The end stops (SPEC 2.2; k_stop, c_stop: the documented contact law's defaults).
+    "x_stroke_max": ("m", 0.8), "x_stroke_min": ("m", -0.3),
+    "k_stop": ("N/m", 1e7), "c_stop": ("N.s/m", 2e4),
 }
 ENUM_PARAMETERS = {"spring_model": 1, "friction_model": 2}
 REAL_OUTPUTS = {
@@ -31,7 +34,12 @@ REAL_OUTPUTS = {
     "F_base": "N", "E_dissipated": "J", "x_max": "m", "x_min": "m", "a_body_peak": "m/s2",
     "a_body_max": "m/s2", "a_body_min": "m/s2", "F_base_max": "N", "F_base_min": "N",
     "x_base": "m", "v_base": "m/s",
+    "stroke_margin": "m", "t_left_valid_range": "s",
+    # The residual motion (issue "Fit for real designs"; SPEC leaves the names open).
+    "t_last_stick": "s", "residual_amplitude": "m", "x_offset": "m",
 }
+# The Boolean and Integer outputs.
+OTHER_OUTPUTS = ["stuck", "sliding", "stop_contacts", "in_valid_range"]
 
 
 def unit_of(var):
@@ -88,7 +96,7 @@ def test_header_and_capabilities(md):
 
 def test_variable_names_are_exactly_the_spec(variables):
     expected = set(PARAMETERS) | set(ENUM_PARAMETERS) | set(REAL_OUTPUTS) \
-        | {"a_base", "F_ext", "stuck", "sliding", "start_in_equilibrium"} \
+        | {"a_base", "F_ext", "start_in_equilibrium", "end_stops"} | set(OTHER_OUTPUTS) \
         | {"der(x)", "der(v)", "der(E_dissipated)", "der(x_base)", "der(v_base)"}
     assert set(variables) == expected
 
@@ -157,7 +165,7 @@ STATES = {"x", "v", "E_dissipated", "x_base", "v_base"}
 
 def test_model_structure_lists_every_output(md, variables):
     listed = [u.variable.name for u in md.outputs]
-    assert sorted(listed) == sorted(list(REAL_OUTPUTS) + ["stuck", "sliding"])
+    assert sorted(listed) == sorted(list(REAL_OUTPUTS) + OTHER_OUTPUTS)
     for u in md.outputs:
         deps = u.dependencies
         assert deps is not None, f"{u.variable.name}: dependencies not given"
@@ -280,6 +288,7 @@ def test_input_acts_directly_while_stuck(fmu_file):
 
 def test_result_is_finite_and_time_grid_exact(case2):
     res, _ = case2
-    for name in REAL_OUTPUTS:
+    # Every output the harness records (qzs_harness.OUTPUTS).
+    for name in res.dtype.names:
         assert np.all(np.isfinite(res[name])), name
     assert np.allclose(np.diff(res["time"]), 1e-4)
