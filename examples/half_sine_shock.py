@@ -1,13 +1,18 @@
 """Half-sine base shock: body at rest at the neutral position, base pushed up into it.
 
 a_base(t) = -A*sin(pi*t/T) for 0 <= t <= T, 0 afterwards, A = 20 g = 196.4 m/s2,
-T = 11 ms. SPEC: a_base is the absolute acceleration of the base, positive DOWN, so a
-shock that drives the base upward into the body is negative. In the body's frame this
-is an inertial force +m*A downward: the isolator is compressed (x grows).
+T = 11 ms. a_base is the base's absolute acceleration in the inertial frame, positive
+DOWN (a base at rest has 0, a base in free fall +g), so a shock that drives the base
+upward into the body is negative. In the body's frame this is an inertial force +m*A
+downward: the isolator is compressed (x grows).
 
 The signal is passed to fmpy as input (structured array time, a_base) on the 1e-4 s
-communication grid; fmpy sets the value at the start of each step and holds it
-(zero-order hold; the FMU does not declare canInterpolateInputs).
+communication grid. The FMU declares canInterpolateInputs="true" (and
+maxOutputDerivativeOrder="1"), but fmpy sends input derivatives only with
+simulate_fmu(..., set_input_derivatives=True), which this script does not use (in
+fmpy 0.3.32 that option sends lagged slopes and fails for an FMU with two inputs: see
+examples/input_interpolation.py). So fmpy sets the value at each communication point
+and the FMU holds it over the step: a zero-order hold of the samples.
 
 Run: python examples/half_sine_shock.py
 Writes target/report/half_sine_shock.{md,csv} and half_sine_shock_*.png.
@@ -77,7 +82,7 @@ def main():
 
     figs = []
     fig, ax = H.new_figure("Half-sine base shock (20 g, 11 ms): accelerations",
-                           "time t [s]", "absolute acceleration [m/s2] (+ down)")
+                           "time t [s]", "absolute acceleration, inertial frame [m/s2] (+ down)")
     zoom = t <= 0.12
     ax.step(t[zoom], a_in[zoom], where="post", label="a_base (input, as held by fmpy)")
     ax.plot(t[zoom], res["a_body"][zoom], label="a_body (FMU output)")

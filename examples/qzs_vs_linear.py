@@ -70,7 +70,7 @@ def main():
                  "F_base(t) = R + friction (+ damper) after the 2000 J impact."))
 
     fig, ax = H.new_figure("Half-sine shock (20 g, 11 ms): body acceleration",
-                           "time t [s]", "absolute acceleration [m/s2] (+ down)")
+                           "time t [s]", "absolute acceleration, inertial frame [m/s2] (+ down)")
     first = next(iter(shock.values()))
     t = first[1]["time"]
     zoom = t <= 0.3

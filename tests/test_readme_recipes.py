@@ -1,0 +1,176 @@
+"""The README's recipes run as printed, and print what the README shows; its variable
+table is the FMU's.
+
+Each recipe is a fenced block after an HTML comment `<!-- recipe: NAME -->`, and its
+output a ```text block after `<!-- output: NAME -->`. Every Python recipe runs (the
+design study is a shell command of minutes, not run here) in the checkout's top folder,
+with the FMU under test in place of `target/fmu/QzsIsolator.fmu`, and its printed lines
+(the FMU's log lines aside) must be the README's.
+
+Recipe lines that use the end stop and validity variables (issue 19) carry the comment
+`# new FMU`, and the FMU must declare every variable a recipe uses. To run the recipes
+against an FMU built before those variables, set QZS_RECIPES_ALLOW_OLD_FMU=1: the marked
+lines are then left out, and the printed lines must be those of the README's output that
+the remaining lines print, in order.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import subprocess
+import sys
+
+import pytest
+
+import qzs_harness as H
+
+README = H.REPO_ROOT / "README.md"
+ALLOW_OLD_FMU = os.environ.get("QZS_RECIPES_ALLOW_OLD_FMU") == "1"
+MARK = "# new FMU"
+# The variables of issue 19 (end stops, validity, residual motion).
+NEW_VARIABLES = ("end_stops", "x_stroke_max", "x_stroke_min", "k_stop", "c_stop",
+                 "stop_contacts", "stroke_margin", "in_valid_range", "t_left_valid_range",
+                 "t_last_stick", "residual_amplitude", "x_offset")
+RECIPES = ("drop", "shock", "coupling-force", "coupling-motion", "design-study")
+NOT_RUN = ("design-study",)  # a sweep of many designs: minutes, not seconds
+# fmpy prints the FMU's log messages as "[WARNING] ..." (or another status) lines.
+LOG_LINE = re.compile(r"^\[(OK|WARNING|DISCARD|ERROR|FATAL|PENDING)\] ")
+
+
+def blocks(kind):
+    """{name: (language, text)} of the fenced blocks after `<!-- kind: name ... -->`."""
+    pattern = re.compile(r"<!-- " + kind + r": ([\w-]+)[^>]*-->\s*```(\w+)\n(.*?)```", re.S)
+    found = {}
+    for name, language, text in pattern.findall(README.read_text()):
+        assert name not in found, f"two {kind} blocks named {name}"
+        found[name] = (language, text)
+    return found
+
+
+def new_variables_in(code):
+    return {n for n in NEW_VARIABLES if re.search(rf"['\"]{n}['\"]", code)}
+
+
+def declared():
+    return {v.name for v in H.model_description().modelVariables}
+
+
+def test_the_readme_has_the_four_recipes_and_their_outputs():
+    recipes, outputs = blocks("recipe"), blocks("output")
+    assert tuple(recipes) == RECIPES
+    for name, (language, _) in recipes.items():
+        if name in NOT_RUN:
+            assert language == "sh", name
+        else:
+            assert language == "python", name
+            assert outputs[name][0] == "text" and outputs[name][1].strip(), name
+
+
+@pytest.mark.parametrize("name", [r for r in RECIPES if r not in NOT_RUN])
+def test_every_line_that_needs_the_new_fmu_is_marked(name):
+    """Without the marked lines a recipe uses none of the new variables, so it runs on
+    an FMU without them (with QZS_RECIPES_ALLOW_OLD_FMU)."""
+    code = blocks("recipe")[name][1]
+    kept = "\n".join(line for line in code.splitlines() if MARK not in line)
+    assert not new_variables_in(kept), f"{name}: unmarked lines use {new_variables_in(kept)}"
+
+
+@pytest.mark.parametrize("name", [r for r in RECIPES if r not in NOT_RUN])
+def test_recipe_runs_and_prints_what_the_readme_shows(name):
+    code = blocks("recipe")[name][1]
+    expected = blocks("output")[name][1].strip().splitlines()
+    missing = sorted(new_variables_in(code) - declared())
+    if missing:
+        assert ALLOW_OLD_FMU, (
+            f"recipe {name} uses {', '.join(missing)}, which the FMU {H.fmu_path()} does not "
+            "declare: build the FMU with the end stops and validity outputs (issue 19), or "
+            "set QZS_RECIPES_ALLOW_OLD_FMU=1 to run the recipe without its '# new FMU' lines")
+        code = "\n".join(line for line in code.splitlines() if MARK not in line)
+    code = code.replace("'target/fmu/QzsIsolator.fmu'", repr(str(H.fmu_path())))
+    run = subprocess.run([sys.executable, "-c", code], cwd=H.REPO_ROOT, capture_output=True,
+                         text=True, timeout=120)
+    assert run.returncode == 0, f"recipe {name} failed:\n{run.stdout}\n{run.stderr}"
+    printed = [line for line in run.stdout.strip().splitlines() if not LOG_LINE.match(line)]
+    if missing:
+        # Only the lines the remaining code prints, in the README's order.
+        rest = iter(expected)
+        assert printed and all(line in rest for line in printed), (printed, expected)
+    else:
+        assert printed == expected
+
+
+# ---------------------------------------------------------------- the variable table
+
+def variable_table():
+    """{name: (vr, causality, type, units)} from the README's table of variables."""
+    text = README.read_text()
+    start = text.index("| name | vr | causality | unit | start | meaning |")
+    rows = {}
+    for line in text[start:].splitlines()[2:]:
+        if not line.startswith("|"):
+            break
+        cells = [c.strip() for c in line.strip("|").split("|")]
+        names = re.findall(r"`([^`]+)`", cells[0])
+        vrs = []
+        for part in cells[1].split(","):
+            lo, _, hi = part.strip().partition("-")
+            vrs += list(range(int(lo), int(hi or lo) + 1))
+        units = [u.strip() for u in cells[3].split(",")] if cells[3] else [""]
+        if len(units) == 1:
+            units = units * len(names)
+        assert len(names) == len(vrs) == len(units), line
+        causality, _, kind = cells[2].partition(" (")
+        kind = kind.split(",")[0].rstrip(")") or "Real"
+        for n, vr, unit in zip(names, vrs, units):
+            rows[n] = (vr, causality, kind, unit.split(" ")[0])
+    return rows
+
+
+def test_the_variable_table_is_the_fmus():
+    """Every name, value reference, causality, type and unit in the README's table is
+    the model description's, and every variable of the FMU (but the Model Exchange
+    derivatives) is in the table."""
+    table = variable_table()
+    md = {v.name: v for v in H.model_description().modelVariables}
+    for name, (vr, causality, kind, unit) in table.items():
+        if name not in md:
+            assert ALLOW_OLD_FMU and name in NEW_VARIABLES, f"{name} is not in the FMU"
+            continue
+        v = md[name]
+        unit_md = v.unit or (v.declaredType.unit if v.declaredType is not None else None)
+        assert (vr, causality, kind, unit) == (v.valueReference, v.causality, v.type,
+                                               unit_md or ""), name
+    listed = set(table)
+    absent = [n for n in md if not n.startswith("der(") and n not in listed]
+    assert not absent, f"the README's table lacks {absent}"
+
+
+# ---------------------------------------------------------------- links
+
+def anchor(heading):
+    """GitHub's anchor of a Markdown heading: lower case, punctuation dropped, spaces
+    to hyphens."""
+    return re.sub(r"[^\w\- ]", "", heading.strip().lower()).replace(" ", "-")
+
+
+@pytest.mark.parametrize("page", ["README.md"] + sorted(
+    str(p.relative_to(H.REPO_ROOT)) for p in (H.REPO_ROOT / "docs").glob("*.md")))
+def test_links_resolve_inside_the_repository(page):
+    """Every relative link of the README and docs/ names a file of the checkout (and a
+    heading of it, with #anchor); none leaves the repository."""
+    path = H.REPO_ROOT / page
+    text = re.sub(r"```.*?```", "", path.read_text(), flags=re.S)
+    links = re.findall(r"\]\(([^)\s]+)\)", text)
+    assert page != "README.md" or links, "the README links its docs"
+    for link in links:
+        if re.match(r"[a-z]+://", link):
+            continue
+        target, _, fragment = link.partition("#")
+        file = (path.parent / target).resolve() if target else path
+        assert file.is_relative_to(H.REPO_ROOT), f"{page}: {link} points outside the repository"
+        assert file.exists(), f"{page}: {link} does not exist"
+        if fragment:
+            body = re.sub(r"```.*?```", "", file.read_text(), flags=re.S)
+            headings = re.findall(r"^#+ (.+)$", body, flags=re.M)
+            assert fragment in {anchor(h) for h in headings}, f"{page}: no heading #{fragment}"
