@@ -343,8 +343,13 @@ GUID <code>{}</code>.</p>
 <ul>
 <li><code>x</code>: displacement of the body relative to the base, positive
 <b>downward</b> (the direction of the impact); <code>x = 0</code> is the neutral
-position. Gravity and <code>a_base</code> are positive downward too.</li>
-<li>While sliding: <code>m x'' = m g - m a_base - R(x) - c_v v - sign(v) f(x)</code>.</li>
+position. Gravity and <code>a_base</code> are positive downward too: <code>a_base</code>
+is the base's absolute acceleration, in the inertial frame (0 for a base at rest,
+<code>+g</code> in free fall; a shock that pushes the base up into the body is
+negative). The default <code>g</code> is the paper's 9.82 m/s2 (standard gravity:
+9.80665 m/s2).</li>
+<li>While sliding: <code>m x'' = m g - m a_base - R(x) - c_v v - sign(v) f(x)</code>
+(minus the end stop contact force, with end stops).</li>
 <li>Force coupling (<code>m_base &gt; 0</code>): the base's acceleration <code>a_b</code>
 follows <code>m_base a_b = m_base g + F_ext + F_base</code> and the body
 <code>m (a_b + x'') = m g - F_base</code>; a stuck body moves with the base at
@@ -366,9 +371,27 @@ springs, <code>R = F_sigma(x + x0)</code> with
 2 variable: 0 for <code>x &lt;= 0</code>, <code>b0 x / (2 x_star)</code> up to
 <code>x_star</code>, <code>b0/2</code> beyond.</li>
 <li><code>F_spring = R(x)</code> and <code>F_friction</code> are forces on the body,
-positive upward; <code>F_base = R + F_friction + c_v v</code> is the force passed to the
-base, positive downward; <code>a_body = a_b + x''</code> with <code>a_b</code> the base's
-acceleration.</li>
+positive upward; <code>F_base = R + F_friction + c_v v</code> (plus the end stop
+contact force) is the force passed to the base, positive downward;
+<code>a_body = a_b + x''</code> with <code>a_b</code> the base's acceleration.</li>
+<li>End stops (<code>end_stops</code> true; off by default): while <code>x</code> is past
+<code>x_stroke_max</code> (compression) or <code>x_stroke_min</code> (rebound), a
+Kelvin-Voigt contact, spring <code>k_stop</code> and damper <code>c_stop</code> on the
+penetration, pushes the body back; the contact force is in <code>F_base</code> and in the
+body's equation of motion, and the entries into contact are located events
+(<code>stop_contacts</code> counts them). The damper can pull briefly as the body leaves
+the stop, the known artefact of this law; <code>c_stop = 0</code> gives an elastic stop.
+The defaults, 1e7 N/m and 2e4 N.s/m, give the default 142.85 kg body on the stop a
+natural period of 23.7 ms (a contact lasts about 12.3 ms), a damping ratio of 0.265 and
+a coefficient of restitution of 0.42.</li>
+<li>Validity: the tanh fit holds for <code>x &gt;= -x0</code> (the geometric and linear
+models everywhere). A run that leaves that range logs a warning, sets
+<code>in_valid_range</code> to false and <code>t_left_valid_range</code> to the time, and
+goes on with the fit's extrapolation. <code>stroke_margin</code> is the distance left to
+the stroke limits (negative: a limit was passed, with or without end stops);
+<code>x_offset</code>, <code>residual_amplitude</code> and <code>t_last_stick</code>
+describe the residual motion after an impact (the variable friction is zero for
+<code>x &lt;= 0</code>, so the body can ring about its equilibrium).</li>
 </ul>
 <h2>Platforms</h2>
 <ul>
@@ -393,6 +416,68 @@ The inputs are held constant over each communication step, unless the master giv
 their time derivatives (<code>fmi2SetRealInputDerivatives</code>, orders 1 and 2): then
 they follow their Taylor polynomial over the step, integrated exactly.
 <code>fmi2GetRealOutputDerivatives</code> gives the outputs' first derivatives.</p>
+<h2>Recipes</h2>
+<p>In every recipe the parameters are start values, set before initialization ends.
+The running extremes (<code>x_max</code>, <code>x_min</code>, <code>a_body_peak</code>,
+<code>a_body_max</code>, <code>a_body_min</code>, <code>F_base_max</code>,
+<code>F_base_min</code>) are located on the solution, so they can be read once at the
+end, whatever the communication step.</p>
+<h3>A drop or an impact</h3>
+<p>The defaults are the paper's: 2000 J into 142.85 kg (<code>v_start</code> 5.29 m/s).
+For a payload <code>m'</code> and an impact energy <code>E'</code> (a drop from a height
+<code>H</code>: <code>E' = m' g H</code>), scale the paper's design by dynamic similarity,
+with <code>mu = m' / 142.85</code> and <code>lambda = (E' / m') / (2000 / 142.85)</code>:
+set <code>m = m'</code>; <code>h</code>, <code>a</code>, <code>b0</code> times
+<code>mu</code>; <code>k</code> divided by <code>lambda</code>; <code>x0</code>,
+<code>x_star</code>, <code>l1</code>, <code>l2</code>, <code>x_stroke_max</code>,
+<code>x_stroke_min</code> times <code>lambda</code>; <code>c1</code>, <code>c2</code>,
+<code>c_lin</code>, <code>k_stop</code> times <code>mu / lambda</code>; <code>c_v</code>,
+<code>c_stop</code> times <code>mu / sqrt(lambda)</code>; <code>v_start =
+sqrt(2 E' / m')</code>; <code>d</code>, <code>g</code>, <code>alpha1</code>,
+<code>alpha2</code> unchanged. The motion is then the paper's with every length
+<code>lambda</code> times and every time <code>sqrt(lambda)</code> times as large, the
+same accelerations, and the paper's share of the impact energy dissipated; the static
+equilibrium stays at <code>x = 0</code> as in the paper's design (its fit puts it
+0.45 mm below, <code>lambda</code> times that when scaled). Leave <code>a_base</code> at 0. Read <code>x_max</code> (the
+stroke), <code>a_body_peak</code> and <code>a_body_min</code> (the impact's
+deceleration), <code>E_dissipated</code> and <code>in_valid_range</code>: the paper's
+own rebound leaves the tanh fit's valid range, and its largest acceleration is on that
+rebound.</p>
+<h3>A shock on the base</h3>
+<p>Set <code>v_start = 0</code> and <code>start_in_equilibrium = true</code> (the body at
+rest where the springs carry it), and <code>end_stops = true</code> for a limited
+stroke. Connect <code>a_base</code> to the base's absolute acceleration: a half-sine
+pulse that pushes the base up into the body is negative. The input is held over each
+communication step (see Simulation), so take steps well below the pulse's duration
+(0.1 ms for a 6 ms pulse). Read <code>x_max</code>, <code>x_min</code>,
+<code>a_body_peak</code>, <code>F_base_max</code>; <code>stop_contacts</code> above 0
+means the body bottomed or topped out (the contact force is in <code>F_base</code>),
+<code>stroke_margin</code> below 0 that it went past a limit, <code>in_valid_range</code>
+false that the motion left the range where the spring characteristic holds.</p>
+<h3>Coupling to a structure: the motion port</h3>
+<p>Keep <code>m_base = 0</code>. Each communication step, connect <code>a_base</code>
+from the structure (the absolute acceleration of the point the isolator stands on) and
+apply <code>F_base</code> to the structure at that point, positive downward. While the
+body sticks, <code>F_base = m (g - a_base)</code> depends directly on <code>a_base</code>:
+with a base lighter than the body an explicit master is unstable, so use this port for
+heavy or prescribed bases, or a master that iterates with the directional derivative
+<code>dF_base/da_base</code>. <code>x_base</code> and <code>v_base</code> are the exact
+integrals of the <code>a_base</code> given.</p>
+<h3>Coupling to a structure: the force port</h3>
+<p>Set <code>m_base</code> to the mass of the base. Each communication step, connect
+<code>F_ext</code>, the force of the structure's mounts on the base (positive downward;
+<code>-(m + m_base) g</code> carries the weight at rest), computed from the outputs
+<code>x_base</code> and <code>v_base</code>. These do not depend directly on
+<code>F_ext</code>, so an explicit master is stable for any mass ratio. Give
+<code>F_ext</code> a start value too, for the first step. A master that never sets
+<code>F_ext</code> gets a base held at rest by its support (as with <code>m_base = 0</code>
+and <code>a_base = 0</code>); once it is set, the base is the free mass it drives.</p>
+<h3>A design study</h3>
+<p>Use one instance for all designs: for each, reset it, set its start values,
+initialize, make one communication step to the end time and read the running extremes
+and <code>stroke_margin</code>, <code>in_valid_range</code>, <code>stop_contacts</code>,
+<code>x_offset</code>, <code>residual_amplitude</code> and <code>t_last_stick</code>. Mark
+the designs outside the valid range or the stroke as infeasible.</p>
 <h2>Variables</h2>
 <table><tr><th>name</th><th>value reference</th><th>causality</th><th>type</th><th>unit</th><th>start</th><th>description</th></tr>
 {rows}</table>
