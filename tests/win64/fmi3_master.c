@@ -4,7 +4,9 @@
  *
  * tests/test_fmu_fmi3.py compiles it with mingw-w64 for
  * binaries/x86_64-windows/QzsIsolator.dll, run under wine, and with the host's gcc for
- * binaries/x86_64-linux/QzsIsolator.so, and compares what the two print.
+ * binaries/x86_64-linux/QzsIsolator.so, and compares what the two print;
+ * tests/test_platforms.py compiles it with zig for binaries/aarch64-linux/QzsIsolator.so,
+ * run under qemu-aarch64, and compares that with the same master run on the host.
  *
  *   fmi3_master LIBRARY TOKEN plain|events|early   the DefaultExperiment (0..2 s, 1 ms
  *       steps, tolerance 1e-8); `events` with eventModeUsed, `early` also with

@@ -2,9 +2,10 @@
  * it loads the FMU binary at run time (LoadLibrary on Windows, dlopen elsewhere),
  * looks up the fmi2 functions by name and drives them through the C API.
  *
- * tests/test_win64.py compiles it twice from this one source: with mingw-w64 for
- * binaries/win64/QzsIsolator.dll, run under wine, and with the host's gcc for
- * binaries/linux64/QzsIsolator.so, and compares what the two print.
+ * tests/test_platforms.py compiles it three times from this one source: with
+ * mingw-w64 for binaries/win64/QzsIsolator.dll, run under wine, with zig for
+ * binaries/aarch64-linux/QzsIsolator.so, run under qemu-aarch64, and with the host's
+ * gcc for binaries/linux64/QzsIsolator.so, and compares what they print.
  *
  *   fmi_master LIBRARY GUID default   the DefaultExperiment: 0..2 s, 1 ms steps,
  *                                     tolerance 1e-8
