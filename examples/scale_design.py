@@ -175,7 +175,7 @@ def similarity_prediction(paper_value, name, lam):
     """What similarity predicts for the scaled design's output `name` from the paper
     design's value: lengths * lambda, times * sqrt(lambda) (-1, 'never', stays),
     accelerations, shares, counts and flags unchanged."""
-    lengths = {"x_max", "x_min", "x_end", "x_offset", "residual_amplitude", "stroke_margin"}
+    lengths = {"x_max", "x_min", "x_end", "x_offset", "residual_amplitude"}
     times = {"t_x_max", "t_x_2", "t_last_stick", "t_left_valid_range"}
     if name in lengths:
         return paper_value * lam
@@ -258,7 +258,8 @@ def build_parser():
     ap.add_argument("--stops", action="store_true",
                     help="include the end stop parameters x_stroke_max, x_stroke_min, "
                          "k_stop, c_stop (scaled; the FMU needs to declare them). "
-                         "end_stops itself stays as you set it")
+                         "The stops act only with end_stops = true, which this tool "
+                         "leaves to you (also with --run)")
     ap.add_argument("--json-only", action="store_true",
                     help="print only the JSON of the start values (for scripts)")
     ap.add_argument("--run", action="store_true",
@@ -275,7 +276,7 @@ def build_parser():
     return ap
 
 
-def _start_value_table(base, scaled, mu, lam):
+def _start_value_table(base, scaled):
     rows = []
     for name, value in scaled.items():
         if name in SCALING and not isinstance(value, bool):
@@ -314,7 +315,7 @@ def main(argv=None):
         print(f"note: g = {args.g:g} is not the base design's {base['g']:g}: the similarity "
               "with the paper is not exact (x = 0 is then not the static equilibrium)")
     print()
-    print(_start_value_table(base, scaled, mu, lam))
+    print(_start_value_table(base, scaled))
     print()
     print(json.dumps(scaled, indent=2))
     if args.run:
@@ -340,6 +341,12 @@ def run_comparison(base, scaled, lam, stop_time, tolerance):
     for key, value in paper.items():
         label, unit = ROW_LABELS[key]
         predicted = similarity_prediction(value, key, lam)
+        if key == "stroke_margin":
+            # lambda times the paper's only if the stroke limits were scaled too (--stops);
+            # otherwise the FMU's own limits against the predicted extremes.
+            limits = {n: scaled.get(n, PAPER_STOPS[n]) for n in ("x_stroke_max", "x_stroke_min")}
+            predicted = min(limits["x_stroke_max"] - paper["x_max"] * lam,
+                            paper["x_min"] * lam - limits["x_stroke_min"])
         got = mine[key]
         if isinstance(got, bool) or isinstance(predicted, bool):
             diff = "same" if got == predicted else "DIFFERENT"

@@ -266,7 +266,7 @@ def test_dissipated_share_is_the_papers(case):
     """The first oscillation's share (paper: 0.88) is kept; read off a sampled run as
     the paper quantities are (H.paper_quantities). The stop x_2 is extrapolated from the
     last sample before it, on a grid sqrt(lambda) times the paper's 1e-4 s, so both runs
-    make the same error there; the share compared to 1e-6."""
+    make the same error there; the share compared to MATCH (measured: 1.8e-11)."""
     name, sv, lam, _ = case
     root = math.sqrt(lam)
     shares = []
