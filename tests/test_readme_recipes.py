@@ -9,7 +9,7 @@ with the FMU under test in place of `target/fmu/QzsIsolator.fmu`, and its printe
 
 Recipe lines that use the end stop and validity variables (issue 19) carry the comment
 `# new FMU`, and the FMU must declare every variable a recipe uses. To run the recipes
-against an FMU built before those variables, set QZS_RECIPES_ALLOW_OLD_FMU=1: the marked
+against an FMU built before those variables, set QZS_ALLOW_OLD_FMU=1: the marked
 lines are then left out, and the printed lines must be those of the README's output that
 the remaining lines print, in order.
 """
@@ -26,7 +26,7 @@ import pytest
 import qzs_harness as H
 
 README = H.REPO_ROOT / "README.md"
-ALLOW_OLD_FMU = os.environ.get("QZS_RECIPES_ALLOW_OLD_FMU") == "1"
+ALLOW_OLD_FMU = os.environ.get("QZS_ALLOW_OLD_FMU") == "1"
 MARK = "# new FMU"
 # The variables of issue 19 (end stops, validity, residual motion).
 NEW_VARIABLES = ("end_stops", "x_stroke_max", "x_stroke_min", "k_stop", "c_stop",
@@ -70,7 +70,7 @@ def test_the_readme_has_the_four_recipes_and_their_outputs():
 @pytest.mark.parametrize("name", [r for r in RECIPES if r not in NOT_RUN])
 def test_every_line_that_needs_the_new_fmu_is_marked(name):
     """Without the marked lines a recipe uses none of the new variables, so it runs on
-    an FMU without them (with QZS_RECIPES_ALLOW_OLD_FMU)."""
+    an FMU without them (with QZS_ALLOW_OLD_FMU)."""
     code = blocks("recipe")[name][1]
     kept = "\n".join(line for line in code.splitlines() if MARK not in line)
     assert not new_variables_in(kept), f"{name}: unmarked lines use {new_variables_in(kept)}"
@@ -85,7 +85,7 @@ def test_recipe_runs_and_prints_what_the_readme_shows(name):
         assert ALLOW_OLD_FMU, (
             f"recipe {name} uses {', '.join(missing)}, which the FMU {H.fmu_path()} does not "
             "declare: build the FMU with the end stops and validity outputs (issue 19), or "
-            "set QZS_RECIPES_ALLOW_OLD_FMU=1 to run the recipe without its '# new FMU' lines")
+            "set QZS_ALLOW_OLD_FMU=1 to run the recipe without its '# new FMU' lines")
         code = "\n".join(line for line in code.splitlines() if MARK not in line)
     code = code.replace("'target/fmu/QzsIsolator.fmu'", repr(str(H.fmu_path())))
     run = subprocess.run([sys.executable, "-c", code], cwd=H.REPO_ROOT, capture_output=True,

@@ -13,6 +13,7 @@ scaled by dynamic similarity to 50 kg dropped from 0.5 m and to 500 kg at 1000 J
 from __future__ import annotations
 
 import math
+import os
 
 import numpy as np
 import pytest
@@ -27,6 +28,10 @@ CASES = {"50kg_drop_0.5m": dict(mass=50.0, drop_height=0.5),
          "500kg_1000J": dict(mass=500.0, energy=1000.0)}
 PAPER_STOP_TIME = 2.0  # s, the DefaultExperiment's; a scaled run lasts sqrt(lambda) times
 FMU_TOLERANCE = 1e-10  # the FMU's relative integrator tolerance in these runs
+
+# An FMU built before the end stops and validity outputs (issue 19) lacks them; the tests
+# that need them fail on it unless QZS_ALLOW_OLD_FMU=1 (then they check what it has).
+ALLOW_OLD_FMU = os.environ.get("QZS_ALLOW_OLD_FMU") == "1"
 
 # Acceptance criterion of issue 19 ("match an independent solution to 1e-6 relative").
 # Measured against the independent solution: x_max 1.2e-11 and 2.0e-12, a_body_peak
@@ -43,14 +48,32 @@ def length_scale(case):
     return S.scales(**CASES[case])[1]
 
 
+def has_new_outputs():
+    names = {v.name for v in H.model_description().modelVariables}
+    return set(S.NEW_OUTPUTS) <= names and set(S.STOP_PARAMETERS) <= names
+
+
 def run_fmu(start_values, stop_time):
     """Running extremes and end state of one FMU run (Co-Simulation, 10 communication
-    steps: the extremes are located on the solution, not sampled)."""
+    steps: the extremes are located on the solution, not sampled), with the end stop
+    and validity outputs when the FMU has them."""
+    new = list(S.NEW_OUTPUTS) if has_new_outputs() else []
     res = H.simulate(start_values, stop_time=stop_time, output_interval=stop_time / 10,
                      relative_tolerance=FMU_TOLERANCE,
                      output=["x", "v", "x_max", "x_min", "a_body_peak", "E_dissipated",
-                             "stuck"])
+                             "stuck", "F_base_max"] + new)
     return {name: float(res[name][-1]) for name in res.dtype.names}
+
+
+def require_new_outputs():
+    """Whether to check the new outputs: yes with an FMU that has them; with one that
+    does not, only when QZS_ALLOW_OLD_FMU=1 allows it, else the test fails."""
+    if has_new_outputs():
+        return True
+    assert ALLOW_OLD_FMU, (f"the FMU {H.fmu_path()} lacks the end stop and validity "
+                           "variables (issue 19): build it with them, or set "
+                           "QZS_ALLOW_OLD_FMU=1 to check only the rest")
+    return False
 
 
 # ---------------------------------------------------------------- independent solution
@@ -260,6 +283,46 @@ def test_scaled_design_is_the_paper_design_rescaled(case, paper_run):
     assert fmu["a_body_peak"] == pytest.approx(paper_run["a_body_peak"], rel=MATCH)
     assert fmu["E_dissipated"] == pytest.approx(mu * lam * paper_run["E_dissipated"], rel=MATCH)
     assert fmu["stuck"] == paper_run["stuck"]
+    if require_new_outputs():
+        # The paper's rebound leaves the tanh fit's range (-x0), the scaled one its own
+        # (-lambda x0) at the corresponding time. Measured (50 kg): t_left_valid_range
+        # 1.8e-11, residual_amplitude 1.5e-11, x_offset 4.4e-10 relative.
+        assert fmu["in_valid_range"] == paper_run["in_valid_range"] == 0.0
+        assert fmu["stop_contacts"] == paper_run["stop_contacts"] == 0.0
+        assert fmu["t_left_valid_range"] == pytest.approx(
+            math.sqrt(lam) * paper_run["t_left_valid_range"], rel=MATCH)
+        for key in ("residual_amplitude", "x_offset"):
+            assert fmu[key] == pytest.approx(lam * paper_run[key], rel=MATCH), key
+        # Never stuck in either run (-1), or stuck at corresponding times.
+        assert fmu["t_last_stick"] == pytest.approx(
+            paper_run["t_last_stick"] * (1.0 if paper_run["t_last_stick"] == -1.0
+                                         else math.sqrt(lam)), rel=MATCH)
+
+
+def test_end_stops_scale_with_the_design():
+    """A harder impact (4000 J into the paper's 142.85 kg) bottoms out on the lower stop
+    at 0.8 m. Scaled to 50 kg from 0.5 m with the stops (include_stops: x_stroke_* by
+    lambda, k_stop by mu / lambda, c_stop by mu / sqrt(lambda)), the contact is the
+    paper's, lambda times deeper and with mu times the force. Bound MATCH; measured
+    (x_max 0.8125 m, a_body_peak 1041 m/s2 in the contact, one contact): 3e-12
+    relative at most."""
+    base = dict(S.paper_design(), v_start=H.impact_velocity(4000.0))
+    mu, lam, _ = S.scales(50.0, drop_height=0.5, base=base)
+    with_stops = require_new_outputs()
+    sv = S.scaled_design(50.0, drop_height=0.5, base=base, include_stops=with_stops)
+    if with_stops:
+        base, sv = dict(base, end_stops=True), dict(sv, end_stops=True)
+    paper = run_fmu(base, PAPER_STOP_TIME)
+    mine = run_fmu(sv, PAPER_STOP_TIME * math.sqrt(lam))
+    for key in ("x_max", "x_min"):
+        assert mine[key] == pytest.approx(lam * paper[key], rel=MATCH), key
+    assert mine["a_body_peak"] == pytest.approx(paper["a_body_peak"], rel=MATCH)
+    assert mine["F_base_max"] == pytest.approx(mu * paper["F_base_max"], rel=MATCH)
+    if with_stops:
+        assert paper["x_max"] > S.PAPER_STOPS["x_stroke_max"]  # it does reach the stop
+        assert mine["stop_contacts"] == paper["stop_contacts"] >= 1.0
+        assert mine["stroke_margin"] == pytest.approx(lam * paper["stroke_margin"], rel=MATCH)
+        assert paper["stroke_margin"] < 0.0  # by the penetration
 
 
 def test_dissipated_share_is_the_papers(case):
