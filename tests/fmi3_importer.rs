@@ -219,7 +219,7 @@ fn model_exchange_with_forward_euler_converges_to_the_co_simulation_x_max() {
         std::mem::swap(&mut z, &mut z_before);
     }
     let x_max = float64(&mut fmu, &[vr(Var::XMax)])[0];
-    // Forward Euler is first order: README measures 5.0e-5 m at h = 1e-5 s with
+    // Forward Euler is first order: docs/validation.md has 5.0e-5 m at h = 1e-5 s with
     // fmi-sim; 1e-4 m holds it with a margin and still tells a wrong event apart
     // (a stop handled at the wrong place moves x_max by centimetres).
     assert!((x_max - CASE2_X_MAX).abs() < 1e-4, "x_max = {x_max}");
