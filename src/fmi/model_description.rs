@@ -468,10 +468,11 @@ integrals of the <code>a_base</code> given.</p>
 <code>F_ext</code>, the force of the structure's mounts on the base (positive downward;
 <code>-(m + m_base) g</code> carries the weight at rest), computed from the outputs
 <code>x_base</code> and <code>v_base</code>. These do not depend directly on
-<code>F_ext</code>, so an explicit master is stable for any mass ratio. Give
-<code>F_ext</code> a start value too, for the first step. A master that never sets
-<code>F_ext</code> gets a base held at rest by its support (as with <code>m_base = 0</code>
-and <code>a_base = 0</code>); once it is set, the base is the free mass it drives.</p>
+<code>F_ext</code>, so an explicit master is stable for any mass ratio. Set
+<code>F_ext</code> before initialization ends (a start value): with
+<code>m_base &gt; 0</code> initialization refuses without it, as its start value 0 would
+be a base in free fall; <code>-(m + m_base) g</code> holds the system at rest on its
+support.</p>
 <h3>A design study</h3>
 <p>Use one instance for all designs: for each, reset it, set its start values,
 initialize, make one communication step to the end time and read the running extremes
