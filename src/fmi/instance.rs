@@ -1248,7 +1248,7 @@ impl Instance {
                  x + x0 >= 0 and heads toward -(h + a) below it, much stiffer than the \
                  springs' geometry; the results go on with the fit's extrapolation",
                 RealText(x),
-                RealText(bound),
+                RealText(bound + 0.0), // + 0.0: -0.0 (x0 = 0) prints as 0
                 p.spring_model as i32
             ),
         );
