@@ -190,3 +190,39 @@ def test_co_simulation_directional_derivative_is_the_interface_jacobian(fmu_file
     finally:
         fmu.freeInstance()
         shutil.rmtree(unzipped, ignore_errors=True)
+
+
+RECORDS = ["x_max", "x_min", "stop_contacts", "stroke_margin", "in_valid_range",
+           "t_left_valid_range", "t_last_stick", "residual_amplitude", "x_offset", "F_base_max"]
+
+
+@pytest.mark.parametrize("case", [
+    {},
+    # 4000 J into the end stops, with a tighter rebound limit: contacts at both stops.
+    {"end_stops": True, "v_start": H.impact_velocity(4000.0), "x_stroke_min": -0.08},
+    # Constant friction: the body sticks for good (t_last_stick, residual_amplitude).
+    {"friction_model": 1},
+], ids=["paper", "end_stops", "sticks"])
+def test_the_records_of_a_run_are_the_same_in_both_interfaces(fmu_file, case):
+    # The issue "Fit for real designs": the validity, stroke and residual-motion
+    # outputs mean the same in Model Exchange (CVode at 1e-9, events located by the
+    # indicators) as in Co-Simulation (located on the integrator's dense output).
+    # Bounds: CVode's event times and states agree with CS's to ~1e-7 here (measured
+    # 1.2e-7 s for t_left_valid_range on the paper's run); 1e-5 leaves room.
+    runs = {}
+    for fmi_type in ("CoSimulation", "ModelExchange"):
+        kw = dict(solver="CVode", relative_tolerance=1e-9) if fmi_type == "ModelExchange" else {}
+        r = fmpy.simulate_fmu(fmu_file, fmi_type=fmi_type, start_values=case, stop_time=2.0,
+                              output_interval=1e-3, output=RECORDS, **kw)
+        runs[fmi_type] = {k: r[k][-1] for k in RECORDS}
+    cs, me = runs["CoSimulation"], runs["ModelExchange"]
+    assert cs["stop_contacts"] == me["stop_contacts"]
+    assert cs["in_valid_range"] == me["in_valid_range"]
+    for key in ("x_max", "x_min", "stroke_margin", "t_left_valid_range", "t_last_stick",
+                "residual_amplitude", "x_offset"):
+        assert me[key] == pytest.approx(cs[key], abs=1e-5), (key, cs, me)
+    assert me["F_base_max"] == pytest.approx(cs["F_base_max"], rel=1e-5)
+    if case.get("end_stops"):
+        assert cs["stop_contacts"] >= 2 and cs["stroke_margin"] < 0.0, cs
+    if case.get("friction_model") == 1:
+        assert cs["t_last_stick"] > 0.0, cs
