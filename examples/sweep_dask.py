@@ -108,6 +108,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import qzs_sweep as qs  # noqa: E402
+import scale_design  # noqa: E402
 
 REPORT_DIR = qs.REPO_ROOT / "target" / "report"
 PAPER_MASS, PAPER_ENERGY = 142.85, 2000.0  # kg, J: the paper's design point
@@ -121,42 +122,27 @@ EXIT_NO_FEASIBLE = 3
 
 # The paper's design (the FMU defaults, SPEC 2.2), with how each parameter scales:
 # value, exponent of mu (force scale m'/m), exponent of lambda (length scale).
-_PAPER_DESIGN = {
-    "h": (53500.0, 1, 0), "a": (50302.12, 1, 0), "b0": (3366.69, 1, 0),
-    "k": (6.5, 0, -1), "x0": (0.045, 0, 1), "x_star": (0.35, 0, 1),
-    "l1": (0.60, 0, 1), "l2": (0.59, 0, 1),
-    "x_stroke_max": (0.8, 0, 1), "x_stroke_min": (-0.3, 0, 1),
-    "c1": (57900.0, 1, -1), "c2": (6960.0, 1, -1), "c_lin": (31173.0, 1, -1),
-    "k_stop": (1e7, 1, -1),
-    "c_v": (0.0, 1, -0.5), "c_stop": (2e4, 1, -0.5),
-}
+# The start values the scaling changes (every other parameter keeps the FMU default).
+_SCALED = ("h", "a", "b0", "k", "x0", "x_star", "l1", "l2", "x_stroke_max", "x_stroke_min",
+           "c1", "c2", "c_lin", "k_stop", "c_v", "c_stop", "m", "v_start")
 
 
 def scaled_design(mass, energy):
     """The paper's isolator (142.85 kg, 2000 J impact) scaled by dynamic similarity to a
-    payload `mass` (kg) and an impact energy `energy` (J): FMU start values.
-
-    mu = mass / 142.85 (force scale), lambda = (energy / mass) / (2000 / 142.85) (length
-    scale, the square of the impact velocities' ratio). Forces h, a, b0 * mu; k / lambda;
-    lengths x0, x_star, l1, l2, x_stroke_max, x_stroke_min * lambda; rates c1, c2, c_lin,
-    k_stop * mu / lambda; dampers c_v, c_stop * mu / sqrt(lambda); d, g, alpha1, alpha2
-    unchanged (not in the result); m = mass, v_start = sqrt(2 energy / mass). The motion
-    is then the paper's with lengths * lambda and times * sqrt(lambda): x = 0 stays the
-    static equilibrium, a_body is the paper's, and so is the share of the impact energy
-    dissipated. (The same rule as examples/scale_design.py, contract of issue 19.)
+    payload `mass` (kg) and an impact energy `energy` (J): the FMU start values the
+    scaling changes (examples/scale_design.py holds the rule: forces * mu, lengths *
+    lambda, ...). x = 0 stays the static equilibrium, a_body is the paper's, and so is the
+    share of the impact energy dissipated.
     """
     if not (mass > 0 and energy > 0):
         raise UsageError(f"scaled_design needs mass > 0 kg and energy > 0 J, not {mass}, {energy}")
-    mu = mass / PAPER_MASS
-    lam = (energy / mass) / (PAPER_ENERGY / PAPER_MASS)
-    design = {name: value * mu ** e_mu * lam ** e_lam for name, (value, e_mu, e_lam) in _PAPER_DESIGN.items()}
-    design.update(m=float(mass), v_start=math.sqrt(2.0 * energy / mass))
-    return design
+    full = scale_design.scaled_design(mass, energy=energy, include_stops=True)
+    return {name: full[name] for name in _SCALED}
 
 
 def length_scale(mass, energy):
     """lambda of scaled_design(mass, energy)."""
-    return (energy / mass) / (PAPER_ENERGY / PAPER_MASS)
+    return scale_design.scales(mass, energy=energy)[1]
 
 
 # ---------------------------------------------------------------------------
