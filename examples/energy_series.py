@@ -91,7 +91,8 @@ def main():
     ]
     H.write_report(NAME, "Impact energy series: 1000, 2000, 4000 J", sections,
                    ["energy_J", "v_start", "x_max", "t_x_max", "x_2", "t_x_2", "F_x2",
-                    "share", "a_body_peak"], rows, figs)
+                    "share", "a_body_peak"], rows, figs,
+                   runs=[(f"{e:.0f} J", runs[e][1]) for e in ENERGIES])
     return dict(runs={e: r[2] for e, r in runs.items()}, table=table, summary=summary)
 
 

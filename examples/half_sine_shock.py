@@ -128,7 +128,7 @@ def main():
     ]
     csv_rows = [[r[0], r[1]] for r in rows]
     H.write_report(NAME, "Half-sine base shock, 20 g / 11 ms", sections,
-                   ["quantity", "value"], csv_rows, figs)
+                   ["quantity", "value"], csv_rows, figs, runs=[("20 g / 11 ms shock", res)])
     return dict(metrics=k, table=table)
 
 

@@ -135,7 +135,8 @@ def main():
     ]
     csv_rows = [[r[0], r[1], r[2], r[4]] for r in rows]
     H.write_report(NAME, "Paper case 1: constant friction, 2000 J impact (pictures 3-9)",
-                   sections, ["quantity", "paper", "fmu", "reference_scipy"], csv_rows, figs)
+                   sections, ["quantity", "paper", "fmu", "reference_scipy"], csv_rows, figs,
+                   runs=[("paper case 1", res)])
     return dict(q=q, ref=ref, x1_eq4=x1_eq4, table=table)
 
 

@@ -162,7 +162,7 @@ def main():
     H.write_report(NAME, "Paper case 2: variable friction, 2000 J impact (picture 10)",
                    sections,
                    ["key", "quantity", "unit", "paper", "fmu", "rel_diff_to_paper",
-                    "reference_scipy"], csv_rows, figs)
+                    "reference_scipy"], csv_rows, figs, runs=[("paper case 2", res)])
     return dict(q=q, ref=ref, table=table, probe_dev=probe_dev)
 
 

@@ -43,7 +43,15 @@ DEFAULTS = dict(
 
 OUTPUTS = ["x", "v", "a_body", "F_spring", "F_friction", "F_base", "E_dissipated",
            "x_max", "x_min", "a_body_peak", "a_body_max", "a_body_min", "F_base_max",
-           "F_base_min", "x_base", "v_base", "stuck", "sliding"]
+           "F_base_min", "x_base", "v_base", "stuck", "sliding",
+           # validity, stroke and residual motion (the run's records)
+           "in_valid_range", "t_left_valid_range", "stroke_margin", "stop_contacts",
+           "t_last_stick", "residual_amplitude", "x_offset"]
+
+# The columns of every report's validity table (validity_rows): what a result means.
+VALIDITY_COLUMNS = ["run", "in_valid_range", "t_left_valid_range [s]", "x_min [m]",
+                    "stroke_margin [m]", "stop_contacts", "x at the end [m]", "stuck at the end",
+                    "x_offset [m]", "residual_amplitude [m]", "t_last_stick [s]"]
 
 SPRING_MODELS = {1: "tanh", 2: "geometric", 3: "linear"}
 FRICTION_MODELS = {0: "none", 1: "constant", 2: "variable"}
@@ -450,11 +458,48 @@ def write_csv(path, headers, rows):
                         for c in row])
 
 
-def write_report(name, title, sections, csv_headers, csv_rows, figures=()):
+def validity_rows(runs):
+    """One row per (label, result) of `runs`: whether the motion stayed in the valid
+    range of the restoring-force characteristic (and when it left), the stroke margin
+    and end-stop contacts, and the end state (residual motion), from the FMU's outputs
+    at the end of the run."""
+    rows = []
+    for label, res in runs:
+        end = {k: res[k][-1] for k in ("in_valid_range", "t_left_valid_range", "x_min",
+                                       "stroke_margin", "stop_contacts", "x", "stuck",
+                                       "x_offset", "residual_amplitude", "t_last_stick")}
+        rows.append([label, bool(end["in_valid_range"]),
+                     float(end["t_left_valid_range"]) if not end["in_valid_range"] else "-",
+                     float(end["x_min"]), float(end["stroke_margin"]), int(end["stop_contacts"]),
+                     float(end["x"]), bool(end["stuck"]), float(end["x_offset"]),
+                     float(end["residual_amplitude"]),
+                     float(end["t_last_stick"]) if end["t_last_stick"] >= 0 else "-"])
+    return rows
+
+
+def validity_text(runs):
+    """The validity section of a report: the table of validity_rows and what it says."""
+    rows = validity_rows(runs)
+    left = [r[0] for r in rows if not r[1]]
+    note = ("Every run stayed inside the valid range of the restoring-force characteristic."
+            if not left else
+            f"**Outside the model's validity:** {', '.join(left)} left the range where the "
+            "restoring-force characteristic is valid (the tanh fit holds for x >= -x0); the "
+            "results after t_left_valid_range are the fit's extrapolation.")
+    return note + "\n\n" + markdown_table(VALIDITY_COLUMNS, rows)
+
+
+def write_report(name, title, sections, csv_headers, csv_rows, figures=(), runs=()):
     """Write target/report/<name>.md (sections: list of (heading, markdown text)) and
-    target/report/<name>.csv. figures: list of (png file name, caption)."""
+    target/report/<name>.csv. figures: list of (png file name, caption). runs: the
+    (label, result) pairs the report is made of; their validity and end state become
+    a section of the report and target/report/<name>_validity.csv, so that no result
+    table is read without knowing whether it is inside the model's validity."""
     out = report_dir()
     parts = [f"# {title}", ""]
+    if runs:
+        sections = list(sections) + [("Validity and end state", validity_text(runs))]
+        write_csv(out / f"{name}_validity.csv", VALIDITY_COLUMNS, validity_rows(runs))
     for heading, text in sections:
         if heading:
             parts += [f"## {heading}", ""]

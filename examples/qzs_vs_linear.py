@@ -106,7 +106,9 @@ def main():
     csv_rows = ([["impact"] + r for r in rows_i] + [["shock"] + r for r in rows_s])
     H.write_report(NAME, "QZS vs linear isolator", sections,
                    ["excitation", "isolator", "x_max", "x_2_or_x_min", "peak_F_base",
-                    "peak_a_body", "share_or_transmissibility"], csv_rows, figs)
+                    "peak_a_body", "share_or_transmissibility"], csv_rows, figs,
+                   runs=[(f"{label}, impact", res) for label, (res, _) in impact.items()]
+                   + [(f"{label}, shock", res_s) for label, (_, res_s, _) in shock.items()])
     return dict(impact={k: v[1] for k, v in impact.items()},
                 shock={k: v[2] for k, v in shock.items()})
 
