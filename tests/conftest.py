@@ -29,6 +29,16 @@ def fmu_file():
     return str(H.require_fmu())
 
 
+@pytest.fixture(scope="module")
+def fmu_copy(fmu_file, tmp_path_factory):
+    """A private copy of the FMU: the one in target/ may be rebuilt while the tests run."""
+    import shutil
+
+    path = tmp_path_factory.mktemp("fmu") / "QzsIsolator.fmu"
+    shutil.copyfile(fmu_file, path)
+    return path
+
+
 @pytest.fixture(scope="session")
 def case2():
     """Default run (paper case 2), 2 s on a 1e-4 s grid, and its paper quantities."""

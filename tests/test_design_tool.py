@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import argparse
 import math
-import shutil
 
 import numpy as np
 import pandas as pd
@@ -30,14 +29,6 @@ ROW_COLUMNS = ["b0", "x_star", "case", "in_valid_range", "t_left_valid_range", "
                "t_last_stick", "residual_amplitude", "stroke_margin", "stop_contacts", "x_max", "x_min",
                "a_body_peak", "F_base_peak", "E_dissipated", "status", "feasible", "infeasible_reason", "valid"]
 MASS = 50.0  # kg: a payload other than the paper's 142.85 kg
-
-
-@pytest.fixture(scope="module")
-def fmu_copy(fmu_file, tmp_path_factory):
-    """A private copy: the FMU in target/ may be rebuilt while the tests run."""
-    path = tmp_path_factory.mktemp("fmu") / "QzsIsolator.fmu"
-    shutil.copyfile(fmu_file, path)
-    return path
 
 
 @pytest.fixture(scope="module")

@@ -18,14 +18,6 @@ TOL = 1e-8
 
 
 @pytest.fixture(scope="module")
-def fmu_copy(fmu_file, tmp_path_factory):
-    """A private copy: the FMU in target/ may be rebuilt while the tests run."""
-    path = tmp_path_factory.mktemp("fmu") / "QzsIsolator.fmu"
-    shutil.copyfile(fmu_file, path)
-    return path
-
-
-@pytest.fixture(scope="module")
 def client():
     from distributed import Client
 
