@@ -1187,7 +1187,9 @@ impl Simulation {
     pub fn event_indicators(&self) -> [f64; crate::model::indicators::EVENT_INDICATORS] {
         use crate::model::indicators::{DiscreteState, event_indicators};
         let a_drive = self.drive.at(self.time);
-        let discrete = DiscreteState::with_mode(&self.params, self.mode, a_drive, &self.state);
+        let mut discrete = DiscreteState::with_mode(&self.params, self.mode, a_drive, &self.state);
+        // Leaving the valid range is recorded once, as Model Exchange latches it.
+        discrete.in_valid_range = self.present().extremes.t_left_valid_range.is_none();
         event_indicators(&self.params, &discrete, a_drive, &self.state)
     }
 
