@@ -24,6 +24,8 @@ const STUCK: u32 = 310;
 const SPRING_MODEL: u32 = 100;
 const FRICTION_MODEL: u32 = 101;
 const C_V: u32 = 16;
+const X_STROKE_MAX: u32 = 20;
+const END_STOPS: u32 = 103;
 
 fn check(what: &str, got: fmi2Status, expected: fmi2Status) {
     assert_eq!(got, expected, "{what}: status {got}, expected {expected}");
@@ -81,6 +83,19 @@ unsafe fn cycle(api: &Api, i: u32, callbacks: &fmi2CallbackFunctions, guid: &CSt
             (api.set_real.unwrap())(c, &C_V, 1, &50.0),
             OK,
         );
+        if i % 2 == 1 {
+            // End stops close enough to be hit within the 20 ms: the contact's code runs.
+            check(
+                "fmi2SetBoolean",
+                (api.set_boolean.unwrap())(c, &END_STOPS, 1, &1),
+                OK,
+            );
+            check(
+                "fmi2SetReal",
+                (api.set_real.unwrap())(c, &X_STROKE_MAX, 1, &0.03),
+                OK,
+            );
+        }
         check(
             "fmi2SetupExperiment",
             (api.setup_experiment.unwrap())(c, 1, 1e-8, 0.0, 1, 10.0),

@@ -939,7 +939,9 @@ impl Simulation {
         for (side, &event) in sides.iter_mut().zip(&events[..count]) {
             let g = dynamics::event_function(&p, mode, event, a_start, &start);
             *side = match (g == 0.0, event) {
-                (true, Event::FrictionKink(_) | Event::StrokeLimit(_)) => 0.0,
+                (true, Event::FrictionKink(_) | Event::CompressionLimit | Event::ReboundLimit) => {
+                    0.0
+                }
                 (true, _) => dynamics::event_side_when_zero(mode, event),
                 (false, _) => g.signum(),
             };

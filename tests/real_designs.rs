@@ -9,7 +9,6 @@ mod common;
 
 use common::{ERROR, Instance, OK, vr};
 use qzs_isolator::model::dynamics::{Event, mechanical_energy};
-use qzs_isolator::model::end_stops::Limit;
 use qzs_isolator::model::{FrictionModel, Mode, Parameters, SpringModel};
 use qzs_isolator::simulation::{Simulation, resting_position};
 
@@ -95,13 +94,13 @@ fn a_linear_contact_lasts_as_long_as_its_exact_solution_says() {
     let mut sim = Simulation::new(p, 0.0, 1e-12).unwrap();
     let (mut crossings, mut entries) = (Vec::new(), 0);
     sim.advance_to(0.5, |e| {
-        if e.event == Event::StrokeLimit(Limit::Compression) {
+        if e.event == Event::CompressionLimit {
             crossings.push((e.time, e.state));
         }
         // Into either stop: down into the compression one, up into the rebound one.
         match e.event {
-            Event::StrokeLimit(Limit::Compression) if e.state[1] > 0.0 => entries += 1,
-            Event::StrokeLimit(Limit::Rebound) if e.state[1] < 0.0 => entries += 1,
+            Event::CompressionLimit if e.state[1] > 0.0 => entries += 1,
+            Event::ReboundLimit if e.state[1] < 0.0 => entries += 1,
             _ => {}
         }
     })

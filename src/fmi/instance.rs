@@ -1115,12 +1115,8 @@ fn log_event(logger: &Logger, e: &EventRecord) {
             "crossing x = x_star (friction ramp end)"
         }
         Event::Breakaway => "breakaway (the input exceeds static friction)",
-        Event::StrokeLimit(crate::model::end_stops::Limit::Compression) => {
-            "crossing x = x_stroke_max (compression end stop)"
-        }
-        Event::StrokeLimit(crate::model::end_stops::Limit::Rebound) => {
-            "crossing x = x_stroke_min (rebound end stop)"
-        }
+        Event::CompressionLimit => "crossing x = x_stroke_max (compression end stop)",
+        Event::ReboundLimit => "crossing x = x_stroke_min (rebound end stop)",
     };
     let message = format!(
         "t = {:.12} s: {what} at x = {:.9} m, v = {:.9} m/s; mode {} -> {}",

@@ -407,8 +407,36 @@ pub enum Event {
     /// level. The state of a stuck body does not change, only the drive does, so the
     /// simulation locates this on the drive's polynomial, not on a step.
     Breakaway,
-    /// The body reaches a stroke limit: it starts or ends pressing into an end stop.
-    StrokeLimit(Limit),
+    /// The body reaches the compression limit `x_stroke_max`: it starts or ends
+    /// pressing into the compression end stop.
+    CompressionLimit,
+    /// The same at the rebound limit `x_stroke_min`.
+    ReboundLimit,
+}
+
+// One dataful variant keeps `Event` one byte with every bit defined (the kink sites
+// fill the niche). With a second one (a `StrokeLimit(Limit)`), `Stop` left a payload
+// byte uninitialised, and the optimised event function, which computes the
+// positions' arms before it selects by variant, branched on it (valgrind memcheck).
+const _: () = assert!(std::mem::size_of::<Event>() == 1);
+
+impl Event {
+    /// The event at a stroke limit.
+    pub fn stroke_limit(limit: Limit) -> Self {
+        match limit {
+            Limit::Compression => Self::CompressionLimit,
+            Limit::Rebound => Self::ReboundLimit,
+        }
+    }
+
+    /// The stroke limit of a limit event.
+    pub fn limit(self) -> Option<Limit> {
+        match self {
+            Self::CompressionLimit => Some(Limit::Compression),
+            Self::ReboundLimit => Some(Limit::Rebound),
+            _ => None,
+        }
+    }
 }
 
 /// Upper bound on the number of event functions of any mode: the stop, two kinks of
@@ -431,7 +459,7 @@ pub fn active_events(p: &Parameters, mode: Mode) -> ([Event; MAX_EVENTS], usize)
         count += 1;
     }
     for &limit in super::end_stops::stroke_limits(p) {
-        events[count] = Event::StrokeLimit(limit);
+        events[count] = Event::stroke_limit(limit);
         count += 1;
     }
     (events, count)
@@ -447,7 +475,8 @@ pub fn event_function(p: &Parameters, mode: Mode, event: Event, a_drive: f64, y:
     match event {
         Event::Stop => mode.direction() * y[V],
         Event::FrictionKink(site) => y[X] - site.position(p),
-        Event::StrokeLimit(limit) => y[X] - limit.position(p),
+        Event::CompressionLimit => y[X] - p.x_stroke_max,
+        Event::ReboundLimit => y[X] - p.x_stroke_min,
         Event::Breakaway => friction_level(p, y[X]) - applied_force(p, y[X], 0.0, a_drive).abs(),
     }
 }
@@ -459,7 +488,7 @@ pub fn event_function(p: &Parameters, mode: Mode, event: Event, a_drive: f64, y:
 pub fn event_side_when_zero(mode: Mode, event: Event) -> f64 {
     match event {
         Event::Stop | Event::Breakaway => 1.0,
-        Event::FrictionKink(_) | Event::StrokeLimit(_) => mode.direction(),
+        Event::FrictionKink(_) | Event::CompressionLimit | Event::ReboundLimit => mode.direction(),
     }
 }
 
@@ -469,7 +498,8 @@ pub fn snap_to_event(p: &Parameters, event: Event, mut y: State) -> State {
     match event {
         Event::Stop => y[V] = 0.0,
         Event::FrictionKink(site) => y[X] = site.position(p),
-        Event::StrokeLimit(limit) => y[X] = limit.position(p),
+        Event::CompressionLimit => y[X] = p.x_stroke_max,
+        Event::ReboundLimit => y[X] = p.x_stroke_min,
         Event::Breakaway => {}
     }
     y

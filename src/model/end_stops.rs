@@ -21,7 +21,7 @@
 //! The limits are kinks of the right-hand side, like those of the friction law: each
 //! segment between events integrates with the contact it starts in, continued
 //! smoothly past the limit it is heading for, and the crossing is an event
-//! ([`super::dynamics::Event::StrokeLimit`]).
+//! ([`super::dynamics::Event::CompressionLimit`], [`super::dynamics::Event::ReboundLimit`]).
 
 use super::parameters::Parameters;
 

@@ -6,7 +6,7 @@ use super::{
 };
 use crate::model::coupling::Frame;
 use crate::model::dynamics::{Event, Mode, Piece};
-use crate::model::end_stops::{Contact, Limit};
+use crate::model::end_stops::Contact;
 use crate::model::indicators::DiscreteState;
 use crate::model::{FrictionModel, FrictionPiece, KinkSite, Parameters, SpringModel};
 use crate::persist::{DecodeError, WordReader, WordWriter};
@@ -18,8 +18,8 @@ const EVENTS: [Event; 6] = [
     Event::FrictionKink(KinkSite::RampStart),
     Event::FrictionKink(KinkSite::RampEnd),
     Event::Breakaway,
-    Event::StrokeLimit(Limit::Compression),
-    Event::StrokeLimit(Limit::Rebound),
+    Event::CompressionLimit,
+    Event::ReboundLimit,
 ];
 
 /// Writes a piece of the right-hand side: friction piece, then contact.
