@@ -503,8 +503,22 @@ def _frame(rows, scenarios, plan):
     return df
 
 
-def run_local(scenarios, fmu=None, tolerance=None, stop_time=None, outputs=None, steps=1, runner=None):
-    """The sweep in this process, one instance, no Dask (the direct loop)."""
+BACKENDS = ("native", "fmpy")
+
+
+def run_local(scenarios, fmu=None, tolerance=None, stop_time=None, outputs=None, steps=1, runner=None,
+              backend="fmpy"):
+    """The sweep in this process, one instance, no Dask (the direct loop). backend:
+    "fmpy" (FmuRunner, the default here: the reference) or "native" (the batch
+    runner, examples/qzs_batch.py: one call for the whole table); `runner` may be
+    either's runner, made beforehand."""
+    if backend not in BACKENDS:
+        raise ValueError(f"backend {backend!r}: one of {', '.join(BACKENDS)}")
+    if backend == "native" or (runner is not None and not isinstance(runner, FmuRunner)):
+        import qzs_batch
+
+        runner = runner or qzs_batch.BatchRunner(fmu or default_fmu(), outputs)
+        return runner.run(scenarios, tolerance=tolerance, stop_time=stop_time, steps=steps)
     runner = runner or FmuRunner(fmu or default_fmu(), outputs)
     rows = [runner.run(s, tolerance=tolerance, stop_time=stop_time, steps=steps)
             for _, s in _records(scenarios, runner.plan)]
@@ -527,23 +541,40 @@ def local_cluster(n_workers=2, threads_per_worker=1, processes=True):
 
 def run_sweep(scenarios, fmu=None, *, client=None, scheduler=None, n_workers=2, threads_per_worker=1,
               processes=True, batch_size=None, tolerance=None, stop_time=None, outputs=None, steps=1,
-              progress=None, workers=None, stats=None):
+              progress=None, workers=None, stats=None, backend="native", library=None):
     """The sweep on Dask distributed; returns the result table (pandas), one row per
     scenario in the table's order.
+
+    backend: "native" (default): each task is one partition of the table, run by one
+    call of the batch runner (examples/qzs_batch.py; the FMU's and the batch
+    library's bytes are scattered to the workers once, `library` its path, default
+    qzs_batch.library_path()); "fmpy": each task is a batch of rows run one by one by
+    an FmuRunner through fmpy. Both give the same table, bit for bit.
 
     client: an existing distributed.Client; else `scheduler` (address of a running
     scheduler, e.g. tcp://host:8786), else a LocalCluster of `n_workers` workers
     (processes by default, `threads_per_worker` each), closed at the end.
-    batch_size: scenarios per task (default: about 8 tasks per worker thread, at most
-    500 scenarios each). progress: a tqdm bar on stderr (default: when stderr is a
+    batch_size: scenarios per task (default: fmpy, about 8 tasks per worker thread, at
+    most 500 scenarios each; native, about 4 tasks per worker thread, at most 20000
+    scenarios each). progress: a tqdm bar on stderr (default: when stderr is a
     terminal). workers: restrict the tasks to these worker addresses.
     stats: a dict to receive timings (wall_s, tasks, batch_size).
     """
     from distributed import Client, as_completed
 
+    if backend not in BACKENDS:
+        raise ValueError(f"backend {backend!r}: one of {', '.join(BACKENDS)}")
     fmu = Path(fmu or default_fmu())
     plan = plan_for(fmu, outputs)
-    records = _records(scenarios, plan)
+    if backend == "native":
+        import qzs_batch
+
+        check_columns(scenarios.columns, plan)
+        lib_blob = qzs_batch.LibraryBlob.from_path(library or qzs_batch.library_path())
+        records = None
+    else:
+        records = _records(scenarios, plan)
+    n_rows = len(scenarios)
     own_client = client is None
     cluster = None
     if own_client:
@@ -554,29 +585,49 @@ def run_sweep(scenarios, fmu=None, *, client=None, scheduler=None, n_workers=2, 
             client = Client(cluster)
     try:
         if scheduler and own_client:
-            # Workers elsewhere do not have this module: ship it.
+            # Workers elsewhere do not have these modules: ship them (qzs_batch imports
+            # this one).
             client.upload_file(str(Path(__file__).resolve()))
+            if backend == "native":
+                client.upload_file(str(Path(__file__).resolve().parent / "qzs_batch.py"))
         started = time.perf_counter()
         blob = FmuBlob.from_path(fmu)
         blob_future = client.scatter(blob, broadcast=True, workers=workers, hash=False)
         n_threads = sum(client.nthreads(workers).values()) if workers else sum(client.nthreads().values())
-        if batch_size is None:
-            batch_size = max(1, min(500, math.ceil(len(records) / (8 * max(1, n_threads)))))
-        batches = [records[i:i + batch_size] for i in range(0, len(records), batch_size)]
-        futures = [client.submit(run_batch, blob_future, b, tolerance, stop_time, outputs, steps,
-                                 workers=workers, pure=False) for b in batches]
-        rows = [None] * len(records)
         show = progress if progress is not None else _stderr_is_tty()
         bar = None
-        if show and records:
+        if show and n_rows:
             from tqdm import tqdm
-            bar = tqdm(total=len(records), unit="scenario", desc="sweep", smoothing=0.1)
-        for future in as_completed(futures):
-            done = future.result()
-            for i, row in done:
-                rows[i] = row
-            if bar is not None:
-                bar.update(len(done))
+            bar = tqdm(total=n_rows, unit="scenario", desc="sweep", smoothing=0.1)
+        if backend == "native":
+            if batch_size is None:
+                batch_size = max(1, min(20000, math.ceil(n_rows / (4 * max(1, n_threads)))))
+            lib_future = client.scatter(lib_blob, broadcast=True, workers=workers, hash=False)
+            table = scenarios.reset_index(drop=True)
+            starts = list(range(0, n_rows, batch_size))
+            futures = {client.submit(qzs_batch.run_partition, blob_future, lib_future,
+                                     table.iloc[i:i + batch_size], tolerance, stop_time, outputs, steps,
+                                     workers=workers, pure=False): k for k, i in enumerate(starts)}
+            parts = [None] * len(starts)
+            for future in as_completed(futures):
+                part = future.result()
+                parts[futures[future]] = part
+                if bar is not None:
+                    bar.update(len(part))
+            batches = starts
+        else:
+            if batch_size is None:
+                batch_size = max(1, min(500, math.ceil(len(records) / (8 * max(1, n_threads)))))
+            batches = [records[i:i + batch_size] for i in range(0, len(records), batch_size)]
+            futures = [client.submit(run_batch, blob_future, b, tolerance, stop_time, outputs, steps,
+                                     workers=workers, pure=False) for b in batches]
+            rows = [None] * len(records)
+            for future in as_completed(futures):
+                done = future.result()
+                for i, row in done:
+                    rows[i] = row
+                if bar is not None:
+                    bar.update(len(done))
         if bar is not None:
             bar.close()
         if stats is not None:
@@ -587,6 +638,12 @@ def run_sweep(scenarios, fmu=None, *, client=None, scheduler=None, n_workers=2, 
             client.close()
             if cluster is not None:
                 cluster.close()
+    if backend == "native":
+        import pandas as pd
+
+        if not parts:
+            return _frame([], scenarios, plan)
+        return pd.concat(parts, ignore_index=True)
     return _frame(rows, scenarios, plan)
 
 

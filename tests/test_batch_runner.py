@@ -1,0 +1,164 @@
+"""The batch runner (batch/, examples/qzs_batch.py) against fmpy: on 10^4 random
+scenarios (the three spring models, the three friction models, a base mass with its
+force port, end stops, equilibrium starts, half-sine pulses, three tolerances) its
+results are fmpy's (examples/qzs_sweep.py's FmuRunner, the same FMI calls through
+fmpy), bit for bit; a table with 1 % bad rows (parameters out of range, a base mass
+without F_ext, a tolerance the FMU refuses, a step that cannot go on) completes, and
+exactly those rows carry an error with the FMU's own message, the same text as fmpy's
+runner reports; the good rows are what they are without the bad ones."""
+
+from __future__ import annotations
+
+import shutil
+
+import numpy as np
+import pandas as pd
+import pytest
+
+import qzs_batch as qb
+import qzs_sweep as qs
+
+G = 9.82
+
+
+@pytest.fixture(scope="module")
+def fmu_copy(fmu_file, tmp_path_factory):
+    """A private copy: the FMU in target/ may be rebuilt while the tests run."""
+    path = tmp_path_factory.mktemp("fmu") / "QzsIsolator.fmu"
+    shutil.copyfile(fmu_file, path)
+    return path
+
+
+@pytest.fixture(scope="module")
+def native(fmu_copy):
+    return qb.BatchRunner(fmu_copy)
+
+
+@pytest.fixture(scope="module")
+def fmpy_runner(fmu_copy):
+    return qs.FmuRunner(fmu_copy)
+
+
+def random_scenarios(n, seed):
+    """n scenarios over the design space: every spring and friction model, a third
+    with a base mass (force port: F_ext holds the system at rest, as it must be set),
+    end stops, equilibrium starts, 2 % half-sine shocks, three tolerances."""
+    rng = np.random.default_rng(seed)
+    m = rng.uniform(80.0, 200.0, n)
+    m_base = np.where(rng.random(n) < 1 / 3, rng.uniform(20.0, 400.0, n), 0.0)
+    energy = rng.uniform(200.0, 4000.0, n)
+    pulse = rng.random(n) < 0.02
+    df = pd.DataFrame(dict(
+        spring_model=rng.integers(1, 4, n),
+        friction_model=rng.integers(0, 3, n),
+        m=m,
+        b0=rng.uniform(500.0, 5000.0, n),
+        x_star=rng.uniform(0.05, 0.6, n),
+        c_v=np.where(rng.random(n) < 0.3, rng.uniform(0.0, 400.0, n), 0.0),
+        v_start=np.where(pulse, 0.0, np.sqrt(2.0 * energy / m)),
+        m_base=m_base,
+        F_ext=np.where(m_base > 0, -(m + m_base) * G, np.nan),
+        end_stops=rng.random(n) < 0.2,
+        start_in_equilibrium=pulse | (rng.random(n) < 0.05),
+        pulse_peak=np.where(pulse, rng.uniform(-30.0, -5.0, n) * G, np.nan),
+        pulse_duration=np.where(pulse, rng.uniform(0.004, 0.02, n), np.nan),
+        tolerance=rng.choice([1e-6, 1e-8, 1e-10], n),
+        stop_time=rng.uniform(0.3, 1.5, n),
+    ))
+    return df
+
+
+def bits(a):
+    return np.ascontiguousarray(a, dtype=np.float64).view(np.uint64)
+
+
+def test_ten_thousand_random_scenarios_equal_fmpy_bit_for_bit(native, fmpy_runner):
+    table = random_scenarios(10_000, seed=21)
+    assert set(table["spring_model"]) == {1, 2, 3} and set(table["friction_model"]) == {0, 1, 2}
+    assert (table["m_base"] > 0).sum() > 3000 and table["pulse_peak"].notna().sum() > 100
+    want = qs.run_local(table, runner=fmpy_runner)
+    got = native.run(table)
+    assert list(got.columns) == list(want.columns)
+    assert (want["status"] == "ok").mean() > 0.99, want.loc[want["status"] != "ok", "error"].head().tolist()
+    assert list(got["status"]) == list(want["status"])
+    assert list(got["error"]) == list(want["error"])
+    ok = (want["status"] == "ok").to_numpy()
+    for name, _ in native.plan.reals:
+        same = bits(got[name])[ok] == bits(want[name])[ok]
+        assert same.all(), (name, np.flatnonzero(~same)[:5], got[name][ok][~same][:3], want[name][ok][~same][:3])
+    for name in [n for n, _ in native.plan.booleans + native.plan.integers]:
+        assert got[name].equals(want[name]), name
+    # Every output of the FMU's table is compared, and the table varies: the runs are
+    # no copies of one another.
+    assert len(native.plan.reals) >= 15 and got.loc[ok, "x_max"].nunique() > 9_000
+    pd.testing.assert_frame_equal(got, want)
+
+
+def bad_table(n=1000, seed=7):
+    """A random table with 1 % bad rows; returns (table, {row: what the FMU must say})."""
+    table = random_scenarios(n, seed)
+    table["stop_time"] = 0.5
+    rng = np.random.default_rng(seed)
+    bad_rows = sorted(rng.choice(n, size=n // 100, replace=False))
+    kinds = [
+        (dict(b0=-5.0), "parameter b0 = -5 is out of range"),
+        (dict(m=-1.0), "parameter m = -1 is out of range"),
+        (dict(x_star=0.0), "x_star"),
+        (dict(m_base=50.0, F_ext=np.nan), "F_ext"),
+        (dict(tolerance=1e-20), "tolerance"),
+        # An undamped linear isolator ringing for 10^4 s: the step budget of one
+        # fmi2DoStep runs out (fmi2Discard).
+        (dict(spring_model=3, friction_model=0, c_v=0.0, m_base=0.0, F_ext=np.nan, end_stops=False,
+              pulse_peak=np.nan, pulse_duration=np.nan, tolerance=1e-10, stop_time=1e4), "fmi2DoStep"),
+    ]
+    expect = {}
+    for k, row in enumerate(bad_rows):
+        change, words = kinds[k % len(kinds)]
+        for col, value in change.items():
+            table.loc[row, col] = value
+        expect[row] = words
+    return table, expect
+
+
+def test_one_percent_bad_rows_are_marked_exactly_with_the_fmus_message(native, fmpy_runner):
+    table, expect = bad_table()
+    got = native.run(table)
+    bad = sorted(np.flatnonzero(got["status"] != "ok"))
+    assert bad == sorted(expect), (bad, sorted(expect))
+    for row, words in expect.items():
+        text = got["error"][row]
+        assert "[FMU log: " in text and words in text, (row, text)
+        assert got[["x_max", "a_body_peak"]].iloc[row].isna().all()
+    # The same rows, the same words, as fmpy's runner says them.
+    want = qs.run_local(table.iloc[sorted(expect)], runner=fmpy_runner)
+    assert list(want["error"]) == [got["error"][r] for r in sorted(expect)]
+    # The good rows are what they are in a table without the bad ones: the instance
+    # recovered after each failure.
+    good = [r for r in range(len(table)) if r not in expect]
+    alone = native.run(table.iloc[good])
+    assert (alone["status"] == "ok").all()
+    for name, _ in native.plan.reals:
+        assert (bits(got[name].iloc[good]) == bits(alone[name])).all(), name
+
+
+def test_an_fmu_that_cannot_be_instantiated_fails_the_batch_with_its_message(native):
+    """A wrong GUID: fmi2Instantiate returns NULL; the whole batch is refused, with the
+    FMU's message (fmpy's runner raises at instantiation too)."""
+    wrong = qb.BatchRunner.__new__(qb.BatchRunner)
+    wrong.__dict__.update(native.__dict__)
+    wrong.guid = b"{00000000-0000-0000-0000-000000000000}"
+    with pytest.raises(qb.BatchError, match="cannot instantiate.*FMU log: .*[Gg][Uu][Ii][Dd]"):
+        wrong.run(pd.DataFrame(dict(b0=[3000.0])))
+
+
+def test_the_native_backend_on_dask_equals_the_fmpy_backend(fmu_copy):
+    from distributed import Client
+
+    table = random_scenarios(300, seed=3)
+    table.loc[5, "b0"] = -1.0
+    with Client(qs.local_cluster(n_workers=2, threads_per_worker=1, processes=False)) as client:
+        nat = qs.run_sweep(table, fmu_copy, client=client, backend="native", batch_size=64, progress=False)
+        via_fmpy = qs.run_sweep(table, fmu_copy, client=client, backend="fmpy", batch_size=64, progress=False)
+    pd.testing.assert_frame_equal(nat, via_fmpy)
+    assert nat["status"][5] == "error" and "b0 = -1" in nat["error"][5]
+    assert (nat["status"] == "ok").sum() >= 295
