@@ -207,7 +207,9 @@ class BatchRunner:
         n_out = len(self._out_refs)
         outputs = np.empty((n, n_out), dtype=np.float64)
         status = np.empty(n, dtype=np.int32)
-        messages = ctypes.create_string_buffer(max(1, n * MESSAGE_LEN))
+        # Written only for the rows that fail: left uninitialised (pages never touched
+        # where no row fails).
+        messages = np.empty(max(1, n * MESSAGE_LEN), dtype=np.uint8)
         pulse_vr = self.plan.settable.get("a_base", (0, "Real"))[0]
         spec = QzsBatchSpec(ABI_VERSION, str(self.binary).encode(), self.guid, self.resource_uri, self.instance_name,
                             n, len(names), _ptr(values, ctypes.c_double), _ptr(refs, ctypes.c_uint32),
@@ -216,14 +218,13 @@ class BatchRunner:
                             _ptr(pulse_durations, ctypes.c_double), pulse_vr, pulse_steps, steps, n_out,
                             _ptr(self._out_refs, ctypes.c_uint32), _ptr(self._out_kinds, ctypes.c_uint8),
                             _ptr(outputs, ctypes.c_double), _ptr(status, ctypes.c_int32),
-                            ctypes.cast(messages, ctypes.c_char_p), MESSAGE_LEN)
-        error = ctypes.create_string_buffer(4096)
+                            messages.ctypes.data_as(ctypes.c_char_p), MESSAGE_LEN)
+        error = ctypes.create_string_buffer(1024)
         code = self._lib.qzs_batch_run(ctypes.byref(spec), error, len(error))
         if code != 0:
             raise BatchError(f"qzs_batch_run: {CODES.get(code, code)}: {error.value.decode('utf-8', 'replace')}")
-        raw = messages.raw
-        failed = {int(i): raw[i * MESSAGE_LEN:(i + 1) * MESSAGE_LEN].split(b"\0", 1)[0].decode("utf-8", "replace")
-                  for i in np.flatnonzero(status != 0)}
+        failed = {int(i): messages[i * MESSAGE_LEN:(i + 1) * MESSAGE_LEN].tobytes().split(b"\0", 1)[0]
+                  .decode("utf-8", "replace") for i in np.flatnonzero(status != 0)}
         return outputs, status, failed
 
     def run(self, scenarios, tolerance=None, stop_time=None, steps=1):
@@ -262,7 +263,9 @@ class BatchRunner:
         values = np.empty((n, len(names)), dtype=np.float64)
         for j, name in enumerate(names):
             values[:, j] = self._column_values(table[name], plan.settable[name][1], errors)
-        run_rows = np.array([i for i in range(n) if i not in errors], dtype=np.int64)
+        refused = np.zeros(n, dtype=bool)
+        refused[list(errors)] = True
+        run_rows = np.flatnonzero(~refused)
         outputs = np.full((n, len(self.output_names)), np.nan)
         ok = np.zeros(n, dtype=bool)
         messages = dict(errors)

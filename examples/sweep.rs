@@ -12,9 +12,12 @@
 //!
 //! Writes `target/report/bench/sweep.csv` and `sweep.json` (scenarios per second with
 //! 2 threads and with 1, median of 3 sweeps each); `examples/sweep_plot.py` draws the
-//! design chart.
+//! design chart. `--tolerance T` sweeps at tolerance T instead and writes
+//! `sweep_tol<T>.csv` and `.json` (e.g. `sweep_tol1e-8.json`; `examples/sweep_dask.py
+//! bench` runs it beside its Dask sweeps at each tolerance).
 //!
-//! `cargo run --release --example sweep [-- --smoke]` (`--smoke`: 200 scenarios).
+//! `cargo run --release --example sweep [-- --smoke] [-- --tolerance T]` (`--smoke`:
+//! 200 scenarios).
 
 #[path = "support/fmi_api.rs"]
 mod fmi_api;
@@ -24,6 +27,7 @@ use std::fmt::Write as _;
 use std::path::Path;
 use std::time::Instant;
 
+/// The default tolerance, and the files' names without a suffix.
 const TOLERANCE: f64 = 1e-6;
 const DURATION: f64 = 2.0;
 const MASS: f64 = qzs_isolator::model::parameters::PAPER_MASS;
@@ -74,11 +78,11 @@ struct Refs {
     stuck: u32,
 }
 
-fn simulate(inst: &mut Instance, refs: &Refs, s: &Scenario) -> Outcome {
+fn simulate(inst: &mut Instance, refs: &Refs, s: &Scenario, tolerance: f64) -> Outcome {
     inst.reset();
     let v_start = (2.0 * s.energy / MASS).sqrt();
     inst.set_reals(&refs.inputs, &[v_start, s.b0, s.x_star]);
-    inst.setup(TOLERANCE, 0.0, Some(DURATION));
+    inst.setup(tolerance, 0.0, Some(DURATION));
     inst.initialize();
     assert_eq!(inst.do_step(0.0, DURATION), OK, "fmi2DoStep of 2 s");
     let mut v = [0.0; 6];
@@ -96,7 +100,13 @@ fn simulate(inst: &mut Instance, refs: &Refs, s: &Scenario) -> Outcome {
 
 /// Runs every scenario on `threads` threads (one instance each, scenarios dealt out
 /// in turn); returns the outcomes in scenario order and the wall time, s.
-fn sweep(fmu: &Api, refs: &Refs, scenarios: &[Scenario], threads: usize) -> (Vec<Outcome>, f64) {
+fn sweep(
+    fmu: &Api,
+    refs: &Refs,
+    scenarios: &[Scenario],
+    threads: usize,
+    tolerance: f64,
+) -> (Vec<Outcome>, f64) {
     let mut outcomes = vec![Outcome::default(); scenarios.len()];
     let start = Instant::now();
     let parts: Vec<Vec<(usize, Outcome)>> = std::thread::scope(|scope| {
@@ -106,7 +116,7 @@ fn sweep(fmu: &Api, refs: &Refs, scenarios: &[Scenario], threads: usize) -> (Vec
                     let mut inst = Instance::new(fmu, &format!("sweep-{k}"));
                     let mut done = Vec::with_capacity(scenarios.len() / threads + 1);
                     for (i, s) in scenarios.iter().enumerate().skip(k).step_by(threads) {
-                        done.push((i, simulate(&mut inst, refs, s)));
+                        done.push((i, simulate(&mut inst, refs, s, tolerance)));
                     }
                     done
                 })
@@ -125,7 +135,20 @@ fn sweep(fmu: &Api, refs: &Refs, scenarios: &[Scenario], threads: usize) -> (Vec
 }
 
 fn main() {
-    let smoke = std::env::args().any(|a| a == "--smoke");
+    let args: Vec<String> = std::env::args().collect();
+    let smoke = args.iter().any(|a| a == "--smoke");
+    let tolerance: f64 = match args.iter().position(|a| a == "--tolerance") {
+        Some(i) => args
+            .get(i + 1)
+            .and_then(|t| t.parse().ok())
+            .expect("--tolerance needs a number"),
+        None => TOLERANCE,
+    };
+    let suffix = if tolerance == TOLERANCE {
+        String::new()
+    } else {
+        format!("_tol{tolerance:e}")
+    };
     let scenarios = if smoke {
         grid(10, 5, 4)
     } else {
@@ -147,13 +170,13 @@ fn main() {
     // Warm-up (page faults, caches), then three sweeps on two threads and three on
     // one, interleaved; the median wall time of each.
     let warm = scenarios.len().min(200);
-    sweep(&fmu, &refs, &scenarios[..warm], 2);
+    sweep(&fmu, &refs, &scenarios[..warm], 2, tolerance);
     let (mut walls_1, mut walls_2, mut outcomes) = (Vec::new(), Vec::new(), Vec::new());
     for _ in 0..3 {
-        let (o, wall) = sweep(&fmu, &refs, &scenarios, 2);
+        let (o, wall) = sweep(&fmu, &refs, &scenarios, 2, tolerance);
         walls_2.push(wall);
         outcomes = o;
-        walls_1.push(sweep(&fmu, &refs, &scenarios, 1).1);
+        walls_1.push(sweep(&fmu, &refs, &scenarios, 1, tolerance).1);
     }
     let median = |w: &mut Vec<f64>| {
         w.sort_by(f64::total_cmp);
@@ -186,11 +209,11 @@ fn main() {
     }
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("target/report/bench");
     std::fs::create_dir_all(&dir).expect("create target/report/bench");
-    std::fs::write(dir.join("sweep.csv"), csv).expect("write sweep.csv");
+    std::fs::write(dir.join(format!("sweep{suffix}.csv")), csv).expect("write sweep.csv");
     let json = format!(
-        "{{\"scenarios\": {n}, \"tolerance\": {TOLERANCE:e}, \"duration_s\": {DURATION}, \"threads\": 2, \"wall_s\": {wall_2:e}, \"scenarios_per_s\": {rate_2:.1}, \"wall_s_1_thread\": {wall_1:e}, \"scenarios_per_s_1_thread\": {rate_1:.1}, \"us_per_scenario_1_thread\": {:.3}}}\n",
+        "{{\"scenarios\": {n}, \"tolerance\": {tolerance:e}, \"duration_s\": {DURATION}, \"threads\": 2, \"wall_s\": {wall_2:e}, \"scenarios_per_s\": {rate_2:.1}, \"wall_s_1_thread\": {wall_1:e}, \"scenarios_per_s_1_thread\": {rate_1:.1}, \"us_per_scenario_1_thread\": {:.3}}}\n",
         1e6 * wall_1 / n as f64
     );
-    std::fs::write(dir.join("sweep.json"), &json).expect("write sweep.json");
+    std::fs::write(dir.join(format!("sweep{suffix}.json")), &json).expect("write sweep.json");
     print!("{json}");
 }

@@ -4,11 +4,17 @@
   sweep_dask.py design [--mass KG] [--energy ...|--drop-height ...|--shock ...]
                        [--stroke-limit M] [--objective ...] [--b0 ...] [--x-star ...]
                                                        the user's design question
+  sweep_dask.py montecarlo --param NAME=normal:MEAN:SD|uniform:LOW:HIGH ... [--samples N]
+                                                       robustness: quantiles and sensitivities
+  sweep_dask.py optimize [the options of design]       differential evolution vs the grid
   sweep_dask.py bench [--smoke]                        throughput (1 and 2 workers)
 
 Every option of every subcommand is explained by `sweep_dask.py SUBCOMMAND --help`.
-The sweeps run on examples/qzs_sweep.py (one FMU instance per Dask worker thread, one
-fmi2DoStep per impact run; a half-sine shock is stepped with interpolated inputs).
+The sweeps run on examples/qzs_sweep.py: by default each Dask task is one partition of
+the table, run by one call of the batch runner over the FMU's C API
+(examples/qzs_batch.py, batch/), one instance per call; `--backend fmpy` runs it row by
+row through fmpy instead (the same results, bit for bit). One fmi2DoStep per impact
+run; a half-sine shock is stepped with interpolated inputs.
 
 run
 ---
@@ -84,14 +90,62 @@ Examples:
   sweep_dask.py design --energy 500 4000 8 --stroke-limit 0.8 --objective F_base_peak \\
       --b0 1000 12000 12 --x-star 0.025 0.6 6      (the earlier fixed study)
 
+montecarlo
+----------
+The question: how robust is a design to its manufacturing tolerances and to the
+spread of its load? Each `--param NAME=normal:MEAN:SD` or `NAME=uniform:LOW:HIGH` gives
+a parameter's distribution (an FMU Real parameter such as b0, x_star, h, k, a, x0, c1,
+m, or the pseudo-parameters energy, J, and drop_height, m, which set v_start); every
+other parameter is the FMU's start value or `--set NAME=VALUE`. `--samples` runs are
+drawn (each parameter from its own stream of (--seed, its name), so a parameter's
+samples do not change when others are added) and run on Dask like `run`.
+
+- Output: a table of the quantiles P50, P95 and P99.9 (each with its distribution-free
+  95 % interval, from the order statistics) of the peak body acceleration a_body_peak,
+  the stroke x_max and the peak base force max(|F_base_max|, |F_base_min|), their max,
+  and the share of runs that left the valid range of the spring characteristic
+  (in_valid_range false); failed runs are counted and left out. The sensitivity of
+  each output to each parameter is Spearman's rank correlation over the samples.
+  Written to --report-dir: montecarlo.md, montecarlo.json, montecarlo_hist.png (the
+  histograms, runs out of the valid range in red, the quantiles marked),
+  montecarlo_sensitivity.png; `--out` writes every sample and its outputs.
+
+Example (the paper's design, 2 % on b0, 1 mm on x_star, 3 kg on the payload, the
+impact energy uniform between 1800 and 2200 J):
+  sweep_dask.py montecarlo --samples 100000 --param b0=normal:3366.69:67 \
+      --param x_star=normal:0.35:0.001 --param m=normal:142.85:3 --param energy=uniform:1800:2200
+
+optimize
+--------
+The design question of `design` (the same options: payload, cases, stroke limit,
+objective, and --b0, --x-star, --c-v as the bounds: MIN and MAX, N is not used; c_v
+is optimised when its MAX > MIN) answered by scipy's differential evolution inside the
+bounds instead of on a grid. Each generation is one batch of the batch runner (every
+candidate x case, in this process: a population of 30 takes milliseconds, less than a
+Dask round trip). The minimised function is the worst-case objective plus a penalty
+for the constraints: --penalty times the scaled paper design's objective per unit of
+violation (the stroke's overshoot over --stroke-limit relative to it, the rebound's,
+1 per case out of the valid range or touching a stop, 10 per failed run). The result
+is checked with the rules of `design` and compared with the optimum of `design`'s grid
+(the same question, through the same runner); both go to optimize.md and .json in
+--report-dir. Exit status 0 with a feasible optimum, 3 without.
+
+Example:
+  sweep_dask.py optimize --mass 50 --drop-height 0.3 0.6 --stroke-limit 0.3
+
 bench
 -----
-Throughput of the same sweep on 1 and 2 local Dask workers against the direct fmpy
-loop and the native C-API sweep; writes target/report/bench/sweep_dask.json.
+Throughput of the same sweep on 1 and 2 local Dask workers, native backend at
+tolerances 1e-6 and 1e-8, each beside the native C-API sweep (examples/sweep.rs, run
+just before at the same tolerance), the fmpy backend and the direct fmpy loop (the
+baseline), and the Monte Carlo study's wall time on 1 and 2 workers (10^6 samples and
+10^5 for the quantiles' convergence; --smoke: a few thousand); writes
+target/report/bench/sweep_dask.json.
 
 Common options: --fmu PATH (default $QZS_FMU, else target/fmu/QzsIsolator.fmu),
 --scheduler ADDR, --workers N, --threads, --batch-size N, --tolerance TOL,
---stop-time S, --progress / --no-progress.
+--stop-time S, --progress / --no-progress, --backend native|fmpy (default native: the
+batch runner, examples/qzs_batch.py), --batch-lib PATH.
 """
 
 from __future__ import annotations
@@ -102,6 +156,8 @@ import math
 import statistics
 import sys
 import time
+import zlib
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -165,8 +221,8 @@ def length_scale(mass, energy):
 
 def sweep_kwargs(args):
     return dict(scheduler=args.scheduler, n_workers=args.workers, processes=not args.threads,
-                batch_size=args.batch_size, tolerance=args.tolerance, stop_time=args.stop_time,
-                progress=progress_flag(args))
+                batch_size=args.batch_size, tolerance=args.tolerance, stop_time=getattr(args, "stop_time", None),
+                progress=progress_flag(args), backend=args.backend, library=args.batch_lib)
 
 
 def progress_flag(args):
@@ -821,6 +877,428 @@ def cmd_design(args):
 
 
 # ---------------------------------------------------------------------------
+# montecarlo: the design's robustness to manufacturing tolerances
+# ---------------------------------------------------------------------------
+
+# Pseudo-parameters a distribution may be given for; they set v_start.
+DERIVED = {"energy": "J: v_start = sqrt(2 energy / m)", "drop_height": "m: v_start = sqrt(2 g drop_height)"}
+MC_QUANTILES = (0.5, 0.95, 0.999)
+# name, unit, label: the three outputs the study gives quantiles of.
+MC_METRICS = (("a_body_peak", "m/s2", "peak body acceleration abs(a_body)"),
+              ("x_max", "m", "stroke x_max"),
+              ("F_base_peak", "N", "peak base force abs(F_base)"))
+MC_OUTPUTS = ("a_body_peak", "x_max", "x_min", "F_base_max", "F_base_min", "in_valid_range")
+
+
+@dataclass(frozen=True)
+class Distribution:
+    """One parameter's distribution: normal (a = mean, b = standard deviation) or
+    uniform (a = low, b = high)."""
+    name: str
+    kind: str
+    a: float
+    b: float
+
+    def sample(self, n, seed):
+        """n samples from this parameter's own stream: numpy's PCG64 seeded with
+        (seed, crc32 of the name), so a parameter's samples do not depend on which
+        other parameters vary or in what order they are given, and the first n of a
+        larger N are the same numbers."""
+        rng = np.random.default_rng([int(seed), zlib.crc32(self.name.encode())])
+        if self.kind == "normal":
+            return rng.normal(self.a, self.b, n)
+        return rng.uniform(self.a, self.b, n)
+
+    def describe(self):
+        return (f"{self.name} ~ normal(mean {self.a:.6g}, sd {self.b:.4g})" if self.kind == "normal"
+                else f"{self.name} ~ uniform({self.a:.6g}, {self.b:.6g})")
+
+
+def parse_distribution(text, plan):
+    """'NAME=normal:MEAN:SD' or 'NAME=uniform:LOW:HIGH' -> Distribution."""
+    if "=" not in text:
+        raise UsageError(f"--param {text!r}: NAME=normal:MEAN:SD or NAME=uniform:LOW:HIGH")
+    name, spec = (s.strip() for s in text.split("=", 1))
+    parts = spec.split(":")
+    if len(parts) != 3 or parts[0] not in ("normal", "uniform"):
+        raise UsageError(f"--param {text!r}: NAME=normal:MEAN:SD or NAME=uniform:LOW:HIGH")
+    a, b = _number(parts[1], f"--param {name}"), _number(parts[2], f"--param {name}")
+    if name not in DERIVED:
+        if name not in plan.settable:
+            raise UsageError(f"--param {name}: not a parameter of the FMU (nor {', '.join(DERIVED)})")
+        if plan.settable[name][1] != "Real":
+            raise UsageError(f"--param {name}: a {plan.settable[name][1]} parameter; only Real ones vary")
+    if parts[0] == "normal" and not b > 0:
+        raise UsageError(f"--param {name}: the standard deviation must be > 0, not {b}")
+    if parts[0] == "uniform" and not b > a:
+        raise UsageError(f"--param {name}: HIGH {b} must be above LOW {a}")
+    return Distribution(name, parts[0], a, b)
+
+
+def mc_table(dists, fixed, n, seed, plan):
+    """The sample table: a column per FMU setting (sampled, or --set / derived),
+    and the pseudo-parameters' samples (kept for the sensitivities) separately."""
+    import pandas as pd
+
+    cols = {name: np.full(n, float(value)) for name, value in fixed.items()}
+    derived = {}
+    for d in dists:
+        (derived if d.name in DERIVED else cols)[d.name] = d.sample(n, seed)
+    if len({d.name for d in dists} & set(DERIVED)) > 1 or (derived and "v_start" in fixed):
+        raise UsageError("give one of energy, drop_height or --set v_start, not several")
+    start = lambda name: float(fixed.get(name, (plan.starts or {}).get(name)))  # noqa: E731
+    m = cols["m"] if "m" in cols else np.full(n, start("m"))
+    g = cols["g"] if "g" in cols else np.full(n, start("g"))
+    if "energy" in derived:
+        e = derived["energy"]
+        cols["v_start"] = np.sqrt(np.maximum(2.0 * e / m, 0.0))
+    elif "drop_height" in derived:
+        cols["v_start"] = np.sqrt(np.maximum(2.0 * g * derived["drop_height"], 0.0))
+    return pd.DataFrame(cols), pd.DataFrame(derived)
+
+
+def order_statistic_interval(sorted_values, p, z=1.96):
+    """A distribution-free 95 % confidence interval of the p-quantile: the order
+    statistics at ranks n p -+ z sqrt(n p (1 - p)) (the binomial's normal
+    approximation)."""
+    n = len(sorted_values)
+    half = z * math.sqrt(n * p * (1.0 - p))
+    lo = int(max(0, math.floor(n * p - half) - 1))
+    hi = int(min(n - 1, math.ceil(n * p + half) - 1))
+    return float(sorted_values[lo]), float(sorted_values[hi])
+
+
+def mc_summary(res):
+    """Quantiles (with their 95 % intervals), mean and max of each metric over the
+    runs that succeeded; the share that left the valid range; the failures."""
+    ok = (res["status"] == "ok").to_numpy()
+    out = dict(samples=len(res), ok=int(ok.sum()), failed=int((~ok).sum()), metrics={})
+    for name, unit, label in MC_METRICS:
+        v = np.sort(res.loc[ok, name].to_numpy(dtype=float))
+        q = {}
+        for p in MC_QUANTILES:
+            lo, hi = order_statistic_interval(v, p) if len(v) else (math.nan, math.nan)
+            q[f"P{100 * p:g}"] = dict(value=float(np.quantile(v, p)) if len(v) else math.nan, ci95=[lo, hi])
+        out["metrics"][name] = dict(unit=unit, label=label, quantiles=q,
+                                    mean=float(v.mean()) if len(v) else math.nan,
+                                    max=float(v[-1]) if len(v) else math.nan)
+    if "in_valid_range" in res.columns:
+        valid = res.loc[ok, "in_valid_range"].astype("boolean")
+        out["invalid_share"] = float((valid == False).sum() / max(1, ok.sum()))  # noqa: E712
+    else:
+        out["invalid_share"] = None
+    return out
+
+
+def spearman(x, y):
+    """Spearman's rank correlation (ranks by argsort; ties are measure-zero here)."""
+    rx = np.empty(len(x))
+    rx[np.argsort(x, kind="stable")] = np.arange(len(x))
+    ry = np.empty(len(y))
+    ry[np.argsort(y, kind="stable")] = np.arange(len(y))
+    if rx.std() == 0 or ry.std() == 0:
+        return math.nan
+    return float(np.corrcoef(rx, ry)[0, 1])
+
+
+def sensitivities(samples, res):
+    """{parameter: {metric: Spearman's rho}} over the runs that succeeded."""
+    ok = (res["status"] == "ok").to_numpy()
+    return {p: {name: spearman(samples[p].to_numpy()[ok], res.loc[ok, name].to_numpy(dtype=float))
+                for name, _, _ in MC_METRICS} for p in samples.columns}
+
+
+def plot_montecarlo(res, summary, rho, hist_path, sens_path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    ok = res["status"] == "ok"
+    valid = res["in_valid_range"].astype("boolean") if "in_valid_range" in res.columns else None
+    fig, axes = plt.subplots(1, len(MC_METRICS), figsize=(5.2 * len(MC_METRICS), 4.0))
+    for ax, (name, unit, label) in zip(axes, MC_METRICS):
+        v = res.loc[ok, name].to_numpy(dtype=float)
+        bins = np.histogram_bin_edges(v, bins=80) if len(v) else 10
+        if valid is not None:
+            inside = (valid[ok] == True).to_numpy(dtype=bool)  # noqa: E712
+            ax.hist([v[inside], v[~inside]], bins=bins, stacked=True, color=["C0", "C3"],
+                    label=["in the valid range", "left the valid range"])
+        else:
+            ax.hist(v, bins=bins, color="C0")
+        for (qname, q), ls in zip(summary["metrics"][name]["quantiles"].items(), (":", "--", "-")):
+            ax.axvline(q["value"], color="black", ls=ls, lw=1, label=f"{qname} {q['value']:.4g} {unit}")
+        ax.set_xlabel(f"{label}, {unit}")
+        ax.set_ylabel("samples")
+        ax.legend(fontsize=7)
+    fig.suptitle(f"{summary['ok']:,} samples" + (f" ({summary['failed']} failed, not shown)"
+                                                  if summary["failed"] else ""), fontsize=10)
+    fig.tight_layout()
+    fig.savefig(hist_path, dpi=110)
+    plt.close(fig)
+
+    params = list(rho)
+    fig, ax = plt.subplots(figsize=(7.5, 0.6 + 0.7 * len(params) * 1.2))
+    h = 0.8 / len(MC_METRICS)
+    for k, (name, _, label) in enumerate(MC_METRICS):
+        ax.barh(np.arange(len(params)) + (k - (len(MC_METRICS) - 1) / 2) * h,
+                [rho[p][name] for p in params], height=h, label=label, color=f"C{k}")
+    ax.set_yticks(np.arange(len(params)), params)
+    ax.invert_yaxis()  # the parameters top down in the order given
+    ax.axvline(0.0, color="black", lw=0.8)
+    ax.set_xlim(-1, 1)
+    ax.set_xlabel("Spearman rank correlation with the output")
+    ax.set_title("Sensitivity of the design to each parameter", fontsize=10)
+    ax.legend(fontsize=8, loc="lower right")
+    ax.grid(True, axis="x", alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(sens_path, dpi=110)
+    plt.close(fig)
+
+
+def montecarlo_text(summary, rho, dists, fixed, n, seed, wall, stats, tol):
+    lines = ["# Monte Carlo robustness study (examples/sweep_dask.py montecarlo)\n",
+             f"{n:,} samples (seed {seed}) of: " + "; ".join(d.describe() for d in dists) + "."
+             + (f" Held: {', '.join(f'{k} = {v:g}' for k, v in fixed.items())}." if fixed else "")
+             + f" Tolerance {tol}. {summary['ok']:,} runs ok, {summary['failed']:,} failed; {wall:.1f} s "
+             f"({n / stats['wall_s']:,.0f} runs/s on {stats['threads']} worker threads).\n"]
+    rows = []
+    for name, m in summary["metrics"].items():
+        rows.append([m["label"], m["unit"]] + [f"{q['value']:.5g} ({q['ci95'][0]:.5g} .. {q['ci95'][1]:.5g})"
+                                               for q in m["quantiles"].values()] + [f"{m['max']:.5g}"])
+    lines.append("| output | unit | " + " | ".join(f"P{100 * p:g} (95 % interval)" for p in MC_QUANTILES)
+                 + " | max |\n|" + "---|" * (3 + len(MC_QUANTILES)) + "\n"
+                 + "\n".join("| " + " | ".join(r) + " |" for r in rows) + "\n")
+    if summary["invalid_share"] is not None:
+        lines.append(f"Left the valid range of the spring characteristic (in_valid_range false): "
+                     f"{100 * summary['invalid_share']:.3g} % of the runs that succeeded.\n")
+    lines.append("Sensitivity (Spearman's rank correlation of each parameter with each output):\n")
+    lines.append("| parameter | " + " | ".join(n for n, _, _ in MC_METRICS) + " |\n|" + "---|" * (1 + len(MC_METRICS))
+                 + "\n" + "\n".join(f"| {p} | " + " | ".join(f"{r[n]:+.3f}" for n, _, _ in MC_METRICS) + " |"
+                                    for p, r in rho.items()) + "\n")
+    return "\n".join(lines)
+
+
+def run_montecarlo(args):
+    """The study; returns (exit status, summary dict)."""
+    fmu = Path(args.fmu or qs.default_fmu())
+    plan = qs.plan_for(fmu)
+    if not args.param:
+        raise UsageError("give at least one --param NAME=normal:MEAN:SD or NAME=uniform:LOW:HIGH")
+    if not args.samples >= 1:
+        raise UsageError(f"--samples must be >= 1, not {args.samples}")
+    dists = [parse_distribution(t, plan) for t in args.param]
+    if len({d.name for d in dists}) < len(dists):
+        raise UsageError("--param: a parameter is given twice")
+    fixed = {}
+    for item in args.set or []:
+        if "=" not in item:
+            raise UsageError(f"--set {item!r}: NAME=VALUE")
+        name, text = (s.strip() for s in item.split("=", 1))
+        if name not in plan.settable:
+            raise UsageError(f"--set {name}: not a parameter of the FMU")
+        fixed[name] = _number(text, f"--set {name}")
+    if {d.name for d in dists} & set(fixed):
+        raise UsageError("a parameter both varied (--param) and held (--set)")
+    table, derived = mc_table(dists, fixed, args.samples, args.seed, plan)
+    outputs = [o for o in MC_OUTPUTS if plan.has(o)]
+    stats = {}
+    started = time.perf_counter()
+    res = qs.run_sweep(table, fmu, outputs=outputs, stats=stats, **sweep_kwargs(args))
+    wall = time.perf_counter() - started
+    if "F_base_max" in res.columns:
+        res["F_base_peak"] = np.maximum(res["F_base_max"].abs(), res["F_base_min"].abs())
+    samples = table[[d.name for d in dists if d.name not in DERIVED]]
+    for name in derived.columns:
+        samples = samples.assign(**{name: derived[name].to_numpy()})
+        res[name] = derived[name].to_numpy()
+    summary = mc_summary(res)
+    rho = sensitivities(samples, res)
+    tol = args.tolerance if args.tolerance is not None else plan.default_tolerance
+    summary.update(wall_s=wall, sweep_wall_s=stats["wall_s"], threads=stats["threads"], seed=args.seed,
+                   distributions=[d.describe() for d in dists], sensitivity=rho, tolerance=tol)
+    out_dir = Path(args.report_dir) if args.report_dir else REPORT_DIR
+    out_dir.mkdir(parents=True, exist_ok=True)
+    text = montecarlo_text(summary, rho, dists, fixed, args.samples, args.seed, wall, stats, tol)
+    (out_dir / "montecarlo.md").write_text(text)
+    (out_dir / "montecarlo.json").write_text(json.dumps(summary, indent=1) + "\n")
+    if not args.no_plots:
+        plot_montecarlo(res, summary, rho, out_dir / "montecarlo_hist.png", out_dir / "montecarlo_sensitivity.png")
+    if args.out:
+        qs.write_table(res, args.out)
+    print(text.split("Sensitivity")[0].rstrip())
+    print(f"wrote {out_dir / 'montecarlo.md'}, .json" + ("" if args.no_plots else ", _hist.png, _sensitivity.png")
+          + (f" and {args.out}" if args.out else ""))
+    return 0, summary
+
+
+def cmd_montecarlo(args):
+    return run_montecarlo(args)[0]
+
+
+# ---------------------------------------------------------------------------
+# optimize: differential evolution within the design's bounds
+# ---------------------------------------------------------------------------
+
+def violations(res, q):
+    """Per row, how far it is from feasible (0: feasible): the stroke overshoot over
+    the limit (relative), the rebound's, 1 for leaving the valid range, 1 for an end
+    stop contact (with --end-stops), 10 for a failed run."""
+    ok = (res["status"] == "ok").to_numpy()
+    x_max = res["x_max"].to_numpy(dtype=float, na_value=np.nan)
+    v = np.where(ok, np.maximum(0.0, np.nan_to_num(x_max) - q.stroke_limit) / q.stroke_limit, 10.0)
+    if q.rebound_limit is not None:
+        x_min = res["x_min"].to_numpy(dtype=float, na_value=np.nan)
+        v += np.where(ok, np.maximum(0.0, q.rebound_limit - np.nan_to_num(x_min)) / abs(q.rebound_limit), 0.0)
+    valid, _ = validity(res, q.plan)
+    v += np.where(ok & (valid == False).fillna(False).to_numpy(dtype=bool), 1.0, 0.0)  # noqa: E712
+    if q.args.end_stops:
+        v += np.where(ok & (res["stop_contacts"].fillna(0).to_numpy() > 0), 1.0, 0.0)
+    return v
+
+
+class DesignEvaluator:
+    """Worst-case objective and constraint violation of designs (b0, x_star[, c_v]),
+    each over every impact case, in one batch per call."""
+
+    def __init__(self, q, runner, names):
+        self.q, self.runner, self.names = q, runner, names
+        self.runs = 0
+
+    def table(self, designs):
+        import pandas as pd
+
+        rows = []
+        for d in designs:
+            values = dict(zip(self.names, (float(x) for x in d)))
+            for name in ("b0", "x_star", "c_v"):  # those not optimised: their one grid value
+                values.setdefault(name, float(self.q.grid[name][0]))
+            for _, settings in self.q.cases:
+                rows.append(dict(self.q.fixed, **values, **settings, stop_time=self.q.stop_time))
+        return pd.DataFrame(rows)
+
+    def __call__(self, designs):
+        """designs: S x d. Returns (worst objective S, total violation S, result rows)."""
+        res = qs.run_local(self.table(designs), runner=self.runner, tolerance=self.q.args.tolerance)
+        self.runs += len(res)
+        n_cases = len(self.q.cases)
+        if self.q.objective_column == "F_base_peak":
+            res["F_base_peak"] = np.maximum(res["F_base_max"].abs(), res["F_base_min"].abs())
+        elif self.q.objective_column == "residual":
+            moving = ~res["stuck"].fillna(False).astype(bool)
+            res["residual"] = res["x_offset"].abs() + res["residual_amplitude"].where(moving, 0.0)
+        obj = pd_numeric(res[self.q.objective_column]).reshape(-1, n_cases)
+        viol = violations(res, self.q).reshape(-1, n_cases)
+        return np.nanmax(np.where(np.isnan(obj), -np.inf, obj), axis=1), viol.sum(axis=1), res
+
+
+def pd_numeric(col):
+    import pandas as pd
+
+    return pd.to_numeric(col, errors="coerce").to_numpy(dtype=float, na_value=np.nan)
+
+
+def run_optimize(args):
+    """Differential evolution over the design's box, and the grid's optimum of the same
+    question; returns (exit status, summary)."""
+    import pandas as pd
+    from scipy.optimize import differential_evolution
+
+    fmu = Path(args.fmu or qs.default_fmu())
+    plan = qs.plan_for(fmu)
+    q = Question(args, plan)
+    if args.backend == "native":
+        import qzs_batch
+
+        runner = qzs_batch.BatchRunner(fmu, library=args.batch_lib)
+    else:
+        runner = qs.FmuRunner(fmu)
+    names = [n for n in ("b0", "x_star", "c_v") if len(q.grid[n]) > 1 and q.grid[n].max() > q.grid[n].min()]
+    if not names:
+        raise UsageError("nothing to optimise: give ranges with MAX > MIN (--b0, --x-star, --c-v)")
+    bounds = [(float(q.grid[n].min()), float(q.grid[n].max())) for n in names]
+    ev = DesignEvaluator(q, runner, names)
+    base = [[q.base[n] if n in q.base else q.grid[n][0] for n in names]]
+    scale, _, _ = ev(np.array(base))
+    scale = float(scale[0]) if np.isfinite(scale[0]) and scale[0] > 0 else 1.0
+
+    def penalised(x):  # x: d x S (vectorized)
+        obj, viol, _ = ev(np.atleast_2d(x.T))
+        obj = np.where(np.isfinite(obj), obj, 0.0)
+        return obj + args.penalty * scale * viol
+
+    started = time.perf_counter()
+    de = differential_evolution(penalised, bounds, vectorized=True, updating="deferred", seed=args.seed,
+                                maxiter=args.maxiter, popsize=args.popsize, tol=1e-8, polish=False)
+    de_wall = time.perf_counter() - started
+    de_runs = ev.runs
+    obj, viol, rows = ev(np.array([de.x]))
+    # Checked by the rules of `design` (evaluate_rows), not by the penalty alone.
+    rows = qs.with_missing_columns(rows, plan)
+    rows.insert(0, "case", [c["case"] for c, _ in q.cases])
+    rows.insert(0, "design", 0)
+    rows = evaluate_rows(rows, q)
+    de_feasible = bool(rows["feasible"].all())
+    de_reasons = "; ".join(sorted({r for t in rows["infeasible_reason"] for r in t.split("; ") if r}))
+    on_bound = [f"{n} = {x:.5g} is at the {'lower' if abs(x - lo) <= 1e-6 * (hi - lo) else 'upper'} bound"
+                for n, x, (lo, hi) in zip(names, de.x, bounds)
+                if min(abs(x - lo), abs(x - hi)) <= 1e-6 * (hi - lo)]
+
+    # The grid of `design` for the same question, through the same runner.
+    started = time.perf_counter()
+    scen, meta = q.tables()
+    res = qs.run_local(scen, runner=runner, tolerance=args.tolerance)
+    grid_wall = time.perf_counter() - started
+    res = qs.with_missing_columns(res, plan)
+    res = pd.concat([meta.reset_index(drop=True), res.reset_index(drop=True)], axis=1)
+    designs = per_design(evaluate_rows(res, q), q)
+    best = best_design(designs)
+    _, unit, label, _ = OBJECTIVES[args.objective]
+    de_point = dict(zip(names, (float(x) for x in de.x)))
+    summary = dict(objective=args.objective, unit=unit, names=names, bounds=bounds,
+                   de=dict(**de_point, worst_case=float(obj[0]), feasible=de_feasible, violation=float(viol[0]),
+                           infeasible_reason=de_reasons, on_bound=on_bound,
+                           generations=int(de.nit), runs=de_runs, wall_s=de_wall, message=str(de.message)),
+                   grid=None if best is None else dict(b0=float(best["b0"]), x_star=float(best["x_star"]),
+                                                       c_v=float(best["c_v"]), worst_case=float(best["objective"]),
+                                                       designs=len(designs), runs=len(res), wall_s=grid_wall))
+    lines = [f"# Optimisation (examples/sweep_dask.py optimize)\n", question_text(q) + "\n",
+             f"Differential evolution (scipy, seed {args.seed}, population {args.popsize} x {len(names)}, "
+             f"at most {args.maxiter} generations, penalty {args.penalty:g} x {scale:.4g} {unit} per unit of "
+             f"constraint violation) over " + ", ".join(f"{n} in [{lo:.4g}, {hi:.4g}]" for n, (lo, hi) in
+                                                      zip(names, bounds)) + ".\n",
+             "| | " + " | ".join(names) + f" | worst-case {args.objective}, {unit} | feasible | runs | wall, s |",
+             "|---|" + "---|" * (len(names) + 4)]
+    lines.append("| differential evolution | " + " | ".join(f"{de_point[n]:.5g}" for n in names)
+                 + f" | {obj[0]:.5g} | {'yes' if de_feasible else 'no: ' + de_reasons} | {de_runs} | {de_wall:.2f} |")
+    if best is not None:
+        lines.append(f"| grid of `design` ({len(designs)} designs) | " + " | ".join(f"{best[n]:.5g}" for n in names)
+                     + f" | {best['objective']:.5g} | yes | {len(res)} | {grid_wall:.2f} |")
+        diff = 100.0 * (obj[0] - best["objective"]) / best["objective"]
+        lines.append(f"\nDifferential evolution's optimum is {abs(diff):.2f} % "
+                     + ("lower" if diff < 0 else "higher") + " than the grid's" + ("" if de_feasible else
+                                                                                 " but NOT feasible") + ".\n")
+        summary["de_vs_grid_percent"] = diff
+    else:
+        lines.append("| grid of `design` | no feasible design | | | | |\n")
+    if on_bound:
+        lines.append("**On the bound**: " + "; ".join(on_bound) + ". The optimum may lie beyond it: widen the "
+                     "range there.\n")
+    text = "\n".join(lines) + "\n"
+    out_dir = Path(args.report_dir) if args.report_dir else REPORT_DIR
+    out_dir.mkdir(parents=True, exist_ok=True)
+    (out_dir / "optimize.md").write_text(text)
+    (out_dir / "optimize.json").write_text(json.dumps(summary, indent=1) + "\n")
+    print(text.rstrip())
+    print(f"wrote {out_dir / 'optimize.md'}, .json")
+    return (0 if de_feasible else EXIT_NO_FEASIBLE), summary
+
+
+def cmd_optimize(args):
+    return run_optimize(args)[0]
+
+
+# ---------------------------------------------------------------------------
 # bench
 # ---------------------------------------------------------------------------
 
@@ -835,25 +1313,78 @@ def bench_table(smoke):
     return pd.DataFrame(rows)
 
 
+BENCH_TOLERANCES = (1e-6, 1e-8)
+# The Monte Carlo of the benchmark: the paper's design with the README recipe's
+# tolerances (2 % on b0, 1 mm on x_star, 3 kg on the payload, the impact energy
+# uniform between 1800 and 2200 J).
+BENCH_MC = ("b0=normal:3366.69:67", "x_star=normal:0.35:0.001", "m=normal:142.85:3", "energy=uniform:1800:2200")
+
+
+def native_sweep(binary, tolerance, smoke):
+    """Runs examples/sweep.rs's binary at `tolerance`; its JSON (scenarios/s on 1 and
+    2 threads), or None without the binary."""
+    import subprocess
+
+    if binary is None or not Path(binary).exists():
+        return None
+    argv = [str(Path(binary).resolve()), "--tolerance", repr(tolerance)] + (["--smoke"] if smoke else [])
+    text = subprocess.run(argv, check=True, capture_output=True, text=True, cwd=qs.REPO_ROOT).stdout
+    return json.loads(text.strip().splitlines()[-1])
+
+
+def timed_sweeps(table, fmu, client, addrs, tol, backend, repeats):
+    """Median wall time of `repeats` sweeps on 1 and on 2 workers; the last result."""
+    walls, res = {1: [], 2: []}, None
+    for _ in range(repeats):
+        for k in (1, 2):
+            st = {}
+            res = qs.run_sweep(table, fmu, client=client, tolerance=tol, progress=False, workers=addrs[:k],
+                               stats=st, backend=backend)
+            walls[k].append(st["wall_s"])
+    return {k: statistics.median(w) for k, w in walls.items()}, res
+
+
+def bench_montecarlo(fmu, client, addrs, n, seed, workers):
+    """The benchmark's Monte Carlo of n samples on the first `workers` workers: wall
+    time (sampling, the sweep, the quantiles; the cluster is up) and the summary."""
+    plan = qs.plan_for(fmu)
+    dists = [parse_distribution(t, plan) for t in BENCH_MC]
+    t0 = time.perf_counter()
+    table, derived = mc_table(dists, {}, n, seed, plan)
+    res = qs.run_sweep(table, fmu, client=client, outputs=[o for o in MC_OUTPUTS if plan.has(o)],
+                       workers=addrs[:workers], progress=False)
+    res["F_base_peak"] = np.maximum(res["F_base_max"].abs(), res["F_base_min"].abs())
+    summary = mc_summary(res)
+    wall = time.perf_counter() - t0
+    summary.pop("sensitivity", None)
+    return dict(wall_s=wall, workers=workers, seed=seed, tolerance=plan.default_tolerance, **summary)
+
+
 def cmd_bench(args):
+    import os
+
     from distributed import Client
 
     smoke = args.smoke
     table = bench_table(smoke)
     n = len(table)
-    tol = 1e-6
     repeats = 1 if smoke else 3
     fmu = Path(args.fmu or qs.default_fmu())
+    binary = os.environ.get("QZS_NATIVE_SWEEP") or qs.REPO_ROOT / "target" / "release" / "examples" / "sweep"
+    us = lambda s: s / n * 1e6  # noqa: E731
+    rate = lambda wall: dict(wall_s=wall, us_per_scenario=us(wall), scenarios_per_s=n / wall)  # noqa: E731
 
-    # The direct loop: one instance in this process, no Dask.
+    # The direct fmpy loop (the baseline): one instance in this process, no Dask.
     runner = qs.FmuRunner(fmu)
-    qs.run_local(table.iloc[:20], runner=runner, tolerance=tol)  # warm-up
-    direct_walls, local = [], None
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        local = qs.run_local(table, runner=runner, tolerance=tol)
-        direct_walls.append(time.perf_counter() - t0)
-    direct = statistics.median(direct_walls)
+    qs.run_local(table.iloc[:20], runner=runner, tolerance=BENCH_TOLERANCES[0])  # warm-up
+    direct = {}
+    for tol in BENCH_TOLERANCES:
+        walls = []
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            local = qs.run_local(table, runner=runner, tolerance=tol)
+            walls.append(time.perf_counter() - t0)
+        direct[tol] = (statistics.median(walls), local)
 
     t_start = time.perf_counter()
     cluster = qs.local_cluster(n_workers=2, threads_per_worker=1, processes=True)
@@ -861,41 +1392,40 @@ def cmd_bench(args):
     client.wait_for_workers(2)
     startup = time.perf_counter() - t_start
     addrs = sorted(client.scheduler_info()["workers"])
+    out = dict(smoke=smoke, scenarios=n, repeats=repeats, cluster_startup_s=startup, tolerances={})
     try:
-        # Warm-up: every worker extracts and instantiates the FMU once.
-        qs.run_sweep(table.iloc[:40], fmu, client=client, tolerance=tol, progress=False, batch_size=5)
-        walls = {1: [], 2: []}
-        same = True
-        for _ in range(repeats):
-            for k, workers in ((1, addrs[:1]), (2, addrs)):
-                st = {}
-                res = qs.run_sweep(table, fmu, client=client, tolerance=tol, progress=False, workers=workers,
-                                   stats=st)
-                walls[k].append(st["wall_s"])
-                same &= bool(res.drop(columns=["error"]).equals(local.drop(columns=["error"])))
-        ok = int((res["status"] == "ok").sum())
+        # Warm-up: every worker extracts the FMU and loads it, for both backends.
+        for backend in qs.BACKENDS:
+            qs.run_sweep(table.iloc[:40], fmu, client=client, tolerance=BENCH_TOLERANCES[0], progress=False,
+                         batch_size=5, backend=backend)
+        for tol in BENCH_TOLERANCES:
+            nat = native_sweep(binary, tol, smoke)
+            d_walls, res = timed_sweeps(table, fmu, client, addrs, tol, "native", repeats)
+            local = direct[tol][1]
+            entry = dict(native=nat, direct_fmpy=rate(direct[tol][0]),
+                         dask_native_1=rate(d_walls[1]), dask_native_2=rate(d_walls[2]),
+                         ok=int((res["status"] == "ok").sum()),
+                         dask_native_equals_fmpy=bool(res.drop(columns=["error"]).equals(local.drop(columns=["error"]))))
+            if tol == BENCH_TOLERANCES[0]:
+                f_walls, fres = timed_sweeps(table, fmu, client, addrs, tol, "fmpy", repeats)
+                entry.update(dask_fmpy_1=rate(f_walls[1]), dask_fmpy_2=rate(f_walls[2]),
+                             dask_fmpy_equals_fmpy=bool(fres.drop(columns=["error"]).equals(
+                                 local.drop(columns=["error"]))))
+            if nat:
+                entry["per_core_ratio_1"] = entry["dask_native_1"]["scenarios_per_s"] / nat["scenarios_per_s_1_thread"]
+                entry["per_core_ratio_2"] = entry["dask_native_2"]["scenarios_per_s"] / nat["scenarios_per_s"]
+            out["tolerances"][f"{tol:g}"] = entry
+        # The Monte Carlo: N samples on 2 workers and on 1, and N/10 (another seed)
+        # for the quantiles' convergence.
+        n_mc = 4000 if smoke else 1_000_000
+        mc2 = bench_montecarlo(fmu, client, addrs, n_mc, 0, 2)
+        mc1 = bench_montecarlo(fmu, client, addrs, n_mc, 0, 1)
+        mc_small = bench_montecarlo(fmu, client, addrs, n_mc // 10, 1, 2)
+        out["montecarlo"] = dict(samples=n_mc, distributions=list(BENCH_MC), workers_2=mc2, workers_1=mc1,
+                                 scaling_1_to_2=mc1["wall_s"] / mc2["wall_s"], tenth=mc_small)
     finally:
         client.close()
         cluster.close()
-    w1, w2 = statistics.median(walls[1]), statistics.median(walls[2])
-
-    native = None
-    sweep_json = qs.REPO_ROOT / "target" / "report" / "bench" / "sweep.json"
-    if sweep_json.exists():
-        native = json.loads(sweep_json.read_text())
-    us = lambda s: s / n * 1e6  # noqa: E731
-    out = dict(smoke=smoke, scenarios=n, tolerance=tol, repeats=repeats, ok=ok,
-               cluster_startup_s=startup,
-               direct=dict(wall_s=direct, us_per_scenario=us(direct), scenarios_per_s=n / direct),
-               dask_1=dict(wall_s=w1, us_per_scenario=us(w1), scenarios_per_s=n / w1),
-               dask_2=dict(wall_s=w2, us_per_scenario=us(w2), scenarios_per_s=n / w2),
-               dask_equals_direct=same,
-               native_us_per_scenario_1_thread=native.get("us_per_scenario_1_thread") if native else None,
-               native_scenarios_per_s_2_threads=native.get("scenarios_per_s") if native else None,
-               native_scenarios=native.get("scenarios") if native else None)
-    if native:
-        nat = native["us_per_scenario_1_thread"]
-        out["overhead_us_per_scenario"] = dict(direct=us(direct) - nat, dask_1=us(w1) - nat)
     bench_dir = qs.REPO_ROOT / "target" / "report" / "bench"
     bench_dir.mkdir(parents=True, exist_ok=True)
     (bench_dir / "sweep_dask.json").write_text(json.dumps(out, indent=1, sort_keys=True) + "\n")
@@ -918,7 +1448,15 @@ def _common(p):
                    help="LocalCluster workers as threads of this process instead of processes "
                         "(default: off, worker processes); starts faster, suits small sweeps")
     p.add_argument("--batch-size", type=int, default=None, metavar="N",
-                   help="scenarios per Dask task (default: about 8 tasks per worker thread, at most 500)")
+                   help="scenarios per Dask task (default: native, about 4 tasks per worker thread, at most 20000; "
+                        "fmpy, about 8 tasks per worker thread, at most 500)")
+    p.add_argument("--backend", choices=qs.BACKENDS, default="native",
+                   help="how each task runs its scenarios: native, one call of the batch runner over the FMU's C "
+                        "API per task (examples/qzs_batch.py, batch/); fmpy, an fmpy FMU2Slave per worker, row by "
+                        "row (the baseline; the same results, bit for bit) (default: native)")
+    p.add_argument("--batch-lib", default=None, metavar="PATH",
+                   help="the batch runner's library for --backend native, shipped to the workers (default: "
+                        "$QZS_BATCH_LIB if set, else target/release/libqzs_batch.so, built with cargo if missing)")
     p.add_argument("--tolerance", type=float, default=None, metavar="TOL",
                    help="relative tolerance of the FMU's integrator, unless a row has its own "
                         "(default: the FMU's DefaultExperiment, 1e-8)")
@@ -927,39 +1465,8 @@ def _common(p):
     p.add_argument("--no-progress", action="store_true", help="no progress bar (default: only on a terminal)")
 
 
-class _Formatter(argparse.RawDescriptionHelpFormatter):
-    pass
-
-
-def build_parser():
-    ap = argparse.ArgumentParser(prog="sweep_dask.py", description=__doc__.split("\n\n")[0],
-                                 formatter_class=_Formatter,
-                                 epilog="Each subcommand has its own --help. Documentation: the module docstring "
-                                        "of examples/sweep_dask.py.")
-    sub = ap.add_subparsers(dest="cmd", required=True, metavar="{run,design,bench}")
-
-    p = sub.add_parser("run", help="a scenario table in, the result table out (optionally a plot)",
-                       formatter_class=_Formatter, description=__doc__.split("run\n---\n")[1].split("design\n---")[0])
-    p.add_argument("scenarios", metavar="SCENARIOS",
-                   help="scenario table, .csv or .parquet: columns are FMU parameters or a_base, plus scenario, "
-                        "stop_time (s), tolerance, pulse_peak (m/s2, signed, + down), pulse_duration (s)")
-    p.add_argument("out", metavar="OUT", help="result table to write, .csv or .parquet (by the suffix)")
-    _common(p)
-    p.add_argument("--stop-time", type=float, default=None, metavar="S",
-                   help="stop time of a row without its own stop_time, s (default: the FMU's DefaultExperiment, 2 s)")
-    p.add_argument("--plot", nargs="?", const="summary", default=None, metavar="X:Y[,X:Y...]",
-                   help="also write a plot: without a value (or 'summary') a summary (x_max, x_min, a_body_peak, "
-                        "x_offset against the first varying scenario column); with X:Y pairs one panel of column "
-                        "Y against column X each ('row' = row number). Rows out of the valid range are red "
-                        "crosses. Put a bare --plot after SCENARIOS OUT, or it takes SCENARIOS as its value "
-                        "(default: no plot)")
-    p.add_argument("--plot-file", default=None, metavar="PATH",
-                   help="where --plot writes the PNG (default: OUT with the suffix .png)")
-
-    p = sub.add_parser("design", help="the user's design question: best friction design for a payload, "
-                                      "impact cases and a stroke limit",
-                       formatter_class=_Formatter,
-                       description=__doc__.split("design\n------\n")[1].split("bench\n-----")[0])
+def _question_options(p):
+    """The options of the design question, shared by design and optimize."""
     p.add_argument("--mass", type=float, default=PAPER_MASS, metavar="KG",
                    help=f"payload mass m, kg (default: {PAPER_MASS}, the paper's)")
     p.add_argument("--g", type=float, default=G_PAPER, metavar="M_S2",
@@ -1012,14 +1519,95 @@ def build_parser():
                    help="length of every run, s; the end state (x, stuck, x_offset, residual_amplitude, ...) "
                         "is read there (default: the FMU's DefaultExperiment 2 s times sqrt(lambda), the "
                         "scaled design's time scale, plus the longest shock)")
+
+
+class _Formatter(argparse.RawDescriptionHelpFormatter):
+    pass
+
+
+def build_parser():
+    ap = argparse.ArgumentParser(prog="sweep_dask.py", description=__doc__.split("\n\n")[0],
+                                 formatter_class=_Formatter,
+                                 epilog="Each subcommand has its own --help. Documentation: the module docstring "
+                                        "of examples/sweep_dask.py.")
+    sub = ap.add_subparsers(dest="cmd", required=True, metavar="{run,design,montecarlo,optimize,bench}")
+
+    p = sub.add_parser("run", help="a scenario table in, the result table out (optionally a plot)",
+                       formatter_class=_Formatter, description=__doc__.split("run\n---\n")[1].split("design\n---")[0])
+    p.add_argument("scenarios", metavar="SCENARIOS",
+                   help="scenario table, .csv or .parquet: columns are FMU parameters or a_base, plus scenario, "
+                        "stop_time (s), tolerance, pulse_peak (m/s2, signed, + down), pulse_duration (s)")
+    p.add_argument("out", metavar="OUT", help="result table to write, .csv or .parquet (by the suffix)")
+    _common(p)
+    p.add_argument("--stop-time", type=float, default=None, metavar="S",
+                   help="stop time of a row without its own stop_time, s (default: the FMU's DefaultExperiment, 2 s)")
+    p.add_argument("--plot", nargs="?", const="summary", default=None, metavar="X:Y[,X:Y...]",
+                   help="also write a plot: without a value (or 'summary') a summary (x_max, x_min, a_body_peak, "
+                        "x_offset against the first varying scenario column); with X:Y pairs one panel of column "
+                        "Y against column X each ('row' = row number). Rows out of the valid range are red "
+                        "crosses. Put a bare --plot after SCENARIOS OUT, or it takes SCENARIOS as its value "
+                        "(default: no plot)")
+    p.add_argument("--plot-file", default=None, metavar="PATH",
+                   help="where --plot writes the PNG (default: OUT with the suffix .png)")
+
+    p = sub.add_parser("design", help="the user's design question: best friction design for a payload, "
+                                      "impact cases and a stroke limit",
+                       formatter_class=_Formatter,
+                       description=__doc__.split("design\n------\n")[1].split("montecarlo\n----------")[0])
+    _question_options(p)
     p.add_argument("--report-dir", default=None, metavar="DIR",
                    help="where sweep_design_study.csv, .md and .png go (default: target/report)")
+    _common(p)
+
+    p = sub.add_parser("montecarlo", help="robustness: distributions of parameters in, quantiles of peak "
+                                          "acceleration, stroke and base force out",
+                       formatter_class=_Formatter,
+                       description=__doc__.split("montecarlo\n----------\n")[1].split("optimize\n--------")[0])
+    p.add_argument("--param", action="append", default=None, metavar="NAME=DIST:A:B",
+                   help="a parameter's distribution: NAME=normal:MEAN:SD or NAME=uniform:LOW:HIGH, NAME an FMU "
+                        "Real parameter or energy (J; v_start = sqrt(2 energy / m)) or drop_height (m; "
+                        "v_start = sqrt(2 g H)); repeatable (default: none, at least one is needed)")
+    p.add_argument("--samples", "-n", type=int, default=10000, metavar="N",
+                   help="number of samples (default: 10000)")
+    p.add_argument("--seed", type=int, default=0, metavar="S",
+                   help="seed of the samples; each parameter draws from its own stream of (S, its name) "
+                        "(default: 0)")
+    p.add_argument("--set", action="append", default=None, metavar="NAME=VALUE",
+                   help="hold an FMU parameter at VALUE in every sample, e.g. --set friction_model=1; repeatable "
+                        "(default: none, the FMU's start values)")
+    p.add_argument("--stop-time", type=float, default=None, metavar="S",
+                   help="length of every run, s (default: the FMU's DefaultExperiment, 2 s)")
+    p.add_argument("--out", default=None, metavar="PATH",
+                   help="also write every sample and its outputs, .csv or .parquet (default: not written)")
+    p.add_argument("--no-plots", action="store_true",
+                   help="skip the histograms and the sensitivity plot (default: off, they are drawn)")
+    p.add_argument("--report-dir", default=None, metavar="DIR",
+                   help="where montecarlo.md, .json, _hist.png and _sensitivity.png go (default: target/report)")
+    _common(p)
+
+    p = sub.add_parser("optimize", help="the design question by differential evolution within the bounds, "
+                                        "against the grid's optimum",
+                       formatter_class=_Formatter,
+                       description=__doc__.split("optimize\n--------\n")[1].split("bench\n-----")[0])
+    _question_options(p)
+    p.add_argument("--maxiter", type=int, default=60, metavar="N",
+                   help="generations of differential evolution at most (default: 60)")
+    p.add_argument("--popsize", type=int, default=15, metavar="N",
+                   help="population per optimised parameter (scipy's popsize) (default: 15)")
+    p.add_argument("--seed", type=int, default=1, metavar="S", help="seed of differential evolution (default: 1)")
+    p.add_argument("--penalty", type=float, default=100.0, metavar="W",
+                   help="penalty per unit of constraint violation, in units of the scaled paper design's "
+                        "objective: violation = relative stroke (and rebound) overshoot, + 1 per case out of the "
+                        "valid range or touching a stop, + 10 per failed run (default: 100)")
+    p.add_argument("--report-dir", default=None, metavar="DIR",
+                   help="where optimize.md and .json go (default: target/report)")
     _common(p)
 
     p = sub.add_parser("bench", help="throughput on 1 and 2 local workers vs the direct loop",
                        formatter_class=_Formatter, description=__doc__.split("bench\n-----\n")[1].split("\n\n")[0])
     p.add_argument("--smoke", action="store_true",
-                   help="a small grid of 200 scenarios, one repeat (default: 10000 scenarios, 3 repeats)")
+                   help="a small grid of 200 scenarios, one repeat, a Monte Carlo of 4000 samples (default: 10000 "
+                        "scenarios, 3 repeats, 10^6 samples)")
     p.add_argument("--fmu", default=None, metavar="PATH",
                    help="the FMU (default: $QZS_FMU if set, else target/fmu/QzsIsolator.fmu)")
     return ap
@@ -1033,6 +1621,10 @@ def main(argv=None):
             return cmd_run(args) or 0
         if args.cmd == "design":
             return cmd_design(args)
+        if args.cmd == "montecarlo":
+            return cmd_montecarlo(args)
+        if args.cmd == "optimize":
+            return cmd_optimize(args)
         return cmd_bench(args) or 0
     except UsageError as e:  # the question cannot be asked of this FMU, or a bad range
         ap.exit(2, f"sweep_dask.py {args.cmd}: error: {e}\n")

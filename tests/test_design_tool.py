@@ -218,7 +218,7 @@ def test_no_feasible_design_exits_with_status_3(fmu_copy, tmp_path):
 def test_every_option_of_every_subcommand_has_help():
     parser = sd.build_parser()
     subparsers = [a for a in parser._actions if isinstance(a, argparse._SubParsersAction)][0]
-    assert set(subparsers.choices) == {"run", "design", "bench"}
+    assert set(subparsers.choices) == {"run", "design", "montecarlo", "optimize", "bench"}
     for name, sub in subparsers.choices.items():
         text = " ".join(sub.format_help().split())
         for action in sub._actions:

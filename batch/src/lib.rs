@@ -89,8 +89,9 @@ pub struct QzsBatchSpec {
     /// the call that failed; -1 a value that is not a 32-bit integer; -2 no instance
     /// (instantiating again after a failure failed).
     pub status: *mut i32,
-    /// Out: n_rows message slots of message_len bytes, NUL-terminated: empty for a
-    /// row that ran, else the failure and the FMU's log messages of the row.
+    /// Out: n_rows message slots of message_len bytes: for a failed row, the failure
+    /// and the FMU's log messages of the row, NUL-terminated (cut to fit, ending in
+    /// "..."); the slot of a row that ran is not written.
     pub messages: *mut c_char,
     pub message_len: usize,
 }

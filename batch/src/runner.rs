@@ -82,8 +82,9 @@ pub struct Pulse<'a> {
 }
 
 /// Where the results go: n_rows x outputs values (NaN for a failed row), a status per
-/// row and a message slot of `message_len` bytes per row (NUL-terminated, empty for a
-/// row that ran).
+/// row and a message slot of `message_len` bytes per row (NUL-terminated for a failed
+/// row; the slot of a row that ran is not written, so that a caller's buffer for a
+/// large batch costs no memory where no row fails).
 pub struct Results<'a> {
     pub outputs: &'a mut [f64],
     pub status: &'a mut [i32],
@@ -193,7 +194,6 @@ pub fn run(api: &Api, batch: &Batch, results: &mut Results) -> Result<(), String
             Ok(()) => {
                 slot.copy_from_slice(&out);
                 results.status[row] = ROW_OK;
-                write_message(results, row, "");
             }
             Err(failure) => {
                 slot.fill(f64::NAN);
