@@ -137,50 +137,96 @@ def peers_section(peers):
     return "".join(L)
 
 
-def dask_section(d, native):
-    """The Dask sweep tool's throughput (examples/sweep_dask.py bench)."""
+def dask_section(d, native=None):
+    """The Dask sweep tool's throughput and the Monte Carlo (examples/sweep_dask.py bench)."""
     us = lambda v: f"{v:,.1f}"  # noqa: E731
-    L = ["\n## Sweeps on Dask (`examples/sweep_dask.py`, `examples/qzs_sweep.py`)\n\n"]
+    per_s = lambda v: f"{v:,.0f}"  # noqa: E731
+    tols = d["tolerances"]
+    first = next(iter(tols.values()))
+    L = ["\n## Sweeps on Dask (`examples/sweep_dask.py`, `examples/qzs_sweep.py`, `examples/qzs_batch.py`)\n\n"]
     L.append(
-        f"The sweep tool (README, \"Sweeps on Dask\") on the native sweep's {d['scenarios']} scenarios "
-        f"(tolerance {d['tolerance']:.0e}): through fmpy, one FMU2Slave per worker, instantiated once, and "
-        "per scenario fmi2Reset, the fmi2SetReal of v_start, b0 and x_star, setup, initialization, one "
-        "fmi2DoStep of 2 s and the outputs read back. *Direct loop*: that loop in one Python process, no "
-        "Dask. *Dask*: a LocalCluster of worker processes (1 thread each), the scenarios in batches (about 8 "
-        "tasks per worker, at most 500 scenarios each), the FMU's bytes scattered to the workers once per "
-        "sweep, the result table gathered; the 1-worker figure pins every task to one worker of the same "
-        f"cluster. Medians of {d['repeats']} sweeps, after a warm-up that loads the FMU on every worker "
-        f"(starting the cluster took {d['cluster_startup_s']:.1f} s, not counted). Shared machine: noisy.\n\n")
+        f"The sweep tool (README, \"Sweeps on Dask\") on the native sweep's {d['scenarios']} scenarios, at "
+        f"tolerances {' and '.join(tols)}, measured side by side in one run: first the native C-API sweep "
+        "(`examples/sweep.rs`, one instance per thread; run by the bench just before the Dask sweeps at each "
+        "tolerance), then the same table on a LocalCluster of 2 worker processes (1 thread each; the "
+        "1-worker figures pin every task to one of them). *Native backend* (the default): each Dask task is "
+        "one partition of the table (about 4 per worker), run by one call of the batch runner "
+        "(`batch/`, through `examples/qzs_batch.py`): one instance per call, and per scenario fmi2Reset, the "
+        "fmi2SetReal of v_start, b0 and x_star, setup, initialization, one fmi2DoStep of 2 s and the outputs "
+        "read back, the FMU's and the batch library's bytes scattered to the workers once per sweep, the "
+        "result table gathered. *fmpy backend* (the baseline): the same calls through fmpy, row by row, "
+        "one FMU2Slave per worker, in batches of at most 500; *fmpy direct loop*: that loop in one Python "
+        f"process, no Dask. Medians of {d['repeats']} sweeps, after a warm-up that loads the FMU on every "
+        f"worker (starting the cluster took {d['cluster_startup_s']:.1f} s, not counted). *Per core vs "
+        "native*: the Dask sweep's scenarios/s over the native sweep's on as many cores (1 worker against 1 "
+        "thread, 2 against 2). Shared machine: noisy.\n\n")
     rows = []
-    nat = d.get("native_us_per_scenario_1_thread")
-    if native:
-        rows.append(["native C-API loop (`examples/sweep.rs`), 1 thread", us(native["us_per_scenario_1_thread"]),
-                     f"{native['scenarios_per_s_1_thread']:,.0f}", "-"])
-        rows.append([f"native C-API loop, {native['threads']} threads", "-", f"{native['scenarios_per_s']:,.0f}", "-"])
-    for key, name in (("direct", "fmpy direct loop, 1 process"), ("dask_1", "Dask, 1 worker"),
-                      ("dask_2", "Dask, 2 workers")):
-        r = d[key]
-        over = f"{r['us_per_scenario'] - nat:,.1f}" if nat else "-"
-        rows.append([name, us(r["us_per_scenario"]), f"{r['scenarios_per_s']:,.0f}", over])
-    L.append(bs.markdown_table(["sweep of the same scenarios", "us per scenario (wall / scenarios)",
-                                "scenarios/s", "overhead vs the native loop, us per scenario"], rows))
-    L.append(f"\nThe Dask results equal the direct loop's, row for row and bit for bit: "
-             f"{'yes' if d['dask_equals_direct'] else 'NO'} ({d['ok']} of {d['scenarios']} scenarios ok). "
-             f"2 workers / 1 worker: {d['dask_2']['scenarios_per_s'] / d['dask_1']['scenarios_per_s']:.2f}x on "
-             "this 2-core machine."
-             + (f" In the same run the native sweep gained only "
-                f"{native['scenarios_per_s'] / native['scenarios_per_s_1_thread']:.2f}x from its second thread: "
-                "the second core was busy with other work, so the 2-worker figure shows that contention, "
-                "not Dask's scaling."
-                if native and native["scenarios_per_s"] < 1.3 * native["scenarios_per_s_1_thread"] else "")
-             + (f" The fmpy path (ctypes calls, Python objects) adds {d['direct']['us_per_scenario'] - nat:,.0f} us "
-                f"per scenario to the native {nat:.1f} us; the 1-worker Dask sweep took "
-                f"{d['dask_1']['us_per_scenario'] - d['direct']['us_per_scenario']:,.0f} us more per scenario "
-                "than the direct loop (Dask's tasks, serialization and gathering, and whatever else ran on "
-                "the machine meanwhile)." if nat else "")
-             + " `fmpy.simulate_fmu`, which instantiates and frees the FMU in every call and records the outputs "
-             "at every communication step, takes milliseconds per run (side-by-side section); the tool keeps "
-             "one instance per worker and makes one fmi2DoStep per scenario.\n")
+    for tol, t in tols.items():
+        nat = t.get("native")
+        if nat:
+            rows.append([f"native C-API sweep (`examples/sweep.rs`), 1 thread", tol,
+                         us(nat["us_per_scenario_1_thread"]), per_s(nat["scenarios_per_s_1_thread"]), "-"])
+            rows.append([f"native C-API sweep, {nat['threads']} threads", tol,
+                         us(1e6 * nat["wall_s"] / nat["scenarios"]), per_s(nat["scenarios_per_s"]), "-"])
+        for key, name, ratio in (("dask_native_1", "**Dask, native backend, 1 worker**", "per_core_ratio_1"),
+                                 ("dask_native_2", "**Dask, native backend, 2 workers**", "per_core_ratio_2"),
+                                 ("direct_fmpy", "fmpy direct loop, 1 process (baseline)", None),
+                                 ("dask_fmpy_1", "Dask, fmpy backend, 1 worker", None),
+                                 ("dask_fmpy_2", "Dask, fmpy backend, 2 workers", None)):
+            if key not in t:
+                continue
+            r = t[key]
+            rel = (f"**{100 * t[ratio]:.0f} %**" if ratio and ratio in t else
+                   f"{100 * r['scenarios_per_s'] / (nat['scenarios_per_s_1_thread'] if key != 'dask_fmpy_2' else nat['scenarios_per_s']):.0f} %"
+                   if nat else "-")
+            rows.append([name, tol, us(r["us_per_scenario"]), per_s(r["scenarios_per_s"]), rel])
+    L.append(bs.markdown_table(["sweep of the same scenarios", "tolerance", "us per scenario (wall / scenarios)",
+                                "scenarios/s", "per core vs native"], rows))
+    eq = "; ".join(f"{tol}: {'yes' if t['dask_native_equals_fmpy'] else 'NO'}"
+                   + (f" (fmpy backend: {'yes' if t['dask_fmpy_equals_fmpy'] else 'NO'})"
+                      if "dask_fmpy_equals_fmpy" in t else "") for tol, t in tols.items())
+    L.append(f"\nThe native backend's result table equals the direct fmpy loop's, row for row and bit for bit "
+             f"(every column but the error text, empty here): {eq}; {first['ok']} of {d['scenarios']} "
+             "scenarios ok. (tests/test_batch_runner.py checks the same on 10^4 random scenarios over every "
+             "spring and friction model, base masses, end stops and pulses.)")
+    if "direct_fmpy" in first and first.get("native"):
+        nat = first["native"]
+        L.append(f" The fmpy path costs {first['direct_fmpy']['us_per_scenario'] - nat['us_per_scenario_1_thread']:,.0f} "
+                 f"us per scenario more than the native {nat['us_per_scenario_1_thread']:.1f} us (ctypes calls and "
+                 "Python objects per scenario); the batch runner pays them once per partition.")
+    L.append("\n")
+    mc = d.get("montecarlo")
+    if mc:
+        w2, w1, tenth = mc["workers_2"], mc["workers_1"], mc["tenth"]
+        L.append(f"\n### Monte Carlo (`examples/sweep_dask.py montecarlo`)\n\n")
+        L.append(f"{mc['samples']:,} samples of the paper's design with " + ", ".join(f"`{t}`" for t in
+                                                                                      mc["distributions"])
+                 + f" (the README recipe's tolerances), tolerance {w2['tolerance']:g}, on the native backend: "
+                 f"sampling, the sweep and the quantiles take **{w2['wall_s']:.1f} s on 2 workers**, "
+                 f"{w1['wall_s']:.1f} s on 1: {mc['scaling_1_to_2']:.2f}x from the second worker "
+                 f"({mc['samples'] / w2['wall_s']:,.0f} and {mc['samples'] / w1['wall_s']:,.0f} samples/s; the "
+                 f"cluster is up, as above). {w2['ok']:,} runs ok, {w2['failed']} failed; "
+                 f"{100 * w2['invalid_share']:.1f} % left the valid range of the tanh fit (the paper's rebound "
+                 "does, README \"Variables\").\n\n")
+        L.append(f"Convergence of the quantiles: {tenth['samples']:,} samples (another seed, independent) against "
+                 f"the {w2['samples']:,}, each with its distribution-free 95 % interval (order statistics).\n\n")
+        rows = []
+        for name in sorted(w2["metrics"], key=lambda k: ["a_body_peak", "x_max", "F_base_peak"].index(k)
+                           if k in ("a_body_peak", "x_max", "F_base_peak") else 9):
+            m = w2["metrics"][name]
+            for qname, q in sorted(m["quantiles"].items(), key=lambda kv: float(kv[0][1:])):
+                small = tenth["metrics"][name]["quantiles"][qname]
+                diff = (small["value"] - q["value"]) / q["value"] if q["value"] else float("nan")
+                inside = small["ci95"][0] <= q["value"] <= small["ci95"][1]
+                rows.append([f"{name} ({m['unit']})", qname,
+                             f"{small['value']:.5g} ({small['ci95'][0]:.5g} .. {small['ci95'][1]:.5g})",
+                             f"{q['value']:.5g} ({q['ci95'][0]:.5g} .. {q['ci95'][1]:.5g})",
+                             f"{100 * diff:+.3f} %", "yes" if inside else "no"])
+        L.append(bs.markdown_table(["output", "quantile", f"{tenth['samples']:,} samples (95 % interval)",
+                                    f"{w2['samples']:,} samples (95 % interval)", "difference",
+                                    f"{w2['samples']:,} inside the {tenth['samples']:,}'s interval"], rows))
+        L.append(f"\nShare out of the valid range: {100 * tenth['invalid_share']:.2f} % ({tenth['samples']:,}) "
+                 f"against {100 * w2['invalid_share']:.2f} % ({w2['samples']:,}).\n")
     return "".join(L)
 
 
@@ -259,7 +305,8 @@ def main():
     w("# Benchmarks\n\n")
     w("Cost per step and time to accuracy of the QzsIsolator FMU, side by side with what users would "
       "use instead (scipy's `solve_ivp`, fmpy, and in C: SUNDIALS CVODE as a Modelica tool's FMU "
-      "integrates, a fixed-step RK4 FMU), and the throughput of sweeps (native, and fmpy on Dask). "
+      "integrates, a fixed-step RK4 FMU), and the throughput of sweeps (native, and on Dask through the "
+      "batch runner and through fmpy) and of a Monte Carlo study. "
       "Written by `scripts/bench` "
       "(`examples/bench_report.py`); re-run it to refresh every figure below.\n")
     if smoke:
@@ -326,6 +373,19 @@ def main():
                      f"{sweep['scenarios_per_s']:,.0f} scenarios/s ({sweep['scenarios']} scenarios, "
                      f"{sweep['threads']} threads; 1 thread: {sweep['scenarios_per_s_1_thread']:,.0f}/s)",
                      met(sweep["scenarios_per_s"] >= 20000)])
+    if dask and "tolerances" in dask:
+        ratios = [(tol, k, t[f"per_core_ratio_{k}"]) for tol, t in dask["tolerances"].items() for k in (1, 2)
+                  if f"per_core_ratio_{k}" in t]
+        if ratios:
+            rows.append(["Dask path (native backend): per-core throughput >= 70 % of the native C-API sweep's, "
+                         "on 1 and 2 workers, at tolerance 1e-6 and 1e-8",
+                         "; ".join(f"{tol}, {k} worker{'s' if k > 1 else ''}: {100 * r:.0f} %"
+                                   for tol, k, r in ratios), met(all(r >= 0.7 for _, _, r in ratios))])
+        mc = dask.get("montecarlo")
+        if mc and mc["samples"] >= 1_000_000:
+            rows.append(["10^6-sample Monte Carlo on this 2-core machine in under 60 s",
+                         f"{mc['workers_2']['wall_s']:.1f} s on 2 workers, {mc['workers_1']['wall_s']:.1f} s on 1 "
+                         f"({mc['scaling_1_to_2']:.2f}x)", met(mc["workers_2"]["wall_s"] < 60)])
     wp_lines = []
     if wp:
         for model, levels in wp["equal_error"].items():
@@ -533,7 +593,8 @@ def main():
       "`examples/work_precision.rs`, `examples/sweep.rs` (with `examples/support/fmi_api.rs`), "
       "`examples/compare_scipy.py`, `examples/work_precision.py`, `examples/sweep_plot.py`, "
       "`benches/peers/` (the C peers) with `examples/bench_peers.py`, `examples/sweep_dask.py` "
-      "(with `examples/qzs_sweep.py`), `examples/bench_scipy.py`, `examples/bench_report.py`.\n")
+      "(with `examples/qzs_sweep.py`, `examples/qzs_batch.py` and the batch runner `batch/`), "
+      "`examples/bench_scipy.py`, `examples/bench_report.py`.\n")
     out.write_text("".join(L))
     print(f"wrote {out}")
 
