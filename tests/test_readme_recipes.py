@@ -32,10 +32,11 @@ MARK = "# new FMU"
 NEW_VARIABLES = ("end_stops", "x_stroke_max", "x_stroke_min", "k_stop", "c_stop",
                  "stop_contacts", "stroke_margin", "in_valid_range", "t_left_valid_range",
                  "t_last_stick", "residual_amplitude", "x_offset")
-RECIPES = ("drop", "shock", "coupling-force", "coupling-motion", "design-study")
-# The design study is a sweep (its tool is tested by tests/test_design_tool.py); here
-# only its command line is checked against the tool's options.
-NOT_RUN = ("design-study",)
+RECIPES = ("drop", "shock", "coupling-force", "coupling-motion", "design-study", "robustness")
+# The design study and the Monte Carlo are sweeps (their tool is tested by
+# tests/test_design_tool.py and tests/test_batch_runner.py); here only their command
+# lines are checked against the tool's options.
+NOT_RUN = ("design-study", "robustness")
 # fmpy prints the FMU's log messages as "[WARNING] ..." (or another status) lines.
 LOG_LINE = re.compile(r"^\[(OK|WARNING|DISCARD|ERROR|FATAL|PENDING)\] ")
 
@@ -102,14 +103,15 @@ def test_recipe_runs_and_prints_what_the_readme_shows(name):
         assert printed == expected
 
 
-def test_the_design_study_command_uses_the_tools_options():
-    command = blocks("recipe")["design-study"][1].strip()
-    assert command.startswith(".venv/bin/python examples/sweep_dask.py design "), command
-    run = subprocess.run([sys.executable, "examples/sweep_dask.py", "design", "--help"],
+@pytest.mark.parametrize("name, subcommand", [("design-study", "design"), ("robustness", "montecarlo")])
+def test_the_sweep_recipes_use_the_tools_options(name, subcommand):
+    command = blocks("recipe")[name][1].strip()
+    assert command.startswith(f".venv/bin/python examples/sweep_dask.py {subcommand} "), command
+    run = subprocess.run([sys.executable, "examples/sweep_dask.py", subcommand, "--help"],
                          cwd=H.REPO_ROOT, capture_output=True, text=True, timeout=120)
     assert run.returncode == 0, run.stderr
     for option in re.findall(r"(--[\w-]+)", command):
-        assert re.search(rf"\s{option}\b", run.stdout), f"design --help has no {option}"
+        assert re.search(rf"\s{option}\b", run.stdout), f"{subcommand} --help has no {option}"
 
 
 # ---------------------------------------------------------------- the variable table
