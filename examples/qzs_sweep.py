@@ -19,8 +19,12 @@ residual_amplitude, all read at the stop time), then ``status`` ("ok" or "error"
 those outputs existed simply lacks them: ``Plan.missing`` names them, and
 ``with_missing_columns`` adds them as empty (NA) columns, never as computed values.
 
-How a scenario runs: each worker thread extracts the FMU once and instantiates one
-FMU2Slave once; every scenario then is fmi2Reset (except the first), fmi2Set* of its
+Two backends run the same FMI calls and give the same table, bit for bit. "native"
+(``run_sweep``'s default): each Dask task is one partition of the table, run by one
+call of the batch runner over the FMU's C API (examples/qzs_batch.py, batch/; see
+docs/sweeps.md). "fmpy" (``run_local``'s default, the reference), described here: each
+worker thread extracts the FMU once and instantiates one FMU2Slave once; every
+scenario then is fmi2Reset (except the first), fmi2Set* of its
 values, fmi2SetupExperiment, initialization, ONE fmi2DoStep to the stop time (the FMU
 steps internally and its results do not depend on the communication step), and the
 outputs read back. A scenario that fails (an FMU call returning fmi2Error, or a value
@@ -30,8 +34,8 @@ fmpy's ``FMU2Slave.freeInstance()`` also unloads it, so the raw fmi2FreeInstance
 used instead.
 
 Entry points: ``run_local`` (this process, no Dask), ``run_sweep`` (Dask: a
-LocalCluster by default, or an existing client / a scheduler address), ``read_table``
-and ``write_table``. examples/sweep_dask.py is the command line.
+LocalCluster by default, or an existing client / a scheduler address; ``backend``),
+``read_table`` and ``write_table``. examples/sweep_dask.py is the command line.
 """
 
 from __future__ import annotations
