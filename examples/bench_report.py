@@ -509,6 +509,24 @@ def main():
 
     # --- limits ------------------------------------------------------------------------
     w("\n## What limits the missed targets\n\n")
+    if dask and "tolerances" in dask:
+        missed = [(tol, k, t) for tol, t in dask["tolerances"].items() for k in (1, 2)
+                  if t.get(f"per_core_ratio_{k}", 1.0) < 0.7]
+        if missed:
+            parts = []
+            for tol, k, t in missed:
+                nat = t["native"]
+                nat_us = nat["us_per_scenario_1_thread"] if k == 1 else 1e6 * nat["wall_s"] / nat["scenarios"]
+                parts.append(f"{tol} on {k} worker{'s' if k > 1 else ''}: {t[f'dask_native_{k}']['us_per_scenario']:.1f} "
+                             f"us per scenario of wall time against the native sweep's {nat_us:.1f} "
+                             f"({100 * t[f'per_core_ratio_{k}']:.0f} %)")
+            w("**Dask path per core.** " + "; ".join(parts) + ". The batch runner's own loop costs the same "
+              "as the native sweep's (both are the FMU's C API in a Rust loop); the difference is per task: "
+              "Dask's scheduling, the partition's and the result table's serialization, and the Python "
+              "around the call (table to arrays, arrays to a table: about 2 us per row), which a table of "
+              f"{dask['scenarios']} rows spread over a few tasks per worker does not amortise fully"
+              + (" (in smoke mode, 200 rows: nothing is amortised)" if smoke else "")
+              + ", and whatever else ran on the shared machine during the sweep.\n\n")
     if cmp and t_solver and t_capi:
         s = cmp["scipy"]["per_run_s_median"]
         nat = cmp["native"]["per_run_s_median"]
