@@ -153,7 +153,7 @@ def dask_section(d, native=None):
         "one partition of the table (about 4 per worker), run by one call of the batch runner "
         "(`batch/`, through `examples/qzs_batch.py`): one instance per call, and per scenario fmi2Reset, the "
         "fmi2SetReal of v_start, b0 and x_star, setup, initialization, one fmi2DoStep of 2 s and the outputs "
-        "read back, the FMU's and the batch library's bytes scattered to the workers once per sweep, the "
+        "read back, the FMU's and the batch library's bytes scattered to the workers once (the warm-up does it), the "
         "result table gathered. *fmpy backend* (the baseline): the same calls through fmpy, row by row, "
         "one FMU2Slave per worker, in batches of at most 500; *fmpy direct loop*: that loop in one Python "
         f"process, no Dask. Medians of {d['repeats']} sweeps, after a warm-up that loads the FMU on every "

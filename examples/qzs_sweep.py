@@ -42,6 +42,7 @@ from __future__ import annotations
 
 import atexit
 import ctypes
+import functools
 import hashlib
 import io
 import itertools
@@ -530,9 +531,35 @@ def run_local(scenarios, fmu=None, tolerance=None, stop_time=None, outputs=None,
 
 
 def plan_for(fmu, outputs=None) -> Plan:
+    """The plan of the FMU file `fmu` (read once per file version: path, size and
+    modification time)."""
+    st = Path(fmu).stat()
+    return _plan_for(str(Path(fmu).resolve()), st.st_size, st.st_mtime_ns, tuple(outputs) if outputs else None)
+
+
+@functools.lru_cache(maxsize=32)
+def _plan_for(path, size, mtime_ns, outputs):
     import fmpy
 
-    return make_plan(fmpy.read_model_description(str(fmu)), outputs)
+    return make_plan(fmpy.read_model_description(path), list(outputs) if outputs else None)
+
+
+# Blobs already scattered, per client: {client: {(digest, workers): future}}. A client's
+# workers keep the FMU's (and the batch library's) bytes for as long as it lives, so
+# a series of sweeps on one client (a benchmark, an optimiser's generations) ships them
+# once; the future is dropped with the client.
+_SCATTERED = weakref.WeakKeyDictionary()
+
+
+def scattered(client, blob, workers=None):
+    """The future of `blob` (FmuBlob or qzs_batch.LibraryBlob) on every worker of
+    `client` (or on `workers`), scattered on first use."""
+    key = (type(blob).__name__, blob.digest, tuple(sorted(workers)) if workers else None)
+    per_client = _SCATTERED.setdefault(client, {})
+    future = per_client.get(key)
+    if future is None or future.status != "finished":
+        future = per_client[key] = client.scatter(blob, broadcast=True, workers=workers, hash=False)
+    return future
 
 
 def local_cluster(n_workers=2, threads_per_worker=1, processes=True):
@@ -595,8 +622,7 @@ def run_sweep(scenarios, fmu=None, *, client=None, scheduler=None, n_workers=2, 
             if backend == "native":
                 client.upload_file(str(Path(__file__).resolve().parent / "qzs_batch.py"))
         started = time.perf_counter()
-        blob = FmuBlob.from_path(fmu)
-        blob_future = client.scatter(blob, broadcast=True, workers=workers, hash=False)
+        blob_future = scattered(client, FmuBlob.from_path(fmu), workers)
         n_threads = sum(client.nthreads(workers).values()) if workers else sum(client.nthreads().values())
         show = progress if progress is not None else _stderr_is_tty()
         bar = None
@@ -606,7 +632,7 @@ def run_sweep(scenarios, fmu=None, *, client=None, scheduler=None, n_workers=2, 
         if backend == "native":
             if batch_size is None:
                 batch_size = max(1, min(20000, math.ceil(n_rows / (4 * max(1, n_threads)))))
-            lib_future = client.scatter(lib_blob, broadcast=True, workers=workers, hash=False)
+            lib_future = scattered(client, lib_blob, workers)
             table = scenarios.reset_index(drop=True)
             starts = list(range(0, n_rows, batch_size))
             futures = {client.submit(qzs_batch.run_partition, blob_future, lib_future,
