@@ -146,17 +146,17 @@ def dask_section(d, native=None):
     L = ["\n## Sweeps on Dask (`examples/sweep_dask.py`, `examples/qzs_sweep.py`, `examples/qzs_batch.py`)\n\n"]
     L.append(
         f"The sweep tool (README, \"Sweeps on Dask\") on the native sweep's {d['scenarios']} scenarios, at "
-        f"tolerances {' and '.join(tols)}, measured side by side in one run: first the native C-API sweep "
-        "(`examples/sweep.rs`, one instance per thread; run by the bench just before the Dask sweeps at each "
-        "tolerance), then the same table on a LocalCluster of 2 worker processes (1 thread each; the "
-        "1-worker figures pin every task to one of them). *Native backend* (the default): each Dask task is "
+        f"tolerances {' and '.join(tols)}, measured side by side in one run, in interleaved rounds: the native "
+        "C-API sweep (`examples/sweep.rs`, one instance per thread, the median of its own 3 sweeps), then the "
+        "same table on a LocalCluster of 2 worker processes (1 thread each; the 1-worker figures pin every "
+        "task to one of them), then the next round. *Native backend* (the default): each Dask task is "
         "one partition of the table (about 4 per worker), run by one call of the batch runner "
         "(`batch/`, through `examples/qzs_batch.py`): one instance per call, and per scenario fmi2Reset, the "
         "fmi2SetReal of v_start, b0 and x_star, setup, initialization, one fmi2DoStep of 2 s and the outputs "
         "read back, the FMU's and the batch library's bytes scattered to the workers once (the warm-up does it), the "
         "result table gathered. *fmpy backend* (the baseline): the same calls through fmpy, row by row, "
         "one FMU2Slave per worker, in batches of at most 500; *fmpy direct loop*: that loop in one Python "
-        f"process, no Dask. Medians of {d['repeats']} sweeps, after a warm-up that loads the FMU on every "
+        f"process, no Dask. Medians of {d['repeats']} rounds (sweeps), after a warm-up that loads the FMU on every "
         f"worker (starting the cluster took {d['cluster_startup_s']:.1f} s, not counted). *Per core vs "
         "native*: the Dask sweep's scenarios/s over the native sweep's on as many cores (1 worker against 1 "
         "thread, 2 against 2). Shared machine: noisy.\n\n")

@@ -1399,11 +1399,27 @@ def cmd_bench(args):
             qs.run_sweep(table.iloc[:40], fmu, client=client, tolerance=BENCH_TOLERANCES[0], progress=False,
                          batch_size=5, backend=backend)
         for tol in BENCH_TOLERANCES:
-            nat = native_sweep(binary, tol, smoke)
-            d_walls, res = timed_sweeps(table, fmu, client, addrs, tol, "native", repeats)
+            # Rounds of (native sweep, Dask on 1 worker, Dask on 2), interleaved so that
+            # both sides of the ratio see the same moments of a shared machine; medians
+            # over the rounds (each native figure is the sweep binary's own median).
+            natives, d_walls = [], {1: [], 2: []}
+            for _ in range(repeats):
+                nat = native_sweep(binary, tol, smoke)
+                if nat:
+                    natives.append(nat)
+                walls, res = timed_sweeps(table, fmu, client, addrs, tol, "native", 1)
+                for k in (1, 2):
+                    d_walls[k].append(walls[k])
+            nat = None
+            if natives:
+                nat = dict(natives[-1])
+                for key in ("scenarios_per_s", "scenarios_per_s_1_thread", "wall_s", "wall_s_1_thread",
+                            "us_per_scenario_1_thread"):
+                    nat[key] = statistics.median(n[key] for n in natives)
             local = direct[tol][1]
             entry = dict(native=nat, direct_fmpy=rate(direct[tol][0]),
-                         dask_native_1=rate(d_walls[1]), dask_native_2=rate(d_walls[2]),
+                         dask_native_1=rate(statistics.median(d_walls[1])),
+                         dask_native_2=rate(statistics.median(d_walls[2])),
                          ok=int((res["status"] == "ok").sum()),
                          dask_native_equals_fmpy=bool(res.drop(columns=["error"]).equals(local.drop(columns=["error"]))))
             if tol == BENCH_TOLERANCES[0]:
