@@ -187,7 +187,10 @@ class BatchRunner:
         (tolerance NaN: none given); pulse_peaks, pulse_durations: n or None (NaN: no
         pulse). Returns (outputs n x len(self.output_names) float64, NaN in failed rows,
         Booleans 0/1; status n int32, 0 ok; messages: {row: text} of the failed rows)."""
-        values = np.ascontiguousarray(values, dtype=np.float64)
+        # C-contiguous AND aligned (the library refuses misaligned arrays): an array
+        # unpickled from a Dask message can start at any byte of its buffer.
+        aligned = (lambda a, t: np.require(a, dtype=t, requirements=["C", "A"]))  # noqa: E731
+        values = aligned(values, np.float64)
         n = values.shape[0] if values.ndim == 2 else len(stop_times)
         values = values.reshape(n, len(names))
         refs, kinds = [], []
@@ -199,11 +202,11 @@ class BatchRunner:
             kinds.append(KIND_CODES[kind])
         refs = np.array(refs, dtype=np.uint32)
         kinds = np.array(kinds, dtype=np.uint8)
-        stop_times = np.ascontiguousarray(stop_times, dtype=np.float64)
-        tolerances = np.ascontiguousarray(tolerances, dtype=np.float64)
+        stop_times = aligned(stop_times, np.float64)
+        tolerances = aligned(tolerances, np.float64)
         if pulse_peaks is not None:
-            pulse_peaks = np.ascontiguousarray(pulse_peaks, dtype=np.float64)
-            pulse_durations = np.ascontiguousarray(pulse_durations, dtype=np.float64)
+            pulse_peaks = aligned(pulse_peaks, np.float64)
+            pulse_durations = aligned(pulse_durations, np.float64)
         n_out = len(self._out_refs)
         outputs = np.empty((n, n_out), dtype=np.float64)
         status = np.empty(n, dtype=np.int32)
@@ -230,101 +233,142 @@ class BatchRunner:
     def run(self, scenarios, tolerance=None, stop_time=None, steps=1):
         """The table of qzs_sweep.run_local for `scenarios` (a pandas DataFrame): its
         columns, the outputs, status and error; one row per scenario, in order."""
-        import pandas as pd
+        table, prep = prepare(scenarios, self.plan, tolerance, stop_time)
+        outputs, ok, messages = prep.empty_results(len(self.output_names))
+        rows = prep.run_rows
+        if len(rows):
+            prep.store(rows, self.run_arrays(*prep.arrays(rows), steps=steps), outputs, ok, messages)
+        return frame(table, self.plan, outputs, ok, messages)
 
-        plan = self.plan
-        qs.check_columns(scenarios.columns, plan)
-        n = len(scenarios)
-        table = scenarios.reset_index(drop=True)
-        names = [c for c in table.columns if c not in qs.RESERVED]
-        errors = {}  # row -> text, for rows refused here (as FmuRunner.run refuses them)
 
-        def column(name, default):
-            if name not in table.columns:
-                return np.full(n, np.nan if default is None else float(default))
-            col = pd.to_numeric(table[name], errors="coerce").to_numpy(dtype=float, na_value=np.nan)
-            return np.where(np.isnan(col), np.nan if default is None else float(default), col)
+@dataclass
+class Prepared:
+    """A scenario table as the batch library takes it: the settable columns' names and
+    their values (n x k float64, NaN: not set), per row the stop time, the tolerance
+    (NaN: none) and the pulse (None: no pulse column), the rows refused before any FMU
+    call (as FmuRunner.run refuses them: {row: message}) and the rows to run."""
+    names: list
+    values: np.ndarray
+    stop_times: np.ndarray
+    tolerances: np.ndarray
+    peaks: np.ndarray | None
+    durations: np.ndarray | None
+    errors: dict
+    run_rows: np.ndarray
 
-        stop_times = column("stop_time", stop_time if stop_time is not None else plan.default_stop_time)
-        tolerances = column("tolerance", tolerance if tolerance is not None else plan.default_tolerance)
-        peaks = durations = None
-        if "pulse_peak" in table.columns or "pulse_duration" in table.columns:
-            peaks, durations = column("pulse_peak", None), column("pulse_duration", None)
-            a_base = column("a_base", None) if "a_base" in table.columns else np.full(n, np.nan)
-            for i in np.flatnonzero(~np.isnan(peaks) & (np.isnan(durations) | ~(durations > 0.0))):
-                errors[int(i)] = f"pulse_peak = {float(peaks[i])} needs a pulse_duration > 0 s"
-            pulse = ~np.isnan(peaks) & ~np.isnan(durations) & (durations > 0.0)
-            for i in np.flatnonzero(pulse & ~np.isnan(a_base)):
-                errors.setdefault(int(i), "a_base and a pulse (pulse_peak, pulse_duration) in one scenario: the "
-                                          "pulse is the a_base signal; leave a_base empty")
-            if "a_base" not in plan.settable:
-                for i in np.flatnonzero(pulse):
-                    errors.setdefault(int(i), "the FMU has no input a_base for a pulse")
-        values = np.empty((n, len(names)), dtype=np.float64)
-        for j, name in enumerate(names):
-            values[:, j] = self._column_values(table[name], plan.settable[name][1], errors)
-        refused = np.zeros(n, dtype=bool)
-        refused[list(errors)] = True
-        run_rows = np.flatnonzero(~refused)
-        outputs = np.full((n, len(self.output_names)), np.nan)
-        ok = np.zeros(n, dtype=bool)
-        messages = dict(errors)
-        if len(run_rows):
-            sub = (lambda a: None if a is None else a[run_rows])
-            out, status, failed = self.run_arrays(names, values[run_rows], stop_times[run_rows],
-                                                  tolerances[run_rows], sub(peaks), sub(durations), steps)
-            outputs[run_rows] = out
-            ok[run_rows] = status == 0
-            for i, text in failed.items():
-                messages[int(run_rows[i])] = text
-        return self.frame(table, outputs, ok, messages)
+    def arrays(self, rows):
+        """The positional arguments of BatchRunner.run_arrays for `rows`."""
+        sub = (lambda a: None if a is None else a[rows])  # noqa: E731
+        return (self.names, self.values[rows], self.stop_times[rows], self.tolerances[rows], sub(self.peaks),
+                sub(self.durations))
+
+    def empty_results(self, n_out):
+        n = len(self.stop_times)
+        return np.full((n, n_out), np.nan), np.zeros(n, dtype=bool), dict(self.errors)
 
     @staticmethod
-    def _column_values(col, kind, errors):
-        """A scenario column as float64 (NaN: not set), as FmuRunner converts each value
-        (float(), int(), bool()); a value that does not convert fails its row."""
+    def store(rows, result, outputs, ok, messages):
+        """Puts run_arrays' (outputs, status, failed) of `rows` into the table's arrays."""
+        out, status, failed = result
+        outputs[rows] = out
+        ok[rows] = status == 0
+        for i, text in failed.items():
+            messages[int(rows[i])] = text
+
+
+def prepare(scenarios, plan, tolerance=None, stop_time=None):
+    """(the table with a fresh index, Prepared) of a scenario table, for `plan`."""
+    import pandas as pd
+
+    qs.check_columns(scenarios.columns, plan)
+    n = len(scenarios)
+    table = scenarios.reset_index(drop=True)
+    names = [c for c in table.columns if c not in qs.RESERVED]
+    errors = {}  # row -> text, for rows refused here (as FmuRunner.run refuses them)
+
+    def column(name, default):
+        if name not in table.columns:
+            return np.full(n, np.nan if default is None else float(default))
+        col = pd.to_numeric(table[name], errors="coerce").to_numpy(dtype=float, na_value=np.nan)
+        return np.where(np.isnan(col), np.nan if default is None else float(default), col)
+
+    stop_times = column("stop_time", stop_time if stop_time is not None else plan.default_stop_time)
+    tolerances = column("tolerance", tolerance if tolerance is not None else plan.default_tolerance)
+    peaks = durations = None
+    if "pulse_peak" in table.columns or "pulse_duration" in table.columns:
+        peaks, durations = column("pulse_peak", None), column("pulse_duration", None)
+        a_base = column("a_base", None) if "a_base" in table.columns else np.full(n, np.nan)
+        for i in np.flatnonzero(~np.isnan(peaks) & (np.isnan(durations) | ~(durations > 0.0))):
+            errors[int(i)] = f"pulse_peak = {float(peaks[i])} needs a pulse_duration > 0 s"
+        pulse = ~np.isnan(peaks) & ~np.isnan(durations) & (durations > 0.0)
+        for i in np.flatnonzero(pulse & ~np.isnan(a_base)):
+            errors.setdefault(int(i), "a_base and a pulse (pulse_peak, pulse_duration) in one scenario: the "
+                                      "pulse is the a_base signal; leave a_base empty")
+        if "a_base" not in plan.settable:
+            for i in np.flatnonzero(pulse):
+                errors.setdefault(int(i), "the FMU has no input a_base for a pulse")
+    values = np.empty((n, len(names)), dtype=np.float64)
+    for j, name in enumerate(names):
+        values[:, j] = _column_values(table[name], plan.settable[name][1], errors)
+    refused = np.zeros(n, dtype=bool)
+    refused[list(errors)] = True
+    return table, Prepared(names, values, stop_times, tolerances, peaks, durations, errors,
+                           np.flatnonzero(~refused))
+
+
+def _column_values(col, kind, errors):
+    """A scenario column as float64 (NaN: not set), as FmuRunner converts each value
+    (float(), int(), bool()); a value that does not convert fails its row."""
+    try:
+        if col.dtype == object:
+            raise TypeError  # per value, below
+        return col.to_numpy(dtype=float, na_value=np.nan)
+    except (TypeError, ValueError):
+        pass
+    out = np.empty(len(col), dtype=np.float64)
+    for i, v in enumerate(col.tolist()):
+        if _is_missing(v) or (isinstance(v, float) and math.isnan(v)):
+            out[i] = np.nan
+            continue
         try:
-            if col.dtype == object:
-                raise TypeError  # per value, below
-            return col.to_numpy(dtype=float, na_value=np.nan)
-        except (TypeError, ValueError):
-            pass
-        out = np.empty(len(col), dtype=np.float64)
-        for i, v in enumerate(col.tolist()):
-            if _is_missing(v) or (isinstance(v, float) and math.isnan(v)):
-                out[i] = np.nan
-                continue
-            try:
-                out[i] = (float(v) if kind == "Real" else float(int(v)) if kind == "Integer"
-                          else 1.0 if bool(v) else 0.0)
-            except Exception as e:  # noqa: BLE001 - the row's failure
-                errors.setdefault(i, f"{e}")
-                out[i] = np.nan
-        return out
+            out[i] = (float(v) if kind == "Real" else float(int(v)) if kind == "Integer"
+                      else 1.0 if bool(v) else 0.0)
+        except Exception as e:  # noqa: BLE001 - the row's failure
+            errors.setdefault(i, f"{e}")
+            out[i] = np.nan
+    return out
 
-    def frame(self, table, outputs, ok, messages):
-        """The result table: `table`'s columns, the outputs (Booleans as "boolean",
-        Integers as "Int64", NA in failed rows), status, error."""
-        import pandas as pd
 
-        cols = {c: table[c] for c in table.columns}
-        for j, (name, kind) in enumerate(zip(self.output_names, self.output_kinds)):
-            v = outputs[:, j]
-            if kind == "Real":
-                cols[name] = v
-            elif kind == "Boolean":
-                cols[name] = pd.array(np.where(ok, v != 0.0, False), dtype="boolean")
-                cols[name][~ok] = pd.NA
-            else:
-                arr = pd.array(np.where(ok, v, 0.0).astype(np.int64), dtype="Int64")
-                arr[~ok] = pd.NA
-                cols[name] = arr
-        cols["status"] = np.where(ok, "ok", "error").astype(object)
-        err = np.full(len(ok), "", dtype=object)
-        for i, text in messages.items():
-            err[i] = text
-        cols["error"] = err
-        return pd.DataFrame(cols, index=pd.RangeIndex(len(ok)))
+def output_kinds(plan):
+    """[(name, 'Real'|'Boolean'|'Integer')] of the plan's outputs, in the result's
+    column order (the order of the batch library's out array)."""
+    return ([(n, "Real") for n, _ in plan.reals] + [(n, "Boolean") for n, _ in plan.booleans]
+            + [(n, "Integer") for n, _ in plan.integers])
+
+
+def frame(table, plan, outputs, ok, messages):
+    """The result table: `table`'s columns, the outputs (Booleans as "boolean",
+    Integers as "Int64", NA in failed rows), status, error."""
+    import pandas as pd
+
+    cols = {c: table[c] for c in table.columns}
+    for j, (name, kind) in enumerate(output_kinds(plan)):
+        v = outputs[:, j]
+        if kind == "Real":
+            cols[name] = v
+        elif kind == "Boolean":
+            cols[name] = pd.array(np.where(ok, v != 0.0, False), dtype="boolean")
+            cols[name][~ok] = pd.NA
+        else:
+            arr = pd.array(np.where(ok, v, 0.0).astype(np.int64), dtype="Int64")
+            arr[~ok] = pd.NA
+            cols[name] = arr
+    cols["status"] = np.where(ok, "ok", "error").astype(object)
+    err = np.full(len(ok), "", dtype=object)
+    for i, text in messages.items():
+        err[i] = text
+    cols["error"] = err
+    return pd.DataFrame(cols, index=pd.RangeIndex(len(ok)))
 
 
 # ---------------------------------------------------------------------------
@@ -348,6 +392,9 @@ def worker_runner(blob, lib_blob, outputs=None) -> BatchRunner:
     return runner
 
 
-def run_partition(blob, lib_blob, part, tolerance=None, stop_time=None, outputs=None, steps=1):
-    """Dask task: the result table of the scenario table `part` (one batch call)."""
-    return worker_runner(blob, lib_blob, outputs).run(part, tolerance=tolerance, stop_time=stop_time, steps=steps)
+def run_chunk(blob, lib_blob, arrays, outputs=None, steps=1):
+    """Dask task: one batch call on the arrays of Prepared.arrays(rows); returns
+    run_arrays' (outputs, status, failed). Arrays in and out, so that a worker spends
+    its time in the batch library, not in pandas (on a machine whose cores are all busy,
+    every bit of Python a worker runs contends for its GIL with its event loop)."""
+    return worker_runner(blob, lib_blob, outputs).run_arrays(*arrays, steps=steps)

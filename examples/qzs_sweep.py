@@ -633,18 +633,21 @@ def run_sweep(scenarios, fmu=None, *, client=None, scheduler=None, n_workers=2, 
             if batch_size is None:
                 batch_size = max(1, min(20000, math.ceil(n_rows / (4 * max(1, n_threads)))))
             lib_future = scattered(client, lib_blob, workers)
-            table = scenarios.reset_index(drop=True)
-            starts = list(range(0, n_rows, batch_size))
-            futures = {client.submit(qzs_batch.run_partition, blob_future, lib_future,
-                                     table.iloc[i:i + batch_size], tolerance, stop_time, outputs, steps,
-                                     workers=workers, pure=False): k for k, i in enumerate(starts)}
-            parts = [None] * len(starts)
+            # The table becomes arrays here, once; each task is one batch call on a
+            # slice of them and returns arrays; the result table is made here, once.
+            table, prep = qzs_batch.prepare(scenarios, plan, tolerance, stop_time)
+            out_arrays, ok, messages = prep.empty_results(len(plan.output_names()))
+            run_rows = prep.run_rows
+            batches = [run_rows[i:i + batch_size] for i in range(0, len(run_rows), batch_size)]
+            futures = {client.submit(qzs_batch.run_chunk, blob_future, lib_future, prep.arrays(rows), outputs,
+                                     steps, workers=workers, pure=False): k for k, rows in enumerate(batches)}
+            if bar is not None and prep.errors:
+                bar.update(len(prep.errors))
             for future in as_completed(futures):
-                part = future.result()
-                parts[futures[future]] = part
+                rows = batches[futures[future]]
+                prep.store(rows, future.result(), out_arrays, ok, messages)
                 if bar is not None:
-                    bar.update(len(part))
-            batches = starts
+                    bar.update(len(rows))
         else:
             if batch_size is None:
                 batch_size = max(1, min(500, math.ceil(len(records) / (8 * max(1, n_threads)))))
@@ -669,11 +672,7 @@ def run_sweep(scenarios, fmu=None, *, client=None, scheduler=None, n_workers=2, 
             if cluster is not None:
                 cluster.close()
     if backend == "native":
-        import pandas as pd
-
-        if not parts:
-            return _frame([], scenarios, plan)
-        return pd.concat(parts, ignore_index=True)
+        return qzs_batch.frame(table, plan, out_arrays, ok, messages)
     return _frame(rows, scenarios, plan)
 
 

@@ -100,7 +100,24 @@ pub struct QzsBatchSpec {
 #[derive(Debug, PartialEq, Eq)]
 pub struct ArgError(pub String);
 
-/// A slice of `n` elements at `p`: `Err` if `p` is NULL and `n > 0`.
+/// `Err` if `p` is NULL, or not aligned for `T` (a NumPy array can be unaligned,
+/// e.g. one unpickled from a byte buffer), when `n > 0` elements are needed.
+fn usable<T>(p: *const T, n: usize, name: &str) -> Result<(), ArgError> {
+    if p.is_null() {
+        return Err(ArgError(format!(
+            "{name} is NULL but {n} elements are needed"
+        )));
+    }
+    if !p.is_aligned() {
+        return Err(ArgError(format!(
+            "{name} is not aligned to {} bytes: pass an aligned array",
+            std::mem::align_of::<T>()
+        )));
+    }
+    Ok(())
+}
+
+/// A slice of `n` elements at `p`: `Err` if `p` is NULL or misaligned and `n > 0`.
 ///
 /// # Safety
 /// A non-NULL `p` points to `n` initialised elements that stay valid and unchanged
@@ -109,12 +126,8 @@ unsafe fn slice<'a, T>(p: *const T, n: usize, name: &str) -> Result<&'a [T], Arg
     if n == 0 {
         return Ok(&[]);
     }
-    if p.is_null() {
-        return Err(ArgError(format!(
-            "{name} is NULL but {n} elements are needed"
-        )));
-    }
-    // SAFETY: the caller's promise (non-NULL, n elements, alive for 'a).
+    usable(p, n, name)?;
+    // SAFETY: the caller's promise (n elements, alive for 'a); non-NULL and aligned.
     Ok(unsafe { std::slice::from_raw_parts(p, n) })
 }
 
@@ -124,12 +137,8 @@ unsafe fn slice_mut<'a, T>(p: *mut T, n: usize, name: &str) -> Result<&'a mut [T
     if n == 0 {
         return Ok(&mut []);
     }
-    if p.is_null() {
-        return Err(ArgError(format!(
-            "{name} is NULL but {n} elements are needed"
-        )));
-    }
-    // SAFETY: the caller's promise (non-NULL, n elements, exclusive for 'a).
+    usable(p.cast_const(), n, name)?;
+    // SAFETY: the caller's promise (n elements, exclusive for 'a); non-NULL and aligned.
     Ok(unsafe { std::slice::from_raw_parts_mut(p, n) })
 }
 

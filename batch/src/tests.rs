@@ -165,6 +165,20 @@ fn bad_counts_and_type_codes_are_refused() {
 }
 
 #[test]
+fn a_misaligned_array_is_refused_not_read() {
+    // A NumPy array unpickled from a byte buffer can start at any byte.
+    let mut f = Fixture::new(2);
+    let words = [0.0f64; 5];
+    let mut spec = f.spec();
+    spec.values = words.as_ptr().cast::<u8>().wrapping_add(1).cast::<f64>();
+    refused(&spec, "values is not aligned to 8 bytes");
+    let mut ints = [0i32; 4];
+    let mut spec = f.spec();
+    spec.status = ints.as_mut_ptr().cast::<u8>().wrapping_add(1).cast::<i32>();
+    refused(&spec, "status is not aligned to 4 bytes");
+}
+
+#[test]
 fn a_library_that_cannot_be_loaded_is_named_and_nothing_runs() {
     let mut f = Fixture::new(2);
     f.status = vec![99; 2];
