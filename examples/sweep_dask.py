@@ -1333,10 +1333,11 @@ def native_sweep(binary, tolerance, smoke):
 
 
 def timed_sweeps(table, fmu, client, addrs, tol, backend, repeats):
-    """Median wall time of `repeats` sweeps on 1 and on 2 workers; the last result."""
+    """Median wall time of `repeats` back-to-back sweeps on 1 worker, then of as many
+    on 2; the last result."""
     walls, res = {1: [], 2: []}, None
-    for _ in range(repeats):
-        for k in (1, 2):
+    for k in (1, 2):
+        for _ in range(repeats):
             st = {}
             res = qs.run_sweep(table, fmu, client=client, tolerance=tol, progress=False, workers=addrs[:k],
                                stats=st, backend=backend)
@@ -1402,12 +1403,17 @@ def cmd_bench(args):
             # Rounds of (native sweep, Dask on 1 worker, Dask on 2), interleaved so that
             # both sides of the ratio see the same moments of a shared machine; medians
             # over the rounds (each native figure is the sweep binary's own median).
+            # In each round the Dask sweeps run back to back, `repeats` on 1 worker and
+            # `repeats` on 2, and give their median: on this VM a sweep that follows an
+            # idle or otherwise busy moment starts slower (measured: 2 workers at ~15k
+            # scenarios/s after 3 s idle, ~24k back to back), and the native sweep, too,
+            # reports the median of its back-to-back sweeps after a warm-up.
             natives, d_walls = [], {1: [], 2: []}
-            for _ in range(repeats):
+            for _ in range(1 if smoke else 2):
                 nat = native_sweep(binary, tol, smoke)
                 if nat:
                     natives.append(nat)
-                walls, res = timed_sweeps(table, fmu, client, addrs, tol, "native", 1)
+                walls, res = timed_sweeps(table, fmu, client, addrs, tol, "native", repeats)
                 for k in (1, 2):
                     d_walls[k].append(walls[k])
             nat = None
