@@ -173,6 +173,8 @@ def dask_section(d, native=None):
                          us(1e6 * nat["wall_s"] / nat["scenarios"]), per_s(nat["scenarios_per_s"]), "-"])
         for key, name, ratio in (("dask_native_1", "**Dask, native backend, 1 worker**", "per_core_ratio_1"),
                                  ("dask_native_2", "**Dask, native backend, 2 workers**", "per_core_ratio_2"),
+                                 ("dask_native_2_x4", "Dask, native backend, 2 workers, the table 4 times over "
+                                                      "(4 x 10000 scenarios)", "per_core_ratio_2_x4"),
                                  ("direct_fmpy", "fmpy direct loop, 1 process (baseline)", None),
                                  ("dask_fmpy_1", "Dask, fmpy backend, 1 worker", None),
                                  ("dask_fmpy_2", "Dask, fmpy backend, 2 workers", None)):
@@ -379,11 +381,15 @@ def main():
     if dask and "tolerances" in dask:
         ratios = [(tol, k, t[f"per_core_ratio_{k}"]) for tol, t in dask["tolerances"].items() for k in (1, 2)
                   if f"per_core_ratio_{k}" in t]
+        longer = [(tol, t["per_core_ratio_2_x4"]) for tol, t in dask["tolerances"].items() if "per_core_ratio_2_x4" in t]
         if ratios:
             rows.append(["Dask path (native backend): per-core throughput >= 70 % of the native C-API sweep's, "
-                         "on 1 and 2 workers, at tolerance 1e-6 and 1e-8",
+                         "on 1 and 2 workers, at tolerance 1e-6 and 1e-8 (10000 scenarios)",
                          "; ".join(f"{tol}, {k} worker{'s' if k > 1 else ''}: {100 * r:.0f} %"
-                                   for tol, k, r in ratios), met(all(r >= 0.7 for _, _, r in ratios))])
+                                   for tol, k, r in ratios)
+                         + (" (4 x 10000 scenarios on 2 workers: " + ", ".join(f"{tol} {100 * r:.0f} %" for tol, r in longer)
+                            + ")" if longer else ""),
+                         met(all(r >= 0.7 for _, _, r in ratios))])
         mc = dask.get("montecarlo")
         if mc and mc["samples"] >= 1_000_000:
             rows.append(["10^6-sample Monte Carlo on this 2-core machine in under 60 s",
@@ -523,13 +529,22 @@ def main():
                 parts.append(f"{tol} on {k} worker{'s' if k > 1 else ''}: {t[f'dask_native_{k}']['us_per_scenario']:.1f} "
                              f"us per scenario of wall time against the native sweep's {nat_us:.1f} "
                              f"({100 * t[f'per_core_ratio_{k}']:.0f} %)")
+            longer = [f"{tol} {100 * t['per_core_ratio_2_x4']:.0f} %" for tol, t in dask["tolerances"].items()
+                      if "per_core_ratio_2_x4" in t]
+            mc = dask.get("montecarlo")
             w("**Dask path per core.** " + "; ".join(parts) + ". The batch runner's own loop costs the same "
-              "as the native sweep's (both are the FMU's C API in a Rust loop); the difference is per task: "
-              "Dask's scheduling, the partition's and the result table's serialization, and the Python "
-              "around the call (table to arrays, arrays to a table: about 2 us per row), which a table of "
-              f"{dask['scenarios']} rows spread over a few tasks per worker does not amortise fully"
+              "as the native sweep's (both are the FMU's C API in a Rust loop: run in-process on 2 threads it "
+              "matched the native sweep's 2-thread rate), so what is missing is per sweep, and weighs most where "
+              f"the sweep is shortest: {dask['scenarios']} scenarios on 2 workers are a sweep of a few tenths of "
+              "a second, of which submitting the tasks, the first and last tasks' ramp (one worker idles while "
+              "the other finishes), assembling the table, Dask's own processes (the scheduler and the client "
+              "share the two cores with the workers) and a slow start after an idle moment take a fixed part"
               + (" (in smoke mode, 200 rows: nothing is amortised)" if smoke else "")
-              + ", and whatever else ran on the shared machine during the sweep.\n\n")
+              + ". The same table 4 times over reaches " + (", ".join(longer) if longer else "more")
+              + " of the native 2-thread rate"
+              + (f", and the {mc['samples']:,}-sample Monte Carlo, one long sweep, gains "
+                 f"{mc['scaling_1_to_2']:.2f}x from its second worker" if mc else "")
+              + ". On a shared machine the figures also carry whatever else ran meanwhile.\n\n")
     if cmp and t_solver and t_capi:
         s = cmp["scipy"]["per_run_s_median"]
         nat = cmp["native"]["per_run_s_median"]

@@ -1428,6 +1428,20 @@ def cmd_bench(args):
                          dask_native_2=rate(statistics.median(d_walls[2])),
                          ok=int((res["status"] == "ok").sum()),
                          dask_native_equals_fmpy=bool(res.drop(columns=["error"]).equals(local.drop(columns=["error"]))))
+            if not smoke:
+                # The same sweep 4 times longer on 2 workers: what the per-sweep costs
+                # (submitting, the first and last tasks' ramp, assembling) weigh.
+                import pandas as pd
+
+                big = pd.concat([table] * 4, ignore_index=True)
+                walls = []
+                for _ in range(repeats):
+                    st = {}
+                    qs.run_sweep(big, fmu, client=client, tolerance=tol, progress=False, workers=addrs, stats=st)
+                    walls.append(st["wall_s"])
+                w4 = statistics.median(walls)
+                entry["dask_native_2_x4"] = dict(scenarios=len(big), wall_s=w4, us_per_scenario=w4 / len(big) * 1e6,
+                                                 scenarios_per_s=len(big) / w4)
             if tol == BENCH_TOLERANCES[0]:
                 f_walls, fres = timed_sweeps(table, fmu, client, addrs, tol, "fmpy", repeats)
                 entry.update(dask_fmpy_1=rate(f_walls[1]), dask_fmpy_2=rate(f_walls[2]),
@@ -1436,6 +1450,8 @@ def cmd_bench(args):
             if nat:
                 entry["per_core_ratio_1"] = entry["dask_native_1"]["scenarios_per_s"] / nat["scenarios_per_s_1_thread"]
                 entry["per_core_ratio_2"] = entry["dask_native_2"]["scenarios_per_s"] / nat["scenarios_per_s"]
+                if "dask_native_2_x4" in entry:
+                    entry["per_core_ratio_2_x4"] = entry["dask_native_2_x4"]["scenarios_per_s"] / nat["scenarios_per_s"]
             out["tolerances"][f"{tol:g}"] = entry
         # The Monte Carlo: N samples on 2 workers and on 1, and N/10 (another seed)
         # for the quantiles' convergence.
