@@ -622,7 +622,7 @@ def main():
                   "region and the scatter of the step-size sequences."
                   + (f" At an error of 1e-8 m (what the default tolerance 1e-8 gives) the ratio is "
                      f"{r_dp['1e-08']:.2f}." if "1e-08" in r_dp else "") + "\n")
-    w("\n## Reproduce\n\n```\nscripts/bench          # everything, rewrites BENCHMARKS.md (2-3 min)\n"
+    w("\n## Reproduce\n\n```\nscripts/bench          # everything, rewrites BENCHMARKS.md (about 6 min)\n"
       "scripts/bench --smoke  # a few iterations of everything (< 2 min; CI), writes\n"
       "                       # target/report/bench/BENCHMARKS.smoke.md\n```\n\n"
       "Benchmark code: `benches/fmu_c_api.rs`, `benches/simulation.rs`, `examples/fmu_native_loop.rs`, "
