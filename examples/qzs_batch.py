@@ -39,7 +39,7 @@ import numpy as np
 import qzs_sweep as qs
 
 DEFAULT_LIBRARY = qs.REPO_ROOT / "target" / "release" / "libqzs_batch.so"
-ABI_VERSION = 1
+ABI_VERSION = 2
 KIND_CODES = {"Real": 0, "Integer": 1, "Boolean": 2}
 # Bytes per row for the failure message (the FMU's log included; longer ones are cut,
 # ending in "...").
@@ -50,7 +50,8 @@ CODES = {0: "ok", -1: "bad argument", -2: "cannot load the FMU's library", -3: "
 
 
 class QzsBatchSpec(ctypes.Structure):
-    """batch/src/lib.rs's QzsBatchSpec, field for field."""
+    """batch/src/lib.rs's QzsBatchSpec, field for field: each array with its length."""
+    _D, _U32, _U8 = ctypes.POINTER(ctypes.c_double), ctypes.POINTER(ctypes.c_uint32), ctypes.POINTER(ctypes.c_uint8)
     _fields_ = [
         ("abi_version", ctypes.c_uint32),
         ("library", ctypes.c_char_p),
@@ -59,22 +60,30 @@ class QzsBatchSpec(ctypes.Structure):
         ("instance_name", ctypes.c_char_p),
         ("n_rows", ctypes.c_size_t),
         ("n_cols", ctypes.c_size_t),
-        ("values", ctypes.POINTER(ctypes.c_double)),
-        ("value_refs", ctypes.POINTER(ctypes.c_uint32)),
-        ("kinds", ctypes.POINTER(ctypes.c_uint8)),
-        ("stop_times", ctypes.POINTER(ctypes.c_double)),
-        ("tolerances", ctypes.POINTER(ctypes.c_double)),
-        ("pulse_peaks", ctypes.POINTER(ctypes.c_double)),
-        ("pulse_durations", ctypes.POINTER(ctypes.c_double)),
+        ("values", _D), ("values_len", ctypes.c_size_t),
+        ("value_refs", _U32), ("value_refs_len", ctypes.c_size_t),
+        ("kinds", _U8), ("kinds_len", ctypes.c_size_t),
+        ("stop_times", _D), ("stop_times_len", ctypes.c_size_t),
+        ("tolerances", _D), ("tolerances_len", ctypes.c_size_t),
+        ("pulse_peaks", _D), ("pulse_peaks_len", ctypes.c_size_t),
+        ("pulse_durations", _D), ("pulse_durations_len", ctypes.c_size_t),
         ("pulse_vr", ctypes.c_uint32),
         ("pulse_steps", ctypes.c_uint32),
         ("steps", ctypes.c_uint32),
+        ("signal", _D), ("signal_len", ctypes.c_size_t),
+        ("n_samples", ctypes.c_size_t),
+        ("signal_dt", ctypes.c_double),
+        ("signal_vr", ctypes.c_uint32),
         ("n_out", ctypes.c_size_t),
-        ("out_refs", ctypes.POINTER(ctypes.c_uint32)),
-        ("out_kinds", ctypes.POINTER(ctypes.c_uint8)),
-        ("outputs", ctypes.POINTER(ctypes.c_double)),
-        ("status", ctypes.POINTER(ctypes.c_int32)),
-        ("messages", ctypes.c_char_p),
+        ("out_refs", _U32), ("out_refs_len", ctypes.c_size_t),
+        ("out_kinds", _U8), ("out_kinds_len", ctypes.c_size_t),
+        ("outputs", _D), ("outputs_len", ctypes.c_size_t),
+        ("n_traces", ctypes.c_size_t),
+        ("trace_refs", _U32), ("trace_refs_len", ctypes.c_size_t),
+        ("trace_kinds", _U8), ("trace_kinds_len", ctypes.c_size_t),
+        ("traces", _D), ("traces_len", ctypes.c_size_t),
+        ("status", ctypes.POINTER(ctypes.c_int32)), ("status_len", ctypes.c_size_t),
+        ("messages", ctypes.c_char_p), ("messages_len", ctypes.c_size_t),
         ("message_len", ctypes.c_size_t),
     ]
 
@@ -135,6 +144,23 @@ def _ptr(a, ctype):
     return a.ctypes.data_as(ctypes.POINTER(ctype)) if a is not None else None
 
 
+def _arg(a, ctype):
+    """(pointer, length) of an array argument (None: NULL, 0)."""
+    return (_ptr(a, ctype), 0 if a is None else a.size)
+
+
+def _aligned(a, dtype):
+    """`a` as a C-contiguous, aligned array of `dtype` (the library refuses misaligned
+    arrays: one unpickled from a Dask message can start at any byte of its buffer)."""
+    return np.require(a, dtype=dtype, requirements=["C", "A"])
+
+
+def _check_length(name, a, n, what="rows (values)"):
+    """ValueError unless the 1-D array `a` (named `name`) has `n` elements."""
+    if a.ndim != 1 or a.shape[0] != n:
+        raise ValueError(f"{name} has shape {a.shape} but {n} {what} need {n} elements")
+
+
 def _is_missing(v):
     import pandas as pd
 
@@ -187,12 +213,37 @@ class BatchRunner:
         (tolerance NaN: none given); pulse_peaks, pulse_durations: n or None (NaN: no
         pulse). Returns (outputs n x len(self.output_names) float64, NaN in failed rows,
         Booleans 0/1; status n int32, 0 ok; messages: {row: text} of the failed rows)."""
-        # C-contiguous AND aligned (the library refuses misaligned arrays): an array
-        # unpickled from a Dask message can start at any byte of its buffer.
-        aligned = (lambda a, t: np.require(a, dtype=t, requirements=["C", "A"]))  # noqa: E731
-        values = aligned(values, np.float64)
-        n = values.shape[0] if values.ndim == 2 else len(stop_times)
-        values = values.reshape(n, len(names))
+        values = _aligned(values, np.float64)
+        stop_times = _aligned(stop_times, np.float64)
+        tolerances = _aligned(tolerances, np.float64)
+        # Every array's length is checked here (a ValueError naming it) and again by
+        # the library, which is given each array's length.
+        if values.ndim != 2 or values.shape[1] != len(names):
+            raise ValueError(f"values has shape {values.shape} but {len(names)} names need (rows, {len(names)})")
+        n = values.shape[0]
+        _check_length("stop_times", stop_times, n)
+        _check_length("tolerances", tolerances, n)
+        if (pulse_peaks is None) != (pulse_durations is None):
+            raise ValueError("pulse_peaks and pulse_durations: give both or neither")
+        if pulse_peaks is not None:
+            pulse_peaks = _aligned(pulse_peaks, np.float64)
+            pulse_durations = _aligned(pulse_durations, np.float64)
+            _check_length("pulse_peaks", pulse_peaks, n)
+            _check_length("pulse_durations", pulse_durations, n)
+        spec = self._spec(names, values, n)
+        spec.stop_times, spec.stop_times_len = _arg(stop_times, ctypes.c_double)
+        spec.tolerances, spec.tolerances_len = _arg(tolerances, ctypes.c_double)
+        spec.pulse_peaks, spec.pulse_peaks_len = _arg(pulse_peaks, ctypes.c_double)
+        spec.pulse_durations, spec.pulse_durations_len = _arg(pulse_durations, ctypes.c_double)
+        spec.pulse_vr = self.plan.settable.get("a_base", (0, "Real"))[0]
+        spec.pulse_steps = pulse_steps
+        spec.steps = steps
+        outputs, status, messages = self._results(spec, n)
+        return self._call(spec, outputs, status, messages)
+
+    def _spec(self, names, values, n):
+        """A QzsBatchSpec of the FMU, the columns `names` with `values` (n x k), and
+        nothing else (no stop times, tolerances, pulses, signal or results yet)."""
         refs, kinds = [], []
         for name in names:
             vr, kind = self.plan.settable[name]
@@ -202,26 +253,34 @@ class BatchRunner:
             kinds.append(KIND_CODES[kind])
         refs = np.array(refs, dtype=np.uint32)
         kinds = np.array(kinds, dtype=np.uint8)
-        stop_times = aligned(stop_times, np.float64)
-        tolerances = aligned(tolerances, np.float64)
-        if pulse_peaks is not None:
-            pulse_peaks = aligned(pulse_peaks, np.float64)
-            pulse_durations = aligned(pulse_durations, np.float64)
-        n_out = len(self._out_refs)
-        outputs = np.empty((n, n_out), dtype=np.float64)
+        spec = QzsBatchSpec(abi_version=ABI_VERSION, library=str(self.binary).encode(), guid=self.guid,
+                            resource_uri=self.resource_uri, instance_name=self.instance_name, n_rows=n,
+                            n_cols=len(names))
+        spec.values, spec.values_len = _arg(values, ctypes.c_double)
+        spec.value_refs, spec.value_refs_len = _arg(refs, ctypes.c_uint32)
+        spec.kinds, spec.kinds_len = _arg(kinds, ctypes.c_uint8)
+        spec.n_out = len(self._out_refs)
+        spec.out_refs, spec.out_refs_len = _arg(self._out_refs, ctypes.c_uint32)
+        spec.out_kinds, spec.out_kinds_len = _arg(self._out_kinds, ctypes.c_uint8)
+        spec._keep = (values, refs, kinds)  # alive as long as the spec
+        return spec
+
+    def _results(self, spec, n):
+        """The out arrays of a batch of n rows, set in `spec`."""
+        outputs = np.empty((n, spec.n_out), dtype=np.float64)
         status = np.empty(n, dtype=np.int32)
         # Written only for the rows that fail: left uninitialised (pages never touched
         # where no row fails).
-        messages = np.empty(max(1, n * MESSAGE_LEN), dtype=np.uint8)
-        pulse_vr = self.plan.settable.get("a_base", (0, "Real"))[0]
-        spec = QzsBatchSpec(ABI_VERSION, str(self.binary).encode(), self.guid, self.resource_uri, self.instance_name,
-                            n, len(names), _ptr(values, ctypes.c_double), _ptr(refs, ctypes.c_uint32),
-                            _ptr(kinds, ctypes.c_uint8), _ptr(stop_times, ctypes.c_double),
-                            _ptr(tolerances, ctypes.c_double), _ptr(pulse_peaks, ctypes.c_double),
-                            _ptr(pulse_durations, ctypes.c_double), pulse_vr, pulse_steps, steps, n_out,
-                            _ptr(self._out_refs, ctypes.c_uint32), _ptr(self._out_kinds, ctypes.c_uint8),
-                            _ptr(outputs, ctypes.c_double), _ptr(status, ctypes.c_int32),
-                            messages.ctypes.data_as(ctypes.c_char_p), MESSAGE_LEN)
+        messages = np.empty(n * MESSAGE_LEN, dtype=np.uint8)
+        spec.outputs, spec.outputs_len = _arg(outputs, ctypes.c_double)
+        spec.status, spec.status_len = _arg(status, ctypes.c_int32)
+        spec.messages = messages.ctypes.data_as(ctypes.c_char_p)
+        spec.messages_len = messages.size
+        spec.message_len = MESSAGE_LEN
+        return outputs, status, messages
+
+    def _call(self, spec, outputs, status, messages):
+        """qzs_batch_run(spec): (outputs, status, {row: message} of the failed rows)."""
         error = ctypes.create_string_buffer(1024)
         code = self._lib.qzs_batch_run(ctypes.byref(spec), error, len(error))
         if code != 0:

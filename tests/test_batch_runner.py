@@ -232,3 +232,50 @@ def test_differential_evolution_matches_or_beats_the_grid_and_is_feasible(fmu_co
     assert summary["de"]["worst_case"] <= summary["grid"]["worst_case"] * (1 + 1e-9)
     assert 600 <= summary["de"]["b0"] <= 2400 and 0.02 <= summary["de"]["x_star"] <= 0.28
     assert (tmp_path / "optimize.md").exists()
+
+
+# ---------------------------------------------------------------------------
+# Every array's length is checked, in Python and in the library
+# ---------------------------------------------------------------------------
+
+def test_arrays_shorter_than_the_table_are_refused_by_name(native):
+    """4 rows with 1-element stop times or tolerances (or short pulse arrays): a
+    ValueError naming the array; before, rows 1-3 ran with values read past its end."""
+    names = ["b0", "m"]
+    values = np.tile([3000.0, 142.85], (4, 1))
+    four, one = np.full(4, 0.5), np.full(1, 0.5)
+    tol = np.full(4, 1e-6)
+    for kwargs, words in [
+        (dict(stop_times=one, tolerances=tol), "stop_times has shape (1,) but 4 rows"),
+        (dict(stop_times=four, tolerances=tol[:1]), "tolerances has shape (1,) but 4 rows"),
+        (dict(stop_times=four, tolerances=tol, pulse_peaks=np.full(4, -50.0), pulse_durations=np.full(3, 0.01)),
+         "pulse_durations has shape (3,)"),
+        (dict(stop_times=four, tolerances=tol, pulse_peaks=np.full(2, -50.0), pulse_durations=np.full(4, 0.01)),
+         "pulse_peaks has shape (2,)"),
+        (dict(stop_times=four, tolerances=tol, pulse_peaks=np.full(4, -50.0)), "give both or neither"),
+    ]:
+        with pytest.raises(ValueError, match=words.replace("(", r"\(").replace(")", r"\)")):
+            native.run_arrays(names, values, **kwargs)
+    with pytest.raises(ValueError, match=r"values has shape \(4, 2\) but 3 names"):
+        native.run_arrays(names + ["x_star"], values, four, tol)
+    # The same arrays, right: every row runs.
+    out, status, failed = native.run_arrays(names, values, four, tol)
+    assert (status == 0).all() and not failed and out.shape == (4, len(native.output_names))
+
+
+def test_the_library_checks_each_length_itself(native):
+    """A spec whose stop_times claims 1 element for 4 rows, passed past the Python
+    checks: the library refuses the batch (bad argument, naming the array and both
+    lengths) and runs nothing."""
+    values = np.tile([3000.0], (4, 1))
+    spec = native._spec(["b0"], values, 4)
+    stop = np.full(4, 0.5)
+    tol = np.full(4, 1e-6)
+    spec.stop_times, spec.stop_times_len = qb._arg(stop[:1], qb.ctypes.c_double)
+    spec.tolerances, spec.tolerances_len = qb._arg(tol, qb.ctypes.c_double)
+    spec.steps = 1
+    outputs, status, messages = native._results(spec, 4)
+    status[:] = 77
+    with pytest.raises(qb.BatchError, match="bad argument: stop_times has 1 elements but n_rows needs 4"):
+        native._call(spec, outputs, status, messages)
+    assert (status == 77).all()

@@ -18,24 +18,31 @@
 //! then no row ran.
 //!
 //! `unsafe` lives at the C boundaries only: here (the arguments' pointers become
-//! slices and strings, after the checks of [`check`]), in `api` (loading the library)
+//! slices and strings, after the checks of [`check`]: each array carries its length,
+//! checked against the counts and by the FMU's own rule for a host array), in `api` (loading the library)
 //! and in `runner` (each call into the FMU).
 
 mod api;
+// The rule for a caller's (pointer, length) pair: the FMU's own (its C glue uses the
+// same file), included rather than linked, so that this importer depends on nothing of
+// the model.
+#[path = "../../src/fmi/host_array.rs"]
+mod host_array;
 mod log_sink;
 mod runner;
 
-use runner::{Batch, Kind, Pulse, Results};
+use runner::{Batch, Kind, Pulse, Results, Signal};
 use std::ffi::{CStr, c_char};
 use std::path::Path;
 
 /// The ABI version a caller must put in [`QzsBatchSpec::abi_version`].
-pub const QZS_BATCH_ABI_VERSION: u32 = 1;
+pub const QZS_BATCH_ABI_VERSION: u32 = 2;
 
 /// Every row ran (each has its status).
 pub const QZS_BATCH_OK: i32 = 0;
-/// An argument is wrong (a NULL pointer where data is needed, a bad count, type code,
-/// ABI version or string); nothing was run.
+/// An argument is wrong (a NULL pointer where data is needed, an array whose length is
+/// not the one the counts need, a count no array can have, a bad type code, ABI
+/// version, string or signal); nothing was run.
 pub const QZS_BATCH_BAD_ARGUMENT: i32 = -1;
 /// The FMU's library cannot be loaded, or lacks an FMI 2.0 function.
 pub const QZS_BATCH_CANNOT_LOAD: i32 = -2;
@@ -44,7 +51,11 @@ pub const QZS_BATCH_CANNOT_INSTANTIATE: i32 = -3;
 /// A bug of this library (a panic, caught at the boundary).
 pub const QZS_BATCH_INTERNAL: i32 = -4;
 
-/// One batch. Arrays are C arrays of the lengths given; a table is row-major.
+/// One batch. The counts (`n_rows`, `n_cols`, `n_out`, `n_samples`, `n_traces`,
+/// `message_len`) give the shape; every array comes with its own length (`*_len`, in
+/// elements), which must be the one the counts need, else the batch is refused
+/// ([`QZS_BATCH_BAD_ARGUMENT`], a message naming the array and both lengths). An array
+/// of length 0 may be NULL. A table is row-major.
 #[repr(C)]
 pub struct QzsBatchSpec {
     /// [`QZS_BATCH_ABI_VERSION`].
@@ -62,37 +73,78 @@ pub struct QzsBatchSpec {
     pub n_cols: usize,
     /// n_rows x n_cols start values; NaN: the column is not set in that row.
     pub values: *const f64,
+    pub values_len: usize,
     /// n_cols value references.
     pub value_refs: *const u32,
+    pub value_refs_len: usize,
     /// n_cols type codes: 0 Real, 1 Integer (the value is truncated toward zero),
     /// 2 Boolean (nonzero is true).
     pub kinds: *const u8,
-    /// n_rows stop times, s.
+    pub kinds_len: usize,
+    /// n_rows stop times, s; none (length 0) with a signal, whose end is the stop time.
     pub stop_times: *const f64,
+    pub stop_times_len: usize,
     /// n_rows tolerances; NaN: fmi2SetupExperiment without a tolerance.
     pub tolerances: *const f64,
-    /// n_rows half-sine pulse peaks and durations (NaN: no pulse), or both NULL.
+    pub tolerances_len: usize,
+    /// n_rows half-sine pulse peaks and durations (NaN: no pulse), or both of length 0
+    /// (no pulses; always so with a signal).
     pub pulse_peaks: *const f64,
+    pub pulse_peaks_len: usize,
     pub pulse_durations: *const f64,
+    pub pulse_durations_len: usize,
     /// The input a pulse drives (a_base), and its communication steps per pulse.
     pub pulse_vr: u32,
     pub pulse_steps: u32,
-    /// fmi2DoStep calls from the start (or the pulse's end) to the stop time, >= 1.
+    /// fmi2DoStep calls from the start (or the pulse's end) to the stop time, >= 1
+    /// (not used with a signal: one step per sample interval).
     pub steps: u32,
+    /// An input signal: `n_samples` samples at t_k = k dt (k = 0 .. n_samples - 1),
+    /// shared by the rows (`signal_len` = n_samples) or one per row (`signal_len` =
+    /// n_rows x n_samples, row-major); `signal_len` 0: no signal. Each row then runs
+    /// from 0 to (n_samples - 1) dt, the input `signal_vr` piecewise linear between
+    /// the samples: sample k is set with fmi2SetReal, the slope to sample k + 1 with
+    /// fmi2SetRealInputDerivatives (order 1), then one fmi2DoStep of dt.
+    pub signal: *const f64,
+    pub signal_len: usize,
+    /// Samples per row, >= 2 with a signal.
+    pub n_samples: usize,
+    /// The sample interval, s (finite, > 0).
+    pub signal_dt: f64,
+    /// The input the signal drives (a_base); no column may set it.
+    pub signal_vr: u32,
     pub n_out: usize,
     /// n_out value references and type codes of the outputs read at the stop time.
     pub out_refs: *const u32,
+    pub out_refs_len: usize,
     pub out_kinds: *const u8,
+    pub out_kinds_len: usize,
     /// Out: n_rows x n_out values (Booleans 0 or 1), NaN in a failed row.
     pub outputs: *mut f64,
+    pub outputs_len: usize,
+    /// Time histories at the signal's samples (only with a signal): n_traces value
+    /// references and type codes of the variables recorded.
+    pub n_traces: usize,
+    pub trace_refs: *const u32,
+    pub trace_refs_len: usize,
+    pub trace_kinds: *const u8,
+    pub trace_kinds_len: usize,
+    /// Out: n_rows x n_traces x n_samples values (trace j of row r at sample k is
+    /// element (r n_traces + j) n_samples + k; Booleans 0 or 1), each read after the
+    /// sample's input is set and before its step; NaN throughout a failed row.
+    pub traces: *mut f64,
+    pub traces_len: usize,
     /// Out: n_rows statuses: 0 ok; 2, 3, 4 the fmi2Status (discard, error, fatal) of
     /// the call that failed; -1 a value that is not a 32-bit integer; -2 no instance
     /// (instantiating again after a failure failed).
     pub status: *mut i32,
-    /// Out: n_rows message slots of message_len bytes: for a failed row, the failure
-    /// and the FMU's log messages of the row, NUL-terminated (cut to fit, ending in
-    /// "..."); the slot of a row that ran is not written.
+    pub status_len: usize,
+    /// Out: n_rows message slots of message_len bytes (messages_len = n_rows x
+    /// message_len): for a failed row, the failure and the FMU's log messages of the
+    /// row, NUL-terminated (cut to fit, ending in "..."); the slot of a row that ran is
+    /// not written.
     pub messages: *mut c_char,
+    pub messages_len: usize,
     pub message_len: usize,
 }
 
@@ -100,46 +152,70 @@ pub struct QzsBatchSpec {
 #[derive(Debug, PartialEq, Eq)]
 pub struct ArgError(pub String);
 
-/// `Err` if `p` is NULL, or not aligned for `T` (a NumPy array can be unaligned,
-/// e.g. one unpickled from a byte buffer), when `n > 0` elements are needed.
-fn usable<T>(p: *const T, n: usize, name: &str) -> Result<(), ArgError> {
-    if p.is_null() {
+/// A caller's array whose pointer and length passed every check: a slice can be made
+/// of it ([`Array::slice`]). All arrays of a spec are checked before any slice is
+/// made, so that a refused spec never has a slice made of its memory.
+struct Array<T> {
+    ptr: *const T,
+    len: usize,
+}
+
+/// The array `(ptr, len)` named `name`, which must have `want` elements (`shape` says
+/// why, e.g. "n_rows"): a wrong length, a NULL pointer with elements, a misaligned
+/// pointer or more than isize::MAX bytes (the rule of `host_array::check`, the FMU's
+/// own) is refused.
+fn array<T>(
+    ptr: *const T,
+    len: usize,
+    want: usize,
+    shape: &str,
+    name: &str,
+) -> Result<Array<T>, ArgError> {
+    use host_array::Problem;
+    if len != want {
         return Err(ArgError(format!(
-            "{name} is NULL but {n} elements are needed"
+            "{name} has {len} elements but {shape} needs {want}"
         )));
     }
-    if !p.is_aligned() {
-        return Err(ArgError(format!(
+    match host_array::check(ptr, len) {
+        Ok(_) => Ok(Array { ptr, len }),
+        Err(Problem::Null) => Err(ArgError(format!(
+            "{name} is NULL but {len} elements are needed"
+        ))),
+        Err(Problem::TooLong) => Err(ArgError(format!(
+            "{name}: {len} elements of {} bytes are more than an array can hold (isize::MAX bytes)",
+            std::mem::size_of::<T>()
+        ))),
+        Err(Problem::Misaligned) => Err(ArgError(format!(
             "{name} is not aligned to {} bytes: pass an aligned array",
             std::mem::align_of::<T>()
-        )));
+        ))),
     }
-    Ok(())
 }
 
-/// A slice of `n` elements at `p`: `Err` if `p` is NULL or misaligned and `n > 0`.
-///
-/// # Safety
-/// A non-NULL `p` points to `n` initialised elements that stay valid and unchanged
-/// for `'a`.
-unsafe fn slice<'a, T>(p: *const T, n: usize, name: &str) -> Result<&'a [T], ArgError> {
-    if n == 0 {
-        return Ok(&[]);
+impl<T> Array<T> {
+    /// # Safety
+    /// The caller's promise: `ptr` points to `len` initialised elements that stay valid
+    /// and unchanged for `'a`.
+    unsafe fn slice<'a>(self) -> &'a [T] {
+        if self.len == 0 {
+            return &[];
+        }
+        // SAFETY: non-NULL, aligned, at most isize::MAX bytes (checked by `array`), and
+        // the caller's promise.
+        unsafe { std::slice::from_raw_parts(self.ptr, self.len) }
     }
-    usable(p, n, name)?;
-    // SAFETY: the caller's promise (n elements, alive for 'a); non-NULL and aligned.
-    Ok(unsafe { std::slice::from_raw_parts(p, n) })
-}
 
-/// # Safety
-/// As [`slice`], for writing: no other reference to those elements exists for `'a`.
-unsafe fn slice_mut<'a, T>(p: *mut T, n: usize, name: &str) -> Result<&'a mut [T], ArgError> {
-    if n == 0 {
-        return Ok(&mut []);
+    /// # Safety
+    /// As [`Array::slice`], writable, and no other reference to those elements exists
+    /// for `'a`.
+    unsafe fn slice_mut<'a>(self) -> &'a mut [T] {
+        if self.len == 0 {
+            return &mut [];
+        }
+        // SAFETY: as in `slice`; exclusive by the caller's promise.
+        unsafe { std::slice::from_raw_parts_mut(self.ptr.cast_mut(), self.len) }
     }
-    usable(p.cast_const(), n, name)?;
-    // SAFETY: the caller's promise (n elements, exclusive for 'a); non-NULL and aligned.
-    Ok(unsafe { std::slice::from_raw_parts_mut(p, n) })
 }
 
 /// # Safety
@@ -186,8 +262,8 @@ pub struct Checked<'a> {
 ///
 /// # Safety
 /// `spec` is NULL or points to a [`QzsBatchSpec`] whose non-NULL pointers point to
-/// arrays of the lengths its counts give (strings NUL-terminated), valid for `'a`,
-/// the out arrays not aliased.
+/// arrays of the lengths it gives (strings NUL-terminated), valid for `'a`, the out
+/// arrays not aliased.
 pub unsafe fn check<'a>(spec: *const QzsBatchSpec) -> Result<Checked<'a>, ArgError> {
     use std::os::unix::ffi::OsStrExt;
 
@@ -208,66 +284,207 @@ pub unsafe fn check<'a>(spec: *const QzsBatchSpec) -> Result<Checked<'a>, ArgErr
     let guid = unsafe { string(s.guid, "guid")? }.ok_or_else(|| ArgError("guid is NULL".into()))?;
     let resources = unsafe { string(s.resource_uri, "resource_uri")? }.unwrap_or(c"");
     let instance_name = unsafe { string(s.instance_name, "instance_name")? }.unwrap_or(c"batch");
-    if s.steps == 0 {
+    let n = s.n_rows;
+    let with_signal = s.signal_len > 0;
+    let with_pulses = s.pulse_peaks_len > 0 || s.pulse_durations_len > 0;
+    if !with_signal && s.steps == 0 {
         return Err(ArgError("steps must be >= 1".into()));
     }
-    if s.pulse_peaks.is_null() != s.pulse_durations.is_null() {
-        return Err(ArgError(
-            "pulse_peaks and pulse_durations: give both or neither".into(),
-        ));
-    }
-    if !s.pulse_peaks.is_null() && s.pulse_steps == 0 {
+    if with_pulses && s.pulse_steps == 0 {
         return Err(ArgError("pulse_steps must be >= 1 with pulses".into()));
     }
-    if s.n_rows > 0 && s.message_len == 0 {
+    if with_signal && with_pulses {
+        return Err(ArgError(
+            "a signal and pulses: give one input or the other".into(),
+        ));
+    }
+    if n > 0 && s.message_len == 0 {
         return Err(ArgError(
             "message_len must be >= 1 (room for the NUL)".into(),
         ));
     }
-    let n_values = product(s.n_rows, s.n_cols, "values")?;
-    let n_outputs = product(s.n_rows, s.n_out, "outputs")?;
-    let n_messages = product(s.n_rows, s.message_len, "messages")?;
-    // SAFETY (the arrays): the caller's promise for each pointer and its count.
-    let value_refs = unsafe { slice(s.value_refs, s.n_cols, "value_refs")? };
-    let columns = kinds(
-        unsafe { slice(s.kinds, s.n_cols, "kinds")? },
-        value_refs,
-        "kinds",
+    // Every array, checked before any slice is made of one.
+    let values = array(
+        s.values,
+        s.values_len,
+        product(n, s.n_cols, "n_rows x n_cols")?,
+        "n_rows x n_cols",
+        "values",
     )?;
-    let out_refs = unsafe { slice(s.out_refs, s.n_out, "out_refs")? };
-    let outputs = kinds(
-        unsafe { slice(s.out_kinds, s.n_out, "out_kinds")? },
-        out_refs,
-        "out_kinds",
+    let value_refs = array(
+        s.value_refs,
+        s.value_refs_len,
+        s.n_cols,
+        "n_cols",
+        "value_refs",
     )?;
-    let pulse = if s.pulse_peaks.is_null() {
-        None
+    let col_kinds = array(s.kinds, s.kinds_len, s.n_cols, "n_cols", "kinds")?;
+    let stop_times = if with_signal {
+        array(s.stop_times, s.stop_times_len, 0, "a signal", "stop_times")?
     } else {
-        Some(Pulse {
-            peaks: unsafe { slice(s.pulse_peaks, s.n_rows, "pulse_peaks")? },
-            durations: unsafe { slice(s.pulse_durations, s.n_rows, "pulse_durations")? },
-            vr: s.pulse_vr,
-            steps: s.pulse_steps,
-        })
+        array(s.stop_times, s.stop_times_len, n, "n_rows", "stop_times")?
     };
+    let tolerances = array(s.tolerances, s.tolerances_len, n, "n_rows", "tolerances")?;
+    let pulse_rows = if with_pulses { n } else { 0 };
+    let pulse_shape = if with_pulses { "n_rows" } else { "no pulses" };
+    let peaks = array(
+        s.pulse_peaks,
+        s.pulse_peaks_len,
+        pulse_rows,
+        pulse_shape,
+        "pulse_peaks",
+    )?;
+    let durations = array(
+        s.pulse_durations,
+        s.pulse_durations_len,
+        pulse_rows,
+        pulse_shape,
+        "pulse_durations",
+    )?;
+    let out_refs = array(s.out_refs, s.out_refs_len, s.n_out, "n_out", "out_refs")?;
+    let out_kinds = array(s.out_kinds, s.out_kinds_len, s.n_out, "n_out", "out_kinds")?;
+    let outputs = array(
+        s.outputs.cast_const(),
+        s.outputs_len,
+        product(n, s.n_out, "n_rows x n_out")?,
+        "n_rows x n_out",
+        "outputs",
+    )?;
+    let status = array(s.status.cast_const(), s.status_len, n, "n_rows", "status")?;
+    let messages = array(
+        s.messages.cast_const().cast::<u8>(),
+        s.messages_len,
+        product(n, s.message_len, "n_rows x message_len")?,
+        "n_rows x message_len",
+        "messages",
+    )?;
+    let (signal, trace_refs, trace_kinds, traces) = if with_signal {
+        if s.n_samples < 2 {
+            return Err(ArgError(format!(
+                "n_samples = {} with a signal: it needs >= 2 samples (one interval)",
+                s.n_samples
+            )));
+        }
+        if !(s.signal_dt.is_finite() && s.signal_dt > 0.0) {
+            return Err(ArgError(format!(
+                "signal_dt = {:e} must be finite and > 0",
+                s.signal_dt
+            )));
+        }
+        let per_row = product(n, s.n_samples, "n_rows x n_samples")?;
+        let signal = if s.signal_len == s.n_samples {
+            array(s.signal, s.signal_len, s.n_samples, "n_samples", "signal")?
+        } else {
+            array(
+                s.signal,
+                s.signal_len,
+                per_row,
+                "n_rows x n_samples (or n_samples for a shared signal)",
+                "signal",
+            )?
+        };
+        let n_traces = product(per_row, s.n_traces, "n_rows x n_samples x n_traces")?;
+        (
+            signal,
+            array(
+                s.trace_refs,
+                s.trace_refs_len,
+                s.n_traces,
+                "n_traces",
+                "trace_refs",
+            )?,
+            array(
+                s.trace_kinds,
+                s.trace_kinds_len,
+                s.n_traces,
+                "n_traces",
+                "trace_kinds",
+            )?,
+            array(
+                s.traces.cast_const(),
+                s.traces_len,
+                n_traces,
+                "n_rows x n_traces x n_samples",
+                "traces",
+            )?,
+        )
+    } else {
+        (
+            array(s.signal, 0, 0, "no signal", "signal")?,
+            array(s.trace_refs, s.trace_refs_len, 0, "no signal", "trace_refs")?,
+            array(
+                s.trace_kinds,
+                s.trace_kinds_len,
+                0,
+                "no signal",
+                "trace_kinds",
+            )?,
+            array(
+                s.traces.cast_const(),
+                s.traces_len,
+                0,
+                "no signal",
+                "traces",
+            )?,
+        )
+    };
+    // SAFETY (every slice below): checked above, and the caller's promise for each
+    // pointer and its length; the out arrays are not aliased.
+    let value_refs = unsafe { value_refs.slice() };
+    let columns = kinds(unsafe { col_kinds.slice() }, value_refs, "kinds")?;
+    let out_refs = unsafe { out_refs.slice() };
+    let out_list = kinds(unsafe { out_kinds.slice() }, out_refs, "out_kinds")?;
+    let trace_refs = unsafe { trace_refs.slice() };
+    let trace_list = kinds(unsafe { trace_kinds.slice() }, trace_refs, "trace_kinds")?;
+    let signal = if with_signal {
+        let samples = unsafe { signal.slice() };
+        if let Some(k) = samples.iter().position(|v| !v.is_finite()) {
+            return Err(ArgError(format!(
+                "signal[{k}] = {} is not finite",
+                samples[k]
+            )));
+        }
+        if let Some(i) = columns.iter().position(|&(vr, _)| vr == s.signal_vr) {
+            return Err(ArgError(format!(
+                "column {i} sets value reference {}, the input the signal drives",
+                s.signal_vr
+            )));
+        }
+        Some(Signal {
+            samples,
+            n_samples: s.n_samples,
+            dt: s.signal_dt,
+            vr: s.signal_vr,
+            traces: trace_list,
+        })
+    } else {
+        None
+    };
+    let pulse = with_pulses.then(|| Pulse {
+        peaks: unsafe { peaks.slice() },
+        durations: unsafe { durations.slice() },
+        vr: s.pulse_vr,
+        steps: s.pulse_steps,
+    });
     let batch = Batch {
         guid,
         resources,
         instance_name,
-        n_rows: s.n_rows,
+        n_rows: n,
         columns,
-        values: unsafe { slice(s.values, n_values, "values")? },
-        stop_times: unsafe { slice(s.stop_times, s.n_rows, "stop_times")? },
-        tolerances: unsafe { slice(s.tolerances, s.n_rows, "tolerances")? },
+        values: unsafe { values.slice() },
+        stop_times: unsafe { stop_times.slice() },
+        tolerances: unsafe { tolerances.slice() },
         pulse,
+        signal,
         steps: s.steps,
-        outputs,
+        outputs: out_list,
     };
     let results = Results {
-        outputs: unsafe { slice_mut(s.outputs, n_outputs, "outputs")? },
-        status: unsafe { slice_mut(s.status, s.n_rows, "status")? },
-        // c_char and u8 have the same size and alignment.
-        messages: unsafe { slice_mut(s.messages.cast::<u8>(), n_messages, "messages")? },
+        outputs: unsafe { outputs.slice_mut() },
+        traces: unsafe { traces.slice_mut() },
+        status: unsafe { status.slice_mut() },
+        messages: unsafe { messages.slice_mut() },
         message_len: s.message_len,
     };
     Ok(Checked {

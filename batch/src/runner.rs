@@ -10,6 +10,13 @@
 //! - a half-sine pulse of `a_base`, when the row has one: `pulse_steps` steps, each
 //!   with the sine's value and first two derivatives at its start, then `a_base` 0;
 //! - `steps` equal `fmi2DoStep`s to the stop time;
+//! - or, with an input signal (samples s_k at t_k = k dt), instead of the pulse and
+//!   the steps: s_0 set with the column values (the input's start value), the stop
+//!   time (n - 1) dt; then at each sample k: `fmi2SetReal` of s_k (k > 0), the traces
+//!   read (one fmi2GetReal / GetBoolean / GetInteger, as the outputs below), and for
+//!   k < n - 1 `fmi2SetRealInputDerivatives` of order 1 with the slope
+//!   (s_{k+1} - s_k) / dt and one `fmi2DoStep` from t_k to t_{k+1}: the input is
+//!   piecewise linear, as the samples say, never held;
 //! - one `fmi2GetReal` of the Real outputs, one `fmi2GetBoolean` of the Boolean and
 //!   one `fmi2GetInteger` of the Integer ones.
 //!
@@ -65,6 +72,8 @@ pub struct Batch<'a> {
     /// NaN: no tolerance given to fmi2SetupExperiment.
     pub tolerances: &'a [f64],
     pub pulse: Option<Pulse<'a>>,
+    /// The input signal, if any (then no pulse, and the signal's end is the stop time).
+    pub signal: Option<Signal<'a>>,
     /// fmi2DoStep calls to the stop time (after the pulse, if any).
     pub steps: u32,
     /// (value reference, type) of each output, in the order of the out array.
@@ -81,12 +90,42 @@ pub struct Pulse<'a> {
     pub steps: u32,
 }
 
+/// A sampled input: n_samples samples at t_k = k dt, shared by the rows
+/// (`samples.len() == n_samples`) or one row each (n_rows x n_samples, row-major).
+pub struct Signal<'a> {
+    pub samples: &'a [f64],
+    pub n_samples: usize,
+    pub dt: f64,
+    /// Value reference of the input it drives (a_base).
+    pub vr: u32,
+    /// (value reference, type) of each variable recorded at every sample.
+    pub traces: Vec<(u32, Kind)>,
+}
+
+impl Signal<'_> {
+    /// The samples of `row`.
+    fn of_row(&self, row: usize) -> &[f64] {
+        if self.samples.len() == self.n_samples {
+            self.samples
+        } else {
+            &self.samples[row * self.n_samples..(row + 1) * self.n_samples]
+        }
+    }
+
+    /// t_k = k dt (the same product for every k, never a running sum).
+    fn time(&self, k: usize) -> f64 {
+        k as f64 * self.dt
+    }
+}
+
 /// Where the results go: n_rows x outputs values (NaN for a failed row), a status per
 /// row and a message slot of `message_len` bytes per row (NUL-terminated for a failed
 /// row; the slot of a row that ran is not written, so that a caller's buffer for a
 /// large batch costs no memory where no row fails).
 pub struct Results<'a> {
     pub outputs: &'a mut [f64],
+    /// n_rows x traces x n_samples (empty without a signal); NaN in a failed row.
+    pub traces: &'a mut [f64],
     pub status: &'a mut [i32],
     pub messages: &'a mut [u8],
     pub message_len: usize,
@@ -175,12 +214,23 @@ pub fn run(api: &Api, batch: &Batch, results: &mut Results) -> Result<(), String
         Some(Instance::new(api, batch).ok_or_else(|| instantiation_failed(log_sink::problems()))?);
     let mut fresh = true;
     let n_out = batch.outputs.len();
+    let per_row = batch
+        .signal
+        .as_ref()
+        .map_or(0, |s| s.traces.len() * s.n_samples);
+    let mut outputs = Reader::new(&batch.outputs);
+    let mut traces = Reader::new(batch.signal.as_ref().map_or(&[][..], |s| &s.traces[..]));
     let mut out = vec![0.0; n_out];
     for row in 0..batch.n_rows {
         log_sink::clear();
+        let trace_slot = &mut results.traces[row * per_row..(row + 1) * per_row];
         let outcome = match instance.as_ref() {
             Some(inst) => {
-                let r = run_row(inst, batch, row, fresh, &mut out);
+                let mut readers = Readers {
+                    outputs: &mut outputs,
+                    traces: &mut traces,
+                };
+                let r = run_row(inst, batch, row, fresh, &mut readers, &mut out, trace_slot);
                 fresh = false;
                 r
             }
@@ -197,6 +247,7 @@ pub fn run(api: &Api, batch: &Batch, results: &mut Results) -> Result<(), String
             }
             Err(failure) => {
                 slot.fill(f64::NAN);
+                trace_slot.fill(f64::NAN);
                 results.status[row] = failure.status;
                 // The message of the failing call, with what the FMU logged for this
                 // row (collected before the recovery below logs anything).
@@ -253,12 +304,20 @@ fn write_message(results: &mut Results, row: usize, text: &str) {
     slot[bytes.len()] = 0;
 }
 
+/// The readers of the outputs at the stop time and of the traces at each sample.
+struct Readers<'r> {
+    outputs: &'r mut Reader,
+    traces: &'r mut Reader,
+}
+
 fn run_row(
     inst: &Instance,
     batch: &Batch,
     row: usize,
     fresh: bool,
+    readers: &mut Readers,
     out: &mut [f64],
+    traces: &mut [f64],
 ) -> Result<(), Failure> {
     let api = inst.api;
     let c = inst.c;
@@ -301,7 +360,18 @@ fn run_row(
             }
         }
     }
-    let t_stop = batch.stop_times[row];
+    let signal = batch.signal.as_ref().map(|sig| (sig, sig.of_row(row)));
+    if let Some((sig, samples)) = signal {
+        // The input's start value: the first sample.
+        // SAFETY: one value reference and one value, alive for the call.
+        check("fmi2SetReal", unsafe {
+            (api.set_real)(c, &sig.vr, 1, &samples[0])
+        })?;
+    }
+    let t_stop = match signal {
+        Some((sig, _)) => sig.time(sig.n_samples - 1),
+        None => batch.stop_times[row],
+    };
     let tol = batch.tolerances[row];
     let (tol_defined, tol) = if tol.is_nan() { (0, 0.0) } else { (1, tol) };
     // SAFETY (the three calls): a live instance.
@@ -314,6 +384,10 @@ fn run_row(
     check("fmi2ExitInitializationMode", unsafe {
         (api.exit_initialization_mode)(c)
     })?;
+    if let Some((sig, samples)) = signal {
+        step_signal(inst, sig, samples, readers.traces, traces)?;
+        return readers.outputs.read(inst, |i, v| out[i] = v);
+    }
     let mut t_rest = 0.0;
     if let Some(pulse) = &batch.pulse {
         let (peak, duration) = (pulse.peaks[row], pulse.durations[row]);
@@ -331,7 +405,42 @@ fn run_row(
         // SAFETY: a live instance.
         check("fmi2DoStep", unsafe { (api.do_step)(c, t0, t1 - t0, 1) })?;
     }
-    read_outputs(inst, &batch.outputs, out)
+    readers.outputs.read(inst, |i, v| out[i] = v)
+}
+
+/// Drives `sig.vr` through the samples of one row, piecewise linear (see the module's
+/// documentation), and records the traces at each sample into `traces` (traces x
+/// n_samples).
+fn step_signal(
+    inst: &Instance,
+    sig: &Signal,
+    samples: &[f64],
+    reader: &mut Reader,
+    traces: &mut [f64],
+) -> Result<(), Failure> {
+    let (api, c, vr) = (inst.api, inst.c, sig.vr);
+    let n = sig.n_samples;
+    let order: fmi2Integer = 1;
+    for k in 0..n {
+        if k > 0 {
+            // SAFETY: a live instance; one value reference and one value.
+            check("fmi2SetReal", unsafe {
+                (api.set_real)(c, &vr, 1, &samples[k])
+            })?;
+        }
+        reader.read(inst, |j, v| traces[j * n + k] = v)?;
+        if k + 1 < n {
+            let (t0, t1) = (sig.time(k), sig.time(k + 1));
+            let slope = (samples[k + 1] - samples[k]) / sig.dt;
+            // SAFETY (both calls): a live instance; one value reference, order and
+            // value, alive for the call.
+            check("fmi2SetRealInputDerivatives", unsafe {
+                (api.set_real_input_derivatives)(c, &vr, 1, &order, &slope)
+            })?;
+            check("fmi2DoStep", unsafe { (api.do_step)(c, t0, t1 - t0, 1) })?;
+        }
+    }
+    Ok(())
 }
 
 /// a_base(t) = peak sin(pi t / duration) over [0, min(duration, t_stop)], as
@@ -383,50 +492,76 @@ fn step_pulse(
     Ok(t_end)
 }
 
-/// One fmi2GetReal of the Real outputs, then one fmi2GetBoolean and one
-/// fmi2GetInteger (as fmpy's runner reads them), into `out` in the outputs' order.
-fn read_outputs(inst: &Instance, outputs: &[(u32, Kind)], out: &mut [f64]) -> Result<(), Failure> {
-    let (api, c) = (inst.api, inst.c);
-    let of = |kind: Kind| -> (Vec<usize>, Vec<u32>) {
-        outputs
-            .iter()
-            .enumerate()
-            .filter(|(_, (_, k))| *k == kind)
-            .map(|(i, (vr, _))| (i, *vr))
-            .unzip()
-    };
-    let (at, vrs) = of(Kind::Real);
-    if !vrs.is_empty() {
-        let mut v = vec![0.0; vrs.len()];
-        // SAFETY: `vrs.len()` value references and room for as many values.
-        check("fmi2GetReal", unsafe {
-            (api.get_real)(c, vrs.as_ptr(), vrs.len(), v.as_mut_ptr())
-        })?;
-        for (i, x) in at.into_iter().zip(v) {
-            out[i] = x;
+/// A list of variables, read with one fmi2GetReal of the Real ones, then one
+/// fmi2GetBoolean and one fmi2GetInteger (as fmpy's runner reads them); the value
+/// references are grouped once, so that a read allocates nothing.
+pub struct Reader {
+    /// (positions in the list, value references) of the Reals, Booleans, Integers.
+    reals: (Vec<usize>, Vec<u32>),
+    booleans: (Vec<usize>, Vec<u32>),
+    integers: (Vec<usize>, Vec<u32>),
+    real_values: Vec<fmi2Real>,
+    boolean_values: Vec<fmi2Boolean>,
+    integer_values: Vec<fmi2Integer>,
+}
+
+impl Reader {
+    pub fn new(vars: &[(u32, Kind)]) -> Self {
+        let of = |kind: Kind| -> (Vec<usize>, Vec<u32>) {
+            vars.iter()
+                .enumerate()
+                .filter(|(_, (_, k))| *k == kind)
+                .map(|(i, (vr, _))| (i, *vr))
+                .unzip()
+        };
+        let (reals, booleans, integers) = (of(Kind::Real), of(Kind::Boolean), of(Kind::Integer));
+        Self {
+            real_values: vec![0.0; reals.0.len()],
+            boolean_values: vec![0; booleans.0.len()],
+            integer_values: vec![0; integers.0.len()],
+            reals,
+            booleans,
+            integers,
         }
     }
-    let (at, vrs) = of(Kind::Boolean);
-    if !vrs.is_empty() {
-        let mut v: Vec<fmi2Boolean> = vec![0; vrs.len()];
-        // SAFETY: as above.
-        check("fmi2GetBoolean", unsafe {
-            (api.get_boolean)(c, vrs.as_ptr(), vrs.len(), v.as_mut_ptr())
-        })?;
-        for (i, x) in at.into_iter().zip(v) {
-            out[i] = if x != 0 { 1.0 } else { 0.0 };
+
+    /// Reads every variable; `put(i, value)` for the i-th of the list (Booleans 0 or
+    /// 1, Integers as f64).
+    fn read(&mut self, inst: &Instance, mut put: impl FnMut(usize, f64)) -> Result<(), Failure> {
+        let (api, c) = (inst.api, inst.c);
+        let (at, vrs) = &self.reals;
+        if !vrs.is_empty() {
+            let v = &mut self.real_values;
+            // SAFETY: `vrs.len()` value references and room for as many values.
+            check("fmi2GetReal", unsafe {
+                (api.get_real)(c, vrs.as_ptr(), vrs.len(), v.as_mut_ptr())
+            })?;
+            for (&i, &x) in at.iter().zip(v.iter()) {
+                put(i, x);
+            }
         }
-    }
-    let (at, vrs) = of(Kind::Integer);
-    if !vrs.is_empty() {
-        let mut v: Vec<fmi2Integer> = vec![0; vrs.len()];
-        // SAFETY: as above.
-        check("fmi2GetInteger", unsafe {
-            (api.get_integer)(c, vrs.as_ptr(), vrs.len(), v.as_mut_ptr())
-        })?;
-        for (i, x) in at.into_iter().zip(v) {
-            out[i] = f64::from(x);
+        let (at, vrs) = &self.booleans;
+        if !vrs.is_empty() {
+            let v = &mut self.boolean_values;
+            // SAFETY: as above.
+            check("fmi2GetBoolean", unsafe {
+                (api.get_boolean)(c, vrs.as_ptr(), vrs.len(), v.as_mut_ptr())
+            })?;
+            for (&i, &x) in at.iter().zip(v.iter()) {
+                put(i, if x != 0 { 1.0 } else { 0.0 });
+            }
         }
+        let (at, vrs) = &self.integers;
+        if !vrs.is_empty() {
+            let v = &mut self.integer_values;
+            // SAFETY: as above.
+            check("fmi2GetInteger", unsafe {
+                (api.get_integer)(c, vrs.as_ptr(), vrs.len(), v.as_mut_ptr())
+            })?;
+            for (&i, &x) in at.iter().zip(v.iter()) {
+                put(i, f64::from(x));
+            }
+        }
+        Ok(())
     }
-    Ok(())
 }

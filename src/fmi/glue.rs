@@ -215,27 +215,23 @@ pub unsafe fn input_slice<'a, T>(ptr: *const T, n: usize, what: &str) -> Outcome
 }
 
 /// Whether `(ptr, n)` is a non-empty host array; an error for a NULL pointer with
-/// `n > 0` or a length no array can have.
+/// `n > 0`, a length no array can have, or a misaligned pointer (the rule of
+/// [`super::host_array::check`], shared with the batch runner's C ABI).
 #[inline(always)]
 fn is_host_array<T>(ptr: *const T, n: usize, what: &str) -> Outcome<bool> {
-    if n == 0 {
-        return Ok(false);
-    }
-    if ptr.is_null() || n > isize::MAX as usize / std::mem::size_of::<T>().max(1) {
-        return Err(not_a_host_array(ptr.is_null(), n, what));
-    }
-    Ok(true)
+    super::host_array::check(ptr, n).map_err(|problem| not_a_host_array(problem, n, what))
 }
 
 /// The failure of [`is_host_array`].
 #[cold]
 #[inline(never)]
-fn not_a_host_array(null: bool, n: usize, what: &str) -> Failure {
-    if null {
-        Failure::error(format!("{what} is NULL but n = {n}"))
-    } else {
-        Failure::error(format!("n = {n} is not a valid array length"))
-    }
+fn not_a_host_array(problem: super::host_array::Problem, n: usize, what: &str) -> Failure {
+    use super::host_array::Problem;
+    Failure::error(match problem {
+        Problem::Null => format!("{what} is NULL but n = {n}"),
+        Problem::TooLong => format!("n = {n} is not a valid array length"),
+        Problem::Misaligned => format!("{what} is not aligned for its element type"),
+    })
 }
 
 /// As [`input_slice`], for an array the function writes.

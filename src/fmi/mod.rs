@@ -10,6 +10,8 @@
 //! - `glue`: the one gate every call of both C glues goes through (NULL check, table,
 //!   logging with the caller's function name, error and fatal states, panics), the
 //!   host-array helpers, instantiation and the vector getters;
+//! - `host_array`: the rule for a host's (pointer, length) pair, shared with the batch
+//!   runner's C ABI;
 //! - `logging`: log categories and the host's logger;
 //! - `instance`: what each function does, in safe Rust;
 //! - `fmu_state`: FMU state copies and their checked serialization;
@@ -21,6 +23,7 @@ pub mod exports;
 pub mod fmi3;
 pub mod fmu_state;
 pub mod glue;
+pub mod host_array;
 pub mod instance;
 pub mod logging;
 pub mod model_description;
