@@ -167,6 +167,25 @@ def _is_missing(v):
     return v is None or v is pd.NA or (isinstance(v, float) and math.isnan(v))
 
 
+@dataclass
+class SignalRun:
+    """What BatchRunner.run_signal returns: the sample times t_k = k dt (n,), the
+    traces {name: (rows, n) float64; Booleans 0/1; NaN in a failed row}, the result
+    outputs at the stop time (rows x len(output_names), NaN in a failed row), each
+    row's status (0 ok) and the failed rows' messages {row: text}."""
+    time: np.ndarray
+    traces: dict
+    outputs: np.ndarray
+    output_names: list
+    status: np.ndarray
+    errors: dict
+
+    @property
+    def ok(self):
+        """(rows,) bool: the rows that ran to the end."""
+        return self.status == 0
+
+
 class BatchRunner:
     """An FMU and the batch library, ready to run tables (thread-safe: each call has
     its own instance)."""
@@ -288,6 +307,101 @@ class BatchRunner:
         failed = {int(i): messages[i * MESSAGE_LEN:(i + 1) * MESSAGE_LEN].tobytes().split(b"\0", 1)[0]
                   .decode("utf-8", "replace") for i in np.flatnonzero(status != 0)}
         return outputs, status, failed
+
+    def run_signal(self, params, signal, dt, stop_time=None, outputs=("a_body", "x", "stuck"), tolerance=None,
+                   input_name="a_base"):
+        """Runs every row of `params` with the input `a_base` driven by a sampled signal,
+        in one call of the batch library, and returns the time histories at the samples.
+
+        params: a pandas DataFrame (or a dict of equal-length sequences) of start
+            values, one row per run, columns the FMU's parameters (NaN: not set; not
+            a_base, which the signal drives); an empty frame with n rows: n default runs.
+        signal: a_base samples, m/s2, at t_k = k dt: a 1-D array (n,) shared by every
+            row, or 2-D (rows, n), one per row; n >= 2, all finite.
+        dt: the sample interval, s (> 0). Between two samples the input is the straight
+            line through them (fmi2SetRealInputDerivatives of order 1, one fmi2DoStep
+            per interval), never a zero-order hold; a harmonic input is a sampled sine.
+        stop_time: s; None: the signal's end, (n - 1) dt; else a multiple of dt within
+            it (the first stop_time / dt + 1 samples are used).
+        outputs: the variables recorded at every sample (after its input is set,
+            before its step), e.g. "a_body" (m/s2), "x" (m), "stuck" (Boolean as 0/1).
+        tolerance: the FMU's relative tolerance, a number or one per row (None: the
+            FMU's default experiment).
+
+        Returns a SignalRun: time (n,); traces {name: (rows, n) float64}, NaN in a
+        failed row; the FMU's result outputs at the stop time (rows x
+        len(self.output_names)); status (rows,) int32 (0 ok); errors {row: message}.
+        Every length is checked (ValueError naming the array) and again by the library.
+        """
+        import pandas as pd
+
+        table = params if isinstance(params, pd.DataFrame) else pd.DataFrame(params)
+        bad = [c for c in table.columns if c not in self.plan.settable or c == input_name]
+        if bad:
+            raise ValueError(f"params: {bad} are not parameters the FMU lets the signal run set "
+                             f"({input_name} is the signal)")
+        n_rows = len(table)
+        names = list(table.columns)
+        errors = {}
+        values = np.empty((n_rows, len(names)), dtype=np.float64)
+        for j, name in enumerate(names):
+            values[:, j] = _column_values(table[name].reset_index(drop=True), self.plan.settable[name][1], errors)
+        if errors:
+            row, text = min(errors.items())
+            raise ValueError(f"params row {row}: {text}")
+        dt = float(dt)
+        if not (math.isfinite(dt) and dt > 0.0):
+            raise ValueError(f"dt = {dt} must be finite and > 0")
+        signal = _aligned(signal, np.float64)
+        if signal.ndim not in (1, 2) or (signal.ndim == 2 and signal.shape[0] != n_rows):
+            raise ValueError(f"signal has shape {signal.shape} but {n_rows} rows (params) need (n,) or "
+                             f"({n_rows}, n)")
+        n = signal.shape[-1]
+        if stop_time is not None:
+            k = float(stop_time) / dt
+            if not (abs(k - round(k)) <= 1e-9 * max(1.0, k) and 1 <= round(k) <= n - 1):
+                raise ValueError(f"stop_time = {stop_time} s is not a multiple of dt = {dt} s within the signal's "
+                                 f"{(n - 1) * dt} s")
+            n = int(round(k)) + 1
+            signal = _aligned(signal[..., :n], np.float64)
+        if n < 2:
+            raise ValueError(f"signal has {n} samples: 2 or more needed")
+        if not np.isfinite(signal).all():
+            k = int(np.flatnonzero(~np.isfinite(signal.ravel()))[0])
+            raise ValueError(f"signal element {np.unravel_index(k, signal.shape)} = {signal.ravel()[k]} is not finite")
+        if input_name not in self.plan.settable:
+            raise ValueError(f"the FMU has no input {input_name}")
+        tol = self.plan.default_tolerance if tolerance is None else tolerance
+        tolerances = _aligned(np.full(n_rows, np.nan if tol is None else float(tol)) if np.ndim(tol) == 0 else tol,
+                              np.float64)
+        _check_length("tolerances", tolerances, n_rows, "rows (params)")
+        variables = {v.name: v for v in self.md.modelVariables}
+        trace_refs, trace_kinds = [], []
+        for name in outputs:
+            v = variables.get(name)
+            kind = None if v is None else {"Enumeration": "Integer"}.get(v.type, v.type)
+            if kind not in KIND_CODES:
+                raise ValueError(f"outputs: the FMU has no Real, Integer or Boolean variable {name!r}")
+            trace_refs.append(v.valueReference)
+            trace_kinds.append(KIND_CODES[kind])
+        trace_refs = np.array(trace_refs, dtype=np.uint32)
+        trace_kinds = np.array(trace_kinds, dtype=np.uint8)
+        traces = np.empty((n_rows, len(trace_refs), n), dtype=np.float64)
+        spec = self._spec(names, values, n_rows)
+        spec.tolerances, spec.tolerances_len = _arg(tolerances, ctypes.c_double)
+        spec.signal, spec.signal_len = _arg(signal, ctypes.c_double)
+        spec.n_samples = n
+        spec.signal_dt = dt
+        spec.signal_vr = self.plan.settable[input_name][0]
+        spec.steps = 1
+        spec.n_traces = len(trace_refs)
+        spec.trace_refs, spec.trace_refs_len = _arg(trace_refs, ctypes.c_uint32)
+        spec.trace_kinds, spec.trace_kinds_len = _arg(trace_kinds, ctypes.c_uint8)
+        spec.traces, spec.traces_len = _arg(traces, ctypes.c_double)
+        out, status, messages = self._results(spec, n_rows)
+        out, status, failed = self._call(spec, out, status, messages)
+        return SignalRun(time=np.arange(n) * dt, traces={name: traces[:, j, :] for j, name in enumerate(outputs)},
+                         outputs=out, output_names=list(self.output_names), status=status, errors=failed)
 
     def run(self, scenarios, tolerance=None, stop_time=None, steps=1):
         """The table of qzs_sweep.run_local for `scenarios` (a pandas DataFrame): its

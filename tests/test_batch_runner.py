@@ -279,3 +279,139 @@ def test_the_library_checks_each_length_itself(native):
     with pytest.raises(qb.BatchError, match="bad argument: stop_times has 1 elements but n_rows needs 4"):
         native._call(spec, outputs, status, messages)
     assert (status == 77).all()
+
+
+# ---------------------------------------------------------------------------
+# Input signals: BatchRunner.run_signal
+# ---------------------------------------------------------------------------
+
+# The linear viscous isolator: c_lin 31173 N/m (the FMU's default reference spring),
+# m 142.85 kg, c_v for a damping ratio of 0.2 (c = 2 zeta sqrt(k m) = 844 N s/m), so
+# that the transient has decayed by e^-(zeta w_n t) < 1e-9 after 8 s.
+LINEAR = dict(spring_model=3, friction_model=0, c_lin=31173.0, m=142.85, c_v=844.0, start_in_equilibrium=True)
+
+
+def sine_fit(t, y, w):
+    """Amplitude of the component of y(t) at w (least squares on sin, cos, 1)."""
+    a = np.column_stack([np.sin(w * t), np.cos(w * t), np.ones_like(t)])
+    c = np.linalg.lstsq(a, y, rcond=None)[0]
+    return float(np.hypot(c[0], c[1]))
+
+
+def test_a_sine_through_the_linear_isolator_has_the_exact_transmissibility(native):
+    """|a_body| / |a_base| at steady state = |(k + i c w) / (k - m w^2 + i c w)|, to
+    1e-3 (the piecewise-linear input differs from the sine by (w dt)^2 / 12 < 3e-4 at
+    the highest frequency here, 8 Hz at dt = 1 ms; the FMU runs at tolerance 1e-9)."""
+    k, m, c = LINEAR["c_lin"], LINEAR["m"], LINEAR["c_v"]
+    freqs = np.array([0.8, 2.0, 2.35, 3.5, 8.0])  # Hz; the natural frequency is 2.35 Hz
+    dt, t_end = 1e-3, 12.0
+    t = np.arange(int(round(t_end / dt)) + 1) * dt
+    w = 2 * np.pi * freqs
+    signal = np.sin(np.outer(w, t))  # 1 m/s2, one per row
+    params = pd.DataFrame([LINEAR] * len(freqs))
+    run = native.run_signal(params, signal, dt, tolerance=1e-9)
+    assert run.ok.all(), run.errors
+    assert run.traces["a_body"].shape == (len(freqs), len(t)) and (run.time == t).all()
+    late = t >= 8.0
+    for i, wi in enumerate(w):
+        # An integer number of periods in the fit window.
+        periods = int((t_end - 8.0) * freqs[i])
+        win = late & (t <= 8.0 + periods / freqs[i] + dt / 2)
+        got = sine_fit(t[win], run.traces["a_body"][i, win], wi) / sine_fit(t[win], signal[i, win], wi)
+        exact = abs((k + 1j * c * wi) / (k - m * wi ** 2 + 1j * c * wi))
+        assert got == pytest.approx(exact, rel=1e-3), (freqs[i], got, exact)
+    # No friction: never stuck.
+    assert (run.traces["stuck"] == 0).all()
+
+
+def fmpy_signal_loop(fmu_path, params, signal, dt, names, tolerance):
+    """The calls of run_signal, one by one through fmpy's FMU2Slave: the parameters,
+    a_base = s_0, setup and initialization, then per sample setReal of s_k, the
+    traces, setRealInputDerivatives (order 1, the slope to the next sample), doStep."""
+    import fmpy
+    from fmpy.fmi2 import FMU2Slave
+
+    md = fmpy.read_model_description(str(fmu_path))
+    v = {x.name: x for x in md.modelVariables}
+    unzip = fmpy.extract(str(fmu_path))
+    fmu = FMU2Slave(guid=md.guid, unzipDirectory=unzip, modelIdentifier=md.coSimulation.modelIdentifier,
+                    instanceName="fmpy")
+    fmu.instantiate()
+    n = len(signal)
+    a_vr = v["a_base"].valueReference
+    reals = [v[x].valueReference for x in names if v[x].type == "Real"]
+    bools = [v[x].valueReference for x in names if v[x].type == "Boolean"]
+    out = {x: np.empty(n) for x in names}
+    for name, value in params.items():
+        kind = v[name].type
+        if kind == "Real":
+            fmu.setReal([v[name].valueReference], [float(value)])
+        elif kind == "Integer":
+            fmu.setInteger([v[name].valueReference], [int(value)])
+        else:
+            fmu.setBoolean([v[name].valueReference], [bool(value)])
+    fmu.setReal([a_vr], [float(signal[0])])
+    fmu.setupExperiment(tolerance=tolerance, startTime=0.0, stopTime=(n - 1) * dt)
+    fmu.enterInitializationMode()
+    fmu.exitInitializationMode()
+    for k in range(n):
+        if k > 0:
+            fmu.setReal([a_vr], [float(signal[k])])
+        r = fmu.getReal(reals)
+        b = fmu.getBoolean(bools)
+        for name, x in zip([x for x in names if v[x].type == "Real"], r):
+            out[name][k] = x
+        for name, x in zip([x for x in names if v[x].type == "Boolean"], b):
+            out[name][k] = 1.0 if x else 0.0
+        if k + 1 < n:
+            fmu.setRealInputDerivatives([a_vr], [1], [(signal[k + 1] - signal[k]) / dt])
+            fmu.doStep(k * dt, (k + 1) * dt - k * dt)
+    fmu.terminate()
+    fmu.freeInstance()
+    return out
+
+
+@pytest.mark.parametrize("friction_model", [0, 1, 2])
+def test_run_signal_equals_fmpys_loop_of_the_same_calls_bit_for_bit(native, fmu_copy, friction_model):
+    """A random 1 kHz floor (2 s, 5 m/s2 RMS) through the three friction models: the
+    traces of run_signal are those of fmpy's FMU2Slave making the same calls, bit for
+    bit (constant friction sticks and slips many times here)."""
+    rng = np.random.default_rng(11 + friction_model)
+    dt, n = 1e-3, 2001
+    signal = 5.0 * rng.standard_normal(n)
+    params = dict(friction_model=friction_model, start_in_equilibrium=True)
+    names = ("a_body", "x", "stuck")
+    run = native.run_signal(pd.DataFrame([params]), signal, dt, outputs=names, tolerance=1e-6)
+    assert run.ok.all(), run.errors
+    want = fmpy_signal_loop(fmu_copy, params, signal, dt, names, 1e-6)
+    for name in names:
+        assert (bits(run.traces[name][0]) == bits(want[name])).all(), name
+    if friction_model == 1:
+        stuck = run.traces["stuck"][0]
+        assert 0 < stuck.mean() < 1 and np.count_nonzero(np.diff(stuck)) > 20
+
+
+def test_run_signal_checks_its_arguments(native):
+    params = pd.DataFrame(dict(b0=[3000.0, 3100.0]))
+    good = np.zeros(11)
+    for kwargs, words in [
+        (dict(signal=np.zeros((3, 11))), r"signal has shape \(3, 11\) but 2 rows"),
+        (dict(signal=np.zeros(1)), "signal has 1 samples"),
+        (dict(signal=np.r_[good[:5], np.nan, good[6:]]), r"signal element \(5,\) = nan is not finite"),
+        (dict(signal=good, dt=0.0), "dt = 0.0 must be finite and > 0"),
+        (dict(signal=good, stop_time=0.0105), "stop_time = 0.0105 s is not a multiple"),
+        (dict(signal=good, stop_time=0.02), "stop_time = 0.02 s is not a multiple"),
+        (dict(signal=good, tolerance=[1e-6]), r"tolerances has shape \(1,\) but 2 rows"),
+        (dict(signal=good, outputs=("a_body", "nosuch")), "no Real, Integer or Boolean variable 'nosuch'"),
+    ]:
+        kwargs.setdefault("dt", 1e-3)
+        with pytest.raises(ValueError, match=words):
+            native.run_signal(params, **kwargs)
+    with pytest.raises(ValueError, match="a_base"):
+        native.run_signal(pd.DataFrame(dict(a_base=[1.0])), good, 1e-3)
+    # A stop time within the signal uses its first samples; a row that fails keeps
+    # its place, NaN, with the FMU's message.
+    run = native.run_signal(pd.DataFrame(dict(b0=[3000.0, -1.0])), good, 1e-3, stop_time=0.005)
+    assert run.time.shape == (6,) and list(run.status != 0) == [False, True]
+    assert np.isnan(run.traces["x"][1]).all() and np.isfinite(run.traces["x"][0]).all()
+    assert "b0 = -1" in run.errors[1]

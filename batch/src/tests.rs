@@ -495,7 +495,7 @@ impl Rng {
 /// checks (the library is missing: QZS_BATCH_CANNOT_LOAD).
 #[test]
 fn random_counts_and_lengths_are_refused_unless_they_are_the_arrays_own() {
-    let mut rng = Rng(0x5EED_0BA7_C4AB_1);
+    let mut rng = Rng(0x0005_EED0_BA7C_4AB1);
     let (mut refused_n, mut accepted_n) = (0, 0);
     for case in 0..20_000 {
         let n_rows = 1 + rng.below(4);
