@@ -368,7 +368,8 @@ class BatchRunner:
             raise ValueError(f"signal has {n} samples: 2 or more needed")
         if not np.isfinite(signal).all():
             k = int(np.flatnonzero(~np.isfinite(signal.ravel()))[0])
-            raise ValueError(f"signal element {np.unravel_index(k, signal.shape)} = {signal.ravel()[k]} is not finite")
+            at = ", ".join(str(int(i)) for i in np.unravel_index(k, signal.shape))
+            raise ValueError(f"signal[{at}] = {signal.ravel()[k]} is not finite")
         if input_name not in self.plan.settable:
             raise ValueError(f"the FMU has no input {input_name}")
         tol = self.plan.default_tolerance if tolerance is None else tolerance

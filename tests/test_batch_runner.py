@@ -397,7 +397,7 @@ def test_run_signal_checks_its_arguments(native):
     for kwargs, words in [
         (dict(signal=np.zeros((3, 11))), r"signal has shape \(3, 11\) but 2 rows"),
         (dict(signal=np.zeros(1)), "signal has 1 samples"),
-        (dict(signal=np.r_[good[:5], np.nan, good[6:]]), r"signal element \(5,\) = nan is not finite"),
+        (dict(signal=np.r_[good[:5], np.nan, good[6:]]), r"signal\[5\] = nan is not finite"),
         (dict(signal=good, dt=0.0), "dt = 0.0 must be finite and > 0"),
         (dict(signal=good, stop_time=0.0105), "stop_time = 0.0105 s is not a multiple"),
         (dict(signal=good, stop_time=0.02), "stop_time = 0.02 s is not a multiple"),
