@@ -6,10 +6,11 @@
 
 The signal is a seeded Gaussian white floor acceleration at 1 kHz (5 m/s2 RMS), the
 traces a_body, x and stuck recorded at every sample; each friction model of the FMU
-(0 none, 1 constant, 2 variable) with its default parameters and the FMU's default
-tolerance. Times are wall-clock seconds of the call alone (perf_counter around
-run_signal, or around the fmpy loop after instantiation), the median of --repeat
-runs; the FMU is extracted and the library loaded before the clock starts. The fmpy
+(0 none, 1 constant, 2 variable) with its default parameters, starting at rest in the
+static equilibrium, at the FMU's default tolerance. Times are seconds of the call alone (perf_counter for the wall clock and
+process_time for this process's CPU time, around run_signal, or around the fmpy loop
+after instantiation), the median of --repeat runs; on a shared machine the CPU time
+is the figure to compare (the wall clock counts the waits for a core); the FMU is extracted and the library loaded before the clock starts. The fmpy
 loop runs a --fmpy-seconds stretch of the same signal (its cost is linear in the
 length), reported per 600 s of signal as well.
 """
@@ -43,9 +44,15 @@ def fmpy_loop(fmu, md, unzip, params, signal, dt):
     bools = [v["stuck"].valueReference]
     n = len(signal)
     out = np.empty((3, n))
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     for name, value in params.items():
-        slave.setInteger([v[name].valueReference], [int(value)])
+        kind = v[name].type
+        if kind == "Real":
+            slave.setReal([v[name].valueReference], [float(value)])
+        elif kind == "Integer":
+            slave.setInteger([v[name].valueReference], [int(value)])
+        else:
+            slave.setBoolean([v[name].valueReference], [bool(value)])
     slave.setReal(a_vr, [float(signal[0])])
     slave.setupExperiment(startTime=0.0, stopTime=(n - 1) * dt)
     slave.enterInitializationMode()
@@ -59,7 +66,7 @@ def fmpy_loop(fmu, md, unzip, params, signal, dt):
         if k + 1 < n:
             slave.setRealInputDerivatives(a_vr, one, [(signal[k + 1] - signal[k]) / dt])
             slave.doStep(k * dt, (k + 1) * dt - k * dt)
-    elapsed = time.perf_counter() - t0
+    elapsed = (time.perf_counter() - t0, time.process_time() - c0)
     slave.terminate()
     slave.freeInstance()
     return elapsed
@@ -84,23 +91,25 @@ def main():
     n_fmpy = int(round(args.fmpy_seconds / dt)) + 1
     print(f"{args.seconds:g} s of a 1 kHz signal ({n} samples), traces a_body, x, stuck; median of {args.repeat}")
     for fm in (0, 1, 2):
-        params = dict(friction_model=fm)
-        times = []
+        params = dict(friction_model=fm, start_in_equilibrium=True, v_start=0.0)
+        wall, cpu = [], []
         for _ in range(args.repeat):
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             run = runner.run_signal(pd.DataFrame([params]), signal, dt)
-            times.append(time.perf_counter() - t0)
+            wall.append(time.perf_counter() - t0)
+            cpu.append(time.process_time() - c0)
             assert run.ok.all(), run.errors
         stuck = run.traces["stuck"][0]
-        native = statistics.median(times)
-        line = (f"friction_model={fm}: native {native:.3f} s ({native / (n - 1) * 1e9:.0f} ns per sample; "
-                f"stuck {stuck.mean():.3f} of the time, {np.count_nonzero(np.diff(stuck))} stick/slip switches)")
+        native, native_cpu = statistics.median(wall), statistics.median(cpu)
+        line = (f"friction_model={fm}: native {native:.3f} s wall, {native_cpu:.3f} s CPU "
+                f"({native_cpu / (n - 1) * 1e9:.0f} ns CPU per sample; stuck {stuck.mean():.3f} of the time, "
+                f"{np.count_nonzero(np.diff(stuck))} stick/slip switches)")
         if args.fmpy_seconds > 0:
-            ft = statistics.median(fmpy_loop(fmu, md, unzip, params, signal[:n_fmpy], dt)
-                                   for _ in range(max(1, args.repeat // 2)))
-            per = ft / (n_fmpy - 1) * (n - 1)
-            line += (f"; fmpy loop {ft:.2f} s for {args.fmpy_seconds:g} s, i.e. {per:.1f} s per {args.seconds:g} s "
-                     f"({per / native:.0f}x)")
+            runs = [fmpy_loop(fmu, md, unzip, params, signal[:n_fmpy], dt) for _ in range(max(1, args.repeat // 2))]
+            fw, fc = statistics.median(r[0] for r in runs), statistics.median(r[1] for r in runs)
+            scale = (n - 1) / (n_fmpy - 1)
+            line += (f"; fmpy loop {fw:.2f} s wall, {fc:.2f} s CPU for {args.fmpy_seconds:g} s, i.e. "
+                     f"{fc * scale:.1f} s CPU per {args.seconds:g} s ({fc * scale / native_cpu:.0f}x)")
         print(line, flush=True)
 
 
