@@ -33,7 +33,7 @@ import math
 import numpy as np
 from scipy.integrate import solve_ivp
 
-import qzs_harness as H
+from qzs import fmu as H
 
 NAME = "coupling_demo"
 M_BASE = 50.0  # kg

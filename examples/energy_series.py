@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-import qzs_harness as H
+from qzs import fmu as H
 
 NAME = "energy_series"
 ENERGIES = (1000.0, 2000.0, 4000.0)
@@ -42,7 +42,6 @@ def main():
     x2 = np.array([runs[e][2]["x_2"] for e in ENERGIES])
     f2 = np.array([runs[e][2]["F_x2"] for e in ENERGIES])
     xm = np.array([runs[e][2]["x_max"] for e in ENERGIES])
-    q2 = runs[2000.0][2]
     summary = (
         f"Over a factor 4 in impact energy (1000 to 4000 J) x_max grows from {xm[0]:.3f} m "
         f"to {xm[-1]:.3f} m ({xm[-1] / xm[0]:.2f} times), while x_2 moves from "

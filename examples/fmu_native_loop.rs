@@ -16,7 +16,7 @@
 //!   counting instructions with `valgrind --tool=callgrind --toggle-collect=...`
 //!   (`scripts/bench`).
 //!
-//! `examples/compare_scipy.py` runs it as a subprocess, next to scipy and fmpy.
+//! `benches/compare_scipy.py` runs it as a subprocess, next to scipy and fmpy.
 
 #[path = "support/fmi_api.rs"]
 mod fmi_api;

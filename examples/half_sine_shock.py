@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import numpy as np
 
-import qzs_harness as H
+from qzs import fmu as H
 
 NAME = "half_sine_shock"
 G = H.DEFAULTS["g"]

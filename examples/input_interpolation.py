@@ -9,7 +9,7 @@ the table segment *ahead* gets the solution for the piecewise-linear table.
 The case: an 11 ms, 15 g half-sine shock from below, tabulated on the 1 ms communication
 grid, into the isolator at rest in equilibrium with constant friction (stuck until the
 shock breaks it away inside a step). Three masters, each against the scipy solution of
-the input it actually gives (examples/qzs_reference.py, reference_ramped_input):
+the input it actually gives (qzs/reference.py, reference_ramped_input):
 - the forward-slope master below (fmpy's low-level FMU2Slave): the piecewise-linear table;
 - the staircase (no derivatives): how far holding the value is from the linear table;
 - fmpy's own simulate_fmu(set_input_derivatives=True). fmpy 0.3.32 sends, at each
@@ -31,8 +31,8 @@ import math
 
 import numpy as np
 
-import qzs_harness as H
-from qzs_reference import reference_ramped_input
+from qzs import fmu as H
+from qzs.reference import reference_ramped_input
 
 NAME = "input_interpolation"
 STEP = 1e-3  # s

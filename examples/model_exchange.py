@@ -14,7 +14,7 @@ import time
 import fmpy
 import numpy as np
 
-import qzs_harness as H
+from qzs import fmu as H
 
 NAME = "model_exchange"
 STOP_TIME = 2.0

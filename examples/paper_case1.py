@@ -10,8 +10,8 @@ import math
 
 import numpy as np
 
-import qzs_harness as H
-from qzs_reference import reference_first_oscillation
+from qzs import fmu as H
+from qzs.reference import reference_first_oscillation
 
 NAME = "paper_case1"
 SV = H.CASE1_START_VALUES

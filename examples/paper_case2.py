@@ -8,8 +8,8 @@ from __future__ import annotations
 
 import numpy as np
 
-import qzs_harness as H
-from qzs_reference import reference_first_oscillation
+from qzs import fmu as H
+from qzs.reference import reference_first_oscillation
 
 NAME = "paper_case2"
 STOP_TIME = 2.0
@@ -152,7 +152,7 @@ def main():
              f"2000 J impact), fmpy Co-Simulation, output interval {OUTPUT_INTERVAL} s, "
              f"stop time {STOP_TIME} s. The reference column is an independent Python "
              "solution of the SPEC equation of motion (scipy DOP853, rtol 1e-12, events at "
-             "v = 0, x = x_star, x = 0), see examples/qzs_reference.py."),
+             "v = 0, x = x_star, x = 0), see qzs/reference.py."),
         ("SPEC section 4, case 2", table),
         ("Details", details),
         ("R(x): FMU against the formulas", probe_text),

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-import qzs_harness as H
+from qzs import fmu as H
 from half_sine_shock import AMPLITUDE, DURATION, run_shock, shock_metrics
 
 NAME = "qzs_vs_linear"

@@ -9,7 +9,7 @@ from __future__ import annotations
 import sys
 import time
 
-import qzs_harness as H
+from qzs import fmu as H
 
 SCENARIOS = ["paper_case2", "paper_case1", "energy_series", "half_sine_shock",
              "qzs_vs_linear", "model_exchange", "coupling_demo", "input_interpolation"]

@@ -11,10 +11,10 @@
 //! (= max |F_base - m*g| with a_base = 0).
 //!
 //! Writes `target/report/bench/sweep.csv` and `sweep.json` (scenarios per second with
-//! 2 threads and with 1, median of 3 sweeps each); `examples/sweep_plot.py` draws the
+//! 2 threads and with 1, median of 3 sweeps each); `benches/sweep_plot.py` draws the
 //! design chart. `--tolerance T` sweeps at tolerance T instead and writes
-//! `sweep_tol<T>.csv` and `.json` (e.g. `sweep_tol1e-8.json`; `examples/sweep_dask.py
-//! bench` runs it beside its Dask sweeps at each tolerance).
+//! `sweep_tol<T>.csv` and `.json` (e.g. `sweep_tol1e-8.json`; `benches/bench_dask.py`
+//! runs it beside its Dask sweeps at each tolerance).
 //!
 //! `cargo run --release --example sweep [-- --smoke] [-- --tolerance T]` (`--smoke`:
 //! 200 scenarios).

@@ -12,7 +12,7 @@
 //!
 //! Writes into `target/report/bench/`: `wp_rust.csv`, `wp_rust.md`, and
 //! `wp_reference_<model>.csv` (the reference x on the 1 ms grid, for
-//! `examples/work_precision.py`, which adds scipy's DOP853 and RK45 and the plots).
+//! `benches/work_precision.py`, which adds scipy's DOP853 and RK45 and the plots).
 //!
 //! `cargo run --release --example work_precision [-- --smoke]` (`--smoke`: 3
 //! tolerances and short timing).
@@ -172,7 +172,7 @@ const ENERGIES: [f64; 5] = [500.0, 1000.0, 2000.0, 3000.0, 4000.0];
 /// The FMU's integrator across impact energies (`v_start = sqrt(2 E / m)`) for both
 /// spring models, at decade tolerances: error of x on the 1 ms grid against the
 /// model's own 1e-13 run, RHS evaluations, accepted and rejected steps. Writes
-/// `wp_energies.csv` (for `examples/bench_report.py`).
+/// `wp_energies.csv` (for `benches/bench_report.py`).
 fn energies(models: &[(&str, Parameters)], smoke: bool, dir: &Path) {
     let tolerances: Vec<f64> = if smoke {
         vec![1e-6, 1e-10]

@@ -6,15 +6,9 @@ missing, the session stops at once with a message telling how to build it.
 
 from __future__ import annotations
 
-import sys
-from pathlib import Path
-
 import pytest
 
-EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
-sys.path.insert(0, str(EXAMPLES))
-
-import qzs_harness as H  # noqa: E402
+from qzs import fmu as H
 
 
 def pytest_sessionstart(session):
@@ -48,7 +42,7 @@ def case2():
 
 @pytest.fixture(scope="session")
 def case2_reference():
-    from qzs_reference import reference_first_oscillation
+    from qzs.reference import reference_first_oscillation
 
     return H.reference_case2_quantities(reference_first_oscillation(stop_time=2.0)[0])
 

@@ -18,7 +18,7 @@ use std::path::{Path, PathBuf};
 
 /// Paper case 2 (the defaults): the lower stop and the first upper stop from an
 /// independent solution, scipy's DOP853 at rtol 1e-12 with the stops and kinks as
-/// events (examples/qzs_reference.py; the same numbers as tests/fmi_importer.rs).
+/// events (qzs/reference.py; the same numbers as tests/fmi_importer.rs).
 const CASE2_X_MAX: f64 = 0.699_922_097_718;
 const CASE2_X_MIN: f64 = -0.110_033_788_731;
 /// The bound for x_max and x_min against the reference.

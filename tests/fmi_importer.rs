@@ -16,7 +16,7 @@ use std::path::{Path, PathBuf};
 
 /// Paper case 2 (the defaults): the lower stop and the first upper stop from an
 /// independent solution, scipy's DOP853 at rtol 1e-12 with the stops and kinks as
-/// events (examples/qzs_reference.py, `reference_first_oscillation`).
+/// events (qzs/reference.py, `reference_first_oscillation`).
 const CASE2_X_MAX: f64 = 0.699_922_097_718;
 const CASE2_X_MIN: f64 = -0.110_033_788_731;
 
@@ -320,7 +320,7 @@ fn default_experiment_through_the_importer_reproduces_the_paper() {
         "x_min {x_min} vs the paper's -0.11"
     );
     // The model's own values: the independent scipy solution of the same equations at
-    // rtol 1e-12 (examples/qzs_reference.py) gives x_max = 0.6999220977 m and
+    // rtol 1e-12 (qzs/reference.py) gives x_max = 0.6999220977 m and
     // x_min = -0.1100337887 m; the FMU at its default tolerance 1e-8 agrees to 3.6e-10
     // and 4.1e-10 m. Bound 2e-9 m: 5x that, the FMU's self-convergence level.
     assert!((x_max - CASE2_X_MAX).abs() < 2e-9, "x_max {x_max}");

@@ -1,7 +1,7 @@
-"""The batch runner (batch/, examples/qzs_batch.py) against fmpy: on 10^4 random
+"""The batch runner (batch/, qzs/batch.py) against fmpy: on 10^4 random
 scenarios (the three spring models, the three friction models, a base mass with its
 force port, end stops, equilibrium starts, half-sine pulses, three tolerances) its
-results are fmpy's (examples/qzs_sweep.py's FmuRunner, the same FMI calls through
+results are fmpy's (qzs/sweep.py's FmuRunner, the same FMI calls through
 fmpy), bit for bit; a table with 1 % bad rows (parameters out of range, a base mass
 without F_ext, a tolerance the FMU refuses, a step that cannot go on) completes, and
 exactly those rows carry an error with the FMU's own message, the same text as fmpy's
@@ -15,8 +15,10 @@ import numpy as np
 import pandas as pd
 import pytest
 
-import qzs_batch as qb
-import qzs_sweep as qs
+from qzs import batch as qb
+from qzs import cli
+from qzs import sweep as qs
+from qzs.studies import montecarlo, optimize, question
 
 G = 9.82
 
@@ -171,41 +173,36 @@ def test_the_native_backend_on_dask_equals_the_fmpy_backend(fmu_copy):
 def test_order_statistic_interval_holds_the_true_quantile():
     """The distribution-free 95 % interval of a quantile covers the true one about
     95 % of the time (here: P95 of a standard normal, 200 draws of 2000 samples)."""
-    import sweep_dask as sd
     from statistics import NormalDist
 
     true = NormalDist().inv_cdf(0.95)
     rng = np.random.default_rng(5)
     hits = 0
     for _ in range(200):
-        lo, hi = sd.order_statistic_interval(np.sort(rng.normal(size=2000)), 0.95)
+        lo, hi = montecarlo.order_statistic_interval(np.sort(rng.normal(size=2000)), 0.95)
         hits += lo <= true <= hi
     assert 0.90 <= hits / 200 <= 0.99, hits
 
 
 def test_a_parameters_samples_do_not_depend_on_the_others(fmu_copy):
-    import sweep_dask as sd
-
     plan = qs.plan_for(fmu_copy)
-    b0 = sd.parse_distribution("b0=normal:3366.69:67", plan)
-    alone, _ = sd.mc_table([b0], {}, 1000, 3, plan)
-    both, derived = sd.mc_table([sd.parse_distribution("energy=uniform:1800:2200", plan), b0], {}, 1000, 3, plan)
+    b0 = montecarlo.parse_distribution("b0=normal:3366.69:67", plan)
+    alone, _ = montecarlo.mc_table([b0], {}, 1000, 3, plan)
+    both, derived = montecarlo.mc_table([montecarlo.parse_distribution("energy=uniform:1800:2200", plan), b0], {}, 1000, 3, plan)
     assert (alone["b0"] == both["b0"]).all()
     # energy sets v_start with the FMU's m (142.85 kg): E = m v^2 / 2.
     assert np.allclose(0.5 * 142.85 * both["v_start"] ** 2, derived["energy"], rtol=1e-12)
     for bad in ("b0=normal:1:0", "b0=uniform:2:1", "nosuch=normal:1:1", "friction_model=normal:1:1", "b0=gauss:1:1"):
-        with pytest.raises(sd.UsageError):
-            sd.parse_distribution(bad, plan)
+        with pytest.raises(question.UsageError):
+            montecarlo.parse_distribution(bad, plan)
 
 
 def test_montecarlo_quantiles_are_the_samples_quantiles(fmu_copy, tmp_path):
-    import sweep_dask as sd
-
-    out = tmp_path / "mc.parquet"
+    out = tmp_path / "montecarlo_samples.parquet"
     argv = ["montecarlo", "--fmu", str(fmu_copy), "--threads", "--workers", "2", "--no-progress", "--samples", "600",
             "--param", "b0=normal:3366.69:67", "--param", "energy=uniform:1800:2200", "--seed", "4",
-            "--report-dir", str(tmp_path), "--out", str(out), "--tolerance", "1e-6"]
-    status, summary = sd.run_montecarlo(sd.build_parser().parse_args(argv))
+            "--out", str(tmp_path), "--tolerance", "1e-6"]
+    status, summary = montecarlo.run_montecarlo(cli.build_parser().parse_args(argv))
     assert status == 0 and summary["ok"] == 600
     table = qs.read_table(out)
     peak = np.maximum(table["F_base_max"].abs(), table["F_base_min"].abs())
@@ -221,12 +218,10 @@ def test_montecarlo_quantiles_are_the_samples_quantiles(fmu_copy, tmp_path):
 
 
 def test_differential_evolution_matches_or_beats_the_grid_and_is_feasible(fmu_copy, tmp_path):
-    import sweep_dask as sd
-
     argv = ["optimize", "--fmu", str(fmu_copy), "--mass", "50", "--drop-height", "0.3", "0.6", "2",
             "--stroke-limit", "0.3", "--b0", "600", "2400", "5", "--x-star", "0.02", "0.28", "5",
-            "--maxiter", "8", "--popsize", "8", "--tolerance", "1e-6", "--report-dir", str(tmp_path)]
-    status, summary = sd.run_optimize(sd.build_parser().parse_args(argv))
+            "--maxiter", "8", "--popsize", "8", "--tolerance", "1e-6", "--out", str(tmp_path)]
+    status, summary = optimize.run_optimize(cli.build_parser().parse_args(argv))
     assert status == 0 and summary["de"]["feasible"], summary["de"]
     assert summary["grid"] is not None
     assert summary["de"]["worst_case"] <= summary["grid"]["worst_case"] * (1 + 1e-9)

@@ -10,7 +10,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-import coupling_demo as D
+from example_scripts import load
+
+D = load("coupling_demo")
 
 
 @pytest.fixture(scope="module")

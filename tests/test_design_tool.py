@@ -1,4 +1,4 @@
-"""The design tool (examples/sweep_dask.py design, run --plot) answers a user's question:
+"""The design tool (qzs design, qzs run --plot) answers a user's question:
 a payload mass, impact cases and a stroke limit give a feasible optimum and the design
 map; rows that leave the valid range of the spring characteristic are marked exactly
 (checked against x_min < -x0 of the same rows); an optimum on the boundary of a swept
@@ -19,8 +19,10 @@ import numpy as np
 import pandas as pd
 import pytest
 
-import qzs_sweep as qs
-import sweep_dask as sd
+from qzs import cli
+from qzs import sweep as qs
+from qzs.studies import design as design_study
+from qzs.studies import question
 
 NEW_OUTPUTS = ("in_valid_range", "t_left_valid_range", "stroke_margin", "stop_contacts", "x_offset",
                "t_last_stick", "residual_amplitude")
@@ -46,8 +48,8 @@ def require_new_outputs(plan):
 def design(fmu, tmp_path, *options):
     """Runs the design study in this process on 2 Dask threads; (status, summary)."""
     argv = ["design", "--fmu", str(fmu), "--threads", "--workers", "2", "--no-progress",
-            "--report-dir", str(tmp_path), *options]
-    return sd.run_design(sd.build_parser().parse_args(argv))
+            "--out", str(tmp_path), *options]
+    return design_study.run_design(cli.build_parser().parse_args(argv))
 
 
 def feasible_by_hand(table, stroke_limit):
@@ -78,7 +80,7 @@ def test_design_for_a_users_mass_energies_and_stroke_limit(fmu_copy, plan, tmp_p
     # The FMU was given the stroke limit: its stroke margin is measured from it, and the
     # rebound limit is the scaled design's x_stroke_min (both extremes from the same run:
     # they agree to the last bits; 1e-12 m allows the subtraction's rounding).
-    lam = sd.length_scale(MASS, 250.0)
+    lam = question.length_scale(MASS, 250.0)
     margin = np.minimum(limit - csv["x_max"], csv["x_min"] - (-0.3 * lam))
     assert np.allclose(csv["stroke_margin"], margin, rtol=0, atol=1e-12)
 
@@ -134,14 +136,14 @@ def test_rows_that_leave_the_valid_range_are_marked_exactly(fmu_copy, plan, tmp_
     # `run` on the same scenarios: its table carries the same flags, and --plot draws them.
     scen = table[[c for c in table.columns if c in plan.settable or c in qs.RESERVED]]
     scen_path = qs.write_table(scen, tmp_path / "scenarios.csv")
-    assert sd.main(["run", str(scen_path), str(tmp_path / "results.csv"), "--fmu", str(fmu_copy), "--threads",
-                    "--no-progress", "--plot"]) == 0
-    res = qs.read_table(tmp_path / "results.csv")
+    assert cli.main(["run", str(scen_path), "--out", str(tmp_path), "--format", "csv", "--fmu", str(fmu_copy),
+                     "--threads", "--no-progress", "--plot"]) == 0
+    res = qs.read_table(tmp_path / "run.csv")
     for col in NEW_OUTPUTS:
         assert col in res.columns
     assert (res["in_valid_range"].astype(bool) == ~below.values).all()
     assert (res["x_max"].values == table["x_max"].values).all()  # the same runs, bit for bit
-    assert (tmp_path / "results.png").stat().st_size > 10_000
+    assert (tmp_path / "run.png").stat().st_size > 10_000
 
 
 def test_an_optimum_on_the_boundary_of_a_swept_range_is_marked(fmu_copy, plan, tmp_path):
@@ -187,29 +189,29 @@ def test_with_end_stops_a_row_with_a_stop_contact_is_infeasible(fmu_copy, plan, 
 
 def test_grid_edges_names_the_parameter_and_the_side():
     grid = dict(b0=np.array([1.0, 2.0, 3.0]), x_star=np.array([0.1, 0.2]), c_v=np.array([0.0]))
-    assert sd.grid_edges(dict(b0=2.0, x_star=0.15, c_v=0.0), grid) == []  # inner; c_v not swept
-    edges = sd.grid_edges(dict(b0=3.0, x_star=0.1, c_v=0.0), grid)
+    assert question.grid_edges(dict(b0=2.0, x_star=0.15, c_v=0.0), grid) == []  # inner; c_v not swept
+    edges = question.grid_edges(dict(b0=3.0, x_star=0.1, c_v=0.0), grid)
     assert len(edges) == 2
     assert "b0" in edges[0] and "largest" in edges[0]
     assert "x_star" in edges[1] and "smallest" in edges[1]
     grid["c_v"] = np.array([0.0, 50.0])
-    assert sd.grid_edges(dict(b0=2.0, x_star=0.15, c_v=0.0), grid) == ["c_v = 0 N.s/m is the smallest c_v swept"]
+    assert question.grid_edges(dict(b0=2.0, x_star=0.15, c_v=0.0), grid) == ["c_v = 0 N.s/m is the smallest c_v swept"]
 
 
 def test_no_feasible_design_exits_with_status_3(fmu_copy, tmp_path):
     # A stroke limit of 1 mm for a 0.5 m drop: no friction design of the grid holds it.
-    argv = ["design", "--fmu", str(fmu_copy), "--threads", "--no-progress", "--report-dir", str(tmp_path),
+    argv = ["design", "--fmu", str(fmu_copy), "--threads", "--no-progress", "--out", str(tmp_path),
             "--mass", str(MASS), "--drop-height", "0.5", "--stroke-limit", "0.001", "--b0", "1000", "2000", "2",
             "--x-star", "0.1", "0.1", "1"]
-    assert sd.main(argv) == sd.EXIT_NO_FEASIBLE
+    assert cli.main(argv) == question.EXIT_NO_FEASIBLE
     assert "No feasible design" in (tmp_path / "sweep_design_study.md").read_text()
     assert (tmp_path / "sweep_design_study.png").exists()
 
 
 def test_every_option_of_every_subcommand_has_help():
-    parser = sd.build_parser()
+    parser = cli.build_parser()
     subparsers = [a for a in parser._actions if isinstance(a, argparse._SubParsersAction)][0]
-    assert set(subparsers.choices) == {"run", "design", "montecarlo", "optimize", "bench"}
+    assert {"run", "design", "montecarlo", "optimize", "scale"} <= set(subparsers.choices)
     for name, sub in subparsers.choices.items():
         text = " ".join(sub.format_help().split())
         for action in sub._actions:
@@ -235,7 +237,7 @@ def test_missing_outputs_are_empty_columns_never_values():
     for name in NEW_OUTPUTS:
         assert full[name].isna().all(), name
     assert list(full.columns[-2:]) == ["status", "error"]
-    valid, source = sd.validity(full, plan)
+    valid, source = question.validity(full, plan)
     assert source.startswith("fallback x_min >= -x0")
     assert valid[0] == False  # noqa: E712 - x_min -0.02 < -x0 = -0.01
     assert valid[1] == True  # noqa: E712

@@ -14,7 +14,7 @@ import fmpy
 import numpy as np
 import pytest
 
-import qzs_harness as H
+from qzs import fmu as H
 
 FMU3 = H.REPO_ROOT / "target" / "fmu" / "fmi3" / "QzsIsolator.fmu"
 EXTREMES = ["x_max", "x_min", "a_body_peak", "a_body_max", "a_body_min", "F_base_max",

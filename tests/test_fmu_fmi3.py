@@ -16,13 +16,13 @@ import numpy as np
 import pytest
 from fmpy.validation import validate_fmu
 
-import qzs_harness as H
+from qzs import fmu as H
 
 FMU3 = H.REPO_ROOT / "target" / "fmu" / "fmi3" / "QzsIsolator.fmu"
 OUT = ["x", "v", "x_max", "x_min", "E_dissipated", "stuck"]
 
 # Paper case 2 (the defaults): the lower stop and the first upper stop of the
-# independent solution (scipy DOP853 at rtol 1e-12, examples/qzs_reference.py; the
+# independent solution (scipy DOP853 at rtol 1e-12, qzs/reference.py; the
 # numbers tests/fmi_importer.rs holds the FMI 2.0 FMU to).
 CASE2_X_MAX = 0.699922097718
 CASE2_X_MIN = -0.110033788731

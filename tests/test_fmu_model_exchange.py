@@ -14,7 +14,7 @@ import pytest
 from fmpy.fmi2 import FMU2Model, FMU2Slave
 from fmpy.validation import validate_fmu
 
-import qzs_harness as H
+from qzs import fmu as H
 
 OUT = ["x", "v", "x_max", "x_min", "E_dissipated", "stuck", "a_body_max", "F_base_max",
        "x_base", "v_base"]

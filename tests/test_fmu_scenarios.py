@@ -9,7 +9,7 @@ import math
 import numpy as np
 import pytest
 
-import qzs_harness as H
+from qzs import fmu as H
 
 
 # ---------------------------------------------------------------- SPEC section 4, case 2
@@ -24,7 +24,7 @@ def test_case2_matches_paper_within_2_percent(case2, key, label, paper, unit):
 
 @pytest.mark.parametrize("key", [r[0] for r in H.CASE2_ROWS] + ["t_x_max", "t_x_2"])
 def test_case2_matches_tight_tolerance_reference(case2, case2_reference, key):
-    """The FMU (tolerance 1e-8) against scipy DOP853 at rtol 1e-12 (qzs_reference)."""
+    """The FMU (tolerance 1e-8) against scipy DOP853 at rtol 1e-12 (qzs.reference)."""
     _, q = case2
     # Achieved: at most 5.3e-8 relative (v_zero_up; the velocities at the crossings are
     # read off the 1e-4 s output grid), 4e-10 m on the stops, 2.4e-11 s on their times.
@@ -54,7 +54,7 @@ def test_case1_eq8_hysteresis_balance(case1):
 
 
 def test_case1_against_reference(case1):
-    from qzs_reference import reference_first_oscillation
+    from qzs.reference import reference_first_oscillation
 
     ref, _ = reference_first_oscillation(H.CASE1_START_VALUES, stop_time=2.0)
     _, q = case1
@@ -97,7 +97,7 @@ def test_results_do_not_depend_on_output_interval():
 def test_tolerance_is_the_integrator_tolerance():
     """SPEC 2: the tolerance of fmi2SetupExperiment is the internal relative tolerance:
     the error against the rtol 1e-12 reference shrinks with it."""
-    from qzs_reference import reference_first_oscillation
+    from qzs.reference import reference_first_oscillation
 
     _, ref = reference_first_oscillation(stop_time=2.0, output_interval=1e-2)
     err = {}
@@ -203,7 +203,7 @@ def test_energy_series_x2_varies_little():
     f2 = np.array([q[e]["F_x2"] for e in q])
     assert np.all(np.isfinite(x2)) and np.all(x2 < 0), x2
     # The 2000 J run is paper case 2: x_2 = -0.1100337887 m in the rtol 1e-12 scipy
-    # reference (qzs_reference). Here x_2 is read off a 1 ms grid (energy_series), so
+    # reference (qzs.reference). Here x_2 is read off a 1 ms grid (energy_series), so
     # it is within ~v*dt of the located stop; bound 2e-4 m.
     assert q[2000.0]["x_2"] == pytest.approx(H.CASE2_X_MIN_REFERENCE, abs=2e-4)
     # a factor 4 in energy moves the lower stop by ~0.86 m but x_2 by < 2 cm

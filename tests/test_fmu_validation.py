@@ -12,7 +12,7 @@ import pytest
 from fmpy.fmi2 import FMU2Slave
 from fmpy.validation import validate_fmu
 
-import qzs_harness as H
+from qzs import fmu as H
 
 # SPEC section 2: name -> (causality, unit, start, type)
 PARAMETERS = {
@@ -288,7 +288,7 @@ def test_input_acts_directly_while_stuck(fmu_file):
 
 def test_result_is_finite_and_time_grid_exact(case2):
     res, _ = case2
-    # Every output the harness records (qzs_harness.OUTPUTS).
+    # Every output the harness records (qzs.fmu.OUTPUTS).
     for name in res.dtype.names:
         assert np.all(np.isfinite(res[name])), name
     assert np.allclose(np.diff(res["time"]), 1e-4)

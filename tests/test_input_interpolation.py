@@ -6,7 +6,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-import input_interpolation as I
+from example_scripts import load
+
+I = load("input_interpolation")
 
 
 @pytest.fixture(scope="module")

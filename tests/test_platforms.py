@@ -49,7 +49,7 @@ import fmpy
 import pytest
 
 import macho
-import qzs_harness as H
+from qzs import fmu as H
 
 ROOT = H.REPO_ROOT
 WORK = ROOT / "target" / "win64-test"

@@ -23,7 +23,7 @@ import sys
 
 import pytest
 
-import qzs_harness as H
+from qzs import fmu as H
 
 README = H.REPO_ROOT / "README.md"
 ALLOW_OLD_FMU = os.environ.get("QZS_ALLOW_OLD_FMU") == "1"
@@ -106,8 +106,8 @@ def test_recipe_runs_and_prints_what_the_readme_shows(name):
 @pytest.mark.parametrize("name, subcommand", [("design-study", "design"), ("robustness", "montecarlo")])
 def test_the_sweep_recipes_use_the_tools_options(name, subcommand):
     command = blocks("recipe")[name][1].strip()
-    assert command.startswith(f".venv/bin/python examples/sweep_dask.py {subcommand} "), command
-    run = subprocess.run([sys.executable, "examples/sweep_dask.py", subcommand, "--help"],
+    assert command.startswith(f".venv/bin/qzs {subcommand} "), command
+    run = subprocess.run([sys.executable, "-m", "qzs", subcommand, "--help"],
                          cwd=H.REPO_ROOT, capture_output=True, text=True, timeout=120)
     assert run.returncode == 0, run.stderr
     for option in re.findall(r"(--[\w-]+)", command):

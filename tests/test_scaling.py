@@ -1,4 +1,4 @@
-"""The payload scaling tool (examples/scale_design.py, issue 19): the paper's design
+"""The payload scaling tool (qzs/scale.py, issue 19): the paper's design
 scaled by dynamic similarity to 50 kg dropped from 0.5 m and to 500 kg at 1000 J.
 
 (a) the FMU on the scaled design against an independent solution of the scaled
@@ -20,8 +20,8 @@ import pytest
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
-import qzs_harness as H
-import scale_design as S
+from qzs import fmu as H
+from qzs import scale as S
 
 # The issue's two payloads: (mass, energy, drop height).
 CASES = {"50kg_drop_0.5m": dict(mass=50.0, drop_height=0.5),
@@ -255,7 +255,7 @@ def test_bad_requests_are_refused():
 
 def test_reference_reproduces_the_paper_case():
     """The independent solution itself, on the paper's design: its stops are those of
-    qzs_reference's (an independent scipy solution of its own) to 1e-10 m."""
+    qzs.reference's (an independent scipy solution of its own) to 1e-10 m."""
     ref = reference_extremes(S.paper_design(), 1.7)  # past the first upper stop (1.58 s)
     assert ref["x_max"] == pytest.approx(H.CASE2_X_MAX_REFERENCE, abs=1e-10)
     assert ref["x_min"] == pytest.approx(H.CASE2_X_MIN_REFERENCE, abs=1e-10)

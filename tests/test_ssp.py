@@ -16,7 +16,7 @@ from pathlib import Path
 import pytest
 from lxml import etree
 
-import qzs_harness as H
+from qzs import fmu as H
 
 SETS = ["PaperCase2", "PaperCase1", "LinearReference"]  # SystemStructure.ssd's order
 OVERRIDES = {

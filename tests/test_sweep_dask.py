@@ -1,4 +1,4 @@
-"""The Dask sweep tool (examples/qzs_sweep.py): a small sweep on a 2-worker LocalCluster
+"""The Dask sweep tool (qzs/sweep.py): a small sweep on a 2-worker LocalCluster
 reproduces, row for row, a direct fmpy loop over the same scenarios; a failing
 scenario becomes an error row without losing the batch; the tables round-trip through
 CSV and Parquet."""
@@ -12,7 +12,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-import qzs_sweep as qs
+from qzs import sweep as qs
 
 TOL = 1e-8
 

@@ -48,28 +48,24 @@ equilibrium moves by m' (g - 9.82) / R'(0), which is lambda * -0.083 mm at
 g = 9.80665 (R'(0) = 23075 N/m in the paper's design, and it scales with
 mu / lambda), and the tool says so.
 
-Run:
-  python examples/scale_design.py --mass 50 --drop-height 0.5
-  python examples/scale_design.py --mass 500 --energy 1000 --run
-  python examples/scale_design.py --help
+The command line (`qzs scale --help`):
+  qzs scale --mass 50 --drop-height 0.5
+  qzs scale --mass 500 --energy 1000 --run
 """
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
 import os
-import sys
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-import qzs_harness as H  # noqa: E402
+from . import fmu as H
 
 PAPER_GRAVITY = H.DEFAULTS["g"]  # 9.82 m/s2, the paper's value and the FMU's default
 STANDARD_GRAVITY = 9.80665  # m/s2, the conventional standard (ISO 80000-3)
 
-# The end stops' defaults (SPEC 2.2, issue 19): they belong to the paper's design as
+# The end stops' defaults (SPEC 2.2): they belong to the paper's design as
 # the FMU ships it, but only an FMU built with end stops declares them.
 PAPER_STOPS = dict(x_stroke_max=0.8, x_stroke_min=-0.3, k_stop=1e7, c_stop=2e4)
 STOP_PARAMETERS = tuple(PAPER_STOPS)
@@ -190,7 +186,7 @@ def similarity_prediction(paper_value, name, lam):
 # Command line
 # ---------------------------------------------------------------------------
 
-# Outputs of the FMU with end stops and validity (issue 19); read only when declared.
+# Outputs of the FMU with end stops and validity (SPEC 2.2); read only when declared.
 NEW_OUTPUTS = ("stop_contacts", "stroke_margin", "in_valid_range", "t_left_valid_range",
                "t_last_stick", "residual_amplitude", "x_offset")
 
@@ -232,24 +228,27 @@ ROW_LABELS = dict(
     x_offset=("x_offset", "m"))
 
 
-def build_parser():
-    ap = argparse.ArgumentParser(
-        prog="scale_design.py",
-        description="Scale the paper's isolator design (142.85 kg, 2000 J; the FMU "
-                    "defaults) to another payload by dynamic similarity: forces * mu = m'/m, "
-                    "lengths * lambda = (E'/m')/(E/m), times * sqrt(lambda). Prints the "
-                    "start values for the FMU as a table and as JSON.",
-        epilog="Example: scale_design.py --mass 50 --drop-height 0.5 --run")
+EXAMPLE = "qzs scale --mass 50 --drop-height 0.5 --run"
+
+HELP = """\
+Scale the paper's isolator design (142.85 kg, 2000 J; the FMU defaults) to another
+payload by dynamic similarity: forces * mu = m'/m, lengths * lambda = (E'/m')/(E/m),
+times * sqrt(lambda). Prints the start values for the FMU as a table and as JSON, and
+writes the JSON to DIR/scale.json.
+"""
+
+
+def add_options(ap):
     ap.add_argument("--mass", type=float, required=True,
-                    help="payload mass m' in kg (the paper's is 142.85)")
+                    help="payload mass m' in kg (the paper's is 142.85); required, no default")
     impact = ap.add_mutually_exclusive_group()
     impact.add_argument("--drop-height", type=float, metavar="H",
                         help="drop height in m: impact energy m' g H, impact velocity "
-                             "sqrt(2 g H) with the FMU's g (--g)")
+                             "sqrt(2 g H) with the FMU's g (--g) (default: not used)")
     impact.add_argument("--energy", type=float, metavar="J",
                         help="impact energy E' in J (the paper's is 2000). Without "
                              "--energy and --drop-height the impact velocity stays the "
-                             "paper's 5.29 m/s (lambda = 1)")
+                             "paper's 5.29 m/s (lambda = 1) (default: not used)")
     ap.add_argument("--g", type=float, default=PAPER_GRAVITY,
                     help=f"the FMU's gravity in m/s2, written into the start values and "
                          f"used for the drop's impact velocity (default {PAPER_GRAVITY}, the "
@@ -259,21 +258,18 @@ def build_parser():
                     help="include the end stop parameters x_stroke_max, x_stroke_min, "
                          "k_stop, c_stop (scaled; the FMU needs to declare them). "
                          "The stops act only with end_stops = true, which this tool "
-                         "leaves to you (also with --run)")
+                         "leaves to you (also with --run) (default: off)")
     ap.add_argument("--json-only", action="store_true",
-                    help="print only the JSON of the start values (for scripts)")
+                    help="print only the JSON of the start values, for scripts (default: off, the table too)")
     ap.add_argument("--run", action="store_true",
                     help="also simulate the paper's and the scaled design with the FMU and "
                          "print x_max, a_body_peak, the dissipated shares and the end state "
-                         "next to what similarity predicts")
-    ap.add_argument("--fmu", metavar="PATH",
-                    help="the FMU for --run (default $QZS_FMU or target/fmu/QzsIsolator.fmu)")
+                         "next to what similarity predicts (default: off)")
     ap.add_argument("--stop-time", type=float, default=2.0, metavar="S",
                     help="--run: the paper design's stop time in s (default 2); the scaled "
                          "design runs sqrt(lambda) times as long, to the corresponding time")
     ap.add_argument("--tolerance", type=float, default=1e-10, metavar="TOL",
                     help="--run: the FMU's relative integrator tolerance (default 1e-10)")
-    return ap
 
 
 def _start_value_table(base, scaled):
@@ -296,14 +292,39 @@ def _start_value_table(base, scaled):
     return H.markdown_table(["parameter", "unit", "paper", "scaled", "rule"], rows)
 
 
-def main(argv=None):
-    args = build_parser().parse_args(argv)
+def parse_overrides(items):
+    """--set NAME=VALUE items -> {NAME: number or bool}."""
+    out = {}
+    for item in items or []:
+        name, sep, text = item.partition("=")
+        if not sep or not name.strip():
+            raise SystemExit(f"qzs scale: --set {item!r}: NAME=VALUE")
+        text = text.strip()
+        if text.lower() in ("true", "false"):
+            out[name.strip()] = text.lower() == "true"
+            continue
+        try:
+            out[name.strip()] = float(text)
+        except ValueError:
+            raise SystemExit(f"qzs scale: --set {name.strip()}: {text!r} is not a number") from None
+    return out
+
+
+def cmd_scale(args):
+    """The command: prints the scaled start values (and --run's comparison) and writes
+    them to DIR/scale.json."""
     if args.fmu:
         os.environ["QZS_FMU"] = args.fmu
+    overrides = parse_overrides(args.set)
     base = paper_design(args.stops)
     mu, lam, energy = scales(args.mass, args.energy, args.drop_height, args.g, base)
     scaled = scaled_design(args.mass, args.energy, args.drop_height, args.g,
                            include_stops=args.stops)
+    scaled.update(overrides)
+    base.update(overrides)
+    folder = Path(args.out) if args.out else H.REPORT_DIR
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / "scale.json").write_text(json.dumps(scaled, indent=2) + "\n")
     if args.json_only:
         print(json.dumps(scaled, indent=2))
         return scaled
@@ -363,6 +384,3 @@ def run_comparison(base, scaled, lam, stop_time, tolerance):
             + H.markdown_table(["quantity", "unit", "paper design", "similarity predicts",
                                 "scaled design", "relative difference"], rows) + note)
 
-
-if __name__ == "__main__":
-    H.run_script(main)

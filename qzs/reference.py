@@ -9,7 +9,7 @@ direction at every stop (v = 0) and sticking when |m*g - m*a_base - R(x)| <= f(x
 It supports a constant base acceleration only (the impact scenarios use a_base = 0),
 which is all it is needed for: a tight-tolerance yardstick for the FMU's paper numbers.
 
-The formulas for R(x) and f(x) live in qzs_harness (restoring_force, friction_level).
+The formulas for R(x) and f(x) live in qzs.fmu (restoring_force, friction_level).
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ import math
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from qzs_harness import friction_level, full_parameters, restoring_force
+from .fmu import friction_level, full_parameters, restoring_force
 
 
 def reference_first_oscillation(start_values=None, stop_time=2.0, output_interval=1e-3,

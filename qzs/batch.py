@@ -36,7 +36,7 @@ from pathlib import Path
 
 import numpy as np
 
-import qzs_sweep as qs
+from . import sweep as qs
 
 DEFAULT_LIBRARY = qs.REPO_ROOT / "target" / "release" / "libqzs_batch.so"
 ABI_VERSION = 1

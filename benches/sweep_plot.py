@@ -6,7 +6,7 @@ An engineer picks b0 from it: enough friction that the stroke fits the available
 travel, not so much that the force peak or the rebound grows.
 
 Writes target/report/bench/sweep_design.png and sweep_design.md.
-Run: python examples/sweep_plot.py
+Run: python benches/sweep_plot.py
 """
 
 from __future__ import annotations

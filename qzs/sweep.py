@@ -21,7 +21,7 @@ those outputs existed simply lacks them: ``Plan.missing`` names them, and
 
 Two backends run the same FMI calls and give the same table, bit for bit. "native"
 (``run_sweep``'s default): each Dask task is one partition of the table, run by one
-call of the batch runner over the FMU's C API (examples/qzs_batch.py, batch/; see
+call of the batch runner over the FMU's C API (qzs/batch.py, batch/; see
 docs/sweeps.md). "fmpy" (``run_local``'s default, the reference), described here: each
 worker thread extracts the FMU once and instantiates one FMU2Slave once; every
 scenario then is fmi2Reset (except the first), fmi2Set* of its
@@ -35,7 +35,7 @@ used instead.
 
 Entry points: ``run_local`` (this process, no Dask), ``run_sweep`` (Dask: a
 LocalCluster by default, or an existing client / a scheduler address; ``backend``),
-``read_table`` and ``write_table``. examples/sweep_dask.py is the command line.
+``read_table`` and ``write_table``. ``qzs run`` (qzs/cli.py) is the command line.
 """
 
 from __future__ import annotations
@@ -64,7 +64,7 @@ DEFAULT_FMU = REPO_ROOT / "target" / "fmu" / "QzsIsolator.fmu"
 
 # Wanted outputs, in the result's column order; those the FMU lacks are left out (and
 # listed in Plan.missing). The last seven are the validity and end-state outputs of
-# SPEC 2.2 (issue 19); an FMU built before them does not declare them.
+# SPEC 2.2; an FMU built before them does not declare them.
 RESULT_OUTPUTS = ["x_max", "x_min", "a_body_peak", "F_base_max", "F_base_min", "a_body_max",
                   "a_body_min", "E_dissipated", "x", "v", "stuck",
                   "in_valid_range", "t_left_valid_range", "stroke_margin", "stop_contacts",
@@ -515,12 +515,12 @@ def run_local(scenarios, fmu=None, tolerance=None, stop_time=None, outputs=None,
               backend="fmpy"):
     """The sweep in this process, one instance, no Dask (the direct loop). backend:
     "fmpy" (FmuRunner, the default here: the reference) or "native" (the batch
-    runner, examples/qzs_batch.py: one call for the whole table); `runner` may be
+    runner, qzs/batch.py: one call for the whole table); `runner` may be
     either's runner, made beforehand."""
     if backend not in BACKENDS:
         raise ValueError(f"backend {backend!r}: one of {', '.join(BACKENDS)}")
     if backend == "native" or (runner is not None and not isinstance(runner, FmuRunner)):
-        import qzs_batch
+        from . import batch as qzs_batch
 
         runner = runner or qzs_batch.BatchRunner(fmu or default_fmu(), outputs)
         return runner.run(scenarios, tolerance=tolerance, stop_time=stop_time, steps=steps)
@@ -570,6 +570,24 @@ def local_cluster(n_workers=2, threads_per_worker=1, processes=True):
                         dashboard_address=None, silence_logs=40)
 
 
+def package_zip():
+    """The qzs package's modules in a zip (once per process), for Client.upload_file:
+    a worker puts a zip on its sys.path."""
+    global _PACKAGE_ZIP
+    if _PACKAGE_ZIP is None:
+        root = Path(__file__).resolve().parent
+        path = Path(tempfile.mkdtemp(prefix="qzs_package_")) / "qzs.zip"
+        with zipfile.ZipFile(path, "w") as z:
+            for f in sorted(root.rglob("*.py")):
+                z.write(f, Path("qzs") / f.relative_to(root))
+        atexit.register(shutil.rmtree, path.parent, True)
+        _PACKAGE_ZIP = path
+    return _PACKAGE_ZIP
+
+
+_PACKAGE_ZIP = None
+
+
 def run_sweep(scenarios, fmu=None, *, client=None, scheduler=None, n_workers=2, threads_per_worker=1,
               processes=True, batch_size=None, tolerance=None, stop_time=None, outputs=None, steps=1,
               progress=None, workers=None, stats=None, backend="native", library=None):
@@ -577,7 +595,7 @@ def run_sweep(scenarios, fmu=None, *, client=None, scheduler=None, n_workers=2, 
     scenario in the table's order.
 
     backend: "native" (default): each task is one partition of the table, run by one
-    call of the batch runner (examples/qzs_batch.py; the FMU's and the batch
+    call of the batch runner (qzs/batch.py; the FMU's and the batch
     library's bytes are scattered to the workers once, `library` its path, default
     qzs_batch.library_path()); "fmpy": each task is a batch of rows run one by one by
     an FmuRunner through fmpy. Both give the same table, bit for bit.
@@ -598,7 +616,7 @@ def run_sweep(scenarios, fmu=None, *, client=None, scheduler=None, n_workers=2, 
     fmu = Path(fmu or default_fmu())
     plan = plan_for(fmu, outputs)
     if backend == "native":
-        import qzs_batch
+        from . import batch as qzs_batch
 
         check_columns(scenarios.columns, plan)
         lib_blob = qzs_batch.LibraryBlob.from_path(library or qzs_batch.library_path())
@@ -616,11 +634,8 @@ def run_sweep(scenarios, fmu=None, *, client=None, scheduler=None, n_workers=2, 
             client = Client(cluster)
     try:
         if scheduler and own_client:
-            # Workers elsewhere do not have these modules: ship them (qzs_batch imports
-            # this one).
-            client.upload_file(str(Path(__file__).resolve()))
-            if backend == "native":
-                client.upload_file(str(Path(__file__).resolve().parent / "qzs_batch.py"))
+            # Workers elsewhere may not have the package: ship it (a zip on their sys.path).
+            client.upload_file(str(package_zip()))
         started = time.perf_counter()
         blob_future = scattered(client, FmuBlob.from_path(fmu), workers)
         n_threads = sum(client.nthreads(workers).values()) if workers else sum(client.nthreads().values())

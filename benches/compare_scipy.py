@@ -25,7 +25,7 @@ agree with each other within twice that. All the differences are reported, also 
 units of rtol*max|x|.
 
 Writes target/report/bench/compare_scipy.json and compare_scipy.md.
-Run: python examples/compare_scipy.py [--smoke]   (after ./build-fmu and
+Run: python benches/compare_scipy.py [--smoke]   (after ./build-fmu and
 cargo build --release --example fmu_native_loop; scripts/bench does both).
 """
 

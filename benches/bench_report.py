@@ -3,7 +3,7 @@
 target/report/bench/ (solver_stats, fmu_c_api_alloc, valgrind_alloc, compare_scipy,
 work_precision, wp_energies.csv, callgrind, sweep, sweep_design, perf_native_loop, machine).
 
-Run: python examples/bench_report.py [--smoke] [--out PATH]
+Run: python benches/bench_report.py [--smoke] [--out PATH]
 (--smoke labels the figures as smoke-mode figures; scripts/bench --smoke writes
 them to target/report/bench/BENCHMARKS.smoke.md, not to the committed file.)
 """
@@ -74,10 +74,10 @@ def met(ok):
 
 
 def peers_section(peers):
-    """The C peers at equal accuracy (examples/bench_peers.py, benches/peers/)."""
+    """The C peers at equal accuracy (benches/bench_peers.py, benches/peers/)."""
     P = peers["peers"]
     L = ["\n## Peers at equal accuracy: SUNDIALS CVODE and fixed-step RK4 (`benches/peers/`, "
-         "`examples/bench_peers.py`)\n\n"]
+         "`benches/bench_peers.py`)\n\n"]
     L.append(
         "The default experiment (2000 J impact, tanh spring, variable friction with stick-slip, 0..2 s, x at "
         "every 1 ms communication point) written in C from `src/model/` (`benches/peers/qzs_model.h`: the "
@@ -138,12 +138,12 @@ def peers_section(peers):
 
 
 def dask_section(d, native=None):
-    """The Dask sweep tool's throughput and the Monte Carlo (examples/sweep_dask.py bench)."""
+    """The Dask sweep tool's throughput and the Monte Carlo (benches/bench_dask.py)."""
     us = lambda v: f"{v:,.1f}"  # noqa: E731
     per_s = lambda v: f"{v:,.0f}"  # noqa: E731
     tols = d["tolerances"]
     first = next(iter(tols.values()))
-    L = ["\n## Sweeps on Dask (`examples/sweep_dask.py`, `examples/qzs_sweep.py`, `examples/qzs_batch.py`)\n\n"]
+    L = ["\n## Sweeps on Dask (`benches/bench_dask.py`: `qzs/sweep.py`, `qzs/batch.py`)\n\n"]
     L.append(
         f"The sweep tool (README, \"Sweeps on Dask\") on the native sweep's {d['scenarios']} scenarios, at "
         f"tolerances {' and '.join(tols)}, measured side by side in one run, in 2 interleaved rounds: the "
@@ -154,7 +154,7 @@ def dask_section(d, native=None):
         "starts after an idle or busy moment runs slower at first: 2 workers measured ~15k scenarios/s after "
         "3 s idle against ~24k back to back.) *Native backend* (the default): each Dask task is "
         "one partition of the table (about 4 per worker), run by one call of the batch runner "
-        "(`batch/`, through `examples/qzs_batch.py`): one instance per call, and per scenario fmi2Reset, the "
+        "(`batch/`, through `qzs/batch.py`): one instance per call, and per scenario fmi2Reset, the "
         "fmi2SetReal of v_start, b0 and x_star, setup, initialization, one fmi2DoStep of 2 s and the outputs "
         "read back, the FMU's and the batch library's bytes scattered to the workers once (the warm-up does it), the "
         "result table gathered. *fmpy backend* (the baseline): the same calls through fmpy, row by row, "
@@ -167,7 +167,7 @@ def dask_section(d, native=None):
     for tol, t in tols.items():
         nat = t.get("native")
         if nat:
-            rows.append([f"native C-API sweep (`examples/sweep.rs`), 1 thread", tol,
+            rows.append(["native C-API sweep (`examples/sweep.rs`), 1 thread", tol,
                          us(nat["us_per_scenario_1_thread"]), per_s(nat["scenarios_per_s_1_thread"]), "-"])
             rows.append([f"native C-API sweep, {nat['threads']} threads", tol,
                          us(1e6 * nat["wall_s"] / nat["scenarios"]), per_s(nat["scenarios_per_s"]), "-"])
@@ -203,7 +203,7 @@ def dask_section(d, native=None):
     mc = d.get("montecarlo")
     if mc:
         w2, w1, tenth = mc["workers_2"], mc["workers_1"], mc["tenth"]
-        L.append(f"\n### Monte Carlo (`examples/sweep_dask.py montecarlo`)\n\n")
+        L.append("\n### Monte Carlo (`qzs montecarlo`)\n\n")
         L.append(f"{mc['samples']:,} samples of the paper's design with " + ", ".join(f"`{t}`" for t in
                                                                                       mc["distributions"])
                  + f" (the README recipe's tolerances), tolerance {w2['tolerance']:g}, on the native backend: "
@@ -313,7 +313,7 @@ def main():
       "integrates, a fixed-step RK4 FMU), and the throughput of sweeps (native, and on Dask through the "
       "batch runner and through fmpy) and of a Monte Carlo study. "
       "Written by `scripts/bench` "
-      "(`examples/bench_report.py`); re-run it to refresh every figure below.\n")
+      "(`benches/bench_report.py`); re-run it to refresh every figure below.\n")
     if smoke:
         w("\n> **Smoke run** (`scripts/bench --smoke`): a few iterations only, the benchmark drivers "
           "built in the dev profile (unoptimised; the FMU library is the release one); the figures "
@@ -449,7 +449,7 @@ def main():
 
     # --- side by side ----------------------------------------------------------------
     if cmp:
-        w("\n## Side by side: the default experiment (`examples/compare_scipy.py`)\n\n")
+        w("\n## Side by side: the default experiment (`benches/compare_scipy.py`)\n\n")
         w("The same equations written as an engineer would in Python: `solve_ivp(method='DOP853')`, an "
           "event function for the stops, restarted at each stop (flip the friction direction or hold "
           "the body), output on the 1 ms grid through `t_eval`, rtol 1e-8 and the FMU's absolute "
@@ -469,7 +469,7 @@ def main():
 
     # --- work-precision ----------------------------------------------------------
     if wp:
-        w("\n## Work-precision (`examples/work_precision.rs` + `examples/work_precision.py`)\n\n")
+        w("\n## Work-precision (`examples/work_precision.rs` + `benches/work_precision.py`)\n\n")
         w("The 2 s impact, tanh spring (defaults) and geometric spring (x0 = 0.05 m, ends stuck), "
           f"{len(wp['tolerances'])} tolerances from {max(wp['tolerances']):.0e} to {min(wp['tolerances']):.0e}; "
           "error against a reference run "
@@ -627,10 +627,10 @@ def main():
       "                       # target/report/bench/BENCHMARKS.smoke.md\n```\n\n"
       "Benchmark code: `benches/fmu_c_api.rs`, `benches/simulation.rs`, `examples/fmu_native_loop.rs`, "
       "`examples/work_precision.rs`, `examples/sweep.rs` (with `examples/support/fmi_api.rs`), "
-      "`examples/compare_scipy.py`, `examples/work_precision.py`, `examples/sweep_plot.py`, "
-      "`benches/peers/` (the C peers) with `examples/bench_peers.py`, `examples/sweep_dask.py` "
-      "(with `examples/qzs_sweep.py`, `examples/qzs_batch.py` and the batch runner `batch/`), "
-      "`examples/bench_scipy.py`, `examples/bench_report.py`.\n")
+      "`benches/compare_scipy.py`, `benches/work_precision.py`, `benches/sweep_plot.py`, "
+      "`benches/peers/` (the C peers) with `benches/bench_peers.py`, `benches/bench_dask.py` "
+      "(with `qzs/sweep.py`, `qzs/batch.py` and the batch runner `batch/`), "
+      "`benches/bench_scipy.py`, `benches/bench_report.py`.\n")
     out.write_text("".join(L))
     print(f"wrote {out}")
 

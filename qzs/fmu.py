@@ -62,7 +62,7 @@ IMPACT_ENERGY = 2000.0  # J, the paper's impact
 CASE1_START_VALUES = dict(friction_model=1, x0=0.0, b0=2805.57)
 CASE1_PAPER_X_MAX = 0.703  # m, eq. 4
 # Paper case 2 (the defaults): lower stop x_max and first upper stop x_2 of the model,
-# from the independent scipy solution (qzs_reference.reference_first_oscillation,
+# from the independent scipy solution (qzs.reference.reference_first_oscillation,
 # DOP853 at rtol 1e-12, stops and kinks as events). Tests compare the FMU with these.
 CASE2_X_MAX_REFERENCE = 0.699922097718  # m
 CASE2_X_MIN_REFERENCE = -0.110033788731  # m

@@ -21,13 +21,12 @@ The C programs time themselves (median over repeated runs, each run from creatio
 free); scripts/bench builds them (cc -O3; CVODE from libsundials-dev) into
 target/peers/ and runs this script. Writes target/report/bench/peers.json and peers.md.
 
-Run: python examples/bench_peers.py [--smoke]
+Run: python benches/bench_peers.py [--smoke]
 """
 
 from __future__ import annotations
 
 import json
-import math
 import os
 import subprocess
 import sys

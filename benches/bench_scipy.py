@@ -8,10 +8,10 @@ of the friction law valid where the segment starts, continued past its end), and
 terminal events at every point where that right-hand side stops being valid: the
 stops (v = 0, then stick or turn back) and the kinks of the friction law (x = 0 and
 x = x_star), restarting solve_ivp at each. This is the stop/stick logic of
-qzs_reference.py with the kinks made terminal too; the formulas of R(x) and f(x)
-are those of qzs_harness (restoring_force, friction_level), written for scalars
+qzs/reference.py with the kinks made terminal too; the formulas of R(x) and f(x)
+are those of qzs.fmu (restoring_force, friction_level), written for scalars
 (math instead of numpy) so that the right-hand side costs what a careful Python
-user's would. ``check_formulas`` compares them with qzs_harness.
+user's would. ``check_formulas`` compares them with qzs.fmu.
 
 State [x, v, E_dissipated], relative tolerance rtol and absolute tolerances
 rtol*[1e-3 m, 1e-2 m/s, 1e-3 J], as in the FMU (src/simulation.rs).
@@ -36,8 +36,7 @@ ABSOLUTE_SCALE = np.array([1e-3, 1e-2, 1e-3])
 STOP_TIME = 2.0
 OUTPUT_INTERVAL = 1e-3
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from qzs_harness import DEFAULTS, friction_level, restoring_force  # noqa: E402
+from qzs.fmu import DEFAULTS, friction_level, restoring_force  # noqa: E402
 
 
 def bench_dir() -> Path:
@@ -130,7 +129,7 @@ def level(p, x):
 
 
 def check_formulas(p):
-    """The scalar R and f agree with qzs_harness's (the harness's formulas)."""
+    """The scalar R and f agree with qzs.fmu's (the harness's formulas)."""
     r = spring(p)
     for x in np.linspace(-0.2, 0.8, 41):
         assert abs(r(x) - float(restoring_force(x, p))) <= 1e-9 * (1.0 + abs(r(x))), x

@@ -16,7 +16,7 @@ each method's curve. The reference itself is checked against scipy's DOP853 at
 
 Writes into target/report/bench/: wp_scipy.csv, work_precision.md,
 work_precision.json, wp_error_vs_rhs.png, wp_error_vs_time.png.
-Run: python examples/work_precision.py [--smoke]  (after the Rust example).
+Run: python benches/work_precision.py [--smoke]  (after the Rust example).
 """
 
 from __future__ import annotations

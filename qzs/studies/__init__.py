@@ -1,0 +1,1 @@
+"""The studies: design, montecarlo, optimize, on one design question (question.py)."""
