@@ -39,7 +39,7 @@ import numpy as np
 from . import sweep as qs
 
 DEFAULT_LIBRARY = qs.REPO_ROOT / "target" / "release" / "libqzs_batch.so"
-ABI_VERSION = 1
+ABI_VERSION = 2
 KIND_CODES = {"Real": 0, "Integer": 1, "Boolean": 2}
 # Bytes per row for the failure message (the FMU's log included; longer ones are cut,
 # ending in "...").
@@ -50,7 +50,8 @@ CODES = {0: "ok", -1: "bad argument", -2: "cannot load the FMU's library", -3: "
 
 
 class QzsBatchSpec(ctypes.Structure):
-    """batch/src/lib.rs's QzsBatchSpec, field for field."""
+    """batch/src/lib.rs's QzsBatchSpec, field for field: each array with its length."""
+    _D, _U32, _U8 = ctypes.POINTER(ctypes.c_double), ctypes.POINTER(ctypes.c_uint32), ctypes.POINTER(ctypes.c_uint8)
     _fields_ = [
         ("abi_version", ctypes.c_uint32),
         ("library", ctypes.c_char_p),
@@ -59,22 +60,30 @@ class QzsBatchSpec(ctypes.Structure):
         ("instance_name", ctypes.c_char_p),
         ("n_rows", ctypes.c_size_t),
         ("n_cols", ctypes.c_size_t),
-        ("values", ctypes.POINTER(ctypes.c_double)),
-        ("value_refs", ctypes.POINTER(ctypes.c_uint32)),
-        ("kinds", ctypes.POINTER(ctypes.c_uint8)),
-        ("stop_times", ctypes.POINTER(ctypes.c_double)),
-        ("tolerances", ctypes.POINTER(ctypes.c_double)),
-        ("pulse_peaks", ctypes.POINTER(ctypes.c_double)),
-        ("pulse_durations", ctypes.POINTER(ctypes.c_double)),
+        ("values", _D), ("values_len", ctypes.c_size_t),
+        ("value_refs", _U32), ("value_refs_len", ctypes.c_size_t),
+        ("kinds", _U8), ("kinds_len", ctypes.c_size_t),
+        ("stop_times", _D), ("stop_times_len", ctypes.c_size_t),
+        ("tolerances", _D), ("tolerances_len", ctypes.c_size_t),
+        ("pulse_peaks", _D), ("pulse_peaks_len", ctypes.c_size_t),
+        ("pulse_durations", _D), ("pulse_durations_len", ctypes.c_size_t),
         ("pulse_vr", ctypes.c_uint32),
         ("pulse_steps", ctypes.c_uint32),
         ("steps", ctypes.c_uint32),
+        ("signal", _D), ("signal_len", ctypes.c_size_t),
+        ("n_samples", ctypes.c_size_t),
+        ("signal_dt", ctypes.c_double),
+        ("signal_vr", ctypes.c_uint32),
         ("n_out", ctypes.c_size_t),
-        ("out_refs", ctypes.POINTER(ctypes.c_uint32)),
-        ("out_kinds", ctypes.POINTER(ctypes.c_uint8)),
-        ("outputs", ctypes.POINTER(ctypes.c_double)),
-        ("status", ctypes.POINTER(ctypes.c_int32)),
-        ("messages", ctypes.c_char_p),
+        ("out_refs", _U32), ("out_refs_len", ctypes.c_size_t),
+        ("out_kinds", _U8), ("out_kinds_len", ctypes.c_size_t),
+        ("outputs", _D), ("outputs_len", ctypes.c_size_t),
+        ("n_traces", ctypes.c_size_t),
+        ("trace_refs", _U32), ("trace_refs_len", ctypes.c_size_t),
+        ("trace_kinds", _U8), ("trace_kinds_len", ctypes.c_size_t),
+        ("traces", _D), ("traces_len", ctypes.c_size_t),
+        ("status", ctypes.POINTER(ctypes.c_int32)), ("status_len", ctypes.c_size_t),
+        ("messages", ctypes.c_char_p), ("messages_len", ctypes.c_size_t),
         ("message_len", ctypes.c_size_t),
     ]
 
@@ -135,10 +144,46 @@ def _ptr(a, ctype):
     return a.ctypes.data_as(ctypes.POINTER(ctype)) if a is not None else None
 
 
+def _arg(a, ctype):
+    """(pointer, length) of an array argument (None: NULL, 0)."""
+    return (_ptr(a, ctype), 0 if a is None else a.size)
+
+
+def _aligned(a, dtype):
+    """`a` as a C-contiguous, aligned array of `dtype` (the library refuses misaligned
+    arrays: one unpickled from a Dask message can start at any byte of its buffer)."""
+    return np.require(a, dtype=dtype, requirements=["C", "A"])
+
+
+def _check_length(name, a, n, what="rows (values)"):
+    """ValueError unless the 1-D array `a` (named `name`) has `n` elements."""
+    if a.ndim != 1 or a.shape[0] != n:
+        raise ValueError(f"{name} has shape {a.shape} but {n} {what} need {n} elements")
+
+
 def _is_missing(v):
     import pandas as pd
 
     return v is None or v is pd.NA or (isinstance(v, float) and math.isnan(v))
+
+
+@dataclass
+class SignalRun:
+    """What BatchRunner.run_signal returns: the sample times t_k = k dt (n,), the
+    traces {name: (rows, n) float64; Booleans 0/1; NaN in a failed row}, the result
+    outputs at the stop time (rows x len(output_names), NaN in a failed row), each
+    row's status (0 ok) and the failed rows' messages {row: text}."""
+    time: np.ndarray
+    traces: dict
+    outputs: np.ndarray
+    output_names: list
+    status: np.ndarray
+    errors: dict
+
+    @property
+    def ok(self):
+        """(rows,) bool: the rows that ran to the end."""
+        return self.status == 0
 
 
 class BatchRunner:
@@ -187,12 +232,37 @@ class BatchRunner:
         (tolerance NaN: none given); pulse_peaks, pulse_durations: n or None (NaN: no
         pulse). Returns (outputs n x len(self.output_names) float64, NaN in failed rows,
         Booleans 0/1; status n int32, 0 ok; messages: {row: text} of the failed rows)."""
-        # C-contiguous AND aligned (the library refuses misaligned arrays): an array
-        # unpickled from a Dask message can start at any byte of its buffer.
-        aligned = (lambda a, t: np.require(a, dtype=t, requirements=["C", "A"]))  # noqa: E731
-        values = aligned(values, np.float64)
-        n = values.shape[0] if values.ndim == 2 else len(stop_times)
-        values = values.reshape(n, len(names))
+        values = _aligned(values, np.float64)
+        stop_times = _aligned(stop_times, np.float64)
+        tolerances = _aligned(tolerances, np.float64)
+        # Every array's length is checked here (a ValueError naming it) and again by
+        # the library, which is given each array's length.
+        if values.ndim != 2 or values.shape[1] != len(names):
+            raise ValueError(f"values has shape {values.shape} but {len(names)} names need (rows, {len(names)})")
+        n = values.shape[0]
+        _check_length("stop_times", stop_times, n)
+        _check_length("tolerances", tolerances, n)
+        if (pulse_peaks is None) != (pulse_durations is None):
+            raise ValueError("pulse_peaks and pulse_durations: give both or neither")
+        if pulse_peaks is not None:
+            pulse_peaks = _aligned(pulse_peaks, np.float64)
+            pulse_durations = _aligned(pulse_durations, np.float64)
+            _check_length("pulse_peaks", pulse_peaks, n)
+            _check_length("pulse_durations", pulse_durations, n)
+        spec = self._spec(names, values, n)
+        spec.stop_times, spec.stop_times_len = _arg(stop_times, ctypes.c_double)
+        spec.tolerances, spec.tolerances_len = _arg(tolerances, ctypes.c_double)
+        spec.pulse_peaks, spec.pulse_peaks_len = _arg(pulse_peaks, ctypes.c_double)
+        spec.pulse_durations, spec.pulse_durations_len = _arg(pulse_durations, ctypes.c_double)
+        spec.pulse_vr = self.plan.settable.get("a_base", (0, "Real"))[0]
+        spec.pulse_steps = pulse_steps
+        spec.steps = steps
+        outputs, status, messages = self._results(spec, n)
+        return self._call(spec, outputs, status, messages)
+
+    def _spec(self, names, values, n):
+        """A QzsBatchSpec of the FMU, the columns `names` with `values` (n x k), and
+        nothing else (no stop times, tolerances, pulses, signal or results yet)."""
         refs, kinds = [], []
         for name in names:
             vr, kind = self.plan.settable[name]
@@ -202,26 +272,34 @@ class BatchRunner:
             kinds.append(KIND_CODES[kind])
         refs = np.array(refs, dtype=np.uint32)
         kinds = np.array(kinds, dtype=np.uint8)
-        stop_times = aligned(stop_times, np.float64)
-        tolerances = aligned(tolerances, np.float64)
-        if pulse_peaks is not None:
-            pulse_peaks = aligned(pulse_peaks, np.float64)
-            pulse_durations = aligned(pulse_durations, np.float64)
-        n_out = len(self._out_refs)
-        outputs = np.empty((n, n_out), dtype=np.float64)
+        spec = QzsBatchSpec(abi_version=ABI_VERSION, library=str(self.binary).encode(), guid=self.guid,
+                            resource_uri=self.resource_uri, instance_name=self.instance_name, n_rows=n,
+                            n_cols=len(names))
+        spec.values, spec.values_len = _arg(values, ctypes.c_double)
+        spec.value_refs, spec.value_refs_len = _arg(refs, ctypes.c_uint32)
+        spec.kinds, spec.kinds_len = _arg(kinds, ctypes.c_uint8)
+        spec.n_out = len(self._out_refs)
+        spec.out_refs, spec.out_refs_len = _arg(self._out_refs, ctypes.c_uint32)
+        spec.out_kinds, spec.out_kinds_len = _arg(self._out_kinds, ctypes.c_uint8)
+        spec._keep = (values, refs, kinds)  # alive as long as the spec
+        return spec
+
+    def _results(self, spec, n):
+        """The out arrays of a batch of n rows, set in `spec`."""
+        outputs = np.empty((n, spec.n_out), dtype=np.float64)
         status = np.empty(n, dtype=np.int32)
         # Written only for the rows that fail: left uninitialised (pages never touched
         # where no row fails).
-        messages = np.empty(max(1, n * MESSAGE_LEN), dtype=np.uint8)
-        pulse_vr = self.plan.settable.get("a_base", (0, "Real"))[0]
-        spec = QzsBatchSpec(ABI_VERSION, str(self.binary).encode(), self.guid, self.resource_uri, self.instance_name,
-                            n, len(names), _ptr(values, ctypes.c_double), _ptr(refs, ctypes.c_uint32),
-                            _ptr(kinds, ctypes.c_uint8), _ptr(stop_times, ctypes.c_double),
-                            _ptr(tolerances, ctypes.c_double), _ptr(pulse_peaks, ctypes.c_double),
-                            _ptr(pulse_durations, ctypes.c_double), pulse_vr, pulse_steps, steps, n_out,
-                            _ptr(self._out_refs, ctypes.c_uint32), _ptr(self._out_kinds, ctypes.c_uint8),
-                            _ptr(outputs, ctypes.c_double), _ptr(status, ctypes.c_int32),
-                            messages.ctypes.data_as(ctypes.c_char_p), MESSAGE_LEN)
+        messages = np.empty(n * MESSAGE_LEN, dtype=np.uint8)
+        spec.outputs, spec.outputs_len = _arg(outputs, ctypes.c_double)
+        spec.status, spec.status_len = _arg(status, ctypes.c_int32)
+        spec.messages = messages.ctypes.data_as(ctypes.c_char_p)
+        spec.messages_len = messages.size
+        spec.message_len = MESSAGE_LEN
+        return outputs, status, messages
+
+    def _call(self, spec, outputs, status, messages):
+        """qzs_batch_run(spec): (outputs, status, {row: message} of the failed rows)."""
         error = ctypes.create_string_buffer(1024)
         code = self._lib.qzs_batch_run(ctypes.byref(spec), error, len(error))
         if code != 0:
@@ -229,6 +307,102 @@ class BatchRunner:
         failed = {int(i): messages[i * MESSAGE_LEN:(i + 1) * MESSAGE_LEN].tobytes().split(b"\0", 1)[0]
                   .decode("utf-8", "replace") for i in np.flatnonzero(status != 0)}
         return outputs, status, failed
+
+    def run_signal(self, params, signal, dt, stop_time=None, outputs=("a_body", "x", "stuck"), tolerance=None,
+                   input_name="a_base"):
+        """Runs every row of `params` with the input `a_base` driven by a sampled signal,
+        in one call of the batch library, and returns the time histories at the samples.
+
+        params: a pandas DataFrame (or a dict of equal-length sequences) of start
+            values, one row per run, columns the FMU's parameters (NaN: not set; not
+            a_base, which the signal drives); an empty frame with n rows: n default runs.
+        signal: a_base samples, m/s2, at t_k = k dt: a 1-D array (n,) shared by every
+            row, or 2-D (rows, n), one per row; n >= 2, all finite.
+        dt: the sample interval, s (> 0). Between two samples the input is the straight
+            line through them (fmi2SetRealInputDerivatives of order 1, one fmi2DoStep
+            per interval), never a zero-order hold; a harmonic input is a sampled sine.
+        stop_time: s; None: the signal's end, (n - 1) dt; else a multiple of dt within
+            it (the first stop_time / dt + 1 samples are used).
+        outputs: the variables recorded at every sample (after its input is set,
+            before its step), e.g. "a_body" (m/s2), "x" (m), "stuck" (Boolean as 0/1).
+        tolerance: the FMU's relative tolerance, a number or one per row (None: the
+            FMU's default experiment).
+
+        Returns a SignalRun: time (n,); traces {name: (rows, n) float64}, NaN in a
+        failed row; the FMU's result outputs at the stop time (rows x
+        len(self.output_names)); status (rows,) int32 (0 ok); errors {row: message}.
+        Every length is checked (ValueError naming the array) and again by the library.
+        """
+        import pandas as pd
+
+        table = params if isinstance(params, pd.DataFrame) else pd.DataFrame(params)
+        bad = [c for c in table.columns if c not in self.plan.settable or c == input_name]
+        if bad:
+            raise ValueError(f"params: {bad} are not parameters the FMU lets the signal run set "
+                             f"({input_name} is the signal)")
+        n_rows = len(table)
+        names = list(table.columns)
+        errors = {}
+        values = np.empty((n_rows, len(names)), dtype=np.float64)
+        for j, name in enumerate(names):
+            values[:, j] = _column_values(table[name].reset_index(drop=True), self.plan.settable[name][1], errors)
+        if errors:
+            row, text = min(errors.items())
+            raise ValueError(f"params row {row}: {text}")
+        dt = float(dt)
+        if not (math.isfinite(dt) and dt > 0.0):
+            raise ValueError(f"dt = {dt} must be finite and > 0")
+        signal = _aligned(signal, np.float64)
+        if signal.ndim not in (1, 2) or (signal.ndim == 2 and signal.shape[0] != n_rows):
+            raise ValueError(f"signal has shape {signal.shape} but {n_rows} rows (params) need (n,) or "
+                             f"({n_rows}, n)")
+        n = signal.shape[-1]
+        if stop_time is not None:
+            k = float(stop_time) / dt
+            if not (abs(k - round(k)) <= 1e-9 * max(1.0, k) and 1 <= round(k) <= n - 1):
+                raise ValueError(f"stop_time = {stop_time} s is not a multiple of dt = {dt} s within the signal's "
+                                 f"{(n - 1) * dt} s")
+            n = int(round(k)) + 1
+            signal = _aligned(signal[..., :n], np.float64)
+        if n < 2:
+            raise ValueError(f"signal has {n} samples: 2 or more needed")
+        if not np.isfinite(signal).all():
+            k = int(np.flatnonzero(~np.isfinite(signal.ravel()))[0])
+            at = ", ".join(str(int(i)) for i in np.unravel_index(k, signal.shape))
+            raise ValueError(f"signal[{at}] = {signal.ravel()[k]} is not finite")
+        if input_name not in self.plan.settable:
+            raise ValueError(f"the FMU has no input {input_name}")
+        tol = self.plan.default_tolerance if tolerance is None else tolerance
+        tolerances = _aligned(np.full(n_rows, np.nan if tol is None else float(tol)) if np.ndim(tol) == 0 else tol,
+                              np.float64)
+        _check_length("tolerances", tolerances, n_rows, "rows (params)")
+        variables = {v.name: v for v in self.md.modelVariables}
+        trace_refs, trace_kinds = [], []
+        for name in outputs:
+            v = variables.get(name)
+            kind = None if v is None else {"Enumeration": "Integer"}.get(v.type, v.type)
+            if kind not in KIND_CODES:
+                raise ValueError(f"outputs: the FMU has no Real, Integer or Boolean variable {name!r}")
+            trace_refs.append(v.valueReference)
+            trace_kinds.append(KIND_CODES[kind])
+        trace_refs = np.array(trace_refs, dtype=np.uint32)
+        trace_kinds = np.array(trace_kinds, dtype=np.uint8)
+        traces = np.empty((n_rows, len(trace_refs), n), dtype=np.float64)
+        spec = self._spec(names, values, n_rows)
+        spec.tolerances, spec.tolerances_len = _arg(tolerances, ctypes.c_double)
+        spec.signal, spec.signal_len = _arg(signal, ctypes.c_double)
+        spec.n_samples = n
+        spec.signal_dt = dt
+        spec.signal_vr = self.plan.settable[input_name][0]
+        spec.steps = 1
+        spec.n_traces = len(trace_refs)
+        spec.trace_refs, spec.trace_refs_len = _arg(trace_refs, ctypes.c_uint32)
+        spec.trace_kinds, spec.trace_kinds_len = _arg(trace_kinds, ctypes.c_uint8)
+        spec.traces, spec.traces_len = _arg(traces, ctypes.c_double)
+        out, status, messages = self._results(spec, n_rows)
+        out, status, failed = self._call(spec, out, status, messages)
+        return SignalRun(time=np.arange(n) * dt, traces={name: traces[:, j, :] for j, name in enumerate(outputs)},
+                         outputs=out, output_names=list(self.output_names), status=status, errors=failed)
 
     def run(self, scenarios, tolerance=None, stop_time=None, steps=1):
         """The table of qzs_sweep.run_local for `scenarios` (a pandas DataFrame): its
