@@ -517,6 +517,9 @@ def main():
         w(dask_section(dask, sweep))
 
     # --- limits ------------------------------------------------------------------------
+    signal_md = bs.BENCH_DIR / "signal.md"
+    if signal_md.exists():
+        w(signal_md.read_text())
     w("\n## What limits the missed targets\n\n")
     if dask and "tolerances" in dask:
         missed = [(tol, k, t) for tol, t in dask["tolerances"].items() for k in (1, 2)
