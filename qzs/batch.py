@@ -332,6 +332,13 @@ class BatchRunner:
         failed row; the FMU's result outputs at the stop time (rows x
         len(self.output_names)); status (rows,) int32 (0 ok); errors {row: message}.
         Every length is checked (ValueError naming the array) and again by the library.
+
+        Example: three friction models under one 60 s floor signal at 1 kHz,
+
+            run = BatchRunner(fmu).run_signal(pd.DataFrame(dict(friction_model=[0, 1, 2])),
+                                              a_floor, 1e-3, tolerance=1e-6)
+            a_body = run.traces["a_body"]          # (3, 60001), m/s2
+            stuck_share = run.traces["stuck"].mean(axis=1)
         """
         import pandas as pd
 

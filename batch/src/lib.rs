@@ -4,9 +4,9 @@
 //! It is an importer, not a model: it loads the FMU's binary (the `.so` of an
 //! extracted FMU) with libloading and calls its FMI 2.0 functions, one instance per
 //! call, reused across the rows (`runner` has the call sequence, which is that of
-//! examples/qzs_sweep.py's fmpy runner, so the results are the same bits). The C ABI
+//! qzs/sweep.py's fmpy runner, so the results are the same bits). The C ABI
 //! is one function, [`qzs_batch_run`], called once per batch (a Dask partition) by
-//! examples/qzs_batch.py through ctypes with NumPy arrays:
+//! qzs/batch.py through ctypes with NumPy arrays:
 //!
 //! ```c
 //! int32_t qzs_batch_run(const QzsBatchSpec *spec, char *error, size_t error_len);

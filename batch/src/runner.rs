@@ -1,6 +1,6 @@
 //! One batch: an FMI 2.0 Co-Simulation instance reused across the rows of a table.
 //!
-//! The call sequence per row is the one of examples/qzs_sweep.py's `FmuRunner.run`
+//! The call sequence per row is the one of qzs/sweep.py's `FmuRunner.run`
 //! through fmpy, call for call, so that the FMU computes the same numbers:
 //! - `fmi2Reset`, except for the first row after instantiation;
 //! - one `fmi2SetReal` / `fmi2SetInteger` / `fmi2SetBoolean` per value that is set, in
