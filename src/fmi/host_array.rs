@@ -48,3 +48,33 @@ pub fn check<T>(ptr: *const T, n: usize) -> Result<bool, Problem> {
         Ok(true)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_three_conditions_of_from_raw_parts_are_checked() {
+        let words = [0u64; 4];
+        let p = words.as_ptr();
+        assert_eq!(check(p, 4), Ok(true));
+        // Empty: any pointer, even NULL or misaligned, is an empty array.
+        assert_eq!(check(std::ptr::null::<u64>(), 0), Ok(false));
+        assert_eq!(
+            check(p.cast::<u8>().wrapping_add(1).cast::<u64>(), 0),
+            Ok(false)
+        );
+        assert_eq!(check(std::ptr::null::<u64>(), 1), Err(Problem::Null));
+        assert_eq!(
+            check(p.cast::<u8>().wrapping_add(1).cast::<u64>(), 1),
+            Err(Problem::Misaligned)
+        );
+        // isize::MAX bytes: 2^60 8-byte elements are too many, 2^60 bytes are not.
+        assert_eq!(check(p, 1 << 60), Err(Problem::TooLong));
+        assert_eq!(check(p, max_len::<u64>() + 1), Err(Problem::TooLong));
+        assert_eq!(check(p, max_len::<u64>()), Ok(true));
+        assert_eq!(check(p.cast::<u8>(), 1 << 60), Ok(true));
+        assert_eq!(max_len::<u64>(), isize::MAX as usize / 8);
+        assert_eq!(max_len::<()>(), isize::MAX as usize);
+    }
+}
