@@ -1377,3 +1377,36 @@ fn functions_of_the_other_interface_are_refused_naming_it() {
         }
     }
 }
+
+/// FMI 3.0.2 section 2.3.3 (Initialization Mode, "Allowed Function Calls"):
+/// fmi3GetNominalsOfContinuousStates and fmi3GetContinuousStateDerivatives are
+/// allowed there; a refusal would move the instance to the error state and lose the
+/// importer's run.
+#[test]
+fn nominals_and_derivatives_are_read_in_initialization_mode() {
+    let f = Fmu::me();
+    let mut nominals = vec![f64::NAN; STATES.len()];
+    let mut dx = vec![f64::NAN; STATES.len()];
+    // SAFETY: a live instance and arrays of the lengths passed.
+    unsafe {
+        assert_eq!(
+            api().fmi3EnterInitializationMode(f.ptr, false, 0.0, 0.0, false, 0.0),
+            OK
+        );
+        assert_eq!(
+            api().fmi3GetNominalsOfContinuousStates(f.ptr, nominals.as_mut_ptr(), nominals.len()),
+            OK
+        );
+        assert_eq!(
+            api().fmi3GetContinuousStateDerivatives(f.ptr, dx.as_mut_ptr(), dx.len()),
+            OK
+        );
+        assert_eq!(api().fmi3ExitInitializationMode(f.ptr), OK);
+    }
+    // "It is required that nominals[i] > 0.0" (FMI 3.0.2 section 2.3.3).
+    assert!(
+        nominals.iter().all(|&n| n > 0.0 && n.is_finite()),
+        "{nominals:?}"
+    );
+    assert!(dx.iter().all(|v| v.is_finite()), "{dx:?}");
+}

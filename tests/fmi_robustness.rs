@@ -1674,3 +1674,47 @@ fn start_in_equilibrium_is_a_settable_boolean_and_the_range_warning_comes_once()
     assert_eq!(fmu.run(0.0, 1e-3, 2000).0, OK);
     assert!(!fmu.logged(&["restoring-force characteristic"]));
 }
+
+/// FMI 2.0.3 and 2.0.4, section 3.2.3 ("x" in the Initialization Mode column of
+/// fmi2GetNominalsOfContinuousStates, fmi2GetDerivatives, fmi2GetContinuousStates and
+/// fmi2GetEventIndicators): an importer that asks for them before leaving
+/// initialization gets them, and its run goes on (a refusal would move the instance to
+/// the error state, and fmi2ExitInitializationMode would fail too).
+#[test]
+fn model_exchange_vectors_are_read_in_initialization_mode() {
+    let f = Instance::model_exchange("me_vectors_in_init", false).expect("instantiate");
+    assert_eq!(f.setup(None, 0.0, None), OK);
+    assert_eq!(f.enter_init(), OK);
+    const NX: usize = 5;
+    const NZ: usize = qzs_isolator::model::indicators::EVENT_INDICATORS;
+    let mut nominals = [f64::NAN; NX];
+    let mut dx = [f64::NAN; NX];
+    let mut x = [f64::NAN; NX];
+    let mut z = [f64::NAN; NZ];
+    // SAFETY: a live instance and arrays of the lengths passed.
+    unsafe {
+        assert_eq!(
+            (f.api.get_nominals_of_continuous_states.unwrap())(f.c, nominals.as_mut_ptr(), NX),
+            OK
+        );
+        assert_eq!(
+            (f.api.get_derivatives.unwrap())(f.c, dx.as_mut_ptr(), NX),
+            OK
+        );
+        assert_eq!(
+            (f.api.get_continuous_states.unwrap())(f.c, x.as_mut_ptr(), NX),
+            OK
+        );
+        assert_eq!(
+            (f.api.get_event_indicators.unwrap())(f.c, z.as_mut_ptr(), NZ),
+            OK
+        );
+    }
+    // Nominal values must be positive (FMI 2.0.4 section 3.2.2); the rest finite.
+    assert!(
+        nominals.iter().all(|&n| n > 0.0 && n.is_finite()),
+        "{nominals:?}"
+    );
+    assert!(dx.iter().chain(&x).chain(&z).all(|v| v.is_finite()));
+    assert_eq!(f.exit_init(), OK);
+}

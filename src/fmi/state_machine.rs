@@ -349,14 +349,20 @@ impl Function {
             }
             Self::SetTime => me(mask(&[S::EventMode, S::ContinuousTimeMode])),
             Self::GetEventIndicators => me(ME_READABLE),
+            // FMI 2.0.1-2.0.4 section 3.2.3 ("x" in Initialization Mode) and FMI
+            // 3.0.2 section 2.3.3.
             Self::GetDerivatives => me(mask(&[
+                S::InitializationMode,
                 S::EventMode,
                 S::ContinuousTimeMode,
                 S::Terminated,
                 S::Error,
             ])),
+            // FMI 2.0 section 3.2.3: from instantiated on; in Initialization Mode
+            // from 2.0.3 on, and in FMI 3.0.2 (section 2.3.3).
             Self::GetNominalsOfContinuousStates => me(mask(&[
                 S::Instantiated,
+                S::InitializationMode,
                 S::EventMode,
                 S::ContinuousTimeMode,
                 S::Terminated,
@@ -411,6 +417,11 @@ impl Function {
     }
 }
 
+/// The standards' own calling sequences, transcribed from their texts, and the test
+/// of this table against them.
+#[cfg(test)]
+mod standard;
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -449,342 +460,6 @@ mod tests {
             assert!(!F::Terminate.is_allowed_in(i, S::Error));
             assert!(!F::Reset.is_allowed_in(i, S::Fatal));
         }
-    }
-
-    /// Rows: a function and the states it is allowed in, written out from the
-    /// standard independently of the masks above.
-    type Rows = &'static [(F, &'static [MachineState])];
-
-    /// Checks `rows` for `interface`: allowed in exactly the states listed, refused
-    /// as an illegal call in every other state the interface reaches, and refused for
-    /// the interface in every state if the row is empty.
-    fn check_rows(interface: Interface, rows: Rows) {
-        for &(function, allowed) in rows {
-            for state in MachineState::ALL {
-                if !interface.reaches(state) {
-                    continue;
-                }
-                let expected = if allowed.contains(&state) {
-                    Ok(())
-                } else if allowed.is_empty() {
-                    Err(Refusal::Interface)
-                } else {
-                    Err(Refusal::State)
-                };
-                assert_eq!(
-                    function.check(interface, state),
-                    expected,
-                    "{function:?} on {interface:?} in {}",
-                    state.name()
-                );
-            }
-        }
-    }
-
-    /// Co-Simulation, FMI 2.0.4 section 4.2.4 (the states instantiated ..
-    /// fatal) and FMI 3.0.2 sections 2.3 and 4.2 (event mode with eventModeUsed,
-    /// intermediate update mode). The one deliberate extension: free in `fatal`.
-    const CO_SIMULATION: Rows = &[
-        (
-            F::SetDebugLogging,
-            &[
-                S::Instantiated,
-                S::InitializationMode,
-                S::StepComplete,
-                S::StepInProgress,
-                S::StepFailed,
-                S::StepCanceled,
-                S::Terminated,
-                S::Error,
-                S::EventMode,
-                S::IntermediateUpdate,
-            ],
-        ),
-        (
-            F::FreeInstance,
-            &[
-                S::Instantiated,
-                S::InitializationMode,
-                S::StepComplete,
-                S::StepFailed,
-                S::StepCanceled,
-                S::Terminated,
-                S::Error,
-                S::Fatal,
-                S::EventMode,
-            ],
-        ),
-        (F::EnterInitializationMode, &[S::Instantiated]),
-        (F::ExitInitializationMode, &[S::InitializationMode]),
-        (
-            F::Terminate,
-            &[S::StepComplete, S::StepFailed, S::EventMode],
-        ),
-        (F::Reset, CS_SETTLED),
-        (F::FmuState, CS_SETTLED),
-        (
-            F::Derivatives,
-            &[
-                S::InitializationMode,
-                S::StepComplete,
-                S::StepFailed,
-                S::StepCanceled,
-                S::Terminated,
-                S::Error,
-                S::EventMode,
-            ],
-        ),
-        (
-            F::SetDiscrete,
-            &[
-                S::Instantiated,
-                S::InitializationMode,
-                S::StepComplete,
-                S::EventMode,
-            ],
-        ),
-        (
-            F::Unsupported,
-            &[
-                S::Instantiated,
-                S::InitializationMode,
-                S::StepComplete,
-                S::StepInProgress,
-                S::StepFailed,
-                S::StepCanceled,
-                S::Terminated,
-                S::Error,
-                S::EventMode,
-                S::IntermediateUpdate,
-            ],
-        ),
-        (
-            F::Get,
-            &[
-                S::InitializationMode,
-                S::StepComplete,
-                S::StepFailed,
-                S::StepCanceled,
-                S::Terminated,
-                S::Error,
-                S::EventMode,
-            ],
-        ),
-        (
-            F::Fmi3Get,
-            &[
-                S::Instantiated,
-                S::InitializationMode,
-                S::StepComplete,
-                S::StepFailed,
-                S::StepCanceled,
-                S::Terminated,
-                S::Error,
-                S::EventMode,
-            ],
-        ),
-        (
-            F::SetReal,
-            &[
-                S::Instantiated,
-                S::InitializationMode,
-                S::StepComplete,
-                S::EventMode,
-            ],
-        ),
-        (
-            F::SetRealInputDerivatives,
-            &[S::Instantiated, S::InitializationMode, S::StepComplete],
-        ),
-        (
-            F::GetOutputDerivatives,
-            &[
-                S::StepComplete,
-                S::StepFailed,
-                S::StepCanceled,
-                S::Terminated,
-                S::Error,
-            ],
-        ),
-        (F::DoStep, &[S::StepComplete]),
-        (F::CancelStep, &[S::StepInProgress]),
-        (
-            F::GetStatus,
-            &[
-                S::StepComplete,
-                S::StepInProgress,
-                S::StepFailed,
-                S::Terminated,
-            ],
-        ),
-        (F::Fmi3EnterEventMode, &[S::StepComplete]),
-        (F::UpdateDiscreteStates, &[S::EventMode]),
-        (F::EnterStepMode, &[S::EventMode]),
-        // Model Exchange's: refused for the interface in every state.
-        (F::Fmi2EnterEventMode, &[]),
-        (F::NewDiscreteStates, &[]),
-        (F::EnterContinuousTimeMode, &[]),
-        (F::CompletedIntegratorStep, &[]),
-        (F::SetTime, &[]),
-        (F::SetContinuousStates, &[]),
-        (F::GetEventIndicators, &[]),
-        (F::GetDerivatives, &[]),
-        (F::GetNominalsOfContinuousStates, &[]),
-        (F::GetNumberOf, &[]),
-    ];
-
-    /// Where a Co-Simulation instance may be reset, freed or its FMU state handled:
-    /// everywhere but inside a step, inside the callback, and `fatal`.
-    const CS_SETTLED: &[MachineState] = &[
-        S::Instantiated,
-        S::InitializationMode,
-        S::StepComplete,
-        S::StepFailed,
-        S::StepCanceled,
-        S::Terminated,
-        S::Error,
-        S::EventMode,
-    ];
-
-    /// The same for Model Exchange: every state but `fatal`.
-    const ME_SETTLED: &[MachineState] = &[
-        S::Instantiated,
-        S::InitializationMode,
-        S::Terminated,
-        S::Error,
-        S::EventMode,
-        S::ContinuousTimeMode,
-    ];
-
-    /// Model Exchange, FMI 2.0.4 section 3.2.3 and FMI 3.0.2 sections 2.3 and 3.2.
-    const MODEL_EXCHANGE: Rows = &[
-        (
-            F::SetDebugLogging,
-            &[
-                S::Instantiated,
-                S::InitializationMode,
-                S::Terminated,
-                S::Error,
-                S::EventMode,
-                S::ContinuousTimeMode,
-            ],
-        ),
-        (F::EnterInitializationMode, &[S::Instantiated]),
-        (F::ExitInitializationMode, &[S::InitializationMode]),
-        (F::Terminate, &[S::EventMode, S::ContinuousTimeMode]),
-        (
-            F::FreeInstance,
-            &[
-                S::Instantiated,
-                S::InitializationMode,
-                S::Terminated,
-                S::Error,
-                S::Fatal,
-                S::EventMode,
-                S::ContinuousTimeMode,
-            ],
-        ),
-        (F::Reset, ME_SETTLED),
-        (F::FmuState, ME_SETTLED),
-        (F::Unsupported, ME_SETTLED),
-        // FMI 3.0.2 section 3.2: the counts from instantiation on.
-        (F::GetNumberOf, ME_SETTLED),
-        (
-            F::Derivatives,
-            &[
-                S::InitializationMode,
-                S::Terminated,
-                S::Error,
-                S::EventMode,
-                S::ContinuousTimeMode,
-            ],
-        ),
-        (
-            F::Fmi3Get,
-            &[
-                S::Instantiated,
-                S::InitializationMode,
-                S::Terminated,
-                S::Error,
-                S::EventMode,
-                S::ContinuousTimeMode,
-            ],
-        ),
-        (
-            F::Get,
-            &[
-                S::InitializationMode,
-                S::Terminated,
-                S::Error,
-                S::EventMode,
-                S::ContinuousTimeMode,
-            ],
-        ),
-        (
-            F::SetReal,
-            &[
-                S::Instantiated,
-                S::InitializationMode,
-                S::EventMode,
-                S::ContinuousTimeMode,
-            ],
-        ),
-        (
-            F::SetDiscrete,
-            &[S::Instantiated, S::InitializationMode, S::EventMode],
-        ),
-        (
-            F::Fmi2EnterEventMode,
-            &[S::EventMode, S::ContinuousTimeMode],
-        ),
-        (F::Fmi3EnterEventMode, &[S::ContinuousTimeMode]),
-        (F::NewDiscreteStates, &[S::EventMode]),
-        (F::UpdateDiscreteStates, &[S::EventMode]),
-        (F::EnterContinuousTimeMode, &[S::EventMode]),
-        (F::CompletedIntegratorStep, &[S::ContinuousTimeMode]),
-        (F::SetTime, &[S::EventMode, S::ContinuousTimeMode]),
-        (F::SetContinuousStates, &[S::ContinuousTimeMode]),
-        (
-            F::GetEventIndicators,
-            &[
-                S::InitializationMode,
-                S::Terminated,
-                S::Error,
-                S::EventMode,
-                S::ContinuousTimeMode,
-            ],
-        ),
-        (
-            F::GetDerivatives,
-            &[S::Terminated, S::Error, S::EventMode, S::ContinuousTimeMode],
-        ),
-        (
-            F::GetNominalsOfContinuousStates,
-            &[
-                S::Instantiated,
-                S::Terminated,
-                S::Error,
-                S::EventMode,
-                S::ContinuousTimeMode,
-            ],
-        ),
-        // Co-Simulation's: refused for the interface in every state.
-        (F::SetRealInputDerivatives, &[]),
-        (F::GetOutputDerivatives, &[]),
-        (F::DoStep, &[]),
-        (F::CancelStep, &[]),
-        (F::GetStatus, &[]),
-        (F::EnterStepMode, &[]),
-    ];
-
-    #[test]
-    fn the_co_simulation_table_is_the_standards() {
-        check_rows(Interface::CoSimulation, CO_SIMULATION);
-    }
-
-    #[test]
-    fn the_model_exchange_table_is_the_standards() {
-        check_rows(Interface::ModelExchange, MODEL_EXCHANGE);
     }
 
     #[test]
