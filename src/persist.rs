@@ -99,6 +99,17 @@ impl<'a> WordReader<'a> {
         }
     }
 
+    /// The number of words read so far.
+    pub fn position(&self) -> usize {
+        self.position
+    }
+
+    /// The words read since `start` (a [`WordReader::position`]), for checks of a
+    /// value's encoding against the values around it.
+    pub fn read_since(&self, start: usize) -> &'a [u64] {
+        &self.words[start.min(self.position)..self.position]
+    }
+
     pub fn is_at_end(&self) -> bool {
         self.position == self.words.len()
     }

@@ -1476,6 +1476,7 @@ pub mod input;
 pub mod model_exchange;
 mod persist;
 pub use model_exchange::ModelExchange;
+pub(crate) use persist::check_mode_agrees_with_v;
 pub use persist::{decode_parameters, encode_parameters};
 
 #[cfg(test)]

@@ -1212,3 +1212,228 @@ fn every_word_of_a_state_set_to_special_values() {
         started,
     );
 }
+
+/// What a run from a state shows: the status of each step and every Real output after
+/// it, and `stuck` and `sliding`.
+#[derive(Debug, Clone, PartialEq)]
+struct Behaviour {
+    steps: Vec<(fmi2Status, Vec<u64>, (bool, i32))>,
+    /// Refused when set, or a step discarded with its reason.
+    refused: bool,
+}
+
+/// Communication steps taken from a state: a short one, then one that crosses events.
+const FORGERY_STEPS: [f64; 2] = [1e-3, 0.05];
+
+/// Sets `state` into `fmu` and steps it from its own time; `Err` names an invariant
+/// the FMU broke: a step that does not return OK, an output that is not finite, `x`
+/// outside `[x_min, x_max]`, a friction mode that disagrees with the sign of `v`, or a
+/// record of a time after the present one.
+fn run_from(fmu: &Instance, state: &FmuState) -> Result<Behaviour, String> {
+    let status = fmu.set_state(state);
+    if status == ERROR && fmu.logged(&["fmi2SetFMUstate"]) && fmu.messages().len() > 1 {
+        // Refused when set, with a message (a state of an instance with other
+        // instantiation options): as good as refused when read.
+        return Ok(Behaviour {
+            steps: Vec::new(),
+            refused: true,
+        });
+    }
+    if status != OK {
+        return Err(format!(
+            "set_state returned {status} for an accepted state: {:?}",
+            fmu.messages().last()
+        ));
+    }
+    let mut steps = Vec::new();
+    let check = |fmu: &Instance, when: &str| -> Result<(Vec<u64>, (bool, i32)), String> {
+        let (s, values) = fmu.get_reals(&vr::REAL_OUTPUTS);
+        if s != OK {
+            return Err(format!("{when}: reading the outputs returned {s}"));
+        }
+        if let Some(i) = values.iter().position(|v| !v.is_finite()) {
+            return Err(format!(
+                "{when}: output {} = {}",
+                vr::REAL_OUTPUTS[i],
+                values[i]
+            ));
+        }
+        let at = |r: u32| values[vr::REAL_OUTPUTS.iter().position(|&o| o == r).unwrap()];
+        let (x, v) = (at(vr::X), at(vr::V));
+        let (s1, stuck) = fmu.get_boolean(vr::STUCK);
+        let (s2, sliding) = fmu.get_integer(vr::SLIDING);
+        if s1 != OK || s2 != OK {
+            return Err(format!("{when}: reading stuck/sliding failed"));
+        }
+        // The running extremes include every point output (SPEC: x_max, x_min).
+        if !(at(vr::X_MIN) <= x && x <= at(vr::X_MAX)) {
+            return Err(format!(
+                "{when}: x = {x} outside [x_min, x_max] = [{}, {}]",
+                at(vr::X_MIN),
+                at(vr::X_MAX)
+            ));
+        }
+        // The friction mode agrees with v: held by static friction means at rest (the
+        // Stuck mode integrates v' = 0), sliding down means v >= 0 (v = 0 at a
+        // breakaway), sliding up v <= 0 (SPEC: `sliding`, `stuck`).
+        let agrees = match sliding {
+            0 => stuck && v == 0.0,
+            1 => !stuck && v >= 0.0,
+            -1 => !stuck && v <= 0.0,
+            _ => false,
+        };
+        if !agrees {
+            return Err(format!(
+                "{when}: sliding = {sliding}, stuck = {stuck}, v = {v}"
+            ));
+        }
+        let (ts, now) = fmu.last_successful_time();
+        for r in [vr::T_LEFT_VALID_RANGE, vr::T_LAST_STICK] {
+            // -1: no such time yet (SPEC); otherwise not after the present time.
+            if ts == OK && at(r) != -1.0 && at(r) > now {
+                return Err(format!("{when}: output {r} = {} after t = {now}", at(r)));
+            }
+        }
+        Ok((
+            values.iter().map(|v| v.to_bits()).collect(),
+            (stuck, sliding),
+        ))
+    };
+    check(fmu, "after set_state")?;
+    for h in FORGERY_STEPS {
+        let (s, now) = fmu.last_successful_time();
+        if s != OK {
+            return Err("last successful time unreadable".into());
+        }
+        let status = fmu.do_step(now, h);
+        // A calling-sequence state in which fmi2DoStep is not allowed (terminated,
+        // stepFailed) is a state an instance can be in: refused by the gate, the
+        // forgery behaves as that state does.
+        if status == ERROR && fmu.logged(&["fmi2DoStep", "illegal call"]) {
+            break;
+        }
+        // A step the integrator cannot take from the state's inputs (an input
+        // derivative of 1e25 m/s^4, which fmi2SetRealInputDerivatives accepts as well:
+        // any finite value is one) ends in fmi2Discard with the reason, at the last
+        // good point: loud, and the invariants still hold there.
+        if status == DISCARD && fmu.logged(&["fmi2DoStep", "cannot meet the tolerance"]) {
+            check(fmu, "after a discarded step")?;
+            return Ok(Behaviour {
+                steps,
+                refused: true,
+            });
+        }
+        if status != OK {
+            return Err(format!(
+                "do_step({now}, {h}) returned {status}: {:?}",
+                fmu.messages().last()
+            ));
+        }
+        let (values, flags) = check(fmu, &format!("after do_step({now}, {h})"))?;
+        steps.push((status, values, flags));
+    }
+    Ok(Behaviour {
+        steps,
+        refused: false,
+    })
+}
+
+/// Forged states: 1 to 3 payload words of a running state replaced, and the checksum
+/// recomputed as `fnv1a` does (the header then matches, so only the decoder's checks of
+/// the values stand between the forgery and the next step). A forgery the decoder
+/// accepts must either behave exactly as the state it was made from, or be
+/// consistent: its next steps return OK with finite outputs and the invariants of
+/// [`run_from`] hold. The share accepted is printed (`--nocapture`).
+#[test]
+fn forged_states_are_refused_or_consistent() {
+    let started = Instant::now();
+    let n = 11 * iterations();
+    // The running states (stepComplete, a simulation inside): every run's second to
+    // sixth (see `valid_states`).
+    let valid: Vec<Vec<u8>> = valid_states()
+        .into_iter()
+        .enumerate()
+        .filter(|(i, _)| (1..=5).contains(&(i % 7)))
+        .map(|(_, s)| s)
+        .collect();
+    let reference = Instance::new("forgery_reference");
+    let originals: Vec<Behaviour> = valid
+        .iter()
+        .map(|bytes| {
+            let (s, mut state) = reference.deserialize(bytes);
+            assert_eq!(
+                s,
+                OK,
+                "a true state is refused: {:?}",
+                reference.messages().last()
+            );
+            let b = run_from(&reference, &state).expect("a true state behaves");
+            assert_eq!(reference.free_state(&mut state), OK);
+            b
+        })
+        .collect();
+    let mut rng = Rng::new(seed() ^ 0xf0e9);
+    let (mut accepted, mut same, mut refused_later) = (0usize, 0usize, 0usize);
+    let mut findings = Vec::new();
+    for i in 0..n {
+        let k = rng.below(valid.len());
+        let mut bytes = valid[k].clone();
+        let words = (bytes.len() - HEADER) / 8;
+        let mut changed = Vec::new();
+        for _ in 0..1 + rng.below(3) {
+            let w = rng.below(words);
+            let at = HEADER + 8 * w;
+            let old = u64::from_le_bytes(bytes[at..at + 8].try_into().unwrap());
+            let value: u64 = match rng.below(6) {
+                0 => rng.real().to_bits(),
+                1 => rng.pick(&[0, 1, 2, 3, 4, 8, 9, u64::MAX, 1 << 63]),
+                2 => rng.next(),
+                3 => (-rng.real().abs()).to_bits(),
+                // A nearby value: a plausible number in the wrong place.
+                4 => (f64::from_bits(old) * (1.0 + 0.1 * (rng.unit() - 0.5))).to_bits(),
+                _ => (-f64::from_bits(old)).to_bits(),
+            };
+            bytes[at..at + 8].copy_from_slice(&value.to_le_bytes());
+            changed.push(format!(
+                "word {w}: {:e} -> {:e}",
+                f64::from_bits(old),
+                f64::from_bits(value)
+            ));
+        }
+        fix_header(&mut bytes);
+        let fmu = Instance::new(&format!("forgery_{i}"));
+        let (status, mut state) = fmu.deserialize(&bytes);
+        if status != OK {
+            continue;
+        }
+        accepted += 1;
+        match within(CALL_LIMIT * 4, "forged state run", || {
+            run_from(&fmu, &state)
+        }) {
+            Ok(b) if b == originals[k] => same += 1,
+            Ok(b) if b.refused => refused_later += 1,
+            Ok(_) => {}
+            Err(e) => findings.push(format!("case {i} (state {k}, {}): {e}", changed.join(", "))),
+        }
+        fmu.free_state(&mut state);
+    }
+    println!(
+        "forged_states_are_refused_or_consistent: {accepted} of {n} forgeries accepted \
+         ({:.1} %), {same} of them behave as the original, {refused_later} refused when \
+         set or stepped (with a message), {} inconsistent, in {:.1?}",
+        100.0 * accepted as f64 / n as f64,
+        findings.len(),
+        started.elapsed()
+    );
+    assert!(
+        findings.is_empty(),
+        "{} accepted forgeries are inconsistent:\n{}",
+        findings.len(),
+        findings
+            .iter()
+            .take(80)
+            .cloned()
+            .collect::<Vec<_>>()
+            .join("\n")
+    );
+}

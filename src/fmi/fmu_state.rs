@@ -119,11 +119,6 @@ fn decode_core(r: &mut WordReader) -> Result<InstanceCore, DecodeError> {
         r.finite_array("F_ext derivatives")?,
     ];
     let tolerance = r.finite("tolerance")?;
-    if !(tolerance > 0.0 && tolerance < 1.0) {
-        return Err(DecodeError(format!(
-            "tolerance {tolerance} is out of range"
-        )));
-    }
     let start_time = r.finite("start time")?;
     let stop_time = match r.bool()? {
         false => None,
@@ -148,18 +143,7 @@ fn decode_core(r: &mut WordReader) -> Result<InstanceCore, DecodeError> {
             "the state holds a model of the other interface".into(),
         ));
     }
-    // Outside `error` the last successful time is the simulation's own time, from
-    // which the next step runs: a state where they differ was not written by an FMU.
-    if let Some(sim) = &simulation
-        && machine != MachineState::Error
-        && sim.time() != last_successful_time
-    {
-        return Err(DecodeError(format!(
-            "last successful time {last_successful_time} s is not the simulation's time {} s",
-            sim.time()
-        )));
-    }
-    Ok(InstanceCore {
+    let core = InstanceCore {
         interface,
         machine,
         params,
@@ -175,7 +159,112 @@ fn decode_core(r: &mut WordReader) -> Result<InstanceCore, DecodeError> {
         terminate_requested,
         range_warned,
         f_ext_set,
-    })
+    };
+    check_core(&core)?;
+    Ok(core)
+}
+
+/// The consistency of a decoded instance beyond what each part checks of itself (the
+/// simulation and the Model Exchange model check theirs as they are read): the parts
+/// agree with each other and with the calling-sequence state, as an instance leaves
+/// them. The message names the field.
+fn check_core(core: &InstanceCore) -> Result<(), DecodeError> {
+    // The rule fmi2SetupExperiment and fmi3EnterInitializationMode apply.
+    if crate::simulation::tolerance_to_use(core.tolerance) != Ok(core.tolerance) {
+        return Err(DecodeError(format!(
+            "tolerance {:e} is not one the FMU runs at",
+            core.tolerance
+        )));
+    }
+    if let Some(stop) = core.stop_time
+        && !(stop >= core.start_time)
+    {
+        return Err(DecodeError(format!(
+            "stop time {stop:e} s is before the start time {:e} s",
+            core.start_time
+        )));
+    }
+    if !(core.last_successful_time >= core.start_time
+        && core
+            .stop_time
+            .is_none_or(|stop| core.last_successful_time <= stop))
+    {
+        return Err(DecodeError(format!(
+            "last successful time {:e} s is outside the experiment [{:e}, {:?}] s",
+            core.last_successful_time, core.start_time, core.stop_time
+        )));
+    }
+    // Before initialization there is no model; from its end on there is one.
+    let has_model = core.simulation.is_some() || core.model_exchange.is_some();
+    let needs_model = matches!(
+        core.machine,
+        MachineState::StepComplete
+            | MachineState::StepFailed
+            | MachineState::StepCanceled
+            | MachineState::EventMode
+            | MachineState::ContinuousTimeMode
+    );
+    if (core.machine == MachineState::Instantiated && has_model) || (needs_model && !has_model) {
+        return Err(DecodeError(format!(
+            "calling-sequence state {} {} a model",
+            core.machine.name(),
+            if has_model { "cannot have" } else { "needs" }
+        )));
+    }
+    if let Some(sim) = &core.simulation {
+        // Outside `error` the last successful time is the simulation's own time, from
+        // which the next step runs.
+        if core.machine != MachineState::Error && sim.time() != core.last_successful_time {
+            return Err(DecodeError(format!(
+                "last successful time {:e} s is not the simulation's time {:e} s",
+                core.last_successful_time,
+                sim.time()
+            )));
+        }
+        // The inputs as the host set them (the simulation holds them from the end of
+        // initialization on), but in `error`, where a refused value may be the one
+        // noted.
+        let inputs = sim.inputs();
+        if core.machine != MachineState::Error
+            && (inputs.a_base.value != core.a_base || inputs.f_ext.value != core.f_ext)
+        {
+            return Err(DecodeError(format!(
+                "the simulation's inputs (a_base = {:e}, F_ext = {:e}) are not the \
+                 instance's ({:e}, {:e})",
+                inputs.a_base.value, inputs.f_ext.value, core.a_base, core.f_ext
+            )));
+        }
+        if sim.tolerance() != core.tolerance {
+            return Err(DecodeError(format!(
+                "solver tolerance {:e} is not the instance's tolerance {:e}",
+                sim.tolerance(),
+                core.tolerance
+            )));
+        }
+        // The parameters are fixed from the end of initialization mode on; before, the
+        // simulation is built from (and rebuilt after a change of) the values set.
+        if *sim.parameters() != core.params {
+            return Err(DecodeError(
+                "the simulation's parameters are not the instance's".into(),
+            ));
+        }
+    }
+    if let Some(me) = &core.model_exchange {
+        if *me.parameters() != core.params {
+            return Err(DecodeError(
+                "the model's parameters are not the instance's".into(),
+            ));
+        }
+        if core.machine != MachineState::Error
+            && (me.base_acceleration() != core.a_base || me.external_force() != core.f_ext)
+        {
+            return Err(DecodeError(
+                "the model's inputs are not the instance's".into(),
+            ));
+        }
+        crate::simulation::check_mode_agrees_with_v(me.mode(), me.state()[1])?;
+    }
+    Ok(())
 }
 
 /// The serialized bytes of an FMU state.

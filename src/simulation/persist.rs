@@ -5,7 +5,7 @@ use super::{
     Simulation, StepCandidates,
 };
 use crate::model::coupling::Frame;
-use crate::model::dynamics::{Event, Mode, Piece};
+use crate::model::dynamics::{self, Event, Mode, Piece, piece_at};
 use crate::model::end_stops::Contact;
 use crate::model::indicators::DiscreteState;
 use crate::model::{FrictionModel, FrictionPiece, KinkSite, Parameters, SpringModel};
@@ -155,7 +155,7 @@ pub(crate) fn encode_extremes(e: &RunningExtremes, w: &mut WordWriter) {
 }
 
 pub(crate) fn decode_extremes(r: &mut WordReader) -> Result<RunningExtremes, DecodeError> {
-    Ok(RunningExtremes {
+    let extremes = RunningExtremes {
         stop_x_max: r.finite("x_max")?,
         stop_x_min: r.finite("x_min")?,
         a_body_max: r.finite("a_body_max")?,
@@ -169,7 +169,9 @@ pub(crate) fn decode_extremes(r: &mut WordReader) -> Result<RunningExtremes, Dec
             decode_time(r, "x at a stop")?,
             decode_time(r, "x at a stop")?,
         ],
-    })
+    };
+    check_extremes(&extremes, None)?;
+    Ok(extremes)
 }
 
 /// Writes a Model Exchange discrete state: mode, piece, jerk sign, validity.
@@ -251,7 +253,9 @@ impl Simulation {
         };
         let mode = MODES[r.index(3, "friction mode")? as usize];
         let piece = decode_piece(r)?;
+        let integrator_start = r.position();
         let integrator = Integrator::decode(r)?;
+        let integrator_words = r.read_since(integrator_start);
         let time = r.finite("time")?;
         let state = r.finite_array("state")?;
         let pending = match r.index(EVENTS.len() as u64 + 1, "pending event")? {
@@ -295,7 +299,7 @@ impl Simulation {
             0 => None,
             _ => Some(decode_inputs(r)?),
         };
-        Ok(Self {
+        let sim = Self {
             params,
             inputs,
             drive: inputs.drive(&params),
@@ -313,8 +317,262 @@ impl Simulation {
             step_end_jerk,
             event_count,
             max_steps_per_advance,
-        })
+        };
+        check_consistency(&sim, integrator_words)?;
+        Ok(sim)
     }
+}
+
+/// Where the stepper's words lie in what [`Integrator::encode`] writes: the method's
+/// tag, then `StepperBase::encode` (rtol, atol[3], max_step, t, y[3], f[3], h, t_old,
+/// h_dense, ...).
+const ATOL_WORDS: std::ops::Range<usize> = 2..5;
+const MAX_STEP_WORD: usize = 5;
+const DERIVATIVE_WORDS: std::ops::Range<usize> = 10..13;
+const STEP_SIZE_WORD: usize = 13;
+const STEP_START_WORD: usize = 14;
+const STEP_LENGTH_WORD: usize = 15;
+
+fn refuse(what: impl Into<String>) -> DecodeError {
+    DecodeError(what.into())
+}
+
+/// The friction mode agrees with the sign of `v`: held by static friction means at
+/// rest (the Stuck mode integrates `v' = 0`), sliding down means `v >= 0` (`v = 0` at a
+/// breakaway), sliding up `v <= 0`. For the simulation and the Model Exchange model.
+pub(crate) fn check_mode_agrees_with_v(mode: Mode, v: f64) -> Result<(), DecodeError> {
+    let agrees = match mode {
+        Mode::Stuck => v == 0.0,
+        Mode::SlidingDown => v >= 0.0,
+        Mode::SlidingUp => v <= 0.0,
+    };
+    if agrees {
+        Ok(())
+    } else {
+        Err(refuse(format!(
+            "friction mode {mode:?} disagrees with v = {v:e} m/s"
+        )))
+    }
+}
+
+/// The running extremes are ordered (each maximum at least its minimum), and the
+/// records' times, if given, are not after `now` (if known).
+pub(crate) fn check_extremes(e: &RunningExtremes, now: Option<f64>) -> Result<(), DecodeError> {
+    for (name, max, min) in [
+        ("x at the stops", e.stop_x_max, e.stop_x_min),
+        ("a_body", e.a_body_max, e.a_body_min),
+        ("F_base", e.f_base_max, e.f_base_min),
+    ] {
+        if !(max >= min) {
+            return Err(refuse(format!(
+                "running extremes of {name}: maximum {max:e} below minimum {min:e}"
+            )));
+        }
+    }
+    if let Some(now) = now {
+        for (name, t) in [
+            ("t_left_valid_range", e.t_left_valid_range),
+            ("t_last_stick", e.t_last_stick),
+        ] {
+            if let Some(t) = t
+                && t > now
+            {
+                return Err(refuse(format!(
+                    "{name} = {t:e} s is after the state's time {now:e} s"
+                )));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Whether `a` and `b` agree to within what the integrator's tolerances allow for a
+/// value it computes twice along two paths (the cubic Hermite interpolant a state may
+/// have been read from, and the complete dense output it is saved with): a thousand
+/// times the error it controls per step.
+fn agree(a: &[f64; 3], b: &[f64; 3], rtol: f64, atol: &[f64; 3]) -> bool {
+    (0..3).all(|i| (a[i] - b[i]).abs() <= 1e3 * (atol[i] + rtol * a[i].abs().max(b[i].abs())))
+}
+
+/// The consistency of a decoded [`Simulation`]: every field the next step relies on
+/// agrees with the others as a run leaves them. A state that does not was not written
+/// by this FMU (or was changed since), and would continue arbitrarily; it is refused
+/// with the field named. `integrator_words` are the integrator's words as read.
+fn check_consistency(sim: &Simulation, integrator_words: &[u64]) -> Result<(), DecodeError> {
+    let [x, v, _] = sim.state;
+    let integrator = &sim.integrator;
+    let word = |i: usize| f64::from_bits(integrator_words[i]);
+    // The integrator's tolerances are those of the run's tolerance (Simulation::new).
+    let rtol = integrator.rtol();
+    let mut atol = [0.0; 3];
+    for (k, i) in ATOL_WORDS.enumerate() {
+        atol[k] = word(i);
+        if atol[k] != super::ABSOLUTE_SCALE[k] * rtol {
+            return Err(refuse(format!(
+                "solver absolute tolerance {:e} of state {k} is not the one of the relative \
+                 tolerance {rtol:e}",
+                atol[k]
+            )));
+        }
+    }
+    super::tolerance_to_use(rtol)
+        .ok()
+        .filter(|&t| t == rtol)
+        .ok_or_else(|| refuse(format!("solver tolerance {rtol:e} is out of range")))?;
+    // The simulation never limits the solver's step (Integrator::for_tolerance).
+    let max_step = word(MAX_STEP_WORD);
+    if max_step != f64::INFINITY {
+        return Err(refuse(format!(
+            "solver maximum step {max_step:e} s: this FMU does not limit the step"
+        )));
+    }
+    // The next step's size: 0 where the solver is to choose it (after a restart),
+    // otherwise one the solver takes at the current time.
+    let h = word(STEP_SIZE_WORD);
+    if h != 0.0 && (!h.is_finite() || integrator.check_step_size(h).is_err()) {
+        return Err(refuse(format!(
+            "solver step size {h:e} s: 0 or a finite step above the resolution of t is \
+             required"
+        )));
+    }
+    // The last step, as taken and as far as it was kept (shortened to a time limit or
+    // an event).
+    let (t_old, h_dense) = (word(STEP_START_WORD), word(STEP_LENGTH_WORD));
+    let t_end = integrator.time();
+    if !(h_dense >= 0.0 && t_old <= t_end && t_end <= t_old + h_dense) {
+        return Err(refuse(format!(
+            "solver step [{t_old:e}, {t_end:e}] s of length {h_dense:e} s is not a step"
+        )));
+    }
+    check_mode_agrees_with_v(sim.mode, v)?;
+    // The integrator's time against the simulation's: a stuck body's integrator waits
+    // at the point it stuck (or broke away and stuck again), with the state there; a
+    // moving body is within the integrator's last step, at its end with its state, or
+    // inside it where the dense output puts it.
+    if sim.mode == Mode::Stuck {
+        if !(t_end <= sim.time) {
+            return Err(refuse(format!(
+                "time {:e} s of a stuck body is before its solver's time {t_end:e} s",
+                sim.time
+            )));
+        }
+        if sim.state != *integrator.state() {
+            return Err(refuse(
+                "state of a stuck body is not where its solver holds it",
+            ));
+        }
+    } else {
+        if !(t_old <= sim.time && sim.time <= t_end) {
+            return Err(refuse(format!(
+                "time {:e} s is outside the solver's step [{t_old:e}, {t_end:e}] s",
+                sim.time
+            )));
+        }
+        if sim.time == t_end {
+            if sim.state != *integrator.state() {
+                return Err(refuse("state is not the solver's state at its time"));
+            }
+        } else if !agree(&sim.state, &integrator.dense(sim.time), rtol, &atol) {
+            return Err(refuse(
+                "state is not the solver's dense output at the state's time",
+            ));
+        }
+        // (dense() at the step's end returns the state itself: the interpolant there.)
+        if h_dense > 0.0
+            && !agree(
+                integrator.state(),
+                &integrator.dense_theta((t_end - t_old) / h_dense),
+                rtol,
+                &atol,
+            )
+        {
+            return Err(refuse(
+                "solver dense output does not end at the solver's state",
+            ));
+        }
+    }
+    // The derivative the next step starts from (first-same-as-last) is the segment's
+    // right-hand side at the solver's point, but after a step shortened to a located
+    // event (the event restarts the solver, with a new derivative).
+    if sim.pending.is_none() {
+        let y = integrator.state();
+        let rhs =
+            dynamics::segment_derivatives(&sim.params, sim.mode, sim.piece, sim.drive.at(t_end), y);
+        let f = [
+            word(DERIVATIVE_WORDS.start),
+            word(DERIVATIVE_WORDS.start + 1),
+            word(DERIVATIVE_WORDS.start + 2),
+        ];
+        if !(0..3).all(|i| (f[i] - rhs[i]).abs() <= 1e-6 * f[i].abs().max(rhs[i].abs()).max(1.0)) {
+            return Err(refuse(format!(
+                "solver derivative {f:?} is not the right-hand side {rhs:?} at its state"
+            )));
+        }
+    }
+    // The piece of the right-hand side is the one at the state, but where a located
+    // event (the switch to the next piece) is pending.
+    if sim.pending.is_none() && sim.piece != piece_at(&sim.params, x, sim.mode.direction()) {
+        return Err(refuse(format!(
+            "friction piece / end stop contact {:?} is not the one at x = {x:e} m",
+            sim.piece
+        )));
+    }
+    // A located event waits for the end of the step it was located in.
+    if sim.pending.is_some() && !(sim.mode != Mode::Stuck && sim.time < t_end) {
+        return Err(refuse(
+            "pending event: no step of a moving body is left to end at it",
+        ));
+    }
+    // The inputs: anchored where they last changed, those set since the simulation
+    // last moved anchored now.
+    if !(sim.inputs.anchor <= sim.time) {
+        return Err(refuse(format!(
+            "input anchor time {:e} s is after the state's time {:e} s",
+            sim.inputs.anchor, sim.time
+        )));
+    }
+    if let Some(new) = &sim.new_inputs
+        && new.anchor != sim.time
+    {
+        return Err(refuse(format!(
+            "inputs set at {:e} s are not anchored at the state's time {:e} s",
+            new.anchor, sim.time
+        )));
+    }
+    // The candidate extremes of the current step lie within it.
+    let candidates = &sim.candidates.points[..sim.candidates.len];
+    if let (Some(first), Some(last)) = (candidates.first(), candidates.last())
+        && !(t_old <= first.0 && last.0 <= t_end)
+    {
+        return Err(refuse(format!(
+            "candidate extremes at [{:e}, {:e}] s lie outside the solver's step \
+             [{t_old:e}, {t_end:e}] s",
+            first.0, last.0
+        )));
+    }
+    if let Some(t) = sim.candidates.left_valid_range
+        && !(t_old <= t && t <= t_end)
+    {
+        return Err(refuse(format!(
+            "exit from the valid range at {t:e} s lies outside the solver's step"
+        )));
+    }
+    check_extremes(&sim.extremes, Some(sim.time))?;
+    // The model is defined at the state with its inputs: the rule the inputs are set
+    // by (Simulation::change_inputs), at the state's time.
+    let (a_body, forces) = sim.present_forces();
+    if !(a_body.is_finite()
+        && forces.base.is_finite()
+        && sim.derivatives().iter().all(|d| d.is_finite()))
+    {
+        return Err(refuse(format!(
+            "the model is not defined at the state: x = {x:e} m, v = {v:e} m/s with \
+             a_base = {:e} m/s^2, F_ext = {:e} N",
+            sim.inputs().a_base.value,
+            sim.inputs().f_ext.value
+        )));
+    }
+    Ok(())
 }
 
 #[cfg(test)]

@@ -53,6 +53,12 @@ impl<const N: usize> Integrator<N> {
         delegate!(self, s => s.base.rtol)
     }
 
+    /// An error when `h` is below the resolution of the current time (the rule every
+    /// step is checked by).
+    pub fn check_step_size(&self, h: f64) -> Result<(), StepError> {
+        delegate!(self, s => s.base.check_step_size(h))
+    }
+
     pub fn stats(&self) -> SolverStats {
         delegate!(self, s => s.base.stats)
     }
