@@ -16,12 +16,14 @@
 #![allow(non_snake_case)] // the FMI function names are fixed by the standard
 #![allow(clippy::missing_safety_doc)] // one contract for all exports: see above
 
-use super::fmu_state;
-use super::glue::{self, c_str, input_slice, output_slice, panic_text};
-use super::instance::{Failure, Instance, InstanceCore, Interface, Outcome};
+use super::glue::{self, c_str, input_slice, output_slice, panic_text, set_debug_logging};
+use super::instance::{Failure, Instance, Interface, Outcome};
 use super::logging::{LogCategory, Logger, log_to};
 use super::model_description::guid;
-use super::state_machine::{Function, MachineState};
+use super::state::{
+    deserialize_state, free_state, get_state, serialize_state, serialized_size, set_state,
+};
+use super::state_machine::Function;
 use super::status::Status;
 use fmi_sys::fmi2::*;
 use std::ffi::c_char;
@@ -296,41 +298,6 @@ pub unsafe extern "C" fn fmi2SetDebugLogging(
     )
 }
 
-/// The body of fmi2SetDebugLogging and fmi3SetDebugLogging: all categories (none
-/// named) or the named ones on or off; unknown names are a warning.
-///
-/// # Safety
-/// Each entry of `names` must be NULL or a NUL-terminated string.
-pub(super) unsafe fn set_debug_logging(
-    inst: &mut Instance,
-    on: bool,
-    names: &[*const c_char],
-) -> Outcome {
-    if names.is_empty() {
-        inst.logger.set_all(on);
-        return Ok(());
-    }
-    let mut unknown = Vec::new();
-    for &name in names {
-        // SAFETY: each entry is NULL or a NUL-terminated string.
-        let text = unsafe { c_str(name) }.map(|s| s.to_string_lossy().into_owned());
-        match text.as_deref().and_then(LogCategory::from_name) {
-            Some(category) => inst.logger.set(category, on),
-            None => unknown.push(text.unwrap_or_else(|| "NULL".into())),
-        }
-    }
-    if unknown.is_empty() {
-        Ok(())
-    } else {
-        Err(Failure {
-            status: Status::Warning,
-            message: format!(
-                "unknown log categories {unknown:?}; known are logEvents, logCalls, logStatusWarning, logStatusError, logStatusFatal"
-            ),
-        })
-    }
-}
-
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi2SetupExperiment(
     c: fmi2Component,
@@ -539,55 +506,6 @@ pub unsafe extern "C" fn fmi2SetString(
 // FMU state
 // ---------------------------------------------------------------------------------
 
-/// What an `fmi2FMUstate` points to: a tagged copy of an instance's core. The tag
-/// catches states that were freed or never came from this FMU (as far as reading a
-/// host-given pointer can).
-struct StateBox {
-    tag: u64,
-    core: InstanceCore,
-}
-
-const STATE_TAG: u64 = 0x515A_5349_534F_5354; // "QZSISOST"
-
-/// The state behind an `fmi2FMUstate`, or an error naming the problem.
-///
-/// # Safety
-/// A non-NULL `state` must be NULL or come from this library's fmi2GetFMUstate or
-/// fmi2DeSerializeFMUstate and not have been freed.
-unsafe fn state_ref<'a>(state: fmi2FMUstate) -> Outcome<&'a mut StateBox> {
-    if state.is_null() {
-        return Err(Failure::error("FMUstate is NULL"));
-    }
-    // SAFETY: by the caller's contract the pointer is a live StateBox.
-    let b = unsafe { &mut *state.cast::<StateBox>() };
-    if b.tag != STATE_TAG {
-        return Err(Failure::error(
-            "FMUstate is not a state of this FMU (or was freed)",
-        ));
-    }
-    Ok(b)
-}
-
-/// Stores `core` into `*target`, reusing the state already there if there is one.
-///
-/// # Safety
-/// `target` must be valid for reads and writes; `*target` NULL or a live state.
-unsafe fn store_state(target: *mut fmi2FMUstate, core: InstanceCore) -> Outcome {
-    // SAFETY: the caller guarantees `target` is valid.
-    let slot = unsafe { &mut *target };
-    if slot.is_null() {
-        *slot = Box::into_raw(Box::new(StateBox {
-            tag: STATE_TAG,
-            core,
-        }))
-        .cast();
-    } else {
-        // SAFETY: a non-NULL entry is a state from this library (FMI: overwrite it).
-        unsafe { state_ref(*slot)? }.core = core;
-    }
-    Ok(())
-}
-
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi2GetFMUstate(
     c: fmi2Component,
@@ -665,134 +583,6 @@ pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
     with_instance(c, Function::FmuState, F, |_| unsafe {
         deserialize_state(serializedState.cast(), size, FMUstate)
     })
-}
-
-// The bodies of the FMU-state functions, shared with the FMI 3.0 glue (its
-// `fmi3FMUState` is the same opaque pointer). The gate names the caller in messages.
-
-/// Copies the instance's core into `*slot` (a new state, or the one already there).
-///
-/// # Safety
-/// `slot` must be NULL (refused) or valid for reads and writes, holding NULL or a state
-/// from this library.
-pub(super) unsafe fn get_state(inst: &Instance, slot: *mut fmi2FMUstate) -> Outcome {
-    if slot.is_null() {
-        return Err(Failure::error("FMUstate is NULL"));
-    }
-    // SAFETY: checked non-NULL; valid by the caller's contract.
-    unsafe { store_state(slot, inst.core) }
-}
-
-/// Restores the instance from a state of the same interface.
-///
-/// # Safety
-/// `state` must be NULL (refused) or a live state from this library.
-pub(super) unsafe fn set_state(inst: &mut Instance, state: fmi2FMUstate) -> Outcome {
-    // SAFETY: by the caller's contract.
-    let state = unsafe { state_ref(state)? };
-    if state.core.interface != inst.core.interface {
-        return Err(Failure::error(format!(
-            "the state is of a {} instance, this one is {}",
-            state.core.interface.name(),
-            inst.core.interface.name()
-        )));
-    }
-    // FMI 3.0 Co-Simulation's event mode is reachable only with eventModeUsed.
-    if !inst.event_mode_used
-        && state.core.interface == Interface::CoSimulation
-        && state.core.machine == MachineState::EventMode
-    {
-        return Err(Failure::error(
-            "the state is in event mode, but this instance was instantiated with \
-             eventModeUsed = false",
-        ));
-    }
-    inst.core = state.core;
-    Ok(())
-}
-
-/// Frees the state in `*slot` (if any) and clears the slot.
-///
-/// # Safety
-/// `slot` must be NULL or valid for reads and writes, holding NULL or a live state from
-/// this library.
-pub(super) unsafe fn free_state(slot: *mut fmi2FMUstate) -> Outcome {
-    if slot.is_null() {
-        return Ok(());
-    }
-    // SAFETY: non-NULL slot given by the host.
-    let slot = unsafe { &mut *slot };
-    if slot.is_null() {
-        return Ok(());
-    }
-    // SAFETY: a non-NULL entry is a state from this library.
-    let state = unsafe { state_ref(*slot)? };
-    state.tag = 0;
-    // SAFETY: it was made by Box::into_raw in store_state and is freed once: the
-    // slot is cleared and the tag wiped.
-    drop(unsafe { Box::from_raw(std::ptr::from_mut(state)) });
-    *slot = std::ptr::null_mut();
-    Ok(())
-}
-
-/// Writes the serialized size of `state` to `*size`.
-///
-/// # Safety
-/// `state` as for [`set_state`]; `size` NULL (refused) or writable.
-pub(super) unsafe fn serialized_size(state: fmi2FMUstate, size: *mut usize) -> Outcome {
-    // SAFETY: by the caller's contract.
-    let state = unsafe { state_ref(state)? };
-    if size.is_null() {
-        return Err(Failure::error("size is NULL"));
-    }
-    // SAFETY: checked non-NULL.
-    unsafe { *size = fmu_state::serialize(&state.core).len() };
-    Ok(())
-}
-
-/// Serializes `state` into the host's buffer of `size` bytes.
-///
-/// # Safety
-/// `state` as for [`set_state`]; `buffer` NULL (refused) or writable for `size` bytes.
-pub(super) unsafe fn serialize_state(
-    state: fmi2FMUstate,
-    buffer: *mut u8,
-    size: usize,
-    size_function: &str,
-) -> Outcome {
-    // SAFETY: by the caller's contract.
-    let state = unsafe { state_ref(state)? };
-    let bytes = fmu_state::serialize(&state.core);
-    if size < bytes.len() {
-        return Err(Failure::error(format!(
-            "size = {size} is too small: the state needs {} bytes (see {size_function})",
-            bytes.len()
-        )));
-    }
-    // SAFETY: the host passes a buffer of `size` >= bytes.len() bytes.
-    let out = unsafe { output_slice(buffer, bytes.len(), "serializedState")? };
-    out.copy_from_slice(&bytes);
-    Ok(())
-}
-
-/// Reads a serialized state (checked) into `*slot`.
-///
-/// # Safety
-/// `bytes` NULL (refused unless `size` is 0) or readable for `size` bytes; `slot` as for
-/// [`get_state`].
-pub(super) unsafe fn deserialize_state(
-    bytes: *const u8,
-    size: usize,
-    slot: *mut fmi2FMUstate,
-) -> Outcome {
-    // SAFETY: by the caller's contract.
-    let bytes = unsafe { input_slice(bytes, size, "serializedState")? };
-    let core = fmu_state::deserialize(bytes).map_err(|e| Failure::error(format!("{e}")))?;
-    if slot.is_null() {
-        return Err(Failure::error("FMUstate is NULL"));
-    }
-    // SAFETY: checked non-NULL; valid by the caller's contract.
-    unsafe { store_state(slot, core) }
 }
 
 #[unsafe(no_mangle)]

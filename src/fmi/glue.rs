@@ -360,3 +360,38 @@ pub fn instantiate(
         args.event_mode_used,
     ))
 }
+
+/// The body of fmi2SetDebugLogging and fmi3SetDebugLogging: all categories (none
+/// named) or the named ones on or off; unknown names are a warning.
+///
+/// # Safety
+/// Each entry of `names` must be NULL or a NUL-terminated string.
+pub(crate) unsafe fn set_debug_logging(
+    inst: &mut Instance,
+    on: bool,
+    names: &[*const c_char],
+) -> Outcome {
+    if names.is_empty() {
+        inst.logger.set_all(on);
+        return Ok(());
+    }
+    let mut unknown = Vec::new();
+    for &name in names {
+        // SAFETY: each entry is NULL or a NUL-terminated string.
+        let text = unsafe { c_str(name) }.map(|s| s.to_string_lossy().into_owned());
+        match text.as_deref().and_then(LogCategory::from_name) {
+            Some(category) => inst.logger.set(category, on),
+            None => unknown.push(text.unwrap_or_else(|| "NULL".into())),
+        }
+    }
+    if unknown.is_empty() {
+        Ok(())
+    } else {
+        Err(Failure {
+            status: Status::Warning,
+            message: format!(
+                "unknown log categories {unknown:?}; known are logEvents, logCalls, logStatusWarning, logStatusError, logStatusFatal"
+            ),
+        })
+    }
+}

@@ -9,11 +9,12 @@
 //!   both FMI versions (one table);
 //! - `glue`: the one gate every call of both C glues goes through (NULL check, table,
 //!   logging with the caller's function name, error and fatal states, panics), the
-//!   host-array helpers, instantiation and the vector getters;
+//!   host-array helpers, instantiation, the vector getters and the log switch;
 //! - `logging`: log categories and the host's logger;
 //! - `instance`: what each function does, in safe Rust;
 //! - `fmu_state`: FMU state copies and their checked serialization;
-//! - `exports`: the `extern "C"` functions themselves;
+//! - `state`: the bodies of both versions' FMU-state functions (one handle type);
+//! - `exports`: the FMI 2.0 `extern "C"` functions themselves (their signatures only);
 //! - `status`: the status of a call, mapped to `fmi2Status` and `fmi3Status`;
 //! - `fmi3`: the FMI 3.0 C API over the same instance (its glue and XML).
 
@@ -24,6 +25,7 @@ pub mod glue;
 pub mod instance;
 pub mod logging;
 pub mod model_description;
+mod state;
 pub mod state_machine;
 pub mod status;
 pub mod variables;

@@ -24,13 +24,14 @@
 
 use super::Extra;
 use super::model_description::instantiation_token;
-use crate::fmi::exports::{
-    deserialize_state, free_state, get_state, serialize_state, serialized_size, set_debug_logging,
-    set_state,
+use crate::fmi::glue::{
+    self, Host, c_str, input_slice, output_slice, panic_text, set_debug_logging,
 };
-use crate::fmi::glue::{self, Host, c_str, input_slice, output_slice, panic_text};
 use crate::fmi::instance::{Failure, Instance, Interface, Outcome};
 use crate::fmi::logging::{LogCategory, Logger, log_to_fmi3};
+use crate::fmi::state::{
+    deserialize_state, free_state, get_state, serialize_state, serialized_size, set_state,
+};
 use crate::fmi::state_machine::{Function, Version};
 use crate::fmi::status::Status;
 use crate::fmi::variables::{STATES, lookup};
