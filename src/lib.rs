@@ -14,6 +14,7 @@ pub mod persist;
 pub mod scenarios;
 pub mod simulation;
 pub mod solver;
+pub mod text;
 
 pub use model::Parameters;
 pub use simulation::{Outputs, Simulation, SimulationError};

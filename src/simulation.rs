@@ -24,6 +24,7 @@ use crate::model::{FrictionPiece, ParameterError, Parameters, friction, spring};
 use crate::solver::location::{SAMPLE_INTERVALS, StepSamples};
 use crate::solver::roots::first_crossing;
 use crate::solver::{Integrator, SolverStats, StepError};
+use crate::text::RealText;
 pub use extremes::RunningExtremes;
 pub use input::{Drive, Input, Inputs, MAX_INPUT_ORDER, Signal};
 
@@ -117,24 +118,32 @@ impl std::fmt::Display for SimulationError {
             Self::InvalidTolerance(t) => {
                 write!(
                     f,
-                    "tolerance = {t} is out of range: the relative tolerance must be at least \
+                    "tolerance = {} is out of range: the relative tolerance must be at least \
                      {MIN_TOLERANCE:e}, the smallest double precision can meet, and at most \
-                     {MAX_TOLERANCE:e}, beyond which the results lose their accuracy"
+                     {MAX_TOLERANCE:e}, beyond which the results lose their accuracy",
+                    RealText(*t)
                 )
             }
             Self::NonFiniteInput { name, value } => {
-                write!(f, "{name} = {value} is refused: it must be finite")
+                write!(
+                    f,
+                    "{name} = {} is refused: it must be finite",
+                    RealText(*value)
+                )
             }
             Self::TimeBackwards { now, target } => {
                 write!(
                     f,
-                    "cannot go back in time from t = {now} s to t = {target} s"
+                    "cannot go back in time from t = {} s to t = {} s",
+                    RealText(*now),
+                    RealText(*target)
                 )
             }
             Self::Solver(e) => e.fmt(f),
             Self::NoEquilibrium { a_drive } => write!(
                 f,
-                "start_in_equilibrium: the spring carries m (g - a) (the base accelerating at a = {a_drive} m/s2) nowhere within {} m of the neutral position",
+                "start_in_equilibrium: the spring carries m (g - a) (the base accelerating at a = {} m/s2) nowhere within {} m of the neutral position",
+                RealText(*a_drive),
                 crate::model::spring::EQUILIBRIUM_SEARCH
             ),
             Self::InputOrder { order } => write!(
@@ -143,11 +152,13 @@ impl std::fmt::Display for SimulationError {
             ),
             Self::LeftFiniteRange { t } => write!(
                 f,
-                "the solution leaves the range of finite numbers at t = {t} s"
+                "the solution leaves the range of finite numbers at t = {} s",
+                RealText(*t)
             ),
             Self::TooManySteps { t, steps } => write!(
                 f,
-                "gave up at t = {t} s after {steps} internal steps in one call (the input is too extreme for the tolerance)"
+                "gave up at t = {} s after {steps} internal steps in one call (the input is too extreme for the tolerance)",
+                RealText(*t)
             ),
         }
     }
@@ -1188,6 +1199,10 @@ impl Simulation {
     /// right after an event update at this point.
     pub fn event_indicators(&self) -> [f64; crate::model::indicators::EVENT_INDICATORS] {
         use crate::model::indicators::{DiscreteState, event_indicators};
+        // As the other outputs: with the inputs set since the simulation last moved.
+        if self.new_inputs.is_some() {
+            return self.shown().event_indicators();
+        }
         let a_drive = self.drive.at(self.time);
         let mut discrete = DiscreteState::with_mode(&self.params, self.mode, a_drive, &self.state);
         // Leaving the valid range is recorded once, as Model Exchange latches it.

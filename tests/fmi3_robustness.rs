@@ -1410,3 +1410,51 @@ fn nominals_and_derivatives_are_read_in_initialization_mode() {
     );
     assert!(dx.iter().all(|v| v.is_finite()), "{dx:?}");
 }
+
+/// The event indicators of a Co-Simulation instance (the Float64 variables
+/// `event_indicator_0..4`) show an input set since the last step, as every other
+/// output does: `a_base` set in Step Mode at the start gives the indicators of an
+/// instance that started with that `a_base`. The two are the same point with the same
+/// inputs, computed by the same model, so they agree to the last bits (1e-12
+/// relative: the pending input is applied to a copy, the other at construction).
+#[test]
+fn co_simulation_event_indicators_show_an_input_set_since_the_last_step() {
+    let a_base = vr(Var::ABase);
+    let read = |f: &Fmu| -> Vec<f64> {
+        (0..EVENT_INDICATORS as u32)
+            .map(|i| f.get(FIRST_INDICATOR + i))
+            .collect()
+    };
+    // A body held by constant friction (level b0/2 = 50 kN, far above the spring's
+    // and gravity's pull), so that the breakaway indicator (the friction level
+    // minus the applied force) moves with a_base.
+    let held = || {
+        let f = Fmu::cs();
+        let model = vr(Var::FrictionModel);
+        // SAFETY: one value reference, one value.
+        let s = unsafe { api().fmi3SetInt32(f.ptr, &model, 1, &1, 1) };
+        assert_eq!(s, OK);
+        assert_eq!(f.set(vr(Var::B0), 1e5), OK);
+        assert_eq!(f.set(vr(Var::VStart), 0.0), OK);
+        f
+    };
+    let before = held();
+    before.init();
+    let z_held = read(&before);
+    assert_eq!(before.set(a_base, 15.0), OK);
+    let z_pending = read(&before);
+    let started = held();
+    assert_eq!(started.set(a_base, 15.0), OK);
+    started.init();
+    let z_started = read(&started);
+    assert_ne!(
+        z_held, z_started,
+        "a_base must change an indicator for this test"
+    );
+    for (i, (p, s)) in z_pending.iter().zip(&z_started).enumerate() {
+        assert!(
+            (p - s).abs() <= 1e-12 * s.abs().max(1.0),
+            "indicator {i}: {p} with a_base set since the last step, {s} from the start"
+        );
+    }
+}

@@ -1718,3 +1718,23 @@ fn model_exchange_vectors_are_read_in_initialization_mode() {
     assert!(dx.iter().chain(&x).chain(&z).all(|v| v.is_finite()));
     assert_eq!(f.exit_init(), OK);
 }
+
+/// A denormal tolerance is named in its error message as a number can be read: the
+/// shortest text that reads back to the same bits ("5e-324"), not the 327 characters
+/// `{}` writes for it.
+#[test]
+fn a_denormal_tolerance_is_named_briefly() {
+    let f = Instance::new("denormal_tolerance");
+    assert_eq!(f.setup(Some(5e-324), 0.0, None), ERROR);
+    let message = f.messages().last().cloned().unwrap_or_default();
+    assert!(
+        message.contains("tolerance = 5e-324 is out of range"),
+        "{message}"
+    );
+    // The rest of the message is its explanation (about 200 characters).
+    assert!(
+        message.len() < 300,
+        "{} characters: {message}",
+        message.len()
+    );
+}

@@ -208,14 +208,17 @@ impl Instance {
         };
         if !start_time.is_finite() {
             return Err(Failure::error(format!(
-                "startTime = {start_time} must be finite"
+                "startTime = {} must be finite",
+                RealText(start_time)
             )));
         }
         if let Some(stop) = stop_time
             && !(stop.is_finite() && stop >= start_time)
         {
             return Err(Failure::error(format!(
-                "stopTime = {stop} must be finite and not before startTime = {start_time}"
+                "stopTime = {} must be finite and not before startTime = {}",
+                RealText(stop),
+                RealText(start_time)
             )));
         }
         let c = &mut self.core;
@@ -228,9 +231,10 @@ impl Instance {
             Some(t) if t != used => Err(Failure {
                 status: Status::Warning,
                 message: format!(
-                    "tolerance = {t} is looser than {MAX_TOLERANCE:e}, \
+                    "tolerance = {} is looser than {MAX_TOLERANCE:e}, \
                      beyond which the results lose their accuracy (the paper's peak \
-                     acceleration is 4.6 % off at 1e-2); the integrator runs at {used:e}"
+                     acceleration is 4.6 % off at 1e-2); the integrator runs at {used:e}",
+                    RealText(t)
                 ),
             }),
             _ => Ok(()),

@@ -924,27 +924,7 @@ pub fn start_value(var: Var) -> Option<String> {
     input_of(var).map(|_| format_real(0.0))
 }
 
-/// A Real as the XML writes it: the shortest text that reads back to the same bits.
-pub fn format_real(v: f64) -> String {
-    RealText(v).to_string()
-}
-
-/// A Real as [`format_real`] writes it, for formatting without a `String` (Rust's
-/// shortest round-trip form, an integral value without its `.0`).
-#[derive(Debug, Clone, Copy)]
-pub struct RealText(pub f64);
-
-impl std::fmt::Display for RealText {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        let v = self.0;
-        if v.is_finite() && v == v.trunc() && v.abs() < 1e16 {
-            // What `{:?}` writes for these is the integer and ".0".
-            write!(f, "{v:.0}")
-        } else {
-            write!(f, "{v:?}")
-        }
-    }
-}
+pub use crate::text::{RealText, format_real};
 
 /// Number of variables that are not outputs: the parameters and the input.
 const KNOWN_COUNT: usize = {
