@@ -1,45 +1,91 @@
 """The SSP 1.0 package target/fmu/QzsIsolator.ssp (written by ./build-fmu through
-scripts/make-ssp): its layout, the SSP 1.0 schemas (the ones fmpy ships), the parameter
-sets against the FMU's own model description, and the sets run through two SSP
-importers, fmpy.ssp.simulate_ssp and libcosim's SSP loader (libcosimpy), against
-direct fmpy runs of the FMU with the same start values. Also paper case 1 through
+scripts/make-ssp): its layout, the SSP 1.0 schemas, the connectors (every input,
+parameter and output of the FMU on the component; the inputs and outputs again on the
+system, connected to the component's), OMSimulator's vendor annotation, the parameter
+sets against the FMU's own model description, and the sets run through the SSP
+importers: fmpy.ssp.simulate_ssp (also driven through the system's a_base input),
+libcosim's SSP loader (libcosimpy), and OMSimulator's command line where it is
+installed, against direct runs of the FMU with the same start values. Also how fmpy's
+SSP rows are stamped (one communication step early), and paper case 1 through
 libcosim, by its own slave API and by the SSP: x_max 0.7035 m.
 """
 
 from __future__ import annotations
 
+import csv
+import hashlib
 import math
 import os
+import shutil
+import subprocess
 import zipfile
 from pathlib import Path
 
+import numpy as np
 import pytest
 from lxml import etree
 
 import qzs_harness as H
 
-SETS = ["PaperCase2", "PaperCase1", "LinearReference"]  # SystemStructure.ssd's order
+SETS = ["PaperCase2", "PaperCase1", "LinearReference"]  # SystemStructure.ssd's first
 OVERRIDES = {
     "PaperCase2": {},
     "PaperCase1": dict(H.CASE1_START_VALUES),  # friction_model=1, x0=0, b0=2805.57
     "LinearReference": {"spring_model": 3},
 }
+# The variants docs/ssp.md lists: file, system name, the one set it binds, layout.
+# "ssp": the system exposes the FMU's inputs and outputs, connected to the component's;
+# "libcosim": no system connectors and no connections (libcosim's parser needs that).
+VARIANTS = [
+    ("SystemStructure.ssd", "QzsIsolator", "PaperCase2", "ssp"),
+    ("PaperCase1.ssd", "QzsIsolator_PaperCase1", "PaperCase1", "ssp"),
+    ("LinearReference.ssd", "QzsIsolator_LinearReference", "LinearReference", "ssp"),
+    ("PaperCase2_libcosim.ssd", "QzsIsolator_PaperCase2_libcosim", "PaperCase2", "libcosim"),
+    ("PaperCase1_libcosim.ssd", "QzsIsolator_PaperCase1_libcosim", "PaperCase1", "libcosim"),
+    ("LinearReference_libcosim.ssd", "QzsIsolator_LinearReference_libcosim",
+     "LinearReference", "libcosim"),
+]
 COMPONENT = "isolator"
 STOP = 2.0
+# simulate_ssp advances time by adding step_size: 2**-10 s lands on 2 s exactly (1e-3 s
+# would take a 2001st step to 2.001 s).
+H_SSP = 2.0 ** -10
+N_SSP = 2048
 # What the comparisons read at 2 s. The running extremes and the integrator do not
 # depend on the communication grid, so the importers' results are bit-identical to a
-# direct run; the tolerance is the issue's 1e-9 (m, J), the measured difference 0.
+# direct run; the tolerance is 1e-9 (m, J), the measured difference 0.
 COMPARED = ["x_max", "x_min", "E_dissipated"]
 TOL = 1e-9
-CASE1_X_MAX = 0.7035  # m, paper case 1 (x_max 0.703 m, eq. 4) to the issue's 4 digits
-NS_SSD = "{http://ssp-standard.org/SSP1/SystemStructureDescription}"
-NS_SSV = "{http://ssp-standard.org/SSP1/SystemStructureParameterValues}"
+CASE1_X_MAX = 0.7035  # m, paper case 1 (x_max 0.703 m, eq. 4) to 4 digits
+NS = {
+    "ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
+    "ssc": "http://ssp-standard.org/SSP1/SystemStructureCommon",
+    "ssv": "http://ssp-standard.org/SSP1/SystemStructureParameterValues",
+    "osp": "http://opensimulationplatform.com/SSP/OSPAnnotations",
+    # OMSimulator's namespace, as its own SSDs and schema/oms.xsd spell it.
+    "oms": "https://raw.githubusercontent.com/OpenModelica/OMSimulator/master/schema/oms.xsd",
+}
+NS_SSD = "{%s}" % NS["ssd"]
+NS_SSV = "{%s}" % NS["ssv"]
+# git blob ids of schema/*.xsd at modelica/ssp-standard's tag v1.0.1 (`git ls-tree
+# v1.0.1 schema/`): the SSP 1.0 schemas that the validation below uses.
+SSP_1_0_1_SCHEMAS = {
+    "SystemStructureCommon.xsd": "1be36a5ec56672eaca82036faf97697e5609787a",
+    "SystemStructureDescription.xsd": "caca078720d22ed057a35aea9a442cadd12073a6",
+    "SystemStructureParameterMapping.xsd": "f2c3447de1adc28fb8ae0210e3d43536fdd9a784",
+    "SystemStructureParameterValues.xsd": "6c34bd895135b8a978ea602350bc6247275376d5",
+    "SystemStructureSignalDictionary.xsd": "b03b05fbc7d752bc2e2a6d9e7c0e3c56c86c0722",
+}
+
+
+def schema_dir():
+    import fmpy.ssp
+
+    return Path(fmpy.ssp.__file__).parent / "schema"
 
 
 def schema(name):
-    import fmpy.ssp
-
-    return etree.XMLSchema(file=os.path.join(os.path.dirname(fmpy.ssp.__file__), "schema", name))
+    return etree.XMLSchema(file=str(schema_dir() / name))
 
 
 @pytest.fixture(scope="session")
@@ -62,6 +108,21 @@ def ssp_dir(ssp_file, tmp_path_factory):
 def parameters():
     """The FMU's parameters: name -> fmpy ScalarVariable."""
     return {v.name: v for v in H.model_description().modelVariables if v.causality == "parameter"}
+
+
+def fmu_connectors():
+    """What the component must declare: (name, kind, ssc type, unit) for every input,
+    parameter and output of the FMU, in the model description's order. An Enumeration
+    is an Integer connector (an fmi2Integer; libcosim panics on ssc:Enumeration)."""
+    return [(v.name, v.causality, "Integer" if v.type == "Enumeration" else v.type,
+             v.unit if v.type == "Real" else None)
+            for v in H.model_description().modelVariables
+            if v.causality in ("input", "parameter", "output")]
+
+
+def connectors_of(element):
+    return [(c.get("name"), c.get("kind"), etree.QName(c[0]).localname, c[0].get("unit"))
+            for c in element.findall("ssd:Connectors/ssd:Connector", NS)]
 
 
 def read_set(ssp_dir, name):
@@ -105,8 +166,7 @@ def test_archive_layout(ssp_file):
         infos = z.infolist()
         names = [i.filename for i in infos]
         assert names[0] == "SystemStructure.ssd"
-        assert set(names) == {"SystemStructure.ssd", "PaperCase1.ssd", "LinearReference.ssd",
-                              "resources/QzsIsolator.fmu",
+        assert set(names) == {*(v[0] for v in VARIANTS), "resources/QzsIsolator.fmu",
                               *(f"resources/{s}.ssv" for s in SETS)}
         for i in infos:
             assert i.date_time == (1980, 1, 1, 0, 0, 0), i.filename
@@ -115,47 +175,135 @@ def test_archive_layout(ssp_file):
         assert z.read("resources/QzsIsolator.fmu") == H.fmu_path().read_bytes()
 
 
+def test_the_schemas_are_the_standards():
+    """The schemas the validation uses (fmpy's copies) are byte for byte the SSP 1.0.1
+    ones of modelica/ssp-standard: a different fmpy would not silently change them."""
+    for name, blob in SSP_1_0_1_SCHEMAS.items():
+        data = (schema_dir() / name).read_bytes()
+        assert hashlib.sha1(b"blob %d\0" % len(data) + data).hexdigest() == blob, name
+
+
 def test_schemas(ssp_dir):
-    """Every SSD and SSV of the package is valid SSP 1.0 (fmpy's copies of the schemas)."""
+    """Every SSD and SSV of the package is valid SSP 1.0. The vendor annotations'
+    content is processContents="lax" in ssc:Annotation: it is checked below."""
     ssd_schema = schema("SystemStructureDescription.xsd")
     ssv_schema = schema("SystemStructureParameterValues.xsd")
     ssds = sorted(ssp_dir.glob("*.ssd"))
     ssvs = sorted((ssp_dir / "resources").glob("*.ssv"))
-    assert len(ssds) == 3 and len(ssvs) == 3
+    assert len(ssds) == len(VARIANTS) and len(ssvs) == len(SETS)
     for path, s in [(p, ssd_schema) for p in ssds] + [(p, ssv_schema) for p in ssvs]:
         doc = etree.parse(str(path))
         assert s.validate(doc), f"{path.name}: {s.error_log}"
 
 
-def test_system_structure(ssp_dir):
-    """One component, the FMU, with the FMU's outputs as connectors (names and types
-    from its model description), bound to exactly one set: each variant SSD to its own,
-    SystemStructure.ssd to the defaults (PaperCase2). SPEC 2.1: SSP 1.0 section 5.3.3
-    gives a later binding priority (OMSimulator applies the last, libcosim the first),
-    so a second binding would make the package ambiguous. Each SSD's system has its own
-    name (OMSimulator's variant API refuses repeated ones)."""
+@pytest.mark.parametrize("variant", VARIANTS, ids=[v[0] for v in VARIANTS])
+def test_component_connectors(ssp_dir, variant):
+    """The component declares every input, parameter and output of the FMU as a
+    connector of the same kind, type and unit: the inputs a_base and F_ext (SPEC), the
+    25 outputs, and all parameters, where a tool binds and connects them. Every unit
+    used is defined in the SSD with the FMU's base unit."""
+    file, _, _, _ = variant
+    root = etree.parse(str(ssp_dir / file)).getroot()
+    (comp,) = root.iterfind("ssd:System/ssd:Elements/ssd:Component", NS)
+    assert comp.get("name") == COMPONENT and comp.get("source") == "resources/QzsIsolator.fmu"
+    got = connectors_of(comp)
+    assert got == fmu_connectors()
+    kinds = [kind for _, kind, _, _ in got]
+    assert [n for n, kind, _, _ in got if kind == "input"] == ["a_base", "F_ext"]
+    assert kinds.count("output") == 25
+    assert kinds.count("parameter") == len([v for v in H.model_description().modelVariables
+                                            if v.causality == "parameter"])
+    for name in ("a_base", "F_ext", "m", "x_max"):  # SPEC: m/s^2, N, kg, m
+        assert dict((n, u) for n, _, _, u in got)[name] == {
+            "a_base": "m/s2", "F_ext": "N", "m": "kg", "x_max": "m"}[name], name
+    md_units = {u.name: u.baseUnit for u in H.model_description().unitDefinitions}
+    ssd_units = {u.get("name"): dict(u.find("ssc:BaseUnit", NS).attrib)
+                 for u in root.iterfind("ssd:Units/ssc:Unit", NS)}
+    used = {u for _, _, _, u in got if u}
+    assert set(ssd_units) == used
+    for name in used:
+        want = {k: str(getattr(md_units[name], k)) for k in ("kg", "m", "s", "A", "K", "mol",
+                                                              "cd", "rad")
+                if getattr(md_units[name], k)}
+        assert {k: v for k, v in ssd_units[name].items() if k not in ("factor", "offset")} == want
+
+
+@pytest.mark.parametrize("variant", VARIANTS, ids=[v[0] for v in VARIANTS])
+def test_system_structure(ssp_dir, variant):
+    """The SSP layout: the system exposes the FMU's inputs and outputs as connectors of
+    its own (kind, type, unit as the component's), each input connected to the
+    component's, each output from it (SSP 1.0 5.3.4: no startElement / endElement means
+    the system itself), so that a tool drives the isolator through the system. The
+    libcosim layout has neither. Each SSD binds exactly one set, its own, on the
+    component: SSP 1.0 section 5.3.3 gives a later binding priority (OMSimulator applies
+    the last, libcosim the first), so a second one would make the package ambiguous.
+    Each system has its own name (OMSimulator's variant API refuses repeated ones)."""
+    file, name, own, layout = variant
+    root = etree.parse(str(ssp_dir / file)).getroot()
+    system = root.find("ssd:System", NS)
+    assert root.get("name") == name and system.get("name") == name
+    sources = [b.get("source") for b in root.iter(f"{NS_SSD}ParameterBinding")]
+    assert sources == [f"resources/{own}.ssv"]
+    assert system.find("ssd:ParameterBindings", NS) is None
+    connections = [(c.get("startElement"), c.get("startConnector"), c.get("endElement"),
+                    c.get("endConnector"))
+                   for c in system.iterfind("ssd:Connections/ssd:Connection", NS)]
+    if layout == "libcosim":
+        assert system.find("ssd:Connectors", NS) is None
+        assert connections == []
+        return
+    exposed = [c for c in fmu_connectors() if c[1] in ("input", "output")]
+    assert connectors_of(system) == exposed
+    assert sorted(connections, key=str) == sorted(
+        [(None, n, COMPONENT, n) if kind == "input" else (COMPONENT, n, None, n)
+         for n, kind, _, _ in exposed], key=str)
+    # Every component input has exactly one source (fmpy, and any master, needs it).
+    ends = [(e, c) for _, _, e, c in connections if e == COMPONENT]
+    assert sorted(ends) == sorted((COMPONENT, n) for n, k, _, _ in exposed if k == "input")
+
+
+def test_system_names_differ(ssp_dir):
+    names = [etree.parse(str(ssp_dir / v[0])).getroot().get("name") for v in VARIANTS]
+    assert len(set(names)) == len(names)
+
+
+@pytest.mark.parametrize("variant", VARIANTS, ids=[v[0] for v in VARIANTS])
+def test_omsimulator_annotation(ssp_dir, variant):
+    """OMSimulator's own simulation settings, as it writes them: on the system an
+    ssc:Annotation type="org.openmodelica" holding oms:Annotations /
+    oms:SimulationInformation / oms:FixedStepMaster (description "oms-ma", stepSize,
+    relativeTolerance): without one OMSimulator cannot add the system. Step and
+    tolerance are the FMU's DefaultExperiment's. On the DefaultExperiment its first
+    ssc:Annotation (the only one OMSimulator reads) names the result file; libcosim's
+    algorithm (the OSP annotation) follows, at the same step."""
+    file, name, _, _ = variant
     md = H.model_description()
-    outputs = {v.name: v.type for v in md.modelVariables if v.causality == "output"}
-    names = set()
-    for ssd_name, own in [("SystemStructure.ssd", "PaperCase2"),
-                          ("PaperCase1.ssd", "PaperCase1"),
-                          ("LinearReference.ssd", "LinearReference")]:
-        root = etree.parse(str(ssp_dir / ssd_name)).getroot()
-        names.add(root.get("name"))
-        assert root.find(f"{NS_SSD}System").get("name") == root.get("name")
-        (comp,) = root.iter(f"{NS_SSD}Component")
-        assert comp.get("name") == COMPONENT and comp.get("source") == "resources/QzsIsolator.fmu"
-        conns = {c.get("name"): (c.get("kind"), etree.QName(c[0]).localname)
-                 for c in comp.iter(f"{NS_SSD}Connector")}
-        assert conns == {n: ("output", "Integer" if t == "Enumeration" else t)
-                         for n, t in outputs.items()}
-        sources = [b.get("source") for b in root.iter(f"{NS_SSD}ParameterBinding")]
-        assert sources == [f"resources/{own}.ssv"], ssd_name
-        # The layout both importers accept: no system connectors, no connections.
-        system = root.find(f"{NS_SSD}System")
-        assert system.find(f"{NS_SSD}Connectors") is None
-        assert system.find(f"{NS_SSD}Connections") is None
-    assert names == {"QzsIsolator", "QzsIsolator_PaperCase1", "QzsIsolator_LinearReference"}
+    step, tolerance = float(md.defaultExperiment.stepSize), float(md.defaultExperiment.tolerance)
+    root = etree.parse(str(ssp_dir / file)).getroot()
+    system = root.find("ssd:System", NS)
+    assert etree.QName(system[-1]).localname == "Annotations"
+    (annotation,) = system.findall("ssd:Annotations/ssc:Annotation", NS)
+    assert annotation.get("type") == "org.openmodelica"
+    (oms,) = list(annotation)
+    assert oms.tag == "{%s}Annotations" % NS["oms"]
+    (info,) = list(oms)
+    assert info.tag == "{%s}SimulationInformation" % NS["oms"]
+    (master,) = list(info)
+    assert master.tag == "{%s}FixedStepMaster" % NS["oms"]
+    assert master.get("description") == "oms-ma"
+    assert float(master.get("stepSize")) == step
+    assert float(master.get("relativeTolerance")) == tolerance
+
+    experiment = root.find("ssd:DefaultExperiment", NS)
+    assert float(experiment.get("startTime")) == float(md.defaultExperiment.startTime or 0)
+    assert float(experiment.get("stopTime")) == float(md.defaultExperiment.stopTime)
+    first, second = experiment.findall("ssd:Annotations/ssc:Annotation", NS)
+    assert first.get("type") == "org.openmodelica"
+    info = first.find("oms:Annotations/oms:SimulationInformation", NS)
+    assert info.get("resultFile") == f"{name}_res.csv"
+    assert second.get("type") == "com.opensimulationplatform"
+    algorithm = second.find("osp:Algorithm/osp:FixedStepAlgorithm", NS)
+    assert float(algorithm.get("baseStepSize")) == step
 
 
 @pytest.mark.parametrize("name", SETS)
@@ -206,13 +354,148 @@ def fmpy_parameter_set(ssp_file, ssp_dir, name):
 def test_fmpy_ssp_matches_direct(ssp_file, ssp_dir, name):
     from fmpy.ssp.simulation import simulate_ssp
 
-    # simulate_ssp advances time by adding step_size: 2**-10 s lands on 2 s exactly
-    # (1e-3 s would take a 2001st step to 2.001 s).
-    res = simulate_ssp(str(ssp_file), stop_time=STOP, step_size=2.0 ** -10,
+    res = simulate_ssp(str(ssp_file), stop_time=STOP, step_size=H_SSP,
                        parameter_set=fmpy_parameter_set(ssp_file, ssp_dir, name))
-    assert len(res) == 2048
+    assert len(res) == N_SSP
     got = {k: float(res[f"{COMPONENT}.{k}"][-1]) for k in COMPARED}
     assert_same(got, direct(name), f"fmpy.ssp {name}")
+    # The system's own output connectors carry the component's values.
+    for k in COMPARED:
+        assert np.array_equal(res[k], res[f"{COMPONENT}.{k}"]), k
+
+
+# Outputs compared row by row: the state, the body's acceleration and a running record.
+ROW_OUTPUTS = ["x", "v", "a_body", "F_base", "x_max"]
+# |x| <= 0.8 m, |v| <= 7 m/s, |a_body| and |F_base/m| below 100 m/s^2 (the paper's
+# figures): 1e-9 of each is far below the integrator's own tolerance, and the measured
+# difference is 0 (the same doStep calls with the same inputs are bit-identical).
+ROW_TOL = 1e-9
+
+
+def test_fmpy_ssp_rows_are_stamped_one_step_early(ssp_file):
+    """docs/ssp.md's reading of simulate_ssp's rows: the row stamped t_k = k h holds the
+    outputs at t_k + h (simulate_ssp records after the step from t_k, under t_k), and
+    there is no row for the start. So row k of simulate_ssp is row k + 1 of
+    fmpy.simulate_fmu on the same grid (whose row 0 is the start), equal to ROW_TOL,
+    while the rows as stamped differ by a whole step's motion."""
+    from fmpy.ssp.simulation import simulate_ssp
+
+    ssp = simulate_ssp(str(ssp_file), stop_time=STOP, step_size=H_SSP)
+    fmu = H.simulate(stop_time=STOP, output_interval=H_SSP, output=ROW_OUTPUTS)
+    assert len(ssp) == N_SSP and len(fmu) == N_SSP + 1
+    assert np.array_equal(ssp["time"], np.arange(N_SSP) * H_SSP)  # exact: 2^-10 steps
+    assert np.array_equal(ssp["time"] + H_SSP, fmu["time"][1:])
+    for k in ROW_OUTPUTS:
+        shifted = np.max(np.abs(ssp[f"{COMPONENT}.{k}"] - fmu[k][1:]))
+        assert shifted <= ROW_TOL, f"{k}: {shifted}"
+    # As stamped, x is off by a step of motion: up to v h = 7 m/s * 1 ms at the impact.
+    assert np.max(np.abs(ssp[f"{COMPONENT}.x"] - fmu["x"][:-1])) > 1e-3
+
+
+def base_shock(t):
+    """A half-sine base shock of 60 m/s^2 over 20 ms from t = 0.1 s (upward: negative)."""
+    return -60.0 * math.sin(math.pi * (t - 0.1) / 0.02) if 0.1 <= t <= 0.12 else 0.0
+
+
+def test_fmpy_ssp_drives_the_component_through_the_system_input(ssp_file):
+    """simulate_ssp's `input` sets the system's a_base connector, and the connection
+    carries it to the component's: the isolator is driven from outside. fmpy copies
+    along connections after each step, so the FMU sees input(t_(k-1)) over the step
+    from t_k (0 over the first), docs/ssp.md. A master loop of our own with that input
+    gives the same rows (ROW_TOL); the shock changes the motion by far more."""
+    from fmpy.ssp.simulation import simulate_ssp
+
+    ssp = simulate_ssp(str(ssp_file), stop_time=STOP, step_size=H_SSP,
+                       input={"a_base": base_shock})
+    assert len(ssp) == N_SSP
+    # The system's input connector shows input(t_k) in row k; the component's shows
+    # the value that the connection has just copied to it, for the next step.
+    times = np.arange(N_SSP) * H_SSP
+    shock = np.array([base_shock(t) for t in times])
+    assert np.array_equal(ssp["a_base"], shock)
+    assert np.array_equal(ssp[f"{COMPONENT}.a_base"], shock)
+
+    fmu, vr = H.co_simulation_instance("driven")
+    try:
+        fmu.setupExperiment(startTime=0.0)
+        fmu.enterInitializationMode()
+        fmu.exitInitializationMode()
+        rows, seen = [], 0.0
+        for t in times:
+            fmu.setReal([vr["a_base"], vr["F_ext"]], [seen, 0.0])
+            fmu.doStep(currentCommunicationPoint=t, communicationStepSize=H_SSP)
+            rows.append(fmu.getReal([vr[k] for k in ROW_OUTPUTS]))
+            seen = base_shock(t)
+        fmu.terminate()
+    finally:
+        fmu.freeInstance()
+    rows = np.array(rows)
+    for i, k in enumerate(ROW_OUTPUTS):
+        diff = np.max(np.abs(ssp[f"{COMPONENT}.{k}"] - rows[:, i]))
+        assert diff <= ROW_TOL, f"{k}: {diff}"
+    still = simulate_ssp(str(ssp_file), stop_time=STOP, step_size=H_SSP)
+    # The shock moves the body: |dx| of millimetres, against ROW_TOL.
+    assert np.max(np.abs(ssp[f"{COMPONENT}.x"] - still[f"{COMPONENT}.x"])) > 1e-4
+
+
+def test_fmpy_ssp_parameter_connectors_read_zero(ssp_file, parameters):
+    """docs/ssp.md: simulate_ssp records every connector, and it never reads the
+    parameter connectors from the FMU: they show the 0.0 it starts every connector
+    with, not the parameter (m is 100 kg)."""
+    from fmpy.ssp.simulation import simulate_ssp
+
+    res = simulate_ssp(str(ssp_file), stop_time=0.01, step_size=H_SSP)
+    assert float(parameters["m"].start) > 0
+    assert np.all(res[f"{COMPONENT}.m"] == 0.0)
+
+
+# --- OMSimulator --------------------------------------------------------------------
+
+def omsimulator():
+    exe = shutil.which("OMSimulator")
+    if exe is None:
+        pytest.skip("OMSimulator is not on PATH (it is no dependency of the project; "
+                    "docs/ssp.md says how to build it)")
+    return exe
+
+
+def run_omsimulator(exe, ssp_file, cwd, *args):
+    package = Path(cwd) / ssp_file.name
+    shutil.copyfile(ssp_file, package)
+    proc = subprocess.run([exe, *args, package.name], cwd=cwd, capture_output=True,
+                          text=True, timeout=600)
+    out = proc.stdout + proc.stderr
+    assert proc.returncode == 0, out
+    assert "error" not in out.lower(), out
+    return out
+
+
+def read_oms_csv(path):
+    with open(path, newline="") as f:
+        rows = list(csv.reader(f))
+    header = [h.strip() for h in rows[0]]
+    return {h: np.array([float(r[i]) for r in rows[1:]]) for i, h in enumerate(header)}
+
+
+def test_omsimulator_command_line_runs_the_package(ssp_file, tmp_path):
+    """`OMSimulator QzsIsolator.ssp` runs the package as it is (to its own default stop
+    time, 1 s: the command line sets start, stop and tolerance from its own options),
+    and writes the result file the annotation names. With --stopTime and --tolerance
+    of the FMU's DefaultExperiment it gives the direct run's records at 2 s (TOL)."""
+    exe = omsimulator()
+    run_omsimulator(exe, ssp_file, tmp_path)
+    res = read_oms_csv(tmp_path / "QzsIsolator_res.csv")
+    assert res["time"][-1] == pytest.approx(1.0, abs=1e-12)
+    assert f"QzsIsolator.{COMPONENT}.x_max" in res
+    md = H.model_description()
+    run_omsimulator(exe, ssp_file, tmp_path, f"--stopTime={md.defaultExperiment.stopTime}",
+                    f"--tolerance={md.defaultExperiment.tolerance}")
+    res = read_oms_csv(tmp_path / "QzsIsolator_res.csv")
+    assert res["time"][-1] == pytest.approx(STOP, abs=1e-12)
+    got = {k: float(res[f"QzsIsolator.{COMPONENT}.{k}"][-1]) for k in COMPARED}
+    assert_same(got, direct("PaperCase2"), "OMSimulator")
+    # The system's outputs carry the component's.
+    assert np.array_equal(res["QzsIsolator.x_max"], res[f"QzsIsolator.{COMPONENT}.x_max"])
 
 
 # --- libcosim -----------------------------------------------------------------------
@@ -272,19 +555,19 @@ def test_libcosim_case1_by_slave_api(cosim, fmu_file, parameters):
     assert_same(got, direct("PaperCase1"), "libcosim slave API, case 1")
 
 
-@pytest.mark.parametrize("ssd", ["QzsIsolator.ssp", "SystemStructure.ssd",
-                                 "PaperCase1.ssd", "LinearReference.ssd"])
-def test_libcosim_ssp_matches_direct(cosim, ssp_file, ssp_dir, ssd):
-    """libcosim's SSP loader applies the component's binding: the archive and
-    SystemStructure.ssd run PaperCase2 (the defaults), each variant SSD its own set."""
+LIBCOSIM_VARIANTS = [v for v in VARIANTS if v[3] == "libcosim"]
+
+
+@pytest.mark.parametrize("variant", LIBCOSIM_VARIANTS, ids=[v[0] for v in LIBCOSIM_VARIANTS])
+def test_libcosim_ssp_matches_direct(cosim, ssp_dir, variant):
+    """libcosim's SSP loader applies the component's binding: each *_libcosim SSD
+    runs its own set."""
     E, _, _ = cosim
-    name = {"PaperCase1.ssd": "PaperCase1", "LinearReference.ssd": "LinearReference"}.get(
-        ssd, "PaperCase2")
-    path = ssp_file if ssd.endswith(".ssp") else ssp_dir / ssd
-    execution = E.CosimExecution.from_ssp_file(str(path))  # the SSD's algorithm: 1 ms steps
+    file, _, name, _ = variant
+    execution = E.CosimExecution.from_ssp_file(str(ssp_dir / file))  # the OSP step: 1 ms
     got, variables = libcosim_run(cosim, execution)
     require_integer_model_choices(variables)
-    assert_same(got, direct(name), f"libcosim {ssd} ({name})")
+    assert_same(got, direct(name), f"libcosim {file} ({name})")
     if name == "PaperCase1":
         assert abs(got["x_max"] - CASE1_X_MAX) < 5e-5, got
     # The sets differ where they should: a run that kept the defaults would not pass.
