@@ -573,3 +573,14 @@ def test_libcosim_ssp_matches_direct(cosim, ssp_dir, variant):
     # The sets differ where they should: a run that kept the defaults would not pass.
     if name != "PaperCase2":
         assert not math.isclose(got["x_max"], direct("PaperCase2")["x_max"], rel_tol=1e-6)
+
+
+def test_libcosim_cannot_load_the_ssp_layout(cosim, ssp_file, ssp_dir):
+    """Why the *_libcosim variants exist (docs/ssp.md): libcosim's parser needs
+    startElement and endElement on every connection, so it refuses the SSP layout, whose
+    system connects its own connectors, and with it the archive (it loads
+    SystemStructure.ssd). Should a libcosim load them, the variants can go."""
+    E, _, _ = cosim
+    for path in (ssp_file, ssp_dir / "SystemStructure.ssd"):
+        with pytest.raises(AssertionError, match="Unable to create execution"):
+            E.CosimExecution.from_ssp_file(str(path))
