@@ -25,7 +25,7 @@ import numpy as np
 import pytest
 from lxml import etree
 
-import qzs_harness as H
+from qzs import fmu as H
 
 SETS = ["PaperCase2", "PaperCase1", "LinearReference"]  # SystemStructure.ssd's first
 OVERRIDES = {
