@@ -639,7 +639,7 @@ impl Simulation {
         self.mode = mode.unwrap_or_else(|| {
             Mode::of_motion(&self.params, self.state[X], self.state[V], a_drive)
         });
-        self.piece = piece_at(&self.params, self.state[X], self.mode.direction());
+        self.piece = piece_at(&self.params, self.mode, a_drive, &self.state);
     }
 
     /// The records a run starts with: a body that starts at rest and held has stuck
@@ -856,7 +856,7 @@ impl Simulation {
         let p = &self.params;
         let x = self.state[X];
         // The spring's and an end stop's push at rest.
-        let contact = end_stops::contact_at(p, x, 0.0);
+        let contact = end_stops::contact_at_rest(p, x);
         let (spring, level) = (
             spring::restoring_force(p, x) + end_stops::stop_force(p, contact, x, 0.0),
             friction::friction_level(p, x),
@@ -937,14 +937,7 @@ impl Simulation {
         // bracket whose first zero is the start itself, so the event repeated forever.
         let mut sides = [1.0; MAX_EVENTS];
         for (side, &event) in sides.iter_mut().zip(&events[..count]) {
-            let g = dynamics::event_function(&p, mode, event, a_start, &start);
-            *side = match (g == 0.0, event) {
-                (true, Event::FrictionKink(_) | Event::CompressionLimit | Event::ReboundLimit) => {
-                    0.0
-                }
-                (true, _) => dynamics::event_side_when_zero(mode, event),
-                (false, _) => g.signum(),
-            };
+            *side = dynamics::event_side(&p, mode, piece, event, a_start, &start);
         }
         self.integrator.step_until(&mut rhs, t_limit)?;
         // Without a damper the jerk is -(R'(x) + sign(v) f'(x)) v / m. When the
@@ -1158,7 +1151,7 @@ impl Simulation {
         Present {
             params: &self.params,
             mode: self.mode,
-            piece: piece_at(&self.params, self.state[X], self.mode.direction()),
+            piece: piece_at(&self.params, self.mode, self.drive.at(self.time), &self.state),
             x_rest: self.x_rest,
             a_drive: self.drive.at(self.time),
             state: &self.state,

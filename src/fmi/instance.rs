@@ -1117,6 +1117,12 @@ fn log_event(logger: &Logger, e: &EventRecord) {
         Event::Breakaway => "breakaway (the input exceeds static friction)",
         Event::CompressionLimit => "crossing x = x_stroke_max (compression end stop)",
         Event::ReboundLimit => "crossing x = x_stroke_min (rebound end stop)",
+        Event::CompressionSeparation => {
+            "compression end stop lets go or takes hold again (its contact law reaches 0)"
+        }
+        Event::ReboundSeparation => {
+            "rebound end stop lets go or takes hold again (its contact law reaches 0)"
+        }
     };
     let message = format!(
         "t = {:.12} s: {what} at x = {:.9} m, v = {:.9} m/s; mode {} -> {}",

@@ -4,10 +4,10 @@
 //! proves the committed file is current and agrees with the table).
 //!
 //! Value references are stable: they are part of the FMU's interface. Parameters are
-//! 0-23 (Real), 100-101 (Integer) and 102-103 (Boolean), the inputs are 200-201, outputs
+//! 0-24 (Real), 100-101 and 104 (Integer) and 102-103 (Boolean), the inputs are 200-201, outputs
 //! are 300-324, the state derivatives 400-404.
 
-use crate::model::{FrictionModel, Parameters, SpringModel};
+use crate::model::{FrictionModel, Parameters, SpringModel, StopLaw};
 use crate::simulation::{Outputs, Sensitivities, Sensitivity, column};
 
 /// Which FMI base type a variable has.
@@ -68,6 +68,8 @@ pub enum Var {
     XStrokeMin,
     KStop,
     CStop,
+    StopExponent,
+    StopLaw,
     SpringModel,
     FrictionModel,
     StartInEquilibrium,
@@ -142,7 +144,7 @@ const fn real(
 use Causality::{Input, Output, Parameter};
 
 /// The variable table, in the order of `ModelVariables`.
-pub const VARIABLES: [Variable; 60] = [
+pub const VARIABLES: [Variable; 62] = [
     real(Var::M, "m", 0, Parameter, Some("kg"), "Protected mass"),
     real(
         Var::G,
@@ -310,7 +312,7 @@ pub const VARIABLES: [Variable; 60] = [
         22,
         Parameter,
         Some("N/m"),
-        "End stop contact stiffness (Kelvin-Voigt spring on the penetration past the limit)",
+        "End stop contact stiffness: the spring on the penetration past the limit (N/m^n with stop_law = 2, Hunt-Crossley)",
     ),
     real(
         Var::CStop,
@@ -318,8 +320,26 @@ pub const VARIABLES: [Variable; 60] = [
         23,
         Parameter,
         Some("N.s/m"),
-        "End stop contact damping (Kelvin-Voigt damper, acting while past the limit; 0: elastic stop)",
+        "End stop contact damping: the damper on the penetration's rate while past the limit (N.s/m^(n+1) with stop_law = 2, Hunt-Crossley); 0: elastic stop",
     ),
+    real(
+        Var::StopExponent,
+        "stop_exponent",
+        24,
+        Parameter,
+        Some("1"),
+        "Exponent n of the Hunt-Crossley end stop law (stop_law = 2), n >= 1; 1.5 is Hertz's for a curved contact",
+    ),
+    Variable {
+        var: Var::StopLaw,
+        name: "stop_law",
+        value_reference: 104,
+        base_type: BaseType::Integer,
+        causality: Parameter,
+        unit: None,
+        display_unit: None,
+        description: "End stop contact law, F = max(0, law), never pulling: 1 Kelvin-Voigt, k_stop delta + c_stop delta' (the force steps to c_stop v at the entry); 2 Hunt-Crossley, k_stop delta^n + c_stop delta^n delta' (no step), n = stop_exponent",
+    },
     Variable {
         var: Var::SpringModel,
         name: "spring_model",
@@ -745,6 +765,7 @@ pub fn real_parameter(p: &mut Parameters, var: Var) -> Option<&mut f64> {
         Var::XStrokeMin => &mut p.x_stroke_min,
         Var::KStop => &mut p.k_stop,
         Var::CStop => &mut p.c_stop,
+        Var::StopExponent => &mut p.stop_exponent,
         _ => return None,
     })
 }
@@ -781,6 +802,7 @@ pub fn integer_parameter(p: &Parameters, var: Var) -> Option<i32> {
     match var {
         Var::SpringModel => Some(p.spring_model as i32),
         Var::FrictionModel => Some(p.friction_model as i32),
+        Var::StopLaw => Some(p.stop_law as i32),
         _ => None,
     }
 }
@@ -796,6 +818,10 @@ pub fn set_integer_parameter(p: &mut Parameters, var: Var, value: i32) -> Result
             p.friction_model =
                 FrictionModel::from_index(value).ok_or("0 (none), 1 (constant) or 2 (variable)")?;
         }
+        Var::StopLaw => {
+            p.stop_law =
+                StopLaw::from_index(value).ok_or("1 (Kelvin-Voigt) or 2 (Hunt-Crossley)")?;
+        }
         _ => return Err("not an Integer parameter"),
     }
     Ok(())
@@ -808,6 +834,7 @@ pub fn declared_range(var: Var) -> (Option<f64>, Option<f64>) {
     match var {
         Var::SpringModel => (Some(1.0), Some(3.0)),
         Var::FrictionModel => (Some(0.0), Some(2.0)),
+        Var::StopLaw => (Some(1.0), Some(2.0)),
         _ => VARIABLES
             .iter()
             .find(|v| v.var == var && v.causality == Causality::Parameter)
@@ -1086,13 +1113,16 @@ pub fn derivative_dependencies(var: Var) -> Option<(&'static [Var], &'static [Va
 /// What each event indicator depends on (`model::indicators`, by number), for FMI
 /// 3.0's `ModelStructure/EventIndicator`: the stop on `v`, breakaway on `x` and the
 /// inputs (the force needed to hold the body at rest), the friction-law kinks on `x`,
-/// the jerk on `x`, `v` and the inputs (through `x''`).
+/// the jerk on `x`, `v` and the inputs (through `x''`), the stroke limits and the
+/// valid range on `x`, the end stop's separation on `x` and `v`.
 pub fn indicator_dependencies(indicator: usize) -> &'static [Var] {
     use Var::*;
     match indicator {
         0 => &[V],
         1 => &[X, ABase, FExt],
         2 | 3 | 5..=7 => &[X],
+        // The separation function: the penetration's rate and (Kelvin-Voigt) depth.
+        8 => &[X, V],
         _ => &[X, V, ABase, FExt],
     }
 }
@@ -1213,6 +1243,8 @@ mod tests {
         for (y, f_ext) in [
             ([0.3, 2.0, 5.0, 0.01, 0.2], -1800.0),
             ([0.1, 0.0, 0.0, 0.0, 0.0], -1890.0),
+            // 1 cm into the compression stop, pressing: the separation counts.
+            ([0.81, 1.0, 5.0, 0.01, 0.2], -1800.0),
         ] {
             let mut v_start = p;
             v_start.v_start = y[1];

@@ -11,7 +11,9 @@
 
 use super::coupling::{base_acceleration, moving_mass};
 use super::end_stops::{
-    Contact, Limit, contact_at, stop_force, stop_force_gradient, stop_potential,
+    Contact, Limit, contact_at, contact_at_rest, separation_function, separation_velocity,
+    stop_damper_force, stop_damper_gradient_at, stop_force, stop_force_gradient_at,
+    stop_potential,
 };
 use super::friction::{
     FrictionPiece, KinkSite, friction_level, friction_piece, piece_friction_level,
@@ -87,7 +89,7 @@ impl Mode {
 pub fn applied_force(p: &Parameters, x: f64, v: f64, a_drive: f64) -> f64 {
     let piece = Piece {
         friction: FrictionPiece::Saturated,
-        contact: contact_at(p, x, 0.0),
+        contact: contact_at_rest(p, x),
     };
     segment_forces(p, Mode::Stuck, piece, a_drive, &[x, v, 0.0]).friction
 }
@@ -113,12 +115,22 @@ impl Piece {
     }
 }
 
-/// The piece in force at `x` for a body moving in `direction` (`+1` down, `-1` up,
-/// `0` at rest): exactly on a kink or a limit, the one the body is moving into.
-pub fn piece_at(p: &Parameters, x: f64, direction: f64) -> Piece {
+/// The piece in force for a body at `y` in `mode`, with drive acceleration `a_drive`:
+/// exactly on a kink, a limit or a separation, the one the body is moving into
+/// ([`contact_at`]; the acceleration it needs there is the body's with no stop
+/// acting, which is what it is on either side).
+pub fn piece_at(p: &Parameters, mode: Mode, a_drive: f64, y: &State) -> Piece {
+    let direction = mode.direction();
+    let friction = friction_piece(p, y[X], direction);
+    let free = Piece {
+        friction,
+        contact: Contact::Free,
+    };
     Piece {
-        friction: friction_piece(p, x, direction),
-        contact: contact_at(p, x, direction),
+        friction,
+        contact: contact_at(p, y[X], y[V], direction, || {
+            segment_forces(p, mode, free, a_drive, y).relative_acceleration
+        }),
     }
 }
 
@@ -240,17 +252,17 @@ impl<'a> Segment<'a> {
         [
             v,
             f.relative_acceleration,
-            (f.friction + self.p.c_v * v + self.stop_damping(v)) * v,
+            (f.friction + self.p.c_v * v + self.stop_damping(y[X], v)) * v,
         ]
     }
 
-    /// The force of the stop's damper at velocity `v` (0 out of contact): its share
-    /// of the dissipated power.
+    /// The force of the stop that is not its spring's ([`stop_damper_force`]; 0
+    /// between the limits): its share of the dissipated power.
     #[inline]
-    fn stop_damping(&self, v: f64) -> f64 {
+    fn stop_damping(&self, x: f64, v: f64) -> f64 {
         match self.contact {
             Contact::Free => 0.0,
-            _ => self.p.c_stop * v,
+            contact => stop_damper_force(self.p, contact, x, v),
         }
     }
 }
@@ -258,14 +270,14 @@ impl<'a> Segment<'a> {
 /// The forces and the acceleration at state `y` in `mode`, with the friction law's
 /// piece at `y` (the piece the body moves into when exactly on a kink).
 pub fn forces(p: &Parameters, mode: Mode, y: &State, a_drive: f64) -> Forces {
-    let piece = piece_at(p, y[X], mode.direction());
+    let piece = piece_at(p, mode, a_drive, y);
     segment_forces(p, mode, piece, a_drive, y)
 }
 
 /// Right-hand side `dy/dt` in a given mode. The sign of friction comes from the mode,
 /// not from `v`, so each mode's right-hand side stays smooth up to and past its events.
 pub fn derivatives(p: &Parameters, mode: Mode, a_drive: f64, y: &State) -> State {
-    let piece = piece_at(p, y[X], mode.direction());
+    let piece = piece_at(p, mode, a_drive, y);
     segment_derivatives(p, mode, piece, a_drive, y)
 }
 
@@ -273,7 +285,8 @@ pub fn derivatives(p: &Parameters, mode: Mode, a_drive: f64, y: &State) -> State
 /// `piece`, continued smoothly past the segment's kink events (see
 /// [`Piece`]). Inside the piece's range it equals [`derivatives`]. The dissipated
 /// power is the work rate of friction and the dampers, `F_friction*v + c_v*v^2` (and
-/// `c_stop*v^2` in contact with a stop).
+/// the stop's force other than its spring's times `v` past a limit,
+/// [`stop_damper_force`]).
 pub fn segment_derivatives(
     p: &Parameters,
     mode: Mode,
@@ -287,7 +300,8 @@ pub fn segment_derivatives(
 /// Time derivative of the body's absolute acceleration along the motion (its jerk),
 /// m/s3. The body's own Newton law is `m a_body = m g - F_base` in every coupling
 /// form and for any input, so `m a_body' = -F_base' = -(R'(x) + k_s + sign(v) f'(x)) v
-/// - (c_v + c_s) x''` (`k_s`, `c_s`: the stop's, in contact): the input's rate enters
+/// - (c_v + c_s) x''` (`k_s`, `c_s`: the stop force's partial derivatives in `x` and
+/// `v`, pressing): the input's rate enters
 /// only through `x''`. Zero while stuck (then
 /// `a_body = a_drive`, whose extremes the caller takes from the input). Its sign
 /// changes bracket the extremes of `a_body` and of `F_base` inside a step.
@@ -296,7 +310,7 @@ pub fn segment_jerk(p: &Parameters, mode: Mode, piece: Piece, a_drive: f64, y: &
         Mode::Stuck => 0.0,
         sliding => {
             let (x, v) = (y[X], y[V]);
-            let (k_stop, c_stop) = stop_force_gradient(p, piece.contact);
+            let (k_stop, c_stop) = stop_force_gradient_at(p, piece.contact, x, v);
             let stiffness = restoring_stiffness(p, x)
                 + k_stop
                 + sliding.direction() * piece_friction_slope(p, piece.friction);
@@ -338,7 +352,7 @@ pub fn segment_force_gradients(
 ) -> ForceGradients {
     let stiffness = restoring_stiffness(p, y[X]);
     let spring = Gradient::new(stiffness, 0.0, 0.0);
-    let (k_stop, c_stop) = stop_force_gradient(p, piece.contact);
+    let (k_stop, c_stop) = stop_force_gradient_at(p, piece.contact, y[X], y[V]);
     let stop = Gradient::new(k_stop, c_stop, 0.0);
     match mode {
         Mode::Stuck => ForceGradients {
@@ -381,9 +395,16 @@ pub fn segment_derivative_gradients(
             let v = y[V];
             let f = segment_forces(p, mode, piece, a_drive, y);
             let g = segment_force_gradients(p, mode, piece, y);
-            // d/dt E = (F_friction + (c_v + c_stop) v) v
-            let c = p.c_v + stop_force_gradient(p, piece.contact).1;
-            let power = g.friction * v + Gradient::new(0.0, f.friction + 2.0 * c * v, 0.0);
+            // d/dt E = (F_friction + c_v v + D(x, v)) v, D the stop's force other
+            // than its spring's.
+            let damper = stop_damper_force(p, piece.contact, y[X], v);
+            let (damper_x, damper_v) = stop_damper_gradient_at(p, piece.contact, y[X], v);
+            let power = g.friction * v
+                + Gradient::new(
+                    damper_x * v,
+                    f.friction + 2.0 * p.c_v * v + damper + damper_v * v,
+                    0.0,
+                );
             [Gradient::new(0.0, 1.0, 0.0), g.relative_acceleration, power]
         }
     }
@@ -392,8 +413,7 @@ pub fn segment_derivative_gradients(
 /// Kinetic plus potential (spring, end stop and gravity) energy, J, with the base at
 /// rest. With `a_drive = 0` its decrease equals the dissipated work.
 pub fn mechanical_energy(p: &Parameters, x: f64, v: f64) -> f64 {
-    0.5 * p.m * v * v + spring_potential(p, x) + stop_potential(p, contact_at(p, x, 0.0), x)
-        - p.m * p.g * x
+    0.5 * p.m * v * v + spring_potential(p, x) + stop_potential(p, x) - p.m * p.g * x
 }
 
 /// A point where the right-hand side of the current mode stops being valid or smooth.
@@ -412,6 +432,11 @@ pub enum Event {
     CompressionLimit,
     /// The same at the rebound limit `x_stroke_min`.
     ReboundLimit,
+    /// Past the compression limit, the law of its stop reaches zero: the stop lets
+    /// go of a body that leaves faster than it springs back, or takes hold again.
+    CompressionSeparation,
+    /// The same past the rebound limit.
+    ReboundSeparation,
 }
 
 // One dataful variant keeps `Event` one byte with every bit defined (the kink sites
@@ -437,11 +462,28 @@ impl Event {
             _ => None,
         }
     }
+
+    /// The separation event past `limit`.
+    pub fn separation(limit: Limit) -> Self {
+        match limit {
+            Limit::Compression => Self::CompressionSeparation,
+            Limit::Rebound => Self::ReboundSeparation,
+        }
+    }
+
+    /// The stroke limit a separation event lies past.
+    pub fn separation_limit(self) -> Option<Limit> {
+        match self {
+            Self::CompressionSeparation => Some(Limit::Compression),
+            Self::ReboundSeparation => Some(Limit::Rebound),
+            _ => None,
+        }
+    }
 }
 
 /// Upper bound on the number of event functions of any mode: the stop, two kinks of
-/// the friction law and two stroke limits.
-pub const MAX_EVENTS: usize = 5;
+/// the friction law, two stroke limits and two separations.
+pub const MAX_EVENTS: usize = 7;
 
 /// The events that can end a sliding segment of `mode`, located on the integrator's
 /// steps, in a fixed order. A stuck body has none here: its state is constant, so
@@ -462,14 +504,19 @@ pub fn active_events(p: &Parameters, mode: Mode) -> ([Event; MAX_EVENTS], usize)
         events[count] = Event::stroke_limit(limit);
         count += 1;
     }
+    for &limit in super::end_stops::separating_limits(p) {
+        events[count] = Event::separation(limit);
+        count += 1;
+    }
     (events, count)
 }
 
 /// Event function: positive on the side the segment started on, zero at the event.
 /// `Stop`: the velocity along the sliding direction; `FrictionKink` and
-/// `StrokeLimit`: `x` minus the kink or limit; `Breakaway`: the friction level minus
-/// the force needed to hold the body at drive acceleration `a_drive` (which only this
-/// one reads).
+/// `StrokeLimit`: `x` minus the kink or limit; `Separation`: the separation function
+/// of the stop ([`separation_function`], of the sign of its law); `Breakaway`: the
+/// friction level minus the force needed to hold the body at drive acceleration
+/// `a_drive` (which only this one reads).
 #[inline]
 pub fn event_function(p: &Parameters, mode: Mode, event: Event, a_drive: f64, y: &State) -> f64 {
     match event {
@@ -477,6 +524,12 @@ pub fn event_function(p: &Parameters, mode: Mode, event: Event, a_drive: f64, y:
         Event::FrictionKink(site) => y[X] - site.position(p),
         Event::CompressionLimit => y[X] - p.x_stroke_max,
         Event::ReboundLimit => y[X] - p.x_stroke_min,
+        Event::CompressionSeparation => {
+            separation_function(p, Limit::Compression, y[X], y[V]).unwrap_or(1.0)
+        }
+        Event::ReboundSeparation => {
+            separation_function(p, Limit::Rebound, y[X], y[V]).unwrap_or(1.0)
+        }
         Event::Breakaway => friction_level(p, y[X]) - applied_force(p, y[X], 0.0, a_drive).abs(),
     }
 }
@@ -489,6 +542,40 @@ pub fn event_side_when_zero(mode: Mode, event: Event) -> f64 {
     match event {
         Event::Stop | Event::Breakaway => 1.0,
         Event::FrictionKink(_) | Event::CompressionLimit | Event::ReboundLimit => mode.direction(),
+        // Only watched past the limit, where the piece says the side.
+        Event::CompressionSeparation | Event::ReboundSeparation => 1.0,
+    }
+}
+
+/// The side (`+1` or `-1`) of its event function a segment of `mode` in `piece`
+/// starting at `y` watches `event` from, or `0` where it does not watch it: a kink or a
+/// limit the segment starts on (while sliding, `x` is strictly monotone until the
+/// Stop ends the segment, so it cannot be crossed again), and a separation anywhere
+/// but past its limit. A separation is watched from the side the piece is on
+/// (positive pressing, negative once let go), which also holds where the segment
+/// starts on it.
+pub fn event_side(
+    p: &Parameters,
+    mode: Mode,
+    piece: Piece,
+    event: Event,
+    a_drive: f64,
+    y: &State,
+) -> f64 {
+    if let Some(limit) = event.separation_limit() {
+        return if piece.contact == limit.contact() {
+            1.0
+        } else if piece.contact == limit.leaving() {
+            -1.0
+        } else {
+            0.0
+        };
+    }
+    let g = event_function(p, mode, event, a_drive, y);
+    match (g == 0.0, event) {
+        (true, Event::FrictionKink(_) | Event::CompressionLimit | Event::ReboundLimit) => 0.0,
+        (true, _) => event_side_when_zero(mode, event),
+        (false, _) => g.signum(),
     }
 }
 
@@ -500,6 +587,12 @@ pub fn snap_to_event(p: &Parameters, event: Event, mut y: State) -> State {
         Event::FrictionKink(site) => y[X] = site.position(p),
         Event::CompressionLimit => y[X] = p.x_stroke_max,
         Event::ReboundLimit => y[X] = p.x_stroke_min,
+        Event::CompressionSeparation | Event::ReboundSeparation => {
+            let limit = event.separation_limit().expect("a separation");
+            if let Some(v) = separation_velocity(p, limit, y[X]) {
+                y[V] = v;
+            }
+        }
         Event::Breakaway => {}
     }
     y
@@ -586,7 +679,7 @@ mod tests {
         for mode in [Mode::SlidingDown, Mode::SlidingUp] {
             for x in [-0.05, 0.1, 0.5] {
                 let v = 2.0 * mode.direction();
-                let piece = piece_at(&p, x, mode.direction());
+                let piece = piece_at(&p, mode, 0.3, &[x, v, 0.0]);
                 let acceleration =
                     |y: &State| segment_forces(&p, mode, piece, 0.3, y).relative_acceleration;
                 let y = [x, v, 0.0];

@@ -15,13 +15,14 @@
 //! | 2 | `sigma (x - 0) + POSITION_MARGIN` (m) | variable friction | the body is past the kink at `x = 0` by the margin (`sigma` = +1 on the ramp side, -1 below) |
 //! | 3 | `sigma (x - x_star) + POSITION_MARGIN` (m) | variable friction | the same for the kink at `x_star` (`sigma` = +1 beyond it) |
 //! | 4 | `sigma j / JERK_SCALE + JERK_MARGIN` | sliding | the jerk `j` has changed sign: an extreme of `a_body` and `F_base` (`sigma` = the jerk's sign so far) |
-//! | 5 | `sigma (x - x_stroke_max) + POSITION_MARGIN` (m) | end stops | the body is past the compression limit by the margin (`sigma` = +1 in contact) |
-//! | 6 | `sigma (x - x_stroke_min) + POSITION_MARGIN` (m) | end stops | the same for the rebound limit (`sigma` = +1 in contact) |
+//! | 5 | `sigma (x - x_stroke_max) + POSITION_MARGIN` (m) | end stops | the body is past the compression limit by the margin (`sigma` = +1 past it) |
+//! | 6 | `sigma (x - x_stroke_min) + POSITION_MARGIN` (m) | end stops | the same for the rebound limit (`sigma` = -1 past it) |
 //! | 7 | distance inside the valid range `+ POSITION_MARGIN` (m) | in the valid range so far, with a bounded one | the motion leaves the range where the restoring-force characteristic is valid |
+//! | 8 | `sigma s + VELOCITY_MARGIN` (m/s) | past a limit, with a damped stop | the stop's separation function `s` ([`separation_function`]: the penetration's rate plus the stop's recovery speed, of the sign of its law) has changed sign: the stop lets go (`sigma` = +1 pressing) or takes hold again (`sigma` = -1 let go) |
 //!
 //! An indicator that does not apply in the current state (the stop while stuck, the
 //! kinks with constant friction, the limits without end stops, the valid range once
-//! left) is the constant 1. Leaving the valid range changes no equation: its event
+//! left, the separation between the limits or with `c_stop = 0`) is the constant 1. Leaving the valid range changes no equation: its event
 //! only records when (the outputs `in_valid_range`, `t_left_valid_range`).
 //!
 //! **No chattering.** A switch needs its own indicator past its margin, and after
@@ -35,13 +36,13 @@
 //! with the thresholds as margins.
 
 use super::dynamics::{self, Mode, Piece, STATE_LEN, State, V, X, piece_at, segment_jerk};
-use super::end_stops::{Limit, stroke_limits};
+use super::end_stops::{Limit, separation_function, stroke_limits};
 use super::friction::{FrictionPiece, KinkSite, friction_kinks, friction_level};
 use super::parameters::Parameters;
 use super::spring::valid_displacements;
 
 /// Number of event indicators (fixed: indicators that do not apply are constant).
-pub const EVENT_INDICATORS: usize = 8;
+pub const EVENT_INDICATORS: usize = 9;
 
 /// Hysteresis of the stop, m/s.
 pub const VELOCITY_MARGIN: f64 = 1e-9;
@@ -87,7 +88,7 @@ impl DiscreteState {
     /// The discrete state of a body at `y` in `mode` (the piece it is in or moving
     /// into, the sign its jerk is taking).
     pub fn with_mode(p: &Parameters, mode: Mode, a_base: f64, y: &State) -> Self {
-        let piece = piece_at(p, y[X], mode.direction());
+        let piece = piece_at(p, mode, a_base, y);
         Self {
             mode,
             piece,
@@ -147,13 +148,23 @@ pub fn event_indicators(
             Limit::Compression => (5, 1.0),
             Limit::Rebound => (6, -1.0),
         };
-        // sigma (x - limit) is the penetration; positive in contact.
-        let inside = if d.piece.contact == limit.contact() {
+        // sigma (x - limit) is the penetration; positive past the limit.
+        let inside = if d.piece.contact.limit() == Some(limit) {
             1.0
         } else {
             -1.0
         };
         z[index] = inside * sigma * (x - limit.position(p)) + POSITION_MARGIN;
+    }
+    if let Some(limit) = d.piece.contact.limit()
+        && let Some(s) = separation_function(p, limit, x, v)
+    {
+        let sigma = if d.piece.contact.is_pressing() {
+            1.0
+        } else {
+            -1.0
+        };
+        z[8] = sigma * s + VELOCITY_MARGIN;
     }
     let (lo, hi) = valid_displacements(p);
     if d.in_valid_range && (lo.is_finite() || hi.is_finite()) {
@@ -195,7 +206,7 @@ pub fn update(p: &Parameters, d: &mut DiscreteState, a_base: f64, y: &mut State)
             } else {
                 // A stuck body does not move, but an importer may set its state: keep
                 // the kink indicators relative to where it is.
-                d.piece = piece_at(p, y[X], 0.0);
+                d.piece = piece_at(p, Mode::Stuck, a_base, y);
             }
         }
         sliding => {
@@ -204,7 +215,7 @@ pub fn update(p: &Parameters, d: &mut DiscreteState, a_base: f64, y: &mut State)
                 y[V] = 0.0;
                 *d = DiscreteState::with_mode(p, Mode::at_rest(p, y[X], a_base), a_base, y);
             } else {
-                let piece = piece_at(p, y[X], sliding.direction());
+                let piece = piece_at(p, sliding, a_base, y);
                 if piece != d.piece {
                     *d = DiscreteState::with_mode(p, sliding, a_base, y);
                 } else if d.jerk_sign * segment_jerk(p, d.mode, d.piece, a_base, y) < 0.0 {

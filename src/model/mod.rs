@@ -11,5 +11,5 @@ pub mod spring;
 
 pub use dynamics::{Event, Mode, State};
 pub use friction::{FrictionPiece, KinkSite, friction_level, friction_piece};
-pub use parameters::{FrictionModel, ParameterError, Parameters, SpringModel};
+pub use parameters::{FrictionModel, ParameterError, Parameters, SpringModel, StopLaw};
 pub use spring::{restoring_force, restoring_stiffness, spring_potential};

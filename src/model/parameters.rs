@@ -49,6 +49,27 @@ impl FrictionModel {
     }
 }
 
+/// The contact law of the end stops ([`super::end_stops`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum StopLaw {
+    /// `F = max(0, k_stop delta + c_stop delta')`: a spring and a damper in parallel.
+    KelvinVoigt = 1,
+    /// `F = max(0, k_stop delta^n + c_stop delta^n delta')`, `n = stop_exponent`: no
+    /// force step at the entry.
+    HuntCrossley = 2,
+}
+
+impl StopLaw {
+    /// The law for an enumeration value, or `None` outside 1..=2.
+    pub fn from_index(index: i32) -> Option<Self> {
+        match index {
+            1 => Some(Self::KelvinVoigt),
+            2 => Some(Self::HuntCrossley),
+            _ => None,
+        }
+    }
+}
+
 /// All parameters of the isolator, in SI units. Field names are the FMU's variable names.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Parameters {
@@ -102,10 +123,14 @@ pub struct Parameters {
     pub x_stroke_max: f64,
     /// Rebound limit, m: with end stops the body tops out past it.
     pub x_stroke_min: f64,
-    /// Contact stiffness of each stop, N/m.
+    /// Contact stiffness of each stop, N/m (N/m^n with Hunt-Crossley).
     pub k_stop: f64,
-    /// Contact damping of each stop, N.s/m.
+    /// Contact damping of each stop, N.s/m (N.s/m^(n+1) with Hunt-Crossley).
     pub c_stop: f64,
+    /// The stops' contact law.
+    pub stop_law: StopLaw,
+    /// The exponent `n` of the Hunt-Crossley law, 1.
+    pub stop_exponent: f64,
 }
 
 /// Mass of the paper's experiment, kg.
@@ -149,6 +174,9 @@ impl Default for Parameters {
             // 23.7 ms, damping ratio c / (2 sqrt(k m)) = 0.26, restitution 0.42.
             k_stop: 1e7,
             c_stop: 2e4,
+            stop_law: StopLaw::KelvinVoigt,
+            // Hertz's exponent for a curved contact.
+            stop_exponent: 1.5,
         }
     }
 }
@@ -180,7 +208,7 @@ impl Parameters {
     }
 
     /// The Real parameters' values, in the order of [`RANGES`].
-    fn real_values(&self) -> [f64; 24] {
+    fn real_values(&self) -> [f64; 25] {
         [
             self.m,
             self.g,
@@ -206,6 +234,7 @@ impl Parameters {
             self.x_stroke_min,
             self.k_stop,
             self.c_stop,
+            self.stop_exponent,
         ]
     }
 
@@ -291,7 +320,7 @@ impl Range {
 
 /// The admissible range of every Real parameter, in field order, with the text an
 /// error message gives. The single source of `validate` and of the XML's min/max.
-pub const RANGES: [(&str, Range, &str); 24] = [
+pub const RANGES: [(&str, Range, &str); 25] = [
     ("m", Range::POSITIVE, "m > 0 (finite)"),
     ("g", Range::FINITE, "a finite g"),
     ("h", Range::FINITE, "a finite h"),
@@ -320,6 +349,15 @@ pub const RANGES: [(&str, Range, &str); 24] = [
     ("x_stroke_min", Range::FINITE, "a finite x_stroke_min"),
     ("k_stop", Range::NON_NEGATIVE, "k_stop >= 0 (finite)"),
     ("c_stop", Range::NON_NEGATIVE, "c_stop >= 0 (finite)"),
+    (
+        "stop_exponent",
+        Range {
+            min: Some(1.0),
+            max: None,
+            strict: false,
+        },
+        "stop_exponent >= 1 (finite)",
+    ),
 ];
 
 /// The range of the Real parameter `name`, if it is one.

@@ -8,18 +8,20 @@ use crate::model::coupling::Frame;
 use crate::model::dynamics::{Event, Mode, Piece};
 use crate::model::end_stops::Contact;
 use crate::model::indicators::DiscreteState;
-use crate::model::{FrictionModel, FrictionPiece, KinkSite, Parameters, SpringModel};
+use crate::model::{FrictionModel, FrictionPiece, KinkSite, Parameters, SpringModel, StopLaw};
 use crate::persist::{DecodeError, WordReader, WordWriter};
 use crate::solver::Integrator;
 
 const MODES: [Mode; 3] = [Mode::SlidingDown, Mode::SlidingUp, Mode::Stuck];
-const EVENTS: [Event; 6] = [
+const EVENTS: [Event; 8] = [
     Event::Stop,
     Event::FrictionKink(KinkSite::RampStart),
     Event::FrictionKink(KinkSite::RampEnd),
     Event::Breakaway,
     Event::CompressionLimit,
     Event::ReboundLimit,
+    Event::CompressionSeparation,
+    Event::ReboundSeparation,
 ];
 
 /// Writes a piece of the right-hand side: friction piece, then contact.
@@ -31,7 +33,7 @@ fn encode_piece(piece: &Piece, w: &mut WordWriter) {
 fn decode_piece(r: &mut WordReader) -> Result<Piece, DecodeError> {
     Ok(Piece {
         friction: FrictionPiece::ALL[r.index(3, "friction piece")? as usize],
-        contact: Contact::ALL[r.index(3, "end stop contact")? as usize],
+        contact: Contact::ALL[r.index(Contact::ALL.len() as u64, "end stop contact")? as usize],
     })
 }
 
@@ -62,9 +64,10 @@ pub fn encode_parameters(p: &Parameters, w: &mut WordWriter) {
     w.f64s(&[p.m, p.g, p.h, p.k, p.d, p.a, p.x0, p.l1, p.l2, p.c1, p.c2]);
     w.f64s(&[p.alpha1, p.alpha2, p.c_lin, p.b0, p.x_star, p.c_v]);
     w.f64s(&[p.x_start, p.v_start, p.m_base]);
-    w.f64s(&[p.x_stroke_max, p.x_stroke_min, p.k_stop, p.c_stop]);
+    w.f64s(&[p.x_stroke_max, p.x_stroke_min, p.k_stop, p.c_stop, p.stop_exponent]);
     w.u64(p.spring_model as u64);
     w.u64(p.friction_model as u64);
+    w.u64(p.stop_law as u64);
     w.bool(p.start_in_equilibrium);
     w.bool(p.end_stops);
 }
@@ -97,6 +100,7 @@ pub fn decode_parameters(r: &mut WordReader) -> Result<Parameters, DecodeError> 
         &mut p.x_stroke_min,
         &mut p.k_stop,
         &mut p.c_stop,
+        &mut p.stop_exponent,
     ] {
         *field = r.f64()?;
     }
@@ -110,6 +114,11 @@ pub fn decode_parameters(r: &mut WordReader) -> Result<Parameters, DecodeError> 
         .ok()
         .and_then(FrictionModel::from_index)
         .ok_or_else(|| DecodeError(format!("friction_model code {friction} is invalid")))?;
+    let law = r.u64()?;
+    p.stop_law = i32::try_from(law)
+        .ok()
+        .and_then(StopLaw::from_index)
+        .ok_or_else(|| DecodeError(format!("stop_law code {law} is invalid")))?;
     p.start_in_equilibrium = r.bool()?;
     p.end_stops = r.bool()?;
     p.validate().map_err(|e| DecodeError(e.to_string()))?;
