@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="QzsIsolator" guid="{a9c84b8f-a168-2998-3e23-5608cb5ba11c}" description="Impact and vibration isolator with quasi-zero stiffness and displacement-dependent Coulomb friction; events (stops, stick-slip, friction kinks) located in time" author="QzsIsolator developers" version="0.1.0" generationTool="qzs_isolator (Rust)" variableNamingConvention="flat" numberOfEventIndicators="8">
+<fmiModelDescription fmiVersion="2.0" modelName="QzsIsolator" guid="{61a0d951-c04b-e248-ae4a-99aefa22274c}" description="Impact and vibration isolator with quasi-zero stiffness and displacement-dependent Coulomb friction; events (stops, stick-slip, friction kinks) located in time" author="QzsIsolator developers" version="0.1.0" generationTool="qzs_isolator (Rust)" variableNamingConvention="flat" numberOfEventIndicators="9">
   <ModelExchange modelIdentifier="QzsIsolator" needsExecutionTool="false" completedIntegratorStepNotNeeded="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"/>
   <CoSimulation modelIdentifier="QzsIsolator" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="true" maxOutputDerivativeOrder="1" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"/>
   <UnitDefinitions>
@@ -115,224 +115,232 @@
       <Real unit="m" start="-0.3"/>
     </ScalarVariable>
     <!-- 23 -->
-    <ScalarVariable name="k_stop" valueReference="22" description="End stop contact stiffness (Kelvin-Voigt spring on the penetration past the limit)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="k_stop" valueReference="22" description="End stop contact stiffness: the spring on the penetration past the limit (N/m^n with stop_law = 2, Hunt-Crossley)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="N/m" min="0" start="10000000"/>
     </ScalarVariable>
     <!-- 24 -->
-    <ScalarVariable name="c_stop" valueReference="23" description="End stop contact damping (Kelvin-Voigt damper, acting while past the limit; 0: elastic stop)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="c_stop" valueReference="23" description="End stop contact damping: the damper on the penetration's rate while past the limit (N.s/m^(n+1) with stop_law = 2, Hunt-Crossley); 0: elastic stop" causality="parameter" variability="fixed" initial="exact">
       <Real unit="N.s/m" min="0" start="20000"/>
     </ScalarVariable>
     <!-- 25 -->
+    <ScalarVariable name="stop_exponent" valueReference="24" description="Exponent n of the Hunt-Crossley end stop law (stop_law = 2), n &gt;= 1; 1.5 is Hertz's for a curved contact" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" min="1" start="1.5"/>
+    </ScalarVariable>
+    <!-- 26 -->
+    <ScalarVariable name="stop_law" valueReference="104" description="End stop contact law, F = max(0, law), never pulling: 1 Kelvin-Voigt, k_stop delta + c_stop delta' (the force steps to c_stop v at the entry); 2 Hunt-Crossley, k_stop delta^n + c_stop delta^n delta' (no step), n = stop_exponent" causality="parameter" variability="fixed" initial="exact">
+      <Integer min="1" max="2" start="1"/>
+    </ScalarVariable>
+    <!-- 27 -->
     <ScalarVariable name="spring_model" valueReference="100" description="Restoring force model: 1 tanh (the paper's fit, eq. 10), 2 geometric (two pairs of inclined springs, eq. 1), 3 linear (reference spring c_lin)" causality="parameter" variability="fixed" initial="exact">
       <Integer min="1" max="3" start="1"/>
     </ScalarVariable>
-    <!-- 26 -->
+    <!-- 28 -->
     <ScalarVariable name="friction_model" valueReference="101" description="Friction level model: 0 none, 1 constant (b0/2), 2 variable (paper eq. 9: 0 for x &lt;= 0, a ramp to b0/2 at x_star, b0/2 beyond)" causality="parameter" variability="fixed" initial="exact">
       <Integer min="0" max="2" start="2"/>
     </ScalarVariable>
-    <!-- 27 -->
+    <!-- 29 -->
     <ScalarVariable name="start_in_equilibrium" valueReference="102" description="true: start at the static equilibrium R(x) = m (g - a_base(0)) nearest to x = 0; x_start is then ignored" causality="parameter" variability="fixed" initial="exact">
       <Boolean start="false"/>
     </ScalarVariable>
-    <!-- 28 -->
+    <!-- 30 -->
     <ScalarVariable name="end_stops" valueReference="103" description="true: hard end stops at x_stroke_max (compression) and x_stroke_min (rebound), with the contact law k_stop, c_stop; false (default): the stroke is unlimited" causality="parameter" variability="fixed" initial="exact">
       <Boolean start="false"/>
     </ScalarVariable>
-    <!-- 29 -->
+    <!-- 31 -->
     <ScalarVariable name="a_base" valueReference="200" description="Acceleration of the base in the inertial frame, + down (at rest 0, free fall +g; a shock that pushes the base up into the body is negative); read when m_base = 0" causality="input" variability="continuous">
       <Real unit="m/s2" start="0"/>
     </ScalarVariable>
-    <!-- 30 -->
+    <!-- 32 -->
     <ScalarVariable name="F_ext" valueReference="201" description="Force of the surrounding structure on the base mass (+ down); read when m_base &gt; 0" causality="input" variability="continuous">
       <Real unit="N" start="0"/>
     </ScalarVariable>
-    <!-- 31 -->
+    <!-- 33 -->
     <ScalarVariable name="x" valueReference="300" description="Displacement of the body relative to the base (+ down)" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
-    <!-- 32 -->
+    <!-- 34 -->
     <ScalarVariable name="v" valueReference="301" description="Velocity of the body relative to the base (+ down)" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s"/>
     </ScalarVariable>
-    <!-- 33 -->
+    <!-- 35 -->
     <ScalarVariable name="a_body" valueReference="302" description="Absolute acceleration of the body, a_b + x'' with a_b the base's (+ down)" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s2"/>
     </ScalarVariable>
-    <!-- 34 -->
+    <!-- 36 -->
     <ScalarVariable name="F_spring" valueReference="303" description="Restoring force R(x) (+ up on the body)" causality="output" variability="continuous" initial="calculated">
       <Real unit="N"/>
     </ScalarVariable>
-    <!-- 35 -->
+    <!-- 37 -->
     <ScalarVariable name="F_friction" valueReference="304" description="Friction force on the body (+ up)" causality="output" variability="continuous" initial="calculated">
       <Real unit="N"/>
     </ScalarVariable>
-    <!-- 36 -->
+    <!-- 38 -->
     <ScalarVariable name="F_base" valueReference="305" description="Total force the isolator passes to the base, R + friction + damper + end stop contact (+ down)" causality="output" variability="continuous" initial="calculated">
       <Real unit="N"/>
     </ScalarVariable>
-    <!-- 37 -->
+    <!-- 39 -->
     <ScalarVariable name="E_dissipated" valueReference="306" description="Work done by friction and the dampers (c_v, and c_stop in contact with an end stop) since the start" causality="output" variability="continuous" initial="calculated">
       <Real unit="J"/>
     </ScalarVariable>
-    <!-- 38 -->
+    <!-- 40 -->
     <ScalarVariable name="x_max" valueReference="307" description="Largest x since the start (located exactly)" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
-    <!-- 39 -->
+    <!-- 41 -->
     <ScalarVariable name="x_min" valueReference="308" description="Smallest x since the start (located exactly)" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
-    <!-- 40 -->
+    <!-- 42 -->
     <ScalarVariable name="a_body_peak" valueReference="309" description="Largest abs(a_body) since the start" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s2"/>
     </ScalarVariable>
-    <!-- 41 -->
+    <!-- 43 -->
     <ScalarVariable name="stuck" valueReference="310" description="Body held by static friction" causality="output" variability="discrete" initial="calculated">
       <Boolean/>
     </ScalarVariable>
-    <!-- 42 -->
+    <!-- 44 -->
     <ScalarVariable name="a_body_max" valueReference="311" description="Largest a_body since the start (signed; located on the solution)" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s2"/>
     </ScalarVariable>
-    <!-- 43 -->
+    <!-- 45 -->
     <ScalarVariable name="a_body_min" valueReference="312" description="Smallest a_body since the start (signed; located on the solution)" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s2"/>
     </ScalarVariable>
-    <!-- 44 -->
+    <!-- 46 -->
     <ScalarVariable name="F_base_max" valueReference="313" description="Largest F_base since the start (signed, + down; located on the solution)" causality="output" variability="continuous" initial="calculated">
       <Real unit="N"/>
     </ScalarVariable>
-    <!-- 45 -->
+    <!-- 47 -->
     <ScalarVariable name="F_base_min" valueReference="314" description="Smallest F_base since the start (signed, + down; located on the solution)" causality="output" variability="continuous" initial="calculated">
       <Real unit="N"/>
     </ScalarVariable>
-    <!-- 46 -->
+    <!-- 48 -->
     <ScalarVariable name="sliding" valueReference="315" description="Friction mode: +1 sliding down, -1 sliding up, 0 stuck" causality="output" variability="discrete" initial="calculated">
       <Integer/>
     </ScalarVariable>
-    <!-- 47 -->
+    <!-- 49 -->
     <ScalarVariable name="x_base" valueReference="316" description="Absolute displacement of the base since the start (+ down)" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
-    <!-- 48 -->
+    <!-- 50 -->
     <ScalarVariable name="v_base" valueReference="317" description="Absolute velocity of the base (+ down; 0 at the start)" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s"/>
     </ScalarVariable>
-    <!-- 49 -->
+    <!-- 51 -->
     <ScalarVariable name="stop_contacts" valueReference="318" description="Number of contacts with an end stop since the start (bottoming or topping out; with end_stops)" causality="output" variability="discrete" initial="calculated">
       <Integer/>
     </ScalarVariable>
-    <!-- 50 -->
+    <!-- 52 -->
     <ScalarVariable name="stroke_margin" valueReference="319" description="Smallest distance left to either stroke limit since the start, min(x_stroke_max - x_max, x_min - x_stroke_min); negative: a limit was passed (by the penetration with end_stops, by the overshoot without)" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
-    <!-- 51 -->
+    <!-- 53 -->
     <ScalarVariable name="in_valid_range" valueReference="320" description="The motion has stayed inside the valid range of the restoring-force characteristic since the start (tanh fit: x &gt;= -x0; the geometric and linear models everywhere)" causality="output" variability="discrete" initial="calculated">
       <Boolean/>
     </ScalarVariable>
-    <!-- 52 -->
+    <!-- 54 -->
     <ScalarVariable name="t_left_valid_range" valueReference="321" description="First time the motion left the valid range of the restoring-force characteristic (located on the solution); -1 if it never has" causality="output" variability="continuous" initial="calculated">
       <Real unit="s"/>
     </ScalarVariable>
-    <!-- 53 -->
+    <!-- 55 -->
     <ScalarVariable name="t_last_stick" valueReference="322" description="Last time the body came to rest held by static friction; -1 if it never has (with the body stuck at the end: the time of the final stick)" causality="output" variability="continuous" initial="calculated">
       <Real unit="s"/>
     </ScalarVariable>
-    <!-- 54 -->
+    <!-- 56 -->
     <ScalarVariable name="residual_amplitude" valueReference="323" description="Half the last swing of x: half the distance between its last two turning points (0 before the second)" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
-    <!-- 55 -->
+    <!-- 57 -->
     <ScalarVariable name="x_offset" valueReference="324" description="x minus the static equilibrium of the body with the base at rest (R(x) = m g nearest to 0): the residual deflection" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
-    <!-- 56 -->
-    <ScalarVariable name="der(x)" valueReference="400" description="Derivative of the continuous state x (Model Exchange): v" causality="local" variability="continuous" initial="calculated">
-      <Real unit="m/s" derivative="31"/>
-    </ScalarVariable>
-    <!-- 57 -->
-    <ScalarVariable name="der(v)" valueReference="401" description="Derivative of the continuous state v (Model Exchange): x''; 0 while stuck" causality="local" variability="continuous" initial="calculated">
-      <Real unit="m/s2" derivative="32"/>
-    </ScalarVariable>
     <!-- 58 -->
-    <ScalarVariable name="der(E_dissipated)" valueReference="402" description="Derivative of the continuous state E_dissipated (Model Exchange): the power of friction and damper" causality="local" variability="continuous" initial="calculated">
-      <Real unit="W" derivative="37"/>
+    <ScalarVariable name="der(x)" valueReference="400" description="Derivative of the continuous state x (Model Exchange): v" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s" derivative="33"/>
     </ScalarVariable>
     <!-- 59 -->
-    <ScalarVariable name="der(x_base)" valueReference="403" description="Derivative of the continuous state x_base (Model Exchange): v_base" causality="local" variability="continuous" initial="calculated">
-      <Real unit="m/s" derivative="47"/>
+    <ScalarVariable name="der(v)" valueReference="401" description="Derivative of the continuous state v (Model Exchange): x''; 0 while stuck" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s2" derivative="34"/>
     </ScalarVariable>
     <!-- 60 -->
+    <ScalarVariable name="der(E_dissipated)" valueReference="402" description="Derivative of the continuous state E_dissipated (Model Exchange): the power of friction and damper" causality="local" variability="continuous" initial="calculated">
+      <Real unit="W" derivative="39"/>
+    </ScalarVariable>
+    <!-- 61 -->
+    <ScalarVariable name="der(x_base)" valueReference="403" description="Derivative of the continuous state x_base (Model Exchange): v_base" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s" derivative="49"/>
+    </ScalarVariable>
+    <!-- 62 -->
     <ScalarVariable name="der(v_base)" valueReference="404" description="Derivative of the continuous state v_base (Model Exchange): the base's acceleration (a_base when m_base = 0)" causality="local" variability="continuous" initial="calculated">
-      <Real unit="m/s2" derivative="48"/>
+      <Real unit="m/s2" derivative="50"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
-      <Unknown index="31" dependencies="31"/>
-      <Unknown index="32" dependencies="32"/>
-      <Unknown index="33" dependencies="29 30 31 32"/>
-      <Unknown index="34" dependencies="31"/>
-      <Unknown index="35" dependencies="29 30 31 32"/>
-      <Unknown index="36" dependencies="29 30 31 32"/>
-      <Unknown index="37" dependencies="37"/>
-      <Unknown index="38" dependencies="31"/>
-      <Unknown index="39" dependencies="31"/>
-      <Unknown index="40" dependencies="29 30 31 32"/>
-      <Unknown index="41" dependencies="29 30 31 32"/>
-      <Unknown index="42" dependencies="29 30 31 32"/>
-      <Unknown index="43" dependencies="29 30 31 32"/>
-      <Unknown index="44" dependencies="29 30 31 32"/>
-      <Unknown index="45" dependencies="29 30 31 32"/>
-      <Unknown index="46" dependencies="29 30 31 32"/>
-      <Unknown index="47" dependencies="47"/>
-      <Unknown index="48" dependencies="48"/>
-      <Unknown index="49" dependencies=""/>
-      <Unknown index="50" dependencies="31"/>
+      <Unknown index="33" dependencies="33"/>
+      <Unknown index="34" dependencies="34"/>
+      <Unknown index="35" dependencies="31 32 33 34"/>
+      <Unknown index="36" dependencies="33"/>
+      <Unknown index="37" dependencies="31 32 33 34"/>
+      <Unknown index="38" dependencies="31 32 33 34"/>
+      <Unknown index="39" dependencies="39"/>
+      <Unknown index="40" dependencies="33"/>
+      <Unknown index="41" dependencies="33"/>
+      <Unknown index="42" dependencies="31 32 33 34"/>
+      <Unknown index="43" dependencies="31 32 33 34"/>
+      <Unknown index="44" dependencies="31 32 33 34"/>
+      <Unknown index="45" dependencies="31 32 33 34"/>
+      <Unknown index="46" dependencies="31 32 33 34"/>
+      <Unknown index="47" dependencies="31 32 33 34"/>
+      <Unknown index="48" dependencies="31 32 33 34"/>
+      <Unknown index="49" dependencies="49"/>
+      <Unknown index="50" dependencies="50"/>
       <Unknown index="51" dependencies=""/>
-      <Unknown index="52" dependencies=""/>
-      <Unknown index="53" dependencies="29 30"/>
+      <Unknown index="52" dependencies="33"/>
+      <Unknown index="53" dependencies=""/>
       <Unknown index="54" dependencies=""/>
-      <Unknown index="55" dependencies="31"/>
+      <Unknown index="55" dependencies="31 32"/>
+      <Unknown index="56" dependencies=""/>
+      <Unknown index="57" dependencies="33"/>
     </Outputs>
     <Derivatives>
-      <Unknown index="56" dependencies="32"/>
-      <Unknown index="57" dependencies="31 32 29 30"/>
-      <Unknown index="58" dependencies="31 32"/>
-      <Unknown index="59" dependencies="48"/>
-      <Unknown index="60" dependencies="31 32 29 30"/>
+      <Unknown index="58" dependencies="34"/>
+      <Unknown index="59" dependencies="33 34 31 32"/>
+      <Unknown index="60" dependencies="33 34"/>
+      <Unknown index="61" dependencies="50"/>
+      <Unknown index="62" dependencies="33 34 31 32"/>
     </Derivatives>
     <InitialUnknowns>
-      <Unknown index="31" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 18 20 25 27 29 30"/>
-      <Unknown index="32" dependencies="19"/>
-      <Unknown index="33" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30"/>
-      <Unknown index="34" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 18 20 25 27 29 30"/>
-      <Unknown index="35" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30"/>
-      <Unknown index="36" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30"/>
-      <Unknown index="37" dependencies=""/>
-      <Unknown index="38" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 18 20 25 27 29 30"/>
-      <Unknown index="39" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 18 20 25 27 29 30"/>
-      <Unknown index="40" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30"/>
-      <Unknown index="41" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30"/>
-      <Unknown index="42" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30"/>
-      <Unknown index="43" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30"/>
-      <Unknown index="44" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30"/>
-      <Unknown index="45" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30"/>
-      <Unknown index="46" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30"/>
-      <Unknown index="47" dependencies=""/>
-      <Unknown index="48" dependencies=""/>
+      <Unknown index="33" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 18 20 27 29 31 32"/>
+      <Unknown index="34" dependencies="19"/>
+      <Unknown index="35" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32"/>
+      <Unknown index="36" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 18 20 27 29 31 32"/>
+      <Unknown index="37" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32"/>
+      <Unknown index="38" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32"/>
+      <Unknown index="39" dependencies=""/>
+      <Unknown index="40" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 18 20 27 29 31 32"/>
+      <Unknown index="41" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 18 20 27 29 31 32"/>
+      <Unknown index="42" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32"/>
+      <Unknown index="43" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32"/>
+      <Unknown index="44" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32"/>
+      <Unknown index="45" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32"/>
+      <Unknown index="46" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32"/>
+      <Unknown index="47" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32"/>
+      <Unknown index="48" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32"/>
       <Unknown index="49" dependencies=""/>
-      <Unknown index="50" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 18 20 21 22 25 27 29 30"/>
-      <Unknown index="51" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 18 20 25 27 29 30"/>
-      <Unknown index="52" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 18 20 25 27 29 30"/>
-      <Unknown index="53" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30"/>
-      <Unknown index="54" dependencies=""/>
-      <Unknown index="55" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 18 20 25 27 29 30"/>
-      <Unknown index="56" dependencies="19"/>
-      <Unknown index="57" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30"/>
-      <Unknown index="58" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30"/>
-      <Unknown index="59" dependencies=""/>
-      <Unknown index="60" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30"/>
+      <Unknown index="50" dependencies=""/>
+      <Unknown index="51" dependencies=""/>
+      <Unknown index="52" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 18 20 21 22 27 29 31 32"/>
+      <Unknown index="53" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 18 20 27 29 31 32"/>
+      <Unknown index="54" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 18 20 27 29 31 32"/>
+      <Unknown index="55" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32"/>
+      <Unknown index="56" dependencies=""/>
+      <Unknown index="57" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 18 20 27 29 31 32"/>
+      <Unknown index="58" dependencies="19"/>
+      <Unknown index="59" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32"/>
+      <Unknown index="60" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32"/>
+      <Unknown index="61" dependencies=""/>
+      <Unknown index="62" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

@@ -1151,7 +1151,12 @@ impl Simulation {
         Present {
             params: &self.params,
             mode: self.mode,
-            piece: piece_at(&self.params, self.mode, self.drive.at(self.time), &self.state),
+            piece: piece_at(
+                &self.params,
+                self.mode,
+                self.drive.at(self.time),
+                &self.state,
+            ),
             x_rest: self.x_rest,
             a_drive: self.drive.at(self.time),
             state: &self.state,

@@ -341,6 +341,10 @@ fn spec_table() -> Vec<(
         // SPEC: "documented" (src/model/parameters.rs says why these values).
         ("k_stop", p, Real, Some("N/m"), R(1e7)),
         ("c_stop", p, Real, Some("N.s/m"), R(2e4)),
+        // The end stops' contact law: Kelvin-Voigt, and Hertz's exponent for the
+        // Hunt-Crossley law (src/model/parameters.rs).
+        ("stop_law", p, Integer, None, I(1)),
+        ("stop_exponent", p, Real, Some("1"), R(1.5)),
         ("a_base", "input", Real, Some("m/s2"), R(0.0)),
         ("F_ext", "input", Real, Some("N"), R(0.0)),
         ("x", "output", Real, Some("m"), N),
@@ -438,6 +442,7 @@ fn default_reals() -> BTreeMap<&'static str, f64> {
         ("x_stroke_min", p.x_stroke_min),
         ("k_stop", p.k_stop),
         ("c_stop", p.c_stop),
+        ("stop_exponent", p.stop_exponent),
     ])
 }
 
@@ -446,6 +451,7 @@ fn default_enumerations() -> BTreeMap<&'static str, i32> {
     BTreeMap::from([
         ("spring_model", p.spring_model as i32),
         ("friction_model", p.friction_model as i32),
+        ("stop_law", p.stop_law as i32),
     ])
 }
 
@@ -607,8 +613,8 @@ fn root_element_is_fmi_2_without_xsi_namespace() {
     assert_eq!(md.version.as_deref(), Some(env!("CARGO_PKG_VERSION")));
     assert_eq!(md.variable_naming_convention.as_deref(), Some("flat"));
     // Model Exchange's indicators: stop, breakaway, the two kinks, the jerk's sign,
-    // the two stroke limits, the valid range.
-    assert_eq!(md.number_of_event_indicators, Some(8));
+    // the two stroke limits, the valid range, the end stop's separation.
+    assert_eq!(md.number_of_event_indicators, Some(9));
     let me = md
         .model_exchange
         .as_ref()

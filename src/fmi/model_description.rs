@@ -376,15 +376,20 @@ positive upward; <code>F_base = R + F_friction + c_v v</code> (plus the end stop
 contact force) is the force passed to the base, positive downward;
 <code>a_body = a_b + x''</code> with <code>a_b</code> the base's acceleration.</li>
 <li>End stops (<code>end_stops</code> true; off by default): while <code>x</code> is past
-<code>x_stroke_max</code> (compression) or <code>x_stroke_min</code> (rebound), a
-Kelvin-Voigt contact, spring <code>k_stop</code> and damper <code>c_stop</code> on the
-penetration, pushes the body back; the contact force is in <code>F_base</code> and in the
-body's equation of motion, and the entries into contact are located events
-(<code>stop_contacts</code> counts them). The damper can pull briefly as the body leaves
-the stop, the known artefact of this law; <code>c_stop = 0</code> gives an elastic stop.
-The defaults, 1e7 N/m and 2e4 N.s/m, give the default 142.85 kg body on the stop a
-natural period of 23.7 ms (a contact lasts about 12.3 ms), a damping ratio of 0.265 and
-a coefficient of restitution of 0.42.</li>
+<code>x_stroke_max</code> (compression) or <code>x_stroke_min</code> (rebound), the stop
+pushes the body back with <code>max(0, law)</code> of the penetration <code>delta</code>
+and its rate, never pulling; <code>stop_law</code> 1 (default) is Kelvin-Voigt,
+<code>k_stop delta + c_stop delta'</code>, 2 is Hunt-Crossley, <code>k_stop delta^n +
+c_stop delta^n delta'</code> with <code>n = stop_exponent</code>. The contact force is in
+<code>F_base</code> and in the body's equation of motion; the entries into contact
+(<code>stop_contacts</code> counts them), the separations where the law reaches zero (the
+stop lets go of a body that leaves faster than it springs back) and the crossings of the
+limits are located events. The Kelvin-Voigt force steps from 0 to <code>c_stop v</code>
+at the entry, and <code>a_body</code> with it by <code>c_stop v / m</code>; Hunt-Crossley
+starts from 0. <code>c_stop = 0</code> gives an elastic stop. The defaults, 1e7 N/m and
+2e4 N.s/m, give the default 142.85 kg body on the stop a natural period of 23.7 ms and a
+damping ratio of 0.265; a contact ends where the law reaches zero, 10.2 ms after the
+entry, with a coefficient of restitution of 0.49.</li>
 <li>Validity: the tanh fit holds for <code>x &gt;= -x0</code> (the geometric and linear
 models everywhere). A run that leaves that range logs a warning, sets
 <code>in_valid_range</code> to false and <code>t_left_valid_range</code> to the time, and

@@ -12,8 +12,7 @@
 use super::coupling::{base_acceleration, moving_mass};
 use super::end_stops::{
     Contact, Limit, contact_at, contact_at_rest, separation_function, separation_velocity,
-    stop_damper_force, stop_damper_gradient_at, stop_force, stop_force_gradient_at,
-    stop_potential,
+    stop_damper_force, stop_damper_gradient_at, stop_force, stop_force_gradient_at, stop_potential,
 };
 use super::friction::{
     FrictionPiece, KinkSite, friction_level, friction_piece, piece_friction_level,

@@ -438,7 +438,10 @@ mod tests {
         // to take hold again.
         let v = separation_velocity(&p, Limit::Compression, x).unwrap();
         assert_eq!(separation_function(&p, Limit::Compression, x, v), Some(0.0));
-        assert_eq!(contact_at(&p, x, v, -1.0, || 200.0), Contact::LeavingCompression);
+        assert_eq!(
+            contact_at(&p, x, v, -1.0, || 200.0),
+            Contact::LeavingCompression
+        );
         assert_eq!(contact_at(&p, x, v, -1.0, || 300.0), Contact::Compression);
         // The rebound stop mirrors it: 1 mm above x_stroke_min, moving down at 0.6 m/s.
         let x = p.x_stroke_min - 1e-3;
@@ -458,13 +461,19 @@ mod tests {
         let x = p.x_stroke_max;
         assert_eq!(contact_at(&p, x, 3.0, 1.0, || 0.0), Contact::Compression);
         assert_eq!(stop_force(&p, Contact::Compression, x, 3.0), 0.0);
-        assert_eq!(stop_force(&with_stops(), Contact::Compression, x, 3.0), 3.0 * p.c_stop);
+        assert_eq!(
+            stop_force(&with_stops(), Contact::Compression, x, 3.0),
+            3.0 * p.c_stop
+        );
         // 4 mm in at 1 m/s: delta^1.5 (k + c v) = 2.53e-4 * (1e7 + 2e4) N.
         let delta: f64 = 4e-3;
         let f = stop_force(&p, Contact::Compression, x + delta, 1.0);
         assert!((f - delta.powf(1.5) * (1e7 + 2e4)).abs() < 1e-9 * f);
         // It lets go where delta' < -k / c = -500 m/s.
-        assert_eq!(contact_at(&p, x + delta, -499.0, -1.0, || 0.0), Contact::Compression);
+        assert_eq!(
+            contact_at(&p, x + delta, -499.0, -1.0, || 0.0),
+            Contact::Compression
+        );
         assert_eq!(
             contact_at(&p, x + delta, -501.0, -1.0, || 0.0),
             Contact::LeavingCompression
@@ -514,8 +523,14 @@ mod tests {
             let h = 1e-7;
             let slope = (stop_potential(&p, x + h) - stop_potential(&p, x - h)) / (2.0 * h);
             let spring = stop_force(&p, Contact::Compression, x, 0.0);
-            assert!((slope - spring).abs() < 1e-6 * spring, "{slope} vs {spring}");
-            assert_eq!(stop_potential(&p, 0.5 * (p.x_stroke_max + p.x_stroke_min)), 0.0);
+            assert!(
+                (slope - spring).abs() < 1e-6 * spring,
+                "{slope} vs {spring}"
+            );
+            assert_eq!(
+                stop_potential(&p, 0.5 * (p.x_stroke_max + p.x_stroke_min)),
+                0.0
+            );
         }
     }
 

@@ -64,7 +64,13 @@ pub fn encode_parameters(p: &Parameters, w: &mut WordWriter) {
     w.f64s(&[p.m, p.g, p.h, p.k, p.d, p.a, p.x0, p.l1, p.l2, p.c1, p.c2]);
     w.f64s(&[p.alpha1, p.alpha2, p.c_lin, p.b0, p.x_star, p.c_v]);
     w.f64s(&[p.x_start, p.v_start, p.m_base]);
-    w.f64s(&[p.x_stroke_max, p.x_stroke_min, p.k_stop, p.c_stop, p.stop_exponent]);
+    w.f64s(&[
+        p.x_stroke_max,
+        p.x_stroke_min,
+        p.k_stop,
+        p.c_stop,
+        p.stop_exponent,
+    ]);
     w.u64(p.spring_model as u64);
     w.u64(p.friction_model as u64);
     w.u64(p.stop_law as u64);
