@@ -240,6 +240,7 @@ pub fn update(p: &Parameters, d: &mut DiscreteState, a_base: f64, y: &mut State)
 mod tests {
     use super::*;
     use crate::model::FrictionModel;
+    use crate::model::end_stops::Contact;
 
     #[test]
     fn indicators_are_positive_in_a_valid_state_and_after_each_switch() {
@@ -310,5 +311,43 @@ mod tests {
         assert!(z.iter().all(|&z| z > 0.0), "{z:?}");
         let a = dynamics::derivatives(&p, d.mode, -1.01 * threshold, &y)[V];
         assert!(a > 0.0);
+    }
+
+    #[test]
+    fn the_stop_lets_go_and_takes_hold_again_at_indicator_8() {
+        // Kelvin-Voigt defaults, 1 mm into the compression stop: it springs back at
+        // k delta / c = 0.5 m/s. Leaving at 0.4 m/s the body presses (indicator 8 =
+        // 0.1 m/s + margin); at 0.6 m/s it is negative, the update lets go, and every
+        // indicator is positive again (indicator 8 = 0.1 m/s + margin, the limit's
+        // still counts the body as past it).
+        let p = Parameters {
+            end_stops: true,
+            ..Parameters::default()
+        };
+        let mut y = [p.x_stroke_max + 1e-3, -0.4, 0.0];
+        let mut d = DiscreteState::of(&p, 0.0, &y);
+        assert_eq!(d.piece.contact, Contact::Compression);
+        let z = event_indicators(&p, &d, 0.0, &y);
+        assert!((z[8] - 0.1).abs() < 1e-8, "{z:?}");
+        y[V] = -0.6;
+        assert!(event_indicators(&p, &d, 0.0, &y)[8] < 0.0);
+        let u = update(&p, &mut d, 0.0, &mut y);
+        assert!(u.piece_changed && !u.mode_changed && !u.stopped);
+        assert_eq!(d.piece.contact, Contact::LeavingCompression);
+        let z = event_indicators(&p, &d, 0.0, &y);
+        assert!(z.iter().all(|&z| z > 0.0), "{z:?}");
+        assert!((z[8] - 0.1).abs() < 1e-8 && z[5] > 0.0, "{z:?}");
+        // Slowed down to 0.4 m/s, still past the limit: the stop takes hold again.
+        y[V] = -0.4;
+        assert!(event_indicators(&p, &d, 0.0, &y)[8] < 0.0);
+        update(&p, &mut d, 0.0, &mut y);
+        assert_eq!(d.piece.contact, Contact::Compression);
+        // An elastic stop never lets go: indicator 8 does not apply.
+        let elastic = Parameters { c_stop: 0.0, ..p };
+        let d = DiscreteState::of(&elastic, 0.0, &y);
+        assert_eq!(
+            event_indicators(&elastic, &d, 0.0, &[y[X], -50.0, 0.0])[8],
+            1.0
+        );
     }
 }
