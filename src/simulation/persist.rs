@@ -526,7 +526,9 @@ fn check_consistency(sim: &Simulation, integrator_words: &[u64]) -> Result<(), D
     }
     // The piece of the right-hand side is the one at the state, but where a located
     // event (the switch to the next piece) is pending.
-    if sim.pending.is_none() && sim.piece != piece_at(&sim.params, x, sim.mode.direction()) {
+    if sim.pending.is_none()
+        && sim.piece != piece_at(&sim.params, sim.mode, sim.drive.at(sim.time), &sim.state)
+    {
         return Err(refuse(format!(
             "friction piece / end stop contact {:?} is not the one at x = {x:e} m",
             sim.piece
