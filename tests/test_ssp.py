@@ -584,3 +584,26 @@ def test_libcosim_cannot_load_the_ssp_layout(cosim, ssp_file, ssp_dir):
     for path in (ssp_file, ssp_dir / "SystemStructure.ssd"):
         with pytest.raises(AssertionError, match="Unable to create execution"):
             E.CosimExecution.from_ssp_file(str(path))
+
+
+def test_docs_recipes_run(tmp_path):
+    """The Python recipes of docs/ssp.md run as written (from a directory holding the
+    built target/fmu) and print what the docs say: case 1's x_max, 0.7035 m, through
+    fmpy and through libcosim."""
+    import re
+    import sys
+
+    docs = Path(__file__).resolve().parent.parent / "docs" / "ssp.md"
+    blocks = re.findall(r"```python\n(.*?)```", docs.read_text(), re.S)
+    assert len(blocks) == 3  # fmpy with a set, fmpy driven, libcosim
+    (tmp_path / "target").mkdir()
+    (tmp_path / "target" / "fmu").symlink_to(H.fmu_path().parent)
+    for i, block in enumerate(blocks):
+        # The driven recipe continues the first one (it uses `ssp`).
+        code = blocks[0] + block if i == 1 else block
+        proc = subprocess.run([sys.executable, "-c", code], cwd=tmp_path,
+                              capture_output=True, text=True, timeout=600)
+        assert proc.returncode == 0, proc.stderr
+        if i != 1:
+            x_max = float(re.findall(r"[-+0-9.e]+", proc.stdout.splitlines()[-1])[0])
+            assert abs(x_max - CASE1_X_MAX) < 5e-5, proc.stdout
