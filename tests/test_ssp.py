@@ -466,7 +466,11 @@ def run_omsimulator(exe, ssp_file, cwd, *args):
                           text=True, timeout=600)
     out = proc.stdout + proc.stderr
     assert proc.returncode == 0, out
-    assert "error" not in out.lower(), out
+    # OMSimulator's messages start with their level ("info:", "warning:", "error:").
+    # Its own warnings say, e.g., that it could not validate the SSD against its
+    # schemas; the FMU's ("[fmi2Warning]": the rebound below -0.045 m) are the model's.
+    assert not [line for line in out.splitlines() if line.startswith("error:")
+                or line.startswith("warning:") and "[fmi2Warning]" not in line], out
     return out
 
 
@@ -486,16 +490,26 @@ def test_omsimulator_command_line_runs_the_package(ssp_file, tmp_path):
     run_omsimulator(exe, ssp_file, tmp_path)
     res = read_oms_csv(tmp_path / "QzsIsolator_res.csv")
     assert res["time"][-1] == pytest.approx(1.0, abs=1e-12)
-    assert f"QzsIsolator.{COMPONENT}.x_max" in res
+    # OMSimulator names a signal model.system[.component].connector.
+    system, component = "QzsIsolator.QzsIsolator", f"QzsIsolator.QzsIsolator.{COMPONENT}"
+    assert f"{component}.x_max" in res and f"{system}.a_base" in res
     md = H.model_description()
     run_omsimulator(exe, ssp_file, tmp_path, f"--stopTime={md.defaultExperiment.stopTime}",
                     f"--tolerance={md.defaultExperiment.tolerance}")
     res = read_oms_csv(tmp_path / "QzsIsolator_res.csv")
     assert res["time"][-1] == pytest.approx(STOP, abs=1e-12)
-    got = {k: float(res[f"QzsIsolator.{COMPONENT}.{k}"][-1]) for k in COMPARED}
-    assert_same(got, direct("PaperCase2"), "OMSimulator")
-    # The system's outputs carry the component's.
-    assert np.array_equal(res["QzsIsolator.x_max"], res[f"QzsIsolator.{COMPONENT}.x_max"])
+    # Its CSV holds 12 significant digits: the values agree to half a unit of the 12th
+    # (5e-12 relative: 9.4e-9 J of E_dissipated's 1883 J), with 2x margin.
+    want = direct("PaperCase2")
+    for k in COMPARED:
+        got = float(res[f"{component}.{k}"][-1])
+        assert abs(got - want[k]) <= max(TOL, 1e-11 * abs(want[k])), (k, got, want[k])
+    # The system's outputs carry the component's. OMSimulator writes two rows at each
+    # communication point, the first before it copies along the connections: compare
+    # the last row of each time.
+    last = np.append(res["time"][1:] != res["time"][:-1], True)
+    assert len(np.unique(res["time"])) == last.sum() == 2001  # 0, 1 ms, ..., 2 s
+    assert np.array_equal(res[f"{system}.x_max"][last], res[f"{component}.x_max"][last])
 
 
 # --- libcosim -----------------------------------------------------------------------
