@@ -7,7 +7,6 @@ baseline), and the Monte Carlo study's wall time on 1 and 2 workers (10^6 sample
 10^5 for the quantiles' convergence; --smoke: a few thousand); writes
 target/report/bench/sweep_dask.json.
 
-
 Run: `.venv/bin/python benches/bench_dask.py [--smoke] [--fmu PATH]` (scripts/bench runs it).
 """
 

@@ -176,19 +176,17 @@ def plot_montecarlo(res, summary, rho, hist_path, sens_path):
     import matplotlib.pyplot as plt
 
     ok = res["status"] == "ok"
-    valid = res["in_valid_range"].astype("boolean") if "in_valid_range" in res.columns else None
+    valid = res["valid"].astype("boolean")
     fig, axes = plt.subplots(1, len(MC_METRICS), figsize=(5.2 * len(MC_METRICS), 4.0))
     for ax, (name, unit, label) in zip(axes, MC_METRICS):
         v = res.loc[ok, name].to_numpy(dtype=float)
         bins = np.histogram_bin_edges(v, bins=80) if len(v) else 10
-        if valid is not None:
-            inside = (valid[ok] == True).to_numpy(dtype=bool)  # noqa: E712
-            ax.hist([v[inside], v[~inside]], bins=bins, stacked=True, color=["C0", "C3"],
-                    label=["in the valid range", "left the valid range"])
-        else:
-            ax.hist(v, bins=bins, color="C0")
+        inside = (valid[ok] == True).to_numpy(dtype=bool)  # noqa: E712
+        ax.hist([v[inside], v[~inside]], bins=bins, stacked=True, color=["C0", "C3"],
+                label=["in the valid range", f"left the valid range ({100 * summary['invalid_share']:.3g} %)"])
         for (qname, q), ls in zip(summary["metrics"][name]["quantiles"].items(), (":", "--", "-")):
-            ax.axvline(q["value"], color="black", ls=ls, lw=1, label=f"{qname} {q['value']:.4g} {unit}")
+            ax.axvline(q["value"], color="black", ls=ls, lw=1,
+                       label=f"{qname} of the valid runs {q['value']:.4g} {unit}")
         ax.set_xlabel(f"{label}, {unit}")
         ax.set_ylabel("samples")
         ax.legend(fontsize=7)

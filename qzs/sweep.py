@@ -118,15 +118,75 @@ def read_table(path):
 
 
 def write_table(df, path):
-    """Writes a table as CSV or Parquet, by the file's suffix (directories made).
-    CSV floats are written with 17 significant digits, so a round trip is exact."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    if path.suffix.lower() in (".parquet", ".pq"):
-        df.to_parquet(path, index=False)
-    else:
-        df.to_csv(path, index=False, float_format="%.17g")
-    return path
+    """Writes a table as CSV or Parquet, by the file's suffix (directories made), with
+    TableWriter: CSV floats in their shortest exact form, so a round trip is exact."""
+    with TableWriter(path) as w:
+        w.write(df)
+    return Path(path)
+
+
+class TableWriter:
+    """Writes a table chunk by chunk, in order, with pyarrow's writers: Parquet
+    (pyarrow.parquet.ParquetWriter) for a .parquet / .pq path, else CSV
+    (pyarrow.csv.CSVWriter: a header, true/false, an empty field for a missing value,
+    floats in the shortest form that reads back to the same double). Every chunk is
+    cast to the first chunk's columns (a column without any value in the first chunk
+    is a string column). A table pyarrow cannot convert (a column of mixed Python
+    objects) is written by pandas instead, in one piece."""
+
+    def __init__(self, path):
+        self.path = Path(path)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self.parquet = self.path.suffix.lower() in (".parquet", ".pq")
+        self.rows = 0
+        self._writer = None
+        self._schema = None
+
+    def write(self, df):
+        import pyarrow as pa
+
+        try:
+            table = pa.Table.from_pandas(df, preserve_index=False)
+        except (pa.ArrowInvalid, pa.ArrowTypeError):
+            if self._writer is not None:
+                raise
+            self._write_pandas(df)
+            return
+        if self._writer is None:
+            self._schema = pa.schema([f.with_type(pa.string()) if pa.types.is_null(f.type) else f
+                                      for f in table.schema], metadata=table.schema.metadata)
+            if self.parquet:
+                import pyarrow.parquet as pq
+
+                self._writer = pq.ParquetWriter(self.path, self._schema)
+            else:
+                import pyarrow.csv as pacsv
+
+                self._writer = pacsv.CSVWriter(self.path, self._schema)
+        if not table.schema.equals(self._schema, check_metadata=False):
+            table = table.cast(self._schema)
+        self._writer.write_table(table)
+        self.rows += len(df)
+
+    def _write_pandas(self, df):
+        if self.parquet:
+            df.to_parquet(self.path, index=False)
+        else:
+            df.to_csv(self.path, index=False, float_format="%.17g")
+        self._writer = False
+        self.rows += len(df)
+
+    def close(self):
+        if self._writer:
+            self._writer.close()
+        self._writer = None if self._writer is None else False
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+        return False
 
 
 # ---------------------------------------------------------------------------
@@ -590,9 +650,15 @@ _PACKAGE_ZIP = None
 
 def run_sweep(scenarios, fmu=None, *, client=None, scheduler=None, n_workers=2, threads_per_worker=1,
               processes=True, batch_size=None, tolerance=None, stop_time=None, outputs=None, steps=1,
-              progress=None, workers=None, stats=None, backend="native", library=None):
+              progress=None, workers=None, stats=None, backend="native", library=None, sink=None):
     """The sweep on Dask distributed; returns the result table (pandas), one row per
     scenario in the table's order.
+
+    sink: a function to receive the result table in consecutive pieces, in the table's
+    order, as the tasks finish (native backend: each piece as soon as every row up to
+    its end is done; fmpy: the whole table at the end); then nothing is returned, and
+    the whole table is never assembled here (`qzs run` writes the pieces to its file
+    while the workers run the rest).
 
     backend: "native" (default): each task is one partition of the table, run by one
     call of the batch runner (qzs/batch.py; the FMU's and the batch
@@ -658,11 +724,24 @@ def run_sweep(scenarios, fmu=None, *, client=None, scheduler=None, n_workers=2, 
                                      steps, workers=workers, pure=False): k for k, rows in enumerate(batches)}
             if bar is not None and prep.errors:
                 bar.update(len(prep.errors))
+            # Table row k*batch_size.. of batch k: when batches 0..k are done, the rows up
+            # to the end of batch k are final (refused rows are final from the start).
+            ends = [int(b[-1]) + 1 for b in batches]
+            if ends:
+                ends[-1] = n_rows
+            done, written, next_k = [False] * len(batches), 0, 0
             for future in as_completed(futures):
-                rows = batches[futures[future]]
+                k = futures[future]
+                rows = batches[k]
                 prep.store(rows, future.result(), out_arrays, ok, messages)
+                done[k] = True
                 if bar is not None:
                     bar.update(len(rows))
+                while sink is not None and next_k < len(batches) and done[next_k]:
+                    sink(_frame_slice(qzs_batch, table, plan, out_arrays, ok, messages, written, ends[next_k]))
+                    written, next_k = ends[next_k], next_k + 1
+            if sink is not None and (written < n_rows or n_rows == 0):  # refused rows only, or none
+                sink(_frame_slice(qzs_batch, table, plan, out_arrays, ok, messages, written, n_rows))
         else:
             if batch_size is None:
                 batch_size = max(1, min(500, math.ceil(len(records) / (8 * max(1, n_threads)))))
@@ -687,8 +766,21 @@ def run_sweep(scenarios, fmu=None, *, client=None, scheduler=None, n_workers=2, 
             if cluster is not None:
                 cluster.close()
     if backend == "native":
-        return qzs_batch.frame(table, plan, out_arrays, ok, messages)
+        return None if sink is not None else qzs_batch.frame(table, plan, out_arrays, ok, messages)
+    if sink is not None:
+        sink(_frame(rows, scenarios, plan))
+        return None
     return _frame(rows, scenarios, plan)
+
+
+def _frame_slice(qzs_batch, table, plan, out_arrays, ok, messages, start, stop):
+    """qzs_batch.frame of the table rows start..stop (their index start.., as in the
+    whole table)."""
+    part = table.iloc[start:stop].reset_index(drop=True)
+    msgs = {i - start: t for i, t in messages.items() if start <= i < stop}
+    df = qzs_batch.frame(part, plan, out_arrays[start:stop], ok[start:stop], msgs)
+    df.index = df.index + start
+    return df
 
 
 def _stderr_is_tty():

@@ -1011,7 +1011,7 @@ fn the_range_warning_names_the_fmi3_function_once_per_run() {
 }
 
 // ---------------------------------------------------------------------------------
-// Issue 18: the interface-aware calling sequence, Co-Simulation event mode in FMU
+// The interface-aware calling sequence, Co-Simulation event mode in FMU
 // states, every variable readable, and the Co-Simulation flags of FMI 3.0.2 section
 // 4.2. Each test failed on the main branch before the fix (see the commit message).
 // ---------------------------------------------------------------------------------

@@ -308,7 +308,7 @@ fn model_exchange_functions_are_refused_on_a_co_simulation_instance() {
     );
 }
 
-/// Defect 5 (issue 18): the Co-Simulation functions on a Model Exchange instance
+/// The Co-Simulation functions on a Model Exchange instance
 /// are refused with a message naming the interface, in initialization mode, event
 /// mode and continuous-time mode (on the main branch fmi2GetRealOutputDerivatives,
 /// fmi2SetRealInputDerivatives and fmi2GetRealStatus answered fmi2OK, and the first

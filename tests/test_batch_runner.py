@@ -205,12 +205,19 @@ def test_montecarlo_quantiles_are_the_samples_quantiles(fmu_copy, tmp_path):
     status, summary = montecarlo.run_montecarlo(cli.build_parser().parse_args(argv))
     assert status == 0 and summary["ok"] == 600
     table = qs.read_table(out)
+    # The quantiles are those of the runs that stayed in the valid range only, the
+    # share of the others beside them (the paper's design leaves the tanh fit's range
+    # on most rebounds, so the two populations differ).
+    inside = table["in_valid_range"].astype(bool)
+    assert 0 < inside.sum() < len(table)
     peak = np.maximum(table["F_base_max"].abs(), table["F_base_min"].abs())
     for name, values in (("a_body_peak", table["a_body_peak"]), ("x_max", table["x_max"]), ("F_base_peak", peak)):
         q = summary["metrics"][name]["quantiles"]
-        assert q["P95"]["value"] == pytest.approx(np.quantile(values, 0.95), rel=1e-12)
+        # The same numbers by numpy: rel 1e-12 leaves room for nothing but rounding.
+        assert q["P95"]["value"] == pytest.approx(np.quantile(values[inside], 0.95), rel=1e-12)
         assert q["P95"]["ci95"][0] <= q["P95"]["value"] <= q["P95"]["ci95"][1]
-    assert summary["invalid_share"] == pytest.approx((~table["in_valid_range"].astype(bool)).mean())
+    assert summary["valid"] == inside.sum() and summary["invalid"] == (~inside).sum()
+    assert summary["invalid_share"] == pytest.approx((~inside).mean(), rel=1e-12)
     # The stroke grows with the impact energy: the strongest sensitivity of x_max.
     assert summary["sensitivity"]["energy"]["x_max"] > 0.9
     for name in ("montecarlo.md", "montecarlo.json", "montecarlo_hist.png", "montecarlo_sensitivity.png"):

@@ -26,7 +26,7 @@ from qzs.studies import question
 
 NEW_OUTPUTS = ("in_valid_range", "t_left_valid_range", "stroke_margin", "stop_contacts", "x_offset",
                "t_last_stick", "residual_amplitude")
-# The columns every design x case row must carry (issue 19, item 4).
+# The columns every design x case row must carry (SPEC 2.2's validity and end-state outputs).
 ROW_COLUMNS = ["b0", "x_star", "case", "in_valid_range", "t_left_valid_range", "x", "stuck", "x_offset",
                "t_last_stick", "residual_amplitude", "stroke_margin", "stop_contacts", "x_max", "x_min",
                "a_body_peak", "F_base_peak", "E_dissipated", "status", "feasible", "infeasible_reason", "valid"]

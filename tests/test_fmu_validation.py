@@ -65,7 +65,7 @@ def test_validate_fmu_reports_no_problems(fmu_file):
 
 
 def test_fmpy_lists_the_platforms_it_knows(fmu_file):
-    # SPEC 2.1 and issue 20: fmpy (0.3.32) names the x86_64 Linux and Windows folders
+    # SPEC 2.1: fmpy (0.3.32) names the x86_64 Linux and Windows folders
     # and darwin for any Mac folder; it has no name for aarch64-linux (whose fmpy user
     # takes the FMI 3.0 archive: see the README).
     assert sorted(fmpy.supported_platforms(fmu_file)) == ["darwin64", "linux64", "win64"]

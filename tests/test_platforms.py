@@ -93,7 +93,7 @@ C_RUNTIME = {"libc.so.6", "libm.so.6", "libpthread.so.0", "libdl.so.2", "librt.s
 # ELF e_machine of each Linux binary.
 EM_X86_64, EM_AARCH64 = 62, 183
 
-# Tolerances of the cross-platform comparison (issue 9): lengths and energy.
+# Tolerances of the cross-platform comparison: lengths and energy.
 LENGTH_TOL = 1e-9  # m
 ENERGY_TOL = 1e-6  # J
 

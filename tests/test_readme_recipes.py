@@ -6,17 +6,10 @@ output a ```text block after `<!-- output: NAME -->`. Every Python recipe runs (
 design study is a shell command of minutes, not run here) in the checkout's top folder,
 with the FMU under test in place of `target/fmu/QzsIsolator.fmu`, and its printed lines
 (the FMU's log lines aside) must be the README's.
-
-Recipe lines that use the end stop and validity variables (issue 19) carry the comment
-`# new FMU`, and the FMU must declare every variable a recipe uses. To run the recipes
-against an FMU built before those variables, set QZS_ALLOW_OLD_FMU=1: the marked
-lines are then left out, and the printed lines must be those of the README's output that
-the remaining lines print, in order.
 """
 
 from __future__ import annotations
 
-import os
 import re
 import subprocess
 import sys
@@ -26,12 +19,6 @@ import pytest
 from qzs import fmu as H
 
 README = H.REPO_ROOT / "README.md"
-ALLOW_OLD_FMU = os.environ.get("QZS_ALLOW_OLD_FMU") == "1"
-MARK = "# new FMU"
-# The variables of issue 19 (end stops, validity, residual motion).
-NEW_VARIABLES = ("end_stops", "x_stroke_max", "x_stroke_min", "k_stop", "c_stop",
-                 "stop_contacts", "stroke_margin", "in_valid_range", "t_left_valid_range",
-                 "t_last_stick", "residual_amplitude", "x_offset")
 RECIPES = ("drop", "shock", "coupling-force", "coupling-motion", "design-study", "robustness")
 # The design study and the Monte Carlo are sweeps (their tool is tested by
 # tests/test_design_tool.py and tests/test_batch_runner.py); here only their command
@@ -51,14 +38,6 @@ def blocks(kind):
     return found
 
 
-def new_variables_in(code):
-    return {n for n in NEW_VARIABLES if re.search(rf"['\"]{n}['\"]", code)}
-
-
-def declared():
-    return {v.name for v in H.model_description().modelVariables}
-
-
 def test_the_readme_has_the_four_recipes_and_their_outputs():
     recipes, outputs = blocks("recipe"), blocks("output")
     assert tuple(recipes) == RECIPES
@@ -71,36 +50,15 @@ def test_the_readme_has_the_four_recipes_and_their_outputs():
 
 
 @pytest.mark.parametrize("name", [r for r in RECIPES if r not in NOT_RUN])
-def test_every_line_that_needs_the_new_fmu_is_marked(name):
-    """Without the marked lines a recipe uses none of the new variables, so it runs on
-    an FMU without them (with QZS_ALLOW_OLD_FMU)."""
-    code = blocks("recipe")[name][1]
-    kept = "\n".join(line for line in code.splitlines() if MARK not in line)
-    assert not new_variables_in(kept), f"{name}: unmarked lines use {new_variables_in(kept)}"
-
-
-@pytest.mark.parametrize("name", [r for r in RECIPES if r not in NOT_RUN])
 def test_recipe_runs_and_prints_what_the_readme_shows(name):
     code = blocks("recipe")[name][1]
     expected = blocks("output")[name][1].strip().splitlines()
-    missing = sorted(new_variables_in(code) - declared())
-    if missing:
-        assert ALLOW_OLD_FMU, (
-            f"recipe {name} uses {', '.join(missing)}, which the FMU {H.fmu_path()} does not "
-            "declare: build the FMU with the end stops and validity outputs (issue 19), or "
-            "set QZS_ALLOW_OLD_FMU=1 to run the recipe without its '# new FMU' lines")
-        code = "\n".join(line for line in code.splitlines() if MARK not in line)
     code = code.replace("'target/fmu/QzsIsolator.fmu'", repr(str(H.fmu_path())))
     run = subprocess.run([sys.executable, "-c", code], cwd=H.REPO_ROOT, capture_output=True,
                          text=True, timeout=120)
     assert run.returncode == 0, f"recipe {name} failed:\n{run.stdout}\n{run.stderr}"
     printed = [line for line in run.stdout.strip().splitlines() if not LOG_LINE.match(line)]
-    if missing:
-        # Only the lines the remaining code prints, in the README's order.
-        rest = iter(expected)
-        assert printed and all(line in rest for line in printed), (printed, expected)
-    else:
-        assert printed == expected
+    assert printed == expected
 
 
 @pytest.mark.parametrize("name, subcommand", [("design-study", "design"), ("robustness", "montecarlo")])
@@ -148,9 +106,7 @@ def test_the_variable_table_is_the_fmus():
     table = variable_table()
     md = {v.name: v for v in H.model_description().modelVariables}
     for name, (vr, causality, kind, unit) in table.items():
-        if name not in md:
-            assert ALLOW_OLD_FMU and name in NEW_VARIABLES, f"{name} is not in the FMU"
-            continue
+        assert name in md, f"{name} is not in the FMU"
         v = md[name]
         unit_md = v.unit or (v.declaredType.unit if v.declaredType is not None else None)
         assert (vr, causality, kind, unit) == (v.valueReference, v.causality, v.type,

@@ -1,4 +1,4 @@
-"""The payload scaling tool (qzs/scale.py, issue 19): the paper's design
+"""The payload scaling tool (qzs/scale.py): the paper's design
 scaled by dynamic similarity to 50 kg dropped from 0.5 m and to 500 kg at 1000 J.
 
 (a) the FMU on the scaled design against an independent solution of the scaled
@@ -29,11 +29,11 @@ CASES = {"50kg_drop_0.5m": dict(mass=50.0, drop_height=0.5),
 PAPER_STOP_TIME = 2.0  # s, the DefaultExperiment's; a scaled run lasts sqrt(lambda) times
 FMU_TOLERANCE = 1e-10  # the FMU's relative integrator tolerance in these runs
 
-# An FMU built before the end stops and validity outputs (issue 19) lacks them; the tests
+# An FMU built before the end stops and validity outputs lacks them; the tests
 # that need them fail on it unless QZS_ALLOW_OLD_FMU=1 (then they check what it has).
 ALLOW_OLD_FMU = os.environ.get("QZS_ALLOW_OLD_FMU") == "1"
 
-# Acceptance criterion of issue 19 ("match an independent solution to 1e-6 relative").
+# The criterion: match an independent solution to 1e-6 relative.
 # Measured against the independent solution: x_max 1.2e-11 and 2.0e-12, a_body_peak
 # 9.7e-11 and 8.5e-11 relative (50 kg, 500 kg); the end state, after the whole run, at
 # most 3.4e-10: the FMU's tolerance of 1e-10.
@@ -71,7 +71,7 @@ def require_new_outputs():
     if has_new_outputs():
         return True
     assert ALLOW_OLD_FMU, (f"the FMU {H.fmu_path()} lacks the end stop and validity "
-                           "variables (issue 19): build it with them, or set "
+                           "variables: build it with them, or set "
                            "QZS_ALLOW_OLD_FMU=1 to check only the rest")
     return False
 

@@ -68,10 +68,6 @@ More examples:
 """
 
 
-# ---------------------------------------------------------------------------
-# design: the command
-# ---------------------------------------------------------------------------
-
 ROW_COLUMNS = ["design", "b0", "x_star", "c_v", "case", "feasible", "infeasible_reason", "objective",
                "x_max", "x_min", "a_body_peak", "F_base_peak", "E_dissipated", "valid", "in_valid_range",
                "t_left_valid_range", "x", "stuck", "x_offset", "t_last_stick", "residual_amplitude",
@@ -107,7 +103,7 @@ def run_design(args):
     summary_lines = text.split("\n## Every design")[0]
     print(summary_lines)
     print(f"wrote {folder / 'sweep_design_study.csv'}, .md and .png")
-    summary = dict(rows=len(res), wall_s=wall, rows_per_s=len(res) / stats["wall_s"] if stats.get("wall_s") else None,
+    summary = dict(rows=len(res), wall_s=wall, scenarios_per_s=len(res) / stats["wall_s"] if stats.get("wall_s") else None,
                    best=None if best is None else dict(best), edges=edges, table=table, designs=designs)
     return (0 if best is not None else EXIT_NO_FEASIBLE), summary
 
@@ -119,7 +115,7 @@ def report_text(q, res, designs, best, edges, wall, stats, fmu):
     lines = ["# Design study (qzs design)\n",
              question_text(q) + "\n",
              f"{len(res)} runs ({len(designs)} designs x {len(q.cases)} case{'s' if len(q.cases) > 1 else ''}) in {wall:.1f} s with the "
-             f"cluster's start ({len(res) / stats['wall_s']:,.0f} runs/s on {stats['threads']} worker threads). "
+             f"cluster's start ({len(res) / stats['wall_s']:,.0f} scenarios/s on {stats['threads']} worker threads). "
              f"FMU: `{fmu}`. Validity: {res['valid_source'].iloc[0]}.\n"]
     note = missing_note(q.plan)
     if note:

@@ -8,13 +8,15 @@ import math
 import time
 import zlib
 from dataclasses import dataclass
+from types import SimpleNamespace
 from pathlib import Path
 
 import numpy as np
 
 from .. import sweep as qs
 from ..plots import plot_montecarlo
-from .question import UsageError, _number, out_dir, sweep_kwargs
+from .question import (PAPER_ENERGY, PAPER_MASS, UsageError, _number, impact_cases, length_scale, out_dir,
+                       add_payload_options, parse_set, record_columns, scaled_design, sweep_kwargs)
 
 EXAMPLE = 'qzs montecarlo --samples 100000 --param b0=normal:3366.69:67 --param x_star=normal:0.35:0.001 --param m=normal:142.85:3 --param energy=uniform:1800:2200'
 
@@ -42,10 +44,6 @@ samples do not change when others are added) and run on Dask like `run`.
 impact energy uniform between 1800 and 2200 J.)
 """
 
-
-# ---------------------------------------------------------------------------
-# montecarlo: the design's robustness to manufacturing tolerances
-# ---------------------------------------------------------------------------
 
 # Pseudo-parameters a distribution may be given for; they set v_start.
 DERIVED = {"energy": "J: v_start = sqrt(2 energy / m)", "drop_height": "m: v_start = sqrt(2 g drop_height)"}
@@ -107,7 +105,7 @@ def mc_table(dists, fixed, n, seed, plan):
     and the pseudo-parameters' samples (kept for the sensitivities) separately."""
     import pandas as pd
 
-    cols = {name: np.full(n, float(value)) for name, value in fixed.items()}
+    cols = {name: np.full(n, value) for name, value in fixed.items()}
     derived = {}
     for d in dists:
         (derived if d.name in DERIVED else cols)[d.name] = d.sample(n, seed)
@@ -135,13 +133,25 @@ def order_statistic_interval(sorted_values, p, z=1.96):
     return float(sorted_values[lo]), float(sorted_values[hi])
 
 
-def mc_summary(res):
-    """Quantiles (with their 95 % intervals), mean and max of each metric over the
-    runs that succeeded; the share that left the valid range; the failures."""
+def valid_runs(res):
+    """The runs that succeeded and stayed in the valid range (res["valid"], from
+    record_columns), as a numpy mask."""
     ok = (res["status"] == "ok").to_numpy()
-    out = dict(samples=len(res), ok=int(ok.sum()), failed=int((~ok).sum()), metrics={})
+    return ok & res["valid"].fillna(False).to_numpy(dtype=bool)
+
+
+def mc_summary(res):
+    """Quantiles (with their 95 % intervals), mean and max of each metric over the valid
+    runs (succeeded, in the valid range: `valid_runs`); beside them the share of the
+    runs that succeeded but left the valid range, and the failures."""
+    ok = (res["status"] == "ok").to_numpy()
+    valid = valid_runs(res)
+    invalid = int(ok.sum() - valid.sum())
+    out = dict(samples=len(res), ok=int(ok.sum()), failed=int((~ok).sum()), valid=int(valid.sum()),
+               invalid=invalid, invalid_share=invalid / max(1, int(ok.sum())),
+               valid_source=str(res["valid_source"].iloc[0]) if len(res) else None, metrics={})
     for name, unit, label in MC_METRICS:
-        v = np.sort(res.loc[ok, name].to_numpy(dtype=float))
+        v = np.sort(res.loc[valid, name].to_numpy(dtype=float))
         q = {}
         for p in MC_QUANTILES:
             lo, hi = order_statistic_interval(v, p) if len(v) else (math.nan, math.nan)
@@ -149,11 +159,6 @@ def mc_summary(res):
         out["metrics"][name] = dict(unit=unit, label=label, quantiles=q,
                                     mean=float(v.mean()) if len(v) else math.nan,
                                     max=float(v[-1]) if len(v) else math.nan)
-    if "in_valid_range" in res.columns:
-        valid = res.loc[ok, "in_valid_range"].astype("boolean")
-        out["invalid_share"] = float((valid == False).sum() / max(1, ok.sum()))  # noqa: E712
-    else:
-        out["invalid_share"] = None
     return out
 
 
@@ -169,34 +174,87 @@ def spearman(x, y):
 
 
 def sensitivities(samples, res):
-    """{parameter: {metric: Spearman's rho}} over the runs that succeeded."""
-    ok = (res["status"] == "ok").to_numpy()
+    """{parameter: {metric: Spearman's rho}} over the valid runs (`valid_runs`)."""
+    ok = valid_runs(res)
     return {p: {name: spearman(samples[p].to_numpy()[ok], res.loc[ok, name].to_numpy(dtype=float))
                 for name, _, _ in MC_METRICS} for p in samples.columns}
-
 
 
 def montecarlo_text(summary, rho, dists, fixed, n, seed, wall, stats, tol):
     lines = ["# Monte Carlo robustness study (qzs montecarlo)\n",
              f"{n:,} samples (seed {seed}) of: " + "; ".join(d.describe() for d in dists) + "."
              + (f" Held: {', '.join(f'{k} = {v:g}' for k, v in fixed.items())}." if fixed else "")
+             + (f" {summary['design']}" if summary.get("design") else "")
              + f" Tolerance {tol}. {summary['ok']:,} runs ok, {summary['failed']:,} failed; {wall:.1f} s "
-             f"({n / stats['wall_s']:,.0f} runs/s on {stats['threads']} worker threads).\n"]
+             f"({n / stats['wall_s']:,.0f} scenarios/s on {stats['threads']} worker threads).\n",
+             f"Quantiles of the {summary['valid']:,} valid runs (in the valid range of the spring "
+             f"characteristic: {summary['valid_source']}); left the valid range and not counted: "
+             f"{summary['invalid']:,} runs, {100 * summary['invalid_share']:.3g} % of the runs that succeeded.\n"]
     rows = []
     for name, m in summary["metrics"].items():
         rows.append([m["label"], m["unit"]] + [f"{q['value']:.5g} ({q['ci95'][0]:.5g} .. {q['ci95'][1]:.5g})"
                                                for q in m["quantiles"].values()] + [f"{m['max']:.5g}"])
+    invalid = f"{100 * summary['invalid_share']:.3g} %"
     lines.append("| output | unit | " + " | ".join(f"P{100 * p:g} (95 % interval)" for p in MC_QUANTILES)
-                 + " | max |\n|" + "---|" * (3 + len(MC_QUANTILES)) + "\n"
-                 + "\n".join("| " + " | ".join(r) + " |" for r in rows) + "\n")
-    if summary["invalid_share"] is not None:
-        lines.append(f"Left the valid range of the spring characteristic (in_valid_range false): "
-                     f"{100 * summary['invalid_share']:.3g} % of the runs that succeeded.\n")
-    lines.append("Sensitivity (Spearman's rank correlation of each parameter with each output):\n")
+                 + " | max | invalid runs |\n|" + "---|" * (4 + len(MC_QUANTILES)) + "\n"
+                 + "\n".join("| " + " | ".join(r + [invalid]) + " |" for r in rows) + "\n")
+    lines.append("Sensitivity (Spearman's rank correlation of each parameter with each output, over the valid "
+                 "runs):\n")
     lines.append("| parameter | " + " | ".join(n for n, _, _ in MC_METRICS) + " |\n|" + "---|" * (1 + len(MC_METRICS))
                  + "\n" + "\n".join(f"| {p} | " + " | ".join(f"{r[n]:+.3f}" for n, _, _ in MC_METRICS) + " |"
                                     for p, r in rho.items()) + "\n")
     return "\n".join(lines)
+
+
+def payload_settings(args, plan, dists):
+    """The FMU settings the payload and impact options give (the paper's design scaled
+    to --mass and to the impact, as `design` scales it, and the impact's own settings),
+    the stop time, and a sentence saying so; ({}, --stop-time, None) without any of
+    these options: then the FMU's start values are the design and the impact."""
+    impact_given = bool(args.energy or args.drop_height or args.shock)
+    if args.mass is None and not impact_given:
+        return {}, args.stop_time, None
+    mass = args.mass if args.mass is not None else PAPER_MASS
+    if not mass > 0:
+        raise UsageError(f"--mass must be > 0 kg, not {mass}")
+    varied = [d for d in dists if d.name in DERIVED]
+    if impact_given:
+        if varied:
+            raise UsageError(f"--param {varied[0].name} varies the impact that --energy / --drop-height / --shock "
+                             "holds: give one of them")
+        cases, energy = impact_cases(SimpleNamespace(mass=mass, g=args.g, energy=args.energy,
+                                                     drop_height=args.drop_height, shock=args.shock))
+        if len(cases) != 1:
+            raise UsageError(f"montecarlo holds ONE impact case, not {len(cases)}: give one value (vary the "
+                             "impact with --param energy=... or drop_height=...)")
+        case, settings = cases[0]
+        what = case["case"]
+    elif varied:
+        # The design is scaled to the distribution's centre.
+        d = varied[0]
+        centre = d.a if d.kind == "normal" else 0.5 * (d.a + d.b)
+        energy = centre if d.name == "energy" else mass * args.g * centre
+        settings, what = {}, f"{d.name} varied, the design scaled to its centre, {energy:.6g} J"
+    else:
+        energy = PAPER_ENERGY
+        settings = dict(v_start=math.sqrt(2.0 * energy / mass), x_start=0.0, start_in_equilibrium=False)
+        what = f"impact {energy:g} J (the paper's)"
+    base = scaled_design(mass, energy)
+    lam = length_scale(mass, energy)
+    fixed = {k: v for k, v in base.items() if k != "v_start" and k in plan.settable}
+    fixed["g"] = args.g
+    fixed.update(settings)
+    duration = settings.get("pulse_duration", 0.0)
+    stop_time = args.stop_time if args.stop_time is not None else \
+        duration + plan.default_stop_time * math.sqrt(lam)
+    text = (f"Payload {mass:g} kg, g = {args.g:g} m/s2, {what}: the paper's design scaled to {mass:g} kg and "
+            f"{energy:.6g} J (lambda = {lam:.4g}), runs of {stop_time:.4g} s.")
+    return fixed, stop_time, text
+
+
+# What the payload and impact options set in montecarlo (--set may not).
+PAYLOAD_OWN = dict(m="--mass", g="--g", v_start="the impact option", x_start="the impact option",
+                   start_in_equilibrium="the impact option", a_base="--shock")
 
 
 def run_montecarlo(args):
@@ -210,24 +268,21 @@ def run_montecarlo(args):
     dists = [parse_distribution(t, plan) for t in args.param]
     if len({d.name for d in dists}) < len(dists):
         raise UsageError("--param: a parameter is given twice")
-    fixed = {}
-    for item in args.set or []:
-        if "=" not in item:
-            raise UsageError(f"--set {item!r}: NAME=VALUE")
-        name, text = (s.strip() for s in item.split("=", 1))
-        if name not in plan.settable:
-            raise UsageError(f"--set {name}: not a parameter of the FMU")
-        fixed[name] = _number(text, f"--set {name}")
-    if {d.name for d in dists} & set(fixed):
+    design, stop_time, design_text = payload_settings(args, plan, dists)
+    held = parse_set(args.set, plan, own=PAYLOAD_OWN if design_text else {})
+    if {d.name for d in dists} & set(held):
         raise UsageError("a parameter both varied (--param) and held (--set)")
+    if design_text and any(d.name in DERIVED for d in dists) and "v_start" in held:
+        raise UsageError("give one of energy, drop_height or --set v_start, not several")
+    # A distribution replaces the scaled design's value of its parameter.
+    fixed = {k: v for k, v in design.items() if k not in {d.name for d in dists}}
+    fixed.update(held)
     table, derived = mc_table(dists, fixed, args.samples, args.seed, plan)
-    outputs = [o for o in MC_OUTPUTS if plan.has(o)]
     stats = {}
     started = time.perf_counter()
-    res = qs.run_sweep(table, fmu, outputs=outputs, stats=stats, **sweep_kwargs(args))
+    res = qs.run_sweep(table, fmu, stats=stats, **dict(sweep_kwargs(args), stop_time=stop_time))
     wall = time.perf_counter() - started
-    if "F_base_max" in res.columns:
-        res["F_base_peak"] = np.maximum(res["F_base_max"].abs(), res["F_base_min"].abs())
+    res = record_columns(qs.with_missing_columns(res, plan), plan)
     samples = table[[d.name for d in dists if d.name not in DERIVED]]
     for name in derived.columns:
         samples = samples.assign(**{name: derived[name].to_numpy()})
@@ -236,9 +291,10 @@ def run_montecarlo(args):
     rho = sensitivities(samples, res)
     tol = args.tolerance if args.tolerance is not None else plan.default_tolerance
     summary.update(wall_s=wall, sweep_wall_s=stats["wall_s"], threads=stats["threads"], seed=args.seed,
-                   distributions=[d.describe() for d in dists], sensitivity=rho, tolerance=tol)
+                   distributions=[d.describe() for d in dists], sensitivity=rho, tolerance=tol,
+                   design=design_text, scenarios_per_s=args.samples / stats["wall_s"])
     folder = out_dir(args)
-    text = montecarlo_text(summary, rho, dists, fixed, args.samples, args.seed, wall, stats, tol)
+    text = montecarlo_text(summary, rho, dists, held, args.samples, args.seed, wall, stats, tol)
     (folder / "montecarlo.md").write_text(text)
     (folder / "montecarlo.json").write_text(json.dumps(summary, indent=1) + "\n")
     if not args.no_plots:
@@ -255,8 +311,8 @@ def cmd_montecarlo(args):
     return run_montecarlo(args)[0]
 
 
-
 def add_options(p):
+    add_payload_options(p, montecarlo=True)
     p.add_argument("--param", action="append", default=None, metavar="NAME=DIST:A:B",
                    help="a parameter's distribution: NAME=normal:MEAN:SD or NAME=uniform:LOW:HIGH, NAME an FMU "
                         "Real parameter or energy (J; v_start = sqrt(2 energy / m)) or drop_height (m; "

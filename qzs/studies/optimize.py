@@ -11,7 +11,7 @@ import numpy as np
 
 from .. import sweep as qs
 from .question import (EXIT_NO_FEASIBLE, OBJECTIVES, Question, UsageError, best_design, evaluate_rows, out_dir,
-                       per_design, question_text, validity)
+                       per_design, question_text, record_columns, validity)
 
 EXAMPLE = 'qzs optimize --mass 50 --drop-height 0.3 0.6 --stroke-limit 0.3'
 
@@ -31,10 +31,6 @@ is checked with the rules of `design` and compared with the optimum of `design`'
 
 """
 
-
-# ---------------------------------------------------------------------------
-# optimize: differential evolution within the design's bounds
-# ---------------------------------------------------------------------------
 
 def violations(res, q):
     """Per row, how far it is from feasible (0: feasible): the stroke overshoot over
@@ -78,11 +74,7 @@ class DesignEvaluator:
         res = qs.run_local(self.table(designs), runner=self.runner, tolerance=self.q.args.tolerance)
         self.runs += len(res)
         n_cases = len(self.q.cases)
-        if self.q.objective_column == "F_base_peak":
-            res["F_base_peak"] = np.maximum(res["F_base_max"].abs(), res["F_base_min"].abs())
-        elif self.q.objective_column == "residual":
-            moving = ~res["stuck"].fillna(False).astype(bool)
-            res["residual"] = res["x_offset"].abs() + res["residual_amplitude"].where(moving, 0.0)
+        res = record_columns(qs.with_missing_columns(res, self.q.plan), self.q.plan)
         obj = pd_numeric(res[self.q.objective_column]).reshape(-1, n_cases)
         viol = violations(res, self.q).reshape(-1, n_cases)
         return np.nanmax(np.where(np.isnan(obj), -np.inf, obj), axis=1), viol.sum(axis=1), res
@@ -92,6 +84,25 @@ def pd_numeric(col):
     import pandas as pd
 
     return pd.to_numeric(col, errors="coerce").to_numpy(dtype=float, na_value=np.nan)
+
+
+# An optimum within this share of a bound's width (MAX - MIN) from the bound is "on the
+# bound": differential evolution approaches a bound that binds only to within its own
+# convergence (a run of the README's question ended 1.3e-6 of the width from it).
+ON_BOUND_SHARE = 1e-3
+
+
+def bounds_reached(names, x, bounds, share=ON_BOUND_SHARE):
+    """["b0 = 600 is at the lower bound", ...]: the parameters whose value lies within
+    `share` of its bound's width from the lower or the upper bound."""
+    out = []
+    for n, v, (lo, hi) in zip(names, x, bounds):
+        width = hi - lo
+        if abs(v - lo) <= share * width:
+            out.append(f"{n} = {v:.5g} is at the lower bound ({lo:.5g}, within {share:g} of the range)")
+        elif abs(hi - v) <= share * width:
+            out.append(f"{n} = {v:.5g} is at the upper bound ({hi:.5g}, within {share:g} of the range)")
+    return out
 
 
 def run_optimize(args):
@@ -136,9 +147,7 @@ def run_optimize(args):
     rows = evaluate_rows(rows, q)
     de_feasible = bool(rows["feasible"].all())
     de_reasons = "; ".join(sorted({r for t in rows["infeasible_reason"] for r in t.split("; ") if r}))
-    on_bound = [f"{n} = {x:.5g} is at the {'lower' if abs(x - lo) <= 1e-6 * (hi - lo) else 'upper'} bound"
-                for n, x, (lo, hi) in zip(names, de.x, bounds)
-                if min(abs(x - lo), abs(x - hi)) <= 1e-6 * (hi - lo)]
+    on_bound = bounds_reached(names, de.x, bounds)
 
     # The grid of `design` for the same question, through the same runner.
     started = time.perf_counter()
@@ -163,13 +172,13 @@ def run_optimize(args):
              f"at most {args.maxiter} generations, penalty {args.penalty:g} x {scale:.4g} {unit} per unit of "
              f"constraint violation) over " + ", ".join(f"{n} in [{lo:.4g}, {hi:.4g}]" for n, (lo, hi) in
                                                       zip(names, bounds)) + ".\n",
-             "| | " + " | ".join(names) + f" | worst-case {args.objective}, {unit} | feasible | runs | wall, s |",
-             "|---|" + "---|" * (len(names) + 4)]
+             "| | " + " | ".join(names) + f" | worst-case {args.objective}, {unit} | feasible | scenarios | wall, s | scenarios/s |",
+             "|---|" + "---|" * (len(names) + 5)]
     lines.append("| differential evolution | " + " | ".join(f"{de_point[n]:.5g}" for n in names)
-                 + f" | {obj[0]:.5g} | {'yes' if de_feasible else 'no: ' + de_reasons} | {de_runs} | {de_wall:.2f} |")
+                 + f" | {obj[0]:.5g} | {'yes' if de_feasible else 'no: ' + de_reasons} | {de_runs} | {de_wall:.2f} | {de_runs / de_wall:,.0f} |")
     if best is not None:
         lines.append(f"| grid of `design` ({len(designs)} designs) | " + " | ".join(f"{best[n]:.5g}" for n in names)
-                     + f" | {best['objective']:.5g} | yes | {len(res)} | {grid_wall:.2f} |")
+                     + f" | {best['objective']:.5g} | yes | {len(res)} | {grid_wall:.2f} | {len(res) / grid_wall:,.0f} |")
         diff = 100.0 * (obj[0] - best["objective"]) / best["objective"]
         lines.append(f"\nDifferential evolution's optimum is {abs(diff):.2f} % "
                      + ("lower" if diff < 0 else "higher") + " than the grid's" + ("" if de_feasible else
@@ -184,14 +193,14 @@ def run_optimize(args):
     folder = out_dir(args)
     (folder / "optimize.md").write_text(text)
     (folder / "optimize.json").write_text(json.dumps(summary, indent=1) + "\n")
+    qs.write_table(rows, folder / "optimize_rows.csv")
     print(text.rstrip())
-    print(f"wrote {folder / 'optimize.md'}, .json")
+    print(f"wrote {folder / 'optimize.md'}, .json and optimize_rows.csv (the optimum at every case)")
     return (0 if de_feasible else EXIT_NO_FEASIBLE), summary
 
 
 def cmd_optimize(args):
     return run_optimize(args)[0]
-
 
 
 def add_options(p):

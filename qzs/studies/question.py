@@ -25,10 +25,6 @@ G_PAPER = 9.82  # m/s2, the paper's g and the FMU's default; standard gravity is
 EXIT_NO_FEASIBLE = 3
 
 
-# ---------------------------------------------------------------------------
-# The paper's design scaled to a payload
-# ---------------------------------------------------------------------------
-
 # The paper's design (the FMU defaults, SPEC 2.2), with how each parameter scales:
 # value, exponent of mu (force scale m'/m), exponent of lambda (length scale).
 # The start values the scaling changes (every other parameter keeps the FMU default).
@@ -53,10 +49,6 @@ def length_scale(mass, energy):
     """lambda of scaled_design(mass, energy)."""
     return scale_design.scales(mass, energy=energy)[1]
 
-
-# ---------------------------------------------------------------------------
-# Shared by run and design
-# ---------------------------------------------------------------------------
 
 def out_dir(args):
     """--out DIR (default: target/report/ of the checkout), created."""
@@ -111,10 +103,6 @@ def validity(res, plan):
         source = "fallback x_min >= -x0 (the FMU has no in_valid_range)"
     return valid.where(ok, pd.NA), source
 
-
-# ---------------------------------------------------------------------------
-# design: the question
-# ---------------------------------------------------------------------------
 
 OBJECTIVES = {
     # name: (column of the row table, unit, label, FMU outputs it needs)
@@ -310,17 +298,17 @@ class Question:
         return scen, meta[["design", "case", "energy_J", "drop_height_m", "shock_peak_g", "shock_duration_ms"]]
 
 
-# ---------------------------------------------------------------------------
-# design: evaluation
-# ---------------------------------------------------------------------------
+# The columns every command adds to the FMU's outputs (record_columns).
+DERIVED_COLUMNS = ("F_base_peak", "residual", "valid", "valid_source")
 
-def evaluate_rows(res, q):
-    """Adds F_base_peak, residual, valid, valid_source, feasible, infeasible_reason and
-    objective to the row table."""
+
+def record_columns(res, plan):
+    """Adds the derived record columns of every command (run, design, montecarlo,
+    optimize) to a result table: F_base_peak (N, max of |F_base_max| and |F_base_min|),
+    residual (m: |x_offset| when stuck at the end, else |x_offset| + residual_amplitude),
+    valid and valid_source (see `validity`). Empty (NA) where the FMU lacks an input."""
     import pandas as pd
 
-    plan = q.plan
-    ok = res["status"] == "ok"
     if "F_base_max" not in plan.missing and "F_base_min" not in plan.missing:
         res["F_base_peak"] = np.maximum(res["F_base_max"].abs(), res["F_base_min"].abs())
     else:
@@ -333,6 +321,18 @@ def evaluate_rows(res, q):
     valid, source = validity(res, plan)
     res["valid"] = valid
     res["valid_source"] = source
+    return res
+
+
+def evaluate_rows(res, q):
+    """Adds the record columns (record_columns), feasible, infeasible_reason and
+    objective to the row table."""
+    import pandas as pd
+
+    plan = q.plan
+    ok = res["status"] == "ok"
+    res = record_columns(res, plan)
+    valid = res["valid"]
     reasons = [[] for _ in range(len(res))]
 
     def flag(mask, text):
@@ -437,7 +437,6 @@ def question_text(q):
             + (f" --set: {', '.join(f'{k}={v}' for k, v in parse_set(a.set, q.plan).items())}." if a.set else ""))
 
 
-
 SET_HELP = ("hold another FMU parameter at VALUE in every run, over the scaled design, e.g. "
             "--set friction_model=1 --set k_stop=5e6; repeatable; not for what the options above "
             "set (b0, x_star, c_v, m, g, v_start, x_start, start_in_equilibrium, a_base, end_stops, "
@@ -446,8 +445,22 @@ SET_HELP = ("hold another FMU parameter at VALUE in every run, over the scaled d
 
 def add_question_options(p):
     """The options of the design question, shared by design and optimize."""
-    p.add_argument("--mass", type=float, default=PAPER_MASS, metavar="KG",
-                   help=f"payload mass m, kg (default: {PAPER_MASS}, the paper's)")
+    add_payload_options(p)
+    add_design_options(p)
+
+
+def add_payload_options(p, montecarlo=False):
+    """The payload and its impact: every study's (design, optimize, montecarlo).
+    montecarlo: one impact case, and without any of these options the FMU's own design
+    and impact (its start values)."""
+    if montecarlo:
+        p.add_argument("--mass", type=float, default=None, metavar="KG",
+                       help="payload mass m, kg: the isolator is then the paper's design scaled to it and to the "
+                            "impact, as in design (default: none, the FMU's start values: the paper's design, "
+                            f"{PAPER_MASS} kg, unless an impact option is given, which scales to {PAPER_MASS} kg)")
+    else:
+        p.add_argument("--mass", type=float, default=PAPER_MASS, metavar="KG",
+                       help=f"payload mass m, kg (default: {PAPER_MASS}, the paper's)")
     p.add_argument("--g", type=float, default=G_PAPER, metavar="M_S2",
                    help=f"gravity, m/s2, passed to the FMU and used for the drop velocity sqrt(2 g H) and the "
                         f"shock amplitude in g (default: {G_PAPER}, the paper's and the FMU's; standard "
@@ -465,6 +478,15 @@ def add_question_options(p):
                              "signed peak in g (SPEC sign, a_base + down: NEGATIVE pushes the base up into the "
                              "body, compressing the isolator), T_MS the duration in ms; the body starts at rest "
                              "in its static equilibrium. Repeat for several cases (default: not used)")
+    if montecarlo:
+        for action in impact._group_actions:
+            action.help = action.help.split(" (default")[0] + (
+                "; montecarlo takes ONE impact case, held in every sample while the --param distributions "
+                "vary (default: none, the FMU's v_start, or --param energy / drop_height)")
+
+
+def add_design_options(p):
+    """The design question's own options: limits, objective, the grid."""
     p.add_argument("--stroke-limit", type=float, default=None, metavar="M",
                    help="compression limit, m: feasible only if x_max <= M at every case; also sets the FMU's "
                         "x_stroke_max (and the lower end stop with --end-stops) (default: the scaled design's "

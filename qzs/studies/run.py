@@ -2,15 +2,13 @@
 
 from __future__ import annotations
 
+import time
 from pathlib import Path
 
 from .. import sweep as qs
 from ..plots import plot_run
-from .question import missing_note, out_dir, parse_set_any, sweep_kwargs, validity
+from .question import missing_note, out_dir, parse_set_any, record_columns, sweep_kwargs
 
-# ---------------------------------------------------------------------------
-# run
-# ---------------------------------------------------------------------------
 
 EXAMPLE = 'qzs run scenarios.csv --out target/report --plot'
 
@@ -37,7 +35,38 @@ contact an orange triangle, failed rows are left out (their number in the title)
 """
 
 
+class RunRecords:
+    """The sink of `qzs run`'s sweep: each piece of the result table gets its record
+    columns and goes to the file at once (qs.TableWriter), while the workers run the
+    rest; the counts the command prints are kept, and the pieces only for --plot."""
+
+    def __init__(self, path, plan, keep):
+        self.writer = qs.TableWriter(path)
+        self.plan, self.keep = plan, keep
+        self.pieces = []
+        self.rows = self.failed = self.invalid = self.judged = self.contacts = 0
+        self.source = ""
+
+    def __call__(self, piece):
+        piece = record_columns(qs.with_missing_columns(piece, self.plan), self.plan)
+        self.writer.write(piece)
+        self.rows += len(piece)
+        self.failed += int((piece["status"] != "ok").sum())
+        valid = piece["valid"]
+        self.invalid += int((valid == False).sum())  # noqa: E712 - NA (failed rows) counts as neither
+        self.judged += int(valid.notna().sum())
+        if len(piece):
+            self.source = str(piece["valid_source"].iloc[0])
+        if "stop_contacts" not in self.plan.missing:
+            self.contacts += int((piece["stop_contacts"] > 0).sum())
+        if self.keep:
+            self.pieces.append(piece)
+
+
 def cmd_run(args):
+    import pandas as pd
+
+    started = time.perf_counter()
     scenarios = qs.read_table(args.scenarios)
     fmu = Path(args.fmu or qs.default_fmu())
     plan = qs.plan_for(fmu)
@@ -46,22 +75,24 @@ def cmd_run(args):
     folder = out_dir(args)
     path = folder / f"run.{args.format}"
     stats = {}
-    res = qs.run_sweep(scenarios, fmu, stats=stats, **sweep_kwargs(args))
-    res = qs.with_missing_columns(res, plan)
-    qs.write_table(res, path)
-    errors = int((res["status"] != "ok").sum())
-    print(f"{len(res)} scenarios, {errors} failed, {stats['wall_s']:.2f} s "
-          f"({len(res) / stats['wall_s']:,.0f} scenarios/s on {stats['threads']} worker threads) -> {path}")
-    valid, source = validity(res, plan)
-    n_out = int((valid == False).sum())  # noqa: E712 - NA (failed rows) counts as neither
-    print(f"{n_out} of {int(valid.notna().sum())} runs left the valid range of the spring characteristic "
-          f"({source})")
+    records = RunRecords(path, plan, keep=args.plot is not None)
+    try:
+        qs.run_sweep(scenarios, fmu, stats=stats, sink=records, **sweep_kwargs(args))
+    finally:
+        records.writer.close()
+    wall = time.perf_counter() - started
+    print(f"{records.rows} scenarios, {records.failed} failed: {wall:.2f} s from reading the table to the last "
+          f"row written ({records.rows / wall:,.0f} scenarios/s), the sweep {stats['wall_s']:.2f} s "
+          f"({records.rows / stats['wall_s']:,.0f} scenarios/s on {stats['threads']} worker threads) -> {path}")
+    print(f"{records.invalid} of {records.judged} runs left the valid range of the spring characteristic "
+          f"({records.source})")
     if "stop_contacts" not in plan.missing:
-        print(f"{int((res['stop_contacts'] > 0).sum())} runs touched an end stop")
+        print(f"{records.contacts} runs touched an end stop")
     note = missing_note(plan)
     if note:
         print(note)
     if args.plot is not None:
+        res = pd.concat(records.pieces) if records.pieces else None
         png = path.with_suffix(".png")
         plot_run(res, plan, args.plot, png, scenarios.columns)
         print(f"plot -> {png}")

@@ -261,7 +261,7 @@ mod tests {
     }
 
     /// FMI 3.0 Co-Simulation with eventModeUsed is in event mode right after
-    /// initialization: such a state reads back (issue 18, defect 3); the states
+    /// initialization: such a state reads back; the states
     /// inside a step or the intermediate-update callback, and Model Exchange's
     /// continuous-time mode, never belong to a Co-Simulation state.
     #[test]
