@@ -14,10 +14,22 @@ One module per question:
 The functions a script calls most are here at the top level.
 """
 
-from .batch import BatchRunner
-from .fmu import fmu_path, half_sine_input, impact_velocity, model_description, paper_quantities, simulate
-from .scale import scaled_design, scales
-from .sweep import read_table, run_local, run_sweep, write_table
+import importlib
 
-__all__ = ["BatchRunner", "fmu_path", "half_sine_input", "impact_velocity", "model_description", "paper_quantities",
-           "read_table", "run_local", "run_sweep", "scaled_design", "scales", "simulate", "write_table"]
+# name -> the module that defines it; imported on first use, so that `import qzs` (and
+# the `qzs` command's start) does not load fmpy, matplotlib, scipy or Dask until needed.
+_WHERE = dict(BatchRunner="batch", fmu_path="fmu", half_sine_input="fmu", impact_velocity="fmu",
+              model_description="fmu", paper_quantities="fmu", simulate="fmu", scaled_design="scale",
+              scales="scale", read_table="sweep", run_local="sweep", run_sweep="sweep", write_table="sweep")
+
+__all__ = sorted(_WHERE)
+
+
+def __getattr__(name):
+    if name in _WHERE:
+        return getattr(importlib.import_module(f".{_WHERE[name]}", __name__), name)
+    raise AttributeError(f"module 'qzs' has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(list(globals()) + __all__)

@@ -35,7 +35,7 @@ class Formatter(argparse.RawDescriptionHelpFormatter):
     pass
 
 
-def add_common_options(p, set_help=None):
+def add_common_options(p: argparse.ArgumentParser, set_help: str | None = None) -> None:
     """--fmu, --set and --out: every command's."""
     p.add_argument("--fmu", default=None, metavar="PATH",
                    help="the FMU (default: $QZS_FMU if set, else target/fmu/QzsIsolator.fmu)")
@@ -46,7 +46,7 @@ def add_common_options(p, set_help=None):
                    help="the folder the results go to (default: target/report/ of the checkout)")
 
 
-def add_sweep_options(p):
+def add_sweep_options(p: argparse.ArgumentParser) -> None:
     """How the runs are spread: Dask, the backend, the integrator tolerance, progress."""
     g = p.add_argument_group("running the sweep")
     g.add_argument("--scheduler", default=None, metavar="ADDR",
@@ -111,7 +111,7 @@ def _scale(args):
     return 0
 
 
-def build_parser():
+def build_parser() -> argparse.ArgumentParser:
     from . import scale
     from .studies import design, montecarlo, optimize, question, run
 
@@ -183,7 +183,7 @@ def build_parser():
     return ap
 
 
-def main(argv=None):
+def main(argv: list[str] | None = None) -> int:
     from .studies.question import UsageError
 
     ap = build_parser()

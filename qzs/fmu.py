@@ -22,11 +22,6 @@ from pathlib import Path
 
 import numpy as np
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-
 REPO_ROOT = Path(__file__).resolve().parent.parent
 DEFAULT_FMU = REPO_ROOT / "target" / "fmu" / "QzsIsolator.fmu"
 REPORT_DIR = REPO_ROOT / "target" / "report"
@@ -514,7 +509,18 @@ def write_report(name, title, sections, csv_headers, csv_rows, figures=(), runs=
     return out / f"{name}.md"
 
 
+def _pyplot():
+    """matplotlib.pyplot with the Agg backend (files only), imported on first use."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
 def new_figure(title, xlabel, ylabel, figsize=(8, 5)):
+    plt = _pyplot()
     fig, ax = plt.subplots(figsize=figsize)
     ax.set_title(title)
     ax.set_xlabel(xlabel)
@@ -527,7 +533,7 @@ def save_figure(fig, name):
     path = report_dir() / name
     fig.tight_layout()
     fig.savefig(path, dpi=120)
-    plt.close(fig)
+    _pyplot().close(fig)
     return path
 
 

@@ -56,8 +56,12 @@ import weakref
 import zipfile
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 REPO_ROOT = Path(__file__).resolve().parent.parent
 DEFAULT_FMU = REPO_ROOT / "target" / "fmu" / "QzsIsolator.fmu"
@@ -97,7 +101,7 @@ def default_fmu() -> Path:
 # Tables
 # ---------------------------------------------------------------------------
 
-def read_table(path):
+def read_table(path: str | Path) -> pd.DataFrame:
     """A scenario (or result) table from CSV or Parquet, by the file's suffix."""
     import pandas as pd
 
@@ -117,7 +121,7 @@ def read_table(path):
     return df
 
 
-def write_table(df, path):
+def write_table(df: pd.DataFrame, path: str | Path) -> Path:
     """Writes a table as CSV or Parquet, by the file's suffix (directories made), with
     TableWriter: CSV floats in their shortest exact form, so a round trip is exact."""
     with TableWriter(path) as w:
@@ -134,7 +138,7 @@ class TableWriter:
     is a string column). A table pyarrow cannot convert (a column of mixed Python
     objects) is written by pandas instead, in one piece."""
 
-    def __init__(self, path):
+    def __init__(self, path: str | Path):
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self.parquet = self.path.suffix.lower() in (".parquet", ".pq")
@@ -142,7 +146,7 @@ class TableWriter:
         self._writer = None
         self._schema = None
 
-    def write(self, df):
+    def write(self, df: pd.DataFrame) -> None:
         import pyarrow as pa
 
         try:

@@ -9,9 +9,13 @@ import time
 import zlib
 from dataclasses import dataclass
 from types import SimpleNamespace
+from typing import TYPE_CHECKING
 from pathlib import Path
 
 import numpy as np
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 from .. import sweep as qs
 from ..plots import plot_montecarlo
@@ -133,7 +137,7 @@ def order_statistic_interval(sorted_values, p, z=1.96):
     return float(sorted_values[lo]), float(sorted_values[hi])
 
 
-def valid_runs(res):
+def valid_runs(res: pd.DataFrame) -> np.ndarray:
     """The runs that succeeded and stayed in the valid range (res["valid"], from
     record_columns), as a numpy mask."""
     ok = (res["status"] == "ok").to_numpy()

@@ -92,7 +92,7 @@ def pd_numeric(col):
 ON_BOUND_SHARE = 1e-3
 
 
-def bounds_reached(names, x, bounds, share=ON_BOUND_SHARE):
+def bounds_reached(names: list[str], x, bounds: list[tuple[float, float]], share: float = ON_BOUND_SHARE) -> list[str]:
     """["b0 = 600 is at the lower bound", ...]: the parameters whose value lies within
     `share` of its bound's width from the lower or the upper bound."""
     out = []

@@ -13,8 +13,14 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:
+    import argparse
+
+    import pandas as pd
 
 from .. import scale as scale_design
 from .. import sweep as qs
@@ -50,7 +56,7 @@ def length_scale(mass, energy):
     return scale_design.scales(mass, energy=energy)[1]
 
 
-def out_dir(args):
+def out_dir(args: argparse.Namespace) -> Path:
     """--out DIR (default: target/report/ of the checkout), created."""
     path = Path(args.out) if getattr(args, "out", None) else REPORT_DIR
     path.mkdir(parents=True, exist_ok=True)
@@ -302,7 +308,7 @@ class Question:
 DERIVED_COLUMNS = ("F_base_peak", "residual", "valid", "valid_source")
 
 
-def record_columns(res, plan):
+def record_columns(res: pd.DataFrame, plan: qs.Plan) -> pd.DataFrame:
     """Adds the derived record columns of every command (run, design, montecarlo,
     optimize) to a result table: F_base_peak (N, max of |F_base_max| and |F_base_min|),
     residual (m: |x_offset| when stuck at the end, else |x_offset| + residual_amplitude),
