@@ -215,27 +215,23 @@ pub unsafe fn input_slice<'a, T>(ptr: *const T, n: usize, what: &str) -> Outcome
 }
 
 /// Whether `(ptr, n)` is a non-empty host array; an error for a NULL pointer with
-/// `n > 0` or a length no array can have.
+/// `n > 0`, a length no array can have, or a misaligned pointer (the rule of
+/// [`super::host_array::check`], shared with the batch runner's C ABI).
 #[inline(always)]
 fn is_host_array<T>(ptr: *const T, n: usize, what: &str) -> Outcome<bool> {
-    if n == 0 {
-        return Ok(false);
-    }
-    if ptr.is_null() || n > isize::MAX as usize / std::mem::size_of::<T>().max(1) {
-        return Err(not_a_host_array(ptr.is_null(), n, what));
-    }
-    Ok(true)
+    super::host_array::check(ptr, n).map_err(|problem| not_a_host_array(problem, n, what))
 }
 
 /// The failure of [`is_host_array`].
 #[cold]
 #[inline(never)]
-fn not_a_host_array(null: bool, n: usize, what: &str) -> Failure {
-    if null {
-        Failure::error(format!("{what} is NULL but n = {n}"))
-    } else {
-        Failure::error(format!("n = {n} is not a valid array length"))
-    }
+fn not_a_host_array(problem: super::host_array::Problem, n: usize, what: &str) -> Failure {
+    use super::host_array::Problem;
+    Failure::error(match problem {
+        Problem::Null => format!("{what} is NULL but n = {n}"),
+        Problem::TooLong => format!("n = {n} is not a valid array length"),
+        Problem::Misaligned => format!("{what} is not aligned for its element type"),
+    })
 }
 
 /// As [`input_slice`], for an array the function writes.
@@ -359,4 +355,39 @@ pub fn instantiate(
         interface,
         args.event_mode_used,
     ))
+}
+
+/// The body of fmi2SetDebugLogging and fmi3SetDebugLogging: all categories (none
+/// named) or the named ones on or off; unknown names are a warning.
+///
+/// # Safety
+/// Each entry of `names` must be NULL or a NUL-terminated string.
+pub(crate) unsafe fn set_debug_logging(
+    inst: &mut Instance,
+    on: bool,
+    names: &[*const c_char],
+) -> Outcome {
+    if names.is_empty() {
+        inst.logger.set_all(on);
+        return Ok(());
+    }
+    let mut unknown = Vec::new();
+    for &name in names {
+        // SAFETY: each entry is NULL or a NUL-terminated string.
+        let text = unsafe { c_str(name) }.map(|s| s.to_string_lossy().into_owned());
+        match text.as_deref().and_then(LogCategory::from_name) {
+            Some(category) => inst.logger.set(category, on),
+            None => unknown.push(text.unwrap_or_else(|| "NULL".into())),
+        }
+    }
+    if unknown.is_empty() {
+        Ok(())
+    } else {
+        Err(Failure {
+            status: Status::Warning,
+            message: format!(
+                "unknown log categories {unknown:?}; known are logEvents, logCalls, logStatusWarning, logStatusError, logStatusFatal"
+            ),
+        })
+    }
 }
