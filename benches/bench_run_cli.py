@@ -12,7 +12,10 @@ Python and the cluster). Per core: the command's marginal rate over 2 workers ag
 the batch runner's on one core. The rows of every file are checked bit for bit against
 BatchRunner.run's table. Rounds interleave the command and the batch runner, so that
 both sides see the same moments of a shared machine; the medians over the rounds are
-reported. Writes target/report/bench/run_cli.json.
+reported. The CPU time of each side (this process's for the batch runner; the command's
+and its worker processes' for `qzs run`) is recorded too: its marginal rate per
+CPU-second is what a row costs whatever else the machine runs. Writes
+target/report/bench/run_cli.json.
 
 Run: `.venv/bin/python benches/bench_run_cli.py [--rounds N] [--sizes N1 N2] [--fmu PATH]`.
 """
@@ -22,6 +25,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import resource
 import statistics
 import subprocess
 import sys
@@ -52,9 +56,13 @@ def run_command(scen_path, out_dir, fmt, fmu):
     qzs = Path(sys.executable).with_name("qzs")
     argv = [str(qzs), "run", str(scen_path), "--fmu", str(fmu), "--workers", "2", "--tolerance", repr(TOLERANCE),
             "--format", fmt, "--no-progress", "--out", str(out_dir)]
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     subprocess.run(argv, check=True, capture_output=True, text=True)
-    return time.perf_counter() - t0
+    wall = time.perf_counter() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    # The command's CPU time: its own and its worker processes' (children it waited for).
+    return wall, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
 
 
 def same_rows(path, reference):
@@ -93,24 +101,34 @@ def main(argv=None):
     runner = qb.BatchRunner(fmu)
     runner.run(tables[n1].iloc[:200], tolerance=TOLERANCE)  # warm-up
     times = {k: {n1: [], n2: []} for k in ("native", "csv", "parquet")}
+    cpu = {k: {n1: [], n2: []} for k in ("native", "csv", "parquet")}
     checked = {}
     load = []
     for _ in range(args.rounds):
         load.append(os.getloadavg()[0])
         for n in (n1, n2):
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             reference = runner.run(tables[n], tolerance=TOLERANCE)
             times["native"][n].append(time.perf_counter() - t0)
+            cpu["native"][n].append(time.process_time() - c0)
             for fmt in ("csv", "parquet"):
                 out = work / f"out_{fmt}_{n}"
-                times[fmt][n].append(run_command(paths[n], out, fmt, fmu))
+                wall, cpu_s = run_command(paths[n], out, fmt, fmu)
+                times[fmt][n].append(wall)
+                cpu[fmt][n].append(cpu_s)
                 checked[f"{fmt}_{n}"] = checked.get(f"{fmt}_{n}", True) and same_rows(out / f"run.{fmt}",
                                                                                         reference)
     med = {k: {n: statistics.median(v[n]) for n in v} for k, v in times.items()}
     marginal = {k: (n2 - n1) / (m[n2] - m[n1]) for k, m in med.items()}
+    # The same per CPU-second: on a machine shared with other work the processes get
+    # what the others leave them, and CPU time is what each row costs whatever the load.
+    med_cpu = {k: {n: statistics.median(v[n]) for n in v} for k, v in cpu.items()}
+    marginal_cpu = {k: (n2 - n1) / (m[n2] - m[n1]) for k, m in med_cpu.items()}
     result = dict(sizes=[n1, n2], rounds=args.rounds, tolerance=TOLERANCE, workers=2, fmu=str(fmu),
                   wall_s=med, all_wall_s=times, marginal_scenarios_per_s=marginal,
                   per_core_vs_native={fmt: marginal[fmt] / 2 / marginal["native"] for fmt in ("csv", "parquet")},
+                  cpu_s=med_cpu, all_cpu_s=cpu, marginal_scenarios_per_cpu_s=marginal_cpu,
+                  per_cpu_s_vs_native={fmt: marginal_cpu[fmt] / marginal_cpu["native"] for fmt in ("csv", "parquet")},
                   bit_for_bit=checked, load_average_1min=load, cores=os.cpu_count())
     bench_dir = qs.REPO_ROOT / "target" / "report" / "bench"
     bench_dir.mkdir(parents=True, exist_ok=True)

@@ -3,14 +3,14 @@ through the FMU's C API in one call, with NumPy arrays in and out (ctypes).
 
 The library is an FMI 2.0 importer written in Rust: it loads the FMU's binary (the .so
 of the extracted FMU) and calls the FMU's functions with the same sequence as
-examples/qzs_sweep.py's ``FmuRunner`` through fmpy (fmi2Reset, one fmi2Set* per value,
+qzs/sweep.py's ``FmuRunner`` through fmpy (fmi2Reset, one fmi2Set* per value,
 fmi2SetupExperiment, initialization, the half-sine pulse if any, the fmi2DoStep(s) to
 the stop time, fmi2GetReal / GetBoolean / GetInteger of the outputs), so that its
 results are fmpy's to the last bit. One instance per call, reused across the rows; a
 row that fails (a value the FMU refuses, initialization refused, a step that cannot go
 on) gets an error status and the FMU's log messages, and the other rows still run.
 
-``BatchRunner(fmu).run(df)`` takes and returns the tables of ``qzs_sweep.run_local``
+``BatchRunner(fmu).run(df)`` takes and returns the tables of ``qzs.sweep.run_local``
 (the same columns, dtypes and error texts); ``BatchRunner.run_arrays`` is the NumPy
 level. The library is ``$QZS_BATCH_LIB``, else target/release/libqzs_batch.so, which
 ``library_path()`` builds (``cargo build --release --locked -p qzs_batch``) when it is
@@ -192,7 +192,7 @@ class BatchRunner:
 
     def __init__(self, fmu, outputs=None, library=None, instance_name="batch"):
         """fmu: the .fmu's path or bytes; outputs: names to read back (default:
-        qzs_sweep.RESULT_OUTPUTS that the FMU has); library: the batch library's path
+        qzs.sweep.RESULT_OUTPUTS that the FMU has); library: the batch library's path
         (default: library_path())."""
         import fmpy
 
@@ -405,7 +405,7 @@ class BatchRunner:
                          outputs=out, output_names=list(self.output_names), status=status, errors=failed)
 
     def run(self, scenarios, tolerance=None, stop_time=None, steps=1):
-        """The table of qzs_sweep.run_local for `scenarios` (a pandas DataFrame): its
+        """The table of qzs.sweep.run_local for `scenarios` (a pandas DataFrame): its
         columns, the outputs, status and error; one row per scenario, in order."""
         table, prep = prepare(scenarios, self.plan, tolerance, stop_time)
         outputs, ok, messages = prep.empty_results(len(self.output_names))

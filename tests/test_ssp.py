@@ -15,7 +15,6 @@ from __future__ import annotations
 import csv
 import hashlib
 import math
-import os
 import shutil
 import subprocess
 import zipfile

@@ -2,7 +2,7 @@
 (one call, native) against a Python loop of fmpy's FMU2Slave making the same calls
 (setReal, getReal, getBoolean, setRealInputDerivatives, doStep per sample).
 
-    .venv/bin/python examples/bench_signal.py [--seconds 600] [--fmpy-seconds 30] [--repeat 3]
+    .venv/bin/python benches/bench_signal.py [--seconds 600] [--fmpy-seconds 30] [--repeat 3]
 
 The signal is a seeded Gaussian white floor acceleration at 1 kHz (5 m/s2 RMS), the
 traces a_body, x and stuck recorded at every sample; each friction model of the FMU
@@ -18,17 +18,13 @@ from __future__ import annotations
 
 import argparse
 import statistics
-import sys
 import time
-from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-
-import qzs_batch as qb  # noqa: E402
-import qzs_harness as H  # noqa: E402
+from qzs import batch as qb
+from qzs import fmu as H
 
 
 def fmpy_loop(fmu, md, unzip, params, signal, dt):
