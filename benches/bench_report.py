@@ -235,6 +235,41 @@ def dask_section(d, native=None):
     return "".join(L)
 
 
+def run_cli_section(r):
+    """`qzs run` end to end from the command line (benches/bench_run_cli.py)."""
+    n1, n2 = r["sizes"]
+    L = [f"\n## `qzs run` end to end, from the command line (`benches/bench_run_cli.py`)\n\n"
+         f"What a user types: `.venv/bin/qzs run SCENARIOS.csv --workers 2 --tolerance {r['tolerance']:g} "
+         "--format csv|parquet`, a CSV of 2 s impact scenarios (the native sweep's grid, repeated), timed "
+         "in a subprocess from its start to its exit (Python's start, reading the table, the cluster, the "
+         "runs, the result file written piece by piece as the partitions finish, with pyarrow's writers), "
+         "against `BatchRunner.run` on the same table in one process, one core. The marginal rate between "
+         f"{n1:,} and {n2:,} rows leaves out what does not grow with the table (starting Python and the "
+         f"cluster). {r['rounds']} interleaved rounds, medians. Every file's rows are BatchRunner.run's, bit "
+         "for bit: " + ("yes, every one" if all(r["bit_for_bit"].values()) else
+                        "NO: " + ", ".join(k for k, v in r["bit_for_bit"].items() if not v)) + ".\n\n"
+         f"Conditions: {r['cores']} cores shared with other work (1-minute load average "
+         + ", ".join(f"{x:.1f}" for x in r["load_average_1min"]) + " at the rounds' starts): the "
+         "wall-clock rates are what the processes got of a busy machine. The CPU time of each side (the "
+         "batch runner's process; the command and its worker processes) is what a row costs whatever the "
+         "load, so the per-CPU-second ratio is the per-core ratio of an otherwise idle machine.\n\n"]
+    rows = []
+    for k, label in (("native", "BatchRunner.run, 1 process"), ("csv", "qzs run, 2 workers, CSV"),
+                     ("parquet", "qzs run, 2 workers, Parquet")):
+        wall, cpu = r["wall_s"][k], r.get("cpu_s", {}).get(k, {})
+        per_core = "1" if k == "native" else f"{r['per_core_vs_native'][k]:.2f}"
+        per_cpu = "1" if k == "native" else (f"{r['per_cpu_s_vs_native'][k]:.2f}" if "per_cpu_s_vs_native" in r
+                                             else "-")
+        rows.append([label, f"{wall[str(n1)]:.1f}", f"{wall[str(n2)]:.1f}",
+                     f"{r['marginal_scenarios_per_s'][k]:,.0f}", per_core,
+                     f"{cpu.get(str(n1), float('nan')):.1f}", f"{cpu.get(str(n2), float('nan')):.1f}",
+                     f"{r.get('marginal_scenarios_per_cpu_s', {}).get(k, float('nan')):,.0f}", per_cpu])
+    L.append(bs.markdown_table(["", f"wall {n1:,}, s", f"wall {n2:,}, s", "marginal, scenarios/s",
+                                "per core vs native", f"CPU {n1:,}, s", f"CPU {n2:,}, s",
+                                "marginal, scenarios per CPU-s", "per CPU-s vs native"], rows))
+    return "".join(L) + "\n"
+
+
 def energies_section(path):
     """The step controller across impact energies and both spring models (FMU only)."""
     import csv
@@ -515,6 +550,9 @@ def main():
     # --- sweeps on Dask ------------------------------------------------------------------
     if dask:
         w(dask_section(dask, sweep))
+    run_cli = bs.read_json("run_cli.json")
+    if run_cli:
+        w(run_cli_section(run_cli))
 
     # --- limits ------------------------------------------------------------------------
     w("\n## What limits the missed targets\n\n")

@@ -273,7 +273,7 @@ fn co_simulation_run(
 /// before and after.
 type JumpCase = (&'static str, fn(&Instance), u32, (f64, f64));
 
-/// The case: the stuck body, `a_base` 0 -> 15 m/s2 at t = 0.1 s, to 0.105 s.
+/// The reported case: the stuck body, `a_base` 0 -> 15 m/s2 at t = 0.1 s, to 0.105 s.
 /// CS: a_body_max 11.863 and F_base_min -291.8 N, between the jump's right limit
 /// and 0.105 s (the body breaks away and slides up). Before the fix ME gave 15.000
 /// and -740.0 N: the stuck mode with the new input, m (g - 15), a point the motion

@@ -21,7 +21,7 @@ use std::path::{Path, PathBuf};
 /// events (qzs/reference.py; the same numbers as tests/fmi_importer.rs).
 const CASE2_X_MAX: f64 = 0.699_922_097_718;
 const CASE2_X_MIN: f64 = -0.110_033_788_731;
-/// The bound for x_max and x_min against the reference.
+/// The required bound for x_max and x_min against the reference.
 const CASE2_TOLERANCE: f64 = 2e-5;
 
 fn fmu_path() -> PathBuf {

@@ -369,7 +369,7 @@ fn spec_table() -> Vec<(
         ("stroke_margin", "output", Real, Some("m"), N),
         ("in_valid_range", "output", Boolean, None, N),
         ("t_left_valid_range", "output", Real, Some("s"), N),
-        // The residual motion the issue asks for (SPEC leaves its names open).
+        // The residual motion outputs (SPEC leaves its names open).
         ("t_last_stick", "output", Real, Some("s"), N),
         ("residual_amplitude", "output", Real, Some("m"), N),
         ("x_offset", "output", Real, Some("m"), N),

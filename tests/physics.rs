@@ -266,7 +266,7 @@ fn default_tolerance_run_agrees_with_a_tight_tolerance_run() {
     // The 1e-12 run is the reference: its own error is ~1e-4 of the 1e-8 run's (the
     // error is tolerance-proportional). Measured against it at tol 1e-8: max |dx|
     // 2.8e-9 m, |dx_max| 3.6e-10 m, |dx_min| 4.2e-10 m (DOP853, which the simulation
-    // uses at 1e-8 and below; DOPRI5 at 1e-8 gave 1.8e-8 m). The bound is the issue's
+    // uses at 1e-8 and below; DOPRI5 at 1e-8 gave 1.8e-8 m). The bound is the required
     // 1e-7 m.
     //
     // The largest |dx| comes after the slow ~1 s creep back up the QZS plateau under

@@ -39,7 +39,7 @@ fn half_sine_shock(p: Parameters, peak: f64, duration: f64, t_end: f64) -> Simul
 
 #[test]
 fn a_100_g_pulse_bottoms_out_on_the_end_stop_and_says_so() {
-    // The issue's +100 g / 50 ms pulse: without stops the body travels metres (the
+    // A +100 g / 50 ms pulse: without stops the body travels metres (the
     // issue saw x_max = 16.84 m) and the margin says by how much the stroke was
     // passed; with them it stops at the compression stop, the contact is counted and
     // the stop's force is in F_base.

@@ -4,7 +4,7 @@ extremes of the trajectory actually integrated ... the same in CS and ME".
 
 Before the fix ME recorded, at an input jump, a point with the new input and the old
 friction mode: a stuck body that the new input breaks away was noted as stuck under it
-(the issue's case: a_body_max 15.000 and F_base_min -740.0 N in ME against CS's 11.863
+(the reported case: a_body_max 15.000 and F_base_min -740.0 N in ME against CS's 11.863
 and -291.8 N).
 """
 
@@ -80,7 +80,7 @@ CASES = {
 @pytest.mark.parametrize("version", ["fmi2", "fmi3"])
 @pytest.mark.parametrize("case", list(CASES))
 def test_square_wave_excitation_with_stick_slip(fmu_file, version, case):
-    """The issue's judgement: ME (CVode) and CS agree on every running extreme to 1e-6
+    """The criterion: ME (CVode) and CS agree on every running extreme to 1e-6
     relative. CS runs at tolerance 1e-10, ME with CVode at rtol 1e-10; measured
     (FMI 2.0): 7e-9 relative for the a_base case, 5e-8 for the force port (whose
     rebound passes x = -0.045 m, the tanh fit's valid bound, by 0.7 mm: the model is

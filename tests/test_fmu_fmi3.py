@@ -26,7 +26,7 @@ OUT = ["x", "v", "x_max", "x_min", "E_dissipated", "stuck"]
 # numbers tests/fmi_importer.rs holds the FMI 2.0 FMU to).
 CASE2_X_MAX = 0.699922097718
 CASE2_X_MIN = -0.110033788731
-# The bound for both interfaces.
+# The required bound for both interfaces.
 CASE2_TOL = 2e-5
 
 

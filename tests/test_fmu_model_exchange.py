@@ -41,7 +41,7 @@ def test_both_interfaces_are_declared_and_valid(fmu_file):
 
 @pytest.mark.parametrize("case", [{}, CASE1], ids=["case2", "case1"])
 def test_cvode_reproduces_co_simulation(fmu_file, case):
-    # The issue's bounds: x_max, x_min to 2e-5 m, E_dissipated to 1e-2 J. Measured
+    # The required bounds: x_max, x_min to 2e-5 m, E_dissipated to 1e-2 J. Measured
     # with CVode at rtol 1e-8: 1.5e-7 m and 1e-3 J (case 2), 6e-8 m and 4e-4 J (case 1);
     # the CS run (tolerance 1e-8) is good to 4e-10 m, so this is CVode's own error.
     cs = run(fmu_file, "CoSimulation", case)
@@ -204,7 +204,7 @@ RECORDS = ["x_max", "x_min", "stop_contacts", "stroke_margin", "in_valid_range",
     {"friction_model": 1},
 ], ids=["paper", "end_stops", "sticks"])
 def test_the_records_of_a_run_are_the_same_in_both_interfaces(fmu_file, case):
-    # The issue "Fit for real designs": the validity, stroke and residual-motion
+    # The validity, stroke and residual-motion
     # outputs mean the same in Model Exchange (CVode at 1e-9, events located by the
     # indicators) as in Co-Simulation (located on the integrator's dense output).
     # Bounds: CVode's event times and states agree with CS's to ~1e-7 here (measured

@@ -23,7 +23,7 @@ from scipy.optimize import brentq
 from qzs import fmu as H
 from qzs import scale as S
 
-# The issue's two payloads: (mass, energy, drop height).
+# Two payloads: (mass, energy, drop height).
 CASES = {"50kg_drop_0.5m": dict(mass=50.0, drop_height=0.5),
          "500kg_1000J": dict(mass=500.0, energy=1000.0)}
 PAPER_STOP_TIME = 2.0  # s, the DefaultExperiment's; a scaled run lasts sqrt(lambda) times
@@ -273,7 +273,7 @@ def test_fmu_matches_the_independent_solution(case):
 
 def test_scaled_design_is_the_paper_design_rescaled(case, paper_run):
     """x' = lambda x, a' = a, E' = mu lambda E at t' = sqrt(lambda) t. Bound: MATCH
-    (the issue's 1e-6); measured: x_max 1.8e-11 and 7.8e-12, a_body_peak 2.3e-11 and
+    (the required 1e-6); measured: x_max 1.8e-11 and 7.8e-12, a_body_peak 2.3e-11 and
     9.4e-12 relative, x at the end 4.3e-10 at most (both runs at tolerance 1e-10)."""
     name, sv, lam, fmu = case
     mu = S.scales(**CASES[name])[0]
