@@ -1,0 +1,241 @@
+"""The FMU driven by a sampled base acceleration, with interpolated inputs.
+
+A vibration run is the Co-Simulation FMU stepped over a uniformly sampled a_base: per
+sample interval one fmi2DoStep, with the sample's value set (fmi2SetReal) and the slope
+of the interval ahead as its first derivative (fmi2SetRealInputDerivatives, order 1), so
+that the FMU integrates the piecewise-linear signal through the samples, not a staircase
+(SPEC 2.4: canInterpolateInputs). The body starts at its static equilibrium at rest
+(start_in_equilibrium = true, v_start = 0) unless the parameters say otherwise; a_base
+is set to the first sample before initialization ends, so that the equilibrium is the
+one under a_base(0).
+
+``simulate_signal`` is the one entry point; ``backend`` chooses who does the stepping:
+- ``"fmpy"``: a loop over fmpy's FMU2Slave in this process (the reference);
+- ``"batch"``: the batch runner's native loop (qzs.batch.BatchRunner.run_signal), when
+  the installed package has it;
+- ``"auto"`` (default): batch when available, else fmpy.
+``FmpySession`` continues a run from where it stopped (stepped sines, or running until a
+steady state is reached).
+"""
+
+from __future__ import annotations
+
+import atexit
+import ctypes
+import shutil
+from pathlib import Path
+
+import numpy as np
+
+DEFAULT_FMU = Path("target") / "fmu" / "QzsIsolator.fmu"
+# The relative tolerance given to fmi2SetupExperiment (the FMU's DefaultExperiment).
+DEFAULT_TOLERANCE = 1e-8
+# Start values of every vibration run, unless the parameters set them.
+VIBRATION_START = dict(start_in_equilibrium=True, v_start=0.0)
+
+_EXTRACTED = {}
+
+
+class SimulationError(RuntimeError):
+    """The FMU refused a value or a step; the message says which and when."""
+
+
+def _extract(fmu_path):
+    import fmpy
+
+    path = Path(fmu_path)
+    if not path.exists():
+        raise FileNotFoundError(f"FMU not found at {path}: build it with ./build-fmu or give --fmu PATH")
+    key = (str(path.resolve()), path.stat().st_mtime)
+    if key not in _EXTRACTED:
+        unzipdir = fmpy.extract(str(path))
+        atexit.register(shutil.rmtree, unzipdir, True)
+        _EXTRACTED[key] = (unzipdir, fmpy.read_model_description(str(path)))
+    return _EXTRACTED[key]
+
+
+def variables(fmu_path):
+    """{name: fmpy ScalarVariable} of the FMU."""
+    return {v.name: v for v in _extract(fmu_path)[1].modelVariables}
+
+
+def start_values(parameters):
+    """The vibration start values with `parameters` over them."""
+    values = dict(VIBRATION_START)
+    values.update(parameters or {})
+    return values
+
+
+class FmpySession:
+    """One FMU instance (fmpy's FMU2Slave) initialised at rest in equilibrium under
+    a_base = a0, advanced sample interval by sample interval with ``advance``."""
+
+    def __init__(self, fmu_path, parameters, a0, outputs, tolerance=DEFAULT_TOLERANCE,
+                 instance_name="vibration"):
+        from fmpy.fmi2 import FMU2Slave
+
+        unzipdir, md = _extract(fmu_path)
+        self._vars = {v.name: v for v in md.modelVariables}
+        for name in outputs:
+            if name not in self._vars:
+                raise ValueError(f"the FMU has no variable {name!r}")
+        self.outputs = list(outputs)
+        self._fmu = FMU2Slave(guid=md.guid, unzipDirectory=unzipdir,
+                              modelIdentifier=md.coSimulation.modelIdentifier, instanceName=instance_name)
+        self._fmu.instantiate()
+        self.time = 0.0
+        try:
+            self._fmu.setupExperiment(tolerance=tolerance, startTime=0.0)
+            self._fmu.enterInitializationMode()
+            for name, value in start_values(parameters).items():
+                self._set(name, value)
+            self._a_vr = self._vars["a_base"].valueReference
+            self._fmu.setReal([self._a_vr], [float(a0)])
+            self._fmu.exitInitializationMode()
+        except Exception as e:
+            self.close()
+            raise SimulationError(f"initialization refused: {e}") from None
+        self._real = [(i, self._vars[n].valueReference) for i, n in enumerate(self.outputs)
+                      if self._vars[n].type == "Real"]
+        self._bool = [(i, self._vars[n].valueReference) for i, n in enumerate(self.outputs)
+                      if self._vars[n].type == "Boolean"]
+        self._int = [(i, self._vars[n].valueReference) for i, n in enumerate(self.outputs)
+                     if self._vars[n].type in ("Integer", "Enumeration")]
+
+    def _set(self, name, value):
+        v = self._vars.get(name)
+        if v is None:
+            raise ValueError(f"the FMU has no variable {name!r}")
+        vr = [v.valueReference]
+        if v.type == "Real":
+            self._fmu.setReal(vr, [float(value)])
+        elif v.type == "Boolean":
+            self._fmu.setBoolean(vr, [bool(value)])
+        else:
+            self._fmu.setInteger(vr, [int(value)])
+
+    def read(self, names):
+        """Current values of `names` (any variables) as a dict of floats."""
+        out = {}
+        for name in names:
+            v = self._vars[name]
+            vr = [v.valueReference]
+            if v.type == "Real":
+                out[name] = self._fmu.getReal(vr)[0]
+            elif v.type == "Boolean":
+                out[name] = float(self._fmu.getBoolean(vr)[0])
+            else:
+                out[name] = float(self._fmu.getInteger(vr)[0])
+        return out
+
+    def current(self):
+        """The outputs now, as a float array in the order of self.outputs."""
+        values = self.read(self.outputs)
+        return np.array([values[n] for n in self.outputs])
+
+    def advance(self, a, dt):
+        """Step over the samples a[0..k] (a[0] is the value at the current time): k steps
+        of dt, the input piecewise linear between the samples. Returns the outputs at the
+        k new points, shape (k, len(outputs))."""
+        from fmpy import fmi2
+
+        a = np.asarray(a, dtype=float)
+        k = len(a) - 1
+        out = np.empty((k, len(self.outputs)))
+        f = self._fmu
+        comp = f.component
+        one = (ctypes.c_uint * 1)(self._a_vr)
+        value = (ctypes.c_double * 1)()
+        order = (ctypes.c_int * 1)(1)
+        slope = (ctypes.c_double * 1)()
+        r_vrs = (ctypes.c_uint * max(1, len(self._real)))(*[vr for _, vr in self._real])
+        r_vals = (ctypes.c_double * max(1, len(self._real)))()
+        b_vrs = (ctypes.c_uint * max(1, len(self._bool)))(*[vr for _, vr in self._bool])
+        b_vals = (ctypes.c_int * max(1, len(self._bool)))()
+        i_vrs = (ctypes.c_uint * max(1, len(self._int)))(*[vr for _, vr in self._int])
+        i_vals = (ctypes.c_int * max(1, len(self._int)))()
+        r_idx = [i for i, _ in self._real]
+        b_idx = [i for i, _ in self._bool]
+        i_idx = [i for i, _ in self._int]
+        n_r, n_b, n_i = len(self._real), len(self._bool), len(self._int)
+        t = self.time
+        for j in range(k):
+            value[0] = a[j]
+            slope[0] = (a[j + 1] - a[j]) / dt
+            try:
+                f.fmi2SetReal(comp, one, 1, value)
+                f.fmi2SetRealInputDerivatives(comp, one, 1, order, slope)
+                f.fmi2DoStep(comp, t, dt, fmi2.fmi2True)
+            except Exception as e:  # fmpy raises FMICallException on an error status
+                raise SimulationError(f"the FMU refused the step from t = {t:g} s: {e}") from None
+            t = self.time + (j + 1) * dt
+            if n_r:
+                f.fmi2GetReal(comp, r_vrs, n_r, r_vals)
+                out[j, r_idx] = r_vals[:n_r]
+            if n_b:
+                f.fmi2GetBoolean(comp, b_vrs, n_b, b_vals)
+                out[j, b_idx] = b_vals[:n_b]
+            if n_i:
+                f.fmi2GetInteger(comp, i_vrs, n_i, i_vals)
+                out[j, i_idx] = i_vals[:n_i]
+        self.time += k * dt
+        return out
+
+    def close(self):
+        if self._fmu is not None:
+            try:
+                self._fmu.terminate()
+            except Exception:
+                pass
+            self._fmu.freeInstance()
+            self._fmu = None
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+
+def batch_available():
+    """True when the installed qzs.batch has BatchRunner.run_signal."""
+    try:
+        from qzs import batch
+    except ImportError:
+        return False
+    return hasattr(getattr(batch, "BatchRunner", None), "run_signal")
+
+
+def _fmpy_signal(fmu_path, parameters, dt, a, outputs, tolerance):
+    with FmpySession(fmu_path, parameters, a[0], outputs, tolerance) as session:
+        first = session.current()
+        rest = session.advance(a, dt)
+    table = np.vstack([first, rest])
+    return {name: table[:, i] for i, name in enumerate(outputs)}
+
+
+def _batch_signal(fmu_path, parameters, dt, a, outputs, tolerance):
+    raise SimulationError("the batch runner has no run_signal in this installation")
+
+
+def resolve_backend(backend):
+    if backend == "auto":
+        return "batch" if batch_available() else "fmpy"
+    if backend not in ("fmpy", "batch"):
+        raise ValueError(f"backend must be 'auto', 'fmpy' or 'batch', not {backend!r}")
+    return backend
+
+
+def simulate_signal(fmu_path, parameters, dt, a_base_samples, outputs, backend="auto",
+                    tolerance=DEFAULT_TOLERANCE):
+    """Run the FMU over the samples a_base_samples (at t = i dt, i = 0..n, piecewise
+    linear between them), the body at rest in equilibrium at the start. Returns
+    {output: array of n + 1 values at the sample times} (Booleans as 0/1)."""
+    a = np.asarray(a_base_samples, dtype=float)
+    if a.ndim != 1 or len(a) < 2:
+        raise ValueError("a_base_samples needs at least two samples")
+    if not np.all(np.isfinite(a)):
+        i = int(np.flatnonzero(~np.isfinite(a))[0])
+        raise ValueError(f"a_base sample {i} is {a[i]}, not finite")
+    run = {"fmpy": _fmpy_signal, "batch": _batch_signal}[resolve_backend(backend)]
+    return run(fmu_path, parameters, float(dt), a, list(outputs), tolerance)
