@@ -20,10 +20,13 @@ state the previous one ended in (one FMU instance, the sine restarting at phase 
 boundary), to show the jumps of a nonlinear response. The records that count since the
 start (stop contacts, validity) are taken over each frequency's own time.
 
-T_rms = rms(a_body) / rms(a_base) over the reported block (a_base's r.m.s. is the one of
-the piecewise-linear signal actually applied, exact over whole segments), T_peak =
-max |a_body| / A, stuck_share the share of the block's samples at which the body is
-stuck, x_amplitude = (max x - min x) / 2.
+T_rms = rms(a_body) / rms(a_base) over the reported block, both from the same sample
+points (a body held by friction has T_rms = 1 exactly); T_peak = max |a_body| / A over
+the samples (at 200 per period a sampled maximum of a sine is low by at most
+1 - cos(pi / 200) = 1.2e-4); stuck_share the share of the block's samples at which the
+body is stuck; x_amplitude = (max x - min x) / 2. The piecewise-linear input carries the
+sine's fundamental with the factor (sin(pi/N) / (pi/N))^2 = 1 - 8e-5 at N = 200
+(interpolation between the samples), which is the accuracy of T against an exact sine.
 """
 
 from __future__ import annotations
@@ -35,7 +38,7 @@ import numpy as np
 
 from . import simulate
 
-SAMPLES_PER_PERIOD = 100
+SAMPLES_PER_PERIOD = 200
 BLOCK_SECONDS = 1.0
 STEADY_TOLERANCE = 1e-4
 MAX_SECONDS = 60.0
@@ -76,9 +79,8 @@ def base_samples(amplitude, p: Plan, blocks):
 
 
 def base_rms(a):
-    """r.m.s. of the piecewise-linear signal through the samples a (uniform step)."""
-    a0, a1 = a[:-1], a[1:]
-    return math.sqrt(float(np.mean((a0 * a0 + a0 * a1 + a1 * a1) / 3.0)))
+    """r.m.s. of a block's base samples (the starting point excluded: whole periods)."""
+    return math.sqrt(float(np.mean(a[1:] * a[1:])))
 
 
 def block_stats(a_body, x, stuck):
