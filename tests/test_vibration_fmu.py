@@ -109,8 +109,10 @@ def test_the_commands_write_the_spec_files(fmu_copy, tmp_path):
 def test_cli_names_a_bad_file_and_keeps_going_without_a_traceback(fmu_copy, tmp_path, capsys):
     bad = tmp_path / "bad.csv"
     bad.write_text("frequency_hz, psd\n1, 0.1\n2, -1\n")
-    code = cli.main(["vibration", "random", "--psd", str(bad), "--duration", "60", "--fmu", str(fmu_copy),
-                     "--out", str(tmp_path)])
+    from qzs import cli as qzs_cli
+
+    code = qzs_cli.main(["vibration", "random", "--psd", str(bad), "--duration", "60", "--fmu", str(fmu_copy),
+                         "--out", str(tmp_path)])
     assert code == 2
     assert f"{bad}:3: negative psd" in capsys.readouterr().err
 

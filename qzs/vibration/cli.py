@@ -1,6 +1,7 @@
 """``qzs vibration transmissibility | random``: parsing, then one call into a module.
 
-Also runnable alone: ``python -m qzs.vibration.cli vibration ...``.
+``register(subparsers)`` adds the ``vibration`` command to qzs's parser (qzs/cli.py);
+``transmissibility(...)`` and ``random(...)`` are the commands as functions.
 """
 
 from __future__ import annotations
@@ -12,9 +13,10 @@ import math
 import sys
 from pathlib import Path
 
+import numpy as np
+
 from . import plots, random as random_mod, signals, simulate, transmissibility as tr
 
-DEFAULT_OUT = Path("target") / "report"
 
 TRANSMISSIBILITY_EXAMPLE = """example:
   qzs vibration transmissibility --freq 0.5 20 30 --amplitude 0.5 2 --sweep both
@@ -41,39 +43,22 @@ random.png, in --out.
 """
 
 
-def parse_set(text):
-    """NAME=VALUE of --set: a number, or true/false."""
-    if "=" not in text:
-        raise argparse.ArgumentTypeError(f"--set wants NAME=VALUE, got {text!r}")
-    name, value = (s.strip() for s in text.split("=", 1))
-    low = value.lower()
-    if low in ("true", "false"):
-        return name, low == "true"
-    try:
-        number = float(value)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"--set {name}: {value!r} is not a number or true/false") from None
-    if not math.isfinite(number):
-        raise argparse.ArgumentTypeError(f"--set {name}: {value!r} is not finite")
-    return name, int(number) if number.is_integer() and "." not in value and "e" not in low else number
-
-
 def _common(p):
-    p.add_argument("--fmu", type=Path, default=simulate.DEFAULT_FMU,
-                   help="the FMU (default: %(default)s)")
-    p.add_argument("--set", dest="sets", type=parse_set, action="append", default=[], metavar="NAME=VALUE",
-                   help="an FMU parameter, repeatable (e.g. --set friction_model=1)")
-    p.add_argument("--out", type=Path, default=DEFAULT_OUT, help="output directory (default: %(default)s)")
+    from qzs.cli import add_common_options
+
+    add_common_options(p)
     p.add_argument("--backend", choices=["auto", "fmpy", "batch"], default="auto",
-                   help="who steps the FMU: the batch runner or fmpy (default: batch when available)")
+                   help="who steps the FMU over the signal: the batch runner's native loop or fmpy's FMU2Slave "
+                        "(default: auto, the batch runner when it has run_signal, else fmpy)")
 
 
 def register(subparsers):
     """Add the `vibration` command (transmissibility, random) to a subparsers object."""
     vib = subparsers.add_parser("vibration", help="vibration isolation: transmissibility, random floor vibration",
-                                description="Vibration isolation studies (ISO 2631-1 values).",
-                                epilog="example:\n  qzs vibration transmissibility --freq 0.5 20 30 --amplitude 0.5\n"
-                                       "  qzs vibration random --flat 1 20 1.0 --duration 600 --seed 1",
+                                description="example:\n  qzs vibration transmissibility --freq 0.5 20 30 --amplitude 0.5\n"
+                                            "  qzs vibration random --flat 1 20 1.0 --duration 600 --seed 1\n\n"
+                                            "Vibration isolation studies: transmissibility under a harmonic base, "
+                                            "ISO 2631-1 values on a random floor.",
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = vib.add_subparsers(dest="vibration_command", required=True, metavar="{transmissibility,random}")
     t = sub.add_parser("transmissibility", help="harmonic base excitation over a frequency range",
@@ -100,14 +85,52 @@ def register(subparsers):
     return vib
 
 
-def parameters_of(fmu, sets):
-    """{name: value} of the --set pairs, each checked against the FMU's variables."""
+def fmu_of(args):
+    """--fmu, else $QZS_FMU, else target/fmu/QzsIsolator.fmu of the checkout."""
+    from qzs import fmu
+
+    return Path(args.fmu) if args.fmu else fmu.fmu_path()
+
+
+def _report_dir():
+    from qzs import fmu
+
+    return fmu.REPORT_DIR
+
+
+def out_of(args):
+    """--out, else target/report/ of the checkout."""
+    return Path(args.out) if args.out else _report_dir()
+
+
+def parameters_of(fmu, items):
+    """{name: value} of --set NAME=VALUE items, each a variable of the FMU, typed as the
+    FMU declares it (Boolean: true/false/1/0, Integer, Real)."""
     names = simulate.variables(fmu)
     out = {}
-    for name, value in sets:
-        if name not in names:
-            raise signals.InputError(f"--set {name}: the FMU has no variable of that name")
-        out[name] = value
+    for item in items or []:
+        if "=" not in item:
+            raise signals.InputError(f"--set {item!r}: NAME=VALUE")
+        name, text = (t.strip() for t in item.split("=", 1))
+        v = names.get(name)
+        if v is None or v.causality not in ("parameter", "input"):
+            raise signals.InputError(f"--set {name}: not a parameter of the FMU")
+        if v.type == "Boolean":
+            if text.lower() not in ("true", "false", "1", "0"):
+                raise signals.InputError(f"--set {name}: {text!r} is not true or false")
+            out[name] = text.lower() in ("true", "1")
+            continue
+        try:
+            number = float(text)
+        except ValueError:
+            raise signals.InputError(f"--set {name}: {text!r} is not a number") from None
+        if not math.isfinite(number):
+            raise signals.InputError(f"--set {name}: {text!r} is not finite")
+        if v.type in ("Integer", "Enumeration"):
+            if not number.is_integer():
+                raise signals.InputError(f"--set {name}: {text!r} is not an integer")
+            number = int(number)
+        out[name] = number
     return out
 
 
@@ -122,14 +145,14 @@ def effective(fmu, parameters):
 
 
 def transmissibility(freq, amplitude, sweep=None, fmu=simulate.DEFAULT_FMU, parameters=None,
-                     out=DEFAULT_OUT):
+                     out=None):
     """The `transmissibility` command as a function: freq = (FMIN, FMAX, N); writes
     transmissibility.csv and .png under `out`; returns the rows."""
     fmin, fmax, n = float(freq[0]), float(freq[1]), int(float(freq[2]))
     freqs = tr.frequencies(fmin, fmax, n)
     parameters = dict(parameters or {})
     rows = tr.run(fmu, parameters, freqs, [float(a) for a in amplitude], sweep)
-    out = Path(out)
+    out = Path(out) if out is not None else _report_dir()
     out.mkdir(parents=True, exist_ok=True)
     with open(out / "transmissibility.csv", "w", newline="") as fh:
         w = csv.writer(fh)
@@ -138,8 +161,6 @@ def transmissibility(freq, amplitude, sweep=None, fmu=simulate.DEFAULT_FMU, para
             w.writerow([repr(r[c]) if isinstance(r[c], float) else
                         (str(r[c]).lower() if isinstance(r[c], bool) else r[c]) for c in tr.COLUMNS])
     params = simulate.start_values(effective(fmu, parameters))
-    import numpy as np
-
     lf = np.geomspace(fmin, fmax, 400)
     lt, k = tr.linear_reference(params, lf)
     label = f"linear isolator, same static deflection (k = {k:.0f} N/m, c_v = {params['c_v']:g} N.s/m)"
@@ -148,11 +169,11 @@ def transmissibility(freq, amplitude, sweep=None, fmu=simulate.DEFAULT_FMU, para
 
 
 def random(duration, seed=0, psd=None, signal=None, flat=None, fmu=simulate.DEFAULT_FMU, parameters=None,
-           out=DEFAULT_OUT, backend="auto"):
+           out=None, backend="auto"):
     """The `random` command as a function: writes random.json and random.png under
     `out`; returns random.json's values."""
     values, t, a, run = random_mod.run(fmu, dict(parameters or {}), duration, seed, psd, signal, flat, backend)
-    out = Path(out)
+    out = Path(out) if out is not None else _report_dir()
     out.mkdir(parents=True, exist_ok=True)
     (out / "random.json").write_text(json.dumps(values, indent=2) + "\n")
     nperseg = random_mod.welch_settings(len(t), (len(t) - 1) / t[-1])
@@ -161,35 +182,37 @@ def random(duration, seed=0, psd=None, signal=None, flat=None, fmu=simulate.DEFA
     return values
 
 
+ERRORS = (signals.InputError, ValueError, FileNotFoundError, simulate.SimulationError)
+
+
+def _fail(command, e):
+    print(f"qzs vibration {command}: error: {e}", file=sys.stderr)
+    return 2
+
+
 def _transmissibility_command(args):
-    rows = transmissibility(args.freq, args.amplitude, args.sweep, args.fmu, parameters_of(args.fmu, args.sets),
-                            args.out)
+    try:
+        fmu = fmu_of(args)
+        out = out_of(args)
+        rows = transmissibility(args.freq, args.amplitude, args.sweep, fmu, parameters_of(fmu, args.set), out)
+    except ERRORS as e:
+        return _fail("transmissibility", e)
     for r in rows:
         print(f"{r['direction']:>4} A={r['amplitude']:g} f={r['frequency_hz']:.4g} Hz  T_rms={r['T_rms']:.4g} "
               f"T_peak={r['T_peak']:.4g} stuck={r['stuck_share']:.3f} steady={str(r['steady']).lower()}")
-    print(f"wrote {Path(args.out) / 'transmissibility.csv'} and .png")
+    print(f"wrote {out / 'transmissibility.csv'} and transmissibility.png")
+    return 0
 
 
 def _random_command(args):
     flat = tuple(args.flat) if args.flat else None
-    values = random(args.duration, args.seed, args.psd, args.signal, flat, args.fmu,
-                    parameters_of(args.fmu, args.sets), args.out, args.backend)
-    print(json.dumps(values, indent=2))
-    print(f"wrote {Path(args.out) / 'random.json'} and random.png")
-
-
-def main(argv=None):
-    parser = argparse.ArgumentParser(prog="qzs")
-    sub = parser.add_subparsers(dest="command", required=True)
-    register(sub)
-    args = parser.parse_args(argv)
     try:
-        args.func(args)
-    except (signals.InputError, ValueError, FileNotFoundError, simulate.SimulationError) as e:
-        print(f"error: {e}", file=sys.stderr)
-        return 2
+        fmu = fmu_of(args)
+        out = out_of(args)
+        values = random(args.duration, args.seed, args.psd, args.signal, flat, fmu, parameters_of(fmu, args.set),
+                        out, args.backend)
+    except ERRORS as e:
+        return _fail("random", e)
+    print(json.dumps(values, indent=2))
+    print(f"wrote {out / 'random.json'} and random.png")
     return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -33,6 +33,9 @@ DEFAULT_TOLERANCE = 1e-8
 # Start values of every vibration run, unless the parameters set them.
 VIBRATION_START = dict(start_in_equilibrium=True, v_start=0.0)
 
+# The FMU's log messages a session keeps (the last ones), for the error of a failed step.
+MESSAGES_KEPT = 20
+
 _EXTRACTED = {}
 
 
@@ -82,7 +85,8 @@ class FmpySession:
         self.outputs = list(outputs)
         self._fmu = FMU2Slave(guid=md.guid, unzipDirectory=unzipdir,
                               modelIdentifier=md.coSimulation.modelIdentifier, instanceName=instance_name)
-        self._fmu.instantiate()
+        self._callbacks = self._quiet_callbacks()
+        self._fmu.instantiate(callbacks=self._callbacks)
         self.time = 0.0
         try:
             self._fmu.setupExperiment(tolerance=tolerance, startTime=0.0)
@@ -94,13 +98,40 @@ class FmpySession:
             self._fmu.exitInitializationMode()
         except Exception as e:
             self.close()
-            raise SimulationError(f"initialization refused: {e}") from None
+            raise SimulationError(f"initialization refused: {e}; the FMU's log: "
+                                  f"{' | '.join(self.messages[-3:])}") from None
         self._real = [(i, self._vars[n].valueReference) for i, n in enumerate(self.outputs)
                       if self._vars[n].type == "Real"]
         self._bool = [(i, self._vars[n].valueReference) for i, n in enumerate(self.outputs)
                       if self._vars[n].type == "Boolean"]
         self._int = [(i, self._vars[n].valueReference) for i, n in enumerate(self.outputs)
                      if self._vars[n].type in ("Integer", "Enumeration")]
+
+    def _quiet_callbacks(self):
+        """fmpy's callbacks with a logger that keeps the FMU's messages (the last
+        MESSAGES_KEPT in self.messages, all counted in self.message_count) instead of
+        printing one line per step: a run out of the valid range logs at every step, and
+        its row says so (in_valid_range) anyway."""
+        from fmpy import fmi2
+
+        self.messages, self.message_count = [], 0
+
+        def logger(env, instance, status, category, message):
+            self.message_count += 1
+            self.messages.append(message.decode("utf-8", "replace") if message else "")
+            del self.messages[:-MESSAGES_KEPT]
+
+        callbacks = fmi2.fmi2CallbackFunctions()
+        callbacks.logger = fmi2.fmi2CallbackLoggerTYPE(logger)
+        callbacks.allocateMemory = fmi2.fmi2CallbackAllocateMemoryTYPE(fmi2.calloc)
+        callbacks.freeMemory = fmi2.fmi2CallbackFreeMemoryTYPE(fmi2.free)
+        try:
+            from fmpy.logging import addLoggerProxy
+
+            addLoggerProxy(ctypes.byref(callbacks))  # formats the FMU's printf-style messages
+        except Exception:
+            pass
+        return callbacks
 
     def _set(self, name, value):
         v = self._vars.get(name)
@@ -167,7 +198,8 @@ class FmpySession:
                 f.fmi2SetRealInputDerivatives(comp, one, 1, order, slope)
                 f.fmi2DoStep(comp, t, dt, fmi2.fmi2True)
             except Exception as e:  # fmpy raises FMICallException on an error status
-                raise SimulationError(f"the FMU refused the step from t = {t:g} s: {e}") from None
+                raise SimulationError(f"the FMU refused the step from t = {t:g} s: {e}; its log: "
+                                      f"{' | '.join(self.messages[-3:])}") from None
             t = self.time + (j + 1) * dt
             if n_r:
                 f.fmi2GetReal(comp, r_vrs, n_r, r_vals)
