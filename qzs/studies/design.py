@@ -11,8 +11,9 @@ import numpy as np
 
 from .. import sweep as qs
 from ..plots import plot_design
-from .question import (EXIT_NO_FEASIBLE, OBJECTIVES, Question, best_design, evaluate_rows, grid_edges, md_table,
-                       missing_note, out_dir, per_design, question_text, sweep_kwargs)
+from ..vibration import objectives as vibration_objectives
+from .question import (EXIT_NO_FEASIBLE, OBJECTIVES, Question, UsageError, best_design, evaluate_rows, grid_edges,
+                       md_table, missing_note, out_dir, per_design, question_text, sweep_kwargs)
 
 EXAMPLE = 'qzs design --mass 50 --drop-height 0.3 0.6 4 --stroke-limit 0.3'
 
@@ -84,6 +85,7 @@ def run_design(args):
 
     fmu = Path(args.fmu or qs.default_fmu())
     plan = qs.plan_for(fmu)
+    vibration_objectives.resolve(args, OBJECTIVES, UsageError)
     q = Question(args, plan)
     scen, meta = q.tables()
     stats = {}
@@ -93,7 +95,7 @@ def run_design(args):
     res = qs.with_missing_columns(res, plan)
     res = pd.concat([meta.reset_index(drop=True), res.reset_index(drop=True)], axis=1)
     res = evaluate_rows(res, q)
-    designs = per_design(res, q)
+    designs = vibration_objectives.extend_designs(args, q, fmu, res, per_design(res, q), OBJECTIVES)
     best = best_design(designs)
     edges = grid_edges(best, q.grid) if best is not None else []
 
@@ -107,8 +109,10 @@ def run_design(args):
     summary_lines = text.split("\n## Every design")[0]
     print(summary_lines)
     print(f"wrote {folder / 'sweep_design_study.csv'}, .md and .png")
+    front = vibration_objectives.write_front(args, q, designs, folder)
     summary = dict(rows=len(res), wall_s=wall, rows_per_s=len(res) / stats["wall_s"] if stats.get("wall_s") else None,
-                   best=None if best is None else dict(best), edges=edges, table=table, designs=designs)
+                   best=None if best is None else dict(best), edges=edges, table=table, designs=designs,
+                   front=front)
     return (0 if best is not None else EXIT_NO_FEASIBLE), summary
 
 

@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import sweep as qs
+from ..vibration import objectives as vibration_objectives
 from .question import (EXIT_NO_FEASIBLE, OBJECTIVES, Question, UsageError, best_design, evaluate_rows, out_dir,
                        per_design, question_text, validity)
 
@@ -102,6 +103,10 @@ def run_optimize(args):
 
     fmu = Path(args.fmu or qs.default_fmu())
     plan = qs.plan_for(fmu)
+    vibration_objectives.resolve(args, OBJECTIVES, UsageError)
+    if len(args.objectives) > 1:
+        raise UsageError(f"optimize minimises one impact objective, not {' and '.join(args.objectives)}: for "
+                         "the Pareto front of several objectives (impact and vibration) use qzs design")
     q = Question(args, plan)
     if args.backend == "native":
         from .. import batch as qzs_batch

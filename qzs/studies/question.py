@@ -476,10 +476,17 @@ def add_question_options(p):
     p.add_argument("--end-stops", action="store_true",
                    help="turn the FMU's end stops on (at x_stroke_max and x_stroke_min); a row with a stop "
                         "contact (stop_contacts > 0) is infeasible (default: off; needs an FMU with end stops)")
-    p.add_argument("--objective", choices=sorted(OBJECTIVES), default="a_body_peak",
+    from ..vibration import objectives as vibration_objectives
+
+    p.add_argument("--objective", choices=sorted(OBJECTIVES) + list(vibration_objectives.VIBRATION_OBJECTIVES),
+                   action="append", default=None,
                    help="what to minimise, its worst case over the cases: a_body_peak (m/s2), F_base_peak "
                         "(N, max |F_base|), stroke (m, x_max), residual (m: |x_offset| if stuck at the end, "
-                        "else |x_offset| + residual_amplitude) (default: a_body_peak)")
+                        "else |x_offset| + residual_amplitude); or on a vibrating floor (with --vibration-psd "
+                        "or --vibration-flat): SEAT (a_w body / a_w base, ISO 2631-1 Wk) or a_w_body (m/s2). "
+                        "Repeatable: with two or more (a vibration one alone is paired with a_body_peak), "
+                        "design also writes the Pareto front, pareto.csv and pareto.png (default: a_body_peak)")
+    vibration_objectives.add_options(p)
     p.add_argument("--b0", nargs=3, type=float, default=None, metavar=("MIN", "MAX", "N"),
                    help="friction scale b0 swept, N: N values from MIN to MAX (N = 1: MIN only) "
                         "(default: 0.5 to 2 times the scaled design's b0, 7 values)")

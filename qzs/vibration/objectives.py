@@ -98,3 +98,147 @@ def write_pareto(table, objectives, out, marked=None, swept=()):
 
 
 __all__ = ["VibrationQuestion", "evaluate", "pareto_table", "write_pareto", "signals"]
+
+
+# ---------------------------------------------------------------------------
+# The hook of `qzs design` (qzs/studies): options, objectives, the Pareto front
+# ---------------------------------------------------------------------------
+
+def add_options(p):
+    """The vibration options of `qzs design` / `optimize`."""
+    g = p.add_argument_group("vibration objective (SEAT or a_w_body, with --objective)")
+    src = g.add_mutually_exclusive_group()
+    src.add_argument("--vibration-psd", type=Path, default=None, metavar="FILE",
+                     help="the floor: a CSV frequency_hz, psd (one-sided PSD of a_base, (m/s2)^2/Hz)")
+    src.add_argument("--vibration-flat", nargs=3, type=float, default=None, metavar=("FMIN", "FMAX", "RMS"),
+                     help="the floor: a band-limited flat PSD (Hz, Hz, m/s2 r.m.s.)")
+    g.add_argument("--vibration-duration", type=float, default=60.0, metavar="S",
+                   help="length of the floor record every design runs on, s (default: 60)")
+    g.add_argument("--vibration-seed", type=int, default=0, metavar="N",
+                   help="seed of the floor record's synthesis (default: 0)")
+
+
+def resolve(args, impact_objectives, error=ValueError):
+    """Splits the repeated --objective into the impact ones (args.objective becomes the
+    first, default a_body_peak, as the single-objective study expects) and the vibration
+    question (args.vibration, None without one); args.objectives lists them all, a
+    vibration objective given alone being paired with a_body_peak."""
+    given = args.objective if isinstance(args.objective, list) else ([args.objective] if args.objective else [])
+    if len(set(given)) != len(given):
+        raise error(f"--objective given twice: {' '.join(given)}")
+    vib = [o for o in given if o in VIBRATION_OBJECTIVES]
+    impact = [o for o in given if o not in VIBRATION_OBJECTIVES]
+    unknown = [o for o in impact if o not in impact_objectives]
+    if unknown:
+        raise error(f"--objective {unknown[0]}: not one of {', '.join(sorted(impact_objectives))}, "
+                    f"{', '.join(VIBRATION_OBJECTIVES)}")
+    if len(vib) > 1:
+        raise error("one vibration objective at a time (SEAT or a_w_body)")
+    floor = args.vibration_psd is not None or args.vibration_flat is not None
+    if vib and not floor:
+        raise error(f"--objective {vib[0]} needs --vibration-psd FILE or --vibration-flat FMIN FMAX RMS")
+    if floor and not vib:
+        raise error("--vibration-psd / --vibration-flat without a vibration objective (--objective SEAT or "
+                    "--objective a_w_body)")
+    args.objectives = (impact or ["a_body_peak"]) + vib
+    args.objective = impact[0] if impact else "a_body_peak"
+    args.vibration = None
+    if vib:
+        try:
+            args.vibration = VibrationQuestion(vib[0], args.vibration_duration, psd=args.vibration_psd,
+                                               flat=tuple(args.vibration_flat) if args.vibration_flat else None,
+                                               seed=args.vibration_seed)
+            args.vibration.record()  # the floor's file and length checked before any run
+        except (signals.InputError, ValueError) as e:
+            raise error(str(e)) from None
+    return args
+
+
+def _one(job):
+    fmu, params, dt, a, backend = job
+    run = simulate.simulate_signal(fmu, params, dt, a, random_mod.SAMPLED + random_mod.RECORDS, backend)
+    return run
+
+
+def vibration_values(question, fmu, designs, fixed, workers=1, backend="auto"):
+    """random.json's values of each design (parameter dicts over `fixed`) on the
+    question's floor record, in `workers` processes."""
+    t, a = question.record()
+    dt = (t[-1] - t[0]) / (len(t) - 1)
+    jobs = [(str(fmu), {**simulate.start_values(fixed), **d}, dt, a, backend) for d in designs]
+    if workers > 1 and len(jobs) > 1:
+        from concurrent.futures import ProcessPoolExecutor
+
+        with ProcessPoolExecutor(max_workers=workers) as pool:
+            runs = list(pool.map(_one, jobs))
+    else:
+        runs = [_one(j) for j in jobs]
+    return [random_mod.evaluate(t, a, r) for r in runs]
+
+
+def extend_designs(args, q, fmu, res, designs, objectives_table):
+    """The per-design table with a column per objective of args.objectives: an impact
+    objective's worst case over the cases (its column of the row table), the vibration
+    objective of each feasible design (NaN for the others), and ``pareto``."""
+    import pandas as pd
+
+    designs = designs.copy()
+    for name in args.objectives:
+        if name in VIBRATION_OBJECTIVES:
+            continue
+        column = objectives_table[name][0]
+        values = pd.to_numeric(res[column], errors="coerce").where(res["status"] == "ok")
+        designs[name] = values.groupby(res["design"]).max().reindex(designs["design"]).to_numpy(dtype=float)
+    if args.vibration is not None:
+        name = args.vibration.objective
+        feasible = designs["feasible"].to_numpy(dtype=bool)
+        params = [dict(b0=float(r.b0), x_star=float(r.x_star), c_v=float(r.c_v))
+                  for r in designs[feasible].itertuples()]
+        values = vibration_values(args.vibration, fmu, params, q.fixed, workers=max(1, int(args.workers or 1)))
+        column = np.full(len(designs), np.nan)
+        column[feasible] = [v[name] for v in values]
+        designs[name] = column
+        designs["vibration_in_valid_range"] = pd.array([pd.NA] * len(designs), dtype="boolean")
+        designs.loc[feasible, "vibration_in_valid_range"] = [v["in_valid_range"] for v in values]
+    if len(args.objectives) > 1:
+        ok = designs["feasible"] & designs[list(args.objectives)].notna().all(axis=1)
+        designs = pareto_table(designs.assign(_ok=ok), args.objectives, feasible="_ok").drop(columns="_ok")
+    return designs
+
+
+def paper_design(q, designs, atol=1e-9):
+    """The row of `designs` that is the (scaled) paper design q.base, or None."""
+    base = q.base
+    match = ((designs["b0"] - base["b0"]).abs() <= atol * max(1.0, base["b0"])) & \
+            ((designs["x_star"] - base["x_star"]).abs() <= atol * max(1.0, base["x_star"])) & \
+            ((designs["c_v"] - base.get("c_v", 0.0)).abs() <= atol * max(1.0, base.get("c_v", 0.0)))
+    return designs[match].iloc[0] if match.any() else None
+
+
+def write_front(args, q, designs, folder):
+    """With two objectives or more: pareto.csv, pareto.png (the paper's design marked when
+    it is on the grid), and the non-dominated designs printed. Returns them (or None)."""
+    if len(args.objectives) < 2:
+        return None
+    x, y = args.objectives[0], args.objectives[1]
+    paper = paper_design(q, designs)
+    marked = None
+    if paper is not None and not np.isnan(paper[x]) and not np.isnan(paper[y]):
+        marked = (paper[x], paper[y], f"the paper's design (scaled): b0 {paper['b0']:.5g} N, "
+                                      f"x_star {paper['x_star']:.4g} m")
+    table = designs[designs["feasible"] & designs[list(args.objectives)].notna().all(axis=1)]
+    front = write_pareto(table.assign(feasible=True), list(args.objectives), folder, marked=marked,
+                         swept=("b0", "x_star", "c_v"))
+    front = front.sort_values(x)
+    print(f"\nPareto front ({', '.join(args.objectives)}, all minimised): {len(front)} non-dominated of "
+          f"{len(table)} feasible designs" + (f"; {args.vibration.describe()}" if args.vibration else ""))
+    for r in front.itertuples():
+        print(f"  b0 {r.b0:10.5g} N  x_star {r.x_star:8.4g} m  c_v {r.c_v:8.4g} N.s/m  "
+              + "  ".join(f"{n} {getattr(r, n):.6g}" for n in args.objectives))
+    if paper is not None:
+        print("  the paper's design (scaled): " + "  ".join(f"{n} {paper[n]:.6g}" for n in args.objectives)
+              + ("  (on the front)" if bool(paper.get("pareto", False)) else "  (dominated)"))
+    else:
+        print("  the paper's design (scaled) is not on the grid")
+    print(f"wrote {folder / 'pareto.csv'} and pareto.png")
+    return front
