@@ -66,8 +66,9 @@ def test_coulomb_lock_up_below_the_friction_threshold_and_not_above(fmu_copy, sh
 
 
 def test_undamped_frictionless_isolator_is_never_reported_steady(fmu_copy):
-    rows = tr.run(fmu_copy, dict(spring_model=3, friction_model=0, c_v=0.0), [1.0, 4.0], [0.5])
-    assert [r["steady"] for r in rows] == [False, False]
+    rows = tr.run(fmu_copy, dict(spring_model=3, friction_model=0, c_v=0.0), [1.0, 4.0], [0.5], backend="fmpy")
+    rows += tr.run(fmu_copy, dict(spring_model=3, friction_model=0, c_v=0.0), [1.0, 4.0], [0.5], backend="batch")
+    assert [r["steady"] for r in rows] == [False] * 4
 
 
 def test_random_a_w_of_the_linear_isolator_is_the_frequency_domain_value(fmu_copy):
@@ -125,3 +126,37 @@ def test_simulate_signal_starts_at_rest_in_equilibrium_under_the_first_sample(fm
     x_eq = M * (G - 2.0) / C_LIN - X0  # R(x) = c_lin (x + x0) = m (g - a_base)
     np.testing.assert_allclose(out["x"], x_eq, atol=1e-12)
     np.testing.assert_allclose(out["v"], 0.0, atol=1e-12)
+
+
+@pytest.mark.parametrize("friction_model", [1, 2])
+def test_batch_runner_and_fmpy_backends_agree(fmu_copy, friction_model):
+    # The same calls (setReal, setRealInputDerivatives order 1, doStep per sample) from
+    # Rust and from fmpy: the same trajectory to the integrator's rounding. Constant
+    # friction (1) sticks and slips; variable friction (2) slides, with its kinks at x = 0.
+    freq, psd = signals.flat_psd(1.0, 20.0, 1.0)
+    _, a = signals.synthesize(freq, psd, 20.0, 1000.0, seed=2)
+    names = ["a_body", "x", "stuck", "x_max", "x_min", "stop_contacts", "in_valid_range"]
+    params = dict(friction_model=friction_model)
+    batch = simulate.simulate_signal(fmu_copy, params, 1e-3, a, names, backend="batch")
+    ref = simulate.simulate_signal(fmu_copy, params, 1e-3, a, names, backend="fmpy")
+    for name in names:
+        # 1e-9 of the signal's scale (a_body ~ 1 m/s2, x ~ 0.03 m): rounding, not a model difference
+        np.testing.assert_allclose(batch[name], ref[name], rtol=0, atol=1e-9, err_msg=name)
+    # and the transmissibility rows from rest by both paths
+    rows_b = tr.run(fmu_copy, params, [1.5], [0.5], backend="batch")
+    rows_f = tr.run(fmu_copy, params, [1.5], [0.5], backend="fmpy")
+    for rb, rf in zip(rows_b, rows_f):
+        assert rb["steady"] == rf["steady"]
+        for key in ("T_rms", "T_peak", "x_amplitude", "stuck_share"):
+            assert rb[key] == pytest.approx(rf[key], rel=1e-9, abs=1e-12), key
+
+
+def test_free_vibration_whose_period_divides_the_block_is_not_steady(fmu_copy):
+    # An undamped linear isolator tuned to exactly 2 Hz (c_lin = m (2 pi 2)^2, x0 = m g / c_lin)
+    # forced at 20 Hz: its free vibration repeats every 1 s block, so block statistics
+    # would agree; the motion does not repeat with the 20 Hz period, so it is not steady.
+    c_lin = M * (2 * math.pi * 2.0) ** 2
+    params = dict(spring_model=3, friction_model=0, c_v=0.0, c_lin=c_lin, x0=M * G / c_lin)
+    assert tr.plan(20.0).periods_per_block == 20  # 1 s blocks
+    row = tr.run(fmu_copy, params, [20.0], [0.5], backend="batch")[0]
+    assert row["steady"] is False

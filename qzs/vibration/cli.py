@@ -24,9 +24,10 @@ TRANSMISSIBILITY_EXAMPLE = """example:
 
 Harmonic base acceleration a_base = A sin(2 pi f t) (m/s2, + down), the body at rest in
 its static equilibrium at the start; N frequencies log-spaced from FMIN to FMAX. Each
-frequency runs until two consecutive blocks of whole periods (each >= 1 s) agree to 1e-4
-in rms and peak of a_body and the extremes of x (at most 60 s, or 40 periods); the row
-says steady = false when they never do. Writes transmissibility.csv and .png to --out.
+frequency runs in blocks of whole periods (each >= 1 s) until a block repeats itself
+period by period (a_body and x within 1e-4 of their peak and amplitude one period
+earlier), at most 60 s (or 40 periods); the values are the steady block's, and the row
+says steady = false when no block is. Writes transmissibility.csv and .png to --out.
 """
 
 RANDOM_EXAMPLE = """example:
@@ -145,13 +146,13 @@ def effective(fmu, parameters):
 
 
 def transmissibility(freq, amplitude, sweep=None, fmu=simulate.DEFAULT_FMU, parameters=None,
-                     out=None):
+                     out=None, backend="auto"):
     """The `transmissibility` command as a function: freq = (FMIN, FMAX, N); writes
     transmissibility.csv and .png under `out`; returns the rows."""
     fmin, fmax, n = float(freq[0]), float(freq[1]), int(float(freq[2]))
     freqs = tr.frequencies(fmin, fmax, n)
     parameters = dict(parameters or {})
-    rows = tr.run(fmu, parameters, freqs, [float(a) for a in amplitude], sweep)
+    rows = tr.run(fmu, parameters, freqs, [float(a) for a in amplitude], sweep, backend=backend)
     out = Path(out) if out is not None else _report_dir()
     out.mkdir(parents=True, exist_ok=True)
     with open(out / "transmissibility.csv", "w", newline="") as fh:
@@ -194,7 +195,8 @@ def _transmissibility_command(args):
     try:
         fmu = fmu_of(args)
         out = out_of(args)
-        rows = transmissibility(args.freq, args.amplitude, args.sweep, fmu, parameters_of(fmu, args.set), out)
+        rows = transmissibility(args.freq, args.amplitude, args.sweep, fmu, parameters_of(fmu, args.set), out,
+                                args.backend)
     except ERRORS as e:
         return _fail("transmissibility", e)
     for r in rows:

@@ -165,7 +165,18 @@ def vibration_values(question, fmu, designs, fixed, workers=1, backend="auto"):
     question's floor record, in `workers` processes."""
     t, a = question.record()
     dt = (t[-1] - t[0]) / (len(t) - 1)
-    jobs = [(str(fmu), {**simulate.start_values(fixed), **d}, dt, a, backend) for d in designs]
+    rows = [{**simulate.start_values(fixed), **d} for d in designs]
+    if simulate.resolve_backend(backend) == "batch":
+        # the batch runner releases the GIL for its call: threads share the cores
+        from concurrent.futures import ThreadPoolExecutor
+
+        size = max(1, min(simulate.BATCH_ROWS, -(-len(rows) // max(1, workers))))
+        chunks = [rows[i:i + size] for i in range(0, len(rows), size)]
+        names = random_mod.SAMPLED + random_mod.RECORDS
+        with ThreadPoolExecutor(max_workers=max(1, workers)) as pool:
+            parts = list(pool.map(lambda c: simulate.simulate_signals(fmu, c, dt, a, names), chunks))
+        return [random_mod.evaluate(t, a, r) for part in parts for r in part]
+    jobs = [(str(fmu), r, dt, a, backend) for r in rows]
     if workers > 1 and len(jobs) > 1:
         from concurrent.futures import ProcessPoolExecutor
 

@@ -11,8 +11,8 @@ one under a_base(0).
 
 ``simulate_signal`` is the one entry point; ``backend`` chooses who does the stepping:
 - ``"fmpy"``: a loop over fmpy's FMU2Slave in this process (the reference);
-- ``"batch"``: the batch runner's native loop (qzs.batch.BatchRunner.run_signal), when
-  the installed package has it;
+- ``"batch"``: the batch runner's native loop (qzs.batch.BatchRunner.run_signal: the
+  same calls from Rust, the same results to the last bit);
 - ``"auto"`` (default): batch when available, else fmpy.
 ``FmpySession`` continues a run from where it stopped (stepped sines, or running until a
 steady state is reached).
@@ -230,12 +230,21 @@ class FmpySession:
 
 
 def batch_available():
-    """True when the installed qzs.batch has BatchRunner.run_signal."""
+    """True when qzs.batch has BatchRunner.run_signal and its library is built (or cargo
+    is there to build it)."""
+    import shutil as sh
+
     try:
         from qzs import batch
     except ImportError:
         return False
-    return hasattr(getattr(batch, "BatchRunner", None), "run_signal")
+    if not hasattr(getattr(batch, "BatchRunner", None), "run_signal"):
+        return False
+    try:
+        batch.library_path(build=False)
+        return True
+    except Exception:
+        return sh.which("cargo") is not None
 
 
 def _fmpy_signal(fmu_path, parameters, dt, a, outputs, tolerance):
@@ -246,8 +255,47 @@ def _fmpy_signal(fmu_path, parameters, dt, a, outputs, tolerance):
     return {name: table[:, i] for i, name in enumerate(outputs)}
 
 
+_RUNNERS = {}
+# Rows per call of the batch runner: its traces are rows x outputs x samples float64.
+BATCH_ROWS = 16
+
+
+def batch_runner(fmu_path):
+    """A qzs.batch.BatchRunner of the FMU, one per process and FMU file."""
+    from qzs import batch
+
+    path = Path(fmu_path)
+    key = (str(path.resolve()), path.stat().st_mtime)
+    if key not in _RUNNERS:
+        _RUNNERS[key] = batch.BatchRunner(str(path))
+    return _RUNNERS[key]
+
+
+def simulate_signals(fmu_path, rows, dt, a_base_samples, outputs, tolerance=DEFAULT_TOLERANCE):
+    """The batch runner over many parameter sets (`rows`, a list of dicts) with one
+    shared signal: a list of {output: array (n + 1)} per row, as simulate_signal."""
+    import pandas as pd
+
+    runner = batch_runner(fmu_path)
+    a = np.asarray(a_base_samples, dtype=float)
+    results = []
+    for start in range(0, len(rows), BATCH_ROWS):
+        chunk = [start_values(r) for r in rows[start:start + BATCH_ROWS]]
+        table = pd.DataFrame(chunk)
+        for col in table.columns:  # Booleans as 0/1: a column may mix them with NaN
+            if table[col].dtype == bool:
+                table[col] = table[col].astype(float)
+        run = runner.run_signal(table, a, dt, outputs=tuple(outputs), tolerance=tolerance)
+        if run.errors:
+            row, text = min(run.errors.items())
+            raise SimulationError(f"the batch runner's row {start + row} failed: {text}")
+        for i in range(len(chunk)):
+            results.append({name: run.traces[name][i] for name in outputs})
+    return results
+
+
 def _batch_signal(fmu_path, parameters, dt, a, outputs, tolerance):
-    raise SimulationError("the batch runner has no run_signal in this installation")
+    return simulate_signals(fmu_path, [parameters], dt, a, outputs, tolerance)[0]
 
 
 def resolve_backend(backend):

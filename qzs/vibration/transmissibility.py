@@ -6,14 +6,20 @@ linear between them) until the response is periodic:
 
 - the run is cut into blocks of whole periods, each block at least BLOCK_SECONDS long
   (one period when the period is longer);
-- per block: rms(a_body), max |a_body|, max x and min x, over its samples;
-- steady when two consecutive blocks agree to STEADY_TOLERANCE: the r.m.s. and the peak
-  relative to themselves, the extremes of x relative to the block's x amplitude;
-- the values reported are those of the second block of the first agreeing pair; a run
-  that reaches MAX_SECONDS (or MIN_BLOCKS blocks when the period is long) without two
-  agreeing blocks reports its last block with steady = false. An undamped frictionless
-  isolator never qualifies: its free vibration at the natural frequency beats with the
-  forcing, so consecutive blocks differ.
+- a block is steady when the response repeats itself period by period through it:
+  every sample of a_body and x differs from the sample one forcing period earlier by at
+  most STEADY_TOLERANCE times the block's peak |a_body| and its x amplitude
+  (max x - min x) / 2 (the first period of a block is compared with the last one of the
+  block before);
+- the values reported are those of the first steady block; a run that reaches
+  MAX_SECONDS (or MIN_BLOCKS blocks when the period is long) without one reports its
+  last block with steady = false. Comparing the motion one period apart, not block
+  statistics, also catches a free vibration whose period happens to divide the block:
+  an undamped frictionless isolator never qualifies (its free vibration at the natural
+  frequency does not repeat with the forcing period). A lightly damped transient that
+  decays by e^(-2 pi zeta f_n / f) per period passes when its period-to-period change is
+  below the tolerance, so at resonance what remains of it can be up to about
+  1 / (2 pi zeta) times the tolerance (5e-4 at zeta = 0.03).
 
 With ``sweep`` ("up", "down", "both") the frequencies are stepped: each starts from the
 state the previous one ended in (one FMU instance, the sine restarting at phase 0 at the
@@ -89,25 +95,29 @@ def block_stats(a_body, x, stuck):
             float(np.min(x)), float(np.mean(stuck)))
 
 
-def agree(previous, current, tolerance=STEADY_TOLERANCE):
-    """Two blocks' statistics agree: the steady-state criterion."""
-    rms0, peak0, xmax0, xmin0, _ = previous
-    rms1, peak1, xmax1, xmin1, _ = current
-    x_scale = max((xmax1 - xmin1) / 2.0, 1e-12)
-    return (abs(rms1 - rms0) <= tolerance * rms1 and abs(peak1 - peak0) <= tolerance * peak1
-            and abs(xmax1 - xmax0) <= tolerance * x_scale and abs(xmin1 - xmin0) <= tolerance * x_scale)
+def periodic(a_body, x, tolerance=STEADY_TOLERANCE):
+    """The steady-state criterion on a block's samples with one forcing period before
+    them (len = N + block samples): each sample within tolerance of the one a period
+    earlier (a_body against the peak |a_body|, x against the x amplitude)."""
+    n = SAMPLES_PER_PERIOD
+    a_block, x_block = a_body[n:], x[n:]
+    a_scale = max(float(np.max(np.abs(a_block))), 1e-300)
+    x_scale = max((float(np.max(x_block)) - float(np.min(x_block))) / 2.0, 1e-12)
+    return (float(np.max(np.abs(a_body[n:] - a_body[:-n]))) <= tolerance * a_scale
+            and float(np.max(np.abs(x[n:] - x[:-n]))) <= tolerance * x_scale)
 
 
 def first_steady(samples, p: Plan, n_blocks):
-    """Index of the first block that agrees with the one before it (or None), and the
-    per-block statistics, from the sampled outputs {a_body, x, stuck} of n_blocks blocks
-    (without the starting point)."""
+    """Index of the first steady block (or None) and the per-block statistics, from the
+    sampled outputs {a_body, x, stuck} of n_blocks blocks (without the starting point)."""
     stats = []
     for b in range(n_blocks):
         s = slice(b * p.block_samples, (b + 1) * p.block_samples)
         stats.append(block_stats(samples["a_body"][s], samples["x"][s], samples["stuck"][s]))
-        if b >= 1 and agree(stats[b - 1], stats[b]):
-            return b, stats
+        if b >= 1:
+            w = slice(b * p.block_samples - SAMPLES_PER_PERIOD, (b + 1) * p.block_samples)
+            if periodic(samples["a_body"][w], samples["x"][w]):
+                return b, stats
     return None, stats
 
 
@@ -125,22 +135,52 @@ def _run_frequency(session, frequency, amplitude, direction):
     start_time = session.time
     before = session.read(RECORDS)
     a = base_samples(amplitude, p, 1)
-    samples = {n: [] for n in SAMPLED}
-    stats, steady_block = [], None
+    stats, steady_block, tail = [], None, None
     for b in range(p.max_blocks):
         out = session.advance(a, p.dt)
-        for i, n in enumerate(session.outputs):
-            samples[n] = out[:, i]
-        stats.append(block_stats(samples["a_body"], samples["x"], samples["stuck"]))
-        if b >= 1 and agree(stats[b - 1], stats[b]):
+        block = {n: out[:, i] for i, n in enumerate(session.outputs)}
+        stats.append(block_stats(block["a_body"], block["x"], block["stuck"]))
+        if tail is not None and periodic(np.concatenate([tail["a_body"], block["a_body"]]),
+                                         np.concatenate([tail["x"], block["x"]])):
             steady_block = b
             break
+        tail = {n: v[-SAMPLES_PER_PERIOD:] for n, v in block.items()}
     after = session.read(RECORDS)
     left = after["t_left_valid_range"]
     records = dict(stop_contacts=after["stop_contacts"] - before["stop_contacts"],
                    in_valid_range=bool(after["in_valid_range"]) or (0 <= left < start_time))
     block = steady_block if steady_block is not None else len(stats) - 1
     return point(frequency, amplitude, direction, stats, block, steady_block is not None, a, records)
+
+
+def _run_from_rest_batch(fmu_path, parameters, frequency, amplitudes, tolerance):
+    """One frequency from rest at every amplitude, through the batch runner: each row runs
+    the longest record (max_blocks blocks) and the first steady block is found on its
+    samples by the same criterion as the stepped run's."""
+    p = plan(frequency)
+    signal = np.vstack([base_samples(a, p, p.max_blocks) for a in amplitudes])
+    names = SAMPLED + ["stop_contacts", "in_valid_range"]
+    runner = simulate.batch_runner(fmu_path)
+    import pandas as pd
+
+    table = pd.DataFrame([simulate.start_values(parameters)] * len(amplitudes))
+    for col in table.columns:
+        if table[col].dtype == bool:
+            table[col] = table[col].astype(float)
+    run = runner.run_signal(table, signal, p.dt, outputs=tuple(names), tolerance=tolerance)
+    if run.errors:
+        row, text = min(run.errors.items())
+        raise simulate.SimulationError(f"f = {frequency:g} Hz, A = {amplitudes[row]:g} m/s2: {text}")
+    rows = []
+    for i, amplitude in enumerate(amplitudes):
+        samples = {n: run.traces[n][i, 1:] for n in names}  # the points after the start
+        steady_block, stats = first_steady(samples, p, p.max_blocks)
+        block = steady_block if steady_block is not None else len(stats) - 1
+        end = (block + 1) * p.block_samples - 1
+        records = dict(stop_contacts=samples["stop_contacts"][end], in_valid_range=samples["in_valid_range"][end])
+        a_block = signal[i, block * p.block_samples:(block + 1) * p.block_samples + 1]
+        rows.append(point(frequency, amplitude, "none", stats, block, steady_block is not None, a_block, records))
+    return rows
 
 
 def frequencies(fmin, fmax, n):
@@ -150,14 +190,24 @@ def frequencies(fmin, fmax, n):
     return np.geomspace(fmin, fmax, n)
 
 
-def run(fmu_path, parameters, freqs, amplitudes, sweep=None, tolerance=simulate.DEFAULT_TOLERANCE):
+def run(fmu_path, parameters, freqs, amplitudes, sweep=None, tolerance=simulate.DEFAULT_TOLERANCE,
+        backend="auto"):
     """The transmissibility rows (dicts with COLUMNS) for every amplitude and frequency:
-    each from rest (sweep None, direction "none"), or stepped up, down or both."""
+    each from rest (sweep None, direction "none"), or stepped up, down or both. From
+    rest, the batch backend runs every amplitude of a frequency in one call (each row the
+    longest record, the steady block found afterwards); stepped sweeps carry one fmpy
+    instance from frequency to frequency (their sampling step changes with the
+    frequency)."""
     rows = []
-    directions = {None: [None], "up": ["up"], "down": ["down"], "both": ["up", "down"]}[sweep]
     for amplitude in amplitudes:
         if not (math.isfinite(amplitude) and amplitude > 0):
             raise ValueError(f"--amplitude must be > 0 m/s2, got {amplitude:g}")
+    if sweep is None and simulate.resolve_backend(backend) == "batch":
+        by_frequency = [_run_from_rest_batch(fmu_path, parameters, float(f), list(amplitudes), tolerance)
+                        for f in freqs]
+        return [by_frequency[j][i] for i in range(len(amplitudes)) for j in range(len(freqs))]
+    directions = {None: [None], "up": ["up"], "down": ["down"], "both": ["up", "down"]}[sweep]
+    for amplitude in amplitudes:
         for direction in directions:
             if direction is None:
                 for f in freqs:
