@@ -29,3 +29,34 @@ def test_duplicates_are_both_on_the_front_and_ranks_peel_fronts():
     v = np.array([[1.0, 2.0], [1.0, 2.0], [2.0, 1.0], [2.0, 2.0], [3.0, 3.0]])
     np.testing.assert_array_equal(pareto.pareto_flags(v), [True, True, True, False, False])
     np.testing.assert_array_equal(pareto.ranks(v), [0, 0, 0, 1, 2])
+
+
+def test_pareto_csv_flags_are_recomputed_from_its_own_columns(tmp_path):
+    import argparse
+    import csv
+
+    import pandas as pd
+
+    from qzs.vibration import objectives
+
+    rng = np.random.default_rng(8)
+    n = 40
+    designs = pd.DataFrame(dict(design=np.arange(n), b0=rng.uniform(1e3, 7e3, n), x_star=rng.uniform(0.05, 0.7, n),
+                                c_v=np.zeros(n), feasible=rng.uniform(size=n) > 0.2,
+                                a_body_peak=rng.uniform(20, 40, n), SEAT=rng.uniform(0.5, 1.2, n)))
+    flagged = objectives.pareto_table(designs, ["a_body_peak", "SEAT"])
+    objectives.write_pareto(flagged[flagged["feasible"]], ["a_body_peak", "SEAT"], tmp_path,
+                            swept=("b0", "x_star", "c_v"))
+    with open(tmp_path / "pareto.csv") as fh:
+        rows = list(csv.reader(fh, skipinitialspace=True))
+    assert rows[0] == ["b0", "x_star", "c_v", "a_body_peak", "SEAT", "pareto"]
+    table = [[float(v) for v in r[3:5]] for r in rows[1:]]
+    flags = [r[5] == "true" for r in rows[1:]]
+    assert len(table) == int(designs["feasible"].sum())  # every feasible design, no other
+    np.testing.assert_array_equal(flags, ~dominated_by_definition(table))
+    assert (tmp_path / "pareto.png").stat().st_size > 0
+    # the command's option handling: a vibration objective alone is paired with a_body_peak
+    args = argparse.Namespace(objective=["SEAT"], vibration_psd=None, vibration_flat=[1.0, 20.0, 1.0],
+                              vibration_duration=20.0, vibration_seed=0)
+    objectives.resolve(args, {"a_body_peak": None, "stroke": None})
+    assert args.objectives == ["a_body_peak", "SEAT"] and args.objective == "a_body_peak"
