@@ -61,26 +61,27 @@ def register(subparsers):
                                             "Vibration isolation studies: transmissibility under a harmonic base, "
                                             "ISO 2631-1 values on a random floor.",
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
-    sub = vib.add_subparsers(dest="vibration_command", required=True, metavar="{transmissibility,random}")
+    sub = vib.add_subparsers(dest="vibration_command", required=True, metavar="{transmissibility,random}",
+                             help="transmissibility (harmonic base) or random (a random floor)")
     t = sub.add_parser("transmissibility", help="harmonic base excitation over a frequency range",
                        description=TRANSMISSIBILITY_EXAMPLE, formatter_class=argparse.RawDescriptionHelpFormatter)
     t.add_argument("--freq", nargs=3, required=True, metavar=("FMIN", "FMAX", "N"),
-                   help="frequency range in Hz and number of log-spaced frequencies")
+                   help="frequency range in Hz and number of log-spaced frequencies (required, no default)")
     t.add_argument("--amplitude", nargs="+", type=float, required=True, metavar="A",
-                   help="base acceleration amplitudes, m/s2")
+                   help="base acceleration amplitudes, m/s2 (required, no default)")
     t.add_argument("--sweep", choices=["up", "down", "both"], default=None,
-                   help="stepped sine: each frequency starts from the previous one's end state")
+                   help="stepped sine: each frequency starts from the previous one's end state (default: none, each frequency from rest)")
     _common(t)
     t.set_defaults(func=_transmissibility_command)
     r = sub.add_parser("random", help="random floor vibration: ISO 2631-1 a_w, VDV, SEAT",
                        description=RANDOM_EXAMPLE, formatter_class=argparse.RawDescriptionHelpFormatter)
     src = r.add_mutually_exclusive_group(required=True)
-    src.add_argument("--psd", type=Path, metavar="FILE", help="CSV frequency_hz, psd ((m/s2)^2/Hz)")
-    src.add_argument("--signal", type=Path, metavar="FILE", help="CSV time, a_base (s, m/s2)")
+    src.add_argument("--psd", type=Path, metavar="FILE", help="CSV frequency_hz, psd ((m/s2)^2/Hz) (default: none; one of --psd, --signal, --flat)")
+    src.add_argument("--signal", type=Path, metavar="FILE", help="CSV time, a_base (s, m/s2) (default: none)")
     src.add_argument("--flat", nargs=3, type=float, metavar=("FMIN", "FMAX", "RMS"),
-                     help="band-limited flat PSD of that r.m.s. (Hz, Hz, m/s2)")
-    r.add_argument("--duration", type=float, required=True, metavar="S", help="record length, s")
-    r.add_argument("--seed", type=int, default=0, metavar="N", help="seed of the synthesis (default 0)")
+                     help="band-limited flat PSD of that r.m.s. (Hz, Hz, m/s2) (default: none)")
+    r.add_argument("--duration", type=float, required=True, metavar="S", help="record length, s (required, no default)")
+    r.add_argument("--seed", type=int, default=0, metavar="N", help="seed of the synthesis (default: 0)")
     _common(r)
     r.set_defaults(func=_random_command)
     return vib

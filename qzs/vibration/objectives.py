@@ -109,9 +109,9 @@ def add_options(p):
     g = p.add_argument_group("vibration objective (SEAT or a_w_body, with --objective)")
     src = g.add_mutually_exclusive_group()
     src.add_argument("--vibration-psd", type=Path, default=None, metavar="FILE",
-                     help="the floor: a CSV frequency_hz, psd (one-sided PSD of a_base, (m/s2)^2/Hz)")
+                     help="the floor: a CSV frequency_hz, psd (one-sided PSD of a_base, (m/s2)^2/Hz) (default: none)")
     src.add_argument("--vibration-flat", nargs=3, type=float, default=None, metavar=("FMIN", "FMAX", "RMS"),
-                     help="the floor: a band-limited flat PSD (Hz, Hz, m/s2 r.m.s.)")
+                     help="the floor: a band-limited flat PSD (Hz, Hz, m/s2 r.m.s.) (default: none)")
     g.add_argument("--vibration-duration", type=float, default=60.0, metavar="S",
                    help="length of the floor record every design runs on, s (default: 60)")
     g.add_argument("--vibration-seed", type=int, default=0, metavar="N",
