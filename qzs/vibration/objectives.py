@@ -190,7 +190,8 @@ def vibration_values(question, fmu, designs, fixed, workers=1, backend="auto"):
 def extend_designs(args, q, fmu, res, designs, objectives_table):
     """The per-design table with a column per objective of args.objectives: an impact
     objective's worst case over the cases (its column of the row table), the vibration
-    objective of each feasible design (NaN for the others), and ``pareto``."""
+    objective of each feasible design and of the paper's design (NaN for the others), and
+    ``pareto`` (among the feasible ones)."""
     import pandas as pd
 
     designs = designs.copy()
@@ -202,7 +203,11 @@ def extend_designs(args, q, fmu, res, designs, objectives_table):
         designs[name] = values.groupby(res["design"]).max().reindex(designs["design"]).to_numpy(dtype=float)
     if args.vibration is not None:
         name = args.vibration.objective
-        feasible = designs["feasible"].to_numpy(dtype=bool)
+        # the feasible designs, and the paper's design to mark it even when infeasible
+        feasible = designs["feasible"].to_numpy(dtype=bool).copy()
+        paper = paper_design(q, designs)
+        if paper is not None:
+            feasible[designs.index.get_loc(paper.name)] = True
         params = [dict(b0=float(r.b0), x_star=float(r.x_star), c_v=float(r.c_v))
                   for r in designs[feasible].itertuples()]
         values = vibration_values(args.vibration, fmu, params, q.fixed, workers=max(1, int(args.workers or 1)))
@@ -235,8 +240,9 @@ def write_front(args, q, designs, folder):
     paper = paper_design(q, designs)
     marked = None
     if paper is not None and not np.isnan(paper[x]) and not np.isnan(paper[y]):
+        why = "" if paper["feasible"] else f" (infeasible: {paper['infeasible_reason']})"
         marked = (paper[x], paper[y], f"the paper's design (scaled): b0 {paper['b0']:.5g} N, "
-                                      f"x_star {paper['x_star']:.4g} m")
+                                      f"x_star {paper['x_star']:.4g} m{why}")
     table = designs[designs["feasible"] & designs[list(args.objectives)].notna().all(axis=1)]
     front = write_pareto(table.assign(feasible=True), list(args.objectives), folder, marked=marked,
                          swept=("b0", "x_star", "c_v"))
@@ -247,8 +253,10 @@ def write_front(args, q, designs, folder):
         print(f"  b0 {r.b0:10.5g} N  x_star {r.x_star:8.4g} m  c_v {r.c_v:8.4g} N.s/m  "
               + "  ".join(f"{n} {getattr(r, n):.6g}" for n in args.objectives))
     if paper is not None:
+        state = ("on the front" if bool(paper.get("pareto", False)) else "dominated") if paper["feasible"] else \
+            f"infeasible: {paper['infeasible_reason']}"
         print("  the paper's design (scaled): " + "  ".join(f"{n} {paper[n]:.6g}" for n in args.objectives)
-              + ("  (on the front)" if bool(paper.get("pareto", False)) else "  (dominated)"))
+              + f"  ({state})")
     else:
         print("  the paper's design (scaled) is not on the grid")
     print(f"wrote {folder / 'pareto.csv'} and pareto.png")

@@ -94,3 +94,35 @@ def pareto(table, x, y, path, marked=None, title="Pareto front"):
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
+
+
+def transmissibility_models(curves, linear, path, title):
+    """Several transmissibility tables on one log-log plot: curves = [(label, rows)], one
+    line per (label, amplitude); hollow markers where not steady; the linear isolator."""
+    fig, ax = plt.subplots(figsize=(8.5, 5.5))
+    styles = ["-", "--", ":", "-."]
+    for k, (label, rows) in enumerate(curves):
+        amps = sorted({r["amplitude"] for r in rows})
+        for j, amp in enumerate(amps):
+            pts = sorted((r for r in rows if r["amplitude"] == amp), key=lambda r: r["frequency_hz"])
+            f = np.array([r["frequency_hz"] for r in pts])
+            t = np.array([r["T_rms"] for r in pts])
+            steady = np.array([r["steady"] for r in pts])
+            line, = ax.loglog(f, t, styles[j % len(styles)], color=f"C{k}", label=f"{label}, A = {amp:g} m/s2")
+            ax.loglog(f[steady], t[steady], "o", color=line.get_color(), ms=3)
+            if (~steady).any():
+                ax.loglog(f[~steady], t[~steady], "o", mfc="none", color=line.get_color(), ms=6)
+    if linear is not None:
+        lf, lt, label = linear
+        ax.loglog(lf, lt, "k-", lw=0.8, alpha=0.6, label=label)
+    ax.plot([], [], "ko", mfc="none", label="hollow: not steady (reported, not converged)")
+    ax.axhline(1.0, color="0.6", lw=0.8)
+    ax.set_ylim(5e-3, 60)
+    ax.set_xlabel("frequency [Hz]")
+    ax.set_ylabel("T_rms = rms(a_body) / rms(a_base)")
+    ax.set_title(title)
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
