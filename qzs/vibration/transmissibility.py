@@ -23,8 +23,9 @@ linear between them) until the response is periodic:
 
 With ``sweep`` ("up", "down", "both") the frequencies are stepped: each starts from the
 state the previous one ended in (one FMU instance, the sine restarting at phase 0 at the
-boundary), to show the jumps of a nonlinear response. The records that count since the
-start (stop contacts, validity) are taken over each frequency's own time.
+boundary), to show the jumps of a nonlinear response. Stop contacts are counted over each
+frequency's own time; in_valid_range is the FMU's record since the sweep's start (once
+the motion has left the valid range, every later frequency of that sweep says false).
 
 T_rms = rms(a_body) / rms(a_base) over the reported block, both from the same sample
 points (a body held by friction has T_rms = 1 exactly); T_peak = max |a_body| / A over
@@ -132,7 +133,6 @@ def point(frequency, amplitude, direction, stats, block, steady, a, records):
 def _run_frequency(session, frequency, amplitude, direction):
     """Advance `session` at one frequency until steady or the limit; returns the row."""
     p = plan(frequency)
-    start_time = session.time
     before = session.read(RECORDS)
     a = base_samples(amplitude, p, 1)
     stats, steady_block, tail = [], None, None
@@ -146,9 +146,8 @@ def _run_frequency(session, frequency, amplitude, direction):
             break
         tail = {n: v[-SAMPLES_PER_PERIOD:] for n, v in block.items()}
     after = session.read(RECORDS)
-    left = after["t_left_valid_range"]
     records = dict(stop_contacts=after["stop_contacts"] - before["stop_contacts"],
-                   in_valid_range=bool(after["in_valid_range"]) or (0 <= left < start_time))
+                   in_valid_range=bool(after["in_valid_range"]))
     block = steady_block if steady_block is not None else len(stats) - 1
     return point(frequency, amplitude, direction, stats, block, steady_block is not None, a, records)
 
