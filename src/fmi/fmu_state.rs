@@ -177,7 +177,7 @@ fn check_core(core: &InstanceCore) -> Result<(), DecodeError> {
         )));
     }
     if let Some(stop) = core.stop_time
-        && !(stop >= core.start_time)
+        && stop < core.start_time
     {
         return Err(DecodeError(format!(
             "stop time {stop:e} s is before the start time {:e} s",

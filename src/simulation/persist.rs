@@ -363,7 +363,8 @@ pub(crate) fn check_extremes(e: &RunningExtremes, now: Option<f64>) -> Result<()
         ("a_body", e.a_body_max, e.a_body_min),
         ("F_base", e.f_base_max, e.f_base_min),
     ] {
-        if !(max >= min) {
+        // (Decoded finite: no NaN to compare.)
+        if max < min {
             return Err(refuse(format!(
                 "running extremes of {name}: maximum {max:e} below minimum {min:e}"
             )));
@@ -450,7 +451,7 @@ fn check_consistency(sim: &Simulation, integrator_words: &[u64]) -> Result<(), D
     // moving body is within the integrator's last step, at its end with its state, or
     // inside it where the dense output puts it.
     if sim.mode == Mode::Stuck {
-        if !(t_end <= sim.time) {
+        if t_end > sim.time {
             return Err(refuse(format!(
                 "time {:e} s of a stuck body is before its solver's time {t_end:e} s",
                 sim.time
@@ -525,7 +526,7 @@ fn check_consistency(sim: &Simulation, integrator_words: &[u64]) -> Result<(), D
     }
     // The inputs: anchored where they last changed, those set since the simulation
     // last moved anchored now.
-    if !(sim.inputs.anchor <= sim.time) {
+    if sim.inputs.anchor > sim.time {
         return Err(refuse(format!(
             "input anchor time {:e} s is after the state's time {:e} s",
             sim.inputs.anchor, sim.time
