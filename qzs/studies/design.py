@@ -11,8 +11,9 @@ import numpy as np
 
 from .. import sweep as qs
 from ..plots import plot_design
-from .question import (EXIT_NO_FEASIBLE, OBJECTIVES, Question, best_design, evaluate_rows, grid_edges, md_table,
-                       missing_note, out_dir, per_design, question_text, sweep_kwargs)
+from ..vibration import objectives as vibration_objectives
+from .question import (EXIT_NO_FEASIBLE, OBJECTIVES, Question, UsageError, best_design, evaluate_rows, grid_edges,
+                       md_table, missing_note, out_dir, per_design, question_text, sweep_kwargs)
 
 EXAMPLE = 'qzs design --mass 50 --drop-height 0.3 0.6 4 --stroke-limit 0.3'
 
@@ -68,10 +69,6 @@ More examples:
 """
 
 
-# ---------------------------------------------------------------------------
-# design: the command
-# ---------------------------------------------------------------------------
-
 ROW_COLUMNS = ["design", "b0", "x_star", "c_v", "case", "feasible", "infeasible_reason", "objective",
                "x_max", "x_min", "a_body_peak", "F_base_peak", "E_dissipated", "valid", "in_valid_range",
                "t_left_valid_range", "x", "stuck", "x_offset", "t_last_stick", "residual_amplitude",
@@ -84,6 +81,7 @@ def run_design(args):
 
     fmu = Path(args.fmu or qs.default_fmu())
     plan = qs.plan_for(fmu)
+    vibration_objectives.resolve(args, OBJECTIVES, UsageError)
     q = Question(args, plan)
     scen, meta = q.tables()
     stats = {}
@@ -93,7 +91,7 @@ def run_design(args):
     res = qs.with_missing_columns(res, plan)
     res = pd.concat([meta.reset_index(drop=True), res.reset_index(drop=True)], axis=1)
     res = evaluate_rows(res, q)
-    designs = per_design(res, q)
+    designs = vibration_objectives.extend_designs(args, q, fmu, res, per_design(res, q), OBJECTIVES)
     best = best_design(designs)
     edges = grid_edges(best, q.grid) if best is not None else []
 
@@ -107,8 +105,10 @@ def run_design(args):
     summary_lines = text.split("\n## Every design")[0]
     print(summary_lines)
     print(f"wrote {folder / 'sweep_design_study.csv'}, .md and .png")
-    summary = dict(rows=len(res), wall_s=wall, rows_per_s=len(res) / stats["wall_s"] if stats.get("wall_s") else None,
-                   best=None if best is None else dict(best), edges=edges, table=table, designs=designs)
+    front = vibration_objectives.write_front(args, q, designs, folder)
+    summary = dict(rows=len(res), wall_s=wall, scenarios_per_s=len(res) / stats["wall_s"] if stats.get("wall_s") else None,
+                   best=None if best is None else dict(best), edges=edges, table=table, designs=designs,
+                   front=front)
     return (0 if best is not None else EXIT_NO_FEASIBLE), summary
 
 
@@ -119,7 +119,7 @@ def report_text(q, res, designs, best, edges, wall, stats, fmu):
     lines = ["# Design study (qzs design)\n",
              question_text(q) + "\n",
              f"{len(res)} runs ({len(designs)} designs x {len(q.cases)} case{'s' if len(q.cases) > 1 else ''}) in {wall:.1f} s with the "
-             f"cluster's start ({len(res) / stats['wall_s']:,.0f} runs/s on {stats['threads']} worker threads). "
+             f"cluster's start ({len(res) / stats['wall_s']:,.0f} scenarios/s on {stats['threads']} worker threads). "
              f"FMU: `{fmu}`. Validity: {res['valid_source'].iloc[0]}.\n"]
     note = missing_note(q.plan)
     if note:
