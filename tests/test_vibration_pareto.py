@@ -60,3 +60,23 @@ def test_pareto_csv_flags_are_recomputed_from_its_own_columns(tmp_path):
                               vibration_duration=20.0, vibration_seed=0)
     objectives.resolve(args, {"a_body_peak": None, "stroke": None})
     assert args.objectives == ["a_body_peak", "SEAT"] and args.objective == "a_body_peak"
+
+
+def test_design_with_an_impact_and_a_vibration_objective_writes_the_front(fmu_copy, tmp_path):
+    import csv
+
+    from qzs import cli
+
+    status = cli.main(["design", "--energy", "2000", "--b0", "1683.345", "3366.69", "2", "--x-star", "0.07",
+                       "0.35", "2", "--objective", "a_body_peak", "--objective", "SEAT", "--vibration-flat", "1",
+                       "20", "1", "--vibration-duration", "10", "--fmu", str(fmu_copy), "--out", str(tmp_path),
+                       "--workers", "1", "--threads", "--no-progress"])
+    assert status == 0
+    with open(tmp_path / "pareto.csv") as fh:
+        rows = list(csv.reader(fh, skipinitialspace=True))
+    assert rows[0] == ["b0", "x_star", "c_v", "a_body_peak", "SEAT", "pareto"]
+    table = [[float(v) for v in r[3:5]] for r in rows[1:]]
+    assert table and all(0 < s < 2 for _, s in table)
+    # the flags are the table's own non-dominated rows
+    np.testing.assert_array_equal([r[5] == "true" for r in rows[1:]], ~dominated_by_definition(table))
+    assert (tmp_path / "pareto.png").stat().st_size > 0

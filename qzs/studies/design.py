@@ -52,6 +52,14 @@ of `--mass` kg best against a set of impact cases, within a stroke limit?
   (b0, x_star) with infeasible designs grey and hatched by reason (a design failing
   several constraints carries all their hatches), the optimum starred
   (at the optimum's c_v when c_v is swept).
+- With `--objective` given more than once, or a vibration objective (SEAT or a_w_body
+  on the floor of `--vibration-psd` or `--vibration-flat`, `--vibration-duration` s,
+  qzs/vibration/objectives.py; a vibration objective alone is paired with a_body_peak),
+  each design gets every objective (an impact one: its worst case over the cases) and
+  the run also writes pareto.csv (every feasible design: b0, x_star, c_v, the
+  objectives at full precision, pareto true/false) and pareto.png (the front, the
+  paper's design marked when it is on the grid), and prints the non-dominated designs.
+  The best design of the report is still the first impact objective's.
 - The best feasible design is printed; when it lies on the boundary of a swept range
   it is marked "on the grid edge" with the parameter and the side (widen that range:
   the true optimum may lie beyond it).
