@@ -53,15 +53,20 @@ def random_run(t, a_base, a_body, nperseg, path, title="Random base vibration", 
     keep = f > 0
     ax1.loglog(f[keep], s_base[keep], label="a_base")
     ax1.loglog(f[keep], s_body[keep], label="a_body")
+    top = max(np.max(s_base[keep]), np.max(s_body[keep]))
+    ax1.set_ylim(top * 1e-9, top * 3)
     ax1.set_ylabel("PSD [(m/s2)^2/Hz]")
     ax1.set_title(title)
     ax1.legend()
     ax1.grid(True, which="both", alpha=0.3)
+    # the ratio where the base has power (within 1e-2 of its PSD's peak), not in its empty tails,
+    # where Welch leakage divided by almost nothing means nothing
+    band = keep & (s_base > 1e-2 * np.max(s_base))
     with np.errstate(divide="ignore", invalid="ignore"):
         ratio = np.sqrt(s_body / s_base)
-    ax2.loglog(f[keep], ratio[keep])
+    ax2.loglog(f[band], ratio[band])
     ax2.axhline(1.0, color="0.6", lw=0.8)
-    ax2.set_ylabel("sqrt(S_body / S_base)")
+    ax2.set_ylabel("sqrt(S_body / S_base), where the base has power")
     ax2.set_xlabel("frequency [Hz]")
     ax2.grid(True, which="both", alpha=0.3)
     ax1.set_xlim(ax2.get_xlim())
