@@ -18,13 +18,13 @@ use crate::model::coupling::{self, Frame};
 use crate::model::dynamics::{
     self, DISSIPATED, Event, MAX_EVENTS, Mode, Piece, STATE_LEN, State, V, X, piece_at,
 };
-use crate::model::end_stops::{self, Contact};
+use crate::model::end_stops;
 use crate::model::indicators::is_in_valid_range;
 use crate::model::{FrictionPiece, ParameterError, Parameters, friction, spring};
 use crate::solver::location::{SAMPLE_INTERVALS, StepSamples};
 use crate::solver::roots::first_crossing;
 use crate::solver::{Integrator, SolverStats, StepError};
-pub use extremes::RunningExtremes;
+pub use extremes::{Discrete, Excursion, RunningExtremes};
 pub use input::{Drive, Input, Inputs, MAX_INPUT_ORDER, Signal};
 
 /// Relative tolerance used when the caller gives none (SPEC: DefaultExperiment).
@@ -216,7 +216,9 @@ pub struct Outputs {
     pub t_left_valid_range: f64,
     /// When the body last came to rest held by friction, s (-1: never).
     pub t_last_stick: f64,
-    /// Half the last swing of `x` between two stops, m (0 before the second stop).
+    /// Half the last swing of `x` between two stops, m: half the distance between
+    /// the `x` of the last two stops, while the body moves; 0 before the second stop,
+    /// and 0 while friction holds the body (a stuck body has no residual oscillation).
     pub residual_amplitude: f64,
     /// `x` minus the static equilibrium with the base at rest, m.
     pub x_offset: f64,
@@ -224,6 +226,9 @@ pub struct Outputs {
 
 /// Most candidate extremes one step can hold: one per sample bracket, plus the end.
 const MAX_STEP_CANDIDATES: usize = SAMPLE_INTERVALS + 1;
+
+/// A point of the trajectory as the running extremes take it: `(time, x, a_body, F_base)`.
+type Point = (f64, f64, f64, f64);
 
 /// The points of the integrator's current step where `a_body` and `F_base` may take
 /// their extremes: where the jerk vanishes inside the step (located on the dense
@@ -233,47 +238,50 @@ const MAX_STEP_CANDIDATES: usize = SAMPLE_INTERVALS + 1;
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct StepCandidates {
     len: usize,
-    /// `(time, a_body, F_base)`, in time order.
-    points: [(f64, f64, f64); MAX_STEP_CANDIDATES],
-    /// Where the step leaves the valid range of the restoring force, if it does (and
-    /// the motion had not left it before), located on the dense output.
-    left_valid_range: Option<f64>,
+    /// In time order.
+    points: [Point; MAX_STEP_CANDIDATES],
+    /// Where the step leaves the valid range of the restoring force, if it does,
+    /// located on the dense output.
+    left_valid_range: Option<Excursion>,
 }
 
 impl Default for StepCandidates {
     fn default() -> Self {
         Self {
             len: 0,
-            points: [(0.0, 0.0, 0.0); MAX_STEP_CANDIDATES],
+            points: [(0.0, 0.0, 0.0, 0.0); MAX_STEP_CANDIDATES],
             left_valid_range: None,
         }
     }
 }
 
 impl StepCandidates {
-    fn push(&mut self, time: f64, a_body: f64, f_base: f64) {
+    fn push(&mut self, point: Point) {
         if self.len < MAX_STEP_CANDIDATES {
-            self.points[self.len] = (time, a_body, f_base);
+            self.points[self.len] = point;
             self.len += 1;
         }
     }
 
     /// The candidates reached by time `t`.
-    fn up_to(&self, t: f64) -> impl Iterator<Item = &(f64, f64, f64)> {
+    fn up_to(&self, t: f64) -> impl Iterator<Item = &Point> {
         self.points[..self.len]
             .iter()
-            .take_while(move |(time, _, _)| *time <= t)
+            .take_while(move |(time, _, _, _)| *time <= t)
+    }
+
+    /// The exit from the valid range the step has reached by time `t`, if any.
+    fn excursion_up_to(&self, t: f64) -> Option<Excursion> {
+        self.left_valid_range.filter(|e| e.t <= t)
     }
 
     /// Notes into `extremes` what the step has reached by time `t`.
     fn note_up_to(&self, t: f64, extremes: &mut RunningExtremes) {
-        for &(_, a_body, f_base) in self.up_to(t) {
-            extremes.note(a_body, f_base);
+        for &(_, x, a_body, f_base) in self.up_to(t) {
+            extremes.note(x, a_body, f_base);
         }
-        if let Some(t_left) = self.left_valid_range
-            && t_left <= t
-        {
-            extremes.note_outside_valid_range(t_left);
+        if let Some(excursion) = self.excursion_up_to(t) {
+            extremes.note_excursion(excursion);
         }
     }
 }
@@ -405,10 +413,16 @@ impl Simulation {
             event_count: 0,
             max_steps_per_advance: DEFAULT_MAX_STEPS_PER_ADVANCE,
         };
-        sim.restart_here(None)?;
+        sim.restart_here(None, false)?;
         let (a_body, f_base) = sim.acceleration_and_base_force();
         sim.extremes = RunningExtremes::start(state[X], a_body, f_base);
-        sim.note_records_at_start();
+        // The records a run starts with: a body that starts at rest and held has
+        // stuck now, one that starts in contact with a stop has begun a contact, and
+        // one that starts outside the valid range has left it now.
+        sim.extremes
+            .note_switch(start_time, state[X], false, None, sim.discrete());
+        sim.extremes
+            .note_validity(start_time, outside_valid_range_at(&params, state[X]));
         Ok(sim)
     }
 
@@ -551,7 +565,7 @@ impl Simulation {
         };
         let before = *self;
         if self.adopt_inputs(inputs) {
-            if let Err(e) = self.restart_here(None) {
+            if let Err(e) = self.restart_here(None, false) {
                 *self = before;
                 return Err(e);
             }
@@ -618,8 +632,11 @@ impl Simulation {
     }
 
     /// Restarts the integrator from the current time and state, in `mode`, or in
-    /// the mode the state calls for.
-    fn restart_here(&mut self, mode: Option<Mode>) -> Result<(), SimulationError> {
+    /// the mode the state calls for, and keeps the records of the switch
+    /// ([`RunningExtremes::note_switch`]; `stopped`: the body has just come to rest
+    /// here). Every switch of the mode or the contact in co-simulation is made here.
+    fn restart_here(&mut self, mode: Option<Mode>, stopped: bool) -> Result<(), SimulationError> {
+        let before = self.discrete();
         self.pending = None;
         self.candidates = StepCandidates::default();
         self.step_end_jerk = None;
@@ -629,7 +646,17 @@ impl Simulation {
             .restart(self.time, self.state, &mut |t, y| {
                 dynamics::segment_derivatives(&p, mode, piece, drive.at(t), y)
             })?;
+        self.extremes
+            .note_switch(self.time, self.state[X], stopped, Some(before), self.discrete());
         Ok(())
+    }
+
+    /// The friction mode and end-stop contact of the present segment.
+    fn discrete(&self) -> Discrete {
+        Discrete {
+            mode: self.mode,
+            contact: self.piece.contact,
+        }
     }
 
     /// Sets the friction mode to `mode`, or to the one the present state and drive
@@ -640,17 +667,6 @@ impl Simulation {
             Mode::of_motion(&self.params, self.state[X], self.state[V], a_drive)
         });
         self.piece = piece_at(&self.params, self.state[X], self.mode.direction());
-    }
-
-    /// The records a run starts with: a body that starts at rest and held has stuck
-    /// now, and one that starts outside the valid range has left it now.
-    fn note_records_at_start(&mut self) {
-        if self.mode == Mode::Stuck {
-            self.extremes.note_stick(self.time);
-        }
-        if !is_in_valid_range(&self.params, self.state[X]) {
-            self.extremes.note_outside_valid_range(self.time);
-        }
     }
 
     /// Completes the dense output of `integrator`'s last step, which was taken in the
@@ -775,7 +791,7 @@ impl Simulation {
                 self.time = t_target;
                 if restart_at_target {
                     self.close_step();
-                    self.restart_here(None)?;
+                    self.restart_here(None, false)?;
                 }
                 return Ok(false);
             }
@@ -795,7 +811,7 @@ impl Simulation {
             self.time = segment_end;
             if t_target == segment_end {
                 if restart_at_target {
-                    self.restart_here(None)?;
+                    self.restart_here(None, false)?;
                 }
                 return Ok(false);
             }
@@ -836,7 +852,7 @@ impl Simulation {
         let Some((_, direction)) = breakaway else {
             return Ok(None);
         };
-        self.restart_here(Some(direction))?;
+        self.restart_here(Some(direction), false)?;
         self.event_count = self.event_count.saturating_add(1);
         Ok(Some(EventRecord {
             time: self.time,
@@ -1027,7 +1043,7 @@ impl Simulation {
         let point = |t: f64, y: &State| {
             let a = a_drive(t);
             let f = law.forces(a, y);
-            (f.body_acceleration(&p, a), f.base)
+            (t, y[X], f.body_acceleration(&p, a), f.base)
         };
         self.step_end_jerk = if monotone {
             None
@@ -1040,36 +1056,32 @@ impl Simulation {
                 },
                 |theta, y| {
                     let t = integrator.time_at(theta);
-                    let (a_body, f_base) = point(t, &y);
-                    candidates.push(t, a_body, f_base);
+                            candidates.push(point(t, &y));
                 },
             ))
         };
-        let (a_body, f_base) = point(integrator.time(), &samples.end().1);
+        let end = point(integrator.time(), &samples.end().1);
         // The end last: it is the latest point, and the buffer keeps room for it.
         candidates.len = candidates.len.min(MAX_STEP_CANDIDATES - 1);
-        candidates.push(integrator.time(), a_body, f_base);
+        candidates.push(end);
         candidates.left_valid_range = left_valid_range;
         Ok(())
     }
 
     /// Where the integrator's step (as kept, from `start`) leaves the range in which
-    /// the restoring force is valid, if the motion had not left it before: the
-    /// crossing of the bound, located on the dense output. No event and no restart
-    /// (the equations stay the same), so the trajectory's bits do not change. A
-    /// sliding segment moves `x` monotonically, so a step that starts inside and ends
-    /// outside crosses the bound once.
+    /// the restoring force is valid, if it does: the crossing of the bound, located
+    /// on the dense output (each excursion is one). No event and no restart (the
+    /// equations stay the same), so the trajectory's bits do not change. A sliding
+    /// segment moves `x` monotonically, so a step that starts inside and ends outside
+    /// crosses the bound once.
     fn locate_exit_from_valid_range(
         &mut self,
         start: &State,
         rhs: &mut impl FnMut(f64, &State) -> State,
-    ) -> Option<f64> {
+    ) -> Option<Excursion> {
         let p = &self.params;
         let end = self.integrator.state()[X];
-        if self.extremes.t_left_valid_range.is_some()
-            || is_in_valid_range(p, end)
-            || !is_in_valid_range(p, start[X])
-        {
+        if is_in_valid_range(p, end) || !is_in_valid_range(p, start[X]) {
             return None;
         }
         let (lo, hi) = spring::valid_displacements(p);
@@ -1083,14 +1095,18 @@ impl Simulation {
         let (t0, t1) = (integrator.time_at(0.0), integrator.time());
         let g_start = (side * (start[X] - bound)).max(f64::MIN_POSITIVE);
         let g_end = side * (end - bound);
-        Some(first_crossing(
+        let t = first_crossing(
             |t| side * (integrator.dense(t)[X] - bound),
             t0,
             g_start,
             t1,
             g_end,
             1e-15 * t1.abs().max(1.0),
-        ))
+        );
+        Some(Excursion {
+            t,
+            below: end < lo,
+        })
     }
 
     /// Applies the pending event at the end of the integrator's step: records the stop,
@@ -1099,22 +1115,12 @@ impl Simulation {
         let p = self.params;
         let y = dynamics::snap_to_event(&p, event, *self.integrator.state());
         let mode_before = self.mode;
-        let contact_before = self.piece.contact;
-        if event == Event::Stop {
-            self.extremes.note_stop(y[X]);
-        }
         self.time = self.integrator.time();
         self.state = y;
         // Saturating: a restored FMU state may start the count anywhere.
         self.event_count = self.event_count.saturating_add(1);
         // A stop decides stick or turn back; a kink keeps the mode.
-        self.restart_here(None)?;
-        if self.mode == Mode::Stuck && mode_before != Mode::Stuck {
-            self.extremes.note_stick(self.time);
-        }
-        if contact_before == Contact::Free && self.piece.contact != Contact::Free {
-            self.extremes.note_contact();
-        }
+        self.restart_here(None, event == Event::Stop)?;
         // The right limit: a stop can make the acceleration jump.
         self.note_extremes_here();
         Ok(EventRecord {
@@ -1134,7 +1140,7 @@ impl Simulation {
 
     fn note_extremes_here(&mut self) {
         let (a_body, f_base) = self.acceleration_and_base_force();
-        self.extremes.note(a_body, f_base);
+        self.extremes.note(self.state[X], a_body, f_base);
     }
 
     /// `a_body` and the forces at the current time: the outputs that need the model's
@@ -1167,17 +1173,17 @@ impl Simulation {
         }
     }
 
-    /// Where the motion so far has left the range in which the restoring-force
-    /// characteristic is valid, if it has: the `x` reached and the bound passed.
+    /// The latest excursion outside the range in which the restoring-force
+    /// characteristic is valid, if it began after the last one this returned (or
+    /// [`ModelExchange::excursion_to_report`]): each is returned once, for a warning.
     #[inline]
-    pub fn outside_valid_range(&self) -> Option<(f64, f64)> {
-        // From the stops and x alone: fmi2DoStep asks after every step, and the whole
-        // present point (its extremes, the base's frame) would cost more than the
-        // step inside the integrator's step does.
-        outside_valid_range(
-            &self.params,
-            self.extremes.displacement_range(self.state[X]),
-        )
+    pub fn excursion_to_report(&mut self) -> Option<Excursion> {
+        // Two integers compared in the common case: fmi2DoStep asks after every step.
+        let pending = self.candidates.excursion_up_to(self.time);
+        if pending.is_none() && self.extremes.excursions == self.extremes.excursions_reported {
+            return None;
+        }
+        self.extremes.excursion_to_report(pending)
     }
 
     /// The Model Exchange event indicators ([`crate::model::indicators`]) at the
@@ -1253,14 +1259,14 @@ pub fn resting_position(p: &Parameters) -> f64 {
     spring::static_equilibrium(p, p.m * p.g).unwrap_or(0.0)
 }
 
-/// The `x` reached outside the range where the restoring-force characteristic is
-/// valid, and the bound passed, for a motion that has covered `(x_min, x_max)`.
-fn outside_valid_range(p: &Parameters, (x_min, x_max): (f64, f64)) -> Option<(f64, f64)> {
-    let (lo, hi) = crate::model::spring::valid_displacements(p);
-    if x_min < lo {
-        Some((x_min, lo))
-    } else if x_max > hi {
-        Some((x_max, hi))
+/// Where `x` lies relative to the range where the restoring-force characteristic is
+/// valid: `None` inside, `Some(true)` below it, `Some(false)` above it.
+pub(crate) fn outside_valid_range_at(p: &Parameters, x: f64) -> Option<bool> {
+    let (lo, hi) = spring::valid_displacements(p);
+    if x < lo {
+        Some(true)
+    } else if x > hi {
+        Some(false)
     } else {
         None
     }
@@ -1286,15 +1292,9 @@ pub(crate) struct Present<'a> {
 }
 
 impl Present<'_> {
-    /// `x_min` and `x_max` up to now: between stops x moves monotonically, so they
-    /// are the stops' extremes and the present x.
+    /// `x_min` and `x_max` up to now, the present `x` included.
     pub fn displacement_range(&self) -> (f64, f64) {
         self.extremes.displacement_range(self.state[X])
-    }
-
-    /// See [`Simulation::outside_valid_range`].
-    pub fn outside_valid_range(&self) -> Option<(f64, f64)> {
-        outside_valid_range(self.params, self.displacement_range())
     }
 
     fn forces(&self) -> dynamics::Forces {
@@ -1305,8 +1305,8 @@ impl Present<'_> {
     pub fn outputs(&self) -> Outputs {
         let forces = self.forces();
         let a_body = forces.body_acceleration(self.params, self.a_drive);
-        let extremes = self.extremes.with_present(a_body, forces.base);
-        let (x_min, x_max) = self.displacement_range();
+        let extremes = self.extremes.with_present(self.state[X], a_body, forces.base);
+        let (x_min, x_max) = (extremes.x_min, extremes.x_max);
         Outputs {
             x: self.state[X],
             v: self.state[V],
@@ -1331,7 +1331,7 @@ impl Present<'_> {
             in_valid_range: self.extremes.t_left_valid_range.is_none(),
             t_left_valid_range: self.extremes.t_left_valid_range.unwrap_or(-1.0),
             t_last_stick: self.extremes.t_last_stick.unwrap_or(-1.0),
-            residual_amplitude: self.extremes.residual_amplitude(),
+            residual_amplitude: self.extremes.residual_amplitude(self.mode),
             x_offset: self.state[X] - self.x_rest,
         }
     }
@@ -1390,8 +1390,8 @@ impl Present<'_> {
             f_friction: self.lift(&g.friction),
             f_base: d_f_base,
             e_dissipated: unit(column::E_DISSIPATED),
-            x_max: where_extreme(y[X], extremes.stop_x_max, true, d_x),
-            x_min: where_extreme(y[X], extremes.stop_x_min, false, d_x),
+            x_max: where_extreme(y[X], extremes.x_max, true, d_x),
+            x_min: where_extreme(y[X], extremes.x_min, false, d_x),
             a_body_peak: where_extreme(a_body.abs(), peak_before, true, d_a_body * a_body.signum()),
             a_body_max: where_extreme(a_body, extremes.a_body_max, true, d_a_body),
             a_body_min: where_extreme(a_body, extremes.a_body_min, false, d_a_body),
@@ -1405,9 +1405,9 @@ impl Present<'_> {
                 let below = p.x_stroke_max - x_max;
                 let above = x_min - p.x_stroke_min;
                 if below <= above {
-                    where_extreme(y[X], extremes.stop_x_max, true, -d_x)
+                    where_extreme(y[X], extremes.x_max, true, -d_x)
                 } else {
-                    where_extreme(y[X], extremes.stop_x_min, false, d_x)
+                    where_extreme(y[X], extremes.x_min, false, d_x)
                 }
             },
             derivatives: [

@@ -70,8 +70,9 @@ pub struct InstanceCore {
     /// The last step failed in a way no shorter step gets past: the answer to
     /// fmi2GetBooleanStatus(fmi2Terminated).
     pub terminate_requested: bool,
-    /// The motion has left the range where the restoring-force characteristic is
-    /// valid, and the warning about it was given (once per run).
+    /// A warning that the motion left the range where the restoring-force
+    /// characteristic is valid has been given in this run. (Which excursions were
+    /// warned about is kept by the simulation, one warning each.)
     pub range_warned: bool,
     /// The host has set `F_ext` (or a derivative of it) since instantiation or reset:
     /// with a base mass (`m_base > 0`) initialization needs it ([`force_port_check`]).
@@ -300,11 +301,13 @@ impl Instance {
         Ok(c.model_exchange.as_mut().expect("just built"))
     }
 
-    /// The outputs now, from whichever interface the instance runs.
+    /// The outputs now, from whichever interface the instance runs, as the host
+    /// reads them.
     pub fn outputs(&mut self) -> Outcome<Outputs> {
         match self.core.interface {
             Interface::CoSimulation => Ok(self.simulation()?.outputs()),
-            Interface::ModelExchange => Ok(self.model()?.outputs()),
+            // The importer reads them: the point joins the running extremes.
+            Interface::ModelExchange => Ok(self.model()?.read_outputs()),
         }
     }
 
@@ -1199,53 +1202,58 @@ impl Instance {
 }
 
 impl Instance {
-    /// Logs a warning, the first time in a run, that the motion left the range where
-    /// the restoring-force characteristic is valid (`spring::valid_displacements`).
-    /// The call itself succeeds (the results go on, but that part of the motion is
-    /// the fit's extrapolation), so it still returns fmi2OK: the paper's own rebound
-    /// reaches x = -0.11 m, past the tanh fit's range, and a master should not treat
-    /// the default experiment as degraded.
+    /// Logs a warning, once for each excursion, that the motion left the range where
+    /// the restoring-force characteristic is valid (`spring::valid_displacements`):
+    /// the time it left, the bound it passed and why the characteristic ends there,
+    /// and `x` now. The call itself succeeds (the results go on, but that part of the
+    /// motion is the characteristic's extrapolation), so it still returns fmi2OK: the
+    /// paper's own rebound reaches x = -0.11 m, past the tanh fit's range, and a
+    /// master should not treat the default experiment as degraded.
     #[inline(always)]
     fn warn_once_outside_the_valid_range(&mut self, function: &str) {
-        if self.core.range_warned {
-            return;
-        }
-        let outside = match self.core.interface {
-            Interface::CoSimulation => self
-                .core
+        let c = &mut self.core;
+        let excursion = match c.interface {
+            Interface::CoSimulation => c
                 .simulation
-                .as_ref()
-                .and_then(|s| s.outside_valid_range()),
-            Interface::ModelExchange => self
-                .core
+                .as_mut()
+                .and_then(|s| s.excursion_to_report().map(|e| (e, s.state()[X], s.time()))),
+            Interface::ModelExchange => c
                 .model_exchange
-                .as_ref()
-                .and_then(|m| m.outside_valid_range()),
+                .as_mut()
+                .and_then(|m| m.excursion_to_report().map(|e| (e, m.state()[X], m.time()))),
         };
-        if let Some((x, bound)) = outside {
-            self.warn_outside_the_valid_range(function, x, bound);
+        if let Some((excursion, x, t)) = excursion {
+            self.warn_outside_the_valid_range(function, excursion, x, t);
         }
     }
 
     /// The warning of [`Self::warn_once_outside_the_valid_range`].
     #[cold]
     #[inline(never)]
-    fn warn_outside_the_valid_range(&mut self, function: &str, x: f64, bound: f64) {
+    fn warn_outside_the_valid_range(
+        &mut self,
+        function: &str,
+        excursion: crate::simulation::Excursion,
+        x: f64,
+        t: f64,
+    ) {
         self.core.range_warned = true;
         let p = self.current_parameters();
+        let (bound, why) = crate::model::spring::validity_limit(&p, excursion.below);
         // Formatted without allocating (Logger::log_args): it is logged from inside a
         // step, which allocates nothing.
         self.logger.log_args(
             Status::Warning,
             LogCategory::StatusWarning,
             format_args!(
-                "{function}: x reached {} m, beyond {} m, where the restoring-force \
-                 characteristic (spring_model {}) is no longer valid: the tanh fit holds for \
-                 x + x0 >= 0 and heads toward -(h + a) below it, much stiffer than the \
-                 springs' geometry; the results go on with the fit's extrapolation",
-                RealText(x),
+                "{function}: at t = {} s x passed {} m and left the range where the \
+                 restoring-force characteristic (spring_model {}) is valid, at {why}; \
+                 x = {} m at t = {} s",
+                RealText(excursion.t),
                 RealText(bound + 0.0), // + 0.0: -0.0 (x0 = 0) prints as 0
-                p.spring_model as i32
+                p.spring_model as i32,
+                RealText(x),
+                RealText(t),
             ),
         );
     }

@@ -138,17 +138,55 @@ pub fn static_equilibrium(p: &Parameters, load: f64) -> Option<f64> {
     None
 }
 
-/// The displacements where the restoring-force characteristic is valid. The tanh fit
-/// (paper eq. 10) describes the springs from their unstrained point on (`x + x0 >= 0`);
-/// below it the fit heads toward `-(h + a)` and pulls much harder than the springs'
-/// geometry does (1.2x the geometric model's force at x = -0.05 m, 1.5x at -0.11 m,
-/// 2.2x at -0.2 m, with the defaults). The geometric model is the springs themselves,
-/// and the linear reference is linear everywhere: both are valid at every `x`.
+/// The displacements where the restoring-force characteristic is valid.
+///
+/// - The lower end of the tanh fit (paper eq. 10): it describes the springs from
+///   their unstrained point on (`x + x0 >= 0`); below it the fit heads toward
+///   `-(h + a)` and pulls much harder than the springs' geometry does (1.2x the
+///   geometric model's force at x = -0.05 m, 1.5x at -0.11 m, 2.2x at -0.2 m, with
+///   the defaults).
+/// - The stroke, for every characteristic: the device has no travel past
+///   `x_stroke_min` and `x_stroke_max`. With end stops a contact force takes over
+///   there; without them (`end_stops = false`) the model goes on with the
+///   characteristic, which no longer describes the device: the characteristic is
+///   valid only inside the stroke.
+///
+/// The geometric model is the springs themselves and the linear reference is linear
+/// everywhere, so with end stops both are valid at every `x`.
 pub fn valid_displacements(p: &Parameters) -> (f64, f64) {
-    match p.spring_model {
+    let (mut lo, mut hi) = match p.spring_model {
         SpringModel::Tanh => (-p.x0, f64::INFINITY),
         SpringModel::Geometric | SpringModel::Linear => (f64::NEG_INFINITY, f64::INFINITY),
+    };
+    if !p.end_stops {
+        lo = lo.max(p.x_stroke_min);
+        hi = hi.min(p.x_stroke_max);
     }
+    (lo, hi)
+}
+
+/// The bound of [`valid_displacements`] on one side (`below`: the lower one), and
+/// what ends the validity there, in words for a warning.
+pub fn validity_limit(p: &Parameters, below: bool) -> (f64, &'static str) {
+    let (lo, hi) = valid_displacements(p);
+    let bound = if below { lo } else { hi };
+    let stroke = if below { p.x_stroke_min } else { p.x_stroke_max };
+    let why = if !p.end_stops && bound == stroke {
+        if below {
+            "the rebound limit x_stroke_min: the device has no stroke past it, and \
+             without end stops (end_stops = false) the model goes on with the \
+             restoring-force characteristic beyond the device's travel"
+        } else {
+            "the compression limit x_stroke_max: the device has no stroke past it, and \
+             without end stops (end_stops = false) the model goes on with the \
+             restoring-force characteristic beyond the device's travel"
+        }
+    } else {
+        "the tanh fit's lower end x + x0 = 0: the fit holds for x + x0 >= 0 and heads \
+         toward -(h + a) below it, much stiffer than the springs' geometry; the results go \
+         on with the fit's extrapolation"
+    };
+    (bound, why)
 }
 
 /// Potential energy of the elastic system, J, with `dU/dx = R(x)` and `U = 0` where the

@@ -9,19 +9,23 @@
 //! once the importer has integrated through it, that is at `completed_step` (which
 //! is also the left limit of an event the importer located there) and where
 //! continuous time resumes after an event update (`enter_continuous_time_mode`, the
-//! right limit, in the discrete state the update decided). Never at event mode's
-//! entry or inside the update: an input the importer has just set there, with the
-//! discrete state of before, is a point the motion never passes (a stuck body whose
-//! new input breaks it away). Between accepted points `x` is monotone between stops,
-//! and the extremes of `a_body` and `F_base` inside a step are events of their own
-//! (indicator 4, the jerk's sign change), so they are exact too.
+//! right limit, in the discrete state the update decided), and once the importer has
+//! read its outputs ([`ModelExchange::read_outputs`]): an output shown is never taken
+//! back. So the extremes never decrease and bound every output, however exactly the
+//! importer locates the stops (one that updates at the end of a fixed step has the
+//! body past its turning point there). The extremes of `a_body` and `F_base` inside
+//! a step are events of their own (indicator 4, the jerk's sign change).
+//!
+//! The records of a switch (stops, sticks, contacts) are made by
+//! [`RunningExtremes::note_switch`], at the start and at each event update, as in
+//! co-simulation.
 
 use super::{
-    ME_STATE_LEN, Outputs, Present, RunningExtremes, Sensitivities, SimulationError, finite,
+    Discrete, Excursion, ME_STATE_LEN, Outputs, Present, RunningExtremes, Sensitivities,
+    SimulationError, finite, outside_valid_range_at,
 };
 use crate::model::coupling;
 use crate::model::dynamics::{self, STATE_LEN, State, V, X};
-use crate::model::end_stops::Contact;
 use crate::model::indicators::{self, DiscreteState, EVENT_INDICATORS, Update};
 use crate::model::{Mode, Parameters};
 
@@ -89,9 +93,8 @@ impl ModelExchange {
         };
         let (a_body, f_base) = me.acceleration_and_base_force();
         me.extremes = RunningExtremes::start(state[X], a_body, f_base);
-        if me.discrete.mode == Mode::Stuck {
-            me.extremes.note_stick(start_time);
-        }
+        me.extremes
+            .note_switch(start_time, state[X], false, None, me.switch_state());
         me.note_validity_here();
         Ok(me)
     }
@@ -175,21 +178,18 @@ impl ModelExchange {
     pub fn new_discrete_states(&mut self) -> (Update, bool) {
         let before = self.state;
         let a_drive = self.a_drive();
-        let contact_before = self.discrete.piece.contact;
+        let switch_before = self.switch_state();
         let u = indicators::update(&self.params, &mut self.discrete, a_drive, &mut self.state);
-        if u.stopped {
-            self.extremes.note_stop(self.state[X]);
-        }
-        // The records of the switches the update made (the discrete state decided).
-        if u.mode_changed && self.discrete.mode == Mode::Stuck {
-            self.extremes.note_stick(self.time);
-        }
-        if contact_before == Contact::Free && self.discrete.piece.contact != Contact::Free {
-            self.extremes.note_contact();
-        }
-        if u.left_valid_range {
-            self.extremes.note_outside_valid_range(self.time);
-        }
+        // The records of the switch the update made (the discrete state decided).
+        self.extremes.note_switch(
+            self.time,
+            self.state[X],
+            u.stopped,
+            Some(switch_before),
+            self.switch_state(),
+        );
+        // The point of the update, as the motion reached it (its x is the left limit's).
+        self.note_validity_here();
         if u.stopped || u.mode_changed || u.piece_changed || u.extremum {
             self.event_count = self.event_count.saturating_add(1);
         }
@@ -197,24 +197,37 @@ impl ModelExchange {
         (u, changed)
     }
 
-    /// fmi2CompletedIntegratorStep: the importer accepted the current state.
-    pub fn completed_step(&mut self) {
-        self.note_extremes_here();
-        self.note_validity_here();
+    /// The friction mode and end-stop contact of the discrete state.
+    fn switch_state(&self) -> Discrete {
+        Discrete {
+            mode: self.discrete.mode,
+            contact: self.discrete.piece.contact,
+        }
     }
 
-    /// An accepted point outside the valid range records the exit, for importers that
-    /// do not locate indicator 7 (with it, the event update records it first).
+    /// fmi2CompletedIntegratorStep: the importer accepted the current state.
+    pub fn completed_step(&mut self) {
+        self.note_point_here();
+    }
+
+    /// Whether the present point is inside the valid range, noted: an excursion
+    /// begins at the first point outside after one inside. (Indicator 7 lets an
+    /// importer locate the first exit; an importer that does not, and every later
+    /// excursion, are seen at the points the importer hands over.)
     fn note_validity_here(&mut self) {
-        if !indicators::is_in_valid_range(&self.params, self.state[X]) {
-            self.extremes.note_outside_valid_range(self.time);
-        }
+        let outside = outside_valid_range_at(&self.params, self.state[X]);
+        self.extremes.note_validity(self.time, outside);
     }
 
     /// fmi2EnterContinuousTimeMode: the importer integrates on from here, the right
     /// limit of the event just handled (a stop or breakaway can make the
     /// acceleration jump), with the inputs and discrete state as they are now.
     pub fn enter_continuous_time_mode(&mut self) {
+        self.note_point_here();
+    }
+
+    /// The present point joins the running extremes and records.
+    fn note_point_here(&mut self) {
         self.note_extremes_here();
         self.note_validity_here();
     }
@@ -228,7 +241,7 @@ impl ModelExchange {
 
     fn note_extremes_here(&mut self) {
         let (a_body, f_base) = self.acceleration_and_base_force();
-        self.extremes.note(a_body, f_base);
+        self.extremes.note(self.state[X], a_body, f_base);
     }
 
     /// The present (possibly trial) point, with the extremes of the accepted points.
@@ -245,13 +258,22 @@ impl ModelExchange {
         }
     }
 
-    /// As [`super::Simulation::outside_valid_range`], over the accepted points and now.
-    pub fn outside_valid_range(&self) -> Option<(f64, f64)> {
-        self.present().outside_valid_range()
+    /// As [`super::Simulation::excursion_to_report`], over the points noted.
+    pub fn excursion_to_report(&mut self) -> Option<Excursion> {
+        self.extremes.excursion_to_report(None)
     }
 
-    /// The outputs of SPEC section 2 at the current (possibly trial) state.
+    /// The outputs of SPEC section 2 at the current (possibly trial) state, without
+    /// noting it: for a look that the importer does not see.
     pub fn outputs(&self) -> Outputs {
+        self.present().outputs()
+    }
+
+    /// The outputs of SPEC section 2 at the current state as the importer reads them
+    /// (fmi2GetReal and the like): the point joins the running extremes and records,
+    /// so that no later output shows less than this one did.
+    pub fn read_outputs(&mut self) -> Outputs {
+        self.note_point_here();
         self.present().outputs()
     }
 

@@ -1,8 +1,8 @@
 //! Writing and reading a whole [`Simulation`] as words (for FMU state serialization).
 
 use super::{
-    DEFAULT_MAX_STEPS_PER_ADVANCE, Inputs, MAX_STEP_CANDIDATES, RunningExtremes, Signal,
-    Simulation, StepCandidates,
+    DEFAULT_MAX_STEPS_PER_ADVANCE, Excursion, Inputs, MAX_STEP_CANDIDATES, RunningExtremes,
+    Signal, Simulation, StepCandidates,
 };
 use crate::model::coupling::Frame;
 use crate::model::dynamics::{Event, Mode, Piece};
@@ -140,11 +140,29 @@ pub(crate) fn decode_inputs(r: &mut WordReader) -> Result<Inputs, DecodeError> {
     })
 }
 
-/// Writes the running extremes: `x` at the stops, then those of `a_body` and `F_base`,
-/// then the records (contacts, the exit from the valid range, the last stick, the
-/// last two stops).
+/// Writes an optional excursion: a flag, then its time and side.
+fn encode_excursion(e: Option<Excursion>, w: &mut WordWriter) {
+    encode_time(e.map(|e| e.t), w);
+    if let Some(e) = e {
+        w.bool(e.below);
+    }
+}
+
+fn decode_excursion(r: &mut WordReader, name: &str) -> Result<Option<Excursion>, DecodeError> {
+    match decode_time(r, name)? {
+        None => Ok(None),
+        Some(t) => Ok(Some(Excursion {
+            t,
+            below: r.bool()?,
+        })),
+    }
+}
+
+/// Writes the running extremes: those of `x`, `a_body` and `F_base`, then the
+/// records (contacts, the exit from the valid range, the last stick, the last two
+/// stops, the excursions outside the valid range and those reported).
 pub(crate) fn encode_extremes(e: &RunningExtremes, w: &mut WordWriter) {
-    w.f64s(&[e.stop_x_max, e.stop_x_min]);
+    w.f64s(&[e.x_max, e.x_min]);
     w.f64s(&[e.a_body_max, e.a_body_min, e.f_base_max, e.f_base_min]);
     w.u64(u64::from(e.stop_contacts));
     encode_time(e.t_left_valid_range, w);
@@ -152,24 +170,50 @@ pub(crate) fn encode_extremes(e: &RunningExtremes, w: &mut WordWriter) {
     for x in e.last_stops {
         encode_time(x, w);
     }
+    w.u64(u64::from(e.excursions));
+    encode_excursion(e.last_excursion, w);
+    w.bool(e.outside_valid_range);
+    w.u64(u64::from(e.excursions_reported));
 }
 
 pub(crate) fn decode_extremes(r: &mut WordReader) -> Result<RunningExtremes, DecodeError> {
-    Ok(RunningExtremes {
-        stop_x_max: r.finite("x_max")?,
-        stop_x_min: r.finite("x_min")?,
+    let count = |r: &mut WordReader, name: &str| -> Result<u32, DecodeError> {
+        Ok(r.index(u64::from(u32::MAX) + 1, name)? as u32)
+    };
+    let e = RunningExtremes {
+        x_max: r.finite("x_max")?,
+        x_min: r.finite("x_min")?,
         a_body_max: r.finite("a_body_max")?,
         a_body_min: r.finite("a_body_min")?,
         f_base_max: r.finite("F_base_max")?,
         f_base_min: r.finite("F_base_min")?,
-        stop_contacts: r.index(u64::from(u32::MAX) + 1, "stop_contacts")? as u32,
+        stop_contacts: count(r, "stop_contacts")?,
         t_left_valid_range: decode_time(r, "t_left_valid_range")?,
         t_last_stick: decode_time(r, "t_last_stick")?,
         last_stops: [
             decode_time(r, "x at a stop")?,
             decode_time(r, "x at a stop")?,
         ],
-    })
+        excursions: count(r, "excursions")?,
+        last_excursion: decode_excursion(r, "the latest excursion")?,
+        outside_valid_range: r.bool()?,
+        excursions_reported: count(r, "excursions reported")?,
+    };
+    // The records agree with each other: each excursion has its start, the first is
+    // the exit from the valid range, and none is reported before it began.
+    let consistent = e.x_min <= e.x_max
+        && e.a_body_min <= e.a_body_max
+        && e.f_base_min <= e.f_base_max
+        && (e.excursions == 0) == e.last_excursion.is_none()
+        && (e.excursions == 0) == e.t_left_valid_range.is_none()
+        && e.excursions_reported <= e.excursions.saturating_add(1)
+        && (e.last_stops[0].is_none() || e.last_stops[1].is_some());
+    if !consistent {
+        return Err(DecodeError(
+            "the running extremes and records are inconsistent".into(),
+        ));
+    }
+    Ok(e)
 }
 
 /// Writes a Model Exchange discrete state: mode, piece, jerk sign, validity.
@@ -219,10 +263,10 @@ impl Simulation {
         }
         encode_extremes(&self.extremes, w);
         w.u64(self.candidates.len as u64);
-        for &(time, a_body, f_base) in &self.candidates.points[..self.candidates.len] {
-            w.f64s(&[time, a_body, f_base]);
+        for &(time, x, a_body, f_base) in &self.candidates.points[..self.candidates.len] {
+            w.f64s(&[time, x, a_body, f_base]);
         }
-        encode_time(self.candidates.left_valid_range, w);
+        encode_excursion(self.candidates.left_valid_range, w);
         match self.step_end_jerk {
             None => w.u64(0),
             Some(j) => {
@@ -272,11 +316,12 @@ impl Simulation {
                     "candidate extremes are not in time order".into(),
                 ));
             }
+            let x = r.finite("x at a candidate extreme")?;
             let a_body = r.finite("a_body at a candidate extreme")?;
             let f_base = r.finite("F_base at a candidate extreme")?;
-            candidates.push(time, a_body, f_base);
+            candidates.push((time, x, a_body, f_base));
         }
-        candidates.left_valid_range = decode_time(r, "exit from the valid range")?;
+        candidates.left_valid_range = decode_excursion(r, "exit from the valid range")?;
         let step_end_jerk = match r.index(2, "jerk flag")? {
             0 => None,
             _ => Some(r.finite("jerk at the step end")?),
