@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="QzsIsolator" guid="{a9c84b8f-a168-2998-3e23-5608cb5ba11c}" description="Impact and vibration isolator with quasi-zero stiffness and displacement-dependent Coulomb friction; events (stops, stick-slip, friction kinks) located in time" author="QzsIsolator developers" version="0.1.0" generationTool="qzs_isolator (Rust)" variableNamingConvention="flat" numberOfEventIndicators="8">
+<fmiModelDescription fmiVersion="2.0" modelName="QzsIsolator" guid="{820ac525-1199-1f85-3e8c-611873d4240a}" description="Impact and vibration isolator with quasi-zero stiffness and displacement-dependent Coulomb friction; events (stops, stick-slip, friction kinks) located in time" author="QzsIsolator developers" version="0.1.0" generationTool="qzs_isolator (Rust)" variableNamingConvention="flat" numberOfEventIndicators="8">
   <ModelExchange modelIdentifier="QzsIsolator" needsExecutionTool="false" completedIntegratorStepNotNeeded="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"/>
   <CoSimulation modelIdentifier="QzsIsolator" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="true" maxOutputDerivativeOrder="1" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"/>
   <UnitDefinitions>
@@ -175,11 +175,11 @@
       <Real unit="J"/>
     </ScalarVariable>
     <!-- 38 -->
-    <ScalarVariable name="x_max" valueReference="307" description="Largest x since the start (located exactly)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="x_max" valueReference="307" description="Largest x since the start: located exactly in Co-Simulation; in Model Exchange the largest x at the stops and at the points the importer accepted or read outputs at (never below an x that was output)" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
     <!-- 39 -->
-    <ScalarVariable name="x_min" valueReference="308" description="Smallest x since the start (located exactly)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="x_min" valueReference="308" description="Smallest x since the start: located exactly in Co-Simulation; in Model Exchange the smallest x at the stops and at the points the importer accepted or read outputs at (never above an x that was output)" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
     <!-- 40 -->
@@ -227,7 +227,7 @@
       <Real unit="m"/>
     </ScalarVariable>
     <!-- 51 -->
-    <ScalarVariable name="in_valid_range" valueReference="320" description="The motion has stayed inside the valid range of the restoring-force characteristic since the start (tanh fit: x &gt;= -x0; the geometric and linear models everywhere)" causality="output" variability="discrete" initial="calculated">
+    <ScalarVariable name="in_valid_range" valueReference="320" description="The motion has stayed inside the valid range of the restoring-force characteristic since the start (tanh fit: x &gt;= -x0; without end_stops, every model only within the stroke, x_stroke_min &lt;= x &lt;= x_stroke_max)" causality="output" variability="discrete" initial="calculated">
       <Boolean/>
     </ScalarVariable>
     <!-- 52 -->
@@ -239,7 +239,7 @@
       <Real unit="s"/>
     </ScalarVariable>
     <!-- 54 -->
-    <ScalarVariable name="residual_amplitude" valueReference="323" description="Half the last swing of x: half the distance between its last two turning points (0 before the second)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="residual_amplitude" valueReference="323" description="Half the last swing of x: half the distance between its last two turning points while the body moves; 0 before the second, and 0 while static friction holds the body (a stuck body has no residual oscillation)" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
     <!-- 55 -->

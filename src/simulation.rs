@@ -646,8 +646,13 @@ impl Simulation {
             .restart(self.time, self.state, &mut |t, y| {
                 dynamics::segment_derivatives(&p, mode, piece, drive.at(t), y)
             })?;
-        self.extremes
-            .note_switch(self.time, self.state[X], stopped, Some(before), self.discrete());
+        self.extremes.note_switch(
+            self.time,
+            self.state[X],
+            stopped,
+            Some(before),
+            self.discrete(),
+        );
         Ok(())
     }
 
@@ -725,24 +730,31 @@ impl Simulation {
 
     /// [`Simulation::advance_to`] (and [`Simulation::advance_to_first_event`]) in the
     /// common case of a target inside the integrator's current step, with the body
-    /// moving: the state there from the dense output, no step and no event to take.
-    /// `false`, with nothing changed, in every other case.
+    /// moving and no inputs to settle: the case of [`Simulation::advance`] that only
+    /// reads the dense output ([`Simulation::move_within_step`]), no step and no event
+    /// to take. `false`, with nothing changed, in every other case (and where the
+    /// state there is not finite: `advance` then makes the error).
     #[inline]
     pub fn advance_within_step(&mut self, t_target: f64) -> bool {
-        if self.mode == Mode::Stuck
-            || self.new_inputs.is_some()
-            || !(self.time <= t_target && t_target < self.integrator.time())
-        {
-            return false;
-        }
-        let state = self.integrator.dense(t_target);
+        self.mode != Mode::Stuck
+            && self.new_inputs.is_none()
+            && self.time <= t_target
+            && t_target < self.integrator.time()
+            && self.move_within_step(t_target).is_ok()
+    }
+
+    /// Moves to `t`, inside the integrator's current step, along its dense output:
+    /// how the simulation reaches every time inside a step. Refused, with nothing
+    /// changed, where the state there is not finite.
+    #[inline(always)]
+    fn move_within_step(&mut self, t: f64) -> Result<(), SimulationError> {
+        let state = self.integrator.dense(t);
         if !state.iter().all(|v| v.is_finite()) {
-            // advance makes the error.
-            return false;
+            return Err(SimulationError::LeftFiniteRange { t });
         }
         self.state = state;
-        self.time = t_target;
-        true
+        self.time = t;
+        Ok(())
     }
 
     /// `Ok(true)`: stopped at an event before `t_target` (only with `stop_at_event`).
@@ -783,12 +795,7 @@ impl Simulation {
             }
             let segment_end = self.integrator.time();
             if t_target < segment_end {
-                let state = self.integrator.dense(t_target);
-                if !state.iter().all(|v| v.is_finite()) {
-                    return Err(SimulationError::LeftFiniteRange { t: t_target });
-                }
-                self.state = state;
-                self.time = t_target;
+                self.move_within_step(t_target)?;
                 if restart_at_target {
                     self.close_step();
                     self.restart_here(None, false)?;
@@ -1056,7 +1063,7 @@ impl Simulation {
                 },
                 |theta, y| {
                     let t = integrator.time_at(theta);
-                            candidates.push(point(t, &y));
+                    candidates.push(point(t, &y));
                 },
             ))
         };
@@ -1103,10 +1110,7 @@ impl Simulation {
             g_end,
             1e-15 * t1.abs().max(1.0),
         );
-        Some(Excursion {
-            t,
-            below: end < lo,
-        })
+        Some(Excursion { t, below: end < lo })
     }
 
     /// Applies the pending event at the end of the integrator's step: records the stop,
@@ -1305,7 +1309,9 @@ impl Present<'_> {
     pub fn outputs(&self) -> Outputs {
         let forces = self.forces();
         let a_body = forces.body_acceleration(self.params, self.a_drive);
-        let extremes = self.extremes.with_present(self.state[X], a_body, forces.base);
+        let extremes = self
+            .extremes
+            .with_present(self.state[X], a_body, forces.base);
         let (x_min, x_max) = (extremes.x_min, extremes.x_max);
         Outputs {
             x: self.state[X],

@@ -1656,7 +1656,8 @@ fn start_in_equilibrium_is_a_settable_boolean_and_the_range_warning_comes_once()
         "the body stays at rest"
     );
     // The paper's impact rebounds to x = -0.11 m, below x = -x0 = -0.045 m where the
-    // tanh fit is extrapolated: one warning, naming the range, and the step succeeds.
+    // tanh fit is extrapolated: one excursion, one warning naming the bound, and the
+    // step succeeds.
     let fmu = Instance::new("rb_range_warning");
     fmu.initialize();
     assert_eq!(fmu.run(0.0, 1e-3, 2000).0, OK);
@@ -1666,10 +1667,13 @@ fn start_in_equilibrium_is_a_settable_boolean_and_the_range_warning_comes_once()
         .filter(|m| m.contains("restoring-force characteristic"))
         .collect();
     assert_eq!(warnings.len(), 1, "{warnings:?}");
-    assert!(warnings[0].contains("beyond -0.045 m"), "{warnings:?}");
-    // The linear reference is valid everywhere: no warning.
+    assert!(warnings[0].contains("passed -0.045 m"), "{warnings:?}");
+    // The linear reference is valid everywhere within the stroke. Its rebound reaches
+    // x = -0.307 m, past the default rebound limit -0.3 m (without end stops that
+    // leaves the valid range too), so the limit is moved to -0.4 m: no warning.
     let fmu = in_initialization_mode("rb_range_linear");
     assert_eq!(fmu.set_integer(vr::SPRING_MODEL, 3), OK);
+    assert_eq!(fmu.set_real(vr::X_STROKE_MIN, -0.4), OK);
     assert_eq!(fmu.exit_init(), OK);
     assert_eq!(fmu.run(0.0, 1e-3, 2000).0, OK);
     assert!(!fmu.logged(&["restoring-force characteristic"]));

@@ -57,7 +57,10 @@ fn handle_event(f: &Instance) {
             break;
         }
     }
-    assert_eq!(unsafe { (f.api.enter_continuous_time_mode.unwrap())(f.c) }, OK);
+    assert_eq!(
+        unsafe { (f.api.enter_continuous_time_mode.unwrap())(f.c) },
+        OK
+    );
 }
 
 /// `y + h k`.
@@ -131,8 +134,12 @@ impl Record {
         }
         // Never decreasing: maxima never fall, minima (and the margin) never rise.
         if let Some(last) = self.last {
-            let grows = [false, true, false, false, false, true, false, false, true, false];
-            let falls = [false, false, true, true, false, false, true, false, false, true];
+            let grows = [
+                false, true, false, false, false, true, false, false, true, false,
+            ];
+            let falls = [
+                false, false, true, true, false, false, true, false, false, true,
+            ];
             for i in 0..OUTPUTS.len() {
                 if (grows[i] && o[i] < last[i]) || (falls[i] && o[i] > last[i]) {
                     self.fail(

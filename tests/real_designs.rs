@@ -197,8 +197,9 @@ fn the_exit_from_the_valid_range_is_located_on_the_solution() {
 #[test]
 fn the_residual_motion_is_what_the_events_say() {
     // Constant friction stops the body for good: t_last_stick is the stop where it
-    // stuck, residual_amplitude half the last swing between stops, x_offset the
-    // distance from where the spring alone carries the weight.
+    // stuck, residual_amplitude 0 (a body held by friction has no residual
+    // oscillation), x_offset the distance from where the spring alone carries the
+    // weight.
     let p = Parameters {
         friction_model: FrictionModel::Constant,
         ..Parameters::default()
@@ -218,11 +219,7 @@ fn the_residual_motion_is_what_the_events_say() {
     let o = sim.outputs();
     assert!(o.stuck && stops.len() >= 2, "{o:?} {stops:?}");
     assert_eq!(o.t_last_stick, last_stick);
-    let n = stops.len();
-    assert_eq!(
-        o.residual_amplitude,
-        0.5 * (stops[n - 1] - stops[n - 2]).abs()
-    );
+    assert_eq!(o.residual_amplitude, 0.0);
     assert_eq!(o.x_offset, o.x - resting_position(&p));
     // The resting position carries m g on the spring.
     let r = qzs_isolator::model::restoring_force(&p, resting_position(&p));

@@ -75,7 +75,10 @@ fn an_input_that_holds_the_body_at_an_early_return_records_the_stick() {
     let mut stop = None;
     while stop.is_none() {
         let mut last = None;
-        assert!(sim.advance_to_first_event(2.0, |e| last = Some(*e)).unwrap());
+        assert!(
+            sim.advance_to_first_event(2.0, |e| last = Some(*e))
+                .unwrap()
+        );
         stop = last.filter(|e| e.event == Event::Stop);
     }
     let stop = stop.unwrap();
@@ -137,7 +140,11 @@ fn passing_a_stroke_limit_without_end_stops_leaves_the_valid_range() {
     assert!(t > 0.0, "{t}");
     let mut at = Simulation::new(p, 0.0, DEFAULT_TOLERANCE).unwrap();
     at.advance_to(t, |_| {}).unwrap();
-    assert!((at.state()[0] - p.x_stroke_max).abs() < 1e-9, "{}", at.state()[0]);
+    assert!(
+        (at.state()[0] - p.x_stroke_max).abs() < 1e-9,
+        "{}",
+        at.state()[0]
+    );
     // With end stops, the stops hold the body within the stroke: still valid there.
     let q = Parameters {
         end_stops: true,

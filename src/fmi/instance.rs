@@ -7,7 +7,7 @@ pub use super::state_machine::Interface;
 use super::state_machine::MachineState;
 use super::status::Status;
 use super::variables::{
-    self, BaseType, Causality, PresentSlot, RealText, STATES, Var, format_real, integer_output,
+    self, BaseType, Causality, PresentSlot, RealText, STATES, format_real, integer_output,
     integer_parameter, lookup, real_output, real_parameter, set_integer_parameter,
 };
 use crate::model::dynamics::{DISSIPATED, V, X};
@@ -54,10 +54,12 @@ pub struct InstanceCore {
     pub machine: MachineState,
     /// Values set by the host; the simulation is built from them at initialization.
     pub params: Parameters,
+    /// The inputs' start values and their derivatives (orders 1, 2, by
+    /// [`Input::index`]), which apply from the start: the inputs until initialization
+    /// ends. From then on the model owns the inputs and these are neither read nor
+    /// written ([`Instance::model_owns_inputs`]).
     pub a_base: f64,
     pub f_ext: f64,
-    /// Derivatives (orders 1, 2) of each input, by [`Input::index`], set before the
-    /// first step; they apply from the start. Later ones live in the simulation.
     pub input_rates: [[f64; crate::simulation::MAX_INPUT_ORDER]; 2],
     pub tolerance: f64,
     pub start_time: f64,
@@ -396,43 +398,21 @@ impl Instance {
                     let p = params.get_or_insert_with(|| self.current_parameters());
                     *real_parameter(p, v.var).expect("Real parameter")
                 }
-                Causality::Input => {
-                    let input = variables::input_of(v.var).expect("the inputs");
-                    match self.core.simulation.as_ref() {
-                        // On its polynomial when the master interpolates it.
-                        Some(sim) if self.core.interface == Interface::CoSimulation => {
-                            sim.input(input)
-                        }
-                        _ => match input {
-                            Input::BaseAcceleration => self.core.a_base,
-                            Input::ExternalForce => self.core.f_ext,
-                        },
-                    }
-                }
+                Causality::Input => self.input(variables::input_of(v.var).expect("the inputs")),
                 Causality::Output => {
                     match (self.core.interface, self.core.simulation.as_ref()) {
                         // Co-Simulation: the integrated state is read as it is; only
                         // what needs the forces (with an exp) or the extremes computes
                         // them, once per call.
-                        (Interface::CoSimulation, Some(sim)) => match v.var {
-                            Var::X => sim.state()[X],
-                            Var::V => sim.state()[V],
-                            Var::EDissipated => sim.state()[DISSIPATED],
-                            Var::ABody | Var::FSpring | Var::FFriction | Var::FBase => {
-                                let (a_body, f) =
-                                    *forces.get_or_insert_with(|| sim.present_forces());
-                                match v.var {
-                                    Var::ABody => a_body,
-                                    Var::FSpring => f.spring,
-                                    Var::FFriction => f.friction,
-                                    _ => f.base,
+                        (Interface::CoSimulation, Some(sim)) => {
+                            match present_value(sim, variables::present_slot(vr), &mut forces) {
+                                Some(value) => value,
+                                None => {
+                                    let o = outputs.get_or_insert_with(|| sim.outputs());
+                                    real_output(o, v.var).expect("Real output")
                                 }
                             }
-                            var => {
-                                let o = outputs.get_or_insert_with(|| sim.outputs());
-                                real_output(o, var).expect("Real output")
-                            }
-                        },
+                        }
                         _ => {
                             let o = match outputs {
                                 Some(o) => o,
@@ -574,39 +554,65 @@ impl Instance {
         Ok(())
     }
 
-    fn set_input(&mut self, input: Input, value: f64) -> Outcome {
-        match input {
-            Input::BaseAcceleration => self.core.a_base = value,
-            Input::ExternalForce => {
-                self.core.f_ext = value;
-                self.core.f_ext_set = true;
-            }
-        }
-        if self.core.interface == Interface::ModelExchange {
-            if matches!(
-                self.core.machine,
-                MachineState::Instantiated | MachineState::InitializationMode
-            ) {
-                // Rebuilt on demand: the start (its equilibrium) depends on a_base.
-                self.core.model_exchange = None;
-            } else if let Some(me) = self.core.model_exchange.as_mut() {
-                // Event and continuous-time mode: the indicators tell the importer
-                // whether the new input breaks a stuck body away.
-                match input {
-                    Input::BaseAcceleration => me.set_base_acceleration(value),
-                    Input::ExternalForce => me.set_external_force(value),
-                }
-                .map_err(|e| Failure::error(format!("{e}")))?;
-            }
-            return Ok(());
-        }
-        if matches!(
+    /// Whether the model (the simulation, or Model Exchange's model) owns the
+    /// inputs: from the end of initialization on. Until then the inputs are the
+    /// start values kept in [`InstanceCore`], and the model is (re)built from them;
+    /// from then on only the model holds them, and the core's copy is not read or
+    /// written again. Every read and write of an input goes by this one rule.
+    fn model_owns_inputs(&self) -> bool {
+        !matches!(
             self.core.machine,
             MachineState::Instantiated | MachineState::InitializationMode
-        ) {
-            // Before or during initialization the simulation is (re)built on demand.
+        )
+    }
+
+    /// The present value of `input` (on its polynomial when a co-simulation master
+    /// interpolates it).
+    fn input(&self, input: Input) -> f64 {
+        let c = &self.core;
+        if self.model_owns_inputs() {
+            match (c.interface, &c.simulation, &c.model_exchange) {
+                (Interface::CoSimulation, Some(sim), _) => return sim.input(input),
+                (Interface::ModelExchange, _, Some(me)) => {
+                    return match input {
+                        Input::BaseAcceleration => me.base_acceleration(),
+                        Input::ExternalForce => me.external_force(),
+                    };
+                }
+                // Not built (the model could not be): the start values stand.
+                _ => {}
+            }
+        }
+        match input {
+            Input::BaseAcceleration => c.a_base,
+            Input::ExternalForce => c.f_ext,
+        }
+    }
+
+    fn set_input(&mut self, input: Input, value: f64) -> Outcome {
+        if input == Input::ExternalForce {
+            self.core.f_ext_set = true;
+        }
+        if !self.model_owns_inputs() {
+            // A start value: the model is rebuilt from it on demand (the start, its
+            // equilibrium, depends on it).
+            match input {
+                Input::BaseAcceleration => self.core.a_base = value,
+                Input::ExternalForce => self.core.f_ext = value,
+            }
             self.core.simulation = None;
+            self.core.model_exchange = None;
             return Ok(());
+        }
+        if self.core.interface == Interface::ModelExchange {
+            // Event and continuous-time mode: the indicators tell the importer
+            // whether the new input breaks a stuck body away.
+            let me = self.model()?;
+            return match input {
+                Input::BaseAcceleration => me.set_base_acceleration(value),
+                Input::ExternalForce => me.set_external_force(value),
+            }
+            .map_err(|e| Failure::error(format!("{e}")));
         }
         let sim = self.simulation()?;
         let time = sim.time();
@@ -679,8 +685,8 @@ impl Instance {
         if checked().any(|(input, _, _)| input == Input::ExternalForce) {
             self.core.f_ext_set = true;
         }
-        if self.core.machine != MachineState::StepComplete {
-            // Before the first step: kept with the start values, applied from the start.
+        if !self.model_owns_inputs() {
+            // Start values, applied from the start.
             for (input, order, value) in checked() {
                 self.core.input_rates[input.index()][order as usize - 1] = value;
             }
@@ -790,7 +796,7 @@ impl Instance {
     #[inline(always)]
     pub fn usual_step(&mut self, function: &str, current: f64, step: f64) -> bool {
         if let Some(sim) = self.core.simulation.as_ref()
-            && let Some(target) = usual_step_end(sim.time(), current, step, self.core.stop_time)
+            && let Ok(target) = step_end(sim.time(), current, step, self.core.stop_time)
         {
             self.step_within_the_integrator_step(function, target)
         } else {
@@ -941,44 +947,47 @@ pub struct StepEnd {
     pub events: usize,
 }
 
+/// The value of the co-simulation output in `slot` (the state or a force at the
+/// present point; `None` for [`PresentSlot::None`], every other output), the forces
+/// computed once per call into `forces`, and only if one is asked for: the one
+/// source of these values for both paths of [`Instance::get_real`].
+#[inline(always)]
+fn present_value(
+    sim: &Simulation,
+    slot: PresentSlot,
+    forces: &mut Option<(f64, crate::model::dynamics::Forces)>,
+) -> Option<f64> {
+    let state = sim.state();
+    Some(match slot {
+        PresentSlot::None => return None,
+        PresentSlot::X => state[X],
+        PresentSlot::V => state[V],
+        PresentSlot::EDissipated => state[DISSIPATED],
+        force => {
+            let (a_body, f) = *forces.get_or_insert_with(|| sim.present_forces());
+            match force {
+                PresentSlot::ABody => a_body,
+                PresentSlot::FSpring => f.spring,
+                PresentSlot::FFriction => f.friction,
+                _ => f.base,
+            }
+        }
+    })
+}
+
 /// [`Instance::get_real`] of outputs that are the state or the forces at the present
-/// point of a co-simulation, the reads a master makes after every fmi2DoStep: a table
-/// load and a match per value, the forces computed once and only if one is asked for.
-/// `false` if any value reference is something else, or a value is not finite: the
-/// general path then reads them all, and makes the error (reading has no side effects).
+/// point of a co-simulation, the reads a master makes after every fmi2DoStep: the
+/// general path's [`present_value`] without its lookups and checks of the other
+/// kinds of variable. `false` if any value reference is something else, or a value
+/// is not finite: the general path then reads them all, and makes the error
+/// (reading has no side effects).
 #[inline(always)]
 fn present_outputs(sim: &Simulation, vrs: &[u32], values: &mut [f64]) -> bool {
-    // First which values are asked for, then the forces if one of them needs them
-    // (outside the loop: nothing to keep around the call), then the values.
-    let mut forces_needed = false;
-    for &vr in vrs {
-        match variables::present_slot(vr) {
-            PresentSlot::None => return false,
-            slot => forces_needed |= slot >= PresentSlot::ABody,
-        }
-    }
-    let state = sim.state();
-    let mut present = [
-        0.0,
-        state[X],
-        state[V],
-        state[DISSIPATED],
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-    ];
-    if forces_needed {
-        let (a_body, f) = sim.present_forces();
-        present[PresentSlot::ABody as usize] = a_body;
-        present[PresentSlot::FSpring as usize] = f.spring;
-        present[PresentSlot::FFriction as usize] = f.friction;
-        present[PresentSlot::FBase as usize] = f.base;
-    }
+    let mut forces = None;
     for (&vr, value) in vrs.iter().zip(values.iter_mut()) {
-        *value = present[variables::present_slot(vr) as usize];
-        if !value.is_finite() {
-            return false;
+        match present_value(sim, variables::present_slot(vr), &mut forces) {
+            Some(v) if v.is_finite() => *value = v,
+            _ => return false,
         }
     }
     true
@@ -1020,22 +1029,6 @@ fn step_size_refused(step: f64) -> Failure {
     Failure::error(format!(
         "communicationStepSize = {step} must be positive and finite"
     ))
-}
-
-/// [`step_end`] of a step that ends inside the integrator's current step, the
-/// usual one, by fewer comparisons: `step > 0` and the communication point's
-/// match (which a non-finite `current` fails; the FMU's time is finite) here, the
-/// step's finiteness by [`Instance::step_within_the_integrator_step`], whose end is
-/// finite. (`is_finite` and a range test of `step` compile to some 30 integer
-/// instructions.) `None` for a step `step_end` refuses, and for some it accepts,
-/// which the general path then takes.
-#[inline(always)]
-fn usual_step_end(now: f64, current: f64, step: f64, stop_time: Option<f64>) -> Option<f64> {
-    let target = now + step;
-    let accepted = step > 0.0
-        && (current - now).abs() <= TIME_MATCH_TOLERANCE * now.abs().max(1.0)
-        && stop_time.is_none_or(|stop| target <= stop + TIME_MATCH_TOLERANCE * stop.abs().max(1.0));
-    accepted.then_some(target)
 }
 
 /// The time a step from `current` by `step` ends at, for an FMU at time `now` with
@@ -1452,7 +1445,7 @@ mod tests {
     //! The fast paths of fmi2DoStep and fmi2GetReal against the general ones they
     //! stand in for: the same results, bit for bit.
     use super::*;
-    use crate::fmi::variables::value_reference_of;
+    use crate::fmi::variables::{Var, value_reference_of};
 
     fn initialized() -> Instance {
         let logger = Logger::new(None, std::ptr::null_mut(), c"fast_paths".into(), false);

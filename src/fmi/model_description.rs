@@ -385,10 +385,12 @@ the stop, the known artefact of this law; <code>c_stop = 0</code> gives an elast
 The defaults, 1e7 N/m and 2e4 N.s/m, give the default 142.85 kg body on the stop a
 natural period of 23.7 ms (a contact lasts about 12.3 ms), a damping ratio of 0.265 and
 a coefficient of restitution of 0.42.</li>
-<li>Validity: the tanh fit holds for <code>x &gt;= -x0</code> (the geometric and linear
-models everywhere). A run that leaves that range logs a warning, sets
-<code>in_valid_range</code> to false and <code>t_left_valid_range</code> to the time, and
-goes on with the fit's extrapolation. <code>stroke_margin</code> is the distance left to
+<li>Validity: the tanh fit holds for <code>x &gt;= -x0</code>, and without end stops no
+characteristic holds past the stroke (<code>x_stroke_min &lt;= x &lt;= x_stroke_max</code>):
+the device has no travel beyond it. A run that leaves that range sets
+<code>in_valid_range</code> to false and <code>t_left_valid_range</code> to the time,
+logs a warning for each excursion (its time, the bound passed and <code>x</code>), and
+goes on with the characteristic's extrapolation. <code>stroke_margin</code> is the distance left to
 the stroke limits (negative: a limit was passed, with or without end stops);
 <code>x_offset</code>, <code>residual_amplitude</code> and <code>t_last_stick</code>
 describe the residual motion after an impact (the variable friction is zero for

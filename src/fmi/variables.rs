@@ -438,7 +438,7 @@ pub const VARIABLES: [Variable; 60] = [
         307,
         Output,
         Some("m"),
-        "Largest x since the start (located exactly)",
+        "Largest x since the start: located exactly in Co-Simulation; in Model Exchange the largest x at the stops and at the points the importer accepted or read outputs at (never below an x that was output)",
     ),
     real(
         Var::XMin,
@@ -446,7 +446,7 @@ pub const VARIABLES: [Variable; 60] = [
         308,
         Output,
         Some("m"),
-        "Smallest x since the start (located exactly)",
+        "Smallest x since the start: located exactly in Co-Simulation; in Model Exchange the smallest x at the stops and at the points the importer accepted or read outputs at (never above an x that was output)",
     ),
     real(
         Var::ABodyPeak,
@@ -550,7 +550,7 @@ pub const VARIABLES: [Variable; 60] = [
         causality: Output,
         unit: None,
         display_unit: None,
-        description: "The motion has stayed inside the valid range of the restoring-force characteristic since the start (tanh fit: x >= -x0; the geometric and linear models everywhere)",
+        description: "The motion has stayed inside the valid range of the restoring-force characteristic since the start (tanh fit: x >= -x0; without end_stops, every model only within the stroke, x_stroke_min <= x <= x_stroke_max)",
     },
     real(
         Var::TLeftValidRange,
@@ -574,7 +574,7 @@ pub const VARIABLES: [Variable; 60] = [
         323,
         Output,
         Some("m"),
-        "Half the last swing of x: half the distance between its last two turning points (0 before the second)",
+        "Half the last swing of x: half the distance between its last two turning points while the body moves; 0 before the second, and 0 while static friction holds the body (a stuck body has no residual oscillation)",
     ),
     real(
         Var::XOffset,

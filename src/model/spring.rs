@@ -170,7 +170,11 @@ pub fn valid_displacements(p: &Parameters) -> (f64, f64) {
 pub fn validity_limit(p: &Parameters, below: bool) -> (f64, &'static str) {
     let (lo, hi) = valid_displacements(p);
     let bound = if below { lo } else { hi };
-    let stroke = if below { p.x_stroke_min } else { p.x_stroke_max };
+    let stroke = if below {
+        p.x_stroke_min
+    } else {
+        p.x_stroke_max
+    };
     let why = if !p.end_stops && bound == stroke {
         if below {
             "the rebound limit x_stroke_min: the device has no stroke past it, and \

@@ -1,8 +1,8 @@
 //! Writing and reading a whole [`Simulation`] as words (for FMU state serialization).
 
 use super::{
-    DEFAULT_MAX_STEPS_PER_ADVANCE, Excursion, Inputs, MAX_STEP_CANDIDATES, RunningExtremes,
-    Signal, Simulation, StepCandidates,
+    DEFAULT_MAX_STEPS_PER_ADVANCE, Excursion, Inputs, MAX_STEP_CANDIDATES, RunningExtremes, Signal,
+    Simulation, StepCandidates,
 };
 use crate::model::coupling::Frame;
 use crate::model::dynamics::{Event, Mode, Piece};
