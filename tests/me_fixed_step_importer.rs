@@ -11,7 +11,6 @@
 mod common;
 
 use common::{Instance, OK, vr};
-use fmi_sys::fmi2::*;
 
 const NX: usize = 5;
 const NZ: usize = qzs_isolator::model::indicators::EVENT_INDICATORS;

@@ -30,8 +30,11 @@ const MAGIC: &[u8; 8] = b"QZSISOST";
 /// co-simulation's inputs set since it last moved (applied when it moves on). Version
 /// 9: the end stops' parameters, the run's records (stop contacts, the exit from the
 /// valid range, the last stick, the last two stops), the end stop in the piece of the
-/// right-hand side, and whether the host has set `F_ext`.
-const VERSION: u32 = 9;
+/// right-hand side, and whether the host has set `F_ext`. Version 10: `x` with each
+/// candidate extreme of the current step, and the excursions outside the valid range
+/// (their count, the latest, whether the last point noted was outside, and how many
+/// were reported) with the records.
+const VERSION: u32 = 10;
 const HEADER_LEN: usize = 24;
 
 /// FNV-1a, 64 bit: a few lines, and enough to catch corruption (not tampering).
