@@ -24,6 +24,7 @@ use crate::model::{FrictionPiece, ParameterError, Parameters, friction, spring};
 use crate::solver::location::{SAMPLE_INTERVALS, StepSamples};
 use crate::solver::roots::first_crossing;
 use crate::solver::{Integrator, SolverStats, StepError};
+use crate::text::RealText;
 pub use extremes::{Discrete, Excursion, RunningExtremes};
 pub use input::{Drive, Input, Inputs, MAX_INPUT_ORDER, Signal};
 
@@ -117,24 +118,32 @@ impl std::fmt::Display for SimulationError {
             Self::InvalidTolerance(t) => {
                 write!(
                     f,
-                    "tolerance = {t} is out of range: the relative tolerance must be at least \
+                    "tolerance = {} is out of range: the relative tolerance must be at least \
                      {MIN_TOLERANCE:e}, the smallest double precision can meet, and at most \
-                     {MAX_TOLERANCE:e}, beyond which the results lose their accuracy"
+                     {MAX_TOLERANCE:e}, beyond which the results lose their accuracy",
+                    RealText(*t)
                 )
             }
             Self::NonFiniteInput { name, value } => {
-                write!(f, "{name} = {value} is refused: it must be finite")
+                write!(
+                    f,
+                    "{name} = {} is refused: it must be finite",
+                    RealText(*value)
+                )
             }
             Self::TimeBackwards { now, target } => {
                 write!(
                     f,
-                    "cannot go back in time from t = {now} s to t = {target} s"
+                    "cannot go back in time from t = {} s to t = {} s",
+                    RealText(*now),
+                    RealText(*target)
                 )
             }
             Self::Solver(e) => e.fmt(f),
             Self::NoEquilibrium { a_drive } => write!(
                 f,
-                "start_in_equilibrium: the spring carries m (g - a) (the base accelerating at a = {a_drive} m/s2) nowhere within {} m of the neutral position",
+                "start_in_equilibrium: the spring carries m (g - a) (the base accelerating at a = {} m/s2) nowhere within {} m of the neutral position",
+                RealText(*a_drive),
                 crate::model::spring::EQUILIBRIUM_SEARCH
             ),
             Self::InputOrder { order } => write!(
@@ -143,11 +152,13 @@ impl std::fmt::Display for SimulationError {
             ),
             Self::LeftFiniteRange { t } => write!(
                 f,
-                "the solution leaves the range of finite numbers at t = {t} s"
+                "the solution leaves the range of finite numbers at t = {} s",
+                RealText(*t)
             ),
             Self::TooManySteps { t, steps } => write!(
                 f,
-                "gave up at t = {t} s after {steps} internal steps in one call (the input is too extreme for the tolerance)"
+                "gave up at t = {} s after {steps} internal steps in one call (the input is too extreme for the tolerance)",
+                RealText(*t)
             ),
         }
     }
@@ -671,7 +682,7 @@ impl Simulation {
         self.mode = mode.unwrap_or_else(|| {
             Mode::of_motion(&self.params, self.state[X], self.state[V], a_drive)
         });
-        self.piece = piece_at(&self.params, self.state[X], self.mode.direction());
+        self.piece = piece_at(&self.params, self.mode, a_drive, &self.state);
     }
 
     /// Completes the dense output of `integrator`'s last step, which was taken in the
@@ -879,7 +890,7 @@ impl Simulation {
         let p = &self.params;
         let x = self.state[X];
         // The spring's and an end stop's push at rest.
-        let contact = end_stops::contact_at(p, x, 0.0);
+        let contact = end_stops::contact_at_rest(p, x);
         let (spring, level) = (
             spring::restoring_force(p, x) + end_stops::stop_force(p, contact, x, 0.0),
             friction::friction_level(p, x),
@@ -960,14 +971,7 @@ impl Simulation {
         // bracket whose first zero is the start itself, so the event repeated forever.
         let mut sides = [1.0; MAX_EVENTS];
         for (side, &event) in sides.iter_mut().zip(&events[..count]) {
-            let g = dynamics::event_function(&p, mode, event, a_start, &start);
-            *side = match (g == 0.0, event) {
-                (true, Event::FrictionKink(_) | Event::CompressionLimit | Event::ReboundLimit) => {
-                    0.0
-                }
-                (true, _) => dynamics::event_side_when_zero(mode, event),
-                (false, _) => g.signum(),
-            };
+            *side = dynamics::event_side(&p, mode, piece, event, a_start, &start);
         }
         self.integrator.step_until(&mut rhs, t_limit)?;
         // Without a damper the jerk is -(R'(x) + sign(v) f'(x)) v / m. When the
@@ -1168,7 +1172,12 @@ impl Simulation {
         Present {
             params: &self.params,
             mode: self.mode,
-            piece: piece_at(&self.params, self.state[X], self.mode.direction()),
+            piece: piece_at(
+                &self.params,
+                self.mode,
+                self.drive.at(self.time),
+                &self.state,
+            ),
             x_rest: self.x_rest,
             a_drive: self.drive.at(self.time),
             state: &self.state,
@@ -1198,6 +1207,10 @@ impl Simulation {
     /// right after an event update at this point.
     pub fn event_indicators(&self) -> [f64; crate::model::indicators::EVENT_INDICATORS] {
         use crate::model::indicators::{DiscreteState, event_indicators};
+        // As the other outputs: with the inputs set since the simulation last moved.
+        if self.new_inputs.is_some() {
+            return self.shown().event_indicators();
+        }
         let a_drive = self.drive.at(self.time);
         let mut discrete = DiscreteState::with_mode(&self.params, self.mode, a_drive, &self.state);
         // Leaving the valid range is recorded once, as Model Exchange latches it.
@@ -1482,6 +1495,7 @@ pub mod input;
 pub mod model_exchange;
 mod persist;
 pub use model_exchange::ModelExchange;
+pub(crate) use persist::check_mode_agrees_with_v;
 pub use persist::{decode_parameters, encode_parameters};
 
 #[cfg(test)]

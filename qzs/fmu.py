@@ -22,11 +22,6 @@ from pathlib import Path
 
 import numpy as np
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-
 REPO_ROOT = Path(__file__).resolve().parent.parent
 DEFAULT_FMU = REPO_ROOT / "target" / "fmu" / "QzsIsolator.fmu"
 REPORT_DIR = REPO_ROOT / "target" / "report"
@@ -62,7 +57,7 @@ IMPACT_ENERGY = 2000.0  # J, the paper's impact
 CASE1_START_VALUES = dict(friction_model=1, x0=0.0, b0=2805.57)
 CASE1_PAPER_X_MAX = 0.703  # m, eq. 4
 # Paper case 2 (the defaults): lower stop x_max and first upper stop x_2 of the model,
-# from the independent scipy solution (qzs_reference.reference_first_oscillation,
+# from the independent scipy solution (qzs.reference.reference_first_oscillation,
 # DOP853 at rtol 1e-12, stops and kinks as events). Tests compare the FMU with these.
 CASE2_X_MAX_REFERENCE = 0.699922097718  # m
 CASE2_X_MIN_REFERENCE = -0.110033788731  # m
@@ -514,7 +509,18 @@ def write_report(name, title, sections, csv_headers, csv_rows, figures=(), runs=
     return out / f"{name}.md"
 
 
+def _pyplot():
+    """matplotlib.pyplot with the Agg backend (files only), imported on first use."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
 def new_figure(title, xlabel, ylabel, figsize=(8, 5)):
+    plt = _pyplot()
     fig, ax = plt.subplots(figsize=figsize)
     ax.set_title(title)
     ax.set_xlabel(xlabel)
@@ -527,7 +533,7 @@ def save_figure(fig, name):
     path = report_dir() / name
     fig.tight_layout()
     fig.savefig(path, dpi=120)
-    plt.close(fig)
+    _pyplot().close(fig)
     return path
 
 
