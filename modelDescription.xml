@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="QzsIsolator" guid="{61a0d951-c04b-e248-ae4a-99aefa22274c}" description="Impact and vibration isolator with quasi-zero stiffness and displacement-dependent Coulomb friction; events (stops, stick-slip, friction kinks) located in time" author="QzsIsolator developers" version="0.1.0" generationTool="qzs_isolator (Rust)" variableNamingConvention="flat" numberOfEventIndicators="9">
+<fmiModelDescription fmiVersion="2.0" modelName="QzsIsolator" guid="{ba75b79b-ef7e-1eb0-e7ea-c2372d1d5042}" description="Impact and vibration isolator with quasi-zero stiffness and displacement-dependent Coulomb friction; events (stops, stick-slip, friction kinks) located in time" author="QzsIsolator developers" version="0.1.0" generationTool="qzs_isolator (Rust)" variableNamingConvention="flat" numberOfEventIndicators="9">
   <ModelExchange modelIdentifier="QzsIsolator" needsExecutionTool="false" completedIntegratorStepNotNeeded="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"/>
   <CoSimulation modelIdentifier="QzsIsolator" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="true" maxOutputDerivativeOrder="1" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"/>
   <UnitDefinitions>
@@ -183,11 +183,11 @@
       <Real unit="J"/>
     </ScalarVariable>
     <!-- 40 -->
-    <ScalarVariable name="x_max" valueReference="307" description="Largest x since the start (located exactly)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="x_max" valueReference="307" description="Largest x since the start: located exactly in Co-Simulation; in Model Exchange the largest x at the stops and at the points the importer accepted or read outputs at (never below an x that was output)" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
     <!-- 41 -->
-    <ScalarVariable name="x_min" valueReference="308" description="Smallest x since the start (located exactly)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="x_min" valueReference="308" description="Smallest x since the start: located exactly in Co-Simulation; in Model Exchange the smallest x at the stops and at the points the importer accepted or read outputs at (never above an x that was output)" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
     <!-- 42 -->
@@ -235,7 +235,7 @@
       <Real unit="m"/>
     </ScalarVariable>
     <!-- 53 -->
-    <ScalarVariable name="in_valid_range" valueReference="320" description="The motion has stayed inside the valid range of the restoring-force characteristic since the start (tanh fit: x &gt;= -x0; the geometric and linear models everywhere)" causality="output" variability="discrete" initial="calculated">
+    <ScalarVariable name="in_valid_range" valueReference="320" description="The motion has stayed inside the valid range of the restoring-force characteristic since the start (tanh fit: x &gt;= -x0; without end_stops, every model only within the stroke, x_stroke_min &lt;= x &lt;= x_stroke_max)" causality="output" variability="discrete" initial="calculated">
       <Boolean/>
     </ScalarVariable>
     <!-- 54 -->
@@ -247,7 +247,7 @@
       <Real unit="s"/>
     </ScalarVariable>
     <!-- 56 -->
-    <ScalarVariable name="residual_amplitude" valueReference="323" description="Half the last swing of x: half the distance between its last two turning points (0 before the second)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="residual_amplitude" valueReference="323" description="Half the last swing of x: half the distance between its last two turning points while the body moves; 0 before the second, and 0 while static friction holds the body (a stuck body has no residual oscillation)" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
     <!-- 57 -->

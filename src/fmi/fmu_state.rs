@@ -226,11 +226,11 @@ fn check_core(core: &InstanceCore) -> Result<(), DecodeError> {
                 sim.time()
             )));
         }
-        // The inputs as the host set them (the simulation holds them from the end of
-        // initialization on), but in `error`, where a refused value may be the one
-        // noted.
+        // Until initialization ends the inputs are the instance's start values, and
+        // the simulation is built from them; from then on the simulation alone holds
+        // them (`Instance::model_owns_inputs`).
         let inputs = sim.inputs();
-        if core.machine != MachineState::Error
+        if inputs_are_start_values(core)
             && (inputs.a_base.value != core.a_base || inputs.f_ext.value != core.f_ext)
         {
             return Err(DecodeError(format!(
@@ -260,7 +260,7 @@ fn check_core(core: &InstanceCore) -> Result<(), DecodeError> {
                 "the model's parameters are not the instance's".into(),
             ));
         }
-        if core.machine != MachineState::Error
+        if inputs_are_start_values(core)
             && (me.base_acceleration() != core.a_base || me.external_force() != core.f_ext)
         {
             return Err(DecodeError(
@@ -330,6 +330,15 @@ pub fn deserialize(bytes: &[u8]) -> Result<InstanceCore, DecodeError> {
         return Err(DecodeError("FMU state has trailing data".into()));
     }
     Ok(core)
+}
+
+/// Whether the instance's start values are its inputs, from which the model is built:
+/// until initialization ends (then the model owns them).
+fn inputs_are_start_values(core: &InstanceCore) -> bool {
+    matches!(
+        core.machine,
+        MachineState::Instantiated | MachineState::InitializationMode
+    )
 }
 
 #[cfg(test)]
