@@ -32,8 +32,11 @@ const MAGIC: &[u8; 8] = b"QZSISOST";
 /// valid range, the last stick, the last two stops), the end stop in the piece of the
 /// right-hand side, and whether the host has set `F_ext`. Version 10: the end stops'
 /// contact law and exponent, the contacts of a body past a limit that the stop has let
-/// go of, and the separation events.
-const VERSION: u32 = 10;
+/// go of, and the separation events. Version 11: `x` with each candidate extreme of
+/// the current step, and the excursions outside the valid range (their count, the
+/// latest, whether the last point noted was outside, and how many were reported)
+/// with the records.
+const VERSION: u32 = 11;
 const HEADER_LEN: usize = 24;
 
 /// FNV-1a, 64 bit: a few lines, and enough to catch corruption (not tampering).
@@ -223,11 +226,11 @@ fn check_core(core: &InstanceCore) -> Result<(), DecodeError> {
                 sim.time()
             )));
         }
-        // The inputs as the host set them (the simulation holds them from the end of
-        // initialization on), but in `error`, where a refused value may be the one
-        // noted.
+        // Until initialization ends the inputs are the instance's start values, and
+        // the simulation is built from them; from then on the simulation alone holds
+        // them (`Instance::model_owns_inputs`).
         let inputs = sim.inputs();
-        if core.machine != MachineState::Error
+        if inputs_are_start_values(core)
             && (inputs.a_base.value != core.a_base || inputs.f_ext.value != core.f_ext)
         {
             return Err(DecodeError(format!(
@@ -257,7 +260,7 @@ fn check_core(core: &InstanceCore) -> Result<(), DecodeError> {
                 "the model's parameters are not the instance's".into(),
             ));
         }
-        if core.machine != MachineState::Error
+        if inputs_are_start_values(core)
             && (me.base_acceleration() != core.a_base || me.external_force() != core.f_ext)
         {
             return Err(DecodeError(
@@ -327,6 +330,15 @@ pub fn deserialize(bytes: &[u8]) -> Result<InstanceCore, DecodeError> {
         return Err(DecodeError("FMU state has trailing data".into()));
     }
     Ok(core)
+}
+
+/// Whether the instance's start values are its inputs, from which the model is built:
+/// until initialization ends (then the model owns them).
+fn inputs_are_start_values(core: &InstanceCore) -> bool {
+    matches!(
+        core.machine,
+        MachineState::Instantiated | MachineState::InitializationMode
+    )
 }
 
 #[cfg(test)]
