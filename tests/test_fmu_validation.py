@@ -27,8 +27,11 @@ PARAMETERS = {
     # The end stops (SPEC 2.2; k_stop, c_stop: the documented contact law's defaults).
     "x_stroke_max": ("m", 0.8), "x_stroke_min": ("m", -0.3),
     "k_stop": ("N/m", 1e7), "c_stop": ("N.s/m", 2e4),
+    # The Hunt-Crossley law's exponent: Hertz's 1.5 (src/model/parameters.rs).
+    "stop_exponent": ("1", 1.5),
 }
-ENUM_PARAMETERS = {"spring_model": 1, "friction_model": 2}
+# stop_law 1: the Kelvin-Voigt end stop law (README, "End stops").
+ENUM_PARAMETERS = {"spring_model": 1, "friction_model": 2, "stop_law": 1}
 REAL_OUTPUTS = {
     "x": "m", "v": "m/s", "a_body": "m/s2", "F_spring": "N", "F_friction": "N",
     "F_base": "N", "E_dissipated": "J", "x_max": "m", "x_min": "m", "a_body_peak": "m/s2",
@@ -127,7 +130,8 @@ def test_model_choice_parameter(variables, name):
     assert v.causality == "parameter"
     assert v.variability == "fixed"
     assert int(v.start) == ENUM_PARAMETERS[name]
-    assert (int(v.min), int(v.max)) == ((1, 3) if name == "spring_model" else (0, 2))
+    ranges = {"spring_model": (1, 3), "friction_model": (0, 2), "stop_law": (1, 2)}
+    assert (int(v.min), int(v.max)) == ranges[name]
 
 
 @pytest.mark.parametrize("name", ["m", "k", "c_lin", "b0", "x_star", "c_v", "alpha1"])
