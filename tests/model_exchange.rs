@@ -157,7 +157,8 @@ impl MeState {
 
 type Call = fn(&Instance) -> fmi2Status;
 
-/// The standard's ME table (FMI 2.0.4, section 3.2.3) for the functions this test
+/// The standard's ME table (FMI 2.0.1-2.0.4, section 3.2.3, a call allowed where any
+/// edition allows it) for the functions this test
 /// calls, over `ME_STATES`. Co-Simulation's functions (fmi2DoStep and the like) are
 /// not in it: on an ME instance they must fail, by the table or with a message.
 fn me_table() -> Vec<(&'static str, Call, [u8; 6])> {
@@ -239,15 +240,17 @@ fn me_table() -> Vec<(&'static str, Call, [u8; 6])> {
             |f| states(f).0,
             [0, 1, 1, 1, 1, 1],
         ),
+        // "x" in the Initialization Mode column in every edition 2.0.1-2.0.4.
         (
             "fmi2GetDerivatives",
             |f| derivatives(f).0,
-            [0, 0, 1, 1, 1, 1],
+            [0, 1, 1, 1, 1, 1],
         ),
+        // Initialization Mode: "x" from FMI 2.0.3 on (empty in 2.0.1 and 2.0.2).
         (
             "fmi2GetNominalsOfContinuousStates",
             |f| nominals(f).0,
-            [1, 0, 1, 1, 1, 1],
+            [1, 1, 1, 1, 1, 1],
         ),
         (
             "fmi2GetDirectionalDerivative",
