@@ -1302,8 +1302,13 @@ fn run_from(fmu: &Instance, state: &FmuState) -> Result<Behaviour, String> {
     check(fmu, "after set_state")?;
     for h in FORGERY_STEPS {
         let (s, now) = fmu.last_successful_time();
+        // Not allowed in the forged calling-sequence state (initialization mode):
+        // refused by the gate, as in that state.
+        if s == ERROR && fmu.logged(&["fmi2GetRealStatus", "illegal call"]) {
+            break;
+        }
         if s != OK {
-            return Err("last successful time unreadable".into());
+            return Err(format!("last successful time unreadable: returned {s}"));
         }
         let status = fmu.do_step(now, h);
         // A calling-sequence state in which fmi2DoStep is not allowed (terminated,

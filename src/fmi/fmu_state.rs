@@ -236,6 +236,27 @@ fn check_core(core: &InstanceCore) -> Result<(), DecodeError> {
                 inputs.a_base.value, inputs.f_ext.value, core.a_base, core.f_ext
             )));
         }
+        // Inputs change from the start on (their anchor), and the FMU never lowers its
+        // step budget: a lower one would end the next steps early.
+        if sim.inputs().anchor < core.start_time {
+            return Err(DecodeError(format!(
+                "input anchor time {:e} s is before the start time {:e} s",
+                sim.inputs().anchor,
+                core.start_time
+            )));
+        }
+        if sim.max_steps_per_advance != crate::simulation::DEFAULT_MAX_STEPS_PER_ADVANCE {
+            return Err(DecodeError(format!(
+                "step budget {} is not this FMU's",
+                sim.max_steps_per_advance
+            )));
+        }
+        // What the next read returns is defined (the rule fmi2GetReal applies).
+        if let Some((name, value)) = super::instance::non_finite_output(&sim.outputs()) {
+            return Err(DecodeError(format!(
+                "output {name} = {value} at the state is not finite"
+            )));
+        }
         if sim.tolerance() != core.tolerance {
             return Err(DecodeError(format!(
                 "solver tolerance {:e} is not the instance's tolerance {:e}",
@@ -264,6 +285,8 @@ fn check_core(core: &InstanceCore) -> Result<(), DecodeError> {
                 "the model's inputs are not the instance's".into(),
             ));
         }
+        // (Its outputs may be undefined at a state the importer set: fmi2GetReal then
+        // refuses them, as it would have before the state was saved.)
         crate::simulation::check_mode_agrees_with_v(me.mode(), me.state()[1])?;
     }
     Ok(())

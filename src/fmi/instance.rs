@@ -138,7 +138,7 @@ fn explain(e: &SimulationError, state: [f64; 2], a_base: f64) -> String {
 }
 
 /// The first Real output that is not finite, with its value.
-fn non_finite_output(o: &Outputs) -> Option<(&'static str, f64)> {
+pub(super) fn non_finite_output(o: &Outputs) -> Option<(&'static str, f64)> {
     variables::VARIABLES
         .iter()
         .filter(|v| v.causality == Causality::Output)
