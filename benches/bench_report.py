@@ -267,6 +267,13 @@ def run_cli_section(r):
     L.append(bs.markdown_table(["", f"wall {n1:,}, s", f"wall {n2:,}, s", "marginal, scenarios/s",
                                 "per core vs native", f"CPU {n1:,}, s", f"CPU {n2:,}, s",
                                 "marginal, scenarios per CPU-s", "per CPU-s vs native"], rows))
+    spread = {k: max((max(t) - min(t)) / min(t) for t in v.values()) for k, v in r["all_wall_s"].items()}
+    L.append("\nThe target is 0.7 of native per core for the command a user types. Each marginal figure is "
+             "the difference of two medians of a few rounds, and on a busy machine the rounds of one "
+             "measurement differ by up to " + ", ".join(f"{100 * x:.0f} % ({k})" for k, x in spread.items())
+             + " in wall time (every round's times are in target/report/bench/run_cli.json): the wall-clock "
+             "ratios are that uncertain; the CPU-time ones less, since the others' load shows less in "
+             "them.\n")
     return "".join(L) + "\n"
 
 
