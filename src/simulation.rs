@@ -319,8 +319,9 @@ pub struct Simulation {
     /// those it integrates with. They take effect when it moves on
     /// ([`Simulation::settle_inputs`]); until then the outputs show the point they
     /// make, but nothing is recorded: a value replaced before the next step leaves no
-    /// trace, and an input set back to the value it had changes nothing at all.
-    new_inputs: Option<Inputs>,
+    /// trace, and an input set back to the value it had changes nothing at all. The
+    /// point they show is computed once, when they are set ([`NewInputs`]).
+    new_inputs: Option<NewInputs>,
     /// The frame that moves with the drive, at the drive's anchor (the base is at
     /// `frame - rho * (x, v)`, [`coupling::Frame`]).
     frame: Frame,
@@ -454,6 +455,27 @@ impl Simulation {
         self.shown().mode
     }
 
+    /// The inputs, drive, frame and mode of the present point as the outputs show it:
+    /// those the simulation integrates with, or those the inputs set since it last
+    /// moved make ([`NewInputs`]).
+    #[inline]
+    fn shown(&self) -> Shown<'_> {
+        match &self.new_inputs {
+            None => Shown {
+                inputs: &self.inputs,
+                drive: &self.drive,
+                frame: &self.frame,
+                mode: self.mode,
+            },
+            Some(n) => Shown {
+                inputs: &n.inputs,
+                drive: &n.drive,
+                frame: &n.frame,
+                mode: n.mode,
+            },
+        }
+    }
+
     /// The present value of `input` (on its polynomial, when interpolated).
     pub fn input(&self, input: Input) -> f64 {
         let inputs = self.inputs();
@@ -478,7 +500,7 @@ impl Simulation {
 
     /// The inputs as set, with their derivatives, anchored where they last changed.
     pub fn inputs(&self) -> &Inputs {
-        self.new_inputs.as_ref().unwrap_or(&self.inputs)
+        self.shown().inputs
     }
 
     pub fn tolerance(&self) -> f64 {
@@ -544,21 +566,21 @@ impl Simulation {
         change: impl FnOnce(&mut Inputs),
     ) -> Result<Option<(Mode, Mode)>, SimulationError> {
         let integrated = self.inputs.reanchored(self.time);
-        let mut inputs = self.new_inputs.unwrap_or(integrated);
+        let mut inputs = self.new_inputs.map_or(integrated, |n| n.inputs);
         change(&mut inputs);
         let mode_before = self.mode();
         if inputs == integrated {
             self.new_inputs = None;
         } else {
+            let before = self.new_inputs.replace(self.shown_with(inputs));
             // Refused at once where the model is not defined (its forces overflow),
             // as the restart that applies them would be.
-            let shown = self.with_inputs_applied(inputs);
-            if !shown.derivatives().iter().all(|v| v.is_finite()) {
+            if !self.derivatives().iter().all(|v| v.is_finite()) {
+                self.new_inputs = before;
                 return Err(SimulationError::Solver(StepError::NonFiniteDerivative {
                     t: self.time,
                 }));
             }
-            self.new_inputs = Some(inputs);
         }
         let mode_after = self.mode();
         Ok((mode_after != mode_before).then_some((mode_before, mode_after)))
@@ -571,7 +593,7 @@ impl Simulation {
     /// may break a stuck body away, or stick a body at rest), and the right limit
     /// joins them too: the trajectory goes on from it. On an error nothing changes.
     pub fn settle_inputs(&mut self) -> Result<(), SimulationError> {
-        let Some(inputs) = self.new_inputs else {
+        let Some(NewInputs { inputs, .. }) = self.new_inputs else {
             return Ok(());
         };
         let before = *self;
@@ -601,25 +623,31 @@ impl Simulation {
         drive_changed
     }
 
-    /// The simulation as its outputs show it now: itself, or, with inputs set since
-    /// it last moved, a copy with them applied to the present point as
-    /// [`Simulation::settle_inputs`] would (the mode they call for), without
-    /// restarting the integrator and without recording the new point.
-    #[inline]
-    fn shown(&self) -> std::borrow::Cow<'_, Self> {
-        match self.new_inputs {
-            None => std::borrow::Cow::Borrowed(self),
-            Some(inputs) => std::borrow::Cow::Owned(self.with_inputs_applied(inputs)),
-        }
-    }
-
-    #[cold]
-    fn with_inputs_applied(&self, inputs: Inputs) -> Self {
+    /// `inputs` (anchored now) as the outputs show them before the simulation moves
+    /// on: applied to the present point as [`Simulation::settle_inputs`] would (the
+    /// mode they call for, the left limit noted if the drive changes), on a copy,
+    /// without restarting the integrator and without recording the new point.
+    fn shown_with(&self, inputs: Inputs) -> NewInputs {
         let mut shown = *self;
         if shown.adopt_inputs(inputs) {
             shown.decide_mode(None);
         }
-        shown
+        NewInputs {
+            inputs,
+            drive: shown.drive,
+            frame: shown.frame,
+            mode: shown.mode,
+            extremes: shown.extremes_up_to_now(),
+        }
+    }
+
+    /// The running extremes up to the present point of the integrated trajectory:
+    /// those up to the start of the current step and the candidates of the step
+    /// reached so far.
+    fn extremes_up_to_now(&self) -> RunningExtremes {
+        let mut extremes = self.extremes;
+        self.candidates.note_up_to(self.time, &mut extremes);
+        extremes
     }
 
     /// The present drive polynomial, anchored at the present time.
@@ -1154,11 +1182,9 @@ impl Simulation {
     /// `a_body` and the forces at the current time: the outputs that need the model's
     /// forces, as [`Simulation::outputs`] has them, without the running extremes.
     pub fn present_forces(&self) -> (f64, dynamics::Forces) {
-        if self.new_inputs.is_some() {
-            return self.shown().present_forces();
-        }
-        let a_drive = self.drive.at(self.time);
-        let f = dynamics::forces(&self.params, self.mode, &self.state, a_drive);
+        let shown = self.shown();
+        let a_drive = shown.drive.at(self.time);
+        let f = dynamics::forces(&self.params, shown.mode, &self.state, a_drive);
         (f.body_acceleration(&self.params, a_drive), f)
     }
 
@@ -1166,20 +1192,23 @@ impl Simulation {
     /// extremes up to it (those up to the start of the current step and the
     /// candidates of the step reached so far).
     fn present(&self) -> Present<'_> {
-        let mut extremes = self.extremes;
-        self.candidates.note_up_to(self.time, &mut extremes);
-        let frame = self.frame_now();
+        let extremes = match &self.new_inputs {
+            None => self.extremes_up_to_now(),
+            Some(n) => n.extremes,
+        };
+        let shown = self.shown();
+        let frame = shown.drive.frame_at(shown.frame, self.time);
         Present {
             params: &self.params,
-            mode: self.mode,
+            mode: shown.mode,
             piece: piece_at(
                 &self.params,
-                self.mode,
-                self.drive.at(self.time),
+                shown.mode,
+                shown.drive.at(self.time),
                 &self.state,
             ),
             x_rest: self.x_rest,
-            a_drive: self.drive.at(self.time),
+            a_drive: shown.drive.at(self.time),
             state: &self.state,
             base: frame.base(&self.params, self.state[X], self.state[V]),
             extremes,
@@ -1208,11 +1237,9 @@ impl Simulation {
     pub fn event_indicators(&self) -> [f64; crate::model::indicators::EVENT_INDICATORS] {
         use crate::model::indicators::{DiscreteState, event_indicators};
         // As the other outputs: with the inputs set since the simulation last moved.
-        if self.new_inputs.is_some() {
-            return self.shown().event_indicators();
-        }
-        let a_drive = self.drive.at(self.time);
-        let mut discrete = DiscreteState::with_mode(&self.params, self.mode, a_drive, &self.state);
+        let shown = self.shown();
+        let a_drive = shown.drive.at(self.time);
+        let mut discrete = DiscreteState::with_mode(&self.params, shown.mode, a_drive, &self.state);
         // Leaving the valid range is recorded once, as Model Exchange latches it.
         discrete.in_valid_range = self.present().extremes.t_left_valid_range.is_none();
         event_indicators(&self.params, &discrete, a_drive, &self.state)
@@ -1220,42 +1247,40 @@ impl Simulation {
 
     /// `dy/dt` at the present state in the present mode.
     pub fn derivatives(&self) -> State {
-        if self.new_inputs.is_some() {
-            return self.shown().derivatives();
-        }
+        let shown = self.shown();
         dynamics::derivatives(
             &self.params,
-            self.mode,
-            self.drive.at(self.time),
+            shown.mode,
+            shown.drive.at(self.time),
             &self.state,
         )
     }
 
     /// The outputs of SPEC section 2 at the current time.
     pub fn outputs(&self) -> Outputs {
-        self.shown().present().outputs()
+        self.present().outputs()
     }
 
     /// The partial derivatives of the outputs at the present point (see
     /// [`Sensitivities`]); in co-simulation the inputs are the only knowns.
     pub fn sensitivities(&self) -> Sensitivities {
-        self.shown().present().sensitivities()
+        self.present().sensitivities()
     }
 
     /// The time derivatives of the states and inputs at the present point, in the
     /// columns of a [`Sensitivity`]: a sensitivity row times this is the output's
     /// rate of change along the motion (`fmi2GetRealOutputDerivatives`, order 1).
     pub fn state_and_input_rates(&self) -> Sensitivity {
-        if self.new_inputs.is_some() {
-            return self.shown().state_and_input_rates();
-        }
         // One evaluation of the forces: the body's rates, and the base's from them.
         let dy = self.derivatives();
-        let (_, v_base) = self
-            .frame_now()
-            .base(&self.params, self.state[X], self.state[V]);
-        let a_base = coupling::base_acceleration(&self.params, self.drive.at(self.time), dy[V]);
-        let t = self.time - self.inputs.anchor;
+        let shown = self.shown();
+        let (_, v_base) = shown.drive.frame_at(shown.frame, self.time).base(
+            &self.params,
+            self.state[X],
+            self.state[V],
+        );
+        let a_base = coupling::base_acceleration(&self.params, shown.drive.at(self.time), dy[V]);
+        let t = self.time - shown.inputs.anchor;
         let input_rate = |s: &Signal| s.shifted(t).rates[0];
         Sensitivity::from_row_slice(&[
             dy[X],
@@ -1263,10 +1288,34 @@ impl Simulation {
             dy[DISSIPATED],
             v_base,
             a_base,
-            input_rate(&self.inputs.a_base),
-            input_rate(&self.inputs.f_ext),
+            input_rate(&shown.inputs.a_base),
+            input_rate(&shown.inputs.f_ext),
         ])
     }
+}
+
+/// Inputs set since a simulation last moved (anchored now), with the present point as
+/// they show it ([`Simulation::shown_with`]): computed once, when they are set, and
+/// read by every output until the simulation moves on or they change again.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct NewInputs {
+    pub inputs: Inputs,
+    /// The drive they make, the frame and the friction mode at the present point.
+    drive: Drive,
+    frame: Frame,
+    mode: Mode,
+    /// The running extremes up to the present point (the left limit noted, if the
+    /// drive changes).
+    extremes: RunningExtremes,
+}
+
+/// The present point's inputs, drive, frame and mode as the outputs show them
+/// ([`Simulation::shown`]).
+struct Shown<'a> {
+    inputs: &'a Inputs,
+    drive: &'a Drive,
+    frame: &'a Frame,
+    mode: Mode,
 }
 
 /// The static equilibrium of the body with the base at rest, `R(x) = m g` nearest to

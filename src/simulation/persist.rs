@@ -280,9 +280,9 @@ impl Simulation {
         w.u64(self.max_steps_per_advance);
         match &self.new_inputs {
             None => w.u64(0),
-            Some(inputs) => {
+            Some(new) => {
                 w.u64(1);
-                encode_inputs(inputs, w);
+                encode_inputs(&new.inputs, w);
             }
         }
     }
@@ -344,11 +344,11 @@ impl Simulation {
             0 => None,
             _ => Some(decode_inputs(r)?),
         };
-        let sim = Self {
+        let mut sim = Self {
             params,
             inputs,
             drive: inputs.drive(&params),
-            new_inputs,
+            new_inputs: None,
             frame,
             mode,
             piece,
@@ -363,6 +363,8 @@ impl Simulation {
             event_count,
             max_steps_per_advance,
         };
+        // The point they show is derived, not stored.
+        sim.new_inputs = new_inputs.map(|inputs| sim.shown_with(inputs));
         check_consistency(&sim, integrator_words)?;
         Ok(sim)
     }
@@ -594,7 +596,7 @@ fn check_consistency(sim: &Simulation, integrator_words: &[u64]) -> Result<(), D
             sim.inputs.anchor, sim.time
         )));
     }
-    if let Some(new) = &sim.new_inputs
+    if let Some(new) = sim.new_inputs.as_ref().map(|n| &n.inputs)
         && new.anchor != sim.time
     {
         return Err(refuse(format!(
