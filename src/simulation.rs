@@ -597,8 +597,9 @@ impl Simulation {
             return Ok(());
         };
         let before = *self;
-        if self.adopt_inputs(inputs) {
-            if let Err(e) = self.restart_here(None, false) {
+        let new = self.shown_with(inputs);
+        if self.adopt_inputs(new) {
+            if let Err(e) = self.restart_here(Some(new.mode), false) {
                 *self = before;
                 return Err(e);
             }
@@ -607,37 +608,44 @@ impl Simulation {
         Ok(())
     }
 
-    /// Takes `inputs` (anchored now) as those integrated with from now on, the
-    /// step's reached part and the left limit noted first if the drive changes;
-    /// `true` if it does (the caller then decides the mode and restarts).
-    fn adopt_inputs(&mut self, inputs: Inputs) -> bool {
+    /// Takes the inputs of `new` (made by [`Simulation::shown_with`] here) as those
+    /// integrated with from now on, the step closed first if the drive changes (its
+    /// reached part and the left limit join the running extremes, the rest is
+    /// dropped); `true` if it does (the caller then restarts, in `new.mode`).
+    fn adopt_inputs(&mut self, new: NewInputs) -> bool {
         self.new_inputs = None;
-        let drive = inputs.drive(&self.params);
-        let drive_changed = drive != self.drive_anchored_now();
-        if drive_changed {
-            self.close_step();
+        if new.drive_changed {
+            self.extremes = new.extremes;
+            self.candidates = StepCandidates::default();
         }
-        self.frame = self.frame_now();
-        self.inputs = inputs;
-        self.drive = drive;
-        drive_changed
+        self.frame = new.frame;
+        self.inputs = new.inputs;
+        self.drive = new.drive;
+        new.drive_changed
     }
 
-    /// `inputs` (anchored now) as the outputs show them before the simulation moves
-    /// on: applied to the present point as [`Simulation::settle_inputs`] would (the
-    /// mode they call for, the left limit noted if the drive changes), on a copy,
-    /// without restarting the integrator and without recording the new point.
+    /// `inputs` (anchored now) applied to the integrated point, as the simulation
+    /// takes them when it moves on ([`Simulation::settle_inputs`]) and as the outputs
+    /// show them before: the drive they make, the frame, and, if the drive changes,
+    /// the running extremes with the step closed here and the mode the new drive
+    /// calls for; without restarting the integrator and without recording anything.
     fn shown_with(&self, inputs: Inputs) -> NewInputs {
-        let mut shown = *self;
-        if shown.adopt_inputs(inputs) {
-            shown.decide_mode(None);
-        }
+        let drive = inputs.drive(&self.params);
+        let drive_changed = drive != self.drive_anchored_now();
+        let (mode, extremes) = if drive_changed {
+            let [x, v, _] = self.state;
+            let mode = Mode::of_motion(&self.params, x, v, drive.at(self.time));
+            (mode, self.extremes_at_left_limit())
+        } else {
+            (self.mode, self.extremes_up_to_now())
+        };
         NewInputs {
             inputs,
-            drive: shown.drive,
-            frame: shown.frame,
-            mode: shown.mode,
-            extremes: shown.extremes_up_to_now(),
+            drive,
+            frame: self.frame_now(),
+            mode,
+            extremes,
+            drive_changed,
         }
     }
 
@@ -665,9 +673,16 @@ impl Simulation {
     /// input and mode so far) join the running extremes; the rest of the step, never
     /// lived, is dropped.
     fn close_step(&mut self) {
-        self.candidates.note_up_to(self.time, &mut self.extremes);
+        self.extremes = self.extremes_at_left_limit();
         self.candidates = StepCandidates::default();
-        self.note_extremes_here();
+    }
+
+    /// The running extremes of a step closed here ([`Simulation::close_step`]).
+    fn extremes_at_left_limit(&self) -> RunningExtremes {
+        let mut extremes = self.extremes_up_to_now();
+        let (a_body, f_base) = self.acceleration_and_base_force();
+        extremes.note(self.state[X], a_body, f_base);
+        extremes
     }
 
     /// Restarts the integrator from the current time and state, in `mode`, or in
@@ -1169,8 +1184,9 @@ impl Simulation {
     }
 
     /// `a_body` and `F_base` at the current time and state, in the current mode.
+    /// On the integrated trajectory (the inputs set since it last moved left out).
     fn acceleration_and_base_force(&self) -> (f64, f64) {
-        let (a_body, f) = self.present_forces();
+        let (a_body, f) = self.forces_in(self.mode, &self.drive);
         (a_body, f.base)
     }
 
@@ -1183,8 +1199,13 @@ impl Simulation {
     /// forces, as [`Simulation::outputs`] has them, without the running extremes.
     pub fn present_forces(&self) -> (f64, dynamics::Forces) {
         let shown = self.shown();
-        let a_drive = shown.drive.at(self.time);
-        let f = dynamics::forces(&self.params, shown.mode, &self.state, a_drive);
+        self.forces_in(shown.mode, shown.drive)
+    }
+
+    /// `a_body` and the forces at the current time and state in `mode` with `drive`.
+    fn forces_in(&self, mode: Mode, drive: &Drive) -> (f64, dynamics::Forces) {
+        let a_drive = drive.at(self.time);
+        let f = dynamics::forces(&self.params, mode, &self.state, a_drive);
         (f.body_acceleration(&self.params, a_drive), f)
     }
 
@@ -1225,7 +1246,12 @@ impl Simulation {
         if pending.is_none() && self.extremes.excursions == self.extremes.excursions_reported {
             return None;
         }
-        self.extremes.excursion_to_report(pending)
+        let report = self.extremes.excursion_to_report(pending);
+        // The point pending inputs show carries the running extremes: made again.
+        if let Some(NewInputs { inputs, .. }) = self.new_inputs {
+            self.new_inputs = Some(self.shown_with(inputs));
+        }
+        report
     }
 
     /// The Model Exchange event indicators ([`crate::model::indicators`]) at the
@@ -1307,6 +1333,8 @@ struct NewInputs {
     /// The running extremes up to the present point (the left limit noted, if the
     /// drive changes).
     extremes: RunningExtremes,
+    /// They change the drive: the simulation restarts when it takes them.
+    drive_changed: bool,
 }
 
 /// The present point's inputs, drive, frame and mode as the outputs show them

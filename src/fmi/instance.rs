@@ -698,14 +698,18 @@ impl Instance {
             return Ok(());
         }
         let sim = self.simulation()?;
-        let before = *sim;
+        // A refused change changes nothing by itself: a copy to go back to is needed
+        // only for the changes before it in the same call.
+        let before = (vrs.len() > 1).then_some(*sim);
         let time = sim.time();
         let mut switch = None;
         for (input, order, value) in checked() {
             match sim.set_input_derivative(input, i64::from(order), value) {
                 Ok(s) => switch = switch.or(s),
                 Err(e) => {
-                    *sim = before;
+                    if let Some(before) = before {
+                        *sim = before;
+                    }
                     return Err(Failure::error(format!("{e}; nothing was changed")));
                 }
             }
