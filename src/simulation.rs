@@ -593,11 +593,10 @@ impl Simulation {
     /// may break a stuck body away, or stick a body at rest), and the right limit
     /// joins them too: the trajectory goes on from it. On an error nothing changes.
     pub fn settle_inputs(&mut self) -> Result<(), SimulationError> {
-        let Some(NewInputs { inputs, .. }) = self.new_inputs else {
+        let Some(new) = self.new_inputs else {
             return Ok(());
         };
         let before = *self;
-        let new = self.shown_with(inputs);
         if self.adopt_inputs(new) {
             if let Err(e) = self.restart_here(Some(new.mode), false) {
                 *self = before;
@@ -629,13 +628,25 @@ impl Simulation {
     /// show them before: the drive they make, the frame, and, if the drive changes,
     /// the running extremes with the step closed here and the mode the new drive
     /// calls for; without restarting the integrator and without recording anything.
+    ///
+    /// Inputs already pending were applied to the same point (they are dropped
+    /// whenever the point changes), so what depends on the point alone is taken from
+    /// them: the left limit, and the mode if the drive is the same there.
     fn shown_with(&self, inputs: Inputs) -> NewInputs {
         let drive = inputs.drive(&self.params);
         let drive_changed = drive != self.drive_anchored_now();
         let (mode, extremes) = if drive_changed {
-            let [x, v, _] = self.state;
-            let mode = Mode::of_motion(&self.params, x, v, drive.at(self.time));
-            (mode, self.extremes_at_left_limit())
+            let a_drive = drive.at(self.time);
+            let pending = self.new_inputs.filter(|n| n.drive_changed);
+            let mode = match pending {
+                Some(n) if n.drive.at(self.time).to_bits() == a_drive.to_bits() => n.mode,
+                _ => {
+                    let [x, v, _] = self.state;
+                    Mode::of_motion(&self.params, x, v, a_drive)
+                }
+            };
+            let extremes = pending.map_or_else(|| self.extremes_at_left_limit(), |n| n.extremes);
+            (mode, extremes)
         } else {
             (self.mode, self.extremes_up_to_now())
         };
@@ -1248,7 +1259,7 @@ impl Simulation {
         }
         let report = self.extremes.excursion_to_report(pending);
         // The point pending inputs show carries the running extremes: made again.
-        if let Some(NewInputs { inputs, .. }) = self.new_inputs {
+        if let Some(NewInputs { inputs, .. }) = self.new_inputs.take() {
             self.new_inputs = Some(self.shown_with(inputs));
         }
         report
