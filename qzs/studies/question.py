@@ -13,8 +13,14 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:
+    import argparse
+
+    import pandas as pd
 
 from .. import scale as scale_design
 from .. import sweep as qs
@@ -24,10 +30,6 @@ PAPER_MASS, PAPER_ENERGY = 142.85, 2000.0  # kg, J: the paper's design point
 G_PAPER = 9.82  # m/s2, the paper's g and the FMU's default; standard gravity is 9.80665
 EXIT_NO_FEASIBLE = 3
 
-
-# ---------------------------------------------------------------------------
-# The paper's design scaled to a payload
-# ---------------------------------------------------------------------------
 
 # The paper's design (the FMU defaults, SPEC 2.2), with how each parameter scales:
 # value, exponent of mu (force scale m'/m), exponent of lambda (length scale).
@@ -54,11 +56,7 @@ def length_scale(mass, energy):
     return scale_design.scales(mass, energy=energy)[1]
 
 
-# ---------------------------------------------------------------------------
-# Shared by run and design
-# ---------------------------------------------------------------------------
-
-def out_dir(args):
+def out_dir(args: argparse.Namespace) -> Path:
     """--out DIR (default: target/report/ of the checkout), created."""
     path = Path(args.out) if getattr(args, "out", None) else REPORT_DIR
     path.mkdir(parents=True, exist_ok=True)
@@ -111,10 +109,6 @@ def validity(res, plan):
         source = "fallback x_min >= -x0 (the FMU has no in_valid_range)"
     return valid.where(ok, pd.NA), source
 
-
-# ---------------------------------------------------------------------------
-# design: the question
-# ---------------------------------------------------------------------------
 
 OBJECTIVES = {
     # name: (column of the row table, unit, label, FMU outputs it needs)
@@ -310,17 +304,17 @@ class Question:
         return scen, meta[["design", "case", "energy_J", "drop_height_m", "shock_peak_g", "shock_duration_ms"]]
 
 
-# ---------------------------------------------------------------------------
-# design: evaluation
-# ---------------------------------------------------------------------------
+# The columns every command adds to the FMU's outputs (record_columns).
+DERIVED_COLUMNS = ("F_base_peak", "residual", "valid", "valid_source")
 
-def evaluate_rows(res, q):
-    """Adds F_base_peak, residual, valid, valid_source, feasible, infeasible_reason and
-    objective to the row table."""
+
+def record_columns(res: pd.DataFrame, plan: qs.Plan) -> pd.DataFrame:
+    """Adds the derived record columns of every command (run, design, montecarlo,
+    optimize) to a result table: F_base_peak (N, max of |F_base_max| and |F_base_min|),
+    residual (m: |x_offset| when stuck at the end, else |x_offset| + residual_amplitude),
+    valid and valid_source (see `validity`). Empty (NA) where the FMU lacks an input."""
     import pandas as pd
 
-    plan = q.plan
-    ok = res["status"] == "ok"
     if "F_base_max" not in plan.missing and "F_base_min" not in plan.missing:
         res["F_base_peak"] = np.maximum(res["F_base_max"].abs(), res["F_base_min"].abs())
     else:
@@ -333,6 +327,18 @@ def evaluate_rows(res, q):
     valid, source = validity(res, plan)
     res["valid"] = valid
     res["valid_source"] = source
+    return res
+
+
+def evaluate_rows(res, q):
+    """Adds the record columns (record_columns), feasible, infeasible_reason and
+    objective to the row table."""
+    import pandas as pd
+
+    plan = q.plan
+    ok = res["status"] == "ok"
+    res = record_columns(res, plan)
+    valid = res["valid"]
     reasons = [[] for _ in range(len(res))]
 
     def flag(mask, text):
@@ -437,7 +443,6 @@ def question_text(q):
             + (f" --set: {', '.join(f'{k}={v}' for k, v in parse_set(a.set, q.plan).items())}." if a.set else ""))
 
 
-
 SET_HELP = ("hold another FMU parameter at VALUE in every run, over the scaled design, e.g. "
             "--set friction_model=1 --set k_stop=5e6; repeatable; not for what the options above "
             "set (b0, x_star, c_v, m, g, v_start, x_start, start_in_equilibrium, a_base, end_stops, "
@@ -446,8 +451,22 @@ SET_HELP = ("hold another FMU parameter at VALUE in every run, over the scaled d
 
 def add_question_options(p):
     """The options of the design question, shared by design and optimize."""
-    p.add_argument("--mass", type=float, default=PAPER_MASS, metavar="KG",
-                   help=f"payload mass m, kg (default: {PAPER_MASS}, the paper's)")
+    add_payload_options(p)
+    add_design_options(p)
+
+
+def add_payload_options(p, montecarlo=False):
+    """The payload and its impact: every study's (design, optimize, montecarlo).
+    montecarlo: one impact case, and without any of these options the FMU's own design
+    and impact (its start values)."""
+    if montecarlo:
+        p.add_argument("--mass", type=float, default=None, metavar="KG",
+                       help="payload mass m, kg: the isolator is then the paper's design scaled to it and to the "
+                            "impact, as in design (default: none, the FMU's start values: the paper's design, "
+                            f"{PAPER_MASS} kg, unless an impact option is given, which scales to {PAPER_MASS} kg)")
+    else:
+        p.add_argument("--mass", type=float, default=PAPER_MASS, metavar="KG",
+                       help=f"payload mass m, kg (default: {PAPER_MASS}, the paper's)")
     p.add_argument("--g", type=float, default=G_PAPER, metavar="M_S2",
                    help=f"gravity, m/s2, passed to the FMU and used for the drop velocity sqrt(2 g H) and the "
                         f"shock amplitude in g (default: {G_PAPER}, the paper's and the FMU's; standard "
@@ -465,6 +484,15 @@ def add_question_options(p):
                              "signed peak in g (SPEC sign, a_base + down: NEGATIVE pushes the base up into the "
                              "body, compressing the isolator), T_MS the duration in ms; the body starts at rest "
                              "in its static equilibrium. Repeat for several cases (default: not used)")
+    if montecarlo:
+        for action in impact._group_actions:
+            action.help = action.help.split(" (default")[0] + (
+                "; montecarlo takes ONE impact case, held in every sample while the --param distributions "
+                "vary (default: none, the FMU's v_start, or --param energy / drop_height)")
+
+
+def add_design_options(p):
+    """The design question's own options: limits, objective, the grid."""
     p.add_argument("--stroke-limit", type=float, default=None, metavar="M",
                    help="compression limit, m: feasible only if x_max <= M at every case; also sets the FMU's "
                         "x_stroke_max (and the lower end stop with --end-stops) (default: the scaled design's "
@@ -476,10 +504,17 @@ def add_question_options(p):
     p.add_argument("--end-stops", action="store_true",
                    help="turn the FMU's end stops on (at x_stroke_max and x_stroke_min); a row with a stop "
                         "contact (stop_contacts > 0) is infeasible (default: off; needs an FMU with end stops)")
-    p.add_argument("--objective", choices=sorted(OBJECTIVES), default="a_body_peak",
+    from ..vibration import objectives as vibration_objectives
+
+    p.add_argument("--objective", choices=sorted(OBJECTIVES) + list(vibration_objectives.VIBRATION_OBJECTIVES),
+                   action="append", default=None,
                    help="what to minimise, its worst case over the cases: a_body_peak (m/s2), F_base_peak "
                         "(N, max |F_base|), stroke (m, x_max), residual (m: |x_offset| if stuck at the end, "
-                        "else |x_offset| + residual_amplitude) (default: a_body_peak)")
+                        "else |x_offset| + residual_amplitude); or on a vibrating floor (with --vibration-psd "
+                        "or --vibration-flat): SEAT (a_w body / a_w base, ISO 2631-1 Wk) or a_w_body (m/s2). "
+                        "Repeatable: with two or more (a vibration one alone is paired with a_body_peak), "
+                        "design also writes the Pareto front, pareto.csv and pareto.png (default: a_body_peak)")
+    vibration_objectives.add_options(p)
     p.add_argument("--b0", nargs=3, type=float, default=None, metavar=("MIN", "MAX", "N"),
                    help="friction scale b0 swept, N: N values from MIN to MAX (N = 1: MIN only) "
                         "(default: 0.5 to 2 times the scaled design's b0, 7 values)")

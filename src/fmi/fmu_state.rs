@@ -32,8 +32,11 @@ const MAGIC: &[u8; 8] = b"QZSISOST";
 /// valid range, the last stick, the last two stops), the end stop in the piece of the
 /// right-hand side, and whether the host has set `F_ext`. Version 10: the end stops'
 /// contact law and exponent, the contacts of a body past a limit that the stop has let
-/// go of, and the separation events.
-const VERSION: u32 = 10;
+/// go of, and the separation events. Version 11: `x` with each candidate extreme of
+/// the current step, and the excursions outside the valid range (their count, the
+/// latest, whether the last point noted was outside, and how many were reported)
+/// with the records.
+const VERSION: u32 = 11;
 const HEADER_LEN: usize = 24;
 
 /// FNV-1a, 64 bit: a few lines, and enough to catch corruption (not tampering).
@@ -179,7 +182,7 @@ fn check_core(core: &InstanceCore) -> Result<(), DecodeError> {
         )));
     }
     if let Some(stop) = core.stop_time
-        && !(stop >= core.start_time)
+        && stop < core.start_time
     {
         return Err(DecodeError(format!(
             "stop time {stop:e} s is before the start time {:e} s",
@@ -223,17 +226,38 @@ fn check_core(core: &InstanceCore) -> Result<(), DecodeError> {
                 sim.time()
             )));
         }
-        // The inputs as the host set them (the simulation holds them from the end of
-        // initialization on), but in `error`, where a refused value may be the one
-        // noted.
+        // Until initialization ends the inputs are the instance's start values, and
+        // the simulation is built from them; from then on the simulation alone holds
+        // them (`Instance::model_owns_inputs`).
         let inputs = sim.inputs();
-        if core.machine != MachineState::Error
+        if inputs_are_start_values(core)
             && (inputs.a_base.value != core.a_base || inputs.f_ext.value != core.f_ext)
         {
             return Err(DecodeError(format!(
                 "the simulation's inputs (a_base = {:e}, F_ext = {:e}) are not the \
                  instance's ({:e}, {:e})",
                 inputs.a_base.value, inputs.f_ext.value, core.a_base, core.f_ext
+            )));
+        }
+        // Inputs change from the start on (their anchor), and the FMU never lowers its
+        // step budget: a lower one would end the next steps early.
+        if sim.inputs().anchor < core.start_time {
+            return Err(DecodeError(format!(
+                "input anchor time {:e} s is before the start time {:e} s",
+                sim.inputs().anchor,
+                core.start_time
+            )));
+        }
+        if sim.max_steps_per_advance != crate::simulation::DEFAULT_MAX_STEPS_PER_ADVANCE {
+            return Err(DecodeError(format!(
+                "step budget {} is not this FMU's",
+                sim.max_steps_per_advance
+            )));
+        }
+        // What the next read returns is defined (the rule fmi2GetReal applies).
+        if let Some((name, value)) = super::instance::non_finite_output(&sim.outputs()) {
+            return Err(DecodeError(format!(
+                "output {name} = {value} at the state is not finite"
             )));
         }
         if sim.tolerance() != core.tolerance {
@@ -257,13 +281,15 @@ fn check_core(core: &InstanceCore) -> Result<(), DecodeError> {
                 "the model's parameters are not the instance's".into(),
             ));
         }
-        if core.machine != MachineState::Error
+        if inputs_are_start_values(core)
             && (me.base_acceleration() != core.a_base || me.external_force() != core.f_ext)
         {
             return Err(DecodeError(
                 "the model's inputs are not the instance's".into(),
             ));
         }
+        // (Its outputs may be undefined at a state the importer set: fmi2GetReal then
+        // refuses them, as it would have before the state was saved.)
         crate::simulation::check_mode_agrees_with_v(me.mode(), me.state()[1])?;
     }
     Ok(())
@@ -329,6 +355,15 @@ pub fn deserialize(bytes: &[u8]) -> Result<InstanceCore, DecodeError> {
     Ok(core)
 }
 
+/// Whether the instance's start values are its inputs, from which the model is built:
+/// until initialization ends (then the model owns them).
+fn inputs_are_start_values(core: &InstanceCore) -> bool {
+    matches!(
+        core.machine,
+        MachineState::Instantiated | MachineState::InitializationMode
+    )
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -352,7 +387,7 @@ mod tests {
     }
 
     /// FMI 3.0 Co-Simulation with eventModeUsed is in event mode right after
-    /// initialization: such a state reads back (issue 18, defect 3); the states
+    /// initialization: such a state reads back; the states
     /// inside a step or the intermediate-update callback, and Model Exchange's
     /// continuous-time mode, never belong to a Co-Simulation state.
     #[test]
