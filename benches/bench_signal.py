@@ -2,29 +2,38 @@
 (one call, native) against a Python loop of fmpy's FMU2Slave making the same calls
 (setReal, getReal, getBoolean, setRealInputDerivatives, doStep per sample).
 
-    .venv/bin/python benches/bench_signal.py [--seconds 600] [--fmpy-seconds 30] [--repeat 3]
+    .venv/bin/python benches/bench_signal.py [--seconds 600] [--fmpy-seconds 20] [--repeat 3]
+        [--designs 100] [--design-seconds 60] [--markdown PATH]
 
 The signal is a seeded Gaussian white floor acceleration at 1 kHz (5 m/s2 RMS), the
 traces a_body, x and stuck recorded at every sample; each friction model of the FMU
-(0 none, 1 constant, 2 variable) with its default parameters and the FMU's default
-tolerance. Times are wall-clock seconds of the call alone (perf_counter around
-run_signal, or around the fmpy loop after instantiation), the median of --repeat
-runs; the FMU is extracted and the library loaded before the clock starts. The fmpy
+(0 none, 1 constant, 2 variable) with its default parameters, starting at rest in the
+static equilibrium, at the FMU's default tolerance. Times are seconds of the call alone (perf_counter for the wall clock and
+process_time for this process's CPU time, around run_signal, or around the fmpy loop
+after instantiation), the median of --repeat runs; on a shared machine the CPU time
+is the figure to compare (the wall clock counts the waits for a core); the FMU is extracted and the library loaded before the clock starts. The fmpy
 loop runs a --fmpy-seconds stretch of the same signal (its cost is linear in the
-length), reported per 600 s of signal as well.
+length), reported per 600 s of signal as well. Last, a design study: --designs rows
+under one --design-seconds signal, on one thread and on two. --markdown writes the
+section "Input signals through the batch runner" of BENCHMARKS.md (scripts/bench
+passes target/report/bench/signal.md, which benches/bench_report.py includes).
 """
 
 from __future__ import annotations
 
 import argparse
 import statistics
+import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
-from qzs import batch as qb
-from qzs import fmu as H
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+from qzs import batch as qb  # noqa: E402
+from qzs import fmu as H  # noqa: E402
 
 
 def fmpy_loop(fmu, md, unzip, params, signal, dt):
@@ -39,9 +48,15 @@ def fmpy_loop(fmu, md, unzip, params, signal, dt):
     bools = [v["stuck"].valueReference]
     n = len(signal)
     out = np.empty((3, n))
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     for name, value in params.items():
-        slave.setInteger([v[name].valueReference], [int(value)])
+        kind = v[name].type
+        if kind == "Real":
+            slave.setReal([v[name].valueReference], [float(value)])
+        elif kind == "Integer":
+            slave.setInteger([v[name].valueReference], [int(value)])
+        else:
+            slave.setBoolean([v[name].valueReference], [bool(value)])
     slave.setReal(a_vr, [float(signal[0])])
     slave.setupExperiment(startTime=0.0, stopTime=(n - 1) * dt)
     slave.enterInitializationMode()
@@ -55,7 +70,7 @@ def fmpy_loop(fmu, md, unzip, params, signal, dt):
         if k + 1 < n:
             slave.setRealInputDerivatives(a_vr, one, [(signal[k + 1] - signal[k]) / dt])
             slave.doStep(k * dt, (k + 1) * dt - k * dt)
-    elapsed = time.perf_counter() - t0
+    elapsed = (time.perf_counter() - t0, time.process_time() - c0)
     slave.terminate()
     slave.freeInstance()
     return elapsed
@@ -64,9 +79,12 @@ def fmpy_loop(fmu, md, unzip, params, signal, dt):
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seconds", type=float, default=600.0)
-    ap.add_argument("--fmpy-seconds", type=float, default=30.0)
+    ap.add_argument("--fmpy-seconds", type=float, default=20.0)
     ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--designs", type=int, default=100, help="rows of the design study (0: none)")
+    ap.add_argument("--design-seconds", type=float, default=60.0)
     ap.add_argument("--fmu", default=None)
+    ap.add_argument("--markdown", default=None, help="write the BENCHMARKS.md section here")
     args = ap.parse_args()
     import fmpy
 
@@ -79,25 +97,121 @@ def main():
     signal = 5.0 * np.random.default_rng(2631).standard_normal(n)
     n_fmpy = int(round(args.fmpy_seconds / dt)) + 1
     print(f"{args.seconds:g} s of a 1 kHz signal ({n} samples), traces a_body, x, stuck; median of {args.repeat}")
+    rows = []
     for fm in (0, 1, 2):
-        params = dict(friction_model=fm)
-        times = []
+        params = dict(friction_model=fm, start_in_equilibrium=True, v_start=0.0)
+        wall, cpu = [], []
         for _ in range(args.repeat):
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             run = runner.run_signal(pd.DataFrame([params]), signal, dt)
-            times.append(time.perf_counter() - t0)
+            wall.append(time.perf_counter() - t0)
+            cpu.append(time.process_time() - c0)
             assert run.ok.all(), run.errors
         stuck = run.traces["stuck"][0]
-        native = statistics.median(times)
-        line = (f"friction_model={fm}: native {native:.3f} s ({native / (n - 1) * 1e9:.0f} ns per sample; "
-                f"stuck {stuck.mean():.3f} of the time, {np.count_nonzero(np.diff(stuck))} stick/slip switches)")
+        native, native_cpu = statistics.median(wall), statistics.median(cpu)
+        line = (f"friction_model={fm}: native {native:.3f} s wall, {native_cpu:.3f} s CPU "
+                f"({native_cpu / (n - 1) * 1e9:.0f} ns CPU per sample; stuck {stuck.mean():.3f} of the time, "
+                f"{np.count_nonzero(np.diff(stuck))} stick/slip switches)")
+        row = [str(fm), f"{native:.2f}", f"{native_cpu:.2f}", f"{native_cpu / (n - 1) * 1e9:,.0f}",
+               f"{stuck.mean():.3f}", f"{np.count_nonzero(np.diff(stuck)):,}"]
         if args.fmpy_seconds > 0:
-            ft = statistics.median(fmpy_loop(fmu, md, unzip, params, signal[:n_fmpy], dt)
-                                   for _ in range(max(1, args.repeat // 2)))
-            per = ft / (n_fmpy - 1) * (n - 1)
-            line += (f"; fmpy loop {ft:.2f} s for {args.fmpy_seconds:g} s, i.e. {per:.1f} s per {args.seconds:g} s "
-                     f"({per / native:.0f}x)")
+            runs = [fmpy_loop(fmu, md, unzip, params, signal[:n_fmpy], dt) for _ in range(max(1, args.repeat // 2))]
+            fw, fc = statistics.median(r[0] for r in runs), statistics.median(r[1] for r in runs)
+            scale = (n - 1) / (n_fmpy - 1)
+            line += (f"; fmpy loop {fw:.2f} s wall, {fc:.2f} s CPU for {args.fmpy_seconds:g} s, i.e. "
+                     f"{fc * scale:.1f} s CPU per {args.seconds:g} s ({fc * scale / native_cpu:.0f}x)")
+            row += [f"{fc / (n_fmpy - 1) * 1e9:,.0f}", f"{fc * scale:.1f}", f"{fc * scale / native_cpu:.0f}x"]
+        rows.append(row)
         print(line, flush=True)
+    study = design_study(runner, args.designs, args.design_seconds, dt) if args.designs > 0 else None
+    if args.markdown:
+        Path(args.markdown).write_text(markdown(args, rows, study))
+
+
+def markdown(args, rows, study):
+    """The BENCHMARKS.md section of this run."""
+    import os
+
+    head = ["friction_model", "native wall s", "native CPU s", "ns CPU / sample", "stuck share", "stick/slip switches"]
+    if args.fmpy_seconds > 0:
+        head += ["fmpy ns CPU / sample", f"fmpy CPU s per {args.seconds:g} s", "fmpy / native"]
+    L = ["\n## Input signals through the batch runner (`benches/bench_signal.py`)\n\n",
+         f"{args.seconds:g} s of a seeded Gaussian white floor acceleration sampled at 1 kHz (5 m/s2 RMS) "
+         "through `qzs.batch.BatchRunner.run_signal` (one call of the batch library: per sample fmi2SetReal of "
+         "a_base, fmi2GetReal of a_body and x, fmi2GetBoolean of stuck, fmi2SetRealInputDerivatives of the slope "
+         "to the next sample, one fmi2DoStep of 1 ms), the paper's isolator with each friction model, at rest in "
+         "the static equilibrium at the start, the FMU's default tolerance; beside it a Python loop of fmpy's "
+         f"FMU2Slave making the same calls over the first {args.fmpy_seconds:g} s of the signal (its cost grows "
+         "linearly with the length; scaled to the whole signal). Seconds of the call alone (the FMU extracted "
+         f"and the library loaded before), the median of {args.repeat} runs: wall clock (`perf_counter`) and "
+         "this process's CPU time (`process_time`); on a shared machine the CPU time is the figure to compare. "
+         f"Load average at the end: {' '.join(f'{x:.2f}' for x in os.getloadavg())}.\n\n",
+         "| " + " | ".join(head) + " |\n", "|" + "---|" * len(head) + "\n"]
+    L += ["| " + " | ".join(r) + " |\n" for r in rows]
+    if study:
+        L.append(f"\nA design study: {study['designs']} designs (variable friction, b0 and x_star drawn) under one "
+                 f"{study['seconds']:g} s signal at 1 kHz (1 m/s2 RMS): one call on one thread {study['w1']:.2f} s "
+                 f"wall, {study['c1']:.2f} s CPU; two calls of half the rows on two threads {study['w2']:.2f} s wall, "
+                 f"{study['c2']:.2f} s CPU (the same traces bit for bit: {study['same']}).\n")
+    constant = next((r for r in rows if r[0] == "1"), None)
+    if constant and args.seconds == 600:
+        cpu = float(constant[2])
+        L.append(f"\n**Targets.** 600 s of a 1 kHz random input with constant friction in under 0.5 s on one core: "
+                 f"{cpu:.2f} s of CPU time, **{'met' if cpu < 0.5 else 'missed'}**")
+        if study and study["designs"] == 100 and study["seconds"] == 60:
+            L.append(f"; a Pareto study of 100 designs with a 60 s record each in under 20 s on 2 cores: "
+                     f"{study['c2']:.1f} s of CPU time over both threads, i.e. about {study['c2'] / 2:.1f} s on "
+                     f"two free cores, **{'met' if study['c2'] / 2 < 20 else 'missed'}** (the wall clock above "
+                     "counts the waits of a shared machine)")
+        L.append(".\n")
+    L.append(PROFILE)
+    return "".join(L)
+
+
+# An instruction profile of the signal path (not re-measured by this script; taken
+# with callgrind when the signal path was written, on the FMU of that time).
+PROFILE = """
+**Where the time goes.** `valgrind --tool=callgrind .venv/bin/python` on 2 s of the same
+signal (constant friction, at rest in the equilibrium at the start, 2000 samples, the
+FMU's release binary): 14,900 instructions per sample in `qzs_batch_run` (instantiation
+left out), of which the batch runner's own loop is 140; the rest is the FMU's C API:
+`fmi2DoStep` 5,300, `fmi2SetRealInputDerivatives` 3,400, `fmi2SetReal` 3,200,
+`fmi2GetBoolean` 1,500, `fmi2GetReal` 1,300. So the missing factor is the FMU's cost per
+communication step with interpolated inputs, not the runner's: setting the input and
+reading three outputs cost more than the step itself. By the code, in the FMU each input change (the sample's value, its slope, and the hold
+at the end of the step) goes through `Simulation::change_inputs`, which copies the whole
+simulation up to three times (the mode before and after the change and the check that
+the model is finite there) and evaluates the model's derivatives; every read of an output
+while an input is pending copies it once more (`Simulation::shown`); and every step starts
+with an integrator restart (the slope changed). A cached view of the simulation with the
+pending inputs applied, computed once per change, would remove most of the copies.
+"""
+
+
+def design_study(runner, n_designs, seconds, dt):
+    """n_designs rows (b0 and x_star varied, variable friction) under one shared
+    signal of `seconds`, as two run_signal calls of half the rows on two threads (the
+    library releases the GIL: ctypes), and as one call on one thread."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    rng = np.random.default_rng(5)
+    n = int(round(seconds / dt)) + 1
+    signal = 1.0 * rng.standard_normal(n)
+    table = pd.DataFrame(dict(friction_model=2, start_in_equilibrium=True, v_start=0.0,
+                              b0=rng.uniform(1500.0, 5000.0, n_designs), x_star=rng.uniform(0.1, 0.5, n_designs)))
+    t0, c0 = time.perf_counter(), time.process_time()
+    one = runner.run_signal(table, signal, dt)
+    w1, c1 = time.perf_counter() - t0, time.process_time() - c0
+    halves = [table.iloc[: n_designs // 2], table.iloc[n_designs // 2:]]
+    t0, c0 = time.perf_counter(), time.process_time()
+    with ThreadPoolExecutor(2) as pool:
+        runs = list(pool.map(lambda t: runner.run_signal(t, signal, dt), halves))
+    w2, c2 = time.perf_counter() - t0, time.process_time() - c0
+    assert one.ok.all() and all(r.ok.all() for r in runs)
+    same = np.array_equal(np.vstack([r.traces["a_body"] for r in runs]), one.traces["a_body"])
+    print(f"design study: {n_designs} designs x {seconds:g} s at 1 kHz: one thread {w1:.2f} s wall, {c1:.2f} s CPU; "
+          f"two threads {w2:.2f} s wall, {c2:.2f} s CPU (same traces: {same})", flush=True)
+    return dict(designs=n_designs, seconds=seconds, w1=w1, c1=c1, w2=w2, c2=c2, same=same)
 
 
 if __name__ == "__main__":

@@ -1,7 +1,7 @@
 //! Writing and reading a whole [`Simulation`] as words (for FMU state serialization).
 
 use super::{
-    DEFAULT_MAX_STEPS_PER_ADVANCE, Inputs, MAX_STEP_CANDIDATES, RunningExtremes, Signal,
+    DEFAULT_MAX_STEPS_PER_ADVANCE, Excursion, Inputs, MAX_STEP_CANDIDATES, RunningExtremes, Signal,
     Simulation, StepCandidates,
 };
 use crate::model::coupling::Frame;
@@ -155,11 +155,29 @@ pub(crate) fn decode_inputs(r: &mut WordReader) -> Result<Inputs, DecodeError> {
     })
 }
 
-/// Writes the running extremes: `x` at the stops, then those of `a_body` and `F_base`,
-/// then the records (contacts, the exit from the valid range, the last stick, the
-/// last two stops).
+/// Writes an optional excursion: a flag, then its time and side.
+fn encode_excursion(e: Option<Excursion>, w: &mut WordWriter) {
+    encode_time(e.map(|e| e.t), w);
+    if let Some(e) = e {
+        w.bool(e.below);
+    }
+}
+
+fn decode_excursion(r: &mut WordReader, name: &str) -> Result<Option<Excursion>, DecodeError> {
+    match decode_time(r, name)? {
+        None => Ok(None),
+        Some(t) => Ok(Some(Excursion {
+            t,
+            below: r.bool()?,
+        })),
+    }
+}
+
+/// Writes the running extremes: those of `x`, `a_body` and `F_base`, then the
+/// records (contacts, the exit from the valid range, the last stick, the last two
+/// stops, the excursions outside the valid range and those reported).
 pub(crate) fn encode_extremes(e: &RunningExtremes, w: &mut WordWriter) {
-    w.f64s(&[e.stop_x_max, e.stop_x_min]);
+    w.f64s(&[e.x_max, e.x_min]);
     w.f64s(&[e.a_body_max, e.a_body_min, e.f_base_max, e.f_base_min]);
     w.u64(u64::from(e.stop_contacts));
     encode_time(e.t_left_valid_range, w);
@@ -167,23 +185,34 @@ pub(crate) fn encode_extremes(e: &RunningExtremes, w: &mut WordWriter) {
     for x in e.last_stops {
         encode_time(x, w);
     }
+    w.u64(u64::from(e.excursions));
+    encode_excursion(e.last_excursion, w);
+    w.bool(e.outside_valid_range);
+    w.u64(u64::from(e.excursions_reported));
 }
 
 pub(crate) fn decode_extremes(r: &mut WordReader) -> Result<RunningExtremes, DecodeError> {
+    let count = |r: &mut WordReader, name: &str| -> Result<u32, DecodeError> {
+        Ok(r.index(u64::from(u32::MAX) + 1, name)? as u32)
+    };
     let extremes = RunningExtremes {
-        stop_x_max: r.finite("x_max")?,
-        stop_x_min: r.finite("x_min")?,
+        x_max: r.finite("x_max")?,
+        x_min: r.finite("x_min")?,
         a_body_max: r.finite("a_body_max")?,
         a_body_min: r.finite("a_body_min")?,
         f_base_max: r.finite("F_base_max")?,
         f_base_min: r.finite("F_base_min")?,
-        stop_contacts: r.index(u64::from(u32::MAX) + 1, "stop_contacts")? as u32,
+        stop_contacts: count(r, "stop_contacts")?,
         t_left_valid_range: decode_time(r, "t_left_valid_range")?,
         t_last_stick: decode_time(r, "t_last_stick")?,
         last_stops: [
             decode_time(r, "x at a stop")?,
             decode_time(r, "x at a stop")?,
         ],
+        excursions: count(r, "excursions")?,
+        last_excursion: decode_excursion(r, "the latest excursion")?,
+        outside_valid_range: r.bool()?,
+        excursions_reported: count(r, "excursions reported")?,
     };
     check_extremes(&extremes, None)?;
     Ok(extremes)
@@ -236,10 +265,10 @@ impl Simulation {
         }
         encode_extremes(&self.extremes, w);
         w.u64(self.candidates.len as u64);
-        for &(time, a_body, f_base) in &self.candidates.points[..self.candidates.len] {
-            w.f64s(&[time, a_body, f_base]);
+        for &(time, x, a_body, f_base) in &self.candidates.points[..self.candidates.len] {
+            w.f64s(&[time, x, a_body, f_base]);
         }
-        encode_time(self.candidates.left_valid_range, w);
+        encode_excursion(self.candidates.left_valid_range, w);
         match self.step_end_jerk {
             None => w.u64(0),
             Some(j) => {
@@ -291,11 +320,12 @@ impl Simulation {
                     "candidate extremes are not in time order".into(),
                 ));
             }
+            let x = r.finite("x at a candidate extreme")?;
             let a_body = r.finite("a_body at a candidate extreme")?;
             let f_base = r.finite("F_base at a candidate extreme")?;
-            candidates.push(time, a_body, f_base);
+            candidates.push((time, x, a_body, f_base));
         }
-        candidates.left_valid_range = decode_time(r, "exit from the valid range")?;
+        candidates.left_valid_range = decode_excursion(r, "exit from the valid range")?;
         let step_end_jerk = match r.index(2, "jerk flag")? {
             0 => None,
             _ => Some(r.finite("jerk at the step end")?),
@@ -374,20 +404,36 @@ pub(crate) fn check_mode_agrees_with_v(mode: Mode, v: f64) -> Result<(), DecodeE
 /// records' times, if given, are not after `now` (if known).
 pub(crate) fn check_extremes(e: &RunningExtremes, now: Option<f64>) -> Result<(), DecodeError> {
     for (name, max, min) in [
-        ("x at the stops", e.stop_x_max, e.stop_x_min),
+        ("x", e.x_max, e.x_min),
         ("a_body", e.a_body_max, e.a_body_min),
         ("F_base", e.f_base_max, e.f_base_min),
     ] {
-        if !(max >= min) {
+        // (Decoded finite: no NaN to compare.)
+        if max < min {
             return Err(refuse(format!(
                 "running extremes of {name}: maximum {max:e} below minimum {min:e}"
             )));
         }
     }
+    // The records agree with each other: each excursion has its start, the first is
+    // the exit from the valid range, none is reported before it began, and the last
+    // two stops fill from the latest.
+    if (e.excursions == 0) != e.last_excursion.is_none()
+        || (e.excursions == 0) != e.t_left_valid_range.is_none()
+        || e.excursions_reported > e.excursions.saturating_add(1)
+        || (e.last_stops[0].is_some() && e.last_stops[1].is_none())
+    {
+        return Err(refuse(
+            "the records of the excursions outside the valid range, or of the stops, \
+             disagree with each other"
+                .to_owned(),
+        ));
+    }
     if let Some(now) = now {
         for (name, t) in [
             ("t_left_valid_range", e.t_left_valid_range),
             ("t_last_stick", e.t_last_stick),
+            ("the latest excursion", e.last_excursion.map(|x| x.t)),
         ] {
             if let Some(t) = t
                 && t > now
@@ -465,7 +511,7 @@ fn check_consistency(sim: &Simulation, integrator_words: &[u64]) -> Result<(), D
     // moving body is within the integrator's last step, at its end with its state, or
     // inside it where the dense output puts it.
     if sim.mode == Mode::Stuck {
-        if !(t_end <= sim.time) {
+        if t_end > sim.time {
             return Err(refuse(format!(
                 "time {:e} s of a stuck body is before its solver's time {t_end:e} s",
                 sim.time
@@ -526,7 +572,9 @@ fn check_consistency(sim: &Simulation, integrator_words: &[u64]) -> Result<(), D
     }
     // The piece of the right-hand side is the one at the state, but where a located
     // event (the switch to the next piece) is pending.
-    if sim.pending.is_none() && sim.piece != piece_at(&sim.params, x, sim.mode.direction()) {
+    if sim.pending.is_none()
+        && sim.piece != piece_at(&sim.params, sim.mode, sim.drive.at(sim.time), &sim.state)
+    {
         return Err(refuse(format!(
             "friction piece / end stop contact {:?} is not the one at x = {x:e} m",
             sim.piece
@@ -540,7 +588,7 @@ fn check_consistency(sim: &Simulation, integrator_words: &[u64]) -> Result<(), D
     }
     // The inputs: anchored where they last changed, those set since the simulation
     // last moved anchored now.
-    if !(sim.inputs.anchor <= sim.time) {
+    if sim.inputs.anchor > sim.time {
         return Err(refuse(format!(
             "input anchor time {:e} s is after the state's time {:e} s",
             sim.inputs.anchor, sim.time
@@ -565,7 +613,7 @@ fn check_consistency(sim: &Simulation, integrator_words: &[u64]) -> Result<(), D
             first.0, last.0
         )));
     }
-    if let Some(t) = sim.candidates.left_valid_range
+    if let Some(t) = sim.candidates.left_valid_range.map(|e| e.t)
         && !(t_old <= t && t <= t_end)
     {
         return Err(refuse(format!(
