@@ -131,6 +131,7 @@ def test_links_resolve_inside_the_repository(page):
     heading of it, with #anchor); none leaves the repository."""
     path = H.REPO_ROOT / page
     text = re.sub(r"```.*?```", "", path.read_text(), flags=re.S)
+    text = re.sub(r"`[^`\n]*`", "", text)  # code spans, such as `input[name](t_k)`, hold no links
     links = re.findall(r"\]\(([^)\s]+)\)", text)
     assert page != "README.md" or links, "the README links its docs"
     for link in links:
