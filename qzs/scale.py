@@ -14,6 +14,9 @@ behaves exactly like the paper's, only bigger or smaller in length and time:
     x_stroke_max, x_stroke_min (lengths)  * lambda
     c1, c2, c_lin, k_stop (N/m)           * mu / lambda
     c_v, c_stop (N.s/m)                   * mu / sqrt(lambda)
+    with a Hunt-Crossley stop (stop_law 2, F = delta^n (k_stop + c_stop delta'),
+    n = stop_exponent): k_stop               * mu / lambda^n
+                        c_stop               * mu / lambda^(n + 1/2)
     m_base (kg)                           * mu
     d, g, alpha1, alpha2, the model
     choices                               unchanged
@@ -147,10 +150,11 @@ def scaled_design(mass, energy=None, drop_height=None, g=PAPER_GRAVITY, base=Non
     """
     base = _complete(base, include_stops)
     mu, lam, energy = scales(mass, energy, drop_height, g, base)
+    rules = stop_scaling(base)
     out = {}
     for name, value in base.items():
-        if name in SCALING and not isinstance(value, bool):
-            e_mu, e_lam = SCALING[name]
+        if name in rules and not isinstance(value, bool):
+            e_mu, e_lam = rules[name]
             out[name] = float(value) * mu ** e_mu * lam ** e_lam
         else:
             out[name] = value
@@ -158,6 +162,20 @@ def scaled_design(mass, energy=None, drop_height=None, g=PAPER_GRAVITY, base=Non
     out["v_start"] = math.sqrt(2.0 * energy / mass)
     out["g"] = float(g)
     return out
+
+
+def stop_scaling(base):
+    """SCALING with the end stop's rates for the base's contact law: a Hunt-Crossley stop
+    (stop_law 2) has the force delta^n (k_stop + c_stop delta'), so that mu times the
+    force at lambda times the penetration (and sqrt(lambda) times its rate) needs
+    k_stop * mu / lambda^n and c_stop * mu / lambda^(n + 1/2); with n = 1 these are the
+    Kelvin-Voigt rules."""
+    rules = dict(SCALING)
+    if int(base.get("stop_law", 1)) == 2:
+        n = float(base.get("stop_exponent", 1.5))
+        rules["k_stop"] = (1.0, -n)
+        rules["c_stop"] = (1.0, -(n + 0.5))
+    return rules
 
 
 def _complete(base, include_stops=False):

@@ -325,6 +325,33 @@ def test_end_stops_scale_with_the_design():
         assert paper["stroke_margin"] < 0.0  # by the penetration
 
 
+def test_hunt_crossley_stops_scale_with_the_design():
+    """The same harder impact onto a Hunt-Crossley stop (stop_law 2, force
+    delta^n (k_stop + c_stop delta'), n = 1.5): similarity needs k_stop * mu / lambda^n
+    and c_stop * mu / lambda^(n + 1/2) (qzs.scale.stop_scaling); the Kelvin-Voigt rules
+    (mu / lambda, mu / sqrt(lambda)) would give another contact (checked: they miss
+    x_max by far more than MATCH when lambda != 1). Bound MATCH, as above."""
+    base = dict(S.paper_design(include_stops=True), v_start=H.impact_velocity(4000.0),
+                end_stops=True, stop_law=2, stop_exponent=1.5)
+    mu, lam, _ = S.scales(50.0, drop_height=0.5, base=base)
+    assert abs(lam - 1.0) > 0.1  # else the rules could not be told apart
+    sv = S.scaled_design(50.0, drop_height=0.5, base=base, include_stops=True)
+    assert sv["k_stop"] == pytest.approx(base["k_stop"] * mu / lam ** 1.5, rel=1e-15)
+    assert sv["c_stop"] == pytest.approx(base["c_stop"] * mu / lam ** 2.0, rel=1e-15)
+    paper = run_fmu(base, PAPER_STOP_TIME)
+    mine = run_fmu(sv, PAPER_STOP_TIME * math.sqrt(lam))
+    assert paper["x_max"] > base["x_stroke_max"]  # it does reach the stop
+    for key in ("x_max", "x_min", "stroke_margin"):
+        assert mine[key] == pytest.approx(lam * paper[key], rel=MATCH), key
+    assert mine["a_body_peak"] == pytest.approx(paper["a_body_peak"], rel=MATCH)
+    assert mine["F_base_max"] == pytest.approx(mu * paper["F_base_max"], rel=MATCH)
+    assert mine["stop_contacts"] == paper["stop_contacts"] >= 1.0
+    kelvin_voigt_rules = dict(sv, k_stop=base["k_stop"] * mu / lam,
+                              c_stop=base["c_stop"] * mu / math.sqrt(lam))
+    wrong = run_fmu(kelvin_voigt_rules, PAPER_STOP_TIME * math.sqrt(lam))
+    assert wrong["x_max"] != pytest.approx(lam * paper["x_max"], rel=100 * MATCH)
+
+
 def test_dissipated_share_is_the_papers(case):
     """The first oscillation's share (paper: 0.88) is kept; read off a sampled run as
     the paper quantities are (H.paper_quantities). The stop x_2 is extrapolated from the
