@@ -1004,8 +1004,7 @@ fn the_range_warning_names_the_fmi3_function_once_per_run() {
         .collect();
     assert_eq!(warnings.len(), 1, "{warnings:?}");
     assert!(
-        warnings[0].starts_with("fmi3DoStep: x reached -0.04")
-            && warnings[0].contains("beyond -0.045 m"),
+        warnings[0].starts_with("fmi3DoStep: at t = ") && warnings[0].contains("x passed -0.045 m"),
         "{warnings:?}"
     );
 }
