@@ -23,14 +23,12 @@ from __future__ import annotations
 import atexit
 import ctypes
 import hashlib
-import io
 import math
 import os
 import shutil
 import subprocess
 import tempfile
 import threading
-import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -196,14 +194,7 @@ class BatchRunner:
         (default: library_path())."""
         import fmpy
 
-        self.unzipdir = tempfile.mkdtemp(prefix="qzs_batch_")
-        atexit.register(shutil.rmtree, self.unzipdir, True)
-        if isinstance(fmu, (bytes, bytearray)):
-            with zipfile.ZipFile(io.BytesIO(fmu)) as z:
-                z.extractall(self.unzipdir)
-        else:
-            fmpy.extract(str(fmu), self.unzipdir)
-        self.md = fmpy.read_model_description(self.unzipdir)
+        self.unzipdir, self.md = qs.extract_fmu(fmu, "qzs_batch_")
         self.plan = qs.make_plan(self.md, outputs)
         if self.md.coSimulation is None:
             raise BatchError("the FMU has no Co-Simulation interface")

@@ -343,22 +343,29 @@ def _install_log_dispatcher(callbacks=None):
     addLoggerProxy(ctypes.byref(callbacks))
 
 
+def extract_fmu(fmu, prefix):
+    """The FMU (a path, or its bytes as shipped to a worker) extracted into a new
+    temporary folder that is removed at exit: (the folder, its model description)."""
+    import fmpy
+
+    unzipdir = tempfile.mkdtemp(prefix=prefix)
+    atexit.register(shutil.rmtree, unzipdir, True)
+    if isinstance(fmu, (bytes, bytearray)):
+        with zipfile.ZipFile(io.BytesIO(fmu)) as z:
+            z.extractall(unzipdir)
+    else:
+        fmpy.extract(str(fmu), unzipdir)
+    return unzipdir, fmpy.read_model_description(unzipdir)
+
+
 class FmuRunner:
     """One FMU instance, extracted and instantiated once, reused across scenarios."""
 
     def __init__(self, fmu, outputs=None, instance_name="sweep"):
         """fmu: the .fmu's path, or its bytes (as shipped to a worker)."""
-        import fmpy
         from fmpy.fmi2 import FMU2Slave
 
-        self.unzipdir = tempfile.mkdtemp(prefix="qzs_sweep_")
-        atexit.register(shutil.rmtree, self.unzipdir, True)
-        if isinstance(fmu, (bytes, bytearray)):
-            with zipfile.ZipFile(io.BytesIO(fmu)) as z:
-                z.extractall(self.unzipdir)
-        else:
-            fmpy.extract(str(fmu), self.unzipdir)
-        self.md = fmpy.read_model_description(self.unzipdir)
+        self.unzipdir, self.md = extract_fmu(fmu, "qzs_sweep_")
         self.plan = make_plan(self.md, outputs)
         self.messages = []
         self._callbacks = self._make_callbacks()
