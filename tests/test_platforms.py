@@ -512,8 +512,10 @@ def test_aarch64_linux_catches_a_panic_at_the_c_boundary():
     probe itself is compiled, in seconds) and run under
     qemu: each panic is caught with its message, and every frame's destructor runs.
     A binary without working unwinding aborts instead."""
-    built = subprocess.run([str(ROOT / "scripts" / "cargo-platform"), "aarch64-linux",
-                            "--package", "panic_probe"],
+    # The three std-from-source platforms as build-fmu builds them, in one cargo run:
+    # asked for alone, aarch64-linux's std would be compiled again (another fingerprint).
+    built = subprocess.run([str(ROOT / "scripts" / "cargo-platform"), "win64", "aarch64-linux",
+                            "darwin", "--package", "panic_probe"],
                            capture_output=True, text=True, timeout=1800)
     assert built.returncode == 0, built.stderr[-4000:]
     lib = (ROOT / "target" / "cross" / "aarch64-linux" / "aarch64-unknown-linux-gnu" / "release"
