@@ -235,6 +235,23 @@ pub struct Outputs {
     pub x_offset: f64,
 }
 
+impl Outputs {
+    pub fn flags(&self) -> Flags {
+        Flags {
+            stuck: self.stuck,
+            in_valid_range: self.in_valid_range,
+        }
+    }
+}
+
+/// The Boolean outputs of SPEC section 2, as [`Outputs`] has them: they need none of
+/// the forces, so they are read on their own ([`Simulation::flags`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Flags {
+    pub stuck: bool,
+    pub in_valid_range: bool,
+}
+
 /// Most candidate extremes one step can hold: one per sample bracket, plus the end.
 const MAX_STEP_CANDIDATES: usize = SAMPLE_INTERVALS + 1;
 
@@ -1298,6 +1315,11 @@ impl Simulation {
         self.present().outputs()
     }
 
+    /// The Boolean outputs at the current time, as [`Simulation::outputs`] has them.
+    pub fn flags(&self) -> Flags {
+        self.present().flags()
+    }
+
     /// The partial derivatives of the outputs at the present point (see
     /// [`Sensitivities`]); in co-simulation the inputs are the only knowns.
     pub fn sensitivities(&self) -> Sensitivities {
@@ -1406,8 +1428,17 @@ impl Present<'_> {
         dynamics::segment_forces(self.params, self.mode, self.piece, self.a_drive, self.state)
     }
 
+    /// The Boolean outputs at this point.
+    pub fn flags(&self) -> Flags {
+        Flags {
+            stuck: self.mode == Mode::Stuck,
+            in_valid_range: self.extremes.t_left_valid_range.is_none(),
+        }
+    }
+
     /// The outputs of SPEC section 2 at this point.
     pub fn outputs(&self) -> Outputs {
+        let flags = self.flags();
         let forces = self.forces();
         let a_body = forces.body_acceleration(self.params, self.a_drive);
         let extremes = self
@@ -1431,11 +1462,11 @@ impl Present<'_> {
             f_base_min: extremes.f_base_min,
             x_base: self.base.0,
             v_base: self.base.1,
-            stuck: self.mode == Mode::Stuck,
+            stuck: flags.stuck,
             sliding: self.mode.direction() as i32,
             stop_contacts: i32::try_from(self.extremes.stop_contacts).unwrap_or(i32::MAX),
             stroke_margin: end_stops::stroke_margin(self.params, (x_min, x_max)),
-            in_valid_range: self.extremes.t_left_valid_range.is_none(),
+            in_valid_range: flags.in_valid_range,
             t_left_valid_range: self.extremes.t_left_valid_range.unwrap_or(-1.0),
             t_last_stick: self.extremes.t_last_stick.unwrap_or(-1.0),
             residual_amplitude: self.extremes.residual_amplitude(self.mode),

@@ -472,8 +472,12 @@ impl Instance {
                         .expect("Boolean parameter")
                 }
                 _ => {
-                    let o = self.outputs()?;
-                    variables::boolean_output(&o, v.var).expect("Boolean output")
+                    // Co-Simulation: the Booleans alone, without the forces.
+                    let flags = match (self.core.interface, self.core.simulation.as_ref()) {
+                        (Interface::CoSimulation, Some(sim)) => sim.flags(),
+                        _ => self.outputs()?.flags(),
+                    };
+                    variables::boolean_output(&flags, v.var).expect("Boolean output")
                 }
             });
         }

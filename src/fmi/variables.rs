@@ -8,7 +8,7 @@
 //! are 300-324, the state derivatives 400-404.
 
 use crate::model::{FrictionModel, Parameters, SpringModel, StopLaw};
-use crate::simulation::{Outputs, Sensitivities, Sensitivity, column};
+use crate::simulation::{Flags, Outputs, Sensitivities, Sensitivity, column};
 
 /// Which FMI base type a variable has.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -789,7 +789,7 @@ pub fn boolean_parameter_mut(p: &mut Parameters, var: Var) -> Option<&mut bool> 
 }
 
 /// Value of a Boolean output.
-pub fn boolean_output(o: &Outputs, var: Var) -> Option<bool> {
+pub fn boolean_output(o: &Flags, var: Var) -> Option<bool> {
     match var {
         Var::Stuck => Some(o.stuck),
         Var::InValidRange => Some(o.in_valid_range),
