@@ -169,22 +169,25 @@ def markdown(args, rows, study):
 
 
 # An instruction profile of the signal path (not re-measured by this script; taken
-# with callgrind when the signal path was written, on the FMU of that time).
+# with callgrind on the FMU of the last change to the signal path).
 PROFILE = """
 **Where the time goes.** `valgrind --tool=callgrind .venv/bin/python` on 2 s of the same
-signal (constant friction, at rest in the equilibrium at the start, 2000 samples, the
-FMU's release binary): 14,900 instructions per sample in `qzs_batch_run` (instantiation
-left out), of which the batch runner's own loop is 140; the rest is the FMU's C API:
-`fmi2DoStep` 5,300, `fmi2SetRealInputDerivatives` 3,400, `fmi2SetReal` 3,200,
-`fmi2GetBoolean` 1,500, `fmi2GetReal` 1,300. So the missing factor is the FMU's cost per
-communication step with interpolated inputs, not the runner's: setting the input and
-reading three outputs cost more than the step itself. By the code, in the FMU each input change (the sample's value, its slope, and the hold
-at the end of the step) goes through `Simulation::change_inputs`, which copies the whole
-simulation up to three times (the mode before and after the change and the check that
-the model is finite there) and evaluates the model's derivatives; every read of an output
-while an input is pending copies it once more (`Simulation::shown`); and every step starts
-with an integrator restart (the slope changed). A cached view of the simulation with the
-pending inputs applied, computed once per change, would remove most of the copies.
+signal (at rest in the equilibrium at the start, 2000 samples, the FMU's release binary
+built with `cargo build --release --lib`), instructions per sample in `qzs_batch_run`
+(instantiation left out): 6,680 with constant friction (friction_model 1), 11,660 with
+none (0), 12,360 with variable friction (2); before the pending inputs' view below
+15,740, 19,320 and 20,280. With constant friction: `fmi2DoStep` 4,070 (of which the
+hold at the step's end 1,010, taking the new inputs and restarting 810, the integrator
+steps of the sliding stretches 1,240, the stuck stretches 510), `fmi2SetReal` 950,
+`fmi2SetRealInputDerivatives` 780, `fmi2GetReal` 350, `fmi2GetBoolean` 310, the batch
+runner's own loop 140. Each input change (the sample's value, its slope, the hold at the
+step's end) is applied once to the present point (`Simulation::shown_with`: the drive,
+the frame, the mode it calls for and the running extremes with the step closed there),
+kept until the simulation moves on, and shared by every output read and by the restart
+that takes it; changes at the same point share its left limit. Before, each change
+copied the whole simulation three times and each output read once more. The rest is
+the restart at each step (the slope changes every sample) and the model's forces, each
+with one `exp`.
 """
 
 
