@@ -23,7 +23,7 @@ import numpy as np
 
 from qzs import sweep as qs
 from qzs.studies.montecarlo import MC_OUTPUTS, mc_summary, mc_table, parse_distribution
-from qzs.studies.question import PAPER_MASS
+from qzs.studies.question import PAPER_MASS, record_columns
 
 
 def bench_table(smoke):
@@ -78,7 +78,7 @@ def bench_montecarlo(fmu, client, addrs, n, seed, workers):
     table, derived = mc_table(dists, {}, n, seed, plan)
     res = qs.run_sweep(table, fmu, client=client, outputs=[o for o in MC_OUTPUTS if plan.has(o)],
                        workers=addrs[:workers], progress=False)
-    res["F_base_peak"] = np.maximum(res["F_base_max"].abs(), res["F_base_min"].abs())
+    res = record_columns(qs.with_missing_columns(res, plan), plan)
     summary = mc_summary(res)
     wall = time.perf_counter() - t0
     summary.pop("sensitivity", None)

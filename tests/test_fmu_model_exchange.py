@@ -31,8 +31,9 @@ def test_both_interfaces_are_declared_and_valid(fmu_file):
     md = fmpy.read_model_description(fmu_file)
     assert md.modelExchange is not None and md.coSimulation is not None
     assert md.modelExchange.modelIdentifier == md.coSimulation.modelIdentifier == "QzsIsolator"
-    # stop, breakaway, two friction kinks, the jerk, two stroke limits, the valid range
-    assert md.numberOfEventIndicators == 8
+    # stop, breakaway, two friction kinks, the jerk, two stroke limits, the valid range,
+    # and an end stop letting go (its contact force reaching zero)
+    assert md.numberOfEventIndicators == 9
     assert [d.variable.name for d in md.derivatives] == [
         "der(x)", "der(v)", "der(E_dissipated)", "der(x_base)", "der(v_base)"]
     assert md.modelExchange.providesDirectionalDerivative

@@ -9,6 +9,7 @@ import math
 import numpy as np
 import pytest
 
+from example_scripts import load
 from qzs import fmu as H
 
 
@@ -195,7 +196,7 @@ def test_spring_models_static_probe():
 # ---------------------------------------------------------------- energy series
 
 def test_energy_series_x2_varies_little():
-    from energy_series import run_energy
+    run_energy = load("energy_series").run_energy
 
     q = {e: run_energy(e, output_interval=1e-3, stop_time=2.5)[2] for e in (1000.0, 2000.0, 4000.0)}
     x2 = np.array([q[e]["x_2"] for e in q])
@@ -216,7 +217,8 @@ def test_energy_series_x2_varies_little():
 # ---------------------------------------------------------------- half-sine shock
 
 def test_half_sine_shock_is_finite_and_isolated():
-    from half_sine_shock import AMPLITUDE, run_shock, shock_metrics
+    shock = load("half_sine_shock")
+    AMPLITUDE, run_shock, shock_metrics = shock.AMPLITUDE, shock.run_shock, shock.shock_metrics
 
     sig, res = run_shock(stop_time=0.6)
     k = shock_metrics(sig, res)

@@ -138,13 +138,13 @@ def test_runner_log_messages_stay_their_own_and_outlive_no_runner(fmu_copy, capf
     first, second = qs.FmuRunner(fmu_copy), qs.FmuRunner(fmu_copy)
     # The paper's run rebounds below -x0: the FMU warns (SPEC 1, tanh fit out of range).
     assert first.run({}, tolerance=TOL)["status"] == "ok"
-    assert any("no longer valid" in m for _, _, m in first.messages), first.messages
+    assert any("left the range where the restoring-force characteristic" in m for _, _, m in first.messages), first.messages
     assert second.messages == []
     assert second.run(dict(m=-1.0))["status"] == "error"
-    assert not any("no longer valid" in m for _, _, m in second.messages)
+    assert not any("left the range where the restoring-force characteristic" in m for _, _, m in second.messages)
     del first, second
     gc.collect()
     capfd.readouterr()
     r = fmpy.simulate_fmu(str(fmu_copy), stop_time=2.0, output=["x_min"])  # logs the same warning
     assert r["x_min"][-1] < -0.045
-    assert "no longer valid" in capfd.readouterr().out  # fmpy's own logger printed it
+    assert "left the range where the restoring-force characteristic" in capfd.readouterr().out  # fmpy's own logger printed it
