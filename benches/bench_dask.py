@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from qzs import sweep as qs
-from qzs.studies.montecarlo import MC_OUTPUTS, mc_summary, mc_table, parse_distribution
+from qzs.studies.montecarlo import mc_summary, mc_table, parse_distribution
 from qzs.studies.question import PAPER_MASS, record_columns
 
 
@@ -76,8 +76,8 @@ def bench_montecarlo(fmu, client, addrs, n, seed, workers):
     dists = [parse_distribution(t, plan) for t in BENCH_MC]
     t0 = time.perf_counter()
     table, derived = mc_table(dists, {}, n, seed, plan)
-    res = qs.run_sweep(table, fmu, client=client, outputs=[o for o in MC_OUTPUTS if plan.has(o)],
-                       workers=addrs[:workers], progress=False)
+    # every output, as `qzs montecarlo` reads them (its record columns need them)
+    res = qs.run_sweep(table, fmu, client=client, workers=addrs[:workers], progress=False)
     res = record_columns(qs.with_missing_columns(res, plan), plan)
     summary = mc_summary(res)
     wall = time.perf_counter() - t0
