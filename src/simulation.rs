@@ -1622,6 +1622,46 @@ mod tests {
     use super::*;
 
     #[test]
+    fn the_view_of_pending_inputs_is_what_applying_them_afresh_gives() {
+        // The signal loop of the batch runner (value, slope, step, hold) with the
+        // paper's isolator without friction, shaken hard enough to leave the valid
+        // range of the restoring force again and again (the excursions are reported
+        // after each step, which changes the running extremes the view carries).
+        // After every call the view kept for the pending inputs must equal the one
+        // made from the integrated point alone: exactly, as every output reads it.
+        let p = Parameters {
+            friction_model: crate::model::FrictionModel::None,
+            start_in_equilibrium: true,
+            v_start: 0.0,
+            ..Parameters::default()
+        };
+        let mut sim = Simulation::new(p, 0.0, DEFAULT_TOLERANCE).unwrap();
+        let fresh = |sim: &Simulation| {
+            if let Some(n) = sim.new_inputs {
+                let mut bare = *sim;
+                bare.new_inputs = None;
+                assert_eq!(n, bare.shown_with(n.inputs), "t = {}", sim.time());
+            }
+        };
+        let (dt, mut reported) = (1e-3, 0);
+        let sample = |k: usize| 20.0 * (k as f64 * 0.37).sin() + 10.0 * (k as f64 * 0.011).cos();
+        for k in 0..3000 {
+            sim.set_base_acceleration(sample(k)).unwrap();
+            fresh(&sim);
+            let slope = (sample(k + 1) - sample(k)) / dt;
+            sim.set_input_derivative(Input::BaseAcceleration, 1, slope)
+                .unwrap();
+            fresh(&sim);
+            sim.advance_to((k + 1) as f64 * dt, |_| {}).unwrap();
+            sim.hold_inputs().unwrap();
+            fresh(&sim);
+            reported += usize::from(sim.excursion_to_report().is_some());
+            fresh(&sim);
+        }
+        assert!(reported >= 2, "{reported} excursions reported");
+    }
+
+    #[test]
     fn a_segment_that_starts_on_a_kink_does_not_find_it_again() {
         // 500 J, b0 = 5300 N, x_star = 0.2 m (not exact in binary), tolerance 1e-6: the
         // body crosses x_star slowly and stops soon after, within the next step. The
