@@ -38,7 +38,8 @@ class Formatter(argparse.RawDescriptionHelpFormatter):
 def add_common_options(p: argparse.ArgumentParser, set_help: str | None = None) -> None:
     """--fmu, --set and --out: every command's."""
     p.add_argument("--fmu", default=None, metavar="PATH",
-                   help="the FMU (default: $QZS_FMU if set, else target/fmu/QzsIsolator.fmu)")
+                   help="the FMU (default: $QZS_FMU if set, else target/fmu/QzsIsolator.fmu, "
+                        "else scripts/paper's target/fmu/host-only/QzsIsolator.fmu)")
     p.add_argument("--set", action="append", default=None, metavar="NAME=VALUE",
                    help=set_help or "hold an FMU parameter at VALUE in every run, e.g. --set friction_model=1; "
                                     "repeatable (default: none, the FMU's start values)")

@@ -24,6 +24,9 @@ import numpy as np
 
 REPO_ROOT = Path(__file__).resolve().parent.parent
 DEFAULT_FMU = REPO_ROOT / "target" / "fmu" / "QzsIsolator.fmu"
+# What scripts/paper builds (this machine's platform only), used while the full archive
+# has not been built.
+HOST_ONLY_FMU = REPO_ROOT / "target" / "fmu" / "host-only" / "QzsIsolator.fmu"
 REPORT_DIR = REPO_ROOT / "target" / "report"
 
 # SPEC section 2 defaults (alpha in rad, as in the FMU; SPEC gives 65 deg and 12 deg)
@@ -84,9 +87,15 @@ class FmuMissing(FileNotFoundError):
 
 
 def fmu_path() -> Path:
-    """Path of the FMU: env QZS_FMU if set, else target/fmu/QzsIsolator.fmu."""
+    """Path of the FMU every tool uses by default: env QZS_FMU if set, else
+    target/fmu/QzsIsolator.fmu (./build-fmu's, every platform), else, when only
+    scripts/paper has run, target/fmu/host-only/QzsIsolator.fmu (this machine's)."""
     env = os.environ.get("QZS_FMU")
-    return Path(env).expanduser().resolve() if env else DEFAULT_FMU
+    if env:
+        return Path(env).expanduser().resolve()
+    if not DEFAULT_FMU.exists() and HOST_ONLY_FMU.exists():
+        return HOST_ONLY_FMU
+    return DEFAULT_FMU
 
 
 def require_fmu() -> Path:

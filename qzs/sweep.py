@@ -64,7 +64,6 @@ if TYPE_CHECKING:
     import pandas as pd
 
 REPO_ROOT = Path(__file__).resolve().parent.parent
-DEFAULT_FMU = REPO_ROOT / "target" / "fmu" / "QzsIsolator.fmu"
 
 # Wanted outputs, in the result's column order; those the FMU lacks are left out (and
 # listed in Plan.missing). The last seven are the validity and end-state outputs of
@@ -93,8 +92,10 @@ SETTABLE = ("parameter", "input")
 
 
 def default_fmu() -> Path:
-    env = os.environ.get("QZS_FMU")
-    return Path(env).expanduser().resolve() if env else DEFAULT_FMU
+    """The FMU the tools use by default (qzs.fmu.fmu_path: one rule)."""
+    from qzs import fmu
+
+    return fmu.fmu_path()
 
 
 # ---------------------------------------------------------------------------

@@ -94,6 +94,12 @@ def fmu_of(args):
     return Path(args.fmu) if args.fmu else fmu.fmu_path()
 
 
+def _default_fmu(path):
+    from qzs import fmu
+
+    return Path(path) if path is not None else fmu.fmu_path()
+
+
 def _report_dir():
     from qzs import fmu
 
@@ -146,10 +152,12 @@ def effective(fmu, parameters):
     return values
 
 
-def transmissibility(freq, amplitude, sweep=None, fmu=simulate.DEFAULT_FMU, parameters=None,
+def transmissibility(freq, amplitude, sweep=None, fmu=None, parameters=None,
                      out=None, backend="auto"):
     """The `transmissibility` command as a function: freq = (FMIN, FMAX, N); writes
-    transmissibility.csv and .png under `out`; returns the rows."""
+    transmissibility.csv and .png under `out`; returns the rows. fmu: default
+    qzs.fmu.fmu_path()."""
+    fmu = _default_fmu(fmu)
     fmin, fmax, n = float(freq[0]), float(freq[1]), int(float(freq[2]))
     freqs = tr.frequencies(fmin, fmax, n)
     parameters = dict(parameters or {})
@@ -170,10 +178,11 @@ def transmissibility(freq, amplitude, sweep=None, fmu=simulate.DEFAULT_FMU, para
     return rows
 
 
-def random(duration, seed=0, psd=None, signal=None, flat=None, fmu=simulate.DEFAULT_FMU, parameters=None,
+def random(duration, seed=0, psd=None, signal=None, flat=None, fmu=None, parameters=None,
            out=None, backend="auto"):
     """The `random` command as a function: writes random.json and random.png under
-    `out`; returns random.json's values."""
+    `out`; returns random.json's values. fmu: default qzs.fmu.fmu_path()."""
+    fmu = _default_fmu(fmu)
     values, t, a, run = random_mod.run(fmu, dict(parameters or {}), duration, seed, psd, signal, flat, backend)
     out = Path(out) if out is not None else _report_dir()
     out.mkdir(parents=True, exist_ok=True)

@@ -27,7 +27,6 @@ from pathlib import Path
 
 import numpy as np
 
-DEFAULT_FMU = Path("target") / "fmu" / "QzsIsolator.fmu"
 # The relative tolerance given to fmi2SetupExperiment (the FMU's DefaultExperiment).
 DEFAULT_TOLERANCE = 1e-8
 # Start values of every vibration run, unless the parameters set them.
