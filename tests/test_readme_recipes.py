@@ -145,3 +145,34 @@ def test_links_resolve_inside_the_repository(page):
             body = re.sub(r"```.*?```", "", file.read_text(), flags=re.S)
             headings = re.findall(r"^#+ (.+)$", body, flags=re.M)
             assert fragment in {anchor(h) for h in headings}, f"{page}: no heading #{fragment}"
+
+
+# ---------------------------------------------------------------- every qzs command line
+
+def qzs_command_lines():
+    """Every `qzs ...` (or `.venv/bin/qzs ...`) command in the README's shell blocks,
+    continuation lines joined, comments dropped."""
+    import shlex
+
+    commands = []
+    for block in re.findall(r"```sh\n(.*?)```", README.read_text(), re.S):
+        for line in block.replace("\\\n", " ").splitlines():
+            words = shlex.split(line, comments=True)
+            if words and words[0] in ("qzs", ".venv/bin/qzs"):
+                commands.append(words[1:])
+    return commands
+
+
+def test_every_qzs_command_in_the_readme_parses():
+    """Each command line the README shows is one the `qzs` parser takes (its options
+    and values), so that a reader who copies it gets a run, not a usage error."""
+    from qzs import cli
+
+    commands = qzs_command_lines()
+    assert any(c[:2] == ["vibration", "transmissibility"] for c in commands)
+    assert any(c[:2] == ["vibration", "random"] for c in commands)
+    for argv in commands:
+        try:
+            cli.build_parser().parse_args(argv)
+        except SystemExit as e:
+            pytest.fail(f"the README's `qzs {' '.join(argv)}` does not parse (exit {e.code})")
