@@ -501,6 +501,11 @@ def test_panic_probe_is_built_with_the_fmus_release_profile():
     assert "tests/panic-probe" in fmu["workspace"]["members"]
     assert "profile" not in probe and "workspace" not in probe
     assert fmu["profile"]["release"]["panic"] == "unwind"
+    # With the FMU's crate types the probe shares its std (built from source): cargo
+    # compiles a dependency of cdylibs only as bitcode, of an rlib also as machine code,
+    # and those are two builds of std. (With another set the probe's build below
+    # compiles std again for every target: minutes, not seconds.)
+    assert probe["lib"]["crate-type"] == fmu["lib"]["crate-type"]
 
 
 def test_aarch64_linux_catches_a_panic_at_the_c_boundary():
