@@ -235,6 +235,22 @@ def dask_section(d, native=None):
     return "".join(L)
 
 
+def conditions(r):
+    """How loaded the machine was while bench_run_cli ran, in words: above a load of one
+    process per core beside the benchmark's own two, the wall-clock rates are what a
+    busy machine gave, and the CPU-time ratio is the one to read."""
+    loads = ", ".join(f"{x:.1f}" for x in r["load_average_1min"])
+    if max(r["load_average_1min"]) <= r["cores"] + 0.5:
+        return (f"Conditions: a quiet {r['cores']}-core machine (1-minute load average {loads} at the "
+                "rounds' starts, the benchmark's own processes). The CPU time of each side (the batch "
+                "runner's process; the command and its worker processes) is beside the wall clock.\n\n")
+    return (f"Conditions: {r['cores']} cores shared with other work (1-minute load average {loads} at "
+            "the rounds' starts): the wall-clock rates are what the processes got of a busy machine. "
+            "The CPU time of each side (the batch runner's process; the command and its worker "
+            "processes) is what a row costs whatever the load, so the per-CPU-second ratio is the "
+            "per-core ratio of an otherwise idle machine.\n\n")
+
+
 def run_cli_section(r):
     """`qzs run` end to end from the command line (benches/bench_run_cli.py)."""
     n1, n2 = r["sizes"]
@@ -248,11 +264,7 @@ def run_cli_section(r):
          f"cluster). {r['rounds']} interleaved rounds, medians. Every file's rows are BatchRunner.run's, bit "
          "for bit: " + ("yes, every one" if all(r["bit_for_bit"].values()) else
                         "NO: " + ", ".join(k for k, v in r["bit_for_bit"].items() if not v)) + ".\n\n"
-         f"Conditions: {r['cores']} cores shared with other work (1-minute load average "
-         + ", ".join(f"{x:.1f}" for x in r["load_average_1min"]) + " at the rounds' starts): the "
-         "wall-clock rates are what the processes got of a busy machine. The CPU time of each side (the "
-         "batch runner's process; the command and its worker processes) is what a row costs whatever the "
-         "load, so the per-CPU-second ratio is the per-core ratio of an otherwise idle machine.\n\n"]
+         + conditions(r)]
     rows = []
     for k, label in (("native", "BatchRunner.run, 1 process"), ("csv", "qzs run, 2 workers, CSV"),
                      ("parquet", "qzs run, 2 workers, Parquet")):
@@ -269,7 +281,7 @@ def run_cli_section(r):
                                 "marginal, scenarios per CPU-s", "per CPU-s vs native"], rows))
     spread = {k: max((max(t) - min(t)) / min(t) for t in v.values()) for k, v in r["all_wall_s"].items()}
     L.append("\nThe target is 0.7 of native per core for the command a user types. Each marginal figure is "
-             "the difference of two medians of a few rounds, and on a busy machine the rounds of one "
+             "the difference of two medians of a few rounds, and the rounds of one "
              "measurement differ by up to " + ", ".join(f"{100 * x:.0f} % ({k})" for k, x in spread.items())
              + " in wall time (every round's times are in target/report/bench/run_cli.json): the wall-clock "
              "ratios are that uncertain; the CPU-time ones less, since the others' load shows less in "

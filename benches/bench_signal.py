@@ -153,11 +153,14 @@ def markdown(args, rows, study):
                  f"{study['seconds']:g} s signal at 1 kHz (1 m/s2 RMS): one call on one thread {study['w1']:.2f} s "
                  f"wall, {study['c1']:.2f} s CPU; two calls of half the rows on two threads {study['w2']:.2f} s wall, "
                  f"{study['c2']:.2f} s CPU (the same traces bit for bit: {study['same']}).\n")
-    constant = next((r for r in rows if r[0] == "1"), None)
-    if constant and args.seconds == 600:
-        cpu = float(constant[2])
-        L.append(f"\n**Targets.** 600 s of a 1 kHz random input with constant friction in under 0.5 s on one core: "
-                 f"{cpu:.2f} s of CPU time, **{'met' if cpu < 0.5 else 'missed'}**")
+    names = {"0": "no friction", "1": "constant friction", "2": "variable friction"}
+    if rows and args.seconds == 600:
+        # The target holds for the isolator whatever its friction (constant friction
+        # included, with its stick-slip events): each model is judged on its own.
+        verdicts = [f"{names.get(r[0], r[0])} {float(r[2]):.2f} s, **{'met' if float(r[2]) < 0.5 else 'missed'}**"
+                    for r in rows]
+        L.append("\n**Targets.** 600 s of a 1 kHz random input in under 0.5 s of CPU time on one core, for "
+                 "each friction model: " + ", ".join(verdicts))
         if study and study["designs"] == 100 and study["seconds"] == 60:
             L.append(f"; a Pareto study of 100 designs with a 60 s record each in under 20 s on 2 cores: "
                      f"{study['c2']:.1f} s of CPU time over both threads, i.e. about {study['c2'] / 2:.1f} s on "
@@ -188,6 +191,19 @@ that takes it; changes at the same point share its left limit. Before, each chan
 copied the whole simulation three times and each output read once more. The rest is
 the restart at each step (the slope changes every sample) and the model's forces, each
 with one `exp`.
+
+Without friction (measured again on main's FMU on 2026-12-25: 10,030 instructions per
+sample in the FMU) the integrator is most of it: one DOP853 step per sample, since the
+piecewise-linear input has a kink at every sample and the integrator restarts there,
+with its 12 stages and the 3 more of its dense output (the running extremes between
+samples are read from it): the forces 1,725 (`Segment::forces`, with `exp` 475 more)
+and the derivatives 800 in 16 evaluations, the stages' arithmetic 2,020
+(`Simulation::take_step`, the stepper inlined), the dense output 660 and the error norm
+265; the inputs' changes 1,660 (`shown_with` 765, `set_input`, `set_input_derivative`,
+`hold_inputs`, `settle_inputs` and the FMI wrappers around them); `fmi2GetReal` and
+`fmi2GetBoolean` 240. 0.5 s for 600 s is about 4,500 instructions per sample on this
+machine: with at least one step of 12 stages per sample, under the same method and
+tolerance (the default results stay bit for bit), that is about half of what is left.
 """
 
 
