@@ -1197,6 +1197,22 @@ struct Callback {
     instance: Mutex<Option<usize>>,
     calls: Mutex<Vec<Heard3>>,
     read_inside: bool,
+    /// What the FMU logged to this environment: (status, message).
+    log: Mutex<Vec<(fmi3Status, String)>>,
+}
+
+/// The log callback of an instance whose environment is a `Callback`.
+unsafe extern "C" fn log_into_callback(
+    env: fmi3InstanceEnvironment,
+    status: fmi3Status,
+    _category: fmi3String,
+    message: fmi3String,
+) {
+    // SAFETY: the environment is a `Callback` (see the test), which outlives the
+    // instance; the message is a NUL-terminated string.
+    let (cb, text) = unsafe { (&*env.cast::<Callback>(), CStr::from_ptr(message)) };
+    let text = text.to_string_lossy().into_owned();
+    cb.log.lock().unwrap().push((status, text));
 }
 
 unsafe extern "C" fn recording_update(
@@ -1273,6 +1289,73 @@ fn the_intermediate_update_follows_accepted_steps_and_offers_no_variables() {
     for &(time, set_requested, get_allowed, finished, _) in &calls {
         assert!(finished, "intermediateStepFinished at t = {time}");
         assert!(!set_requested && !get_allowed, "at t = {time}");
+    }
+}
+
+/// An importer that asks for intermediate variables (fmusim's
+/// --record-intermediate-values passes every output it records) gets an instance, with
+/// a warning that none is available inside the callback, instead of a refusal that
+/// loses its run; the callback then says so (intermediateVariableGetAllowed = false),
+/// and the run gives the results of one without the request.
+#[test]
+fn required_intermediate_variables_are_accepted_with_a_warning() {
+    let plain = Fmu::cs();
+    plain.init();
+    let cb = Callback::default();
+    let token = CString::new(instantiation_token()).unwrap();
+    let env = std::ptr::from_ref(&cb).cast_mut().cast::<c_void>();
+    let required = [vr(Var::X), vr(Var::XMax), vr(Var::ABody)];
+    // SAFETY: valid strings, array and callbacks; `cb` outlives the instance.
+    let ptr = unsafe {
+        api().fmi3InstantiateCoSimulation(
+            c"required".as_ptr(),
+            token.as_ptr(),
+            std::ptr::null(),
+            false,
+            true,
+            false,
+            false,
+            required.as_ptr(),
+            required.len(),
+            env,
+            Some(log_into_callback),
+            Some(recording_update),
+        )
+    };
+    assert!(!ptr.is_null(), "refused: {:?}", cb.log.lock().unwrap());
+    *cb.instance.lock().unwrap() = Some(ptr as usize);
+    let f = Fmu {
+        ptr,
+        log: Box::default(),
+    };
+    let warned: Vec<_> = cb.log.lock().unwrap().clone();
+    assert!(
+        warned
+            .iter()
+            .any(|(status, m)| *status == fmi3Status_fmi3Warning
+                && m.contains("nRequiredIntermediateVariables = 3")
+                && m.contains("intermediateVariableGetAllowed = false")),
+        "{warned:?}"
+    );
+    f.init();
+    for i in 0..200 {
+        let t = f64::from(i) * 1e-2;
+        assert_eq!(f.step(t, 1e-2).0, OK);
+        assert_eq!(plain.step(t, 1e-2).0, OK);
+    }
+    let calls = cb.calls.lock().unwrap().clone();
+    assert!(!calls.is_empty());
+    assert!(
+        calls.iter().all(|&(_, set, get, _, _)| !set && !get),
+        "{calls:?}"
+    );
+    // Stepping in rounds that stop at events gives the plain run's results, bit for bit.
+    for var in [Var::X, Var::XMax, Var::ABody] {
+        assert_eq!(
+            f.get(vr(var)).to_bits(),
+            plain.get(vr(var)).to_bits(),
+            "{var:?}"
+        );
     }
 }
 

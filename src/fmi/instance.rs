@@ -192,6 +192,13 @@ impl Instance {
         self.core.machine = MachineState::Fatal;
     }
 
+    /// Logs a warning (logStatusWarning) that belongs to no call's status, such as one
+    /// about an instantiation argument the FMU accepts but cannot honour.
+    pub fn log_warning(&self, message: &str) {
+        self.logger
+            .log(Status::Warning, LogCategory::StatusWarning, message);
+    }
+
     /// Logs a message under a debug category.
     pub fn log_debug(&self, category: LogCategory, message: impl FnOnce() -> String) {
         if self.logger.is_enabled(category) {

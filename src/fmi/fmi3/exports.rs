@@ -226,15 +226,6 @@ fn instantiate(
     interface: Interface,
     cs: CoSimulationOptions,
 ) -> Option<Box<Fmi3Instance>> {
-    let checked = if cs.required_intermediate_variables > 0 {
-        Err(format!(
-            "nRequiredIntermediateVariables = {}, but no variable of this FMU is declared \
-             intermediateUpdate=\"true\"",
-            cs.required_intermediate_variables
-        ))
-    } else {
-        Ok(interface)
-    };
     let expected = instantiation_token();
     let inner = glue::instantiate(
         glue::Instantiation {
@@ -244,7 +235,7 @@ fn instantiate(
             token_argument: "instantiationToken",
             token_name: "instantiationToken",
             expected_token: expected,
-            interface: checked,
+            interface: Ok(interface),
             logging_on,
             event_mode_used: cs.event_mode_used,
         },
@@ -259,6 +250,22 @@ fn instantiate(
             );
         },
     )?;
+    // Required intermediate variables are accepted, with a warning, rather than
+    // refused: no variable of this FMU is declared intermediateUpdate="true", so the
+    // callback offers none of them (intermediateVariableGetAllowed and
+    // intermediateVariableSetRequested are false), but the importers that ask for
+    // them (fmusim's --record-intermediate-values passes every recorded output) read
+    // that flag and go on, while a refused instantiation loses their run.
+    if cs.required_intermediate_variables > 0 {
+        inner.log_warning(&format!(
+            "{function}: nRequiredIntermediateVariables = {}, but no variable of this FMU is \
+             declared intermediateUpdate=\"true\": the intermediateUpdate callback is called \
+             with intermediateVariableGetAllowed = false and intermediateVariableSetRequested \
+             = false, so none of them can be read or set inside it; read the outputs at the \
+             communication points or at an early return",
+            cs.required_intermediate_variables
+        ));
+    }
     // The FMU has no resources; the path is only reported.
     // SAFETY: non-NULL strings from the host are NUL-terminated.
     if let Some(path) = unsafe { c_str(resource_path) } {
@@ -1517,8 +1524,8 @@ type PendingUpdate = (
 /// integration up to the event time is accepted: the point is on the trajectory and
 /// will not be revised), `intermediateVariableSetRequested = false` and
 /// `intermediateVariableGetAllowed = false`: no variable of this FMU is declared
-/// `intermediateUpdate="true"` (and instantiation refuses required intermediate
-/// variables), so inside the callback the table refuses fmi3Get{Type} and
+/// `intermediateUpdate="true"` (instantiation accepts required intermediate variables
+/// with a warning saying so), so inside the callback the table refuses fmi3Get{Type} and
 /// fmi3Set{Type} (FMI 3.0.2 section 4.2.5, Intermediate Update Mode).
 ///
 /// `eventHandlingNeeded` is always false: FMI 3.0.2 section 4.2.1 sets it for "an
