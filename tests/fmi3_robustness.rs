@@ -1246,31 +1246,43 @@ unsafe extern "C" fn recording_update(
 
 /// A Co-Simulation instance with `cb` as the environment of `recording_update`.
 fn with_callback(cb: &Callback) -> Fmu {
+    with_callback_requiring(cb, &[]).expect("instantiated")
+}
+
+/// [`with_callback`], asking for `required` as intermediate variables and logging into
+/// `cb.log`; `None` if instantiation is refused.
+fn with_callback_requiring(cb: &Callback, required: &[fmi3ValueReference]) -> Option<Fmu> {
     let token = CString::new(instantiation_token()).unwrap();
     let env = std::ptr::from_ref(cb).cast_mut().cast::<c_void>();
-    // SAFETY: valid strings and callbacks; `cb` outlives the instance.
+    // SAFETY: valid strings, array and callbacks; `cb` outlives the instance.
     let ptr = unsafe {
         api().fmi3InstantiateCoSimulation(
             c"cb".as_ptr(),
             token.as_ptr(),
             std::ptr::null(),
             false,
+            true,
             false,
             false,
-            false,
-            std::ptr::null(),
-            0,
+            if required.is_empty() {
+                std::ptr::null()
+            } else {
+                required.as_ptr()
+            },
+            required.len(),
             env,
-            None,
+            Some(log_into_callback),
             Some(recording_update),
         )
     };
-    assert!(!ptr.is_null());
+    if ptr.is_null() {
+        return None;
+    }
     *cb.instance.lock().unwrap() = Some(ptr as usize);
-    Fmu {
+    Some(Fmu {
         ptr,
         log: Box::default(),
-    }
+    })
 }
 
 /// FMI 3.0.2 section 4.2.5: the callback follows an accepted step of the FMU's
@@ -1302,32 +1314,9 @@ fn required_intermediate_variables_are_accepted_with_a_warning() {
     let plain = Fmu::cs();
     plain.init();
     let cb = Callback::default();
-    let token = CString::new(instantiation_token()).unwrap();
-    let env = std::ptr::from_ref(&cb).cast_mut().cast::<c_void>();
     let required = [vr(Var::X), vr(Var::XMax), vr(Var::ABody)];
-    // SAFETY: valid strings, array and callbacks; `cb` outlives the instance.
-    let ptr = unsafe {
-        api().fmi3InstantiateCoSimulation(
-            c"required".as_ptr(),
-            token.as_ptr(),
-            std::ptr::null(),
-            false,
-            true,
-            false,
-            false,
-            required.as_ptr(),
-            required.len(),
-            env,
-            Some(log_into_callback),
-            Some(recording_update),
-        )
-    };
-    assert!(!ptr.is_null(), "refused: {:?}", cb.log.lock().unwrap());
-    *cb.instance.lock().unwrap() = Some(ptr as usize);
-    let f = Fmu {
-        ptr,
-        log: Box::default(),
-    };
+    let f = with_callback_requiring(&cb, &required)
+        .unwrap_or_else(|| panic!("refused: {:?}", cb.log.lock().unwrap()));
     let warned: Vec<_> = cb.log.lock().unwrap().clone();
     assert!(
         warned

@@ -10,6 +10,32 @@ import numpy as np  # noqa: E402
 from scipy import signal as sps  # noqa: E402
 
 
+def _transmissibility_curve(ax, pts, style, label, marker_size, **line):
+    """One T_rms curve over the frequencies of `pts` (rows of one amplitude), filled
+    markers where the steady-state criterion was met, hollow ones where it was not."""
+    pts = sorted(pts, key=lambda r: r["frequency_hz"])
+    f = np.array([r["frequency_hz"] for r in pts])
+    t = np.array([r["T_rms"] for r in pts])
+    steady = np.array([r["steady"] for r in pts])
+    curve, = ax.loglog(f, t, style, label=label, **line)
+    ax.loglog(f[steady], t[steady], "o", color=curve.get_color(), ms=marker_size)
+    if (~steady).any():
+        ax.loglog(f[~steady], t[~steady], "o", mfc="none", color=curve.get_color(), ms=marker_size + 3)
+
+
+def _finish_transmissibility(fig, ax, title, path, legend_size, dpi):
+    """The axes, labels and legend every transmissibility plot shares; saves it."""
+    ax.axhline(1.0, color="0.6", lw=0.8)
+    ax.set_xlabel("frequency [Hz]")
+    ax.set_ylabel("T_rms = rms(a_body) / rms(a_base)")
+    ax.set_title(title)
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=legend_size)
+    fig.tight_layout()
+    fig.savefig(path, dpi=dpi)
+    plt.close(fig)
+
+
 def transmissibility(rows, linear, path, title="Transmissibility"):
     """T_rms against frequency, log-log, one curve per (amplitude, direction); hollow
     markers where the steady-state criterion was not met; the linear isolator's |T|."""
@@ -18,29 +44,14 @@ def transmissibility(rows, linear, path, title="Transmissibility"):
     for r in rows:
         curves.setdefault((r["amplitude"], r["direction"]), []).append(r)
     for (amp, direction), pts in curves.items():
-        pts = sorted(pts, key=lambda r: r["frequency_hz"])
-        f = np.array([r["frequency_hz"] for r in pts])
-        t = np.array([r["T_rms"] for r in pts])
-        steady = np.array([r["steady"] for r in pts])
         label = f"A = {amp:g} m/s2" + ("" if direction == "none" else f", sweep {direction}")
-        line, = ax.loglog(f, t, "-", label=label)
-        ax.loglog(f[steady], t[steady], "o", color=line.get_color(), ms=4)
-        if (~steady).any():
-            ax.loglog(f[~steady], t[~steady], "o", mfc="none", color=line.get_color(), ms=7)
+        _transmissibility_curve(ax, pts, "-", label, 4)
     if linear is not None:
         lf, lt, label = linear
         ax.loglog(lf, lt, "k--", lw=1, label=label)
     if any(not r["steady"] for r in rows):
         ax.plot([], [], "ko", mfc="none", label="not steady (criterion not met)")
-    ax.axhline(1.0, color="0.6", lw=0.8)
-    ax.set_xlabel("frequency [Hz]")
-    ax.set_ylabel("T_rms = rms(a_body) / rms(a_base)")
-    ax.set_title(title)
-    ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    _finish_transmissibility(fig, ax, title, path, legend_size=8, dpi=120)
 
 
 def random_run(t, a_base, a_body, nperseg, path, title="Random base vibration", stretch=10.0):
@@ -109,25 +120,12 @@ def transmissibility_models(curves, linear, path, title):
     for k, (label, rows) in enumerate(curves):
         amps = sorted({r["amplitude"] for r in rows})
         for j, amp in enumerate(amps):
-            pts = sorted((r for r in rows if r["amplitude"] == amp), key=lambda r: r["frequency_hz"])
-            f = np.array([r["frequency_hz"] for r in pts])
-            t = np.array([r["T_rms"] for r in pts])
-            steady = np.array([r["steady"] for r in pts])
-            line, = ax.loglog(f, t, styles[j % len(styles)], color=f"C{k}", label=f"{label}, A = {amp:g} m/s2")
-            ax.loglog(f[steady], t[steady], "o", color=line.get_color(), ms=3)
-            if (~steady).any():
-                ax.loglog(f[~steady], t[~steady], "o", mfc="none", color=line.get_color(), ms=6)
+            pts = [r for r in rows if r["amplitude"] == amp]
+            _transmissibility_curve(ax, pts, styles[j % len(styles)], f"{label}, A = {amp:g} m/s2", 3,
+                                    color=f"C{k}")
     if linear is not None:
         lf, lt, label = linear
         ax.loglog(lf, lt, "k-", lw=0.8, alpha=0.6, label=label)
     ax.plot([], [], "ko", mfc="none", label="hollow: not steady (reported, not converged)")
-    ax.axhline(1.0, color="0.6", lw=0.8)
     ax.set_ylim(5e-3, 60)
-    ax.set_xlabel("frequency [Hz]")
-    ax.set_ylabel("T_rms = rms(a_body) / rms(a_base)")
-    ax.set_title(title)
-    ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _finish_transmissibility(fig, ax, title, path, legend_size=7, dpi=110)
