@@ -442,8 +442,7 @@ impl Simulation {
             event_count: 0,
             max_steps_per_advance: DEFAULT_MAX_STEPS_PER_ADVANCE,
         };
-        sim.restart_here(None, false)?;
-        let (a_body, f_base) = sim.acceleration_and_base_force();
+        let (a_body, f_base) = sim.restart_here(None, false)?;
         sim.extremes = RunningExtremes::start(state[X], a_body, f_base);
         // The records a run starts with: a body that starts at rest and held has
         // stuck now, one that starts in contact with a stop has begun a contact, and
@@ -546,7 +545,7 @@ impl Simulation {
         value: f64,
     ) -> Result<Option<(Mode, Mode)>, SimulationError> {
         finite(input.name(), value)?;
-        self.change_inputs(|inputs| inputs.signal_mut(input).value = value)
+        self.change_inputs(|inputs| inputs.signal_mut(input).value = value, true)
     }
 
     /// Sets the time derivative of order `order` (1 or 2) of `input` from now on:
@@ -561,43 +560,66 @@ impl Simulation {
             return Err(SimulationError::InputOrder { order });
         }
         finite(input.name(), value)?;
-        self.change_inputs(|inputs| inputs.signal_mut(input).rates[order as usize - 1] = value)
+        self.change_inputs(
+            |inputs| inputs.signal_mut(input).rates[order as usize - 1] = value,
+            true,
+        )
     }
 
     /// Holds both inputs at their present values from now on (their derivatives set
-    /// to zero): the end of an interpolated communication step.
+    /// to zero): the end of an interpolated communication step. Not checked against
+    /// the model as a value set is: the inputs keep the values they have reached, at
+    /// the point the step has just ended on (were the forces not finite there, the
+    /// restart that takes the hold would say so, with nothing changed).
     pub fn hold_inputs(&mut self) -> Result<Option<(Mode, Mode)>, SimulationError> {
-        self.change_inputs(|inputs| {
-            inputs.a_base = Signal::held(inputs.a_base.value);
-            inputs.f_ext = Signal::held(inputs.f_ext.value);
-        })
+        self.change_inputs(
+            |inputs| {
+                inputs.a_base = Signal::held(inputs.a_base.value);
+                inputs.f_ext = Signal::held(inputs.f_ext.value);
+            },
+            false,
+        )
     }
 
     /// Applies `change` to the inputs as set, anchored now. They take effect when
     /// the simulation moves on ([`Simulation::settle_inputs`]); if they are the same
     /// functions of time as those it integrates with, nothing is pending at all.
-    /// Returns the mode switch the inputs as set now call for, if there is one. Inputs
-    /// at which the model's forces are not finite are refused and change nothing.
+    /// Returns the mode switch the inputs as set now call for, if there is one. With
+    /// `check_model`, inputs at which the model's forces are not finite are refused
+    /// and change nothing.
     fn change_inputs(
         &mut self,
         change: impl FnOnce(&mut Inputs),
+        check_model: bool,
     ) -> Result<Option<(Mode, Mode)>, SimulationError> {
         let integrated = self.inputs.reanchored(self.time);
-        let mut inputs = self.new_inputs.map_or(integrated, |n| n.inputs);
+        let mut inputs = self.new_inputs.as_ref().map_or(integrated, |n| n.inputs);
         change(&mut inputs);
         let mode_before = self.mode();
         if inputs == integrated {
             self.new_inputs = None;
         } else {
-            let before = self.new_inputs.replace(self.shown_with(inputs));
+            let new = self.shown_with(inputs);
+            let a_drive = new.drive.at(self.time);
+            // The right-hand side here depends on the mode and on the drive's value
+            // now, not on its rates: where both are those of inputs already admitted
+            // here (a derivative set after its value), it is the one checked then.
+            let admitted_here = self.new_inputs.as_ref().is_some_and(|n| {
+                n.mode == new.mode && n.drive.at(self.time).to_bits() == a_drive.to_bits()
+            });
             // Refused at once where the model is not defined (its forces overflow),
             // as the restart that applies them would be.
-            if !self.derivatives().iter().all(|v| v.is_finite()) {
-                self.new_inputs = before;
+            if check_model
+                && !admitted_here
+                && !dynamics::derivatives(&self.params, new.mode, a_drive, &self.state)
+                    .iter()
+                    .all(|v| v.is_finite())
+            {
                 return Err(SimulationError::Solver(StepError::NonFiniteDerivative {
                     t: self.time,
                 }));
             }
+            self.new_inputs = Some(new);
         }
         let mode_after = self.mode();
         Ok((mode_after != mode_before).then_some((mode_before, mode_after)))
@@ -614,12 +636,11 @@ impl Simulation {
             return Ok(());
         };
         let before = *self;
-        if self.adopt_inputs(new) {
-            if let Err(e) = self.restart_here(Some(new.mode), false) {
-                *self = before;
-                return Err(e);
-            }
-            self.note_extremes_here();
+        if self.adopt_inputs(new)
+            && let Err(e) = self.restart_noting_right_limit(Some(new.mode), false)
+        {
+            *self = before;
+            return Err(e);
         }
         Ok(())
     }
@@ -654,7 +675,7 @@ impl Simulation {
         let drive_changed = drive != self.drive_anchored_now();
         let (mode, extremes) = if drive_changed {
             let a_drive = drive.at(self.time);
-            let pending = self.new_inputs.filter(|n| n.drive_changed);
+            let pending = self.new_inputs.as_ref().filter(|n| n.drive_changed);
             let mode = match pending {
                 Some(n) if n.drive.at(self.time).to_bits() == a_drive.to_bits() => n.mode,
                 _ => {
@@ -717,16 +738,29 @@ impl Simulation {
     /// the mode the state calls for, and keeps the records of the switch
     /// ([`RunningExtremes::note_switch`]; `stopped`: the body has just come to rest
     /// here). Every switch of the mode or the contact in co-simulation is made here.
-    fn restart_here(&mut self, mode: Option<Mode>, stopped: bool) -> Result<(), SimulationError> {
+    ///
+    /// Returns the right limit here, `(a_body, F_base)` in the new segment, from the
+    /// restart's own evaluation of the forces (the callers that note it in the running
+    /// extremes need not evaluate them again).
+    fn restart_here(
+        &mut self,
+        mode: Option<Mode>,
+        stopped: bool,
+    ) -> Result<(f64, f64), SimulationError> {
         let before = self.discrete();
         self.pending = None;
         self.candidates = StepCandidates::default();
         self.step_end_jerk = None;
         self.decide_mode(mode);
         let (p, mode, piece, drive) = (self.params, self.mode, self.piece, self.drive);
+        let law = dynamics::Segment::new(&p, mode, piece);
+        let mut right_limit = (f64::NAN, f64::NAN);
         self.integrator
             .restart(self.time, self.state, &mut |t, y| {
-                dynamics::segment_derivatives(&p, mode, piece, drive.at(t), y)
+                let a_drive = drive.at(t);
+                let f = law.forces(a_drive, y);
+                right_limit = (f.body_acceleration(&p, a_drive), f.base);
+                law.derivatives_from(&f, y)
             })?;
         self.extremes.note_switch(
             self.time,
@@ -735,6 +769,18 @@ impl Simulation {
             Some(before),
             self.discrete(),
         );
+        Ok(right_limit)
+    }
+
+    /// [`Simulation::restart_here`], the right limit then noted in the running
+    /// extremes (the trajectory goes on from it).
+    fn restart_noting_right_limit(
+        &mut self,
+        mode: Option<Mode>,
+        stopped: bool,
+    ) -> Result<(), SimulationError> {
+        let (a_body, f_base) = self.restart_here(mode, stopped)?;
+        self.extremes.note(self.state[X], a_body, f_base);
         Ok(())
     }
 
@@ -910,7 +956,11 @@ impl Simulation {
                     steps,
                 });
             }
-            let limit = if restart_at_target {
+            // An interpolated drive is the inputs' polynomial up to `t_target` only:
+            // the co-simulation step holds the inputs there, which changes the drive,
+            // so the part of a step beyond it would be dropped (and its state read
+            // from the dense output). Such steps end at the target.
+            let limit = if restart_at_target || !self.drive.is_constant() {
                 t_target
             } else {
                 f64::INFINITY
@@ -1198,10 +1248,9 @@ impl Simulation {
         self.state = y;
         // Saturating: a restored FMU state may start the count anywhere.
         self.event_count = self.event_count.saturating_add(1);
-        // A stop decides stick or turn back; a kink keeps the mode.
-        self.restart_here(None, event == Event::Stop)?;
-        // The right limit: a stop can make the acceleration jump.
-        self.note_extremes_here();
+        // A stop decides stick or turn back; a kink keeps the mode. The right limit
+        // joins the extremes: a stop can make the acceleration jump.
+        self.restart_noting_right_limit(None, event == Event::Stop)?;
         Ok(EventRecord {
             time: self.time,
             event,

@@ -165,3 +165,63 @@ fn output_derivatives_are_the_rates_of_the_outputs() {
         );
     }
 }
+
+/// A seeded random floor at 1 kHz (5 m/s2 r.m.s., about Gaussian: the sum of 12
+/// uniform numbers), the kind of signal `qzs vibration random` drives the FMU with.
+fn random_floor(samples: usize) -> Vec<f64> {
+    let mut state: u64 = 0x2545_f491_4f6c_dd1d;
+    let mut uniform = move || {
+        // Knuth's MMIX linear congruential generator, top 53 bits.
+        state = state
+            .wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(1_442_695_040_888_963_407);
+        (state >> 11) as f64 / (1u64 << 53) as f64
+    };
+    (0..samples)
+        .map(|_| 5.0 * ((0..12).map(|_| uniform()).sum::<f64>() - 6.0))
+        .collect()
+}
+
+/// `a_body` at every sample of `signal` (interval `H`) driven as a co-simulation
+/// master with `canInterpolateInputs` drives it: the value and the slope to the next
+/// sample, one step, the hold at its end.
+fn a_body_under(params: Parameters, signal: &[f64], tolerance: f64) -> Vec<f64> {
+    let mut sim = Simulation::new(params, 0.0, tolerance).unwrap();
+    let mut a_body = Vec::with_capacity(signal.len());
+    for (k, pair) in signal.windows(2).enumerate() {
+        sim.set_input(Input::BaseAcceleration, pair[0]).unwrap();
+        a_body.push(sim.outputs().a_body);
+        sim.set_input_derivative(Input::BaseAcceleration, 1, (pair[1] - pair[0]) / H)
+            .unwrap();
+        sim.advance_to((k + 1) as f64 * H, |_| {}).unwrap();
+        sim.hold_inputs().unwrap();
+    }
+    a_body
+}
+
+#[test]
+fn a_random_interpolated_input_converges_with_the_tolerance() {
+    // The undamped, frictionless isolator (nothing forgets an error) under 10 s of a
+    // random floor, at the default tolerance against 1e-12. Each step ends at its
+    // communication point, where the input's slope changes, so each is one
+    // integrator step whose error the control bounds (seen: 8.5e-10 m/s2 in a_body
+    // over the run). When steps ran past the point with the slope that ends there and
+    // the state was read from the dense output, the same run was off by 2.6e-6 m/s2
+    // (6.6e-4 over 60 s): a bound of 1e-7 tells the two apart with a factor of 26 on
+    // one side and 100 on the other.
+    let params = Parameters {
+        friction_model: FrictionModel::None,
+        v_start: 0.0,
+        start_in_equilibrium: true,
+        ..Parameters::default()
+    };
+    let signal = random_floor(10_001);
+    let loose = a_body_under(params, &signal, 1e-8);
+    let tight = a_body_under(params, &signal, 1e-12);
+    let worst = loose
+        .iter()
+        .zip(&tight)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    assert!(worst < 1e-7, "a_body differs by up to {worst:e} m/s2");
+}

@@ -246,8 +246,17 @@ impl<'a> Segment<'a> {
         if self.stuck {
             return [0.0; STATE_LEN];
         }
+        self.derivatives_from(&self.forces(a_drive, y), y)
+    }
+
+    /// `dy/dt` at `y` from the forces there ([`Segment::forces`]): for a caller that
+    /// needs both (a restart notes the point's forces in the running extremes).
+    #[inline]
+    pub fn derivatives_from(&self, f: &Forces, y: &State) -> State {
+        if self.stuck {
+            return [0.0; STATE_LEN];
+        }
         let v = y[V];
-        let f = self.forces(a_drive, y);
         [
             v,
             f.relative_acceleration,

@@ -108,6 +108,31 @@ const ALPHA: f64 = 0.2 - 0.75 * BETA;
 /// Step attempts (accepted or rejected) one call of [`Dopri5::step`] may make.
 const MAX_ATTEMPTS: u32 = 100;
 
+/// Stage `S` of a step of size `h` from `(t, y)`: its point (returned) and `k[S]`,
+/// the derivative there. One function per stage (`S` a constant), so that the
+/// compiler unrolls the sum and drops the tableau's zeros; the arithmetic is the
+/// sum `y + h a_S0 k_0 + h a_S1 k_1 + ...` in that order.
+#[inline(always)]
+fn stage<const S: usize, const N: usize>(
+    t: f64,
+    y: &[f64; N],
+    h: f64,
+    k: &mut [[f64; N]; 7],
+    rhs: &mut impl FnMut(f64, &[f64; N]) -> [f64; N],
+) -> [f64; N] {
+    let mut point = *y;
+    for (j, kj) in k.iter().enumerate().take(S) {
+        let a = A[S][j];
+        if a != 0.0 {
+            for i in 0..N {
+                point[i] += h * a * kj[i];
+            }
+        }
+    }
+    k[S] = rhs(t + C[S] * h, &point);
+    point
+}
+
 /// Counters of the work done, for benchmarks and reports. They saturate rather than
 /// overflow: a stepper restored from a (possibly foreign) saved state may start
 /// anywhere.
@@ -170,6 +195,20 @@ impl<const N: usize> Dopri5<N> {
             h_acc: 0.0,
             err_acc: 1e-2,
             q: [[0.0; N]; 4],
+        }
+    }
+
+    /// The stepper as [`Dopri5::restart`] leaves it, at the point of `base` (which
+    /// has just been restarted): for a segment whose method changes where it starts
+    /// ([`super::Integrator::step_until`]).
+    pub(super) fn at_restart(base: StepperBase<N>) -> Self {
+        debug_assert!(
+            base.h_dense == 0.0,
+            "a stepper changes method only at a restart"
+        );
+        Self {
+            base,
+            ..Self::new(base.rtol, base.atol)
         }
     }
 
@@ -247,23 +286,13 @@ impl<const N: usize> Dopri5<N> {
             let (t, y) = (self.base.t, self.base.y);
             let mut k = [[0.0; N]; 7];
             k[0] = self.base.f;
-            let mut y_new = y;
-            for s in 1..7 {
-                let mut ys = y;
-                for (j, kj) in k.iter().enumerate().take(s) {
-                    let a = A[s][j];
-                    if a != 0.0 {
-                        for i in 0..N {
-                            ys[i] += h * a * kj[i];
-                        }
-                    }
-                }
-                k[s] = rhs(t + C[s] * h, &ys);
-                if s == 6 {
-                    // Stage 7 is evaluated at the 5th-order solution (FSAL).
-                    y_new = ys;
-                }
-            }
+            stage::<1, N>(t, &y, h, &mut k, rhs);
+            stage::<2, N>(t, &y, h, &mut k, rhs);
+            stage::<3, N>(t, &y, h, &mut k, rhs);
+            stage::<4, N>(t, &y, h, &mut k, rhs);
+            stage::<5, N>(t, &y, h, &mut k, rhs);
+            // Stage 7 is evaluated at the 5th-order solution (FSAL).
+            let y_new = stage::<6, N>(t, &y, h, &mut k, rhs);
             self.base.stats.rhs_evaluations = self.base.stats.rhs_evaluations.saturating_add(6);
             let mut e = [0.0; N];
             for (j, kj) in k.iter().enumerate() {

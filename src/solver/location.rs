@@ -188,8 +188,11 @@ mod tests {
             Integrator::Dopri5(s) => s.base.h = 2.5,
             Integrator::Dop853(s) => s.base.h = 2.5,
         }
-        integrator.step_until(&mut rhs, 2.5).unwrap();
+        // No time limit: the tolerance's method (DOP853) takes the whole step (its
+        // error is 0), as it would with a limit beyond the proposal.
+        integrator.step_until(&mut rhs, f64::INFINITY).unwrap();
         integrator.complete_dense_output(&mut rhs);
+        assert!(matches!(integrator, Integrator::Dop853(_)));
         assert_eq!(integrator.time(), 2.5);
         integrator
     }
@@ -229,7 +232,8 @@ mod tests {
         if let Integrator::Dop853(s) = &mut integrator {
             s.base.h = 2.5;
         }
-        integrator.step_until(&mut rhs, 2.5).unwrap();
+        integrator.step_until(&mut rhs, f64::INFINITY).unwrap();
+        assert_eq!(integrator.time(), 2.5);
         assert!(integrator.dense_pending());
         let samples = StepSamples::of_last_step(&integrator, [0.0, 1.0]);
         let g = |y: &[f64; 2]| 0.3 - y[0];
