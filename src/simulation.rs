@@ -635,12 +635,16 @@ impl Simulation {
         let Some(new) = self.new_inputs else {
             return Ok(());
         };
-        let before = *self;
-        if self.adopt_inputs(new)
-            && let Err(e) = self.restart_noting_right_limit(Some(new.mode), false)
-        {
-            *self = before;
-            return Err(e);
+        // Checked before anything changes: refused, the simulation stays as it was.
+        let restart = if new.drive_changed {
+            Some(self.prepare_restart(Some(new.mode), &new.drive)?)
+        } else {
+            None
+        };
+        self.adopt_inputs(new);
+        if let Some(restart) = restart {
+            let (a_body, f_base) = self.commit_restart(restart, false);
+            self.extremes.note(self.state[X], a_body, f_base);
         }
         Ok(())
     }
@@ -648,8 +652,8 @@ impl Simulation {
     /// Takes the inputs of `new` (made by [`Simulation::shown_with`] here) as those
     /// integrated with from now on, the step closed first if the drive changes (its
     /// reached part and the left limit join the running extremes, the rest is
-    /// dropped); `true` if it does (the caller then restarts, in `new.mode`).
-    fn adopt_inputs(&mut self, new: NewInputs) -> bool {
+    /// dropped; the caller then restarts, in `new.mode`).
+    fn adopt_inputs(&mut self, new: NewInputs) {
         self.new_inputs = None;
         if new.drive_changed {
             self.extremes = new.extremes;
@@ -658,7 +662,6 @@ impl Simulation {
         self.frame = new.frame;
         self.inputs = new.inputs;
         self.drive = new.drive;
-        new.drive_changed
     }
 
     /// `inputs` (anchored now) applied to the integrated point, as the simulation
@@ -729,9 +732,25 @@ impl Simulation {
     /// The running extremes of a step closed here ([`Simulation::close_step`]).
     fn extremes_at_left_limit(&self) -> RunningExtremes {
         let mut extremes = self.extremes_up_to_now();
-        let (a_body, f_base) = self.acceleration_and_base_force();
-        extremes.note(self.state[X], a_body, f_base);
+        if !self.at_a_noted_step_end() {
+            let (a_body, f_base) = self.acceleration_and_base_force();
+            extremes.note(self.state[X], a_body, f_base);
+        }
         extremes
+    }
+
+    /// Whether the present point is the end of the integrator's last step, reached
+    /// and noted in the running extremes, in that step's segment: then the left limit
+    /// here is that end point (the same forces of the same state, mode, piece and
+    /// drive), and noting it again would change nothing. The common case of inputs
+    /// set at a communication point.
+    fn at_a_noted_step_end(&self) -> bool {
+        let a_drive = self.drive.at(self.time);
+        self.candidates.len == 0
+            && self.integrator.has_stepped()
+            && self.time == self.integrator.time()
+            && self.state == *self.integrator.state()
+            && piece_at(&self.params, self.mode, a_drive, &self.state) == self.piece
     }
 
     /// Restarts the integrator from the current time and state, in `mode`, or in
@@ -747,21 +766,51 @@ impl Simulation {
         mode: Option<Mode>,
         stopped: bool,
     ) -> Result<(f64, f64), SimulationError> {
+        let restart = self.prepare_restart(mode, &self.drive)?;
+        Ok(self.commit_restart(restart, stopped))
+    }
+
+    /// A restart here with `drive`, in `mode` or the one the state calls for, worked
+    /// out before anything changes: its segment (mode and friction piece), the
+    /// derivative it starts from and the right limit. Refused, with nothing changed,
+    /// where the derivative is not finite.
+    fn prepare_restart(
+        &self,
+        mode: Option<Mode>,
+        drive: &Drive,
+    ) -> Result<Restart, SimulationError> {
+        let (p, y) = (&self.params, &self.state);
+        let a_drive = drive.at(self.time);
+        let mode = mode.unwrap_or_else(|| Mode::of_motion(p, y[X], y[V], a_drive));
+        let piece = piece_at(p, mode, a_drive, y);
+        let law = dynamics::Segment::new(p, mode, piece);
+        let forces = law.forces(a_drive, y);
+        let derivative = law.derivatives_from(&forces, y);
+        if !derivative.iter().all(|v| v.is_finite()) {
+            return Err(StepError::NonFiniteDerivative { t: self.time }.into());
+        }
+        Ok(Restart {
+            mode,
+            piece,
+            derivative,
+            right_limit: (forces.body_acceleration(p, a_drive), forces.base),
+        })
+    }
+
+    /// Makes `restart` (prepared here, [`Simulation::prepare_restart`]) the present
+    /// segment and keeps the records of the switch; returns its right limit.
+    fn commit_restart(&mut self, restart: Restart, stopped: bool) -> (f64, f64) {
         let before = self.discrete();
         self.pending = None;
         self.candidates = StepCandidates::default();
         self.step_end_jerk = None;
-        self.decide_mode(mode);
-        let (p, mode, piece, drive) = (self.params, self.mode, self.piece, self.drive);
-        let law = dynamics::Segment::new(&p, mode, piece);
-        let mut right_limit = (f64::NAN, f64::NAN);
-        self.integrator
-            .restart(self.time, self.state, &mut |t, y| {
-                let a_drive = drive.at(t);
-                let f = law.forces(a_drive, y);
-                right_limit = (f.body_acceleration(&p, a_drive), f.base);
-                law.derivatives_from(&f, y)
-            })?;
+        self.mode = restart.mode;
+        self.piece = restart.piece;
+        // The restart's evaluation of the right-hand side is the prepared one.
+        let restarted = self
+            .integrator
+            .restart(self.time, self.state, &mut |_, _| restart.derivative);
+        debug_assert!(restarted.is_ok(), "the derivative was checked finite");
         self.extremes.note_switch(
             self.time,
             self.state[X],
@@ -769,7 +818,7 @@ impl Simulation {
             Some(before),
             self.discrete(),
         );
-        Ok(right_limit)
+        restart.right_limit
     }
 
     /// [`Simulation::restart_here`], the right limit then noted in the running
@@ -790,16 +839,6 @@ impl Simulation {
             mode: self.mode,
             contact: self.piece.contact,
         }
-    }
-
-    /// Sets the friction mode to `mode`, or to the one the present state and drive
-    /// call for, and the friction law's piece that goes with it.
-    fn decide_mode(&mut self, mode: Option<Mode>) {
-        let a_drive = self.drive.at(self.time);
-        self.mode = mode.unwrap_or_else(|| {
-            Mode::of_motion(&self.params, self.state[X], self.state[V], a_drive)
-        });
-        self.piece = piece_at(&self.params, self.mode, a_drive, &self.state);
     }
 
     /// Completes the dense output of `integrator`'s last step, which was taken in the
@@ -1417,6 +1456,17 @@ struct NewInputs {
     extremes: RunningExtremes,
     /// They change the drive: the simulation restarts when it takes them.
     drive_changed: bool,
+}
+
+/// A restart worked out before anything changes ([`Simulation::prepare_restart`]).
+#[derive(Debug, Clone, Copy)]
+struct Restart {
+    mode: Mode,
+    piece: Piece,
+    /// The right-hand side at the restart point, in that segment.
+    derivative: State,
+    /// `(a_body, F_base)` there, in that segment.
+    right_limit: (f64, f64),
 }
 
 /// The present point's inputs, drive, frame and mode as the outputs show them

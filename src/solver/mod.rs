@@ -94,6 +94,12 @@ impl<const N: usize> Integrator<N> {
         delegate!(self, s => s.restart(t, y, rhs))
     }
 
+    /// Whether a step has been taken since the last restart (its dense output covers
+    /// it).
+    pub fn has_stepped(&self) -> bool {
+        delegate!(self, s => s.base.h_dense != 0.0)
+    }
+
     pub fn truncate(&mut self, t: f64) {
         delegate!(self, s => s.truncate(t))
     }
