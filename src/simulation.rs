@@ -252,6 +252,16 @@ pub struct Flags {
     pub in_valid_range: bool,
 }
 
+impl Flags {
+    /// The flags of a point in `mode`, with the running extremes up to it.
+    fn at(mode: Mode, extremes: &RunningExtremes) -> Self {
+        Self {
+            stuck: mode == Mode::Stuck,
+            in_valid_range: extremes.t_left_valid_range.is_none(),
+        }
+    }
+}
+
 /// Most candidate extremes one step can hold: one per sample bracket, plus the end.
 const MAX_STEP_CANDIDATES: usize = SAMPLE_INTERVALS + 1;
 
@@ -599,25 +609,27 @@ impl Simulation {
         if inputs == integrated {
             self.new_inputs = None;
         } else {
-            let new = self.shown_with(inputs);
-            let a_drive = new.drive.at(self.time);
-            // The right-hand side here depends on the mode and on the drive's value
-            // now, not on its rates: where both are those of inputs already admitted
-            // here (a derivative set after its value), it is the one checked then.
-            let admitted_here = self.new_inputs.as_ref().is_some_and(|n| {
-                n.mode == new.mode && n.drive.at(self.time).to_bits() == a_drive.to_bits()
-            });
+            let mut new = self.shown_with(inputs);
             // Refused at once where the model is not defined (its forces overflow),
-            // as the restart that applies them would be.
-            if check_model
-                && !admitted_here
-                && !dynamics::derivatives(&self.params, new.mode, a_drive, &self.state)
+            // as the restart that applies them would be. Inputs whose forces here are
+            // known (from inputs already admitted, [`Simulation::shown_with`]) were
+            // checked then; otherwise the forces evaluated for the check are kept for
+            // the outputs.
+            if check_model && new.forces.is_none() {
+                let (p, y) = (&self.params, &self.state);
+                let a_drive = new.drive.at(self.time);
+                let law = dynamics::Segment::new(p, new.mode, piece_at(p, new.mode, a_drive, y));
+                let forces = law.forces(a_drive, y);
+                if !law
+                    .derivatives_from(&forces, y)
                     .iter()
                     .all(|v| v.is_finite())
-            {
-                return Err(SimulationError::Solver(StepError::NonFiniteDerivative {
-                    t: self.time,
-                }));
+                {
+                    return Err(SimulationError::Solver(StepError::NonFiniteDerivative {
+                        t: self.time,
+                    }));
+                }
+                new.forces = Some((forces.body_acceleration(p, a_drive), forces));
             }
             self.new_inputs = Some(new);
         }
@@ -691,6 +703,15 @@ impl Simulation {
         } else {
             (self.mode, self.extremes_up_to_now())
         };
+        // The forces here depend on the mode and on the drive's value now, not on
+        // its rates: those of pending inputs with both the same stand (a derivative
+        // set after its value).
+        let a_drive = drive.at(self.time);
+        let forces = self.new_inputs.as_ref().and_then(|n| {
+            (n.mode == mode && n.drive.at(self.time).to_bits() == a_drive.to_bits())
+                .then_some(n.forces)
+                .flatten()
+        });
         NewInputs {
             inputs,
             drive,
@@ -698,6 +719,7 @@ impl Simulation {
             mode,
             extremes,
             drive_changed,
+            forces,
         }
     }
 
@@ -1314,6 +1336,9 @@ impl Simulation {
     /// `a_body` and the forces at the current time: the outputs that need the model's
     /// forces, as [`Simulation::outputs`] has them, without the running extremes.
     pub fn present_forces(&self) -> (f64, dynamics::Forces) {
+        if let Some(known) = self.new_inputs.as_ref().and_then(|n| n.forces) {
+            return known;
+        }
         let shown = self.shown();
         self.forces_in(shown.mode, shown.drive)
     }
@@ -1403,9 +1428,13 @@ impl Simulation {
         self.present().outputs()
     }
 
-    /// The Boolean outputs at the current time, as [`Simulation::outputs`] has them.
+    /// The Boolean outputs at the current time, as [`Simulation::outputs`] has them
+    /// (the mode and running extremes of [`Simulation::present`], without the rest).
     pub fn flags(&self) -> Flags {
-        self.present().flags()
+        match &self.new_inputs {
+            Some(n) => Flags::at(n.mode, &n.extremes),
+            None => Flags::at(self.mode, &self.extremes_up_to_now()),
+        }
     }
 
     /// The partial derivatives of the outputs at the present point (see
@@ -1456,6 +1485,10 @@ struct NewInputs {
     extremes: RunningExtremes,
     /// They change the drive: the simulation restarts when it takes them.
     drive_changed: bool,
+    /// `a_body` and the forces at the present point as they show it, where they have
+    /// been evaluated (to check the inputs against the model): what
+    /// [`Simulation::present_forces`] would compute, bit for bit.
+    forces: Option<(f64, dynamics::Forces)>,
 }
 
 /// A restart worked out before anything changes ([`Simulation::prepare_restart`]).
@@ -1529,10 +1562,7 @@ impl Present<'_> {
 
     /// The Boolean outputs at this point.
     pub fn flags(&self) -> Flags {
-        Flags {
-            stuck: self.mode == Mode::Stuck,
-            in_valid_range: self.extremes.t_left_valid_range.is_none(),
-        }
+        Flags::at(self.mode, &self.extremes)
     }
 
     /// The outputs of SPEC section 2 at this point.
@@ -1739,7 +1769,19 @@ mod tests {
             if let Some(n) = sim.new_inputs {
                 let mut bare = *sim;
                 bare.new_inputs = None;
-                assert_eq!(n, bare.shown_with(n.inputs), "t = {}", sim.time());
+                let afresh = bare.shown_with(n.inputs);
+                assert_eq!(
+                    NewInputs { forces: None, ..n },
+                    afresh,
+                    "t = {}",
+                    sim.time()
+                );
+                // The forces kept with them are those the outputs would compute.
+                if let Some(known) = n.forces {
+                    let mut unknown = *sim;
+                    unknown.new_inputs = Some(NewInputs { forces: None, ..n });
+                    assert_eq!(known, unknown.present_forces(), "t = {}", sim.time());
+                }
             }
         };
         let (dt, mut reported) = (1e-3, 0);
