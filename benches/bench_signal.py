@@ -175,35 +175,35 @@ def markdown(args, rows, study):
 # with callgrind on the FMU of the last change to the signal path).
 PROFILE = """
 **Where the time goes.** `valgrind --tool=callgrind .venv/bin/python` on 2 s of the same
-signal (at rest in the equilibrium at the start, 2000 samples, the FMU's release binary
-built with `cargo build --release --lib`), instructions per sample in `qzs_batch_run`
-(instantiation left out): 6,680 with constant friction (friction_model 1), 11,660 with
-none (0), 12,360 with variable friction (2); before the pending inputs' view below
-15,740, 19,320 and 20,280. With constant friction: `fmi2DoStep` 4,070 (of which the
-hold at the step's end 1,010, taking the new inputs and restarting 810, the integrator
-steps of the sliding stretches 1,240, the stuck stretches 510), `fmi2SetReal` 950,
-`fmi2SetRealInputDerivatives` 780, `fmi2GetReal` 350, `fmi2GetBoolean` 310, the batch
-runner's own loop 140. Each input change (the sample's value, its slope, the hold at the
-step's end) is applied once to the present point (`Simulation::shown_with`: the drive,
-the frame, the mode it calls for and the running extremes with the step closed there),
-kept until the simulation moves on, and shared by every output read and by the restart
-that takes it; changes at the same point share its left limit. Before, each change
-copied the whole simulation three times and each output read once more. The rest is
-the restart at each step (the slope changes every sample) and the model's forces, each
-with one `exp`.
+kind of signal (at rest in the equilibrium at the start, 2000 samples, the FMU's release
+binary built with `cargo build --release --lib`), instructions per sample in
+`qzs_batch_run` (instantiation left out), on main's FMU of 2026-12-25: 6,570 without
+friction (friction_model 0), 4,820 with constant friction (1), 7,230 with variable
+friction (2); before this FMU 10,030, 6,680 and 11,660 (and before the pending inputs'
+view 19,320, 15,740 and 20,280). Without friction: `fmi2DoStep` 4,580, of which the
+integrator's step 2,920 (6 evaluations of the forces, 1,085 with their `exp` 294, the
+stages' arithmetic and DOPRI5's dense output coefficients, the events' and extremes'
+sampling), taking the new inputs and restarting 600, the hold at the step's end 490;
+`fmi2SetReal` 855 (with the one evaluation that checks the new value and that the
+outputs then read), `fmi2SetRealInputDerivatives` 645, `fmi2GetReal` 140,
+`fmi2GetBoolean` 130, the batch runner's own loop 140. Nine evaluations of the forces
+per sample in all (before: 21): the step's 6, the restart's (which also gives the right
+limit the running extremes note), the step's end point, and the check of the sample's
+value.
 
-Without friction (measured again on main's FMU on 2026-12-25: 10,030 instructions per
-sample in the FMU) the integrator is most of it: one DOP853 step per sample, since the
-piecewise-linear input has a kink at every sample and the integrator restarts there,
-with its 12 stages and the 3 more of its dense output (the running extremes between
-samples are read from it): the forces 1,725 (`Segment::forces`, with `exp` 475 more)
-and the derivatives 800 in 16 evaluations, the stages' arithmetic 2,020
-(`Simulation::take_step`, the stepper inlined), the dense output 660 and the error norm
-265; the inputs' changes 1,660 (`shown_with` 765, `set_input`, `set_input_derivative`,
-`hold_inputs`, `settle_inputs` and the FMI wrappers around them); `fmi2GetReal` and
-`fmi2GetBoolean` 240. 0.5 s for 600 s is about 4,500 instructions per sample on this
-machine: with at least one step of 12 stages per sample, under the same method and
-tolerance (the default results stay bit for bit), that is about half of what is left.
+What changed, in the order it saved: (1) a step with interpolated inputs ends at the
+communication point, where the master's slope ends: before, it ran past it with the
+slope that ended there, the state at the point came from DOP853's dense output (3 more
+evaluations), and the rest of the step was dropped at the hold (with some rejected
+steps as its proposals overshot); (2) a segment that one step covers up to such a limit
+is taken by DOPRI5, 6 evaluations to DOP853's 12 (`solver::Integrator::step_until`;
+held inputs, the paper's runs, keep the tolerance's method and their results bit for
+bit); (3) the restart's evaluation gives the right limit, a derivative set after its
+value reuses the check of that value, the hold is not checked, the left limit at a
+step's end already noted is not evaluated again, and the outputs read the forces the
+check evaluated. Steps (1) and (2) change interpolated runs in their last digits, and
+make them converge with the tolerance: 10 s of this signal without friction at 1e-8
+against 1e-12, a_body within 8.5e-10 m/s2 (before 2.6e-6; tests/interpolation.rs).
 """
 
 

@@ -649,7 +649,8 @@ impl Simulation {
         };
         // Checked before anything changes: refused, the simulation stays as it was.
         let restart = if new.drive_changed {
-            Some(self.prepare_restart(Some(new.mode), &new.drive)?)
+            // In the mode and with the drive the view has: its forces stand.
+            Some(self.prepare_restart(Some(new.mode), &new.drive, new.forces)?)
         } else {
             None
         };
@@ -788,7 +789,7 @@ impl Simulation {
         mode: Option<Mode>,
         stopped: bool,
     ) -> Result<(f64, f64), SimulationError> {
-        let restart = self.prepare_restart(mode, &self.drive)?;
+        let restart = self.prepare_restart(mode, &self.drive, None)?;
         Ok(self.commit_restart(restart, stopped))
     }
 
@@ -796,17 +797,24 @@ impl Simulation {
     /// out before anything changes: its segment (mode and friction piece), the
     /// derivative it starts from and the right limit. Refused, with nothing changed,
     /// where the derivative is not finite.
+    ///
+    /// `known`: `a_body` and the forces here in that mode with that drive, where they
+    /// have been evaluated already (pending inputs' check, [`NewInputs::forces`]).
     fn prepare_restart(
         &self,
         mode: Option<Mode>,
         drive: &Drive,
+        known: Option<(f64, dynamics::Forces)>,
     ) -> Result<Restart, SimulationError> {
         let (p, y) = (&self.params, &self.state);
         let a_drive = drive.at(self.time);
         let mode = mode.unwrap_or_else(|| Mode::of_motion(p, y[X], y[V], a_drive));
         let piece = piece_at(p, mode, a_drive, y);
         let law = dynamics::Segment::new(p, mode, piece);
-        let forces = law.forces(a_drive, y);
+        let (a_body, forces) = known.unwrap_or_else(|| {
+            let forces = law.forces(a_drive, y);
+            (forces.body_acceleration(p, a_drive), forces)
+        });
         let derivative = law.derivatives_from(&forces, y);
         if !derivative.iter().all(|v| v.is_finite()) {
             return Err(StepError::NonFiniteDerivative { t: self.time }.into());
@@ -815,7 +823,7 @@ impl Simulation {
             mode,
             piece,
             derivative,
-            right_limit: (forces.body_acceleration(p, a_drive), forces.base),
+            right_limit: (a_body, forces.base),
         })
     }
 
