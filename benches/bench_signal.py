@@ -2,7 +2,7 @@
 (one call, native) against a Python loop of fmpy's FMU2Slave making the same calls
 (setReal, getReal, getBoolean, setRealInputDerivatives, doStep per sample).
 
-    .venv/bin/python benches/bench_signal.py [--seconds 600] [--fmpy-seconds 20] [--repeat 3]
+    .venv/bin/python benches/bench_signal.py [--seconds 600] [--fmpy-seconds 20] [--repeat 11]
         [--designs 100] [--design-seconds 60] [--markdown PATH]
 
 The signal is a seeded Gaussian white floor acceleration at 1 kHz (5 m/s2 RMS), the
@@ -80,7 +80,8 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seconds", type=float, default=600.0)
     ap.add_argument("--fmpy-seconds", type=float, default=20.0)
-    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--repeat", type=int, default=11,
+                    help="native runs per friction model (the median, and the range, are reported)")
     ap.add_argument("--designs", type=int, default=100, help="rows of the design study (0: none)")
     ap.add_argument("--design-seconds", type=float, default=60.0)
     ap.add_argument("--fmu", default=None)
@@ -112,7 +113,8 @@ def main():
         line = (f"friction_model={fm}: native {native:.3f} s wall, {native_cpu:.3f} s CPU "
                 f"({native_cpu / (n - 1) * 1e9:.0f} ns CPU per sample; stuck {stuck.mean():.3f} of the time, "
                 f"{np.count_nonzero(np.diff(stuck))} stick/slip switches)")
-        row = [str(fm), f"{native:.2f}", f"{native_cpu:.2f}", f"{native_cpu / (n - 1) * 1e9:,.0f}",
+        row = [str(fm), f"{native:.2f}", f"{native_cpu:.2f}", f"{min(cpu):.2f}-{max(cpu):.2f}",
+               f"{native_cpu / (n - 1) * 1e9:,.0f}",
                f"{stuck.mean():.3f}", f"{np.count_nonzero(np.diff(stuck)):,}"]
         if args.fmpy_seconds > 0:
             runs = [fmpy_loop(fmu, md, unzip, params, signal[:n_fmpy], dt) for _ in range(max(1, args.repeat // 2))]
@@ -132,7 +134,8 @@ def markdown(args, rows, study):
     """The BENCHMARKS.md section of this run."""
     import os
 
-    head = ["friction_model", "native wall s", "native CPU s", "ns CPU / sample", "stuck share", "stick/slip switches"]
+    head = ["friction_model", "native wall s", "native CPU s", "native CPU s, all runs", "ns CPU / sample",
+            "stuck share", "stick/slip switches"]
     if args.fmpy_seconds > 0:
         head += ["fmpy ns CPU / sample", f"fmpy CPU s per {args.seconds:g} s", "fmpy / native"]
     L = ["\n## Input signals through the batch runner (`benches/bench_signal.py`)\n\n",
@@ -143,8 +146,9 @@ def markdown(args, rows, study):
          "the static equilibrium at the start, the FMU's default tolerance; beside it a Python loop of fmpy's "
          f"FMU2Slave making the same calls over the first {args.fmpy_seconds:g} s of the signal (its cost grows "
          "linearly with the length; scaled to the whole signal). Seconds of the call alone (the FMU extracted "
-         f"and the library loaded before), the median of {args.repeat} runs: wall clock (`perf_counter`) and "
-         "this process's CPU time (`process_time`); on a shared machine the CPU time is the figure to compare. "
+         f"and the library loaded before), the median of {args.repeat} runs (and the range over them): wall clock "
+         "(`perf_counter`) and this process's CPU time (`process_time`); on a shared machine the CPU time is the "
+         "figure to compare, and its range shows how much the machine's speed varied between runs. "
          f"Load average at the end: {' '.join(f'{x:.2f}' for x in os.getloadavg())}.\n\n",
          "| " + " | ".join(head) + " |\n", "|" + "---|" * len(head) + "\n"]
     L += ["| " + " | ".join(r) + " |\n" for r in rows]
@@ -177,33 +181,36 @@ PROFILE = """
 **Where the time goes.** `valgrind --tool=callgrind .venv/bin/python` on 2 s of the same
 kind of signal (at rest in the equilibrium at the start, 2000 samples, the FMU's release
 binary built with `cargo build --release --lib`), instructions per sample in
-`qzs_batch_run` (instantiation left out), on main's FMU of 2026-12-25: 6,570 without
-friction (friction_model 0), 4,820 with constant friction (1), 7,230 with variable
+`qzs_batch_run` (instantiation left out), on main's FMU of 2026-12-25: 6,435 without
+friction (friction_model 0), 4,695 with constant friction (1), 7,094 with variable
 friction (2); before this FMU 10,030, 6,680 and 11,660 (and before the pending inputs'
-view 19,320, 15,740 and 20,280). Without friction: `fmi2DoStep` 4,580, of which the
-integrator's step 2,920 (6 evaluations of the forces, 1,085 with their `exp` 294, the
-stages' arithmetic and DOPRI5's dense output coefficients, the events' and extremes'
-sampling), taking the new inputs and restarting 600, the hold at the step's end 490;
-`fmi2SetReal` 855 (with the one evaluation that checks the new value and that the
-outputs then read), `fmi2SetRealInputDerivatives` 645, `fmi2GetReal` 140,
-`fmi2GetBoolean` 130, the batch runner's own loop 140. Nine evaluations of the forces
-per sample in all (before: 21): the step's 6, the restart's (which also gives the right
-limit the running extremes note), the step's end point, and the check of the sample's
-value.
+view 19,320, 15,740 and 20,280). Without friction: `fmi2DoStep` 4,450, of which the
+integrator's step 2,920 (6 evaluations of the forces with their `exp`, the stages'
+arithmetic and DOPRI5's dense output coefficients, the events' and extremes'
+sampling), taking the new inputs and restarting 460, the hold at the step's end 490;
+`fmi2SetReal` 855 (with the one evaluation of the forces that checks the new value,
+which the outputs, the restart and its right limit then use), `fmi2SetRealInputDerivatives`
+645, `fmi2GetReal` 140, `fmi2GetBoolean` 130, the batch runner's own loop 140. Eight
+evaluations of the forces per sample in all (before: 21): the step's 6, its end point,
+and the check of the sample's value.
 
 What changed, in the order it saved: (1) a step with interpolated inputs ends at the
 communication point, where the master's slope ends: before, it ran past it with the
 slope that ended there, the state at the point came from DOP853's dense output (3 more
-evaluations), and the rest of the step was dropped at the hold (with some rejected
-steps as its proposals overshot); (2) a segment that one step covers up to such a limit
-is taken by DOPRI5, 6 evaluations to DOP853's 12 (`solver::Integrator::step_until`;
+evaluations), the rest of the step was dropped at the hold, and some steps were
+rejected as their proposals overshot; (2) a segment that one step covers up to such a
+limit is taken by DOPRI5, 6 evaluations to DOP853's 12 (`solver::Integrator::step_until`;
 held inputs, the paper's runs, keep the tolerance's method and their results bit for
-bit); (3) the restart's evaluation gives the right limit, a derivative set after its
-value reuses the check of that value, the hold is not checked, the left limit at a
-step's end already noted is not evaluated again, and the outputs read the forces the
-check evaluated. Steps (1) and (2) change interpolated runs in their last digits, and
-make them converge with the tolerance: 10 s of this signal without friction at 1e-8
-against 1e-12, a_body within 8.5e-10 m/s2 (before 2.6e-6; tests/interpolation.rs).
+bit); (3) one evaluation of the forces per point where several were made: the check of
+a value serves its derivative, the outputs and the restart (with the right limit); the
+hold is not checked; the left limit at a step's end already noted is not evaluated
+again; a restart is prepared before anything changes, so nothing is copied to undo it.
+Steps (1) and (2) change interpolated runs in their last digits and make them converge
+with the tolerance: 10 s of this signal without friction at 1e-8 against 1e-12, a_body
+within 8.5e-10 m/s2 (before 2.6e-6; tests/interpolation.rs). A sine through 1, 10 and
+50 ms communication steps (`fmi2SetRealInputDerivatives`, 10 s) needs 56 %, 21 % and
+9 % fewer evaluations than before at 1e-8, with errors in x at its end 5 to 90 times
+smaller (against the run at 1e-10), with and without friction.
 """
 
 
