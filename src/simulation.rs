@@ -644,7 +644,7 @@ impl Simulation {
     /// may break a stuck body away, or stick a body at rest), and the right limit
     /// joins them too: the trajectory goes on from it. On an error nothing changes.
     pub fn settle_inputs(&mut self) -> Result<(), SimulationError> {
-        let Some(new) = self.new_inputs else {
+        let Some(new) = self.new_inputs.as_ref() else {
             return Ok(());
         };
         // Checked before anything changes: refused, the simulation stays as it was.
@@ -654,7 +654,7 @@ impl Simulation {
         } else {
             None
         };
-        self.adopt_inputs(new);
+        self.adopt_inputs();
         if let Some(restart) = restart {
             let (a_body, f_base) = self.commit_restart(restart, false);
             self.extremes.note(self.state[X], a_body, f_base);
@@ -662,12 +662,14 @@ impl Simulation {
         Ok(())
     }
 
-    /// Takes the inputs of `new` (made by [`Simulation::shown_with`] here) as those
+    /// Takes the pending inputs (their view made by [`Simulation::shown_with`] here) as those
     /// integrated with from now on, the step closed first if the drive changes (its
     /// reached part and the left limit join the running extremes, the rest is
     /// dropped; the caller then restarts, in `new.mode`).
-    fn adopt_inputs(&mut self, new: NewInputs) {
-        self.new_inputs = None;
+    fn adopt_inputs(&mut self) {
+        let Some(new) = self.new_inputs.take() else {
+            return;
+        };
         if new.drive_changed {
             self.extremes = new.extremes;
             self.candidates = StepCandidates::default();
