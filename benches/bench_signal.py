@@ -181,13 +181,13 @@ PROFILE = """
 **Where the time goes.** `valgrind --tool=callgrind .venv/bin/python` on 2 s of the same
 kind of signal (at rest in the equilibrium at the start, 2000 samples, the FMU's release
 binary built with `cargo build --release --lib`), instructions per sample in
-`qzs_batch_run` (instantiation left out), on main's FMU of 2026-12-25: 6,435 without
-friction (friction_model 0), 4,695 with constant friction (1), 7,094 with variable
+`qzs_batch_run` (instantiation left out), on main's FMU of 2026-12-25: 6,340 without
+friction (friction_model 0), 4,600 with constant friction (1), 6,999 with variable
 friction (2); before this FMU 10,030, 6,680 and 11,660 (and before the pending inputs'
-view 19,320, 15,740 and 20,280). Without friction: `fmi2DoStep` 4,450, of which the
+view 19,320, 15,740 and 20,280). Without friction: `fmi2DoStep` 4,350, of which the
 integrator's step 2,920 (6 evaluations of the forces with their `exp`, the stages'
 arithmetic and DOPRI5's dense output coefficients, the events' and extremes'
-sampling), taking the new inputs and restarting 460, the hold at the step's end 490;
+sampling), taking the new inputs and restarting 370, the hold at the step's end 490;
 `fmi2SetReal` 855 (with the one evaluation of the forces that checks the new value,
 which the outputs, the restart and its right limit then use), `fmi2SetRealInputDerivatives`
 645, `fmi2GetReal` 140, `fmi2GetBoolean` 130, the batch runner's own loop 140. Eight
@@ -204,7 +204,8 @@ held inputs, the paper's runs, keep the tolerance's method and their results bit
 bit); (3) one evaluation of the forces per point where several were made: the check of
 a value serves its derivative, the outputs and the restart (with the right limit); the
 hold is not checked; the left limit at a step's end already noted is not evaluated
-again; a restart is prepared before anything changes, so nothing is copied to undo it.
+again; a restart is prepared before anything changes, so nothing is copied to undo it,
+and the pending view is read in place.
 Steps (1) and (2) change interpolated runs in their last digits and make them converge
 with the tolerance: 10 s of this signal without friction at 1e-8 against 1e-12, a_body
 within 8.5e-10 m/s2 (before 2.6e-6; tests/interpolation.rs). A sine through 1, 10 and
