@@ -660,6 +660,46 @@ mod tests {
     }
 
     #[test]
+    fn a_simulation_saved_between_interpolated_steps_continues_bit_identically() {
+        // Saved with inputs pending (a value and its slope set, their check's forces
+        // kept, a DOPRI5 segment behind): the decoded one remakes their view without
+        // those forces, and both go on to the same bits.
+        let p = Parameters {
+            friction_model: crate::model::FrictionModel::Variable,
+            start_in_equilibrium: true,
+            v_start: 0.0,
+            ..Parameters::default()
+        };
+        let sample = |k: usize| 3.0 * (k as f64 * 0.05).sin() + (k as f64 * 0.77).cos();
+        let dt = 1e-3;
+        let step = |sim: &mut Simulation, k: usize, set_value: bool| {
+            if set_value {
+                sim.set_base_acceleration(sample(k)).unwrap();
+            }
+            let slope = (sample(k + 1) - sample(k)) / dt;
+            sim.set_input_derivative(crate::simulation::Input::BaseAcceleration, 1, slope)
+                .unwrap();
+            sim.advance_to((k + 1) as f64 * dt, |_| {}).unwrap();
+            sim.hold_inputs().unwrap();
+        };
+        let mut a = Simulation::new(p, 0.0, 1e-8).unwrap();
+        for k in 0..400 {
+            step(&mut a, k, true);
+        }
+        a.set_base_acceleration(sample(400)).unwrap();
+        let mut w = WordWriter::default();
+        a.encode(&mut w);
+        let mut b = Simulation::decode(&mut WordReader::new(&w.words)).unwrap();
+        assert_eq!(a.outputs(), b.outputs());
+        for k in 400..800 {
+            step(&mut a, k, k > 400);
+            step(&mut b, k, k > 400);
+            assert_eq!(a.outputs(), b.outputs(), "sample {k}");
+        }
+        assert_eq!(a.solver_stats(), b.solver_stats());
+    }
+
+    #[test]
     fn truncated_or_invalid_words_are_refused() {
         let a = Simulation::new(Parameters::default(), 0.0, 1e-8).unwrap();
         let mut w = WordWriter::default();
