@@ -181,8 +181,8 @@ PROFILE = """
 **Where the time goes.** `valgrind --tool=callgrind .venv/bin/python` on 2 s of the same
 kind of signal (at rest in the equilibrium at the start, 2000 samples, the FMU's release
 binary built with `cargo build --release --lib`), instructions per sample in
-`qzs_batch_run` (instantiation left out), on main's FMU of 2026-12-25: 6,340 without
-friction (friction_model 0), 4,600 with constant friction (1), 6,999 with variable
+`qzs_batch_run` (instantiation left out), on main's FMU of 2026-12-25: 6,369 without
+friction (friction_model 0), 4,627 with constant friction (1), 7,013 with variable
 friction (2); before this FMU 10,030, 6,680 and 11,660 (and before the pending inputs'
 view 19,320, 15,740 and 20,280). Without friction: `fmi2DoStep` 4,350, of which the
 integrator's step 2,920 (6 evaluations of the forces with their `exp`, the stages'
@@ -202,8 +202,8 @@ rejected as their proposals overshot; (2) a segment that one step covers up to s
 limit is taken by DOPRI5, 6 evaluations to DOP853's 12 (`solver::Integrator::step_until`;
 held inputs, the paper's runs, keep the tolerance's method and their results bit for
 bit); (3) one evaluation of the forces per point where several were made: the check of
-a value serves its derivative, the outputs and the restart (with the right limit); the
-hold is not checked; the left limit at a step's end already noted is not evaluated
+a value is the restart that will take it, prepared once (`Simulation::prepare_restart`)
+and kept for its derivative, the outputs and the restart itself; the hold is not checked; the left limit at a step's end already noted is not evaluated
 again; a restart is prepared before anything changes, so nothing is copied to undo it,
 and the pending view is read in place.
 Steps (1) and (2) change interpolated runs in their last digits and make them converge

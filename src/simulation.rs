@@ -611,25 +611,11 @@ impl Simulation {
         } else {
             let mut new = self.shown_with(inputs);
             // Refused at once where the model is not defined (its forces overflow),
-            // as the restart that applies them would be. Inputs whose forces here are
-            // known (from inputs already admitted, [`Simulation::shown_with`]) were
-            // checked then; otherwise the forces evaluated for the check are kept for
-            // the outputs.
-            if check_model && new.forces.is_none() {
-                let (p, y) = (&self.params, &self.state);
-                let a_drive = new.drive.at(self.time);
-                let law = dynamics::Segment::new(p, new.mode, piece_at(p, new.mode, a_drive, y));
-                let forces = law.forces(a_drive, y);
-                if !law
-                    .derivatives_from(&forces, y)
-                    .iter()
-                    .all(|v| v.is_finite())
-                {
-                    return Err(SimulationError::Solver(StepError::NonFiniteDerivative {
-                        t: self.time,
-                    }));
-                }
-                new.forces = Some((forces.body_acceleration(p, a_drive), forces));
+            // by the restart that would apply them, prepared here and kept for it and
+            // for the outputs. Inputs with the restart of inputs already admitted
+            // here ([`Simulation::shown_with`]) were checked then.
+            if check_model && new.restart.is_none() {
+                new.restart = Some(self.prepare_restart(Some(new.mode), &new.drive)?);
             }
             self.new_inputs = Some(new);
         }
@@ -648,24 +634,22 @@ impl Simulation {
             return Ok(());
         };
         // Checked before anything changes: refused, the simulation stays as it was.
-        let restart = if new.drive_changed {
-            // In the mode and with the drive the view has: its forces stand.
-            Some(self.prepare_restart(Some(new.mode), &new.drive, new.forces)?)
-        } else {
-            None
+        let restart = match (new.drive_changed, new.restart) {
+            (false, _) => None,
+            (true, Some(prepared)) => Some(prepared),
+            (true, None) => Some(self.prepare_restart(Some(new.mode), &new.drive)?),
         };
         self.adopt_inputs();
         if let Some(restart) = restart {
-            let (a_body, f_base) = self.commit_restart(restart, false);
-            self.extremes.note(self.state[X], a_body, f_base);
+            self.commit_restart_noting_right_limit(restart, false);
         }
         Ok(())
     }
 
-    /// Takes the pending inputs (their view made by [`Simulation::shown_with`] here) as those
-    /// integrated with from now on, the step closed first if the drive changes (its
-    /// reached part and the left limit join the running extremes, the rest is
-    /// dropped; the caller then restarts, in `new.mode`).
+    /// Takes the pending inputs (their view made by [`Simulation::shown_with`] here) as
+    /// those integrated with from now on, the step closed first if the drive changes
+    /// (its reached part and the left limit join the running extremes, the rest is
+    /// dropped; the caller then restarts, in the view's mode).
     fn adopt_inputs(&mut self) {
         let Some(new) = self.new_inputs.take() else {
             return;
@@ -706,13 +690,13 @@ impl Simulation {
         } else {
             (self.mode, self.extremes_up_to_now())
         };
-        // The forces here depend on the mode and on the drive's value now, not on
-        // its rates: those of pending inputs with both the same stand (a derivative
+        // The restart here depends on the mode and on the drive's value now, not on
+        // its rates: that of pending inputs with both the same stands (a derivative
         // set after its value).
         let a_drive = drive.at(self.time);
-        let forces = self.new_inputs.as_ref().and_then(|n| {
+        let restart = self.new_inputs.as_ref().and_then(|n| {
             (n.mode == mode && n.drive.at(self.time).to_bits() == a_drive.to_bits())
-                .then_some(n.forces)
+                .then_some(n.restart)
                 .flatten()
         });
         NewInputs {
@@ -722,7 +706,7 @@ impl Simulation {
             mode,
             extremes,
             drive_changed,
-            forces,
+            restart,
         }
     }
 
@@ -791,7 +775,7 @@ impl Simulation {
         mode: Option<Mode>,
         stopped: bool,
     ) -> Result<(f64, f64), SimulationError> {
-        let restart = self.prepare_restart(mode, &self.drive, None)?;
+        let restart = self.prepare_restart(mode, &self.drive)?;
         Ok(self.commit_restart(restart, stopped))
     }
 
@@ -799,24 +783,17 @@ impl Simulation {
     /// out before anything changes: its segment (mode and friction piece), the
     /// derivative it starts from and the right limit. Refused, with nothing changed,
     /// where the derivative is not finite.
-    ///
-    /// `known`: `a_body` and the forces here in that mode with that drive, where they
-    /// have been evaluated already (pending inputs' check, [`NewInputs::forces`]).
     fn prepare_restart(
         &self,
         mode: Option<Mode>,
         drive: &Drive,
-        known: Option<(f64, dynamics::Forces)>,
     ) -> Result<Restart, SimulationError> {
         let (p, y) = (&self.params, &self.state);
         let a_drive = drive.at(self.time);
         let mode = mode.unwrap_or_else(|| Mode::of_motion(p, y[X], y[V], a_drive));
         let piece = piece_at(p, mode, a_drive, y);
         let law = dynamics::Segment::new(p, mode, piece);
-        let (a_body, forces) = known.unwrap_or_else(|| {
-            let forces = law.forces(a_drive, y);
-            (forces.body_acceleration(p, a_drive), forces)
-        });
+        let forces = law.forces(a_drive, y);
         let derivative = law.derivatives_from(&forces, y);
         if !derivative.iter().all(|v| v.is_finite()) {
             return Err(StepError::NonFiniteDerivative { t: self.time }.into());
@@ -825,7 +802,8 @@ impl Simulation {
             mode,
             piece,
             derivative,
-            right_limit: (a_body, forces.base),
+            a_body: forces.body_acceleration(p, a_drive),
+            forces,
         })
     }
 
@@ -850,18 +828,25 @@ impl Simulation {
             Some(before),
             self.discrete(),
         );
-        restart.right_limit
+        (restart.a_body, restart.forces.base)
+    }
+
+    /// [`Simulation::commit_restart`], the right limit then noted in the running
+    /// extremes (the trajectory goes on from it).
+    fn commit_restart_noting_right_limit(&mut self, restart: Restart, stopped: bool) {
+        let (a_body, f_base) = self.commit_restart(restart, stopped);
+        self.extremes.note(self.state[X], a_body, f_base);
     }
 
     /// [`Simulation::restart_here`], the right limit then noted in the running
-    /// extremes (the trajectory goes on from it).
+    /// extremes ([`Simulation::commit_restart_noting_right_limit`]).
     fn restart_noting_right_limit(
         &mut self,
         mode: Option<Mode>,
         stopped: bool,
     ) -> Result<(), SimulationError> {
-        let (a_body, f_base) = self.restart_here(mode, stopped)?;
-        self.extremes.note(self.state[X], a_body, f_base);
+        let restart = self.prepare_restart(mode, &self.drive)?;
+        self.commit_restart_noting_right_limit(restart, stopped);
         Ok(())
     }
 
@@ -1346,8 +1331,8 @@ impl Simulation {
     /// `a_body` and the forces at the current time: the outputs that need the model's
     /// forces, as [`Simulation::outputs`] has them, without the running extremes.
     pub fn present_forces(&self) -> (f64, dynamics::Forces) {
-        if let Some(known) = self.new_inputs.as_ref().and_then(|n| n.forces) {
-            return known;
+        if let Some(r) = self.new_inputs.as_ref().and_then(|n| n.restart) {
+            return (r.a_body, r.forces);
         }
         let shown = self.shown();
         self.forces_in(shown.mode, shown.drive)
@@ -1495,21 +1480,22 @@ struct NewInputs {
     extremes: RunningExtremes,
     /// They change the drive: the simulation restarts when it takes them.
     drive_changed: bool,
-    /// `a_body` and the forces at the present point as they show it, where they have
-    /// been evaluated (to check the inputs against the model): what
-    /// [`Simulation::present_forces`] would compute, bit for bit.
-    forces: Option<(f64, dynamics::Forces)>,
+    /// The restart that takes them, where it has been prepared (to check the inputs
+    /// against the model): its forces are what [`Simulation::present_forces`] would
+    /// compute, bit for bit.
+    restart: Option<Restart>,
 }
 
 /// A restart worked out before anything changes ([`Simulation::prepare_restart`]).
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 struct Restart {
     mode: Mode,
     piece: Piece,
     /// The right-hand side at the restart point, in that segment.
     derivative: State,
-    /// `(a_body, F_base)` there, in that segment.
-    right_limit: (f64, f64),
+    /// `a_body` and the forces there, in that segment (its right limit).
+    a_body: f64,
+    forces: dynamics::Forces,
 }
 
 /// The present point's inputs, drive, frame and mode as the outputs show them
@@ -1781,16 +1767,20 @@ mod tests {
                 bare.new_inputs = None;
                 let afresh = bare.shown_with(n.inputs);
                 assert_eq!(
-                    NewInputs { forces: None, ..n },
+                    NewInputs { restart: None, ..n },
                     afresh,
                     "t = {}",
                     sim.time()
                 );
-                // The forces kept with them are those the outputs would compute.
-                if let Some(known) = n.forces {
+                // The restart kept with them is the one prepared afresh, and its
+                // forces are those the outputs would compute.
+                if let Some(kept) = n.restart {
                     let mut unknown = *sim;
-                    unknown.new_inputs = Some(NewInputs { forces: None, ..n });
-                    assert_eq!(known, unknown.present_forces(), "t = {}", sim.time());
+                    unknown.new_inputs = Some(NewInputs { restart: None, ..n });
+                    let prepared = unknown.prepare_restart(Some(n.mode), &n.drive);
+                    assert_eq!(Ok(kept), prepared, "t = {}", sim.time());
+                    let forces = (kept.a_body, kept.forces);
+                    assert_eq!(forces, unknown.present_forces(), "t = {}", sim.time());
                 }
             }
         };

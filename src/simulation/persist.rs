@@ -661,9 +661,9 @@ mod tests {
 
     #[test]
     fn a_simulation_saved_between_interpolated_steps_continues_bit_identically() {
-        // Saved with inputs pending (a value and its slope set, their check's forces
-        // kept, a DOPRI5 segment behind): the decoded one remakes their view without
-        // those forces, and both go on to the same bits.
+        // Saved with inputs pending (a value and its slope set, the restart their
+        // check prepared kept, a DOPRI5 segment behind): the decoded one remakes their
+        // view without it, and both go on to the same bits.
         let p = Parameters {
             friction_model: crate::model::FrictionModel::Variable,
             start_in_equilibrium: true,

@@ -155,20 +155,6 @@ impl<const N: usize> Dop853<N> {
         }
     }
 
-    /// The stepper as [`Dop853::restart`] leaves it, at the point of `base` (which
-    /// has just been restarted): for a segment whose method changes where it starts
-    /// ([`super::Integrator::step_until`]).
-    pub(super) fn at_restart(base: StepperBase<N>) -> Self {
-        debug_assert!(
-            base.h_dense == 0.0,
-            "a stepper changes method only at a restart"
-        );
-        Self {
-            base,
-            ..Self::new(base.rtol, base.atol)
-        }
-    }
-
     pub fn time(&self) -> f64 {
         self.base.t
     }

@@ -198,20 +198,6 @@ impl<const N: usize> Dopri5<N> {
         }
     }
 
-    /// The stepper as [`Dopri5::restart`] leaves it, at the point of `base` (which
-    /// has just been restarted): for a segment whose method changes where it starts
-    /// ([`super::Integrator::step_until`]).
-    pub(super) fn at_restart(base: StepperBase<N>) -> Self {
-        debug_assert!(
-            base.h_dense == 0.0,
-            "a stepper changes method only at a restart"
-        );
-        Self {
-            base,
-            ..Self::new(base.rtol, base.atol)
-        }
-    }
-
     /// Current time (end of the last step).
     pub fn time(&self) -> f64 {
         self.base.t

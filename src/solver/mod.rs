@@ -141,9 +141,19 @@ impl<const N: usize> Integrator<N> {
         };
         let low_order =
             t_limit - base.t <= reach.min(base.max_step) || base.rtol > HIGH_ORDER_AT_OR_BELOW;
+        // A stepper made new and given the restarted base is in the state its own
+        // restart leaves (the controller's memory cleared, no dense output).
         match self {
-            Self::Dop853(_) if low_order => *self = Self::Dopri5(Dopri5::at_restart(base)),
-            Self::Dopri5(_) if !low_order => *self = Self::Dop853(Dop853::at_restart(base)),
+            Self::Dop853(_) if low_order => {
+                let mut low = Dopri5::new(base.rtol, base.atol);
+                low.base = base;
+                *self = Self::Dopri5(low);
+            }
+            Self::Dopri5(_) if !low_order => {
+                let mut high = Dop853::new(base.rtol, base.atol);
+                high.base = base;
+                *self = Self::Dop853(high);
+            }
             _ => {}
         }
     }
