@@ -59,6 +59,18 @@ def test_psd_shorter_than_ten_periods_of_its_lowest_frequency_is_refused(tmp_pat
     assert t[-1] == pytest.approx(10.0)
 
 
+def test_psd_nonzero_at_0_hz_reaches_down_to_its_resolution(tmp_path):
+    # A measured spectrum (a Welch estimate) starts with a DC row. The synthesis has no
+    # mean, so the record needs ten periods of the first positive frequency, 0.1 Hz here:
+    # 100 s (this divided by zero, a traceback, before).
+    text = "frequency_hz, psd\n0, 0.02\n0.1, 0.05\n20, 0.05\n"
+    path = write(tmp_path, "welch.csv", text)
+    with pytest.raises(signals.InputError, match=r"lowest frequency 0.1 Hz \(100 s\)"):
+        vr.base_signal(99.0, 1, psd=path)
+    t, a, _ = vr.base_signal(100.0, 1, psd=path)
+    assert t[-1] == pytest.approx(100.0) and np.all(np.isfinite(a))
+
+
 def record(tmp_path, t, a, name="measured.csv"):
     lines = ["time, a_base"] + [f"{ti:.6f}, {ai:.6f}" for ti, ai in zip(t, a)]
     return write(tmp_path, name, "\n".join(lines) + "\n")
@@ -130,3 +142,6 @@ def test_synthesis_refuses_a_psd_above_nyquist_and_flat_refuses_a_bad_band():
     with pytest.raises(signals.InputError, match="0 < FMIN < FMAX"):
         signals.flat_psd(20.0, 1.0, 1.0)
     assert math.isclose(signals.lowest_frequency(np.array([0.5, 1, 20]), np.array([0.0, 1, 1])), 0.5)
+    # a ramp from 0 Hz, and a PSD nonzero at 0 Hz, reach down to their first positive point
+    assert signals.lowest_frequency(np.array([0.0, 2, 20]), np.array([0.0, 1, 1])) == 2.0
+    assert signals.lowest_frequency(np.array([0.0, 2, 20]), np.array([1.0, 1, 1])) == 2.0

@@ -139,10 +139,14 @@ def flat_psd(fmin, fmax, rms):
 
 
 def lowest_frequency(freq, psd):
-    """The lowest frequency the PSD reaches (its first point next to a nonzero value)."""
-    nonzero = np.flatnonzero(psd > 0)
-    first = max(0, nonzero[0] - 1) if nonzero[0] > 0 else 0
-    return float(freq[first]) if freq[first] > 0 else float(freq[nonzero[0]])
+    """The lowest frequency the PSD reaches: its first point next to a nonzero value, or
+    the point after it where that is 0 Hz. A PSD ramping up from 0 Hz, or nonzero there (a
+    measured spectrum's DC row), reaches down to its first positive frequency, its
+    resolution: the synthesis has no mean, so 0 Hz itself asks for no record length."""
+    first = max(0, int(np.flatnonzero(psd > 0)[0]) - 1)
+    if freq[first] == 0:
+        first += 1  # freq increases strictly, so freq[first] > 0 now
+    return float(freq[first])
 
 
 def _cumulative(freq, psd, at):
