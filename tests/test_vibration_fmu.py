@@ -118,6 +118,20 @@ def test_cli_names_a_bad_file_and_keeps_going_without_a_traceback(fmu_copy, tmp_
     assert f"{bad}:3: negative psd" in capsys.readouterr().err
 
 
+def test_cli_prints_a_low_rate_records_warning_and_strict_json(fmu_copy, tmp_path, capsys):
+    t = np.arange(3001) * 1e-2  # 30 s at 100 Hz
+    path = tmp_path / "logger.csv"
+    path.write_text("time, a_base\n" + "".join(f"{ti:.2f}, {np.sin(2 * np.pi * 3 * ti):.6f}\n" for ti in t))
+    from qzs import cli as qzs_cli
+
+    code = qzs_cli.main(["vibration", "random", "--signal", str(path), "--duration", "30", "--fmu", str(fmu_copy),
+                         "--out", str(tmp_path)])
+    assert code == 0
+    assert "qzs vibration random: warning: " + str(path) + ": sampled at 100 Hz" in capsys.readouterr().err
+    saved = json.loads((tmp_path / "random.json").read_text(), parse_constant=lambda c: pytest.fail(c))
+    assert 0 < saved["SEAT"] < 1.1
+
+
 def test_simulate_signal_starts_at_rest_in_equilibrium_under_the_first_sample(fmu_copy):
     # a constant a_base: the body stays where it starts, at the equilibrium under it
     a = np.full(101, 2.0)

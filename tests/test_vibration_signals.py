@@ -108,6 +108,33 @@ def test_record_too_short_or_shorter_than_duration_is_refused(tmp_path):
         vr.base_signal(30.0, 0, signal=path)
 
 
+def test_a_still_floor_is_refused_not_reported_nan(tmp_path):
+    # SEAT = a_w body / a_w base is undefined on a floor that does not move: refused up
+    # front (random.json printed "SEAT": NaN, invalid JSON, before).
+    t = np.arange(30001) * 1e-3
+    with pytest.raises(signals.InputError, match=r"still.csv: a_base is zero everywhere"):
+        signals.read_signal(record(tmp_path, t, 0.0 * t, "still.csv"))
+    with pytest.raises(signals.InputError, match=r"--flat: RMS must be finite and > 0, got 0"):
+        vr.base_signal(30.0, 0, flat=(1.0, 20.0, 0.0))
+
+
+def test_a_record_sampled_below_160_hz_is_used_with_a_warning(tmp_path):
+    # A 100 Hz logger record: accepted (Wk is applied after resampling up), with a warning
+    # that nothing above 50 Hz, under ISO 2631-1's 80 Hz, is in it (it was refused before).
+    t = np.arange(3001) * 1e-2
+    path = record(tmp_path, t, np.sin(2 * np.pi * 3 * t), "logger.csv")
+    with pytest.warns(signals.InputWarning, match=r"logger.csv: sampled at 100 Hz.* 0.5 to 50 Hz"):
+        t2, a2, _ = vr.base_signal(30.0, 0, signal=path)
+    assert len(t2) == 3001 and t2[-1] == pytest.approx(30.0)
+    t = np.arange(30001) * 1e-3  # 1 kHz: no warning
+    path = record(tmp_path, t, np.sin(2 * np.pi * 3 * t), "fine.csv")
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", signals.InputWarning)
+        vr.base_signal(30.0, 0, signal=path)
+
+
 def test_flat_psd_synthesis_has_its_rms_by_parseval():
     freq, psd = signals.flat_psd(1.0, 20.0, 1.0)
     assert np.trapezoid(psd, freq) == pytest.approx(1.0, rel=1e-12)

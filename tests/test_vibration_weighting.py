@@ -66,6 +66,18 @@ def test_wk_refuses_a_rate_without_room_for_the_100_hz_band_limit():
         weighting.sos(150.0)
 
 
+@pytest.mark.parametrize("fs", [100.0, 128.0, 200.0])
+def test_a_w_of_a_record_sampled_below_the_band_limit_is_the_frequency_domain_value(fs):
+    # weigh() resamples such a record up (resample_poly) before the filter: tones up to
+    # 0.8 of the Nyquist frequency and 80 Hz keep |Wk(f)| A / sqrt(2), within 0.3 % (the
+    # 2.4 kHz filter's warping, documented, and resample_poly's passband ripple); measured
+    # within 0.19 %. The first 20 s (the 0.4 Hz high-pass's start-up) are left out.
+    t = np.arange(int(60 * fs)) / fs
+    for f in (1.0, 3.0, 10.0, min(0.4 * fs, 80.0)):
+        weighted = metrics.weighted(np.sin(2 * np.pi * f * t), fs)[int(20 * fs):]
+        assert metrics.rms(weighted) == pytest.approx(iso_2631_wk([f])[0] / math.sqrt(2), rel=3e-3)
+
+
 def tones(freqs, amps, fs, duration, phase_seed=3):
     t = np.arange(int(round(duration * fs)) + 1) / fs
     rng = np.random.default_rng(phase_seed)

@@ -11,6 +11,7 @@ import csv
 import json
 import math
 import sys
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -186,7 +187,9 @@ def random(duration, seed=0, psd=None, signal=None, flat=None, fmu=None, paramet
     values, t, a, run = random_mod.run(fmu, dict(parameters or {}), duration, seed, psd, signal, flat, backend)
     out = Path(out) if out is not None else _report_dir()
     out.mkdir(parents=True, exist_ok=True)
-    (out / "random.json").write_text(json.dumps(values, indent=2) + "\n")
+    # allow_nan=False: random.json is strict JSON, and no value goes out NaN unsaid (the
+    # inputs that would give one, a still floor, are refused before the run)
+    (out / "random.json").write_text(json.dumps(values, indent=2, allow_nan=False) + "\n")
     nperseg = random_mod.welch_settings(len(t), (len(t) - 1) / t[-1])
     plots.random_run(t, a, run["a_body"], nperseg, out / "random.png",
                      title=f"a_w body {values['a_w_body']:.3f} m/s2, SEAT {values['SEAT']:.3f}")
@@ -216,8 +219,20 @@ def _transmissibility_command(args):
     return 0
 
 
+def _print_input_warnings(command):
+    """Show InputWarnings as the command's own warning lines on stderr."""
+    def show(message, category, filename, lineno, file=None, line=None):
+        if issubclass(category, signals.InputWarning):
+            print(f"qzs vibration {command}: warning: {message}", file=sys.stderr)
+        else:
+            default_show(message, category, filename, lineno, file, line)
+    default_show = warnings.showwarning
+    warnings.showwarning = show
+
+
 def _random_command(args):
     flat = tuple(args.flat) if args.flat else None
+    _print_input_warnings("random")
     try:
         fmu = fmu_of(args)
         out = out_of(args)

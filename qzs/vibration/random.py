@@ -10,6 +10,7 @@ record is evaluated, start included (metrics.summary).
 from __future__ import annotations
 
 import math
+import warnings
 
 import numpy as np
 
@@ -17,6 +18,10 @@ from . import metrics, signals, simulate, weighting
 
 SAMPLED = ["a_body", "x", "stuck"]
 RECORDS = ["x_max", "x_min", "stop_contacts", "in_valid_range"]
+# Top of the band ISO 2631-1 evaluates for health and comfort (0.5 to 80 Hz, 2.4): a
+# record sampled below twice this cannot hold all of it (said as an InputWarning; Wk
+# itself is applied at any rate, weighting.weigh resamples up before filtering).
+ISO_BAND_TOP = 80.0
 KEYS = ["a_w_base", "a_w_body", "SEAT", "VDV_base", "VDV_body", "crest_factor_body", "rms_base", "rms_body",
         "x_max", "x_min", "stuck_share", "stop_contacts", "in_valid_range", "duration", "seed"]
 
@@ -38,9 +43,10 @@ def base_signal(duration, seed, psd=None, signal=None, flat=None, fs=signals.DEF
         keep = t <= duration * (1 + 1e-12) + 1e-12
         t, a = t[keep], a[keep]
         rate = (len(t) - 1) / t[-1]
-        if rate <= 2.0 * weighting.F2:
-            raise signals.InputError(f"{signal}: sampled at {rate:g} Hz; Wk needs more than "
-                                     f"{2 * weighting.F2:g} Hz")
+        if rate / 2.0 < ISO_BAND_TOP:
+            warnings.warn(f"{signal}: sampled at {rate:g} Hz, the record holds nothing above "
+                          f"{rate / 2:g} Hz; ISO 2631-1 evaluates 0.5 to {ISO_BAND_TOP:g} Hz, so a_w, VDV "
+                          f"and SEAT cover only 0.5 to {rate / 2:g} Hz of it", signals.InputWarning, stacklevel=2)
         return t, a, str(signal)
     if psd is not None:
         freq, level = signals.read_psd(psd)

@@ -3,7 +3,7 @@
 - ``read_psd(path)``: a CSV ``frequency_hz, psd`` (one-sided acceleration PSD of a_base,
   (m/s2)^2/Hz), checked row by row;
 - ``read_signal(path)``: a CSV ``time, a_base`` (a measured floor acceleration), checked
-  for finite values, increasing and uniform sampling;
+  for finite values, increasing and uniform sampling, not zero everywhere;
 - ``flat_psd(fmin, fmax, rms)``: the band-limited flat PSD of that r.m.s.;
 - ``synthesize(frequency, psd, duration, fs, seed)``: a stationary Gaussian a_base(t)
   with that PSD, by random phases: a sum of cosines on the frequency grid 1/duration,
@@ -36,6 +36,11 @@ SAMPLING_TOLERANCE = 1e-3
 
 class InputError(ValueError):
     """A bad input file or value: the message names the file, line and problem."""
+
+
+class InputWarning(UserWarning):
+    """An input that is used, with a limitation the results carry (the message says
+    which); the command line prints it as a warning."""
 
 
 def _rows(path, columns):
@@ -102,7 +107,7 @@ def read_psd(path):
 def read_signal(path):
     """(time, a_base) arrays of a measured record, checked: finite values, time strictly
     increasing and uniformly sampled (steps within SAMPLING_TOLERANCE of their median), at
-    least two rows. Time is shifted to start at 0."""
+    least two rows, a_base not zero everywhere. Time is shifted to start at 0."""
     rows = _rows(path, ("time", "a_base"))
     t = np.array([r[1][0] for r in rows])
     a = np.array([r[1][1] for r in rows])
@@ -117,6 +122,8 @@ def read_signal(path):
         raise InputError(f"{path}:{rows[i + 1][0]}: not uniformly sampled: the step to "
                          f"{t[i + 1]:g} s is {steps[i]:g} s, the record's median step {dt:g} s; "
                          f"resample the record to a uniform step first")
+    if not np.any(a != 0):
+        raise InputError(f"{path}: a_base is zero everywhere (a still floor has no SEAT)")
     return t - t[0], a
 
 
@@ -132,8 +139,8 @@ def flat_psd(fmin, fmax, rms):
     """The one-sided PSD, flat from fmin to fmax Hz, whose integral is rms^2."""
     if not (math.isfinite(fmin) and math.isfinite(fmax) and 0 < fmin < fmax):
         raise InputError(f"--flat: need 0 < FMIN < FMAX, got {fmin:g} {fmax:g}")
-    if not (math.isfinite(rms) and rms >= 0):
-        raise InputError(f"--flat: RMS must be finite and >= 0, got {rms:g}")
+    if not (math.isfinite(rms) and rms > 0):
+        raise InputError(f"--flat: RMS must be finite and > 0, got {rms:g} (a still floor has no SEAT)")
     level = rms * rms / (fmax - fmin)
     return np.array([fmin, fmax]), np.array([level, level])
 
