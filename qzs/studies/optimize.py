@@ -58,27 +58,42 @@ class DesignEvaluator:
         self.q, self.runner, self.names = q, runner, names
         self.runs = 0
 
+    def design(self, d):
+        """{b0, x_star, c_v} of the point d (the optimised names' values; the others
+        their one grid value)."""
+        values = dict(zip(self.names, (float(x) for x in d)))
+        for name in ("b0", "x_star", "c_v"):
+            values.setdefault(name, float(self.q.grid[name][0]))
+        return values
+
     def table(self, designs):
         import pandas as pd
 
         rows = []
         for d in designs:
-            values = dict(zip(self.names, (float(x) for x in d)))
-            for name in ("b0", "x_star", "c_v"):  # those not optimised: their one grid value
-                values.setdefault(name, float(self.q.grid[name][0]))
+            values = self.design(d)
             for _, settings in self.q.cases:
                 rows.append(dict(self.q.fixed, **values, **settings, stop_time=self.q.stop_time))
         return pd.DataFrame(rows)
 
-    def __call__(self, designs):
-        """designs: S x d. Returns (worst objective S, total violation S, result rows)."""
+    def worst_cases(self, designs, columns):
+        """designs: S x d. Returns (the worst case over the cases of each result column,
+        S x len(columns); total violation S; result rows)."""
         res = qs.run_local(self.table(designs), runner=self.runner, tolerance=self.q.args.tolerance)
         self.runs += len(res)
         n_cases = len(self.q.cases)
         res = record_columns(qs.with_missing_columns(res, self.q.plan), self.q.plan)
-        obj = pd_numeric(res[self.q.objective_column]).reshape(-1, n_cases)
+        worst = []
+        for column in columns:
+            obj = pd_numeric(res[column]).reshape(-1, n_cases)
+            worst.append(np.nanmax(np.where(np.isnan(obj), -np.inf, obj), axis=1))
         viol = violations(res, self.q).reshape(-1, n_cases)
-        return np.nanmax(np.where(np.isnan(obj), -np.inf, obj), axis=1), viol.sum(axis=1), res
+        return np.column_stack(worst), viol.sum(axis=1), res
+
+    def __call__(self, designs):
+        """designs: S x d. Returns (worst objective S, total violation S, result rows)."""
+        worst, viol, res = self.worst_cases(designs, [self.q.objective_column])
+        return worst[:, 0], viol, res
 
 
 def pd_numeric(col):
@@ -115,9 +130,6 @@ def run_optimize(args):
     fmu = Path(args.fmu or qs.default_fmu())
     plan = qs.plan_for(fmu)
     vibration_objectives.resolve(args, OBJECTIVES, UsageError)
-    if len(args.objectives) > 1:
-        raise UsageError(f"optimize minimises one impact objective, not {' and '.join(args.objectives)}: for "
-                         "the Pareto front of several objectives (impact and vibration) use qzs design")
     q = Question(args, plan)
     if args.backend == "native":
         from .. import batch as qzs_batch
@@ -129,6 +141,10 @@ def run_optimize(args):
     if not names:
         raise UsageError("nothing to optimise: give ranges with MAX > MIN (--b0, --x-star, --c-v)")
     bounds = [(float(q.grid[n].min()), float(q.grid[n].max())) for n in names]
+    if len(args.objectives) > 1:
+        from . import pareto_search
+
+        return pareto_search.run(args, q, fmu, runner, names, bounds, DesignEvaluator(q, runner, names))
     ev = DesignEvaluator(q, runner, names)
     base = [[q.base[n] if n in q.base else q.grid[n][0] for n in names]]
     scale, _, _ = ev(np.array(base))

@@ -95,18 +95,19 @@ def random_run(t, a_base, a_body, nperseg, path, title="Random base vibration", 
 
 def pareto(table, x, y, path, marked=None, title="Pareto front"):
     """Every feasible design (grey) and the front (line), the marked design a star."""
-    fig, ax = plt.subplots(figsize=(7, 5))
+    fig, ax = plt.subplots(figsize=(7, 5.6))
     front = table[table["pareto"]].sort_values(x)
     ax.plot(table[x], table[y], ".", color="0.7", label="feasible designs")
     ax.plot(front[x], front[y], "o-", color="C0", label="Pareto front")
     if marked is not None:
         mx, my, label = marked
-        ax.plot([mx], [my], "*", color="C3", ms=14, label=label)
+        ax.plot([mx], [my], "*", color="C3", ms=14, label=label, zorder=5)
     ax.set_xlabel(x)
     ax.set_ylabel(y)
     ax.set_title(title)
     ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=8)
+    # below the axes: a cloud of designs leaves no free corner, and the mark must show
+    ax.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=2)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
