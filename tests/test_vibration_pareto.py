@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from qzs.vibration import pareto
 
@@ -79,4 +80,64 @@ def test_design_with_an_impact_and_a_vibration_objective_writes_the_front(fmu_co
     assert table and all(0 < s < 2 for _, s in table)
     # the flags are the table's own non-dominated rows
     np.testing.assert_array_equal([r[5] == "true" for r in rows[1:]], ~dominated_by_definition(table))
+    assert (tmp_path / "pareto.png").stat().st_size > 0
+
+
+def paper_line(out):
+    """(a_body_peak, SEAT) of the printed line on the paper's design."""
+    import re
+
+    m = re.search(r"the paper's design \(scaled[^)]*\): a_body_peak (\S+)\s+SEAT (\S+)", out)
+    assert m, out
+    return float(m.group(1)), float(m.group(2))
+
+
+def test_design_marks_the_paper_design_off_the_grid_with_its_on_grid_values(fmu_copy, tmp_path, capsys):
+    # The same question twice: a grid holding the paper's design (2000 J: b0 3366.69 N,
+    # x_star 0.35 m) and one without it. Off the grid it is evaluated apart, by the same
+    # runs and rules, so its values are the on-grid row's, bit for bit.
+    from qzs import cli
+
+    common = ["design", "--energy", "2000", "--objective", "a_body_peak", "--objective", "SEAT",
+              "--vibration-flat", "1", "20", "1", "--vibration-duration", "10", "--fmu", str(fmu_copy),
+              "--workers", "1", "--threads", "--no-progress"]
+    assert cli.main(common + ["--b0", "1683.345", "3366.69", "2", "--x-star", "0.07", "0.35", "2",
+                              "--out", str(tmp_path / "on")]) == 0
+    on = paper_line(capsys.readouterr().out)
+    assert cli.main(common + ["--b0", "3366.69", "5050", "2", "--x-star", "0.07", "0.14", "2",
+                              "--out", str(tmp_path / "off")]) == 0
+    out = capsys.readouterr().out
+    assert "the paper's design (scaled, not on the grid)" in out
+    assert paper_line(out) == on
+
+
+def test_optimize_with_two_objectives_searches_the_front(fmu_copy, tmp_path, capsys):
+    import csv
+    import json
+
+    from qzs import cli
+
+    status = cli.main(["optimize", "--energy", "2000", "--b0", "1683.345", "5050", "3", "--x-star", "0.07",
+                       "0.35", "3", "--objective", "a_body_peak", "--objective", "SEAT", "--vibration-flat", "1",
+                       "20", "1", "--vibration-duration", "10", "--maxiter", "3", "--popsize", "4",
+                       "--fmu", str(fmu_copy), "--out", str(tmp_path), "--workers", "1"])
+    assert status == 0
+    with open(tmp_path / "pareto.csv") as fh:
+        rows = list(csv.reader(fh, skipinitialspace=True))
+    assert rows[0] == ["b0", "x_star", "c_v", "a_body_peak", "SEAT", "pareto"]
+    table = np.array([[float(v) for v in r[:5]] for r in rows[1:]])
+    # inside the bounds, and the flags are the table's own non-dominated rows
+    assert np.all((table[:, 0] >= 1683.345) & (table[:, 0] <= 5050) & (table[:, 1] >= 0.07) & (table[:, 1] <= 0.35))
+    np.testing.assert_array_equal([r[5] == "true" for r in rows[1:]], ~dominated_by_definition(table[:, 3:5]))
+    summary = json.loads((tmp_path / "optimize.json").read_text())
+    s = summary["search"]
+    assert s["population"] == 8 and s["generations"] == 3 and s["designs_evaluated"] == 8 * 4
+    assert s["front_size"] == sum(r[5] == "true" for r in rows[1:])
+    # the paper's design starts in the population: it is the first design evaluated
+    paper = summary["paper_design"]
+    assert (paper["b0"], paper["x_star"]) == pytest.approx((3366.69, 0.35))
+    # the README's grid question: its paper design is infeasible (its rebound leaves the
+    # fit's valid range), and so it is not in pareto.csv
+    assert not paper["feasible"]
+    assert "the scaled paper design" in capsys.readouterr().out.lower()
     assert (tmp_path / "pareto.png").stat().st_size > 0

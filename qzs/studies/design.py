@@ -58,7 +58,8 @@ of `--mass` kg best against a set of impact cases, within a stroke limit?
   each design gets every objective (an impact one: its worst case over the cases) and
   the run also writes pareto.csv (every feasible design: b0, x_star, c_v, the
   objectives at full precision, pareto true/false) and pareto.png (the front, the
-  paper's design marked when it is on the grid), and prints the non-dominated designs.
+  paper's design marked: off the grid it is run and judged apart, by the same rules,
+  and is no candidate), and prints the non-dominated designs.
   The best design of the report is still the first impact objective's.
 - The best feasible design is printed; when it lies on the boundary of a swept range
   it is marked "on the grid edge" with the parameter and the side (widen that range:
@@ -113,11 +114,29 @@ def run_design(args):
     summary_lines = text.split("\n## Every design")[0]
     print(summary_lines)
     print(f"wrote {folder / 'sweep_design_study.csv'}, .md and .png")
-    front = vibration_objectives.write_front(args, q, designs, folder)
+    reference = None
+    if len(args.objectives) > 1 and vibration_objectives.paper_design(q, designs) is None:
+        reference = paper_reference(args, q, fmu, plan)
+    front = vibration_objectives.write_front(args, q, designs, folder, reference=reference)
     summary = dict(rows=len(res), wall_s=wall, scenarios_per_s=len(res) / stats["wall_s"] if stats.get("wall_s") else None,
                    best=None if best is None else dict(best), edges=edges, table=table, designs=designs,
                    front=front)
     return (0 if best is not None else EXIT_NO_FEASIBLE), summary
+
+
+def paper_reference(args, q, fmu, plan):
+    """The scaled paper design's row of the design table when it is not on the grid:
+    its cases run and judged as a grid design's (in this process: one design), its
+    objectives computed, feasible or not, to mark it beside the front. Not a candidate:
+    the front and the best design stay the grid's."""
+    import pandas as pd
+
+    scen, meta = q.tables(designs=[(q.base["b0"], q.base["x_star"], q.base["c_v"])])
+    res = qs.run_local(scen, fmu=fmu, tolerance=args.tolerance, backend=args.backend)
+    res = qs.with_missing_columns(res, plan)
+    res = evaluate_rows(pd.concat([meta.reset_index(drop=True), res.reset_index(drop=True)], axis=1), q)
+    row = vibration_objectives.extend_designs(args, q, fmu, res, per_design(res, q), OBJECTIVES)
+    return row.drop(columns=["pareto"], errors="ignore").iloc[0]
 
 
 def report_text(q, res, designs, best, edges, wall, stats, fmu):

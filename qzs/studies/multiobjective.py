@@ -128,7 +128,9 @@ def search(evaluate: Evaluation, bounds, pop_size: int, generations: int, seed: 
     for i, point in enumerate(list(initial)[:pop_size]):
         pop[i] = np.clip(np.asarray(point, dtype=float), lo, hi)
     f, v = evaluate(pop)
-    seen_x, seen_f, seen_v = [pop], [f], [v]
+    # copies: the population's arrays change in place below, the record must not
+    seen_x, seen_f, seen_v = [pop.copy()], [np.array(f, dtype=float)], [np.array(v, dtype=float)]
+    f, v = np.array(f, dtype=float), np.array(v, dtype=float)
     for _ in range(generations):
         n = len(pop)
         factor = rng.uniform(*mutation)
@@ -139,7 +141,7 @@ def search(evaluate: Evaluation, bounds, pop_size: int, generations: int, seed: 
         trial = np.where(cross, mutant, pop)
         outside = (trial < lo) | (trial > hi)
         trial = np.where(outside, lo + (hi - lo) * rng.random((n, d)), trial)
-        tf, tv = evaluate(trial)
+        tf, tv = (np.array(a, dtype=float) for a in evaluate(trial))
         seen_x.append(trial)
         seen_f.append(tf)
         seen_v.append(tv)

@@ -1,5 +1,6 @@
 """`qzs optimize`: the design question of `design` answered by differential evolution
-within the bounds, against the grid's optimum."""
+within the bounds, against the grid's optimum; with several objectives, the Pareto
+front (pareto_search)."""
 
 from __future__ import annotations
 
@@ -29,6 +30,14 @@ violation (the stroke's overshoot over --stroke-limit relative to it, the reboun
 is checked with the rules of `design` and compared with the optimum of `design`'s grid
 (the same question, through the same runner); both go to optimize.md and .json in
 --out. Exit status 0 with a feasible optimum, 3 without.
+
+With --objective given twice (two impact objectives, or one and SEAT or a_w_body with
+--vibration-flat / --vibration-psd) the answer is a Pareto front: multi-objective
+differential evolution (DEMO, constraint domination: qzs/studies/pareto_search.py),
+population --popsize x parameters, --maxiter generations, the paper's design in the
+first population; pareto.csv (every feasible design evaluated, pareto true/false),
+pareto.png (the paper's design marked) and the comparison with design's grid front in
+optimize.md and .json. Exit status 0 with a feasible design, 3 without.
 
 """
 

@@ -286,12 +286,13 @@ class Question:
     def designs(self):
         return [(b0, xs, cv) for cv in self.grid["c_v"] for b0 in self.grid["b0"] for xs in self.grid["x_star"]]
 
-    def tables(self):
-        """(scenario table for the FMU, metadata table) of every design x case."""
+    def tables(self, designs=None):
+        """(scenario table for the FMU, metadata table) of every design x case; designs:
+        [(b0, x_star, c_v), ...], default the grid's."""
         import pandas as pd
 
         scen, meta = [], []
-        for i, (b0, xs, cv) in enumerate(self.designs()):
+        for i, (b0, xs, cv) in enumerate(self.designs() if designs is None else designs):
             for case, settings in self.cases:
                 scen.append(dict(self.fixed, b0=float(b0), x_star=float(xs), c_v=float(cv), **settings,
                                  stop_time=self.stop_time))

@@ -231,17 +231,22 @@ def paper_design(q, designs, atol=1e-9):
     return designs[match].iloc[0] if match.any() else None
 
 
-def write_front(args, q, designs, folder):
-    """With two objectives or more: pareto.csv, pareto.png (the paper's design marked when
-    it is on the grid), and the non-dominated designs printed. Returns them (or None)."""
+def write_front(args, q, designs, folder, reference=None):
+    """With two objectives or more: pareto.csv, pareto.png (the paper's design marked: its
+    grid row, or `reference`, its row evaluated apart when it is not on the grid), and the
+    non-dominated designs printed. Returns them (or None)."""
     if len(args.objectives) < 2:
         return None
     x, y = args.objectives[0], args.objectives[1]
     paper = paper_design(q, designs)
+    on_grid = paper is not None
+    if not on_grid:
+        paper = reference
     marked = None
     if paper is not None and not np.isnan(paper[x]) and not np.isnan(paper[y]):
         why = "" if paper["feasible"] else f" (infeasible: {paper['infeasible_reason']})"
-        marked = (paper[x], paper[y], f"the paper's design (scaled): b0 {paper['b0']:.5g} N, "
+        where = "" if on_grid else ", not on the grid"
+        marked = (paper[x], paper[y], f"the paper's design (scaled{where}): b0 {paper['b0']:.5g} N, "
                                       f"x_star {paper['x_star']:.4g} m{why}")
     table = designs[designs["feasible"] & designs[list(args.objectives)].notna().all(axis=1)]
     front = write_pareto(table.assign(feasible=True), list(args.objectives), folder, marked=marked,
@@ -253,11 +258,15 @@ def write_front(args, q, designs, folder):
         print(f"  b0 {r.b0:10.5g} N  x_star {r.x_star:8.4g} m  c_v {r.c_v:8.4g} N.s/m  "
               + "  ".join(f"{n} {getattr(r, n):.6g}" for n in args.objectives))
     if paper is not None:
-        state = ("on the front" if bool(paper.get("pareto", False)) else "dominated") if paper["feasible"] else \
-            f"infeasible: {paper['infeasible_reason']}"
-        print("  the paper's design (scaled): " + "  ".join(f"{n} {paper[n]:.6g}" for n in args.objectives)
-              + f"  ({state})")
-    else:
-        print("  the paper's design (scaled) is not on the grid")
+        if not paper["feasible"]:
+            state = f"infeasible: {paper['infeasible_reason']}"
+        elif on_grid:
+            state = "on the front" if bool(paper.get("pareto", False)) else "dominated"
+        else:
+            beaten = pareto.dominated_by([[paper[n] for n in args.objectives]],
+                                         front[list(args.objectives)].to_numpy(dtype=float))[0]
+            state = "dominated by the grid's front" if beaten else "not dominated by the grid's front"
+        print(f"  the paper's design (scaled{'' if on_grid else ', not on the grid'}): "
+              + "  ".join(f"{n} {paper[n]:.6g}" for n in args.objectives) + f"  ({state})")
     print(f"wrote {folder / 'pareto.csv'} and pareto.png")
     return front

@@ -95,7 +95,7 @@ def random_run(t, a_base, a_body, nperseg, path, title="Random base vibration", 
 
 def pareto(table, x, y, path, marked=None, title="Pareto front"):
     """Every feasible design (grey) and the front (line), the marked design a star."""
-    fig, ax = plt.subplots(figsize=(7, 5.6))
+    fig, ax = plt.subplots(figsize=(7, 5))
     front = table[table["pareto"]].sort_values(x)
     ax.plot(table[x], table[y], ".", color="0.7", label="feasible designs")
     ax.plot(front[x], front[y], "o-", color="C0", label="Pareto front")
@@ -107,9 +107,8 @@ def pareto(table, x, y, path, marked=None, title="Pareto front"):
     ax.set_title(title)
     ax.grid(True, alpha=0.3)
     # below the axes: a cloud of designs leaves no free corner, and the mark must show
-    ax.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=2)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
+    ax.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.12), ncol=1)
+    fig.savefig(path, dpi=120, bbox_inches="tight")
     plt.close(fig)
 
 
