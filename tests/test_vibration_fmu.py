@@ -132,6 +132,27 @@ def test_cli_prints_a_low_rate_records_warning_and_strict_json(fmu_copy, tmp_pat
     assert 0 < saved["SEAT"] < 1.1
 
 
+def test_the_inputs_a_vibration_run_drives_have_no_second_owner(fmu_copy, tmp_path, capsys):
+    # a_base comes from the floor signal; F_ext moves a base mass (m_base > 0), which then
+    # does not follow a_base: either would make a run whose floor is not the one asked
+    # for (m_base failed deep in the FMU's initialization, a_base was overwritten).
+    from qzs import cli as qzs_cli
+
+    base = ["vibration", "random", "--flat", "1", "20", "1", "--duration", "30", "--fmu", str(fmu_copy),
+            "--out", str(tmp_path)]
+    assert qzs_cli.main(base + ["--set", "a_base=2"]) == 2
+    assert "--set a_base: the input the vibration run drives" in capsys.readouterr().err
+    assert qzs_cli.main(base + ["--set", "m_base=10"]) == 2
+    assert "m_base = 10 kg: a vibration run prescribes the floor's motion" in capsys.readouterr().err
+    with pytest.raises(signals.InputError, match="F_ext is the input a vibration run drives"):
+        simulate.start_values({"F_ext": 0.0})
+    with pytest.raises(SystemExit) as e:  # a design question's usage error: before any run
+        qzs_cli.main(["design", "--energy", "2000", "--objective", "SEAT", "--vibration-flat", "1", "20", "1",
+                      "--set", "m_base=10", "--fmu", str(fmu_copy), "--out", str(tmp_path)])
+    assert e.value.code == 2
+    assert "--objective SEAT: m_base = 10 kg" in capsys.readouterr().err
+
+
 def test_simulate_signal_starts_at_rest_in_equilibrium_under_the_first_sample(fmu_copy):
     # a constant a_base: the body stays where it starts, at the equilibrium under it
     a = np.full(101, 2.0)

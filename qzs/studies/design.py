@@ -92,6 +92,7 @@ def run_design(args):
     plan = qs.plan_for(fmu)
     vibration_objectives.resolve(args, OBJECTIVES, UsageError)
     q = Question(args, plan)
+    vibration_objectives.check_settings(args, q.fixed, UsageError)
     scen, meta = q.tables()
     stats = {}
     started = time.perf_counter()

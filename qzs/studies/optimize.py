@@ -140,6 +140,7 @@ def run_optimize(args):
     plan = qs.plan_for(fmu)
     vibration_objectives.resolve(args, OBJECTIVES, UsageError)
     q = Question(args, plan)
+    vibration_objectives.check_settings(args, q.fixed, UsageError)
     if args.backend == "native":
         from .. import batch as qzs_batch
 

@@ -122,6 +122,8 @@ def parameters_of(fmu, items):
             raise signals.InputError(f"--set {item!r}: NAME=VALUE")
         name, text = (t.strip() for t in item.split("=", 1))
         v = names.get(name)
+        if v is not None and v.causality == "input" and name in simulate.DRIVEN_INPUTS:
+            raise signals.InputError(f"--set {name}: the input the vibration run drives from its floor signal")
         if v is None or v.causality not in ("parameter", "input"):
             raise signals.InputError(f"--set {name}: not a parameter of the FMU")
         if v.type == "Boolean":
@@ -147,7 +149,7 @@ def effective(fmu, parameters):
     """The FMU's start values with `parameters` over them (for the linear reference)."""
     values = {}
     for name, v in simulate.variables(fmu).items():
-        if v.start is not None and v.type == "Real":
+        if v.start is not None and v.type == "Real" and v.causality == "parameter":
             values[name] = float(v.start)
     values.update(parameters)
     return values

@@ -154,6 +154,17 @@ def resolve(args, impact_objectives, error=ValueError):
     return args
 
 
+def check_settings(args, fixed, error=ValueError):
+    """Before any run: the study's fixed settings can carry its vibration runs (no input
+    they drive set, no base mass; simulate.start_values's rule), else `error`."""
+    if args.vibration is None:
+        return
+    try:
+        simulate.start_values(fixed)
+    except signals.InputError as e:
+        raise error(f"--objective {args.vibration.objective}: {e}") from None
+
+
 def _one(job):
     fmu, params, dt, a, backend = job
     run = simulate.simulate_signal(fmu, params, dt, a, random_mod.SAMPLED + random_mod.RECORDS, backend)

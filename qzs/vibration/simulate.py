@@ -27,6 +27,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .signals import InputError
+
 # The relative tolerance given to fmi2SetupExperiment (the FMU's DefaultExperiment).
 DEFAULT_TOLERANCE = 1e-8
 # Start values of every vibration run, unless the parameters set them.
@@ -61,10 +63,25 @@ def variables(fmu_path):
     return {v.name: v for v in _extract(fmu_path)[1].modelVariables}
 
 
+# The FMU's inputs a vibration run drives itself: one owner each (a value set beside the
+# signal would be overwritten at the first sample, or ignored).
+DRIVEN_INPUTS = ("a_base", "F_ext")
+
+
 def start_values(parameters):
-    """The vibration start values with `parameters` over them."""
+    """The vibration start values with `parameters` over them. Every vibration run's
+    settings pass here: it refuses the inputs the run drives (DRIVEN_INPUTS) and a base
+    mass (m_base > 0 makes the base free, moved by F_ext: no floor motion is then
+    prescribed, and a_base is not read)."""
     values = dict(VIBRATION_START)
     values.update(parameters or {})
+    driven = [n for n in DRIVEN_INPUTS if n in values]
+    if driven:
+        raise InputError(f"{driven[0]} is the input a vibration run drives from its floor signal; "
+                         "it cannot be set as well")
+    if float(values.get("m_base", 0.0)) > 0:
+        raise InputError(f"m_base = {values['m_base']:g} kg: a vibration run prescribes the floor's motion "
+                         "(a_base), which a base mass driven by F_ext does not follow; leave m_base at 0")
     return values
 
 
