@@ -108,6 +108,20 @@ def test_record_too_short_or_shorter_than_duration_is_refused(tmp_path):
         vr.base_signal(30.0, 0, signal=path)
 
 
+def test_files_as_spreadsheets_write_them_are_read_or_named(tmp_path):
+    # Excel's "CSV UTF-8" starts with a byte-order mark, and Windows ends lines with CRLF:
+    # both read (the mark made the header "\ufefffrequency_hz", refused, before).
+    path = tmp_path / "excel.csv"
+    path.write_bytes(b"\xef\xbb\xbffrequency_hz,psd\r\n1,0.05\r\n20,0.05\r\n")
+    freq, psd = signals.read_psd(path)
+    assert list(freq) == [1.0, 20.0] and list(psd) == [0.05, 0.05]
+    # a legacy code page (here Latin-1's degree sign on line 3): named, not a traceback
+    path = tmp_path / "latin1.csv"
+    path.write_bytes(b"time, a_base\n0, 0\n0.001, 1 \xb0\n")
+    with pytest.raises(signals.InputError, match=r"latin1.csv:3: not UTF-8 text \(byte 0xb0\)"):
+        signals.read_signal(path)
+
+
 def test_a_still_floor_is_refused_not_reported_nan(tmp_path):
     # SEAT = a_w body / a_w base is undefined on a floor that does not move: refused up
     # front (random.json printed "SEAT": NaN, invalid JSON, before).

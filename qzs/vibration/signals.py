@@ -47,9 +47,14 @@ def _rows(path, columns):
     """(line number, [float, float]) of a two-column CSV with the header `columns`."""
     path = Path(path)
     try:
-        text = path.read_text()
+        # utf-8-sig: the byte-order mark Excel's "CSV UTF-8" writes is not part of the header
+        text = path.read_text(encoding="utf-8-sig")
     except OSError as e:
         raise InputError(f"{path}: cannot read: {e.strerror or e}") from None
+    except UnicodeDecodeError as e:
+        line = path.read_bytes()[:e.start].count(b"\n") + 1
+        raise InputError(f"{path}:{line}: not UTF-8 text (byte 0x{e.object[e.start]:02x}); save the file "
+                         "as UTF-8 or plain ASCII CSV") from None
     rows = []
     header_seen = False
     for number, fields in enumerate(csv.reader(text.splitlines()), start=1):
