@@ -102,15 +102,34 @@ def default_fmu() -> Path:
 # Tables
 # ---------------------------------------------------------------------------
 
+class TableError(ValueError):
+    """A table file that cannot be read: the message names the file (and the line,
+    where the reader tells it) and the problem."""
+
+
 def read_table(path: str | Path) -> pd.DataFrame:
-    """A scenario (or result) table from CSV or Parquet, by the file's suffix."""
+    """A scenario (or result) table from CSV or Parquet, by the file's suffix. A file
+    that cannot be read raises TableError, naming it."""
     import pandas as pd
 
     path = Path(path)
-    if path.suffix.lower() in (".parquet", ".pq"):
-        df = pd.read_parquet(path)
-    else:
-        df = pd.read_csv(path)
+    try:
+        if path.suffix.lower() in (".parquet", ".pq"):
+            df = pd.read_parquet(path)
+        else:
+            df = pd.read_csv(path)  # (pandas skips the byte-order mark of Excel's "CSV UTF-8")
+    except OSError as e:
+        raise TableError(f"{path}: cannot read: {e.strerror or e}") from None
+    except UnicodeDecodeError as e:
+        line = path.read_bytes()[:e.start].count(b"\n") + 1
+        raise TableError(f"{path}:{line}: not UTF-8 text (byte 0x{e.object[e.start]:02x}); save the table as "
+                         "UTF-8 or plain ASCII CSV") from None
+    except (pd.errors.ParserError, pd.errors.EmptyDataError) as e:
+        raise TableError(f"{path}: {e}") from None
+    except Exception as e:  # pyarrow's errors of a file that is no Parquet
+        if type(e).__module__.startswith("pyarrow"):
+            raise TableError(f"{path}: not a Parquet table: {e}") from None
+        raise
     if "status" in df.columns and "error" in df.columns:  # a result table
         # An all-empty error column reads back as float NaN: back to empty strings.
         df["error"] = df["error"].astype(object).where(df["error"].notna(), "").astype(str)

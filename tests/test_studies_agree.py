@@ -93,3 +93,30 @@ def test_an_optimum_near_a_bound_is_on_the_bound():
     assert optimize.bounds_reached(["b0", "x_star"], [2400.0 - 0.9e-3 * width[0], 0.1], bounds)[0].startswith(
         "b0 = ")
     assert optimize.bounds_reached(["b0", "x_star"], [600.0 + 1.1e-3 * width[0], 0.1], bounds) == []
+
+
+@pytest.mark.parametrize("name, content, message", [
+    ("missing.csv", None, "missing.csv: cannot read: No such file or directory"),
+    ("ragged.csv", b"m,b0\n142.85,3366.69\n1,2,3\n", "ragged.csv: Error tokenizing data. C error: Expected 2 fields in line 3"),
+    ("latin1.csv", b"m,b0,note\n142.85,3366.69,caf\xe9\n", "latin1.csv:2: not UTF-8 text (byte 0xe9)"),
+    ("empty.csv", b"", "empty.csv: No columns to parse from file"),
+    ("broken.parquet", b"not parquet", "broken.parquet: not a Parquet table"),
+])
+def test_run_names_a_table_it_cannot_read(fmu_copy, tmp_path, capsys, name, content, message):
+    # `qzs run`'s own input: a usage error naming the file and the problem (and the line
+    # where the reader tells it), no traceback; each was one before.
+    path = tmp_path / name
+    if content is not None:
+        path.write_bytes(content)
+    with pytest.raises(SystemExit) as e:
+        cli.main(["run", str(path), "--fmu", str(fmu_copy), "--out", str(tmp_path / "out"), *QUICK])
+    assert e.value.code == 2
+    assert message in capsys.readouterr().err
+
+
+def test_a_table_with_excels_byte_order_mark_reads_its_first_column(tmp_path):
+    # pandas' parser skips the mark (the vibration tools' own CSV reader had to be
+    # taught to); this keeps it so for the scenario tables
+    path = tmp_path / "excel.csv"
+    path.write_bytes(b"\xef\xbb\xbfm,b0\r\n142.85,3366.69\r\n")
+    assert list(qs.read_table(path).columns) == ["m", "b0"]  # not "\ufeffm"

@@ -7,7 +7,7 @@ from pathlib import Path
 
 from .. import sweep as qs
 from ..plots import plot_run
-from .question import missing_note, out_dir, parse_set_any, record_columns, sweep_kwargs
+from .question import UsageError, missing_note, out_dir, parse_set_any, record_columns, sweep_kwargs
 
 
 EXAMPLE = 'qzs run scenarios.csv --out target/report --plot'
@@ -67,7 +67,10 @@ def cmd_run(args):
     import pandas as pd
 
     started = time.perf_counter()
-    scenarios = qs.read_table(args.scenarios)
+    try:
+        scenarios = qs.read_table(args.scenarios)
+    except qs.TableError as e:
+        raise UsageError(str(e)) from None
     fmu = Path(args.fmu or qs.default_fmu())
     plan = qs.plan_for(fmu)
     for name, value in parse_set_any(args.set, plan).items():
