@@ -120,10 +120,17 @@ def read_table(path: str | Path) -> pd.DataFrame:
             df = pd.read_csv(path)  # (pandas skips the byte-order mark of Excel's "CSV UTF-8")
     except OSError as e:
         raise TableError(f"{path}: cannot read: {e.strerror or e}") from None
-    except UnicodeDecodeError as e:
-        line = path.read_bytes()[:e.start].count(b"\n") + 1
-        raise TableError(f"{path}:{line}: not UTF-8 text (byte 0x{e.object[e.start]:02x}); save the table as "
-                         "UTF-8 or plain ASCII CSV") from None
+    except UnicodeDecodeError:
+        # pandas decodes in chunks: its error's offset is not the file's; find the byte
+        raw = path.read_bytes()
+        try:
+            raw.decode("utf-8")
+            at = 0
+        except UnicodeDecodeError as e:
+            at = e.start
+        line = raw[:at].count(b"\n") + 1
+        raise TableError(f"{path}:{line}: not UTF-8 text (byte 0x{raw[at]:02x}); save the table as UTF-8 or "
+                         "plain ASCII CSV") from None
     except (pd.errors.ParserError, pd.errors.EmptyDataError) as e:
         raise TableError(f"{path}: {e}") from None
     except Exception as e:  # pyarrow's errors of a file that is no Parquet
