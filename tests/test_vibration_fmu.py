@@ -153,6 +153,15 @@ def test_the_inputs_a_vibration_run_drives_have_no_second_owner(fmu_copy, tmp_pa
     assert "--objective SEAT: m_base = 10 kg" in capsys.readouterr().err
 
 
+def test_transmissibility_refuses_a_fractional_number_of_frequencies(fmu_copy, tmp_path, capsys):
+    from qzs import cli as qzs_cli
+
+    code = qzs_cli.main(["vibration", "transmissibility", "--freq", "1", "5", "2.5", "--amplitude", "1",
+                         "--fmu", str(fmu_copy), "--out", str(tmp_path)])
+    assert code == 2  # it ran 2 frequencies before, silently
+    assert "--freq: N = 2.5 is not a whole number" in capsys.readouterr().err
+
+
 def test_simulate_signal_starts_at_rest_in_equilibrium_under_the_first_sample(fmu_copy):
     # a constant a_base: the body stays where it starts, at the equilibrium under it
     a = np.full(101, 2.0)

@@ -122,6 +122,12 @@ def test_files_as_spreadsheets_write_them_are_read_or_named(tmp_path):
         signals.read_signal(path)
 
 
+def test_a_record_too_long_to_hold_is_refused_before_any_allocation():
+    # 1e7 s at 1 kHz: 1e10 samples; numpy's allocation of 37 GiB failed with a traceback
+    with pytest.raises(signals.InputError, match=r"1e\+10 samples at 1000 Hz, more than the 1e\+08"):
+        vr.base_signal(1e7, 0, flat=(1.0, 20.0, 1.0))
+
+
 def test_a_still_floor_is_refused_not_reported_nan(tmp_path):
     # SEAT = a_w body / a_w base is undefined on a floor that does not move: refused up
     # front (random.json printed "SEAT": NaN, invalid JSON, before).

@@ -161,7 +161,10 @@ def transmissibility(freq, amplitude, sweep=None, fmu=None, parameters=None,
     transmissibility.csv and .png under `out`; returns the rows. fmu: default
     qzs.fmu.fmu_path()."""
     fmu = _default_fmu(fmu)
-    fmin, fmax, n = float(freq[0]), float(freq[1]), int(float(freq[2]))
+    fmin, fmax, count = float(freq[0]), float(freq[1]), float(freq[2])
+    if not count.is_integer():
+        raise signals.InputError(f"--freq: N = {freq[2]} is not a whole number of frequencies")
+    n = int(count)
     freqs = tr.frequencies(fmin, fmax, n)
     parameters = dict(parameters or {})
     rows = tr.run(fmu, parameters, freqs, [float(a) for a in amplitude], sweep, backend=backend)

@@ -29,6 +29,10 @@ import numpy as np
 DEFAULT_RATE = 1000.0
 # Records shorter than this many periods of their lowest frequency are refused.
 MIN_PERIODS = 10
+# Samples of a synthesised record at most: 1e8 (27.8 h at 1 kHz, three times an 8 h
+# working day's VDV exposure) keeps the record, its spectrum and the run's traces within
+# about 10 GB; beyond, a clear error instead of numpy's failed allocation.
+MAX_SAMPLES = 100_000_000
 # A measured record's time steps may differ from their median by this share (rounding of
 # the printed times), no more.
 SAMPLING_TOLERANCE = 1e-3
@@ -188,6 +192,10 @@ def synthesize(freq, psd, duration, fs=DEFAULT_RATE, seed=0):
     n = int(round(duration * fs))
     if n < 2:
         raise InputError(f"--duration {duration:g} s gives fewer than two samples at {fs:g} Hz")
+    if n > MAX_SAMPLES:
+        raise InputError(f"--duration {duration:g} s is {n:.3g} samples at {fs:g} Hz, more than the "
+                         f"{MAX_SAMPLES:.0e} a record may hold in memory (about 10 GB); evaluate shorter "
+                         "records and combine them (VDV: the fourth root of the sum of their fourth powers)")
     if freq[np.flatnonzero(psd > 0)[-1]] >= fs / 2:
         raise InputError(f"the PSD reaches {freq[np.flatnonzero(psd > 0)[-1]]:g} Hz, not below the "
                          f"Nyquist frequency {fs / 2:g} Hz of the {fs:g} Hz synthesis")
