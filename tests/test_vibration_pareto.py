@@ -141,3 +141,16 @@ def test_optimize_with_two_objectives_searches_the_front(fmu_copy, tmp_path, cap
     assert not paper["feasible"]
     assert "the scaled paper design" in capsys.readouterr().out.lower()
     assert (tmp_path / "pareto.png").stat().st_size > 0
+
+
+def test_design_names_its_own_vibration_options_in_errors(fmu_copy, tmp_path, capsys):
+    # the floor's checks are random's, whose options are --duration and --flat; design's
+    # are --vibration-duration and --vibration-flat (the message named the wrong ones)
+    from qzs import cli
+
+    with pytest.raises(SystemExit) as e:
+        cli.main(["design", "--energy", "2000", "--objective", "SEAT", "--vibration-flat", "1", "20", "1",
+                  "--vibration-duration", "5", "--fmu", str(fmu_copy), "--out", str(tmp_path)])
+    assert e.value.code == 2
+    err = capsys.readouterr().err
+    assert "--vibration-flat: --vibration-duration: 5 s is shorter than 10 periods" in err

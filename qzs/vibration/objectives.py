@@ -13,6 +13,7 @@ The hook the design and optimisation studies call (SPEC 5.3):
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -150,7 +151,8 @@ def resolve(args, impact_objectives, error=ValueError):
                                                seed=args.vibration_seed)
             args.vibration.record()  # the floor's file and length checked before any run
         except (signals.InputError, ValueError) as e:
-            raise error(str(e)) from None
+            # the floor's messages name random's options; here they are --vibration-*
+            raise error(re.sub(r"(?<![\w-])--(duration|flat|psd|seed)\b", r"--vibration-\1", str(e))) from None
     return args
 
 
