@@ -154,3 +154,13 @@ def test_design_names_its_own_vibration_options_in_errors(fmu_copy, tmp_path, ca
     assert e.value.code == 2
     err = capsys.readouterr().err
     assert "--vibration-flat: --vibration-duration: 5 s is shorter than 10 periods" in err
+
+
+def test_optimize_with_two_objectives_and_no_feasible_design_says_so(fmu_copy, tmp_path, capsys):
+    from qzs import cli
+
+    status = cli.main(["optimize", "--energy", "2000", "--stroke-limit", "0.01", "--objective", "a_body_peak",
+                       "--objective", "stroke", "--maxiter", "2", "--popsize", "3", "--fmu", str(fmu_copy),
+                       "--out", str(tmp_path), "--workers", "1"])
+    assert status == 3  # a 0.01 m stroke holds no 2000 J impact
+    assert "**No feasible design**: none of the 18 designs evaluated" in capsys.readouterr().out

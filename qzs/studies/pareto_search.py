@@ -80,11 +80,15 @@ def run(args, q, fmu, runner, names, bounds, ev):
         table[name] = found.f[:, j]
     table["feasible"] = found.violation == 0
     table = vibration_objectives.pareto_table(table, objectives)
-    paper = dict(ev.design(base[0]), **{n: float(base_f[0, j]) for j, n in enumerate(objectives)},
+    # (None in the JSON for an objective that is no number: its runs failed)
+    paper = dict(ev.design(base[0]), **{n: float(base_f[0, j]) if np.isfinite(base_f[0, j]) else None
+                                        for j, n in enumerate(objectives)},
                  feasible=bool(base_v[0] == 0), violation=float(base_v[0]))
     why = "" if paper["feasible"] else f" (infeasible: violation {paper['violation']:.3g})"
-    marked = (paper[objectives[0]], paper[objectives[1]],
-              f"the paper's design (scaled): b0 {paper['b0']:.5g} N, x_star {paper['x_star']:.4g} m{why}")
+    marked = None
+    if paper[objectives[0]] is not None and paper[objectives[1]] is not None:
+        marked = (paper[objectives[0]], paper[objectives[1]],
+                  f"the paper's design (scaled): b0 {paper['b0']:.5g} N, x_star {paper['x_star']:.4g} m{why}")
     folder = out_dir(args)
     front = vibration_objectives.write_pareto(table, objectives, folder, marked=marked,
                                               swept=("b0", "x_star", "c_v")).sort_values(objectives[0])
@@ -135,6 +139,10 @@ def report_text(args, q, summary, front, objectives):
                  + f": {s['designs_evaluated']} designs ({s['runs']} impact runs) in {s['wall_s']:.1f} s, "
                  f"{s['feasible']} feasible, {s['front_size']} on the front (all minimised: "
                  f"{', '.join(objectives)}).\n")
+    if len(front) == 0:
+        lines.append(f"**No feasible design**: none of the {s['designs_evaluated']} designs evaluated meets the "
+                     "constraints at every case (the scaled paper design's violation is below). Widen the "
+                     "bounds, relax the limits or change the cases. Exit status 3.\n")
     shown = front
     if len(front) > PRINTED:
         shown = front.iloc[np.unique(np.linspace(0, len(front) - 1, PRINTED).round().astype(int))]
@@ -147,7 +155,8 @@ def report_text(args, q, summary, front, objectives):
                      + " | ".join(f"{r[n]:.6g}" for n in objectives) + " |")
     state = "feasible" if paper["feasible"] else f"infeasible (violation {paper['violation']:.3g})"
     lines.append(f"\nThe scaled paper design (b0 {paper['b0']:.5g} N, x_star {paper['x_star']:.4g} m): "
-                 + ", ".join(f"{n} {paper[n]:.6g}" for n in objectives) + f"; {state}.\n")
+                 + ", ".join(f"{n} {paper[n]:.6g}" if paper[n] is not None else f"{n} (its runs failed)"
+                             for n in objectives) + f"; {state}.\n")
     lines.append(f"Against `design`'s grid ({g['designs']} designs, {g['feasible']} feasible, {g['front_size']} on "
                  f"its front, {g['wall_s']:.1f} s): the search's front dominates {g['front_dominated_by_search']} "
                  f"of the grid's front designs; {g['search_front_dominated_by_grid']} of its own are dominated by "

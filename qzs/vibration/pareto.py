@@ -43,10 +43,10 @@ def ranks(values):
 def dominated_by(values, others):
     """For each row of `values`, True when a row of `others` dominates it (both (n, k)
     arrays of the same objectives, all minimised)."""
+    if len(values) == 0 or len(others) == 0:
+        return np.zeros(len(values), dtype=bool)
     v = np.asarray(values, dtype=float).reshape(len(values), -1)
     o = np.asarray(others, dtype=float).reshape(len(others), -1)
-    if len(v) == 0 or len(o) == 0:
-        return np.zeros(len(v), dtype=bool)
     no_worse = np.all(o[:, None, :] <= v[None, :, :], axis=2)  # [j, i]: others j no worse than values i
     better = np.any(o[:, None, :] < v[None, :, :], axis=2)
     return np.any(no_worse & better, axis=0)
