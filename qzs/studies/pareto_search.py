@@ -31,9 +31,6 @@ from .question import EXIT_NO_FEASIBLE, OBJECTIVES, evaluate_rows, out_dir, per_
 # A point of the search whose objectives are not numbers although its impact cases are
 # feasible (a failed vibration run) counts as a failed run: optimize's violation 10.
 FAILED_RUN = 10.0
-# Front points listed in the printed summary at most (evenly spread along the first
-# objective); pareto.csv has them all.
-PRINTED = 15
 
 
 def run(args, q, fmu, runner, names, bounds, ev):
@@ -143,11 +140,7 @@ def report_text(args, q, summary, front, objectives):
         lines.append(f"**No feasible design**: none of the {s['designs_evaluated']} designs evaluated meets the "
                      "constraints at every case (the scaled paper design's violation is below). Widen the "
                      "bounds, relax the limits or change the cases. Exit status 3.\n")
-    shown = front
-    if len(front) > PRINTED:
-        shown = front.iloc[np.unique(np.linspace(0, len(front) - 1, PRINTED).round().astype(int))]
-        lines.append(f"{PRINTED} of the {len(front)} front designs, spread along {objectives[0]} "
-                     "(pareto.csv has them all):\n")
+    shown = front  # every non-dominated design (SPEC 5.3), by the first objective
     lines.append("| b0, N | x_star, m | c_v, N.s/m | " + " | ".join(objectives) + " |")
     lines.append("|---|---|---|" + "---|" * len(objectives))
     for _, r in shown.iterrows():
