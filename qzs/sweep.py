@@ -102,6 +102,19 @@ def default_fmu() -> Path:
 # Tables
 # ---------------------------------------------------------------------------
 
+def not_utf8(path: Path) -> str:
+    """'PATH:LINE: not UTF-8 text (byte 0x..)' of a file that does not decode as UTF-8:
+    where its first such byte is (every study tool's text readers say it so)."""
+    raw = path.read_bytes()
+    try:
+        raw.decode("utf-8")
+        at = 0
+    except UnicodeDecodeError as e:
+        at = e.start
+    line = raw[:at].count(b"\n") + 1
+    return f"{path}:{line}: not UTF-8 text (byte 0x{raw[at]:02x})"
+
+
 class TableError(ValueError):
     """A table file that cannot be read: the message names the file (and the line,
     where the reader tells it) and the problem."""
@@ -120,17 +133,8 @@ def read_table(path: str | Path) -> pd.DataFrame:
             df = pd.read_csv(path)  # (pandas skips the byte-order mark of Excel's "CSV UTF-8")
     except OSError as e:
         raise TableError(f"{path}: cannot read: {e.strerror or e}") from None
-    except UnicodeDecodeError:
-        # pandas decodes in chunks: its error's offset is not the file's; find the byte
-        raw = path.read_bytes()
-        try:
-            raw.decode("utf-8")
-            at = 0
-        except UnicodeDecodeError as e:
-            at = e.start
-        line = raw[:at].count(b"\n") + 1
-        raise TableError(f"{path}:{line}: not UTF-8 text (byte 0x{raw[at]:02x}); save the table as UTF-8 or "
-                         "plain ASCII CSV") from None
+    except UnicodeDecodeError:  # (pandas decodes in chunks: its offset is not the file's)
+        raise TableError(f"{not_utf8(path)}; save the table as UTF-8 or plain ASCII CSV") from None
     except (pd.errors.ParserError, pd.errors.EmptyDataError) as e:
         raise TableError(f"{path}: {e}") from None
     except Exception as e:  # pyarrow's errors of a file that is no Parquet

@@ -1746,6 +1746,19 @@ pub use persist::{decode_parameters, encode_parameters};
 mod tests {
     use super::*;
 
+    /// The paper's isolator at rest in its static equilibrium, with `friction_model`:
+    /// how a vibration run starts.
+    pub(super) fn at_rest_in_equilibrium(
+        friction_model: crate::model::FrictionModel,
+    ) -> Parameters {
+        Parameters {
+            friction_model,
+            start_in_equilibrium: true,
+            v_start: 0.0,
+            ..Parameters::default()
+        }
+    }
+
     #[test]
     fn the_view_of_pending_inputs_is_what_applying_them_afresh_gives() {
         // The signal loop of the batch runner (value, slope, step, hold) with the
@@ -1754,12 +1767,7 @@ mod tests {
         // after each step, which changes the running extremes the view carries).
         // After every call the view kept for the pending inputs must equal the one
         // made from the integrated point alone: exactly, as every output reads it.
-        let p = Parameters {
-            friction_model: crate::model::FrictionModel::None,
-            start_in_equilibrium: true,
-            v_start: 0.0,
-            ..Parameters::default()
-        };
+        let p = at_rest_in_equilibrium(crate::model::FrictionModel::None);
         let mut sim = Simulation::new(p, 0.0, DEFAULT_TOLERANCE).unwrap();
         let fresh = |sim: &Simulation| {
             if let Some(n) = sim.new_inputs {

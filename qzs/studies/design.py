@@ -12,8 +12,8 @@ import numpy as np
 from .. import sweep as qs
 from ..plots import plot_design
 from ..vibration import objectives as vibration_objectives
-from .question import (EXIT_NO_FEASIBLE, OBJECTIVES, Question, UsageError, best_design, evaluate_rows, grid_edges,
-                       md_table, missing_note, out_dir, per_design, question_text, sweep_kwargs)
+from .question import (EXIT_NO_FEASIBLE, OBJECTIVES, Question, UsageError, best_design, grid_edges, judged,
+                       md_table, missing_note, out_dir, question_text, run_and_judge, sweep_kwargs)
 
 EXAMPLE = 'qzs design --mass 50 --drop-height 0.3 0.6 4 --stroke-limit 0.3'
 
@@ -86,7 +86,6 @@ ROW_COLUMNS = ["design", "b0", "x_star", "c_v", "case", "feasible", "infeasible_
 
 def run_design(args):
     """The study; returns (exit status, summary dict)."""
-    import pandas as pd
 
     fmu = Path(args.fmu or qs.default_fmu())
     plan = qs.plan_for(fmu)
@@ -98,10 +97,8 @@ def run_design(args):
     started = time.perf_counter()
     res = qs.run_sweep(scen, fmu, stats=stats, **dict(sweep_kwargs(args), stop_time=None))
     wall = time.perf_counter() - started
-    res = qs.with_missing_columns(res, plan)
-    res = pd.concat([meta.reset_index(drop=True), res.reset_index(drop=True)], axis=1)
-    res = evaluate_rows(res, q)
-    designs = vibration_objectives.extend_designs(args, q, fmu, res, per_design(res, q), OBJECTIVES)
+    res, designs = judged(q, meta, res)
+    designs = vibration_objectives.extend_designs(args, q, fmu, res, designs, OBJECTIVES)
     best = best_design(designs)
     edges = grid_edges(best, q.grid) if best is not None else []
 
@@ -117,7 +114,7 @@ def run_design(args):
     print(f"wrote {folder / 'sweep_design_study.csv'}, .md and .png")
     reference = None
     if len(args.objectives) > 1 and vibration_objectives.paper_design(q, designs) is None:
-        reference = paper_reference(args, q, fmu, plan)
+        reference = paper_reference(args, q, fmu)
     front = vibration_objectives.write_front(args, q, designs, folder, reference=reference)
     summary = dict(rows=len(res), wall_s=wall, scenarios_per_s=len(res) / stats["wall_s"] if stats.get("wall_s") else None,
                    best=None if best is None else dict(best), edges=edges, table=table, designs=designs,
@@ -125,18 +122,14 @@ def run_design(args):
     return (0 if best is not None else EXIT_NO_FEASIBLE), summary
 
 
-def paper_reference(args, q, fmu, plan):
+def paper_reference(args, q, fmu):
     """The scaled paper design's row of the design table when it is not on the grid:
     its cases run and judged as a grid design's (in this process: one design), its
     objectives computed, feasible or not, to mark it beside the front. Not a candidate:
     the front and the best design stay the grid's."""
-    import pandas as pd
-
-    scen, meta = q.tables(designs=[(q.base["b0"], q.base["x_star"], q.base["c_v"])])
-    res = qs.run_local(scen, fmu=fmu, tolerance=args.tolerance, backend=args.backend)
-    res = qs.with_missing_columns(res, plan)
-    res = evaluate_rows(pd.concat([meta.reset_index(drop=True), res.reset_index(drop=True)], axis=1), q)
-    row = vibration_objectives.extend_designs(args, q, fmu, res, per_design(res, q), OBJECTIVES)
+    res, designs = run_and_judge(q, [(q.base["b0"], q.base["x_star"], q.base["c_v"])], fmu=fmu,
+                                 tolerance=args.tolerance, backend=args.backend)
+    row = vibration_objectives.extend_designs(args, q, fmu, res, designs, OBJECTIVES)
     return row.drop(columns=["pareto"], errors="ignore").iloc[0]
 
 

@@ -50,7 +50,10 @@ class Search:
     f: np.ndarray  # (n, k)
     violation: np.ndarray  # (n,)
     generations: int
-    evaluations: int
+
+    @property
+    def evaluations(self) -> int:
+        return len(self.x)
 
     def front(self) -> np.ndarray:
         """Indices of the feasible points no other feasible point dominates."""
@@ -159,4 +162,4 @@ def search(evaluate: Evaluation, bounds, pop_size: int, generations: int, seed: 
             keep = survivors(f, v, pop_size)
             pop, f, v = pop[keep], f[keep], v[keep]
     x_all, f_all, v_all = np.vstack(seen_x), np.vstack(seen_f), np.concatenate(seen_v)
-    return Search(x_all, f_all, v_all, generations, len(x_all))
+    return Search(x_all, f_all, v_all, generations)

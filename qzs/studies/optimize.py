@@ -12,8 +12,8 @@ import numpy as np
 
 from .. import sweep as qs
 from ..vibration import objectives as vibration_objectives
-from .question import (EXIT_NO_FEASIBLE, OBJECTIVES, Question, UsageError, best_design, evaluate_rows, out_dir,
-                       per_design, question_text, record_columns, validity)
+from .question import (EXIT_NO_FEASIBLE, OBJECTIVES, Question, UsageError, best_design, evaluate_rows, judged,
+                       out_dir, question_text, record_columns, validity)
 
 EXAMPLE = 'qzs optimize --mass 50 --drop-height 0.3 0.6 --stroke-limit 0.3'
 
@@ -133,7 +133,6 @@ def bounds_reached(names: list[str], x, bounds: list[tuple[float, float]], share
 def run_optimize(args):
     """Differential evolution over the design's box, and the grid's optimum of the same
     question; returns (exit status, summary)."""
-    import pandas as pd
     from scipy.optimize import differential_evolution
 
     fmu = Path(args.fmu or qs.default_fmu())
@@ -185,9 +184,7 @@ def run_optimize(args):
     scen, meta = q.tables()
     res = qs.run_local(scen, runner=runner, tolerance=args.tolerance)
     grid_wall = time.perf_counter() - started
-    res = qs.with_missing_columns(res, plan)
-    res = pd.concat([meta.reset_index(drop=True), res.reset_index(drop=True)], axis=1)
-    designs = per_design(evaluate_rows(res, q), q)
+    res, designs = judged(q, meta, res)
     best = best_design(designs)
     _, unit, label, _ = OBJECTIVES[args.objective]
     de_point = dict(zip(names, (float(x) for x in de.x)))

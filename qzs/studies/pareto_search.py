@@ -26,7 +26,7 @@ import numpy as np
 from ..vibration import objectives as vibration_objectives
 from ..vibration import pareto
 from . import multiobjective
-from .question import EXIT_NO_FEASIBLE, OBJECTIVES, evaluate_rows, out_dir, per_design, question_text
+from .question import EXIT_NO_FEASIBLE, OBJECTIVES, out_dir, question_text, run_and_judge
 
 # A point of the search whose objectives are not numbers although its impact cases are
 # feasible (a failed vibration run) counts as a failed run: optimize's violation 10.
@@ -37,7 +37,6 @@ def run(args, q, fmu, runner, names, bounds, ev):
     """The search and its report; returns (exit status, summary)."""
     import pandas as pd
 
-    from .. import sweep as qs
 
     objectives = list(args.objectives)
     impact = [o for o in objectives if o not in vibration_objectives.VIBRATION_OBJECTIVES]
@@ -92,12 +91,8 @@ def run(args, q, fmu, runner, names, bounds, ev):
 
     # The grid of `design` for the same question, through the same runner.
     started = time.perf_counter()
-    scen, meta = q.tables()
-    res = qs.run_local(scen, runner=runner, tolerance=args.tolerance)
-    res = qs.with_missing_columns(res, q.plan)
-    res = pd.concat([meta.reset_index(drop=True), res.reset_index(drop=True)], axis=1)
-    res = evaluate_rows(res, q)
-    grid = vibration_objectives.extend_designs(args, q, fmu, res, per_design(res, q), OBJECTIVES)
+    res, grid = run_and_judge(q, runner=runner, tolerance=args.tolerance)
+    grid = vibration_objectives.extend_designs(args, q, fmu, res, grid, OBJECTIVES)
     grid_wall = time.perf_counter() - started
     grid_ok = grid[grid["feasible"] & grid[objectives].notna().all(axis=1)]
     grid_front = grid_ok[grid_ok["pareto"]]

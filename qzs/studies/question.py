@@ -378,6 +378,24 @@ def per_design(res, q):
     return pd.DataFrame(out)
 
 
+def judged(q, meta, res):
+    """The FMU's results of `q.tables()`' scenarios, judged: (the row table: the metadata
+    beside the results, the outputs the FMU lacks as empty columns, evaluate_rows;
+    one row per design: per_design). Every study that runs designs judges them here."""
+    import pandas as pd
+
+    res = qs.with_missing_columns(res, q.plan)
+    res = evaluate_rows(pd.concat([meta.reset_index(drop=True), res.reset_index(drop=True)], axis=1), q)
+    return res, per_design(res, q)
+
+
+def run_and_judge(q, designs=None, **run_local):
+    """`q.tables(designs)` run in this process (qs.run_local with these keywords: the
+    runner or fmu and backend, the tolerance) and judged (`judged`)."""
+    scen, meta = q.tables(designs)
+    return judged(q, meta, qs.run_local(scen, **run_local))
+
+
 def best_design(designs):
     """The feasible design with the least worst-case objective (None if none): ties go to
     the first in grid order."""

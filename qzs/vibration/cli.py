@@ -7,6 +7,7 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import csv
 import json
 import math
@@ -224,25 +225,33 @@ def _transmissibility_command(args):
     return 0
 
 
-def _print_input_warnings(command):
-    """Show InputWarnings as the command's own warning lines on stderr."""
+@contextlib.contextmanager
+def _input_warnings_as_lines(command):
+    """While the command runs, InputWarnings are its own warning lines on stderr (the
+    others shown as usual); warnings.showwarning is restored after."""
+    default_show = warnings.showwarning
+
     def show(message, category, filename, lineno, file=None, line=None):
         if issubclass(category, signals.InputWarning):
             print(f"qzs vibration {command}: warning: {message}", file=sys.stderr)
         else:
             default_show(message, category, filename, lineno, file, line)
-    default_show = warnings.showwarning
+
     warnings.showwarning = show
+    try:
+        yield
+    finally:
+        warnings.showwarning = default_show
 
 
 def _random_command(args):
     flat = tuple(args.flat) if args.flat else None
-    _print_input_warnings("random")
     try:
         fmu = fmu_of(args)
         out = out_of(args)
-        values = random(args.duration, args.seed, args.psd, args.signal, flat, fmu, parameters_of(fmu, args.set),
-                        out, args.backend)
+        with _input_warnings_as_lines("random"):
+            values = random(args.duration, args.seed, args.psd, args.signal, flat, fmu,
+                            parameters_of(fmu, args.set), out, args.backend)
     except ERRORS as e:
         return _fail("random", e)
     print(json.dumps(values, indent=2))

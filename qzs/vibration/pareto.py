@@ -9,6 +9,18 @@ from __future__ import annotations
 import numpy as np
 
 
+def dominated_by(values, others):
+    """For each row of `values`, True when a row of `others` dominates it (both (n, k)
+    arrays of the same objectives, all minimised)."""
+    if len(values) == 0 or len(others) == 0:
+        return np.zeros(len(values), dtype=bool)
+    v = np.asarray(values, dtype=float).reshape(len(values), -1)
+    o = np.asarray(others, dtype=float).reshape(len(others), -1)
+    no_worse = np.all(o[:, None, :] <= v[None, :, :], axis=2)  # [j, i]: others j no worse than values i
+    better = np.any(o[:, None, :] < v[None, :, :], axis=2)
+    return np.any(no_worse & better, axis=0)
+
+
 def dominated_by_any(values):
     """For each row of the (n, k) array `values`, True when another row dominates it."""
     v = np.asarray(values, dtype=float)
@@ -16,9 +28,7 @@ def dominated_by_any(values):
         raise ValueError("values must be a 2-D array (designs x objectives)")
     if np.isnan(v).any():
         raise ValueError("objective values must not be NaN (leave infeasible designs out)")
-    no_worse = np.all(v[:, None, :] <= v[None, :, :], axis=2)  # [j, i]: j no worse than i
-    better = np.any(v[:, None, :] < v[None, :, :], axis=2)
-    return np.any(no_worse & better, axis=0)
+    return dominated_by(v, v)  # (a row never dominates itself)
 
 
 def pareto_flags(values):
@@ -38,15 +48,3 @@ def ranks(values):
         left = left[~front]
         level += 1
     return rank
-
-
-def dominated_by(values, others):
-    """For each row of `values`, True when a row of `others` dominates it (both (n, k)
-    arrays of the same objectives, all minimised)."""
-    if len(values) == 0 or len(others) == 0:
-        return np.zeros(len(values), dtype=bool)
-    v = np.asarray(values, dtype=float).reshape(len(values), -1)
-    o = np.asarray(others, dtype=float).reshape(len(others), -1)
-    no_worse = np.all(o[:, None, :] <= v[None, :, :], axis=2)  # [j, i]: others j no worse than values i
-    better = np.any(o[:, None, :] < v[None, :, :], axis=2)
-    return np.any(no_worse & better, axis=0)

@@ -24,6 +24,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ..sweep import not_utf8
+
 # Sampling rate of synthesised records (Hz): ten points per period at 100 Hz, the upper
 # band limit of Wk.
 DEFAULT_RATE = 1000.0
@@ -55,10 +57,8 @@ def _rows(path, columns):
         text = path.read_text(encoding="utf-8-sig")
     except OSError as e:
         raise InputError(f"{path}: cannot read: {e.strerror or e}") from None
-    except UnicodeDecodeError as e:
-        line = path.read_bytes()[:e.start].count(b"\n") + 1
-        raise InputError(f"{path}:{line}: not UTF-8 text (byte 0x{e.object[e.start]:02x}); save the file "
-                         "as UTF-8 or plain ASCII CSV") from None
+    except UnicodeDecodeError:
+        raise InputError(f"{not_utf8(path)}; save the file as UTF-8 or plain ASCII CSV") from None
     rows = []
     header_seen = False
     for number, fields in enumerate(csv.reader(text.splitlines()), start=1):

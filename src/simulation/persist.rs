@@ -664,12 +664,8 @@ mod tests {
         // Saved with inputs pending (a value and its slope set, the restart their
         // check prepared kept, a DOPRI5 segment behind): the decoded one remakes their
         // view without it, and both go on to the same bits.
-        let p = Parameters {
-            friction_model: crate::model::FrictionModel::Variable,
-            start_in_equilibrium: true,
-            v_start: 0.0,
-            ..Parameters::default()
-        };
+        let p =
+            crate::simulation::tests::at_rest_in_equilibrium(crate::model::FrictionModel::Variable);
         let sample = |k: usize| 3.0 * (k as f64 * 0.05).sin() + (k as f64 * 0.77).cos();
         let dt = 1e-3;
         let step = |sim: &mut Simulation, k: usize, set_value: bool| {
